@@ -1,0 +1,268 @@
+"""Precomputed field codecs: one descriptor per field, built once when a class is created.
+
+A :class:`FieldCodec` knows its field's offset in the C-layout block, its ``struct`` format,
+its value checks and how to turn bytes into Python values and back. Interface and message
+classes install one codec per field as a class attribute (a data descriptor), so
+``iface.test_int`` is one ``struct.unpack_from`` on the instance's private ``bytearray`` and
+``iface.test_int = 5`` is one check plus one ``struct.pack_into``; no dictionary of the
+definition is consulted at run time.
+
+Value rules (SPEC §2.2): a value of the wrong kind raises ``TypeError``, an out-of-range
+integer, an over-long string or an array of the wrong length raises ``ValueError``; both name
+the field, and a rejected assignment leaves the field unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+import struct
+from enum import IntEnum
+from typing import Any
+
+from fawkes.interface.field_types import ENUM_TYPE, FieldType
+
+__all__ = ["FieldCodec", "make_codec"]
+
+_F32_MAX = 3.4028234663852886e38
+
+
+class FieldCodec:
+    """A data descriptor that reads and writes one field of a C-layout block.
+
+    The owning object must have a ``_data`` ``bytearray`` and a ``_set_called`` flag (set to
+    True by every successful assignment; the interface uses it for ``refreshed()`` and time
+    stamping).
+
+    Attributes:
+        name: The field name.
+        type_name: The Fawkes type name (an enum's name for enum fields).
+        offset: Byte offset in the block.
+        length: Number of elements (string: buffer size).
+        size: Bytes the field occupies.
+        is_array: True for array fields.
+        ftype: The primitive layout type.
+        enum: The enum class of enum fields, else None.
+    """
+
+    __slots__ = (
+        "_elem",
+        "_members",
+        "_struct",
+        "enum",
+        "ftype",
+        "is_array",
+        "length",
+        "name",
+        "offset",
+        "owner_name",
+        "size",
+        "type_name",
+    )
+
+    def __init__(
+        self,
+        name: str,
+        type_name: str,
+        ftype: FieldType,
+        offset: int,
+        length: int,
+        is_array: bool,
+        enum: type[IntEnum] | None,
+        owner_name: str,
+    ) -> None:
+        self.name = name
+        self.type_name = type_name
+        self.ftype = ftype
+        self.offset = offset
+        self.length = length
+        self.is_array = is_array
+        self.enum = enum
+        self.owner_name = owner_name
+        self._members: dict[int, IntEnum] = {int(m): m for m in enum} if enum else {}
+        if ftype.kind == "string":
+            self.size = length
+            self._struct = struct.Struct(f"={length}s")
+        else:
+            self.size = ftype.size * length
+            self._struct = struct.Struct(f"={length}{ftype.code}")
+        self._elem = struct.Struct(f"={ftype.code}")
+
+    # ------------------------------------------------------------------ descriptor protocol
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.owner_name = owner.__name__
+
+    def __get__(self, obj: Any, objtype: type | None = None) -> Any:
+        if obj is None:
+            return self
+        return self.decode(obj._data)
+
+    def __set__(self, obj: Any, value: Any) -> None:
+        self.encode_into(obj._data, value)
+        obj._set_called = True
+
+    # ------------------------------------------------------------------ whole-field access
+
+    def decode(self, data: bytearray | memoryview | bytes) -> Any:
+        """The Python value of this field in ``data``."""
+        kind = self.ftype.kind
+        if kind == "string":
+            raw: bytes = self._struct.unpack_from(data, self.offset)[0]
+            return raw.split(b"\0", 1)[0].decode("utf-8", "replace")
+        if self.is_array:
+            vals = self._struct.unpack_from(data, self.offset)
+            if kind == "enum":
+                members = self._members
+                return tuple(members.get(v, v) for v in vals)
+            return vals
+        v = self._elem.unpack_from(data, self.offset)[0]
+        if kind == "enum":
+            return self._members.get(v, v)
+        return v
+
+    def encode_into(self, data: bytearray | memoryview, value: Any) -> None:
+        """Check ``value`` and store it into ``data``; on error ``data`` is unchanged."""
+        if self.ftype.kind == "string":
+            data[self.offset : self.offset + self.size] = self._encode_string(value)
+        elif self.is_array:
+            if isinstance(value, (str, dict, set, frozenset)) or not hasattr(value, "__len__"):
+                raise TypeError(
+                    f"{self._where()}: expected a sequence of {self.length} "
+                    f"{self.type_name} values, got {type(value).__name__}"
+                )
+            items = list(value)
+            if len(items) != self.length:
+                raise ValueError(
+                    f"{self._where()}: expected {self.length} values, got {len(items)}"
+                )
+            checked = [self._check(v, i) for i, v in enumerate(items)]
+            data[self.offset : self.offset + self.size] = self._struct.pack(*checked)
+        else:
+            self._elem.pack_into(data, self.offset, self._check(value, None))
+
+    def default(self) -> Any:
+        """The value of an all-zero block for this field."""
+        return self.decode(bytes(self.offset + self.size))
+
+    def to_plain(self, value: Any) -> Any:
+        """The JSON-friendly form of a value: enum item names, arrays as lists."""
+        if self.enum is not None:
+            if self.is_array:
+                return [v.name if isinstance(v, IntEnum) else v for v in value]
+            return value.name if isinstance(value, IntEnum) else value
+        if self.is_array:
+            return list(value)
+        return value
+
+    # ------------------------------------------------------------------ element access
+
+    def get_element(self, data: bytearray | memoryview | bytes, index: int) -> Any:
+        """One element of an array field (a scalar field has only index 0)."""
+        index = self._index(index)
+        v = self._elem.unpack_from(data, self.offset + index * self.ftype.size)[0]
+        if self.ftype.kind == "enum":
+            return self._members.get(v, v)
+        return v
+
+    def set_element(self, data: bytearray | memoryview, index: int, value: Any) -> None:
+        """Check and store one element of an array field."""
+        index = self._index(index)
+        self._elem.pack_into(data, self.offset + index * self.ftype.size, self._check(value, index))
+
+    def _index(self, index: int) -> int:
+        if self.ftype.kind == "string":
+            raise TypeError(f"{self._where()}: a string field has no elements")
+        if isinstance(index, bool) or not isinstance(index, int):
+            raise TypeError(f"{self._where()}: index must be int, got {index!r}")
+        if not 0 <= index < self.length:
+            raise IndexError(f"{self._where()}: index {index} out of range (length {self.length})")
+        return index
+
+    # ------------------------------------------------------------------ value checks
+
+    def _where(self, index: int | None = None) -> str:
+        at = f"[{index}]" if index is not None else ""
+        return f"field '{self.owner_name}.{self.name}{at}'"
+
+    def _check(self, value: Any, index: int | None) -> Any:
+        kind = self.ftype.kind
+        if kind == "float":
+            if type(value) is float:
+                v = value
+            elif isinstance(value, (str, bytes, bool)) or value is None:
+                raise TypeError(
+                    f"{self._where(index)}: expected a number, got {type(value).__name__} {value!r}"
+                )
+            else:
+                try:
+                    v = float(value)
+                except (TypeError, ValueError):
+                    raise TypeError(
+                        f"{self._where(index)}: expected a number, got {type(value).__name__}"
+                    ) from None
+            if self.ftype.size == 4 and math.isfinite(v) and abs(v) > _F32_MAX:
+                raise ValueError(f"{self._where(index)}: {v!r} is out of range for float32")
+            return v
+        if kind == "bool":
+            if value is True or value is False:
+                return value
+            if isinstance(value, int) and not isinstance(value, bool) and value in (0, 1):
+                return bool(value)
+            if type(value).__name__ == "bool_":  # numpy.bool_
+                return bool(value)
+            raise TypeError(
+                f"{self._where(index)}: expected a bool, got {type(value).__name__} {value!r}"
+            )
+        # int, byte, enum
+        if type(value) is int:
+            v = value
+        elif isinstance(value, (str, bytes, float)) or value is None:
+            raise TypeError(
+                f"{self._where(index)}: expected an integer, got {type(value).__name__} {value!r}"
+            )
+        else:
+            try:
+                v = operator.index(value)
+            except TypeError:
+                raise TypeError(
+                    f"{self._where(index)}: expected an integer, got {type(value).__name__}"
+                ) from None
+        ft = self.ftype
+        if not ft.min <= v <= ft.max:
+            raise ValueError(
+                f"{self._where(index)}: {v} is out of range for {self.type_name} "
+                f"({ft.min}..{ft.max})"
+            )
+        return v
+
+    def _encode_string(self, value: Any) -> bytes:
+        if not isinstance(value, str):
+            raise TypeError(
+                f"{self._where()}: expected a str, got {type(value).__name__} {value!r}"
+            )
+        raw = value.encode("utf-8")
+        if len(raw) > self.length - 1:
+            raise ValueError(
+                f"{self._where()}: {len(raw)} UTF-8 bytes exceed the limit of "
+                f"{self.length - 1} (length {self.length})"
+            )
+        if b"\0" in raw:
+            raise ValueError(f"{self._where()}: a string may not contain NUL characters")
+        return raw.ljust(self.length, b"\0")
+
+
+def make_codec(
+    name: str,
+    type_name: str,
+    ftype: FieldType | None,
+    offset: int,
+    length: int,
+    is_array: bool,
+    enum: type[IntEnum] | None,
+    owner_name: str,
+) -> FieldCodec:
+    """Build the codec of one field (enum fields get the ``int32`` layout)."""
+    return FieldCodec(
+        name, type_name, ftype or ENUM_TYPE, offset, length, is_array, enum, owner_name
+    )

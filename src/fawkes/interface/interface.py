@@ -1,0 +1,591 @@
+"""``Interface``: the base class of every blackboard interface type.
+
+An interface type (``TestInterface``, ``Position3DInterface``) is a subclass of
+:class:`Interface`, made from Fawkes XML by :func:`~fawkes.interface.load_xml` or written in the
+declarative Python form (:mod:`fawkes.interface.declarative`). An *instance* is one opening of an
+interface on a blackboard: a writer or a reader with its own **private copy** of the data
+block. Setters change only the private copy; :meth:`Interface.write` publishes it to the shared
+block, :meth:`Interface.read` copies the shared block in; both are one lock and one slice copy.
+"""
+
+from __future__ import annotations
+
+import struct
+import time as _time
+import uuid
+from collections.abc import Iterator
+from enum import IntEnum
+from types import TracebackType
+from typing import TYPE_CHECKING, Any, ClassVar
+
+from fawkes.clock.time import Time
+from fawkes.errors import (
+    InterfaceError,
+    InterfaceInvalidError,
+    InterfaceWriteDeniedError,
+    MessageEnqueueError,
+    UnknownTypeError,
+)
+from fawkes.interface.codec import FieldCodec
+from fawkes.interface.field_info import FieldInfo
+from fawkes.interface.message import Message
+from fawkes.interface.message_queue import MessageQueue
+
+if TYPE_CHECKING:
+    from fawkes.interface.definition import InterfaceDef
+    from fawkes.interface.mediator import InterfaceMediator
+
+__all__ = ["Interface"]
+
+_TS = struct.Struct("=qq")
+_time_ns = _time.time_ns
+
+
+class Interface:
+    """Base class of interface types; instances are opened through a blackboard.
+
+    Class-level introspection: :meth:`type_name`, :meth:`hash`, :meth:`hash_printable`,
+    :meth:`data_size`, :meth:`fields`, :meth:`message_types`, :meth:`create_message`,
+    :meth:`enum_tostring`; constants and enums are class attributes, message classes are nested
+    classes. Instance values are attributes (``iface.test_int``).
+
+    An instance made by calling the class directly (``TestInterface()``) is *unbound*: it has a
+    private copy to fill and encode (``to_bytes``) but no blackboard, so ``read()``/``write()``
+    raise :class:`~fawkes.errors.InterfaceInvalidError`.
+    """
+
+    # Set per interface class when it is created (see fawkes.interface.builder).
+    _definition: ClassVar[InterfaceDef]
+    _codecs: ClassVar[dict[str, FieldCodec]] = {}
+    _field_infos: ClassVar[tuple[FieldInfo, ...]] = ()
+    _messages: ClassVar[dict[str, type[Message]]] = {}
+    _enums: ClassVar[dict[str, type[IntEnum]]] = {}
+    _size: ClassVar[int] = 16
+    _hash: ClassVar[bytes] = b""
+
+    _data: bytearray
+    _set_called: bool
+
+    __slots__ = (
+        "__weakref__",
+        "_auto_ts",
+        "_buffers",
+        "_data",
+        "_id",
+        "_m",
+        "_mem_serial",
+        "_msgid",
+        "_msgq",
+        "_owner",
+        "_r_changed",
+        "_r_refreshed",
+        "_serial",
+        "_set_called",
+        "_ts_dirty",
+        "_uid",
+        "_valid",
+        "_writer",
+    )
+
+    def __init_subclass__(cls, abstract: bool = False, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if abstract:
+            return
+        from fawkes.interface.builder import finish_interface_class
+
+        finish_interface_class(cls)
+
+    def __init__(self) -> None:
+        if not type(self)._hash:
+            raise TypeError(f"{type(self).__name__} is not a complete interface type")
+        self._data = bytearray(type(self)._size)
+        self._id = ""
+        self._uid = ""
+        self._serial = uuid.uuid4()
+        self._mem_serial = 0
+        self._owner = ""
+        self._writer = False
+        self._valid = False
+        self._m: InterfaceMediator | None = None
+        self._msgq: MessageQueue | None = None
+        self._msgid = 0
+        self._set_called = False
+        self._ts_dirty = False
+        self._auto_ts = True
+        self._r_changed = False
+        self._r_refreshed = False
+        self._buffers: list[bytearray] = []
+
+    def _bind(self, mediator: InterfaceMediator, ident: str, writer: bool, owner: str) -> None:
+        """Attach this instance to a blackboard's shared state (called by blackboards)."""
+        self._m = mediator
+        self._id = ident
+        self._uid = f"{type(self).type_name()}::{ident}"
+        self._writer = writer
+        self._owner = owner
+        self._mem_serial = mediator.mem_serial
+        self._valid = True
+        self._msgq = MessageQueue() if writer else None
+        self._data[:] = mediator.data
+
+    # ================================================================== class introspection
+
+    @classmethod
+    def type_name(cls) -> str:
+        """The interface type name (``"TestInterface"``)."""
+        return cls._definition.type_name
+
+    @classmethod
+    def hash(cls) -> bytes:
+        """The 16-byte definition hash (MD5 of the XML bytes for XML definitions)."""
+        return cls._hash
+
+    @classmethod
+    def hash_printable(cls) -> str:
+        """The hash as 32 upper-case hex digits, as Fawkes prints it."""
+        return cls._hash.hex().upper()
+
+    @classmethod
+    def data_size(cls) -> int:
+        """Size of the C-layout data block in bytes (timestamps included)."""
+        return cls._size
+
+    @classmethod
+    def fields(cls) -> list[FieldInfo]:
+        """The data fields in definition order."""
+        return list(cls._field_infos)
+
+    @classmethod
+    def message_types(cls) -> list[type[Message]]:
+        """The message classes in definition order."""
+        return list(cls._messages.values())
+
+    @classmethod
+    def create_message(cls, type_name: str, **values: Any) -> Message:
+        """A new message of the type ``type_name`` (with the ``Message`` suffix).
+
+        Raises:
+            UnknownTypeError: If the interface has no such message type.
+        """
+        mcls = cls._messages.get(type_name)
+        if mcls is None:
+            raise UnknownTypeError(
+                f"interface type {cls.type_name()} has no message type '{type_name}' "
+                f"(known: {', '.join(cls._messages) or 'none'})"
+            )
+        return mcls(**values)
+
+    @classmethod
+    def enum_tostring(cls, enum_name: str, value: int) -> str:
+        """The item name of ``value`` in the enum ``enum_name``, or ``"UNKNOWN"``.
+
+        Raises:
+            UnknownTypeError: If the interface has no enum of that name.
+        """
+        enum = cls._enums.get(enum_name)
+        if enum is None:
+            raise UnknownTypeError(f"interface type {cls.type_name()} has no enum '{enum_name}'")
+        try:
+            return enum(int(value)).name
+        except ValueError:
+            return "UNKNOWN"
+
+    @classmethod
+    def definition(cls) -> InterfaceDef:
+        """The neutral definition this class was made from."""
+        return cls._definition
+
+    # ================================================================== identity
+
+    def id(self) -> str:
+        """The instance id (``"A"`` of ``TestInterface::A``)."""
+        return self._id
+
+    def uid(self) -> str:
+        """The unique id ``"Type::id"``."""
+        return self._uid
+
+    def serial(self) -> uuid.UUID:
+        """A UUID unique to this opened instance."""
+        return self._serial
+
+    def mem_serial(self) -> int:
+        """Identifies the shared block; equal for all instances of one uid."""
+        return self._mem_serial
+
+    def owner(self) -> str:
+        """The owner name given at open (usually the thread name)."""
+        return self._owner
+
+    def is_writer(self) -> bool:
+        """True for the writing instance."""
+        return self._writer
+
+    def is_valid(self) -> bool:
+        """False once closed, or (remote) when the connection died."""
+        return self._valid
+
+    def _mediator(self) -> InterfaceMediator:
+        m = self._m
+        if m is None or not self._valid:
+            raise InterfaceInvalidError(
+                f"interface {self._uid or type(self).type_name()} is not valid "
+                "(closed, unbound, or its connection died)",
+                uid=self._uid,
+            )
+        return m
+
+    def _check_writer(self, what: str) -> None:
+        if not self._writer:
+            raise InterfaceWriteDeniedError(
+                f"{what} on reading instance of {self._uid or type(self).type_name()} "
+                "(only the writer may)",
+                uid=self._uid,
+            )
+
+    # ================================================================== data flow
+
+    def write(self) -> None:
+        """Publish the private copy to the shared block (writer only).
+
+        Stamps the time if a setter was called since the last write (unless auto
+        time-stamping is off), then listeners get *data refreshed*, and *data changed* if
+        some value differs from what the last write published.
+
+        Raises:
+            InterfaceWriteDeniedError: On a reading instance.
+            InterfaceInvalidError: If the instance is closed or its connection died.
+        """
+        if not self._writer:
+            self._check_writer("write()")
+        m = self._m
+        if m is None or not self._valid:
+            m = self._mediator()
+        data = self._data
+        with m.lock:
+            sh = m.data
+            if self._ts_dirty:
+                changed = data[16:] != sh[16:]
+            else:
+                changed = data != sh
+                if self._set_called and self._auto_ts:
+                    if m.system_clock():
+                        ns = _time_ns()
+                        _TS.pack_into(data, 0, ns // 1_000_000_000, (ns // 1000) % 1_000_000)
+                    else:
+                        t = m.now()
+                        _TS.pack_into(data, 0, t.sec, t.usec)
+            sh[:] = data
+        self._set_called = False
+        self._ts_dirty = False
+        if m.notify_writes:
+            m.notify_write(self, changed)
+
+    def read(self) -> None:
+        """Copy the shared block into the private copy (atomically).
+
+        Afterwards, on a reader, :meth:`refreshed` tells whether the timestamp got newer and
+        :meth:`changed` whether field values differ from those the previous read found.
+
+        Raises:
+            InterfaceInvalidError: If the instance is closed or its connection died.
+        """
+        m = self._m
+        if m is None or not self._valid:
+            m = self._mediator()
+        data = self._data
+        with m.lock:
+            sh = m.data
+            if data == sh:
+                self._r_changed = self._r_refreshed = False
+                return
+            old_sec, old_usec = _TS.unpack_from(data, 0)
+            new_sec, new_usec = _TS.unpack_from(sh, 0)
+            self._r_changed = data[16:] != sh[16:]
+            data[:] = sh
+        self._r_refreshed = (new_sec, new_usec) > (old_sec, old_usec)
+        self._set_called = False
+        self._ts_dirty = False
+
+    def changed(self) -> bool:
+        """Writer: a setter stored a different value since the last ``write()``.
+
+        Reader: the last ``read()`` found values different from the read before it.
+        """
+        if self._writer:
+            m = self._m
+            if m is None:
+                return self._set_called
+            return self._data[16:] != m.data[16:]
+        return self._r_changed
+
+    def refreshed(self) -> bool:
+        """Writer: a setter was called since the last ``write()``.
+
+        Reader: the last ``read()`` saw a newer timestamp than the read before it.
+        """
+        if self._writer:
+            return self._set_called
+        return self._r_refreshed
+
+    # ================================================================== timestamps
+
+    def timestamp(self) -> Time:
+        """The timestamp of the private copy (zero time if never written)."""
+        sec, usec = _TS.unpack_from(self._data, 0)
+        return Time(sec, usec)
+
+    def set_auto_timestamping(self, enabled: bool) -> None:
+        """Turn automatic time stamping on ``write()`` on or off (writer only)."""
+        self._check_writer("set_auto_timestamping()")
+        self._auto_ts = bool(enabled)
+
+    def set_timestamp(self, t: Time | None = None) -> None:
+        """Set the timestamp the next ``write()`` publishes (auto time-stamping must be off).
+
+        Args:
+            t: The time; None takes the blackboard clock's current time.
+
+        Raises:
+            InterfaceWriteDeniedError: On a reading instance.
+            InterfaceError: If auto time-stamping is on.
+        """
+        self._check_writer("set_timestamp()")
+        if self._auto_ts:
+            raise InterfaceError(
+                f"set_timestamp() on {self._uid}: turn auto time-stamping off first "
+                "(set_auto_timestamping(False))",
+                uid=self._uid,
+            )
+        if t is None:
+            t = self._m.now() if self._m is not None else Time.now_system()
+        if not isinstance(t, Time):
+            raise TypeError(f"set_timestamp() expects a fawkes.clock.Time, got {t!r}")
+        _TS.pack_into(self._data, 0, t.sec, t.usec)
+        self._ts_dirty = True
+
+    # ================================================================== values
+
+    def _codec(self, name: str) -> FieldCodec:
+        codec = type(self)._codecs.get(name)
+        if codec is None:
+            raise AttributeError(f"interface type {type(self).type_name()} has no field '{name}'")
+        return codec
+
+    def get(self, name: str) -> Any:
+        """The value of the field ``name`` in the private copy."""
+        return self._codec(name).decode(self._data)
+
+    def set(self, name: str, value: Any) -> None:
+        """Set the field ``name`` in the private copy (same checks as attribute assignment)."""
+        self._codec(name).encode_into(self._data, value)
+        self._set_called = True
+
+    def get_element(self, name: str, index: int) -> Any:
+        """One element of the array field ``name``.
+
+        Raises:
+            IndexError: If ``index`` is out of range.
+        """
+        return self._codec(name).get_element(self._data, index)
+
+    def set_element(self, name: str, index: int, value: Any) -> None:
+        """Set one element of the array field ``name``.
+
+        Raises:
+            IndexError: If ``index`` is out of range.
+        """
+        self._codec(name).set_element(self._data, index, value)
+        self._set_called = True
+
+    def to_dict(self) -> dict[str, Any]:
+        """Field values of the private copy by name; enums as item names, arrays as lists."""
+        data = self._data
+        return {n: c.to_plain(c.decode(data)) for n, c in type(self)._codecs.items()}
+
+    def to_bytes(self) -> bytes:
+        """The private copy as the raw C-layout block (``data_size()`` bytes)."""
+        return bytes(self._data)
+
+    def from_bytes(self, b: bytes | bytearray | memoryview) -> None:
+        """Replace the private copy with a raw block (timestamps included).
+
+        On a writer, the next ``write()`` publishes the block with its own timestamp.
+
+        Raises:
+            ValueError: If ``b`` does not have exactly ``data_size()`` bytes.
+        """
+        if len(b) != self._size:
+            raise ValueError(
+                f"{type(self).type_name()}.from_bytes: expected {self._size} bytes, got {len(b)}"
+            )
+        self._data[:] = b
+        self._set_called = True
+        self._ts_dirty = True
+
+    # ================================================================== blackboard info
+
+    def has_writer(self) -> bool:
+        """True if the interface has a writer."""
+        return self._mediator().has_writer()
+
+    def num_readers(self) -> int:
+        """Number of reading instances of the interface."""
+        return self._mediator().num_readers()
+
+    def writer(self) -> str:
+        """Owner name of the writer, or ``""``."""
+        return self._mediator().writer_name()
+
+    def readers(self) -> list[str]:
+        """Owner names of the readers."""
+        return self._mediator().reader_names()
+
+    def close(self) -> None:
+        """Close this instance on its blackboard (a no-op if it is closed already)."""
+        m = self._m
+        if m is not None and self._valid:
+            m.close_instance(self)
+
+    def __enter__(self) -> Interface:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    # ================================================================== buffers
+
+    def resize_buffers(self, n: int) -> None:
+        """Keep ``n`` extra buffers of the data block (for history or comparisons)."""
+        if n < 0:
+            raise ValueError(f"resize_buffers: n must be >= 0, got {n}")
+        size = self._size
+        bufs = self._buffers
+        del bufs[n:]
+        bufs.extend(bytearray(size) for _ in range(n - len(bufs)))
+
+    def num_buffers(self) -> int:
+        """Number of extra buffers."""
+        return len(self._buffers)
+
+    def _buffer(self, i: int) -> bytearray:
+        if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < len(self._buffers):
+            raise IndexError(f"buffer index {i!r} out of range (have {len(self._buffers)})")
+        return self._buffers[i]
+
+    def copy_shared_to_buffer(self, i: int) -> None:
+        """Copy the shared block into buffer ``i``."""
+        buf = self._buffer(i)
+        m = self._mediator()
+        with m.lock:
+            buf[:] = m.data
+
+    def copy_private_to_buffer(self, i: int) -> None:
+        """Copy the private copy into buffer ``i``."""
+        self._buffer(i)[:] = self._data
+
+    def read_from_buffer(self, i: int) -> None:
+        """Make buffer ``i`` the private copy."""
+        self._data[:] = self._buffer(i)
+
+    def compare_buffers(self, i: int) -> int:
+        """Compare the private copy's fields with buffer ``i``: 0 if equal, else -1 or 1."""
+        a = bytes(self._data[16:])
+        b = bytes(self._buffer(i)[16:])
+        return 0 if a == b else (-1 if a < b else 1)
+
+    def buffer_timestamp(self, i: int) -> Time:
+        """The timestamp stored in buffer ``i``."""
+        sec, usec = _TS.unpack_from(self._buffer(i), 0)
+        return Time(sec, usec)
+
+    # ================================================================== messages
+
+    def msgq_enqueue(self, msg: Message) -> int:
+        """Send ``msg`` to the writer (readers only); returns the message id.
+
+        Raises:
+            MessageEnqueueError: On a writing instance.
+            InvalidMessageError: If ``msg`` is not a message of this interface type.
+            MessageAlreadyQueuedError: If ``msg`` was enqueued already.
+            NoWritingInstanceError: If the interface has no writer (nothing is queued).
+        """
+        if self._writer:
+            raise MessageEnqueueError(
+                f"cannot enqueue {type(msg).__name__} on the writing instance of {self._uid} "
+                "(only readers send messages)",
+                uid=self._uid,
+            )
+        return self._mediator().transmit(self, msg)
+
+    def msgq_enqueue_copy(self, msg: Message) -> int:
+        """Enqueue a clone of ``msg``; the id is written into ``msg``, which stays unqueued."""
+        if self._writer:
+            raise MessageEnqueueError(
+                f"cannot enqueue {type(msg).__name__} on the writing instance of {self._uid}",
+                uid=self._uid,
+            )
+        copy = msg.clone()
+        msgid = self._mediator().transmit(self, copy)
+        msg._id = msgid
+        return msgid
+
+    def _next_msgid(self) -> int:
+        self._msgid += 1
+        return self._msgid
+
+    def _queue(self, what: str) -> MessageQueue:
+        q = self._msgq
+        if q is None:
+            self._check_writer(what)
+            raise InterfaceInvalidError(f"{what}: {self._uid} is not open", uid=self._uid)
+        return q
+
+    def msgq_size(self) -> int:
+        """Number of queued messages (writer only)."""
+        return len(self._queue("msgq_size()"))
+
+    def msgq_empty(self) -> bool:
+        """True if no message is queued (writer only)."""
+        return not self._queue("msgq_empty()")
+
+    def msgq_first(self) -> Message | None:
+        """The first queued message, or None (writer only)."""
+        return self._queue("msgq_first()").first()
+
+    def msgq_first_is(self, cls: type[Message]) -> bool:
+        """True if the first queued message is an instance of ``cls`` (writer only)."""
+        first = self._queue("msgq_first_is()").first()
+        return first is not None and isinstance(first, cls)
+
+    def msgq_pop(self) -> Message | None:
+        """Remove and return the first queued message, or None (writer only)."""
+        return self._queue("msgq_pop()").pop()
+
+    def msgq_remove(self, msg_or_id: Message | int) -> bool:
+        """Remove a message (object or id); True if it was queued (writer only)."""
+        return self._queue("msgq_remove()").remove(msg_or_id)
+
+    def msgq_flush(self) -> None:
+        """Drop every queued message (writer only)."""
+        self._queue("msgq_flush()").flush()
+
+    def msgq_list(self) -> list[Message]:
+        """A snapshot of the queued messages in FIFO order (writer only)."""
+        return self._queue("msgq_list()").snapshot()
+
+    def messages(self) -> Iterator[Message]:
+        """Iterate over the queued messages, popping each (writer only)."""
+        return self._queue("messages()").drain()
+
+    # ================================================================== misc
+
+    def __repr__(self) -> str:
+        role = "writer" if self._writer else "reader"
+        state = "" if self._valid else ", invalid"
+        return f"<{type(self).type_name()} {self._uid or '(unbound)'} {role}{state}>"

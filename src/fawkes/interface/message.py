@@ -1,0 +1,231 @@
+"""``Message``: the base class of every interface message type.
+
+A message is a command from a reader to the writer of an interface (``SetTestIntMessage``,
+``CartesianGotoMessage``). Like interface data, its fields live in one C-layout ``bytearray``
+(two ``int64`` for the time it was enqueued, then its own fields, then its ``<ref>`` fields)
+and are reached through the precomputed codecs of :mod:`fawkes.interface.codec`.
+
+Message classes are nested in their interface class and created with it, from XML or from the
+declarative Python form::
+
+    class TestInterface(Interface):
+        test_int: int = field("int32")
+
+        class SetTestIntMessage(Message):
+            test_int: int = ref()
+"""
+
+from __future__ import annotations
+
+import struct
+import uuid
+from typing import TYPE_CHECKING, Any, ClassVar
+
+from fawkes._context import current_fawkes_thread_name
+from fawkes.clock.time import Time
+from fawkes.errors import UnknownTypeError
+from fawkes.interface.codec import FieldCodec
+from fawkes.interface.field_info import FieldInfo
+
+if TYPE_CHECKING:
+    from fawkes.interface.definition import MessageDef
+    from fawkes.interface.interface import Interface
+
+__all__ = ["Message"]
+
+_TS = struct.Struct("=qq")
+
+
+class Message:
+    """Base class of interface messages.
+
+    Construct with keyword values (``SetTestIntMessage(test_int=5)``); fields not given are
+    zero. Fields are attributes with the same checks as on interfaces, and also reachable with
+    :meth:`get`, :meth:`set`, :meth:`get_element` and :meth:`set_element`.
+    """
+
+    # Set per message class when its interface class is created.
+    _definition: ClassVar[MessageDef]
+    _codecs: ClassVar[dict[str, FieldCodec]] = {}
+    _field_infos: ClassVar[tuple[FieldInfo, ...]] = ()
+    _size: ClassVar[int] = 16
+    _interface_cls: ClassVar[type[Interface] | None] = None
+    _decls: ClassVar[list[tuple[str, Any]]] = []
+
+    _data: bytearray
+    _set_called: bool
+
+    __slots__ = (
+        "_data",
+        "_enqueued",
+        "_hops",
+        "_id",
+        "_sender_id",
+        "_sender_thread",
+        "_set_called",
+        "_source_id",
+    )
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        from fawkes.interface.declarative import collect_message_decls
+
+        cls._decls = collect_message_decls(cls)
+        cls._interface_cls = None
+
+    def __init__(self, **values: Any) -> None:
+        cls = type(self)
+        if cls._interface_cls is None:
+            raise TypeError(
+                f"message class {cls.__name__} is not part of a finished interface class"
+            )
+        self._data = bytearray(cls._size)
+        self._id = 0
+        self._enqueued = False
+        self._sender_id: uuid.UUID | None = None
+        self._source_id: uuid.UUID | None = None
+        self._hops = 0
+        self._sender_thread = current_fawkes_thread_name() or "Unknown"
+        self._set_called = False
+        if values:
+            codecs = cls._codecs
+            for name, value in values.items():
+                codec = codecs.get(name)
+                if codec is None:
+                    raise TypeError(f"{cls.__name__} has no field '{name}'")
+                codec.encode_into(self._data, value)
+
+    # ------------------------------------------------------------------ class introspection
+
+    @classmethod
+    def type_name(cls) -> str:
+        """The message type name, with the ``Message`` suffix (``"SetTestIntMessage"``)."""
+        return cls.__name__
+
+    @classmethod
+    def fields(cls) -> list[FieldInfo]:
+        """The message's fields in layout order (own fields, then referenced ones)."""
+        return list(cls._field_infos)
+
+    @classmethod
+    def data_size(cls) -> int:
+        """Size of the message's C-layout block in bytes (time header included)."""
+        return cls._size
+
+    @classmethod
+    def interface_type(cls) -> type[Interface]:
+        """The interface class this message type belongs to."""
+        if cls._interface_cls is None:
+            raise TypeError(f"message class {cls.__name__} has no interface class yet")
+        return cls._interface_cls
+
+    # ------------------------------------------------------------------ identity
+
+    def id(self) -> int:
+        """The id given at enqueue (per reader instance, from 1); 0 before."""
+        return self._id
+
+    def enqueued(self) -> bool:
+        """True once the message was enqueued on an interface."""
+        return self._enqueued
+
+    def sender_id(self) -> uuid.UUID | None:
+        """The ``serial()`` of the reader instance that enqueued the message."""
+        return self._sender_id
+
+    def source_id(self) -> uuid.UUID | None:
+        """The ``serial()`` of the original sender (differs from the sender when forwarded)."""
+        return self._source_id
+
+    def sender_thread_name(self) -> str:
+        """Name of the fawkes thread that constructed the message, else ``"Unknown"``."""
+        return self._sender_thread
+
+    def time_enqueued(self) -> Time:
+        """The time the message was enqueued (the zero time before)."""
+        sec, usec = _TS.unpack_from(self._data, 0)
+        return Time(sec, usec)
+
+    def hops(self) -> int:
+        """How many network hops the message took (0 for a local message)."""
+        return self._hops
+
+    # ------------------------------------------------------------------ values
+
+    def _codec(self, name: str) -> FieldCodec:
+        codec = type(self)._codecs.get(name)
+        if codec is None:
+            raise UnknownTypeError(f"{type(self).__name__} has no field '{name}'")
+        return codec
+
+    def get(self, name: str) -> Any:
+        """The value of the field ``name``."""
+        return self._codec(name).decode(self._data)
+
+    def set(self, name: str, value: Any) -> None:
+        """Set the field ``name`` (same checks as attribute assignment)."""
+        self._codec(name).encode_into(self._data, value)
+
+    def get_element(self, name: str, index: int) -> Any:
+        """One element of the array field ``name``."""
+        return self._codec(name).get_element(self._data, index)
+
+    def set_element(self, name: str, index: int, value: Any) -> None:
+        """Set one element of the array field ``name``."""
+        self._codec(name).set_element(self._data, index, value)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Field values by name; enums as item names, arrays as lists."""
+        data = self._data
+        return {n: c.to_plain(c.decode(data)) for n, c in type(self)._codecs.items()}
+
+    def to_bytes(self) -> bytes:
+        """The message's C-layout block (``data_size()`` bytes)."""
+        return bytes(self._data)
+
+    def from_bytes(self, b: bytes | bytearray | memoryview) -> None:
+        """Replace the whole block, e.g. with one received from the network.
+
+        Raises:
+            ValueError: If ``b`` does not have exactly ``data_size()`` bytes.
+        """
+        if len(b) != self._size:
+            raise ValueError(
+                f"{type(self).__name__}.from_bytes: expected {self._size} bytes, got {len(b)}"
+            )
+        self._data[:] = b
+
+    def clone(self) -> Message:
+        """A copy of the values with ``id() == 0`` and ``enqueued() == False``."""
+        cls = type(self)
+        other = cls.__new__(cls)
+        other._data = bytearray(self._data)
+        other._id = 0
+        other._enqueued = False
+        other._sender_id = self._sender_id
+        other._source_id = self._source_id
+        other._hops = self._hops
+        other._sender_thread = self._sender_thread
+        other._set_called = False
+        return other
+
+    # ------------------------------------------------------------------ used by blackboards
+
+    def _mark_enqueued(
+        self,
+        msgid: int,
+        sender: uuid.UUID | None,
+        stamp: Time | None,
+        source: uuid.UUID | None = None,
+    ) -> None:
+        """Stamp id, sender, source (the sender unless forwarded) and time enqueued."""
+        self._id = msgid
+        self._enqueued = True
+        self._sender_id = sender
+        self._source_id = source if source is not None else sender
+        if stamp is not None:
+            _TS.pack_into(self._data, 0, stamp.sec, stamp.usec)
+
+    def __repr__(self) -> str:
+        vals = ", ".join(f"{k}={v!r}" for k, v in self.to_dict().items())
+        return f"{type(self).__name__}({vals})"
