@@ -1,9 +1,11 @@
 """Which fawkes thread is running: the lowest-level piece of the thread model.
 
-``fawkes.core.Thread`` marks the Python thread that runs a fawkes thread (and the thread
-manager marks the caller while it runs a thread's ``init()``/``finalize()``), so code below
+``fawkes.core.Thread`` marks the Python thread that runs a fawkes thread (attribute
+``fawkes_thread_name`` on the ``threading.Thread`` object), and the thread manager marks the
+caller while it runs a thread's ``init()``/``finalize()`` (:func:`acting_as`), so code below
 ``core`` — message construction, ``open_for_writing(owner=None)`` — can name the fawkes thread
-without importing ``core``.
+without importing ``core``. The answer is cached per Python thread (one attribute lookup on
+the hot path of message construction).
 """
 
 from __future__ import annotations
@@ -19,11 +21,11 @@ _local = threading.local()
 
 def current_fawkes_thread_name() -> str | None:
     """The name of the fawkes thread running in this Python thread, or None."""
-    stack: list[str] | None = getattr(_local, "stack", None)
-    if stack:
-        return stack[-1]
-    name: str | None = getattr(threading.current_thread(), "fawkes_thread_name", None)
-    return name
+    name: str | None = getattr(_local, "name", None)
+    if name is None:
+        name = getattr(threading.current_thread(), "fawkes_thread_name", None) or ""
+        _local.name = name
+    return name or None
 
 
 def current_owner_name() -> str:
@@ -34,12 +36,12 @@ def current_owner_name() -> str:
 @contextmanager
 def acting_as(name: str) -> Iterator[None]:
     """Within the block, this Python thread counts as the fawkes thread ``name``."""
-    stack: list[str] | None = getattr(_local, "stack", None)
-    if stack is None:
-        stack = []
-        _local.stack = stack
-    stack.append(name)
+    previous: str | None = getattr(_local, "name", None)
+    _local.name = name
     try:
         yield
     finally:
-        stack.pop()
+        if previous is None:
+            del _local.name
+        else:
+            _local.name = previous

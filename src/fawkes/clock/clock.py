@@ -32,11 +32,12 @@ class Clock:
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
-        self._source: TimeSource | None = None
+        #: The external time source, or None (read-only; use :meth:`set_time_source`).
+        self.source: TimeSource | None = None
 
     def now(self) -> Time:
         """The current time: the external source's if one is set, else the system time."""
-        source = self._source
+        source = self.source
         if source is not None:
             return source.get_time()
         return Time.now_system()
@@ -52,14 +53,14 @@ class Clock:
             ValueError: If another source is set already (at most one time source).
         """
         with self._lock:
-            if source is not None and self._source is not None and self._source is not source:
+            if source is not None and self.source is not None and self.source is not source:
                 raise ValueError("the clock already has an external time source")
-            self._source = source
+            self.source = source
 
     def time_source(self) -> TimeSource | None:
         """The external time source, or None if the clock follows the system time."""
-        return self._source
+        return self.source
 
     def is_ext_default_timesource(self) -> bool:
         """True if an external time source is set (Fawkes' name for it)."""
-        return self._source is not None
+        return self.source is not None

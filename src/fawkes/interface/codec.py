@@ -47,8 +47,12 @@ class FieldCodec:
 
     __slots__ = (
         "_elem",
+        "_hi",
+        "_lo",
         "_members",
+        "_pack",
         "_struct",
+        "_unpack",
         "enum",
         "ftype",
         "is_array",
@@ -87,6 +91,13 @@ class FieldCodec:
             self.size = ftype.size * length
             self._struct = struct.Struct(f"={length}{ftype.code}")
         self._elem = struct.Struct(f"={ftype.code}")
+        self._pack = self._elem.pack_into
+        self._unpack = self._elem.unpack_from
+        self._lo: float = ftype.min
+        self._hi: float = ftype.max
+        if ftype.kind == "float":
+            self._hi = _F32_MAX if ftype.size == 4 else math.inf
+            self._lo = -self._hi
 
     # ------------------------------------------------------------------ descriptor protocol
 
@@ -252,6 +263,42 @@ class FieldCodec:
         return raw.ljust(self.length, b"\0")
 
 
+class _ScalarIntCodec(FieldCodec):
+    """Fast path for scalar integer and byte fields: one range check, one pack."""
+
+    __slots__ = ()
+
+    def __get__(self, obj: Any, objtype: type | None = None) -> Any:
+        if obj is None:
+            return self
+        return self._unpack(obj._data, self.offset)[0]
+
+    def __set__(self, obj: Any, value: Any) -> None:
+        if type(value) is int and self._lo <= value <= self._hi:
+            self._pack(obj._data, self.offset, value)
+        else:
+            self.encode_into(obj._data, value)
+        obj._set_called = True
+
+
+class _ScalarFloatCodec(FieldCodec):
+    """Fast path for scalar float and double fields."""
+
+    __slots__ = ()
+
+    def __get__(self, obj: Any, objtype: type | None = None) -> Any:
+        if obj is None:
+            return self
+        return self._unpack(obj._data, self.offset)[0]
+
+    def __set__(self, obj: Any, value: Any) -> None:
+        if type(value) is float and self._lo <= value <= self._hi:
+            self._pack(obj._data, self.offset, value)
+        else:
+            self.encode_into(obj._data, value)
+        obj._set_called = True
+
+
 def make_codec(
     name: str,
     type_name: str,
@@ -263,6 +310,11 @@ def make_codec(
     owner_name: str,
 ) -> FieldCodec:
     """Build the codec of one field (enum fields get the ``int32`` layout)."""
-    return FieldCodec(
-        name, type_name, ftype or ENUM_TYPE, offset, length, is_array, enum, owner_name
-    )
+    ft = ftype or ENUM_TYPE
+    cls: type[FieldCodec] = FieldCodec
+    if not is_array and enum is None:
+        if ft.kind in ("int", "byte"):
+            cls = _ScalarIntCodec
+        elif ft.kind == "float":
+            cls = _ScalarFloatCodec
+    return cls(name, type_name, ft, offset, length, is_array, enum, owner_name)

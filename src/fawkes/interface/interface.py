@@ -269,11 +269,12 @@ class Interface:
             else:
                 changed = data != sh
                 if self._set_called and self._auto_ts:
-                    if m.system_clock():
+                    source = m.clock.source
+                    if source is None:
                         ns = _time_ns()
                         _TS.pack_into(data, 0, ns // 1_000_000_000, (ns // 1000) % 1_000_000)
                     else:
-                        t = m.now()
+                        t = source.get_time()
                         _TS.pack_into(data, 0, t.sec, t.usec)
             sh[:] = data
         self._set_called = False
@@ -358,7 +359,7 @@ class Interface:
                 uid=self._uid,
             )
         if t is None:
-            t = self._m.now() if self._m is not None else Time.now_system()
+            t = self._m.clock.now() if self._m is not None else Time.now_system()
         if not isinstance(t, Time):
             raise TypeError(f"set_timestamp() expects a fawkes.clock.Time, got {t!r}")
         _TS.pack_into(self._data, 0, t.sec, t.usec)

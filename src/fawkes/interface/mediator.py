@@ -12,7 +12,7 @@ from __future__ import annotations
 import threading
 from typing import TYPE_CHECKING, Protocol
 
-from fawkes.clock.time import Time
+from fawkes.clock.clock import Clock
 
 if TYPE_CHECKING:
     from fawkes.interface.interface import Interface
@@ -29,20 +29,14 @@ class InterfaceMediator(Protocol):
         lock: Guards ``data``: every ``read()``/``write()`` holds it for one slice copy.
         mem_serial: Identifies the shared block (the same for every instance of the uid).
         notify_writes: True if ``write()`` must call :meth:`notify_write` (listeners exist).
+        clock: The clock that time-stamps writes (``clock.source`` None: system time).
     """
 
     data: bytearray
     lock: threading.Lock
     mem_serial: int
     notify_writes: bool
-
-    def now(self) -> Time:
-        """The time to stamp a write with (the blackboard's clock)."""
-        ...
-
-    def system_clock(self) -> bool:
-        """True if :meth:`now` is the system time (lets ``write()`` take a fast path)."""
-        ...
+    clock: Clock
 
     def notify_write(self, iface: Interface, changed: bool) -> None:
         """Run the data listeners after a ``write()`` (refreshed, then changed)."""

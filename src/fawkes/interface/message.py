@@ -215,7 +215,8 @@ class Message:
         self,
         msgid: int,
         sender: uuid.UUID | None,
-        stamp: Time | None,
+        sec: int,
+        usec: int,
         source: uuid.UUID | None = None,
     ) -> None:
         """Stamp id, sender, source (the sender unless forwarded) and time enqueued."""
@@ -223,8 +224,7 @@ class Message:
         self._enqueued = True
         self._sender_id = sender
         self._source_id = source if source is not None else sender
-        if stamp is not None:
-            _TS.pack_into(self._data, 0, stamp.sec, stamp.usec)
+        _TS.pack_into(self._data, 0, sec, usec)
 
     def __repr__(self) -> str:
         vals = ", ".join(f"{k}={v!r}" for k, v in self.to_dict().items())

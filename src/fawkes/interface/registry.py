@@ -18,7 +18,7 @@ import threading
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from fawkes.errors import InterfaceDefinitionError, InterfaceNotFoundError
+from fawkes.errors import InterfaceNotFoundError
 
 if TYPE_CHECKING:
     from fawkes.interface.interface import Interface
@@ -144,6 +144,3 @@ def _reset_for_tests() -> None:
         _registered.clear()
         _from_paths.clear()
         _paths.clear()
-
-
-_ = InterfaceDefinitionError  # documented as raised by add_path through load_xml

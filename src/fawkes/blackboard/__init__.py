@@ -1,0 +1,34 @@
+"""The blackboard (Fawkes' ``libs/blackboard``): typed interfaces, one writer, many readers.
+
+:class:`LocalBlackBoard` is the in-process blackboard; remote and shared-memory blackboards
+offer the same :class:`BlackBoard` API. Listeners get data, message and reader/writer events
+of chosen instances; observers get interface creation and destruction.
+"""
+
+from fawkes.blackboard.blackboard import BlackBoard, OwnedBlackBoard
+from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
+from fawkes.blackboard.interface_listener import (
+    BBIL_FLAG_ALL,
+    BBIL_FLAG_DATA,
+    BBIL_FLAG_MESSAGES,
+    BBIL_FLAG_READER,
+    BBIL_FLAG_WRITER,
+    BlackBoardInterfaceListener,
+)
+from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
+from fawkes.blackboard.local import LocalBlackBoard
+
+__all__ = [
+    "BBIL_FLAG_ALL",
+    "BBIL_FLAG_DATA",
+    "BBIL_FLAG_MESSAGES",
+    "BBIL_FLAG_READER",
+    "BBIL_FLAG_WRITER",
+    "BlackBoard",
+    "BlackBoardInterfaceListener",
+    "BlackBoardInterfaceObserver",
+    "BlackBoardStatistics",
+    "InterfaceInfo",
+    "LocalBlackBoard",
+    "OwnedBlackBoard",
+]

@@ -1,0 +1,374 @@
+"""``LocalBlackBoard``: the in-process blackboard (Fawkes' ``LocalBlackBoard``).
+
+Interfaces live in one dictionary of :class:`~fawkes.blackboard._shared.SharedInterface`
+records by uid. Structural changes (open, close, listener registration) take the
+blackboard's lock; data flow (``read``/``write``) only takes the interface's own lock, and
+listener callbacks run outside the blackboard's lock, so a callback may open or close
+interfaces itself.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import struct
+import threading
+from fnmatch import fnmatchcase
+from typing import TYPE_CHECKING, Any
+
+from fawkes._context import current_owner_name
+from fawkes.blackboard._shared import SharedInterface, call_safely
+from fawkes.blackboard.blackboard import BlackBoard, check_names
+from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
+from fawkes.blackboard.interface_listener import (
+    BBIL_FLAG_ALL,
+    BBIL_FLAG_DATA,
+    BBIL_FLAG_MESSAGES,
+    BBIL_FLAG_READER,
+    BBIL_FLAG_WRITER,
+    BlackBoardInterfaceListener,
+)
+from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
+from fawkes.clock.clock import Clock
+from fawkes.clock.time import Time
+from fawkes.errors import (
+    InterfaceInvalidError,
+    InterfaceVersionMismatchError,
+    WriterActiveError,
+)
+from fawkes.interface import registry
+from fawkes.interface.interface import Interface
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterable
+
+__all__ = ["LocalBlackBoard"]
+
+_log = logging.getLogger("fawkes.blackboard")
+_TS = struct.Struct("=qq")
+
+_Event = tuple[str, "Callable[..., object]", object, tuple[Any, ...]]
+_EventList = list[_Event]
+
+
+class LocalBlackBoard(BlackBoard):
+    """The in-process blackboard.
+
+    Args:
+        clock: The clock that time-stamps writes and messages (default: system time). The
+            Application passes its own clock, so a ``TimeSourceAspect`` changes interface
+            timestamps too.
+    """
+
+    def __init__(self, clock: Clock | None = None) -> None:
+        self.clock = clock or Clock()
+        self._lock = threading.RLock()
+        self._ifaces: dict[str, SharedInterface] = {}
+        self._order: list[SharedInterface] | None = []
+        self._listeners: dict[int, tuple[BlackBoardInterfaceListener, int]] = {}
+        self._observers: list[BlackBoardInterfaceObserver] = []
+        self._mem_serials = itertools.count(1)
+
+    # ================================================================== opening
+
+    @staticmethod
+    def _resolve(type_: type[Interface] | str) -> type[Interface]:
+        if isinstance(type_, str):
+            return registry.get(type_)
+        if isinstance(type_, type) and issubclass(type_, Interface) and type_._hash:
+            return type_
+        raise TypeError(f"expected an interface class or type name, got {type_!r}")
+
+    def _record(self, cls: type[Interface], ident: str, events: list[_Event]) -> SharedInterface:
+        """The record of ``cls::ident``, created (with *created* events) if missing."""
+        tname = cls.type_name()
+        uid = f"{tname}::{ident}"
+        rec = self._ifaces.get(uid)
+        if rec is None:
+            rec = SharedInterface(cls, ident, next(self._mem_serials), self.clock, self.close)
+            self._ifaces[uid] = rec
+            self._order = None
+            for obs in self._observers:
+                if obs._bbio_matches(True, tname, ident):
+                    events.append(
+                        ("bb_interface_created", obs.bb_interface_created, obs, (tname, ident))
+                    )
+        elif rec.hash != cls.hash():
+            raise InterfaceVersionMismatchError(
+                f"interface {uid} exists with hash {rec.hash.hex().upper()}, but "
+                f"{tname} has hash {cls.hash_printable()} (another definition of the type)",
+                uid=uid,
+            )
+        return rec
+
+    def _open(
+        self, type_: type[Interface] | str, ident: str, owner: str | None, writer: bool
+    ) -> Interface:
+        cls = self._resolve(type_)
+        check_names(cls.type_name(), ident)
+        owner_name = owner if owner is not None else current_owner_name()
+        events: list[_Event] = []
+        with self._lock:
+            uid = f"{cls.type_name()}::{ident}"
+            existing = self._ifaces.get(uid)
+            if writer and existing is not None and existing.writer is not None:
+                if existing.hash != cls.hash():
+                    self._record(cls, ident, events)  # raises the version mismatch
+                raise WriterActiveError(
+                    f"interface {uid} already has a writer (owner '{existing.writer._owner}')",
+                    uid=uid,
+                    writer=existing.writer._owner,
+                )
+            rec = self._record(cls, ident, events)
+            iface = cls()
+            iface._bind(rec, ident, writer, owner_name)
+            serial = iface._serial
+            if writer:
+                rec.writer = iface
+                kind = "bb_interface_writer_added"
+                entries = rec.writer_listeners
+            else:
+                rec.readers.append(iface)
+                kind = "bb_interface_reader_added"
+                entries = rec.reader_listeners
+            rec.info_cache = None
+            for listener, own in entries:
+                events.append((kind, getattr(listener, kind), listener, (own, serial)))
+        self._fire(events)
+        return iface
+
+    def open_for_writing(  # type: ignore[override]
+        self, type: type[Interface] | str, id: str, owner: str | None = None
+    ) -> Interface:
+        """Open the writing instance of ``type::id``.
+
+        Creates the interface (zeroed, observers get *created*) if it does not exist; else
+        the private copy starts as a copy of the shared data. Listeners get *writer added*.
+
+        Raises:
+            WriterActiveError: If the interface has a writer already.
+            InterfaceVersionMismatchError: If it exists with another definition hash.
+            InterfaceNotFoundError: If ``type`` is an unknown type name.
+            ValueError: If the type name or id breaks the naming rules.
+        """
+        return self._open(type, id, owner, True)
+
+    def open_for_reading(  # type: ignore[override]
+        self, type: type[Interface] | str, id: str, owner: str | None = None
+    ) -> Interface:
+        """Open a reading instance of ``type::id`` (created if missing, zeroed, no writer).
+
+        Raises:
+            InterfaceVersionMismatchError: If it exists with another definition hash.
+            InterfaceNotFoundError: If ``type`` is an unknown type name.
+            ValueError: If the type name or id breaks the naming rules.
+        """
+        return self._open(type, id, owner, False)
+
+    def open_multiple_for_reading(
+        self, type_pattern: str, id_pattern: str = "*", owner: str | None = None
+    ) -> list[Interface]:
+        """Open a reader for each existing interface matching both patterns (all or none)."""
+        with self._lock:
+            targets = [
+                (r.cls, r.id)
+                for r in self._sorted()
+                if fnmatchcase(r.type_name, type_pattern) and fnmatchcase(r.id, id_pattern)
+            ]
+            opened: list[Interface] = []
+            try:
+                for cls, ident in targets:
+                    opened.append(self._open(cls, ident, owner, False))
+            except BaseException:
+                for iface in opened:
+                    self.close(iface)
+                raise
+        return opened
+
+    # ================================================================== closing
+
+    def close(self, iface: Interface) -> None:
+        """Close ``iface``; the writer's pending messages are dropped.
+
+        When the last instance of an interface closes, the interface is destroyed
+        (observers get *destroyed*). Closing an instance twice is a no-op.
+
+        Raises:
+            InterfaceInvalidError: If ``iface`` belongs to another blackboard.
+        """
+        events: list[_Event] = []
+        with self._lock:
+            if not iface._valid:
+                return
+            rec = self._ifaces.get(iface._uid)
+            if rec is None or iface._m is not rec:
+                raise InterfaceInvalidError(
+                    f"{iface._uid} is not an instance of this blackboard", uid=iface._uid
+                )
+            serial = iface._serial
+            rec.drop_instance(iface)
+            if iface._writer:
+                rec.writer = None
+                if iface._msgq is not None:
+                    iface._msgq.flush()
+                kind = "bb_interface_writer_removed"
+                entries = rec.writer_listeners
+            else:
+                rec.readers = [r for r in rec.readers if r is not iface]
+                kind = "bb_interface_reader_removed"
+                entries = rec.reader_listeners
+            iface._valid = False
+            iface._msgq = None
+            rec.info_cache = None
+            for listener, own in entries:
+                events.append((kind, getattr(listener, kind), listener, (own, serial)))
+            if rec.writer is None and not rec.readers:
+                del self._ifaces[rec.uid]
+                self._order = None
+                for obs in self._observers:
+                    if obs._bbio_matches(False, rec.type_name, rec.id):
+                        events.append(
+                            (
+                                "bb_interface_destroyed",
+                                obs.bb_interface_destroyed,
+                                obs,
+                                (rec.type_name, rec.id),
+                            )
+                        )
+        self._fire(events)
+
+    def close_all(self) -> None:
+        """Close every open instance (the blackboard's shutdown)."""
+        with self._lock:
+            instances = [i for r in list(self._ifaces.values()) for i in r.instances()]
+        for iface in instances:
+            self.close(iface)
+
+    # ================================================================== listing
+
+    def _sorted(self) -> list[SharedInterface]:
+        order = self._order
+        if order is None:
+            order = sorted(self._ifaces.values(), key=lambda r: r.uid)
+            self._order = order
+        return order
+
+    @staticmethod
+    def _info(rec: SharedInterface) -> InterfaceInfo:
+        ts = bytes(rec.data[:16])
+        cached = rec.info_cache
+        if cached is not None and cached[0] == ts:
+            return cached[1]  # type: ignore[return-value]
+        w = rec.writer
+        sec, usec = _TS.unpack(ts)
+        info = InterfaceInfo(
+            type=rec.type_name,
+            id=rec.id,
+            uid=rec.uid,
+            hash=rec.hash,
+            hash_printable=rec.hash.hex().upper(),
+            mem_serial=rec.mem_serial,
+            has_writer=w is not None,
+            num_readers=len(rec.readers),
+            writer=w._owner if w is not None else "",
+            readers=tuple(r._owner for r in rec.readers),
+            timestamp=Time(sec, usec),
+        )
+        rec.info_cache = (ts, info)
+        return info
+
+    def list_all(self) -> list[InterfaceInfo]:
+        """Every interface as an :class:`InterfaceInfo`, sorted by uid."""
+        info = self._info
+        with self._lock:
+            return [info(r) for r in self._sorted()]
+
+    def list(self, type_pattern: str = "*", id_pattern: str = "*") -> list[InterfaceInfo]:
+        """Interfaces whose type and id match the glob patterns, sorted by uid."""
+        with self._lock:
+            return [
+                self._info(r)
+                for r in self._sorted()
+                if fnmatchcase(r.type_name, type_pattern) and fnmatchcase(r.id, id_pattern)
+            ]
+
+    def statistics(self) -> BlackBoardStatistics:
+        """Counts of interfaces, instances, listeners and observers."""
+        with self._lock:
+            recs = list(self._ifaces.values())
+            return BlackBoardStatistics(
+                interfaces=len(recs),
+                writers=sum(1 for r in recs if r.writer is not None),
+                readers=sum(len(r.readers) for r in recs),
+                listeners=len(self._listeners),
+                observers=len(self._observers),
+            )
+
+    # ================================================================== listeners
+
+    def _attach(self, listener: BlackBoardInterfaceListener, flags: int) -> None:
+        groups: list[tuple[int, Iterable[Interface], str]] = [
+            (BBIL_FLAG_DATA, listener._bbil_data, "data_listeners"),
+            (BBIL_FLAG_MESSAGES, listener._bbil_messages, "msg_listeners"),
+            (BBIL_FLAG_READER, listener._bbil_readers, "reader_listeners"),
+            (BBIL_FLAG_WRITER, listener._bbil_writers, "writer_listeners"),
+        ]
+        for flag, ifaces, attr in groups:
+            if not flags & flag:
+                continue
+            for iface in ifaces:
+                rec = self._ifaces.get(iface._uid)
+                if rec is None or iface._m is not rec or not iface._valid:
+                    continue
+                setattr(rec, attr, (*getattr(rec, attr), (listener, iface)))
+                rec.refresh_flags()
+
+    def _detach(self, listener: BlackBoardInterfaceListener) -> None:
+        for rec in self._ifaces.values():
+            rec.drop_listener(listener)
+
+    def register_listener(
+        self, listener: BlackBoardInterfaceListener, flags: int = BBIL_FLAG_ALL
+    ) -> None:
+        """Register ``listener`` for the event kinds in ``flags`` (``BBIL_FLAG_*``).
+
+        Raises:
+            ValueError: If the listener is registered already.
+        """
+        with self._lock:
+            if id(listener) in self._listeners:
+                raise ValueError(f"listener {listener.bbil_name!r} is registered already")
+            self._listeners[id(listener)] = (listener, flags)
+            self._attach(listener, flags)
+
+    def update_listener(self, listener: BlackBoardInterfaceListener, flags: int) -> None:
+        """Re-read the listener's interface lists and apply ``flags``."""
+        with self._lock:
+            self._detach(listener)
+            self._listeners[id(listener)] = (listener, flags)
+            self._attach(listener, flags)
+
+    def unregister_listener(self, listener: BlackBoardInterfaceListener) -> None:
+        """Stop delivering events to ``listener`` (a no-op if not registered)."""
+        with self._lock:
+            if self._listeners.pop(id(listener), None) is not None:
+                self._detach(listener)
+
+    def register_observer(self, observer: BlackBoardInterfaceObserver) -> None:
+        """Register ``observer`` (a no-op if registered already)."""
+        with self._lock:
+            if all(o is not observer for o in self._observers):
+                self._observers.append(observer)
+
+    def unregister_observer(self, observer: BlackBoardInterfaceObserver) -> None:
+        """Stop delivering events to ``observer``."""
+        with self._lock:
+            self._observers = [o for o in self._observers if o is not observer]
+
+    @staticmethod
+    def _fire(events: _EventList) -> None:
+        for what, fn, who, args in events:
+            call_safely(what, who, fn, *args)
+
+    def __repr__(self) -> str:
+        return f"<LocalBlackBoard {len(self._ifaces)} interfaces>"
