@@ -27,6 +27,7 @@ that a Python programmer would expect (``KeyError``, ``TypeError``, ``Connection
     │   └── DependencyViolationError
     ├── SyncPointError                      (.syncpoint, .component)
     │   ├── SyncPointInvalidIdentifierError
+    │   ├── SyncPointInvalidComponentError  empty component name
     │   ├── SyncPointNotRegisteredError     emit/unregister by a non-emitter
     │   ├── SyncPointAlreadyRegisteredError
     │   ├── SyncPointMultipleWaitCallsError waiting twice at once
@@ -77,6 +78,7 @@ __all__ = [
     "PluginUnloadError",
     "SyncPointAlreadyRegisteredError",
     "SyncPointError",
+    "SyncPointInvalidComponentError",
     "SyncPointInvalidIdentifierError",
     "SyncPointMultipleWaitCallsError",
     "SyncPointNotRegisteredError",
@@ -263,6 +265,10 @@ class SyncPointError(FawkesError):
 
 class SyncPointInvalidIdentifierError(SyncPointError):
     """The identifier does not start with ``/``, ends with ``/`` or is empty."""
+
+
+class SyncPointInvalidComponentError(SyncPointError):
+    """The component name is empty or not a string."""
 
 
 class SyncPointNotRegisteredError(SyncPointError):
