@@ -1,0 +1,29 @@
+"""Threads and syncpoints (Fawkes' ``libs/core/threading`` and ``libs/syncpoint``).
+
+:class:`Thread` is the unit every plugin contributes; :class:`OpMode` says whether it loops on
+its own or waits for wake-ups. :class:`SyncPointManager` hands out hierarchical
+:class:`SyncPoint` objects that let threads wait for the threads producing their input.
+"""
+
+from fawkes.core.syncpoint import (
+    WAIT_FOR_ALL,
+    WAIT_FOR_ONE,
+    SyncPoint,
+    SyncPointStatistics,
+    WakeupType,
+)
+from fawkes.core.syncpoint_manager import SyncPointManager
+from fawkes.core.thread import DoneCallback, OpMode, Thread, ThreadStatistics
+
+__all__ = [
+    "WAIT_FOR_ALL",
+    "WAIT_FOR_ONE",
+    "DoneCallback",
+    "OpMode",
+    "SyncPoint",
+    "SyncPointManager",
+    "SyncPointStatistics",
+    "Thread",
+    "ThreadStatistics",
+    "WakeupType",
+]

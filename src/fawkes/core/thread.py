@@ -1,0 +1,491 @@
+"""``Thread``: a named fawkes thread, its operation mode and its loop statistics.
+
+A fawkes thread (C++ ``fawkes::Thread``) is an object with a life cycle: the thread manager
+runs ``init()``, then ``start()`` spawns a Python thread that runs ``once()`` and ``loop()``,
+and after ``stop()`` and ``join()`` the manager runs ``finalize()``. In ``CONTINUOUS`` mode the
+thread loops on its own; in ``WAIT_FOR_WAKEUP`` mode every loop waits for a ``wakeup()`` (the
+main loop wakes BlockedTimingAspect threads once per iteration at their hook).
+
+The wake-up hand-off is on the main loop's critical path, so it is built from the cheapest
+primitives CPython has: a ``threading.Lock`` used as a binary semaphore that the thread
+sleeps on, and a small lock guarding the queue of pending wake-ups.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from fawkes._context import acting_as
+from fawkes.errors import ThreadError
+
+__all__ = ["DoneCallback", "OpMode", "Thread", "ThreadStatistics"]
+
+_log = logging.getLogger("fawkes.thread")
+_perf_counter = time.perf_counter
+
+DoneCallback = Callable[["Thread"], None]
+"""Called (in the fawkes thread) with the thread after the loop a wake-up triggered."""
+
+
+class OpMode(enum.Enum):
+    """How a thread loops (C++ ``Thread::OpMode``)."""
+
+    CONTINUOUS = "continuous"
+    """Call ``loop()`` again right after it returned, until the thread is stopped."""
+
+    WAIT_FOR_WAKEUP = "wait_for_wakeup"
+    """Every ``loop()``, the first included, waits for a ``wakeup()``."""
+
+
+@dataclass(frozen=True, slots=True)
+class ThreadStatistics:
+    """A snapshot of a thread's loop statistics; times are seconds (``time.perf_counter``).
+
+    Attributes:
+        name: The thread's name.
+        loops: How many times ``loop()`` ran (also those that raised).
+        exceptions: How many exceptions escaped ``once()`` and ``loop()``.
+        last_loop_time: Duration of the last ``loop()``; 0.0 before the first.
+        mean_loop_time: Mean duration of ``loop()``; 0.0 before the first.
+        max_loop_time: Longest ``loop()``; 0.0 before the first.
+    """
+
+    name: str
+    loops: int
+    exceptions: int
+    last_loop_time: float
+    mean_loop_time: float
+    max_loop_time: float
+
+
+class Thread:
+    """A named fawkes thread; subclass it (together with aspects) and override the life cycle.
+
+    Life cycle, in order (each hook is a method to override; all default to doing nothing):
+
+    1. ``init()`` — by the thread manager, in the manager's Python thread, after the
+       framework initialised all aspects and before ``start()``.
+    2. ``once()`` — in the thread, once, before the first ``loop()``.
+    3. ``loop()`` — in the thread, repeatedly (CONTINUOUS) or once per wake-up
+       (WAIT_FOR_WAKEUP).
+    4. ``prepare_finalize_user()`` — by the thread manager before an unload; False vetoes it.
+    5. ``finalize()`` — by the thread manager after ``stop()`` and ``join()``, so never while
+       ``loop()`` runs; then the framework finalises the aspects.
+
+    ``Thread.__init__`` calls ``super().__init__()`` without arguments, so aspect mixins
+    later in the bases may have an ``__init__`` of their own (without parameters).
+
+    Args:
+        name: The thread's name, unique within one Application (the thread manager checks);
+            default: the class name.
+        opmode: The operation mode; None (default) lets the aspects decide, see
+            :meth:`_default_opmode`.
+
+    Attributes:
+        name: The thread's name.
+    """
+
+    name: str
+
+    def __init__(self, name: str | None = None, opmode: OpMode | None = None) -> None:
+        super().__init__()
+        if name is not None and not isinstance(name, str):
+            raise TypeError(f"thread name must be a str, not {type(name).__name__}")
+        if opmode is not None and not isinstance(opmode, OpMode):
+            raise TypeError(f"opmode must be an OpMode or None, not {opmode!r}")
+        self.name = name if name is not None else type(self).__name__
+        self.__opmode: OpMode | None = opmode
+        self.__resolved: OpMode | None = None
+        self.__coalesce = False
+        # State shared with the running thread; everything below is guarded by __state.
+        self.__state = threading.Lock()
+        self.__idle = threading.Condition(self.__state)
+        self.__idle_waiters = 0
+        self.__wake = threading.Lock()
+        self.__wake.acquire()  # locked: the thread blocks on it until released by wakeup()
+        self.__sleeping = False
+        self.__pending: deque[list[DoneCallback]] = deque()
+        self.__in_loop = False
+        self.__stop_requested = False
+        self.__started = False
+        self.__py_thread: threading.Thread | None = None
+        # Statistics.
+        self.__loops = 0
+        self.__exceptions = 0
+        self.__last_time = 0.0
+        self.__total_time = 0.0
+        self.__max_time = 0.0
+
+    def __repr__(self) -> str:
+        mode = self.__resolved or self.__opmode
+        state = "running" if self.is_running() else ("stopped" if self.__started else "new")
+        return f"<{type(self).__name__} {self.name!r} {mode.name if mode else 'auto'} {state}>"
+
+    # ------------------------------------------------------------------ life cycle hooks
+
+    def init(self) -> None:
+        """Set the thread up; override it.
+
+        Runs once, called by the thread manager in its own Python thread after every aspect of
+        this thread was initialised (``self.blackboard``, ``self.config``, ... are usable) and
+        before ``start()``. Open interfaces, read the configuration and allocate resources
+        here. Raising makes the thread fail to initialise: it never starts, and its aspects are
+        finalised again.
+        """
+
+    def once(self) -> None:
+        """Do the one-time work of the running thread; override it.
+
+        Runs in the thread, once, right before the first ``loop()`` (for WAIT_FOR_WAKEUP at the
+        first wake-up). Put here what must happen in the thread itself but only once. An
+        exception is logged and counted, and the first ``loop()`` runs anyway.
+        """
+
+    def loop(self) -> None:
+        """Do one cycle of the thread's work; override it.
+
+        Runs in the thread: for CONTINUOUS again and again until the thread is stopped (a
+        CONTINUOUS thread must block or sleep in ``loop()`` to not spin), for WAIT_FOR_WAKEUP
+        once per wake-up (for BlockedTimingAspect once per main loop iteration at its hook).
+        Read inputs, compute, write outputs here, and return quickly. An exception is logged
+        with traceback and counted; the thread goes on with its next loop.
+        """
+
+    def prepare_finalize_user(self) -> bool:
+        """Agree to be finalised, or veto it; override it.
+
+        Called by the thread manager before the thread is stopped for an unload, while the
+        thread still runs. Return False to veto the unload (e.g. while a motion must be
+        completed); the default agrees (True). Do not release resources here.
+        """
+        return True
+
+    def finalize(self) -> None:
+        """Tear the thread down; override it.
+
+        Runs once, called by the thread manager after the thread was stopped and joined (so
+        never while ``loop()`` runs) and before the aspects are finalised (their resources are
+        still usable). Close interfaces and release what ``init()`` acquired here.
+        """
+
+    def _default_opmode(self) -> OpMode:
+        """The opmode used when none was given; aspects override this.
+
+        The base returns CONTINUOUS; e.g. BlockedTimingAspect returns WAIT_FOR_WAKEUP.
+        """
+        return OpMode.CONTINUOUS
+
+    # ------------------------------------------------------------------ for the thread manager
+
+    def _run_init(self) -> None:
+        """Run ``init()`` in the caller's Python thread, acting as this fawkes thread."""
+        with acting_as(self.name):
+            self.init()
+
+    def _run_prepare_finalize(self) -> bool:
+        """Run ``prepare_finalize_user()`` acting as this fawkes thread; return its answer."""
+        with acting_as(self.name):
+            return bool(self.prepare_finalize_user())
+
+    def _run_finalize(self) -> None:
+        """Run ``finalize()`` in the caller's Python thread, acting as this fawkes thread."""
+        with acting_as(self.name):
+            self.finalize()
+
+    # ------------------------------------------------------------------ opmode
+
+    @property
+    def opmode(self) -> OpMode | None:
+        """The opmode: as given (None = decided by the aspects) until ``start()`` resolves it.
+
+        Settable before ``start()`` (``ThreadError`` afterwards).
+        """
+        return self.__resolved if self.__resolved is not None else self.__opmode
+
+    @opmode.setter
+    def opmode(self, value: OpMode | None) -> None:
+        if value is not None and not isinstance(value, OpMode):
+            raise TypeError(f"opmode must be an OpMode or None, not {value!r}")
+        if self.__started:
+            raise ThreadError(
+                f"cannot change the opmode of thread {self.name!r} after start()",
+                thread=self.name,
+            )
+        self.__opmode = value
+
+    def resolved_opmode(self) -> OpMode:
+        """The opmode the thread runs (or will run) with: the given one, else the default."""
+        if self.__resolved is not None:
+            return self.__resolved
+        return self.__opmode if self.__opmode is not None else self._default_opmode()
+
+    def set_coalesce_wakeups(self, coalesce: bool = True) -> None:
+        """With True, wake-ups pending while the thread is busy collapse into one loop."""
+        with self.__state:
+            self.__coalesce = bool(coalesce)
+
+    @property
+    def coalesce_wakeups(self) -> bool:
+        """Whether pending wake-ups collapse into one loop."""
+        return self.__coalesce
+
+    # ------------------------------------------------------------------ control
+
+    def start(self) -> None:
+        """Start the thread: a daemon Python thread named after this one runs the loop.
+
+        The opmode is resolved now. The Python thread carries the attribute
+        ``fawkes_thread_name``, so ``fawkes._context`` knows which fawkes thread runs there.
+
+        Raises:
+            ThreadError: If the thread was started before, or ``Thread.__init__`` never ran.
+        """
+        if "_Thread__state" not in self.__dict__:
+            raise ThreadError(
+                f"{type(self).__name__}.__init__ did not call Thread.__init__",
+                thread=getattr(self, "name", None),
+            )
+        with self.__state:
+            if self.__started:
+                raise ThreadError(f"thread {self.name!r} was started already", thread=self.name)
+            self.__started = True
+            self.__resolved = self.resolved_opmode()
+            if self.__resolved is OpMode.CONTINUOUS:
+                self.__in_loop = True  # a CONTINUOUS thread is busy for its whole run
+        py = threading.Thread(target=self.__run, name=self.name, daemon=True)
+        py.fawkes_thread_name = self.name  # type: ignore[attr-defined]
+        self.__py_thread = py
+        py.start()
+
+    def wakeup(self, done: DoneCallback | None = None) -> bool:
+        """Request one more loop of a WAIT_FOR_WAKEUP thread.
+
+        Wake-ups are counted: each adds one pending loop, unless coalescing is on
+        (:meth:`set_coalesce_wakeups`), where all pending wake-ups give one loop. Wake-ups
+        before ``start()`` are kept and run after it.
+
+        Args:
+            done: Called in the thread with this thread as argument after the loop this
+                wake-up triggered finished (also when ``loop()`` raised). With coalescing, all
+                callbacks of the collapsed wake-ups run after that one loop. If the thread
+                stops before that loop ran, the callback is called as the thread exits (the
+                loop never runs), so nobody waits forever.
+
+        Returns:
+            True if the wake-up was taken; False if ignored because the thread is CONTINUOUS
+            or stopping — then ``done`` is never called.
+        """
+        mode = self.__resolved
+        if mode is None:
+            mode = self.resolved_opmode()
+        if mode is OpMode.CONTINUOUS:
+            return False
+        with self.__state:
+            return self.__enqueue(done)
+
+    def wakeup_if_idle(self, done: DoneCallback | None = None) -> bool:
+        """Like :meth:`wakeup`, but only if the thread is not :meth:`busy` (atomically).
+
+        This is the main loop executor's call: a thread still busy from the last wake-up is
+        skipped, not queued. Returns True if the thread was woken (``done`` will be called).
+        """
+        mode = self.__resolved
+        if mode is None:
+            mode = self.resolved_opmode()
+        if mode is OpMode.CONTINUOUS:
+            return False
+        with self.__state:
+            if self.__in_loop or self.__pending:
+                return False
+            return self.__enqueue(done)
+
+    def __enqueue(self, done: DoneCallback | None) -> bool:
+        """Add a pending loop (caller holds __state) and release the sleeping thread."""
+        if self.__stop_requested:
+            return False
+        pending = self.__pending
+        if self.__coalesce and pending:
+            if done is not None:
+                pending[-1].append(done)
+        else:
+            pending.append([done] if done is not None else [])
+        if self.__sleeping:
+            self.__sleeping = False
+            self.__wake.release()
+        return True
+
+    def busy(self) -> bool:
+        """True while a loop runs or is pending (a running CONTINUOUS thread is always busy)."""
+        with self.__state:
+            return self.__in_loop or bool(self.__pending)
+
+    def wait_loop_done(self, timeout: float | None = None) -> bool:
+        """Wait until the thread is not :meth:`busy`: no loop running or pending.
+
+        For a CONTINUOUS thread that means until it exited. Done callbacks of the last loop may
+        still be running when this returns.
+
+        Returns:
+            True if the thread became idle, False on timeout.
+        """
+        with self.__idle:
+            self.__idle_waiters += 1
+            try:
+                return self.__idle.wait_for(lambda: not (self.__in_loop or self.__pending), timeout)
+            finally:
+                self.__idle_waiters -= 1
+
+    def cancel(self) -> None:
+        """Ask the thread to stop and wake it; does not wait (see :meth:`join`).
+
+        The thread finishes the ``loop()`` it is running (it is not interrupted) and never runs
+        ``loop()`` again; pending wake-ups are dropped (their done callbacks are called).
+        ``finalize()`` is not called: the thread manager calls it after :meth:`join`.
+        """
+        dropped: list[list[DoneCallback]] = []
+        with self.__state:
+            self.__stop_requested = True
+            if self.__sleeping:
+                self.__sleeping = False
+                self.__wake.release()
+            if not self.__started:
+                dropped = list(self.__pending)
+                self.__pending.clear()
+        self.__call_done(dropped)
+
+    def stop(self) -> None:
+        """Same as :meth:`cancel`: ask the thread to stop; :meth:`join` waits for it."""
+        self.cancel()
+
+    def join(self, timeout: float | None = None) -> bool:
+        """Wait for the Python thread to end; True if it ended (or never started)."""
+        py = self.__py_thread
+        if py is None:
+            return True
+        py.join(timeout)
+        return not py.is_alive()
+
+    def stop_requested(self) -> bool:
+        """True once :meth:`cancel`/:meth:`stop` was called; a long ``loop()`` may poll it."""
+        return self.__stop_requested
+
+    def is_running(self) -> bool:
+        """True while the thread's Python thread is alive."""
+        py = self.__py_thread
+        return py is not None and py.is_alive()
+
+    def started(self) -> bool:
+        """True once :meth:`start` was called (also after the thread ended)."""
+        return self.__started
+
+    def statistics(self) -> ThreadStatistics:
+        """A snapshot of the loop statistics."""
+        with self.__state:
+            loops = self.__loops
+            return ThreadStatistics(
+                name=self.name,
+                loops=loops,
+                exceptions=self.__exceptions,
+                last_loop_time=self.__last_time,
+                mean_loop_time=self.__total_time / loops if loops else 0.0,
+                max_loop_time=self.__max_time,
+            )
+
+    # ------------------------------------------------------------------ the running thread
+
+    def __run(self) -> None:
+        try:
+            if self.__resolved is OpMode.CONTINUOUS:
+                self.__run_continuous()
+            else:
+                self.__run_wait_for_wakeup()
+        finally:
+            with self.__state:
+                self.__in_loop = False
+                self.__sleeping = False
+                dropped = list(self.__pending)
+                self.__pending.clear()
+                if self.__idle_waiters:
+                    self.__idle.notify_all()
+            self.__call_done(dropped)
+
+    def __run_continuous(self) -> None:
+        if self.__stop_requested:
+            return
+        self.__run_once()
+        while not self.__stop_requested:
+            self.__run_loop()
+
+    def __run_wait_for_wakeup(self) -> None:
+        state = self.__state
+        wake = self.__wake
+        pending = self.__pending
+        first = True
+        while True:
+            state.acquire()
+            if self.__stop_requested:
+                state.release()
+                return
+            if not pending:
+                self.__sleeping = True
+                state.release()
+                wake.acquire()
+                continue
+            callbacks = pending.popleft()
+            self.__in_loop = True
+            state.release()
+            if first:
+                first = False
+                self.__run_once()
+            self.__run_loop(callbacks)
+
+    def __run_once(self) -> None:
+        try:
+            self.once()
+        except Exception:
+            with self.__state:
+                self.__exceptions += 1
+            _log.exception("exception in once() of thread %r", self.name)
+
+    def __run_loop(self, callbacks: list[DoneCallback] | None = None) -> None:
+        """Run ``loop()`` once, record it; for WAIT_FOR_WAKEUP end the loop and call back."""
+        failed = False
+        start = _perf_counter()
+        try:
+            self.loop()
+        except Exception:
+            failed = True
+            _log.exception("exception in loop() of thread %r", self.name)
+        elapsed = _perf_counter() - start
+        with self.__state:
+            self.__loops += 1
+            if failed:
+                self.__exceptions += 1
+            self.__last_time = elapsed
+            self.__total_time += elapsed
+            if elapsed > self.__max_time:
+                self.__max_time = elapsed
+            if callbacks is not None:
+                self.__in_loop = False
+                if self.__idle_waiters:
+                    self.__idle.notify_all()
+        if callbacks:
+            for cb in callbacks:
+                try:
+                    cb(self)
+                except Exception:
+                    _log.exception("exception in a wake-up done callback of thread %r", self.name)
+
+    def __call_done(self, dropped: list[list[DoneCallback]]) -> None:
+        for callbacks in dropped:
+            for cb in callbacks:
+                try:
+                    cb(self)
+                except Exception:
+                    _log.exception("exception in a wake-up done callback of thread %r", self.name)
