@@ -1,0 +1,1 @@
+"""Tests of the interface type system (SPEC §2.1 to §2.3)."""
