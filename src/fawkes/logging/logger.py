@@ -28,6 +28,7 @@ from typing import Any, TypeAlias
 
 from fawkes._context import current_fawkes_thread_name
 from fawkes.clock import Clock, Time
+from fawkes.logging._configure import read_logging_config
 from fawkes.logging.level import LogLevel
 from fawkes.logging.record import _CACHE_ATTR, COMPONENT_ATTR, TIME_ATTR
 from fawkes.logging.targets import CacheLogTarget, LogListener, NetworkLogTarget
@@ -249,8 +250,6 @@ class Logger(_LogMethods):
         Raises:
             ConfigError: If a value is unusable (the Logger is then unchanged).
         """
-        from fawkes.logging._configure import read_logging_config
-
         level, targets = read_logging_config(config)
         self.set_loglevel(level)
         for target in targets:
