@@ -1,0 +1,84 @@
+"""``fawkes``: the command line entry point.
+
+Usage: ``fawkes TOOL ...`` where each tool is a module of :mod:`fawkes.cli` listed in
+:data:`TOOLS`. Adding a tool is one line here: a module with ``add_parser(subparsers)`` that
+registers its subcommand and sets ``handler`` (see :mod:`fawkes.cli._common`).
+
+Errors a user can cause (a bad file, an unknown type, an invalid definition) print one line on
+stderr and exit with status 1; a command line that does not parse exits with status 2.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import sys
+from collections.abc import Sequence
+
+from fawkes import __version__
+from fawkes.cli._common import EXIT_ERROR, EXIT_USAGE, ArgumentParser, fail
+from fawkes.errors import FawkesError
+
+__all__ = ["TOOLS", "build_parser", "main"]
+
+#: The tool modules, in the order ``fawkes --help`` lists them.
+TOOLS: tuple[str, ...] = ("fawkes.cli.iface",)
+
+
+def build_parser() -> ArgumentParser:
+    """The parser of the whole command line, with every tool of :data:`TOOLS` registered."""
+    parser = ArgumentParser(
+        prog="fawkes",
+        description="fawkes-py: the Fawkes robot software framework in Python.",
+    )
+    parser.add_argument("--version", action="version", version=f"fawkes-py {__version__}")
+    subparsers = parser.add_subparsers(title="tools", dest="tool", metavar="TOOL")
+    subparsers.required = True
+    for name in TOOLS:
+        importlib.import_module(name).add_parser(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``fawkes`` command line; returns the exit status.
+
+    Args:
+        argv: The arguments without the program name; None for ``sys.argv[1:]``.
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(None if argv is None else list(argv))
+    except SystemExit as e:  # --help, --version and usage errors
+        return e.code if isinstance(e.code, int) else EXIT_USAGE
+    try:
+        status = args.handler(args)
+        sys.stdout.flush()
+    except BrokenPipeError:  # `fawkes iface list | head`: the reader left, nothing to say
+        _silence_stdout()
+        return EXIT_ERROR
+    except FawkesError as e:
+        return fail(e)
+    except OSError as e:
+        return fail(_os_error(e))
+    except KeyboardInterrupt:
+        return 130
+    return int(status)
+
+
+def _os_error(e: OSError) -> str:
+    if e.filename is None:
+        return str(e.strerror or e)
+    return f"{e.strerror or e}: {str(e.filename)!r}"
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so that flushing it at exit does not fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+
+
+if __name__ == "__main__":
+    sys.exit(main())
