@@ -11,6 +11,7 @@ from __future__ import annotations
 from enum import IntEnum
 from typing import TYPE_CHECKING
 
+from fawkes.errors import InterfaceDefinitionError
 from fawkes.interface.codec import FieldCodec, make_codec
 from fawkes.interface.declarative import parse_interface_class
 from fawkes.interface.definition import (
@@ -96,12 +97,17 @@ def finish_interface_class(cls: type[Interface]) -> None:
         if isinstance(existing, type) and issubclass(existing, IntEnum):
             enum_cls = existing
         else:
-            enum_cls = IntEnum(  # type: ignore[misc,no-redef]
-                e.name,
-                [(i.name, i.value) for i in e.items],
-                module=cls.__module__,
-                qualname=f"{cls.__qualname__}.{e.name}",
-            )
+            try:
+                enum_cls = IntEnum(  # type: ignore[misc,no-redef]
+                    e.name,
+                    [(i.name, i.value) for i in e.items],
+                    module=cls.__module__,
+                    qualname=f"{cls.__qualname__}.{e.name}",
+                )
+            except (TypeError, ValueError) as exc:
+                raise InterfaceDefinitionError(
+                    defn.source, f"enum '{e.name}' cannot be created: {exc}", e.line
+                ) from None
             if e.comment:
                 enum_cls.__doc__ = e.comment
             setattr(cls, e.name, enum_cls)
@@ -116,6 +122,14 @@ def finish_interface_class(cls: type[Interface]) -> None:
     for md in defn.messages:
         existing = cls.__dict__.get(md.name)
         if isinstance(existing, type) and issubclass(existing, Message):
+            owner = existing._interface_cls
+            if owner is not None and owner is not cls:
+                raise InterfaceDefinitionError(
+                    defn.source,
+                    f"message class {md.name} belongs to {owner.__qualname__} already; "
+                    "define a message class in the body of its own interface",
+                    md.line,
+                )
             mcls = existing
         else:
             mcls = type(

@@ -36,6 +36,8 @@ in ``Message``; a message's own fields come first in its layout, then its ``ref(
 from __future__ import annotations
 
 import inspect
+import sys
+from collections.abc import MutableMapping
 from dataclasses import dataclass
 from enum import IntEnum
 from typing import Any
@@ -52,7 +54,7 @@ from fawkes.interface.definition import (
     check_constant_value,
 )
 
-__all__ = ["constant", "field", "ref"]
+__all__ = ["DefinitionMeta", "constant", "field", "ref"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -103,6 +105,51 @@ def constant(type: str, value: Any, comment: str = "") -> Any:
     return _ConstDecl(type, value, comment)
 
 
+def _is_definition_item(value: object) -> bool:
+    """True for what a class body contributes to an interface definition."""
+    if isinstance(value, (_FieldDecl, _RefDecl, _ConstDecl)):
+        return True
+    if isinstance(value, builtin_type) and issubclass(value, IntEnum):
+        return True
+    from fawkes.interface.message import Message
+
+    return isinstance(value, builtin_type) and issubclass(value, Message)
+
+
+class _ClassBody(dict[str, Any]):
+    """The namespace of an interface or message class body.
+
+    A plain class body silently keeps the last of two assignments to one name; this one
+    refuses to bind a name twice when either binding is a field, ref, constant, enum or
+    message, so a duplicate declaration is an error instead of a lost field.
+    """
+
+    def __setitem__(self, key: str, value: Any) -> None:
+        if key in self:
+            old = dict.__getitem__(self, key)
+            if _is_definition_item(old) or _is_definition_item(value):
+                frame = sys._getframe(1)
+                qualname = dict.get(self, "__qualname__", key)
+                raise InterfaceDefinitionError(
+                    f"<class {qualname}>",
+                    f"duplicate name '{key}' (declared twice in the class body)",
+                    frame.f_lineno,
+                )
+        dict.__setitem__(self, key, value)
+
+
+class DefinitionMeta(type):
+    """Metaclass of :class:`~fawkes.interface.Interface` and
+    :class:`~fawkes.interface.Message`: gives class bodies a namespace that rejects duplicate
+    declarations. It adds nothing to instances (no ``__call__``, no attribute hooks)."""
+
+    @classmethod
+    def __prepare__(
+        mcls, name: str, bases: tuple[type, ...], /, **kwds: Any
+    ) -> MutableMapping[str, object]:
+        return _ClassBody()
+
+
 def _doc(obj: object) -> str:
     d = obj.__doc__
     if not d or d is IntEnum.__doc__ or d is getattr(type(obj), "__doc__", None):
@@ -129,6 +176,15 @@ def _field_def(src: str, name: str, decl: _FieldDecl, what: str) -> FieldDef:
     return FieldDef(name, decl.type, decl.length, decl.comment, is_array=True)
 
 
+def _check_own_name(src: str, what: str, name: str, value: type) -> None:
+    if value.__name__ != name:
+        raise InterfaceDefinitionError(
+            src,
+            f"{what} class {value.__name__} is bound to the name '{name}'; "
+            f"define it in the class body under its own name",
+        )
+
+
 def parse_interface_class(cls: type) -> InterfaceDef:
     """Build the definition of a declarative interface class from its body.
 
@@ -151,9 +207,11 @@ def parse_interface_class(cls: type) -> InterfaceDef:
             v = check_constant_value(src, name, value.type, value.value, None)
             constants.append(ConstantDef(name, value.type, v, value.comment))
         elif isinstance(value, builtin_type) and issubclass(value, IntEnum):
+            _check_own_name(src, "enum", name, value)
             items = tuple(EnumItemDef(m.name, int(m.value), _doc(m)) for m in value)
             enums.append(EnumDef(value.__name__, items, _doc(value)))
         elif isinstance(value, builtin_type) and issubclass(value, Message):
+            _check_own_name(src, "message", name, value)
             message_classes.append(value)
     data_by_name = {f.name: f for f in fields}
     messages: list[MessageDef] = []

@@ -11,13 +11,16 @@ from __future__ import annotations
 import hashlib
 import json
 import keyword
+import math
 import re
+import sys
 from dataclasses import dataclass, field
 
 from fawkes.errors import InterfaceDefinitionError
 from fawkes.interface.field_types import BASIC_TYPES
 
 __all__ = [
+    "MAX_DATA_SIZE",
     "MAX_TYPE_NAME_LENGTH",
     "RESERVED_FIELD_NAMES",
     "RESERVED_MESSAGE_FIELD_NAMES",
@@ -29,11 +32,18 @@ __all__ = [
     "MessageDef",
     "PseudoMapDef",
     "canonical_hash",
+    "check_constant_value",
+    "parse_int",
     "validate_definition",
 ]
 
 MAX_TYPE_NAME_LENGTH = 48
-_TYPE_NAME_RE = re.compile(r"^[A-Za-z0-9]+$")
+#: Largest data block (or message block) in bytes, header included. C++ Fawkes keeps every
+#: interface in one shared-memory segment of a few megabytes; a bigger block is a mistake
+#: (usually a typo in a ``length``), and it is refused before memory is allocated for it.
+MAX_DATA_SIZE = 1 << 20
+_TYPE_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9]*$")
+_F32_MAX = 3.4028234663852886e38
 _IDENT_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 #: Names a ``<data>`` field may not have: they are methods of interface instances.
@@ -55,6 +65,7 @@ RESERVED_FIELD_NAMES: frozenset[str] = frozenset(
         "fields",
         "type_name",
         "data_size",
+        "definition",
         "message_types",
         "create_message",
         "enum_tostring",
@@ -137,11 +148,12 @@ class FieldDef:
 
 @dataclass(frozen=True, slots=True)
 class EnumItemDef:
-    """One item of an enum: name, integer value and comment."""
+    """One item of an enum: name, integer value, comment and line in the XML source."""
 
     name: str
     value: int
     comment: str = ""
+    line: int | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -206,6 +218,7 @@ class InterfaceDef:
         comment: The interface's documentation.
         author: The author attribute of the XML, if any.
         year: The year attribute of the XML, if any.
+        line: Line of the ``<interface>`` element in the XML source, if any.
     """
 
     type_name: str
@@ -220,6 +233,7 @@ class InterfaceDef:
     author: str = ""
     year: str = ""
     extra: dict[str, str] = field(default_factory=dict)
+    line: int | None = None
 
 
 def _fail(defn_source: str, problem: str, line: int | None = None) -> InterfaceDefinitionError:
@@ -228,45 +242,82 @@ def _fail(defn_source: str, problem: str, line: int | None = None) -> InterfaceD
 
 def check_constant_value(
     source: str, name: str, ctype: str, value: object, line: int | None
-) -> int | float | str:
-    """Return a constant's value converted to its type, or raise if it does not fit."""
+) -> int | float | str | bool:
+    """Return a constant's value converted to its type, or raise if it does not fit.
+
+    Integer constants accept Python integers or their text (decimal, ``0x``/``0o``/``0b``,
+    leading zeros as decimal); ``bool`` constants also ``true``/``false``; float constants a
+    number or its text, finite unless the text says ``inf``/``nan``, and for ``float`` within
+    the float32 range.
+    """
     ft = BASIC_TYPES.get(ctype)
     if ft is None:
         raise _fail(source, f"constant '{name}' has unknown type '{ctype}'", line)
     if ft.kind in ("int", "byte", "bool"):
-        try:
-            if isinstance(value, str):
-                ivalue = int(value.strip(), 0)
-            elif isinstance(value, bool):
-                ivalue = int(value)
-            elif isinstance(value, int):
-                ivalue = value
-            else:
-                raise ValueError(value)
-        except ValueError:
-            raise _fail(
-                source, f"constant '{name}' value {value!r} is not a valid {ctype}", line
-            ) from None
+        ivalue = _constant_int(value, ctype)
+        if ivalue is None:
+            raise _fail(source, f"constant '{name}' value {value!r} is not a valid {ctype}", line)
         if not ft.min <= ivalue <= ft.max:
             raise _fail(
                 source,
                 f"constant '{name}' value {ivalue} does not fit type {ctype} ({ft.min}..{ft.max})",
                 line,
             )
-        return ivalue
+        return bool(ivalue) if ft.kind == "bool" else ivalue
     if ft.kind == "float":
+        if isinstance(value, bool) or not isinstance(value, (str, int, float)):
+            raise _fail(source, f"constant '{name}' value {value!r} is not a valid {ctype}", line)
         try:
-            fvalue = float(value.strip() if isinstance(value, str) else value)  # type: ignore[arg-type]
-        except (TypeError, ValueError):
+            fvalue = float(value.strip() if isinstance(value, str) else value)
+        except (OverflowError, ValueError):
             raise _fail(
                 source, f"constant '{name}' value {value!r} is not a valid {ctype}", line
             ) from None
+        explicit = isinstance(value, float) or (
+            isinstance(value, str) and any(w in value.lower() for w in ("inf", "nan"))
+        )
+        limit = _F32_MAX if ft.size == 4 else sys.float_info.max
+        if (math.isinf(fvalue) and not explicit) or (math.isfinite(fvalue) and abs(fvalue) > limit):
+            raise _fail(
+                source, f"constant '{name}' value {value!r} does not fit type {ctype}", line
+            )
         return fvalue
-    return str(value)
+    if not isinstance(value, str):
+        raise _fail(source, f"constant '{name}' value {value!r} is not a str", line)
+    return value
+
+
+def _constant_int(value: object, ctype: str) -> int | None:
+    if isinstance(value, bool):
+        return int(value)
+    if isinstance(value, int):
+        return value
+    if not isinstance(value, str):
+        return None
+    text = value.strip()
+    if ctype == "bool" and text.lower() in ("true", "false"):
+        return int(text.lower() == "true")
+    return parse_int(text)
+
+
+def parse_int(text: str) -> int | None:
+    """An integer written in XML: decimal (leading zeros allowed, as ``atoi``) or with a
+    ``0x``/``0o``/``0b`` prefix; None if ``text`` is no integer."""
+    text = text.strip()
+    for base in (0, 10):
+        try:
+            return int(text, base)
+        except ValueError:
+            continue
+    return None
 
 
 def validate_definition(d: InterfaceDef) -> None:
     """Check a definition for every mistake both forms must reject.
+
+    Interface classes hold data fields, constants, enums and message classes in one
+    namespace, so their names must all differ, and none may be the name of an interface
+    method or start with ``_``.
 
     Raises:
         InterfaceDefinitionError: Naming the source, line (if known) and the problem.
@@ -277,54 +328,74 @@ def validate_definition(d: InterfaceDef) -> None:
             src,
             f"interface type name {d.type_name!r} must have 1 to {MAX_TYPE_NAME_LENGTH} "
             f"characters (has {len(d.type_name)})",
+            d.line,
         )
     if not _TYPE_NAME_RE.match(d.type_name):
-        raise _fail(src, f"interface type name {d.type_name!r} may only contain [A-Za-z0-9]")
+        raise _fail(
+            src,
+            f"interface type name {d.type_name!r} must be a letter followed by [A-Za-z0-9]",
+            d.line,
+        )
     if not d.fields:
-        raise _fail(src, f"interface {d.type_name} has no data fields")
+        raise _fail(src, f"interface {d.type_name} has no data fields", d.line)
+
+    # Every name that becomes an attribute of the interface class: kind by name.
+    taken: dict[str, str] = {}
+
+    def claim(name: str, kind: str, line: int | None) -> None:
+        if name in RESERVED_FIELD_NAMES or name.startswith(("_", "msgq_")):
+            raise _fail(src, f"{kind} name '{name}' is reserved", line)
+        other = taken.get(name)
+        if other == kind:
+            raise _fail(src, f"duplicate {kind} name '{name}'", line)
+        if other is not None:
+            raise _fail(src, f"{kind} name '{name}' clashes with the {other} '{name}'", line)
+        taken[name] = kind
 
     enum_names: set[str] = set()
     for e in d.enums:
         _check_ident(src, "enum", e.name, e.line)
-        if e.name in enum_names:
-            raise _fail(src, f"duplicate enum name '{e.name}'", e.line)
         if e.name in BASIC_TYPES:
             raise _fail(src, f"enum name '{e.name}' is a basic type name", e.line)
+        claim(e.name, "enum", e.line)
         enum_names.add(e.name)
         if not e.items:
             raise _fail(src, f"enum '{e.name}' has no items", e.line)
         seen: set[str] = set()
         for it in e.items:
-            _check_ident(src, f"item of enum '{e.name}'", it.name, e.line)
+            iline = it.line if it.line is not None else e.line
+            _check_ident(src, f"item of enum '{e.name}'", it.name, iline)
+            if it.name.startswith("_") or it.name == "mro":
+                raise _fail(src, f"item name '{it.name}' of enum '{e.name}' is reserved", iline)
             if it.name in seen:
-                raise _fail(src, f"duplicate item '{it.name}' in enum '{e.name}'", e.line)
+                raise _fail(src, f"duplicate item '{it.name}' in enum '{e.name}'", iline)
             seen.add(it.name)
+            if isinstance(it.value, bool) or not isinstance(it.value, int):
+                raise _fail(
+                    src, f"enum item '{e.name}.{it.name}' value {it.value!r} is no int", iline
+                )
             if not -(1 << 31) <= it.value < (1 << 31):
                 raise _fail(
-                    src, f"enum item '{e.name}.{it.name}' value {it.value} is not an int32", e.line
+                    src, f"enum item '{e.name}.{it.name}' value {it.value} is not an int32", iline
                 )
 
-    const_names: set[str] = set()
     for c in d.constants:
         _check_ident(src, "constant", c.name, c.line)
-        if c.name in const_names or c.name in enum_names:
-            raise _fail(src, f"duplicate constant name '{c.name}'", c.line)
-        const_names.add(c.name)
+        claim(c.name, "constant", c.line)
         check_constant_value(src, c.name, c.type, c.value, c.line)
 
     _check_fields(src, d.fields, enum_names, RESERVED_FIELD_NAMES, "data field")
+    for f in d.fields:
+        claim(f.name, "data field", f.line)
+    _check_size(src, d.fields, d.enums, d.type_name)
 
-    msg_names: set[str] = set()
     for m in d.messages:
         _check_ident(src, "message", m.name, m.line)
         if not m.name.endswith("Message"):
             raise _fail(src, f"message name '{m.name}' must end with 'Message'", m.line)
-        if m.name in msg_names:
-            raise _fail(src, f"duplicate message name '{m.name}'", m.line)
-        if m.name in enum_names or m.name in const_names:
-            raise _fail(src, f"message name '{m.name}' clashes with an enum or constant", m.line)
-        msg_names.add(m.name)
+        claim(m.name, "message", m.line)
         _check_fields(src, m.fields, enum_names, RESERVED_MESSAGE_FIELD_NAMES, f"field of {m.name}")
+        _check_size(src, m.fields, d.enums, m.name)
 
     field_names = {f.name for f in d.fields}
     for pm in d.pseudomaps:
@@ -334,7 +405,7 @@ def validate_definition(d: InterfaceDef) -> None:
 
 
 def _check_ident(src: str, what: str, name: str, line: int | None) -> None:
-    if not name or not _IDENT_RE.match(name) or keyword.iskeyword(name):
+    if not isinstance(name, str) or not _IDENT_RE.match(name) or keyword.iskeyword(name):
         raise _fail(src, f"{what} name {name!r} is not a valid identifier", line)
 
 
@@ -355,12 +426,30 @@ def _check_fields(
         names.add(f.name)
         if f.type not in BASIC_TYPES and f.type not in enum_names:
             raise _fail(src, f"{what} '{f.name}' has unknown type '{f.type}'", f.line)
+        if isinstance(f.length, bool) or not isinstance(f.length, int):
+            raise _fail(src, f"{what} '{f.name}' has bad length {f.length!r} (not an int)", f.line)
         if f.length < 1:
             raise _fail(src, f"{what} '{f.name}' has bad length {f.length} (must be >= 1)", f.line)
         if f.type == "string" and f.length < 2 and not f.is_array:
             raise _fail(
                 src, f"{what} '{f.name}': a string needs length >= 2 (got {f.length})", f.line
             )
+
+
+def _check_size(
+    src: str, fields: tuple[FieldDef, ...], enums: tuple[EnumDef, ...], what: str
+) -> None:
+    from fawkes.interface.layout import compute_layout
+
+    layout, size = compute_layout(fields, enums)
+    if size > MAX_DATA_SIZE:
+        big = next((fl for fl in layout if fl.offset + fl.size > MAX_DATA_SIZE), layout[-1])
+        raise _fail(
+            src,
+            f"{what} needs {size} bytes, more than the limit of {MAX_DATA_SIZE} "
+            f"(field '{big.field.name}' of length {big.field.length})",
+            big.field.line,
+        )
 
 
 def canonical_hash(d: InterfaceDef) -> bytes:

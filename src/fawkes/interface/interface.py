@@ -27,6 +27,7 @@ from fawkes.errors import (
     UnknownTypeError,
 )
 from fawkes.interface.codec import FieldCodec
+from fawkes.interface.declarative import DefinitionMeta
 from fawkes.interface.field_info import FieldInfo
 from fawkes.interface.message import Message
 from fawkes.interface.message_queue import MessageQueue
@@ -41,7 +42,7 @@ _TS = struct.Struct("=qq")
 _time_ns = _time.time_ns
 
 
-class Interface:
+class Interface(metaclass=DefinitionMeta):
     """Base class of interface types; instances are opened through a blackboard.
 
     Class-level introspection: :meth:`type_name`, :meth:`hash`, :meth:`hash_printable`,

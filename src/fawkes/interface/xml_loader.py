@@ -25,6 +25,7 @@ from fawkes.interface.definition import (
     InterfaceDef,
     MessageDef,
     PseudoMapDef,
+    parse_int,
 )
 
 if TYPE_CHECKING:
@@ -85,6 +86,10 @@ def _parse_tree(raw: bytes, src: str) -> _Node:
         raise InterfaceDefinitionError(
             src, f"XML is not well-formed: {xml.parsers.expat.ErrorString(e.code)}", e.lineno
         ) from None
+    except LookupError as e:  # an unknown encoding="..." in the XML declaration
+        raise InterfaceDefinitionError(
+            src, f"XML is not readable: {e}", parser.CurrentLineNumber
+        ) from None
     if not root:
         raise InterfaceDefinitionError(src, "no root element")
     return root[0]
@@ -99,12 +104,12 @@ def _attr(node: _Node, name: str, src: str, what: str) -> str:
 
 def _int_attr(node: _Node, name: str, src: str, what: str) -> int:
     raw = _attr(node, name, src, what)
-    try:
-        return int(raw, 0)
-    except ValueError:
+    value = parse_int(raw)
+    if value is None:
         raise InterfaceDefinitionError(
             src, f"{what}: bad {name} {raw!r} (not an integer)", node.line
-        ) from None
+        )
+    return value
 
 
 def _field(node: _Node, src: str, what: str) -> FieldDef:
@@ -163,7 +168,7 @@ def parse_xml(raw: bytes, source: str = "<bytes>") -> InterfaceDef:
                     iname = _attr(it, "name", src, f"item of enum '{ename}'")
                     if "value" in it.attrs:
                         nxt = _int_attr(it, "value", src, f"enum item '{ename}.{iname}'")
-                    items.append(EnumItemDef(iname, nxt, _clean(it.text)))
+                    items.append(EnumItemDef(iname, nxt, _clean(it.text), it.line))
                     nxt += 1
                 enums.append(EnumDef(ename, tuple(items), c.comment(), c.line))
 
@@ -214,7 +219,11 @@ def parse_xml(raw: bytes, source: str = "<bytes>") -> InterfaceDef:
                     raise InterfaceDefinitionError(
                         src, f"message {mname}: <ref> to unknown data field {target!r}", c.line
                     )
-                refs_.append(df)
+                if any(f.name == target for f in own + refs_):
+                    raise InterfaceDefinitionError(
+                        src, f"duplicate field of {mname} name {target!r} (<ref>)", c.line
+                    )
+                refs_.append(df)  # the data field's own FieldDef: refs are recognisable
         messages.append(MessageDef(mname, tuple(own + refs_), m.comment(), m.line))
 
     return InterfaceDef(
@@ -229,6 +238,7 @@ def parse_xml(raw: bytes, source: str = "<bytes>") -> InterfaceDef:
         comment=data.comment(),
         author=root.attrs.get("author", ""),
         year=root.attrs.get("year", ""),
+        line=root.line,
     )
 
 
