@@ -1,0 +1,146 @@
+"""The host layer: values stored in a SQLite database (one row per path).
+
+Every write is its own committed transaction (autocommit), the database of a file runs in WAL
+mode with ``synchronous=FULL`` (a committed write survives a crash) and a busy timeout, so
+several processes can share one file. Values are stored as JSON text next to their type name;
+a row that does not decode to its type is reported as a :class:`ConfigError`.
+
+Not thread-safe by itself: :class:`~fawkes.config.Configuration` holds one lock around it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sqlite3
+import time
+import weakref
+from pathlib import Path
+
+from fawkes.config.values import TypedValue, make_value
+from fawkes.errors import ConfigError, ConfigTypeMismatchError
+
+__all__ = ["HostStore"]
+
+_BUSY_TIMEOUT_S = 10.0
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS host_config (
+    path TEXT PRIMARY KEY NOT NULL,
+    type TEXT NOT NULL,
+    value TEXT NOT NULL,
+    modified REAL NOT NULL
+)
+"""
+
+
+def _encode(value: TypedValue) -> str:
+    raw = list(value.value) if isinstance(value.value, tuple) else value.value
+    return json.dumps(raw, ensure_ascii=False)
+
+
+class HostStore:
+    """Host values in SQLite; ``db_path`` None keeps them in memory (``:memory:``)."""
+
+    def __init__(self, db_path: str | os.PathLike[str] | None) -> None:
+        location = None if db_path is None else os.fspath(db_path)
+        self.path: Path | None = None if location in (None, ":memory:") else Path(str(location))
+        self.name = ":memory:" if self.path is None else str(self.path)
+        try:
+            if self.path is not None:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+            conn = sqlite3.connect(
+                self.name,
+                timeout=_BUSY_TIMEOUT_S,
+                isolation_level=None,
+                check_same_thread=False,
+            )
+        except (sqlite3.Error, OSError) as exc:
+            raise ConfigError(f"cannot open config database {self.name}: {exc}") from exc
+        try:
+            conn.execute(f"PRAGMA busy_timeout = {int(_BUSY_TIMEOUT_S * 1000)}")
+            if self.path is not None:
+                conn.execute("PRAGMA journal_mode = WAL")
+                conn.execute("PRAGMA synchronous = FULL")
+            conn.execute(_SCHEMA)
+            conn.execute("SELECT path, type, value, modified FROM host_config LIMIT 1").fetchall()
+        except sqlite3.Error as exc:
+            conn.close()
+            raise ConfigError(f"config database {self.name} is not usable: {exc}") from exc
+        self._conn: sqlite3.Connection | None = conn
+        self._finalizer = weakref.finalize(self, conn.close)
+
+    # ---------------------------------------------------------------- helpers
+
+    def _connection(self) -> sqlite3.Connection:
+        if self._conn is None:
+            raise ConfigError(f"config database {self.name} is closed")
+        return self._conn
+
+    def _failed(self, exc: sqlite3.Error, what: str, path: str | None) -> ConfigError:
+        return ConfigError(f"config database {self.name}: cannot {what}: {exc}", path=path)
+
+    def _decode(self, path: str, type_name: str, text: str) -> TypedValue:
+        try:
+            return make_value(path, type_name, json.loads(text))
+        except (ValueError, ConfigTypeMismatchError) as exc:
+            raise ConfigError(
+                f"config database {self.name}: bad stored value {text!r} of type "
+                f"{type_name!r} at {path}: {exc}",
+                path=path,
+            ) from exc
+
+    # ---------------------------------------------------------------- operations
+
+    def get(self, path: str) -> TypedValue | None:
+        """The host value at ``path``, or None."""
+        try:
+            row = (
+                self._connection()
+                .execute("SELECT type, value FROM host_config WHERE path = ?", (path,))
+                .fetchone()
+            )
+        except sqlite3.Error as exc:
+            raise self._failed(exc, f"read {path}", path) from exc
+        return None if row is None else self._decode(path, row[0], row[1])
+
+    def put(self, path: str, value: TypedValue) -> None:
+        """Store (and commit) the host value at ``path``."""
+        try:
+            self._connection().execute(
+                "INSERT INTO host_config (path, type, value, modified) VALUES (?, ?, ?, ?) "
+                "ON CONFLICT (path) DO UPDATE SET type = excluded.type, "
+                "value = excluded.value, modified = excluded.modified",
+                (path, value.type, _encode(value), time.time()),
+            )
+        except sqlite3.Error as exc:
+            raise self._failed(exc, f"write {path}", path) from exc
+
+    def delete(self, path: str) -> bool:
+        """Remove (and commit) the host value at ``path``; True if there was one."""
+        try:
+            cursor = self._connection().execute("DELETE FROM host_config WHERE path = ?", (path,))
+        except sqlite3.Error as exc:
+            raise self._failed(exc, f"erase {path}", path) from exc
+        return cursor.rowcount > 0
+
+    def items(self, prefix: str) -> list[tuple[str, TypedValue]]:
+        """The host values whose path starts with ``prefix`` (any order)."""
+        try:
+            rows = (
+                self._connection()
+                .execute(
+                    "SELECT path, type, value FROM host_config WHERE substr(path, 1, ?) = ?",
+                    (len(prefix), prefix),
+                )
+                .fetchall()
+            )
+        except sqlite3.Error as exc:
+            raise self._failed(exc, f"search {prefix!r}", None) from exc
+        return [(path, self._decode(path, type_name, text)) for path, type_name, text in rows]
+
+    def close(self) -> None:
+        """Close the connection (idempotent)."""
+        if self._conn is not None:
+            self._conn = None
+            self._finalizer()

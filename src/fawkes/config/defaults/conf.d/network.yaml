@@ -1,0 +1,24 @@
+# Network defaults: the Zenoh hub (SPEC §15) and the Fawkes network protocol (§15.1).
+# The instance name (/fawkes/instance_name) defaults to the host name, so it is not set here.
+
+fawkes:
+  network:
+    # Start the Zenoh hub with the application (blackboard, plugins, config, log remotely)
+    enable: true
+
+    # Zenoh session mode: peer, client or router
+    mode: peer
+
+    # Endpoints to listen on; loopback only by default
+    listen: ["tcp/127.0.0.1:7447"]
+
+    # Endpoints to connect to, e.g. ["tcp/192.168.1.10:7447"]
+    connect: []
+
+    # Find peers by multicast scouting (off: only listen/connect endpoints are used)
+    multicast_scouting: false
+
+  fawkesnet:
+    # Address of the Fawkes network protocol server (fawkesnet plugin, for ffplugin,
+    # ffconfig, fflogview and C++ RemoteBlackBoard); host:port
+    listen: "127.0.0.1:1910"
