@@ -424,3 +424,57 @@ def test_cooperative_mixin_init_runs() -> None:
     t = WithMixin("mixed")
     assert t.mixin_ready and t.name == "mixed"
     assert "mixed" in repr(t)
+
+
+def test_wait_loop_done_from_the_thread_itself_is_an_error(threads: list[Thread]) -> None:
+    class SelfWaiter(Thread):
+        def __init__(self) -> None:
+            super().__init__("self-waiter", OpMode.WAIT_FOR_WAKEUP)
+            self.errors: list[ThreadError] = []
+
+        def loop(self) -> None:
+            try:
+                self.wait_loop_done(0.01)
+            except ThreadError as e:
+                self.errors.append(e)
+
+    t = SelfWaiter()
+    threads.append(t)
+    t.start()
+    t.wakeup()
+    assert t.wait_loop_done(WAIT)
+    assert len(t.errors) == 1 and t.errors[0].thread == "self-waiter"
+
+
+def test_concurrent_wakeups_from_many_threads_are_all_counted(threads: list[Thread]) -> None:
+    class Counter(Thread):
+        def __init__(self) -> None:
+            super().__init__("counter", OpMode.WAIT_FOR_WAKEUP)
+            self.loops = 0
+
+        def loop(self) -> None:
+            self.loops += 1
+
+    t = Counter()
+    threads.append(t)
+    t.start()
+    callbacks: list[Thread] = []
+    lock = threading.Lock()
+
+    def on_done(thread: Thread) -> None:
+        with lock:
+            callbacks.append(thread)
+
+    def produce() -> None:
+        for _ in range(200):
+            t.wakeup(on_done)
+
+    producers = [threading.Thread(target=produce, name=f"producer-{i}") for i in range(3)]
+    for p in producers:
+        p.start()
+    for p in producers:
+        p.join(WAIT)
+    assert not any(p.is_alive() for p in producers)
+    assert t.wait_loop_done(WAIT)
+    assert t.loops == 600 and t.statistics().loops == 600
+    assert wait_until(lambda: len(callbacks) == 600)

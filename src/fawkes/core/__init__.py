@@ -5,6 +5,7 @@ its own or waits for wake-ups. :class:`SyncPointManager` hands out hierarchical
 :class:`SyncPoint` objects that let threads wait for the threads producing their input.
 """
 
+from fawkes.core.opmode import OpMode
 from fawkes.core.syncpoint import (
     WAIT_FOR_ALL,
     WAIT_FOR_ONE,
@@ -13,7 +14,7 @@ from fawkes.core.syncpoint import (
     WakeupType,
 )
 from fawkes.core.syncpoint_manager import SyncPointManager
-from fawkes.core.thread import DoneCallback, OpMode, Thread, ThreadStatistics
+from fawkes.core.thread import DoneCallback, Thread, ThreadStatistics
 
 __all__ = [
     "WAIT_FOR_ALL",

@@ -131,6 +131,9 @@ class SyncPoint:
     def __init__(self, identifier: str, parent: SyncPoint | None = None) -> None:
         self._identifier = validate_identifier(identifier)
         self._parent = parent
+        # Serialises (un)registrations along the whole tree, so the counts of the parents stay
+        # consistent with the children; shared by every syncpoint of one tree.
+        self._tree_lock: threading.Lock = parent._tree_lock if parent else threading.Lock()
         self._cond = threading.Condition(threading.Lock())
         # component -> number of registrations: direct, plus one per registering child
         self._emitters: dict[str, int] = {}
@@ -212,19 +215,20 @@ class SyncPoint:
             SyncPointNotRegisteredError: If ``component`` does not hold this syncpoint.
             SyncPointAlreadyRegisteredError: If it is registered here already.
         """
-        with self._cond:
-            self._require_watcher(component, "register as emitter")
-            if component in self._direct_emitters:
-                raise SyncPointAlreadyRegisteredError(
-                    f"component {component!r} is already an emitter of syncpoint "
-                    f"{self._identifier!r}",
-                    syncpoint=self._identifier,
-                    component=component,
-                )
-            self._direct_emitters.add(component)
-            self._emitters[component] = self._emitters.get(component, 0) + 1
-        if self._parent is not None:
-            self._parent._add_emitter(component)
+        with self._tree_lock:
+            with self._cond:
+                self._require_watcher(component, "register as emitter")
+                if component in self._direct_emitters:
+                    raise SyncPointAlreadyRegisteredError(
+                        f"component {component!r} is already an emitter of syncpoint "
+                        f"{self._identifier!r}",
+                        syncpoint=self._identifier,
+                        component=component,
+                    )
+                self._direct_emitters.add(component)
+                self._emitters[component] = self._emitters.get(component, 0) + 1
+            if self._parent is not None:
+                self._parent._add_emitter(component)
 
     def unregister_emitter(self, component: str) -> None:
         """Unregister ``component`` as emitter here (and at the parents).
@@ -234,18 +238,19 @@ class SyncPoint:
         Raises:
             SyncPointNotRegisteredError: If ``component`` is not registered here directly.
         """
-        with self._cond:
-            if component not in self._direct_emitters:
-                raise SyncPointNotRegisteredError(
-                    f"component {component!r} cannot unregister from syncpoint "
-                    f"{self._identifier!r}: it is not a registered emitter",
-                    syncpoint=self._identifier,
-                    component=component,
-                )
-            self._direct_emitters.discard(component)
-            self._remove_emitter_locked(component)
-        if self._parent is not None:
-            self._parent._drop_emitter(component)
+        with self._tree_lock:
+            with self._cond:
+                if component not in self._direct_emitters:
+                    raise SyncPointNotRegisteredError(
+                        f"component {component!r} cannot unregister from syncpoint "
+                        f"{self._identifier!r}: it is not a registered emitter",
+                        syncpoint=self._identifier,
+                        component=component,
+                    )
+                self._direct_emitters.discard(component)
+                self._remove_emitter_locked(component)
+            if self._parent is not None:
+                self._parent._drop_emitter(component)
 
     def _add_emitter(self, component: str) -> None:
         """A child registered ``component``: count it here and at the parents."""

@@ -13,7 +13,6 @@ sleeps on, and a small lock guarding the queue of pending wake-ups.
 
 from __future__ import annotations
 
-import enum
 import logging
 import threading
 import time
@@ -22,25 +21,16 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from fawkes._context import acting_as
+from fawkes.core.opmode import OpMode
 from fawkes.errors import ThreadError
 
-__all__ = ["DoneCallback", "OpMode", "Thread", "ThreadStatistics"]
+__all__ = ["DoneCallback", "Thread", "ThreadStatistics"]
 
 _log = logging.getLogger("fawkes.thread")
 _perf_counter = time.perf_counter
 
 DoneCallback = Callable[["Thread"], None]
 """Called (in the fawkes thread) with the thread after the loop a wake-up triggered."""
-
-
-class OpMode(enum.Enum):
-    """How a thread loops (C++ ``Thread::OpMode``)."""
-
-    CONTINUOUS = "continuous"
-    """Call ``loop()`` again right after it returned, until the thread is stopped."""
-
-    WAIT_FOR_WAKEUP = "wait_for_wakeup"
-    """Every ``loop()``, the first included, waits for a ``wakeup()``."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -333,7 +323,15 @@ class Thread:
 
         Returns:
             True if the thread became idle, False on timeout.
+
+        Raises:
+            ThreadError: If called from the thread itself (it would wait for itself).
         """
+        py = self.__py_thread
+        if py is not None and py is threading.current_thread():
+            raise ThreadError(
+                f"thread {self.name!r} cannot wait for its own loop to finish", thread=self.name
+            )
         with self.__idle:
             self.__idle_waiters += 1
             try:
