@@ -201,7 +201,7 @@ class FieldCodec:
         if kind == "float":
             if type(value) is float:
                 v = value
-            elif isinstance(value, (str, bytes, bool)) or value is None:
+            elif isinstance(value, (str, bytes, bytearray, memoryview, bool)) or value is None:
                 raise TypeError(
                     f"{self._where(index)}: expected a number, got {type(value).__name__} {value!r}"
                 )
@@ -211,6 +211,10 @@ class FieldCodec:
                 except (TypeError, ValueError):
                     raise TypeError(
                         f"{self._where(index)}: expected a number, got {type(value).__name__}"
+                    ) from None
+                except OverflowError:
+                    raise ValueError(
+                        f"{self._where(index)}: {value!r} is out of range for {self.type_name}"
                     ) from None
             if self.ftype.size == 4 and math.isfinite(v) and abs(v) > _F32_MAX:
                 raise ValueError(f"{self._where(index)}: {v!r} is out of range for float32")
@@ -228,7 +232,7 @@ class FieldCodec:
         # int, byte, enum
         if type(value) is int:
             v = value
-        elif isinstance(value, (str, bytes, float)) or value is None:
+        elif isinstance(value, (str, bytes, float, bool)) or value is None:
             raise TypeError(
                 f"{self._where(index)}: expected an integer, got {type(value).__name__} {value!r}"
             )
@@ -252,7 +256,10 @@ class FieldCodec:
             raise TypeError(
                 f"{self._where()}: expected a str, got {type(value).__name__} {value!r}"
             )
-        raw = value.encode("utf-8")
+        try:
+            raw = value.encode("utf-8")
+        except UnicodeEncodeError as e:
+            raise ValueError(f"{self._where()}: not encodable as UTF-8 ({e.reason})") from None
         if len(raw) > self.length - 1:
             raise ValueError(
                 f"{self._where()}: {len(raw)} UTF-8 bytes exceed the limit of "

@@ -23,8 +23,8 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 from fawkes._context import current_fawkes_thread_name
 from fawkes.clock.time import Time
-from fawkes.errors import UnknownTypeError
 from fawkes.interface.codec import FieldCodec
+from fawkes.interface.declarative import DefinitionMeta
 from fawkes.interface.field_info import FieldInfo
 
 if TYPE_CHECKING:
@@ -36,7 +36,7 @@ __all__ = ["Message"]
 _TS = struct.Struct("=qq")
 
 
-class Message:
+class Message(metaclass=DefinitionMeta):
     """Base class of interface messages.
 
     Construct with keyword values (``SetTestIntMessage(test_int=5)``); fields not given are
@@ -155,7 +155,7 @@ class Message:
     def _codec(self, name: str) -> FieldCodec:
         codec = type(self)._codecs.get(name)
         if codec is None:
-            raise UnknownTypeError(f"{type(self).__name__} has no field '{name}'")
+            raise AttributeError(f"message type {type(self).__name__} has no field '{name}'")
         return codec
 
     def get(self, name: str) -> Any:
