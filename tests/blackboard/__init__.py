@@ -1,0 +1,1 @@
+"""Tests of the local blackboard (SPEC §3 to §5)."""
