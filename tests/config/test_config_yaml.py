@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from fawkes.config import Configuration, load_defaults, parse_value
+from fawkes.config import Configuration, default_config_dir, load_defaults, parse_value
 from fawkes.errors import ConfigError
 
 
@@ -85,6 +85,39 @@ def test_fawkes_meta_document_with_tags(tmp_path: Path) -> None:
 def test_host_specific_file_may_be_missing(tmp_path: Path) -> None:
     write(tmp_path / "config.yaml", "include: [!host-specific host.yaml]\na: 1\n")
     assert values(tmp_path) == {"/a": 1}
+
+
+def test_includes_are_read_depth_first_in_order(tmp_path: Path) -> None:
+    write(tmp_path / "config.yaml", "include: [base.yaml, override.yaml]\nk: main\n")
+    write(tmp_path / "base.yaml", "include: [base_more.yaml]\nk: base\n")
+    write(tmp_path / "base_more.yaml", "k: base_more\nonly_base_more: 1\n")
+    write(tmp_path / "override.yaml", "k: override\n")
+    assert values(tmp_path) == {"/k": "override", "/only_base_more": 1}
+
+
+def test_conf_d_overrides_files_included_by_config_yaml(tmp_path: Path) -> None:
+    write(tmp_path / "config.yaml", "include: [extra.yaml]\n")
+    write(tmp_path / "extra.yaml", "k: extra\n")
+    write(tmp_path / "conf.d" / "a.yaml", "k: conf_d\n")
+    assert values(tmp_path) == {"/k": "conf_d"}
+
+
+def test_own_directory_on_top_of_shipped_defaults(tmp_path: Path) -> None:
+    shipped = default_config_dir() / "config.yaml"
+    write(tmp_path / "config.yaml", f"include: [{str(shipped)!r}]\n")
+    write(tmp_path / "conf.d" / "robot.yaml", "fawkes: {mainapp: {desired_loop_time: 10000}}\n")
+    with Configuration(tmp_path) as cfg:
+        assert cfg.get_uint("/fawkes/mainapp/desired_loop_time") == 10000
+        assert cfg.get_uint("/webview/port") == 8088  # from the shipped conf.d
+
+
+def test_long_include_chain(tmp_path: Path) -> None:
+    count = 1200  # deeper than the interpreter's recursion limit
+    write(tmp_path / "config.yaml", "include: [f0.yaml]\n")
+    for i in range(count):
+        write(tmp_path / f"f{i}.yaml", f"include: [f{i + 1}.yaml]\nlast: {i}\n")
+    write(tmp_path / f"f{count}.yaml", "end: true\n")
+    assert values(tmp_path) == {"/last": count - 1, "/end": True}
 
 
 def test_include_glob_and_directory(tmp_path: Path) -> None:

@@ -1,11 +1,13 @@
 """Reading the default layer from YAML files, as Fawkes' ``cfg/`` directory does.
 
-A config directory holds ``config.yaml`` and a ``conf.d/`` directory. The files are read
-breadth-first, each at most once, later files overriding earlier ones value by value:
+A config directory holds ``config.yaml`` and a ``conf.d/`` directory. The files are read in
+this order, each at most once (where it is first named), later files overriding earlier ones
+value by value:
 
 1. ``config.yaml``, then every ``conf.d/*.yaml`` in name order (hidden files skipped);
-2. then the files named in ``include:`` lists, in the order they are named (their own includes
-   after that).
+2. right after a file, the files it names in its ``include:`` list, in the order named, each
+   followed by its own includes (depth-first);
+3. last the ``!host-specific`` file, if one is named and exists.
 
 An ``include:`` list is the top-level ``include`` key of a document, or -- the Fawkes form --
 the first of two documents in a file (the *meta document*), the second holding the values::
@@ -43,7 +45,7 @@ import ipaddress
 import os
 import re
 import socket
-from collections import deque
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Union
 
@@ -410,20 +412,20 @@ def load_defaults(location: str | os.PathLike[str]) -> dict[str, TypedValue]:
             (message names file, line, path and value) or names a missing include.
     """
     root = Path(location)
-    queue: deque[tuple[Path, bool]] = deque()
+    top: list[tuple[Path, bool]] = []
     if root.is_dir():
         main = root / "config.yaml"
         if main.is_file():
-            queue.append((main, False))
+            top.append((main, False))
         conf_d = root / "conf.d"
         if conf_d.is_dir():
-            queue.extend((p, False) for p in _yaml_files(conf_d))
+            top.extend((p, False) for p in _yaml_files(conf_d))
     elif root.is_file():
-        queue.append((root, False))
+        top.append((root, False))
     else:
         raise ConfigError(f"config directory {root} does not exist")
 
-    queued = {p.resolve() for p, _ in queue}
+    seen: set[Path] = set()
     host_file: _Include | None = None
     host_base = root
     tree: _Tree = {}
@@ -441,8 +443,20 @@ def load_defaults(location: str | os.PathLike[str]) -> dict[str, TypedValue]:
         _merge(tree, reader.read(text))
         return reader.includes
 
-    while queue:
-        file, ignore_missing = queue.popleft()
+    # Depth-first: a file, then each file it includes (with that file's includes) in order.
+    # An explicit stack of pending file lists keeps long include chains off the call stack.
+    stack: list[Iterator[tuple[Path, bool]]] = [iter(top)]
+    while stack:
+        pending = next(stack[-1], None)
+        if pending is None:
+            stack.pop()
+            continue
+        file, ignore_missing = pending
+        resolved = file.resolve()
+        if resolved in seen:
+            continue
+        seen.add(resolved)
+        targets: list[tuple[Path, bool]] = []
         for include in read_file(file, ignore_missing):
             if include.host_specific:
                 if host_file is not None:
@@ -452,15 +466,12 @@ def load_defaults(location: str | os.PathLike[str]) -> dict[str, TypedValue]:
                     )
                 host_file, host_base = include, file.parent
                 continue
-            for target in _resolve(include, file.parent):
-                resolved = target.resolve()
-                if resolved not in queued:
-                    queued.add(resolved)
-                    queue.append((target, include.ignore_missing))
+            targets.extend((t, include.ignore_missing) for t in _resolve(include, file.parent))
+        stack.append(iter(targets))
     if host_file is not None:
         host_file.ignore_missing = True
         for target in _resolve(host_file, host_base):
-            if target.resolve() not in queued:
+            if target.resolve() not in seen:
                 read_file(target, True)
 
     out: dict[str, TypedValue] = {}
