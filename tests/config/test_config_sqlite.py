@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 import sqlite3
 import subprocess
 import sys
@@ -174,3 +176,35 @@ def test_closed_configuration_raises_config_error() -> None:
         cfg.get_int("/a", 0)
     with pytest.raises(ConfigError, match="closed"):
         cfg.set_int("/a", 1)
+
+
+def _child_uses_inherited_configuration(cfg: Configuration) -> None:
+    # runs in a forked child: the inherited Configuration must work with its own connection
+    code = 0
+    try:
+        if cfg.get_uint("/fork/parent") != 1:
+            code = 2
+        cfg.set_uint("/fork/child", 2)
+    except BaseException:
+        code = 3
+    os._exit(code)
+
+
+def test_forked_child_gets_its_own_connection(tmp_path: Path) -> None:
+    db = tmp_path / "fork.db"
+    with Configuration(db_path=db) as cfg:
+        cfg.set_uint("/fork/parent", 1)
+        process = multiprocessing.get_context("fork").Process(
+            target=_child_uses_inherited_configuration, args=(cfg,)
+        )
+        process.start()
+        process.join(timeout=SUBPROCESS_TIMEOUT_S)
+        assert process.exitcode == 0
+        assert cfg.get_uint("/fork/child") == 2
+        cfg.set_uint("/fork/after", 3)  # the parent's connection still works
+    with Configuration(db_path=db) as again:
+        assert [e.path for e in again.search("/fork/")] == [
+            "/fork/after",
+            "/fork/child",
+            "/fork/parent",
+        ]

@@ -317,3 +317,13 @@ def test_parse_value() -> None:
         parse_value("null")
     with pytest.raises(ConfigError):
         parse_value("[1, 2")
+
+
+def test_alias_bomb_is_refused(tmp_path: Path) -> None:
+    lines = ["l0: &l0 {a: 1, b: 2, c: 3, d: 4, e: 5, f: 6, g: 7, h: 8, i: 9, j: 10}"]
+    for level in range(1, 9):
+        refs = ", ".join(f"k{n}: *l{level - 1}" for n in range(10))
+        lines.append(f"l{level}: &l{level} {{{refs}}}")
+    file = write(tmp_path / "config.yaml", "\n".join(lines) + "\n")
+    with pytest.raises(ConfigError, match=str(file)):
+        load_defaults(tmp_path)

@@ -34,6 +34,10 @@ CREATE TABLE IF NOT EXISTS host_config (
 """
 
 
+_INHERITED: list[sqlite3.Connection] = []
+"""Connections a forked child inherited; kept alive and never closed in the child."""
+
+
 def _encode(value: TypedValue) -> str:
     raw = list(value.value) if isinstance(value.value, tuple) else value.value
     return json.dumps(raw, ensure_ascii=False)
@@ -46,16 +50,25 @@ class HostStore:
         location = None if db_path is None else os.fspath(db_path)
         self.path: Path | None = None if location in (None, ":memory:") else Path(str(location))
         self.name = ":memory:" if self.path is None else str(self.path)
-        try:
-            if self.path is not None:
+        if self.path is not None:
+            try:
                 self.path.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise ConfigError(f"cannot open config database {self.name}: {exc}") from exc
+        conn = self._open()
+        self._conn: sqlite3.Connection | None = conn
+        self._pid = os.getpid()
+        self._finalizer = weakref.finalize(self, conn.close)
+
+    def _open(self) -> sqlite3.Connection:
+        try:
             conn = sqlite3.connect(
                 self.name,
                 timeout=_BUSY_TIMEOUT_S,
                 isolation_level=None,
                 check_same_thread=False,
             )
-        except (sqlite3.Error, OSError) as exc:
+        except sqlite3.Error as exc:
             raise ConfigError(f"cannot open config database {self.name}: {exc}") from exc
         try:
             conn.execute(f"PRAGMA busy_timeout = {int(_BUSY_TIMEOUT_S * 1000)}")
@@ -67,15 +80,32 @@ class HostStore:
         except sqlite3.Error as exc:
             conn.close()
             raise ConfigError(f"config database {self.name} is not usable: {exc}") from exc
-        self._conn: sqlite3.Connection | None = conn
-        self._finalizer = weakref.finalize(self, conn.close)
+        return conn
 
     # ---------------------------------------------------------------- helpers
 
     def _connection(self) -> sqlite3.Connection:
         if self._conn is None:
             raise ConfigError(f"config database {self.name} is closed")
+        if self._pid != os.getpid():
+            self._reopen_after_fork()
+            assert self._conn is not None
         return self._conn
+
+    def _reopen_after_fork(self) -> None:
+        """Give a forked child its own connection (SQLite connections must not cross fork).
+
+        The inherited connection is kept but never used or closed here: closing it could
+        checkpoint or remove the WAL files the parent still uses. An in-memory database is
+        private to the child's copy of the memory anyway and stays in use.
+        """
+        if self.path is not None and self._conn is not None:
+            _INHERITED.append(self._conn)
+            self._finalizer.detach()
+            conn = self._open()
+            self._conn = conn
+            self._finalizer = weakref.finalize(self, conn.close)
+        self._pid = os.getpid()
 
     def _failed(self, exc: sqlite3.Error, what: str, path: str | None) -> ConfigError:
         return ConfigError(f"config database {self.name}: cannot {what}: {exc}", path=path)

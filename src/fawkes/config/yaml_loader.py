@@ -103,6 +103,7 @@ _TRUE = frozenset({"true", "yes", "on"})
 _FALSE = frozenset({"false", "no", "off"})
 _DECIMAL = re.compile(r"[-+]?[0-9]+")
 _YAML_FILE = re.compile(r"^[^.].*\.yaml$")
+_MAX_ENTRIES = 100_000  # per file, counting aliases expanded: a guard against YAML bombs
 
 _Tree = dict[str, Union["_Tree", TypedValue]]
 
@@ -133,6 +134,7 @@ class _FileReader:
         self.source = source
         self.includes: list[_Include] = []
         self._walking: set[int] = set()
+        self._entries = 0
 
     def error(self, node: Node | None, problem: str, path: str | None = None) -> ConfigError:
         where = self.source if node is None else f"{self.source}:{node.start_mark.line + 1}"
@@ -265,6 +267,9 @@ class _FileReader:
 
     def entry(self, node: Node, parts: list[str], tree: _Tree) -> None:
         """Put the value or subtree of ``node`` at ``parts`` into ``tree``."""
+        self._entries += 1 + (len(node.value) if isinstance(node, SequenceNode) else 0)
+        if self._entries > _MAX_ENTRIES:
+            raise self.error(node, f"more than {_MAX_ENTRIES} entries (alias expansion?)")
         here = tree
         for part in parts[:-1]:
             child = here.get(part)
