@@ -139,15 +139,26 @@ class _ClassBody(dict[str, Any]):
 
 
 class DefinitionMeta(type):
-    """Metaclass of :class:`~fawkes.interface.Interface` and
-    :class:`~fawkes.interface.Message`: gives class bodies a namespace that rejects duplicate
-    declarations. It adds nothing to instances (no ``__call__``, no attribute hooks)."""
+    """Metaclass of :class:`~fawkes.interface.Interface` and :class:`~fawkes.interface.Message`.
+
+    It gives class bodies a namespace that rejects duplicate declarations, and gives every
+    class without its own ``__slots__`` an empty one, so instances keep only their data block
+    and a mistyped field name (``iface.tset_int = 5``) raises ``AttributeError`` instead of
+    being stored on the side. It adds nothing else (no ``__call__``, no attribute hooks).
+    """
 
     @classmethod
     def __prepare__(
         mcls, name: str, bases: tuple[type, ...], /, **kwds: Any
     ) -> MutableMapping[str, object]:
         return _ClassBody()
+
+    def __new__(
+        mcls, name: str, bases: tuple[type, ...], namespace: dict[str, Any], /, **kwds: Any
+    ) -> DefinitionMeta:
+        if "__slots__" not in namespace:
+            namespace["__slots__"] = ()
+        return super().__new__(mcls, name, bases, dict(namespace), **kwds)
 
 
 def _doc(obj: object) -> str:
