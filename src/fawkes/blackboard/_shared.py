@@ -122,7 +122,8 @@ class SharedInterface:
                 uid=self.uid,
             )
         writer = self.writer
-        if writer is None or writer._msgq is None:
+        queue = writer._msgq if writer is not None else None
+        if writer is None or queue is None:
             raise NoWritingInstanceError(
                 f"cannot enqueue {mcls.__name__}: {self.uid} has no writer", uid=self.uid
             )
@@ -145,7 +146,13 @@ class SharedInterface:
             )
             if ok is False:
                 return msgid
-        writer._msgq.append(msg)
+        with self.lock:  # close() clears the writer under this lock: no message is lost
+            if self.writer is not writer or writer._msgq is not queue:
+                raise NoWritingInstanceError(
+                    f"cannot enqueue {mcls.__name__}: the writer of {self.uid} closed",
+                    uid=self.uid,
+                )
+            queue.append(msg)
         return msgid
 
     def close_instance(self, iface: Interface) -> None:

@@ -104,37 +104,50 @@ class LocalBlackBoard(BlackBoard):
     def _open(
         self, type_: type[Interface] | str, ident: str, owner: str | None, writer: bool
     ) -> Interface:
+        events: list[_Event] = []
+        with self._lock:
+            iface = self._open_locked(type_, ident, owner, writer, events)
+        self._fire(events)
+        return iface
+
+    def _open_locked(
+        self,
+        type_: type[Interface] | str,
+        ident: str,
+        owner: str | None,
+        writer: bool,
+        events: _EventList,
+    ) -> Interface:
+        if isinstance(type_, str):
+            check_names(type_, ident)
         cls = self._resolve(type_)
         check_names(cls.type_name(), ident)
         owner_name = owner if owner is not None else current_owner_name()
-        events: list[_Event] = []
-        with self._lock:
-            uid = f"{cls.type_name()}::{ident}"
-            existing = self._ifaces.get(uid)
-            if writer and existing is not None and existing.writer is not None:
-                if existing.hash != cls.hash():
-                    self._record(cls, ident, events)  # raises the version mismatch
-                raise WriterActiveError(
-                    f"interface {uid} already has a writer (owner '{existing.writer._owner}')",
-                    uid=uid,
-                    writer=existing.writer._owner,
-                )
-            rec = self._record(cls, ident, events)
-            iface = cls()
-            iface._bind(rec, ident, writer, owner_name)
-            serial = iface._serial
-            if writer:
-                rec.writer = iface
-                kind = "bb_interface_writer_added"
-                entries = rec.writer_listeners
-            else:
-                rec.readers.append(iface)
-                kind = "bb_interface_reader_added"
-                entries = rec.reader_listeners
-            rec.info_cache = None
-            for listener, own in entries:
-                events.append((kind, getattr(listener, kind), listener, (own, serial)))
-        self._fire(events)
+        uid = f"{cls.type_name()}::{ident}"
+        existing = self._ifaces.get(uid)
+        if writer and existing is not None and existing.writer is not None:
+            if existing.hash != cls.hash():
+                self._record(cls, ident, events)  # raises the version mismatch
+            raise WriterActiveError(
+                f"interface {uid} already has a writer (owner '{existing.writer._owner}')",
+                uid=uid,
+                writer=existing.writer._owner,
+            )
+        rec = self._record(cls, ident, events)
+        iface = cls()
+        iface._bind(rec, ident, writer, owner_name)
+        serial = iface._serial
+        if writer:
+            rec.writer = iface
+            kind = "bb_interface_writer_added"
+            entries = rec.writer_listeners
+        else:
+            rec.readers.append(iface)
+            kind = "bb_interface_reader_added"
+            entries = rec.reader_listeners
+        rec.info_cache = None
+        for listener, own in entries:
+            events.append((kind, getattr(listener, kind), listener, (own, serial)))
         return iface
 
     def open_for_writing(  # type: ignore[override]
@@ -169,6 +182,7 @@ class LocalBlackBoard(BlackBoard):
         self, type_pattern: str, id_pattern: str = "*", owner: str | None = None
     ) -> list[Interface]:
         """Open a reader for each existing interface matching both patterns (all or none)."""
+        events: list[_Event] = []
         with self._lock:
             targets = [
                 (r.cls, r.id)
@@ -178,11 +192,12 @@ class LocalBlackBoard(BlackBoard):
             opened: list[Interface] = []
             try:
                 for cls, ident in targets:
-                    opened.append(self._open(cls, ident, owner, False))
+                    opened.append(self._open_locked(cls, ident, owner, False, events))
             except BaseException:
                 for iface in opened:
-                    self.close(iface)
+                    self._close_locked(iface, [])
                 raise
+        self._fire(events)
         return opened
 
     # ================================================================== closing
@@ -198,44 +213,48 @@ class LocalBlackBoard(BlackBoard):
         """
         events: list[_Event] = []
         with self._lock:
-            if not iface._valid:
-                return
-            rec = self._ifaces.get(iface._uid)
-            if rec is None or iface._m is not rec:
-                raise InterfaceInvalidError(
-                    f"{iface._uid} is not an instance of this blackboard", uid=iface._uid
-                )
-            serial = iface._serial
-            rec.drop_instance(iface)
-            if iface._writer:
+            self._close_locked(iface, events)
+        self._fire(events)
+
+    def _close_locked(self, iface: Interface, events: _EventList) -> None:
+        if not iface._valid:
+            return
+        rec = self._ifaces.get(iface._uid)
+        if rec is None or iface._m is not rec:
+            raise InterfaceInvalidError(
+                f"{iface._uid} is not an instance of this blackboard", uid=iface._uid
+            )
+        serial = iface._serial
+        rec.drop_instance(iface)
+        if iface._writer:
+            with rec.lock:
                 rec.writer = None
                 if iface._msgq is not None:
                     iface._msgq.flush()
-                kind = "bb_interface_writer_removed"
-                entries = rec.writer_listeners
-            else:
-                rec.readers = [r for r in rec.readers if r is not iface]
-                kind = "bb_interface_reader_removed"
-                entries = rec.reader_listeners
-            iface._valid = False
-            iface._msgq = None
-            rec.info_cache = None
-            for listener, own in entries:
-                events.append((kind, getattr(listener, kind), listener, (own, serial)))
-            if rec.writer is None and not rec.readers:
-                del self._ifaces[rec.uid]
-                self._order = None
-                for obs in self._observers:
-                    if obs._bbio_matches(False, rec.type_name, rec.id):
-                        events.append(
-                            (
-                                "bb_interface_destroyed",
-                                obs.bb_interface_destroyed,
-                                obs,
-                                (rec.type_name, rec.id),
-                            )
+            kind = "bb_interface_writer_removed"
+            entries = rec.writer_listeners
+        else:
+            rec.readers = [r for r in rec.readers if r is not iface]
+            kind = "bb_interface_reader_removed"
+            entries = rec.reader_listeners
+        iface._valid = False
+        iface._msgq = None
+        rec.info_cache = None
+        for listener, own in entries:
+            events.append((kind, getattr(listener, kind), listener, (own, serial)))
+        if rec.writer is None and not rec.readers:
+            del self._ifaces[rec.uid]
+            self._order = None
+            for obs in self._observers:
+                if obs._bbio_matches(False, rec.type_name, rec.id):
+                    events.append(
+                        (
+                            "bb_interface_destroyed",
+                            obs.bb_interface_destroyed,
+                            obs,
+                            (rec.type_name, rec.id),
                         )
-        self._fire(events)
+                    )
 
     def close_all(self) -> None:
         """Close every open instance (the blackboard's shutdown)."""

@@ -382,6 +382,20 @@ class Thread:
         """True once :meth:`start` was called (also after the thread ended)."""
         return self.__started
 
+    def run_inline(self) -> None:
+        """Run one loop in the calling Python thread (what the inline executor does).
+
+        The first call runs ``once()`` before ``loop()``. Exceptions are logged and counted
+        as in the thread's own loop. A stopped thread does nothing.
+        """
+        if self.__stop_requested:
+            return
+        with acting_as(self.name):
+            if not self.__dict__.get("_Thread__inline_once_done", False):
+                self.__dict__["_Thread__inline_once_done"] = True
+                self.__run_once()
+            self.__run_loop(None)
+
     def statistics(self) -> ThreadStatistics:
         """A snapshot of the loop statistics."""
         with self.__state:

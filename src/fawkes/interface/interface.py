@@ -73,6 +73,7 @@ class Interface(metaclass=DefinitionMeta):
         "_buffers",
         "_data",
         "_id",
+        "_last",
         "_m",
         "_mem_serial",
         "_msgid",
@@ -83,6 +84,7 @@ class Interface(metaclass=DefinitionMeta):
         "_serial",
         "_set_called",
         "_ts_dirty",
+        "_ts_foreign",
         "_uid",
         "_valid",
         "_writer",
@@ -112,6 +114,8 @@ class Interface(metaclass=DefinitionMeta):
         self._msgid = 0
         self._set_called = False
         self._ts_dirty = False
+        self._ts_foreign = False
+        self._last: bytearray | None = None
         self._auto_ts = True
         self._r_changed = False
         self._r_refreshed = False
@@ -127,7 +131,9 @@ class Interface(metaclass=DefinitionMeta):
         self._mem_serial = mediator.mem_serial
         self._valid = True
         self._msgq = MessageQueue() if writer else None
-        self._data[:] = mediator.data
+        with mediator.lock:
+            self._data[:] = mediator.data
+        self._last = None if writer else bytearray(self._data)
 
     # ================================================================== class introspection
 
@@ -268,6 +274,9 @@ class Interface(metaclass=DefinitionMeta):
             if self._ts_dirty:
                 changed = data[16:] != sh[16:]
             else:
+                if self._ts_foreign:
+                    data[0:16] = sh[0:16]
+                    self._ts_foreign = False
                 changed = data != sh
                 if self._set_called and self._auto_ts:
                     source = m.clock.source
@@ -298,16 +307,23 @@ class Interface(metaclass=DefinitionMeta):
         data = self._data
         with m.lock:
             sh = m.data
-            if data == sh:
-                self._r_changed = self._r_refreshed = False
+            last = self._last
+            if last is None:  # a writer reading back the shared block
+                data[:] = sh
+                self._ts_foreign = False
+                self._set_called = False
                 return
-            old_sec, old_usec = _TS.unpack_from(data, 0)
+            if last == sh:
+                self._r_changed = self._r_refreshed = False
+                if data != sh:
+                    data[:] = sh
+                return
+            old_sec, old_usec = _TS.unpack_from(last, 0)
             new_sec, new_usec = _TS.unpack_from(sh, 0)
-            self._r_changed = data[16:] != sh[16:]
+            self._r_changed = last[16:] != sh[16:]
+            last[:] = sh
             data[:] = sh
         self._r_refreshed = (new_sec, new_usec) > (old_sec, old_usec)
-        self._set_called = False
-        self._ts_dirty = False
 
     def changed(self) -> bool:
         """Writer: a setter stored a different value since the last ``write()``.
@@ -492,8 +508,15 @@ class Interface(metaclass=DefinitionMeta):
         self._buffer(i)[:] = self._data
 
     def read_from_buffer(self, i: int) -> None:
-        """Make buffer ``i`` the private copy."""
+        """Make buffer ``i`` the private copy.
+
+        On a writer, the buffer's fields are published by the next ``write()``; its old
+        timestamp is not (the timestamp rules of ``write()`` apply).
+        """
         self._data[:] = self._buffer(i)
+        if self._writer:
+            self._ts_foreign = True
+            self._set_called = True
 
     def compare_buffers(self, i: int) -> int:
         """Compare the private copy's fields with buffer ``i``: 0 if equal, else -1 or 1."""

@@ -1,0 +1,402 @@
+"""``MainLoop``: the sense-think-act loop of an application (Fawkes' ``FawkesMainThread``).
+
+Each iteration runs the ten hooks in order through the executor, then runs the tasks that
+waited for a gap (plugin loads and unloads: never while a hook runs), then pads the
+iteration to the desired period. Padding is drift-free (the schedule advances by exactly one
+period), and an iteration that starts more than 10 % of the period late re-synchronises the
+schedule instead of shortening the following periods.
+
+Config (read at :meth:`MainLoop.configure`, called by ``start()`` and ``step()``):
+``/fawkes/mainapp/desired_loop_time`` (µs, default 33333; 0 = as fast as possible),
+``/fawkes/mainapp/max_thread_time`` (µs, default 66666; 0 = no limit),
+``/fawkes/mainapp/enable_looptime_warnings`` (default true),
+``/fawkes/mainapp/executor`` (``threaded`` default, or ``inline``).
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+from fawkes.aspect.blocked_timing import WakeupHook
+from fawkes.core.thread import Thread
+from fawkes.mainloop.executor import BlockedTimingExecutor, InlineExecutor, ThreadedExecutor
+from fawkes.mainloop.statistics import (
+    HookStatistics,
+    MainLoopStatistics,
+    ThreadTimingStatistics,
+)
+
+__all__ = ["MainLoop"]
+
+_log = logging.getLogger("fawkes.mainloop")
+_perf = time.perf_counter
+R = TypeVar("R")
+
+#: Window of recent periods kept for the jitter percentiles.
+JITTER_WINDOW = 2000
+#: At most one loop-time warning in this many seconds.
+LOOPTIME_WARNING_INTERVAL = 5.0
+
+
+class _HookStats:
+    __slots__ = ("last", "max", "overruns", "runs", "total")
+
+    def __init__(self) -> None:
+        self.runs = 0
+        self.total = 0.0
+        self.max = 0.0
+        self.last = 0.0
+        self.overruns = 0
+
+
+class _Task:
+    __slots__ = ("done", "error", "fn", "result")
+
+    def __init__(self, fn: Callable[[], Any]) -> None:
+        self.fn = fn
+        self.done = threading.Event()
+        self.result: Any = None
+        self.error: BaseException | None = None
+
+    def run(self) -> None:
+        try:
+            self.result = self.fn()
+        except BaseException as e:
+            self.error = e
+        finally:
+            self.done.set()
+
+
+def _config_number(config: Any, path: str, default: float) -> float:
+    if config is None:
+        return default
+    try:
+        value = config.get_value(path, default)
+    except Exception:
+        _log.exception("reading %s failed; using %s", path, default)
+        return default
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
+        _log.error("config %s: %r is not a non-negative number; using %s", path, value, default)
+        return default
+    return float(value)
+
+
+class MainLoop:
+    """The main loop: hooks in order, gaps for plugin changes, padding, statistics.
+
+    Args:
+        config: Anything with ``get_value(path, default)`` (a ``Configuration``), or None.
+    """
+
+    def __init__(self, config: Any = None) -> None:
+        self._config = config
+        self._executor: BlockedTimingExecutor = ThreadedExecutor()
+        self._executor_name = "threaded"
+        self.desired_period = 0.033333
+        self.max_thread_time: float | None = 0.066666
+        self.looptime_warnings = True
+        self._iter_lock = threading.RLock()
+        self._tasks: queue.SimpleQueue[_Task] = queue.SimpleQueue()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._first_iteration = threading.Event()
+        self._mainloop_thread: Thread | None = None
+        # statistics
+        self._iterations = 0
+        self._loop_total = 0.0
+        self._loop_max = 0.0
+        self._loop_last = 0.0
+        self._period_last = 0.0
+        self._period_total = 0.0
+        self._periods = 0
+        self._jitter: deque[float] = deque(maxlen=JITTER_WINDOW)
+        self._jitter_total = 0.0
+        self._overruns = 0
+        self._resyncs = 0
+        self._last_warning = -1e9
+        self._hook_stats = {h: _HookStats() for h in WakeupHook}
+        self.configure()
+
+    # ================================================================== configuration
+
+    def configure(self) -> None:
+        """Read the main-loop keys from the configuration (only while not running)."""
+        cfg = self._config
+        self.desired_period = _config_number(cfg, "/fawkes/mainapp/desired_loop_time", 33333) / 1e6
+        mtt = _config_number(cfg, "/fawkes/mainapp/max_thread_time", 66666) / 1e6
+        self.max_thread_time = mtt if mtt > 0 else None
+        warn = cfg.get_value("/fawkes/mainapp/enable_looptime_warnings", True) if cfg else True
+        self.looptime_warnings = bool(warn)
+        name = str(cfg.get_value("/fawkes/mainapp/executor", "threaded")) if cfg else "threaded"
+        self.set_executor(name)
+
+    def set_executor(self, name: str) -> None:
+        """Switch between ``"threaded"`` and ``"inline"`` (keeps the registered threads).
+
+        Raises:
+            ValueError: For another name.
+        """
+        if name == self._executor_name:
+            return
+        if name not in ("threaded", "inline"):
+            raise ValueError(f"/fawkes/mainapp/executor: unknown executor {name!r}")
+        new: BlockedTimingExecutor = InlineExecutor() if name == "inline" else ThreadedExecutor()
+        for hook, t in self._executor.all_threads():
+            new.add_thread(hook, t)
+        self._executor = new
+        self._executor_name = name
+
+    def executor(self) -> BlockedTimingExecutor:
+        """The executor, which is also the hook registry of BlockedTimingAspect."""
+        return self._executor
+
+    @property
+    def executor_name(self) -> str:
+        """``"threaded"`` or ``"inline"``."""
+        return self._executor_name
+
+    def add_thread(self, hook: WakeupHook, thread: Thread) -> None:
+        """Register a blocked-timing thread (delegates to the executor)."""
+        self._executor.add_thread(hook, thread)
+
+    def remove_thread(self, thread: Thread) -> None:
+        """Unregister a blocked-timing thread (delegates to the executor)."""
+        self._executor.remove_thread(thread)
+
+    def set_mainloop_thread(self, thread: Thread | None) -> None:
+        """Let a MainLoopAspect thread run each iteration (None: run the hooks here)."""
+        self._mainloop_thread = thread
+
+    # ================================================================== iterations
+
+    def iterate(self) -> None:
+        """Run one iteration (all hooks, or the MainLoopAspect thread), then the gap tasks."""
+        with self._iter_lock:
+            start = _perf()
+            mt = self._mainloop_thread
+            if mt is not None:
+                self._run_mainloop_thread(mt)
+            else:
+                execute = self._executor.run_hook
+                timeout = self.max_thread_time
+                stats = self._hook_stats
+                for hook in WakeupHook:
+                    t0 = _perf()
+                    ok = execute(hook, timeout)
+                    dt = _perf() - t0
+                    hs = stats[hook]
+                    hs.runs += 1
+                    hs.total += dt
+                    hs.last = dt
+                    if dt > hs.max:
+                        hs.max = dt
+                    if not ok:
+                        hs.overruns += 1
+            work = _perf() - start
+            self._record_iteration(work)
+        self._run_tasks()
+
+    def _run_mainloop_thread(self, thread: Thread) -> None:
+        if self._executor_name == "inline":
+            thread.run_inline()
+            return
+        done = threading.Event()
+        if thread.wakeup_if_idle(lambda _t: done.set()):
+            while not done.wait(0.5):
+                if self._stop.is_set() or not thread.is_running():
+                    break
+
+    def _record_iteration(self, work: float) -> None:
+        self._iterations += 1
+        self._loop_last = work
+        self._loop_total += work
+        if work > self._loop_max:
+            self._loop_max = work
+        period = self.desired_period
+        if period > 0 and work > 1.1 * period:
+            self._overruns += 1
+            now = _perf()
+            if self.looptime_warnings and now - self._last_warning >= LOOPTIME_WARNING_INTERVAL:
+                self._last_warning = now
+                _log.warning(
+                    "main loop iteration took %.1f ms, desired loop time is %.1f ms",
+                    work * 1e3,
+                    period * 1e3,
+                )
+        if not self._first_iteration.is_set():
+            self._first_iteration.set()
+
+    def step(self, n: int = 1) -> None:
+        """Run ``n`` iterations back to back in the caller, without padding.
+
+        Raises:
+            RuntimeError: If the loop runs in its background thread.
+        """
+        if self._thread is not None and self._thread.is_alive():
+            raise RuntimeError("step() is for a main loop that is not started; stop() it first")
+        for _ in range(n):
+            self.iterate()
+
+    # ================================================================== gaps
+
+    def _run_tasks(self) -> None:
+        tasks = self._tasks
+        while True:
+            try:
+                task = tasks.get_nowait()
+            except queue.Empty:
+                return
+            task.run()
+
+    def run_between_iterations(self, fn: Callable[[], R]) -> R:
+        """Run ``fn`` in the gap between two iterations and return its result.
+
+        From the loop's own thread, or while the loop is not running, ``fn`` runs at once
+        (holding the iteration lock, so no ``step()`` overlaps). Otherwise it is queued and
+        runs after the current iteration: a pending task always gets the next gap, also with
+        ``desired_loop_time`` 0.
+        """
+        loop_thread = self._thread
+        if (
+            loop_thread is None
+            or not loop_thread.is_alive()
+            or threading.current_thread() is loop_thread
+        ):
+            with self._iter_lock:
+                return fn()
+        task = _Task(fn)
+        self._tasks.put(task)
+        while not task.done.wait(0.2):
+            if not loop_thread.is_alive():
+                # the loop ended before our gap: run it here, once, if nobody took it
+                self._run_tasks()
+        if task.error is not None:
+            raise task.error
+        return task.result  # type: ignore[no-any-return]
+
+    # ================================================================== background loop
+
+    def start(self) -> None:
+        """Run the loop in a background thread; returns after the first iteration began."""
+        if self._thread is not None and self._thread.is_alive():
+            return
+        self._stop.clear()
+        self._first_iteration.clear()
+        t = threading.Thread(target=self._run, name="fawkes-mainloop", daemon=True)
+        self._thread = t
+        t.start()
+        self._first_iteration.wait(5.0)
+
+    def _run(self) -> None:
+        stop = self._stop
+        next_start = _perf()
+        last_start: float | None = None
+        while not stop.is_set():
+            now = _perf()
+            if last_start is not None:
+                p = now - last_start
+                self._period_last = p
+                self._period_total += p
+                self._periods += 1
+                if self.desired_period > 0:
+                    dev = abs(p - self.desired_period)
+                    self._jitter.append(dev)
+                    self._jitter_total += dev
+            last_start = now
+            try:
+                self.iterate()
+            except Exception:
+                _log.exception("main loop iteration failed")
+            period = self.desired_period
+            if period <= 0:
+                continue
+            next_start += period
+            now = _perf()
+            if now > next_start + 0.1 * period:
+                self._resyncs += 1
+                next_start = now
+                continue
+            delay = next_start - now
+            if delay > 0:
+                stop.wait(delay)
+        self._run_tasks()
+
+    def stop(self, timeout: float = 10.0) -> None:
+        """Stop the background loop and join it (idempotent)."""
+        self._stop.set()
+        t = self._thread
+        if t is not None and t is not threading.current_thread():
+            t.join(timeout)
+            if t.is_alive():
+                _log.error("main loop thread did not stop within %.1f s", timeout)
+        self._thread = None
+
+    def is_running(self) -> bool:
+        """True while the background loop runs."""
+        t = self._thread
+        return t is not None and t.is_alive()
+
+    def wait_first_iteration(self, timeout: float | None = None) -> bool:
+        """Wait until the first iteration (of a start() or step()) ran."""
+        return self._first_iteration.wait(timeout)
+
+    # ================================================================== statistics
+
+    def statistics(self) -> MainLoopStatistics:
+        """A snapshot of the loop's statistics."""
+        n = self._iterations
+        jitter = sorted(self._jitter)
+        p99 = jitter[min(len(jitter) - 1, int(0.99 * len(jitter)))] if jitter else 0.0
+        ex = self._executor
+        hooks = tuple(
+            HookStatistics(
+                hook=h.name,
+                threads=len(ex.threads(h)),
+                runs=s.runs,
+                last_time=s.last,
+                mean_time=s.total / s.runs if s.runs else 0.0,
+                max_time=s.max,
+                overruns=s.overruns,
+            )
+            for h, s in self._hook_stats.items()
+        )
+        threads: list[ThreadTimingStatistics] = []
+        for hook, t in ex.all_threads():
+            ts = t.statistics()
+            threads.append(
+                ThreadTimingStatistics(
+                    name=t.name,
+                    hook=hook.name,
+                    loops=ts.loops,
+                    last_time=ts.last_loop_time,
+                    mean_time=ts.mean_loop_time,
+                    max_time=ts.max_loop_time,
+                    overruns=ex.overruns(t),
+                    exceptions=ts.exceptions,
+                )
+            )
+        return MainLoopStatistics(
+            running=self.is_running(),
+            executor=self._executor_name,
+            iterations=n,
+            desired_period=self.desired_period,
+            max_thread_time=self.max_thread_time or 0.0,
+            last_loop_time=self._loop_last,
+            mean_loop_time=self._loop_total / n if n else 0.0,
+            max_loop_time=self._loop_max,
+            last_period=self._period_last,
+            mean_period=self._period_total / self._periods if self._periods else 0.0,
+            jitter_mean=self._jitter_total / self._periods if self._periods else 0.0,
+            jitter_p99=p99,
+            jitter_max=jitter[-1] if jitter else 0.0,
+            loop_time_overruns=self._overruns,
+            resyncs=self._resyncs,
+            hooks=hooks,
+            threads=tuple(threads),
+        )

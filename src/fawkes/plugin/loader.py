@@ -1,0 +1,232 @@
+"""Finding plugin classes: registered ones, entry points, and plugin directories.
+
+Sources, in lookup order: classes given to ``PluginManager.register``; Python files or
+packages ``<name>.py`` / ``<name>/__init__.py`` in the directories of ``/fawkes/plugins/paths``;
+entry points of the group ``fawkes.plugins`` (name = plugin name, value = module:Class or a
+module exposing ``PLUGIN``/one ``Plugin`` subclass); and the bundled plugins
+``fawkes.plugins.<name>``. A module that fails to import gives ``PluginLoadError`` with the
+traceback.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import inspect
+import sys
+import traceback
+from importlib import metadata
+from pathlib import Path
+from types import ModuleType
+
+from fawkes.errors import PluginLoadError, PluginNotFoundError
+from fawkes.plugin.plugin import Plugin
+
+__all__ = ["PluginLoader", "plugin_class_of"]
+
+ENTRY_POINT_GROUP = "fawkes.plugins"
+BUNDLED_PACKAGE = "fawkes.plugins"
+
+
+def plugin_class_of(module: ModuleType, name: str) -> type[Plugin]:
+    """The plugin class a module provides: ``PLUGIN``, or its one ``Plugin`` subclass.
+
+    Raises:
+        PluginLoadError: If the module has no (or more than one) plugin class.
+    """
+    explicit = getattr(module, "PLUGIN", None)
+    if isinstance(explicit, type) and issubclass(explicit, Plugin):
+        return explicit
+    found = [
+        obj
+        for obj in vars(module).values()
+        if inspect.isclass(obj)
+        and issubclass(obj, Plugin)
+        and obj is not Plugin
+        and obj.__module__ == module.__name__
+    ]
+    if len(found) != 1:
+        raise PluginLoadError(
+            f"plugin {name!r}: module {module.__name__} defines {len(found)} Plugin classes; "
+            "set PLUGIN = <the class>",
+            plugin=name,
+        )
+    return found[0]
+
+
+class PluginLoader:
+    """Resolves plugin names to classes and remembers which modules each came from."""
+
+    def __init__(self) -> None:
+        self._registered: dict[str, type[Plugin]] = {}
+        self.paths: list[Path] = []
+        self._modules: dict[str, list[str]] = {}
+
+    def register(self, name: str, cls: type[Plugin]) -> None:
+        """Make ``cls`` loadable as ``name``."""
+        if not (isinstance(cls, type) and issubclass(cls, Plugin)):
+            raise TypeError(f"register({name!r}, ...): expected a Plugin subclass, got {cls!r}")
+        self._registered[name] = cls
+
+    def unregister(self, name: str) -> None:
+        """Forget a registered class."""
+        self._registered.pop(name, None)
+
+    def modules_of(self, name: str) -> list[str]:
+        """The module names the plugin was imported from (for reloading)."""
+        return list(self._modules.get(name, []))
+
+    def source_files(self, name: str) -> list[Path]:
+        """The source files of the plugin's modules (for watching)."""
+        files: list[Path] = []
+        for mod in self.modules_of(name):
+            m = sys.modules.get(mod)
+            f = getattr(m, "__file__", None)
+            if f:
+                files.append(Path(f))
+        return files
+
+    def names(self) -> list[str]:
+        """Every plugin name this loader can find (without importing anything)."""
+        found = set(self._registered)
+        for d in self.paths:
+            if d.is_dir():
+                for p in d.iterdir():
+                    if p.suffix == ".py" and p.stem != "__init__":
+                        found.add(p.stem)
+                    elif p.is_dir() and (p / "__init__.py").exists():
+                        found.add(p.name)
+        try:
+            found.update(ep.name for ep in metadata.entry_points(group=ENTRY_POINT_GROUP))
+        except Exception:  # pragma: no cover - broken metadata must not break listing
+            pass
+        bundled = importlib.util.find_spec(BUNDLED_PACKAGE)
+        if bundled is not None and bundled.submodule_search_locations:
+            for loc in bundled.submodule_search_locations:
+                for p in Path(loc).iterdir():
+                    if p.is_dir() and (p / "__init__.py").exists() and not p.name.startswith("_"):
+                        found.add(p.name)
+        return sorted(found)
+
+    def find(self, name: str, reload: bool = False) -> type[Plugin]:
+        """The plugin class of ``name``.
+
+        Args:
+            name: The plugin name.
+            reload: Re-import the plugin's modules (for ``PluginManager.reload``).
+
+        Raises:
+            PluginNotFoundError: If no source knows the name.
+            PluginLoadError: If its module fails to import (with the traceback).
+        """
+        if name in self._registered:
+            return self._reload_registered(name) if reload else self._registered[name]
+        if reload and name in self._modules:
+            return self._reimport(name)
+        for d in self.paths:
+            for candidate in (d / f"{name}.py", d / name / "__init__.py"):
+                if candidate.is_file():
+                    return self._from_file(name, candidate)
+        for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
+            if ep.name == name:
+                return self._from_entry_point(name, ep)
+        modname = f"{BUNDLED_PACKAGE}.{name}"
+        if importlib.util.find_spec(BUNDLED_PACKAGE) is not None:
+            try:
+                spec = importlib.util.find_spec(modname)
+            except (ImportError, ValueError):
+                spec = None
+            if spec is not None:
+                module = self._import(name, modname)
+                return plugin_class_of(module, name)
+        raise PluginNotFoundError(
+            f"unknown plugin {name!r} (not registered, not in the plugin paths, no entry point "
+            f"in group {ENTRY_POINT_GROUP!r}, not bundled)",
+            plugin=name,
+        )
+
+    def _import(self, name: str, modname: str) -> ModuleType:
+        before = set(sys.modules)
+        try:
+            module = importlib.import_module(modname)
+        except Exception as e:
+            raise PluginLoadError(
+                f"plugin {name!r}: importing {modname} failed: {type(e).__name__}: {e}\n"
+                f"{traceback.format_exc()}",
+                plugin=name,
+            ) from e
+        own = [
+            m
+            for m in sys.modules
+            if m not in before and m != modname and m.startswith(modname + ".")
+        ]
+        self._modules[name] = [modname, *own]
+        return module
+
+    def _from_file(self, name: str, path: Path) -> type[Plugin]:
+        modname = f"fawkes_plugin_{name}"
+        spec = importlib.util.spec_from_file_location(
+            modname,
+            path,
+            submodule_search_locations=[str(path.parent)] if path.name == "__init__.py" else None,
+        )
+        if spec is None or spec.loader is None:
+            raise PluginLoadError(f"plugin {name!r}: cannot import {path}", plugin=name)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[modname] = module
+        try:
+            spec.loader.exec_module(module)
+        except Exception as e:
+            sys.modules.pop(modname, None)
+            raise PluginLoadError(
+                f"plugin {name!r}: importing {path} failed: {type(e).__name__}: {e}\n"
+                f"{traceback.format_exc()}",
+                plugin=name,
+            ) from e
+        self._modules[name] = [modname]
+        return plugin_class_of(module, name)
+
+    def _from_entry_point(self, name: str, ep: metadata.EntryPoint) -> type[Plugin]:
+        try:
+            obj = ep.load()
+        except Exception as e:
+            raise PluginLoadError(
+                f"plugin {name!r}: loading entry point {ep.value} failed: "
+                f"{type(e).__name__}: {e}\n{traceback.format_exc()}",
+                plugin=name,
+            ) from e
+        self._modules[name] = [ep.module]
+        if isinstance(obj, ModuleType):
+            return plugin_class_of(obj, name)
+        if isinstance(obj, type) and issubclass(obj, Plugin):
+            return obj
+        raise PluginLoadError(
+            f"plugin {name!r}: entry point {ep.value} is not a Plugin class", plugin=name
+        )
+
+    def _reload_registered(self, name: str) -> type[Plugin]:
+        cls = self._registered[name]
+        module = sys.modules.get(cls.__module__)
+        if module is None or getattr(module, "__spec__", None) is None:
+            return cls
+        try:
+            module = importlib.reload(module)
+        except Exception as e:
+            raise PluginLoadError(
+                f"plugin {name!r}: re-importing {cls.__module__} failed: "
+                f"{type(e).__name__}: {e}\n{traceback.format_exc()}",
+                plugin=name,
+            ) from e
+        new = getattr(module, cls.__name__, None)
+        if isinstance(new, type) and issubclass(new, Plugin):
+            self._registered[name] = new
+            return new
+        return cls
+
+    def _reimport(self, name: str) -> type[Plugin]:
+        mods = self._modules.get(name, [])
+        for mod in reversed(mods):
+            sys.modules.pop(mod, None)
+        importlib.invalidate_caches()
+        self._modules.pop(name, None)
+        return self.find(name)
