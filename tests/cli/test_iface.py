@@ -250,6 +250,29 @@ def test_show_registered_type_by_name_table(capsys: pytest.CaptureFixture[str]) 
         assert word in out
 
 
+def test_list_shows_the_standard_library(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["iface", "list", "--json"]) == 0
+    rows = {r["type"]: r for r in json.loads(capsys.readouterr().out)}
+    for name in ("TestInterface", "Position3DInterface", "MotorInterface", "HeartbeatInterface"):
+        assert rows[name]["source"] == "fawkes.interfaces"
+        assert rows[name]["hash"] == registry.get(name).hash_printable()
+
+
+def test_show_standard_type(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["iface", "show", "Position3DInterface"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("Position3DInterface  hash ")
+    assert "source: fawkes.interfaces" in out
+    for name in ("frame", "visibility_history", "rotation", "translation", "covariance"):
+        assert name in out
+    assert "No message types" in out
+    assert main(["iface", "show", "TestInterface", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["source"] == "fawkes.interfaces"
+    assert info["data_size"] == load_xml(TEST_XML).data_size()
+    assert info["hash"] != TEST_HASH  # the Python definition has its own hash
+
+
 def test_show_unknown_type(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["iface", "show", "NoSuchInterface"]) == 1
     line = _one_error_line(capsys.readouterr().err)

@@ -1,0 +1,71 @@
+"""The standard interface library: the well-known Fawkes interface types in Python.
+
+Each type has the type name, fields, lengths, enums, constants and message types of the
+Fawkes XML definition of the same name, so fawkes-py components and C++ Fawkes agree on
+the data. The classes are written in the declarative form (see
+:mod:`fawkes.interface.declarative`) and hash that form; register the XML files with
+:func:`fawkes.interface.registry.add_path` where the exact C++ hashes are needed.
+
+The registry resolves these types by name, e.g.
+``fawkes.interface.registry.get("Position3DInterface")``.
+"""
+
+from fawkes.interfaces.battery import BatteryInterface
+from fawkes.interfaces.game_state import GameStateInterface
+from fawkes.interfaces.gripper import GripperInterface
+from fawkes.interfaces.heartbeat import HeartbeatInterface
+from fawkes.interfaces.imu import IMUInterface
+from fawkes.interfaces.joint import JointInterface
+from fawkes.interfaces.joystick import JoystickInterface
+from fawkes.interfaces.key_value import KeyValueInterface
+from fawkes.interfaces.kicker import KickerInterface
+from fawkes.interfaces.laser360 import Laser360Interface
+from fawkes.interfaces.laser720 import Laser720Interface
+from fawkes.interfaces.laser1080 import Laser1080Interface
+from fawkes.interfaces.led import LedInterface
+from fawkes.interfaces.localization import LocalizationInterface
+from fawkes.interfaces.motor import MotorInterface
+from fawkes.interfaces.nav_path import NavPathInterface
+from fawkes.interfaces.navigator import NavigatorInterface
+from fawkes.interfaces.object_position import ObjectPositionInterface
+from fawkes.interfaces.position2d_track import Position2DTrackInterface
+from fawkes.interfaces.position3d import Position3DInterface
+from fawkes.interfaces.skiller import SkillerInterface
+from fawkes.interfaces.skiller_debug import SkillerDebugInterface
+from fawkes.interfaces.speech_recognition import SpeechRecognitionInterface
+from fawkes.interfaces.speech_synth import SpeechSynthInterface
+from fawkes.interfaces.switch import SwitchInterface
+from fawkes.interfaces.test import TestInterface
+from fawkes.interfaces.transform import TransformInterface
+from fawkes.interfaces.visual_display2d import VisualDisplay2DInterface
+
+__all__ = [
+    "BatteryInterface",
+    "GameStateInterface",
+    "GripperInterface",
+    "HeartbeatInterface",
+    "IMUInterface",
+    "JointInterface",
+    "JoystickInterface",
+    "KeyValueInterface",
+    "KickerInterface",
+    "Laser360Interface",
+    "Laser720Interface",
+    "Laser1080Interface",
+    "LedInterface",
+    "LocalizationInterface",
+    "MotorInterface",
+    "NavPathInterface",
+    "NavigatorInterface",
+    "ObjectPositionInterface",
+    "Position2DTrackInterface",
+    "Position3DInterface",
+    "SkillerDebugInterface",
+    "SkillerInterface",
+    "SpeechRecognitionInterface",
+    "SpeechSynthInterface",
+    "SwitchInterface",
+    "TestInterface",
+    "TransformInterface",
+    "VisualDisplay2DInterface",
+]
