@@ -164,13 +164,18 @@ def test_mypy_sees_the_python_types_of_generated_fields(tmp_path: Path) -> None:
         "    ok_str: str = i.test_string\n"
         "    ok_const: int = TestInterface.TEST_CONSTANT\n"
         "    ok_enum: TestInterface.TestEnum = TestInterface.TestEnum.TEST_ENUM_2\n"
+        "    i.test_int = 5\n"
+        "    m.addend = 7\n"
+        '    i.test_string = "text"\n'
+        "    print(ok_int, ok_str, ok_const, ok_enum)\n"
         "    bad: str = i.test_int\n"
-        "    print(ok_int, ok_str, ok_const, ok_enum, bad)\n"
+        '    i.test_int = "no"\n'
+        "    print(bad)\n"
     )
     result = _mypy(tmp_path, use)
     assert result.returncode == 1
     errors = [ln for ln in result.stdout.splitlines() if ": error:" in ln]
-    assert len(errors) == 1 and errors[0].startswith("use.py:9:"), result.stdout
+    assert [e.split(":")[1] for e in errors] == ["13", "14"], result.stdout
 
 
 XML_HEAD = '<?xml version="1.0"?>\n<interface name="{name}" author="x" year="2026">\n'
