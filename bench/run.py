@@ -1,0 +1,235 @@
+"""Run the fawkes-py benchmarks (``make bench``) and write ``.bench/results.json``.
+
+Usage::
+
+    python bench/run.py [--only P1,P2] [--quick] [--out PATH] [--list]
+
+Every module ``bench/<name>.py`` (not ``run.py``, not starting with ``_``) that assigns a
+top-level ``BENCHMARKS`` list is a benchmark module (see :mod:`bench.harness`); modules without
+one (helpers) are not imported. Results are merged into the JSON file: rows of the ids measured
+in this run replace the old ones, rows of other ids are kept.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import importlib
+import json
+import platform
+import re
+import sys
+import time
+import traceback
+from pathlib import Path
+from typing import Any
+
+BENCH_DIR = Path(__file__).resolve().parent
+REPO = BENCH_DIR.parent
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+from bench.harness import Benchmark, Context, Result  # noqa: E402
+
+DEFAULT_OUT = REPO / ".bench" / "results.json"
+
+
+# ====================================================================== discovery
+
+
+def _registers(path: Path) -> bool:
+    """True if the module at ``path`` assigns ``BENCHMARKS`` at top level."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    for node in tree.body:
+        targets: list[ast.expr] = []
+        if isinstance(node, ast.Assign):
+            targets = list(node.targets)
+        elif isinstance(node, ast.AnnAssign):
+            targets = [node.target]
+        if any(isinstance(t, ast.Name) and t.id == "BENCHMARKS" for t in targets):
+            return True
+    return False
+
+
+def discover(bench_dir: Path = BENCH_DIR) -> list[Benchmark]:
+    """Every registered benchmark, module by module (sorted by file name).
+
+    Raises:
+        ValueError: If two benchmarks share an id, or ``BENCHMARKS`` holds something else.
+    """
+    found: list[Benchmark] = []
+    seen: dict[str, str] = {}
+    for path in sorted(bench_dir.glob("*.py")):
+        if path.name in ("run.py", "harness.py", "__init__.py") or path.name.startswith("_"):
+            continue
+        if not _registers(path):
+            continue
+        module = importlib.import_module(f"bench.{path.stem}")
+        for b in module.BENCHMARKS:
+            if not isinstance(b, Benchmark):
+                raise ValueError(f"{path.name}: BENCHMARKS holds {b!r}, not a Benchmark")
+            if b.id in seen:
+                raise ValueError(f"benchmark id {b.id} in {path.name} and in {seen[b.id]}")
+            seen[b.id] = path.name
+            found.append(b)
+    return found
+
+
+def _id_key(ident: str) -> tuple[int, str]:
+    m = re.match(r"P(\d+)(.*)", ident)
+    return (int(m.group(1)), m.group(2)) if m else (10**6, ident)
+
+
+# ====================================================================== output
+
+
+def fmt(v: float | None) -> str:
+    """A number with a sensible count of digits (``-`` for None)."""
+    if v is None:
+        return "-"
+    a = abs(v)
+    if a >= 1000:
+        return f"{v:,.0f}"
+    if a >= 100:
+        return f"{v:.1f}"
+    if a >= 10:
+        return f"{v:.2f}"
+    return f"{v:.3f}"
+
+
+def line(r: Result) -> str:
+    """The one-line report of a result."""
+    extras = ", ".join(f"{k}={fmt(v) if isinstance(v, float) else v}" for k, v in r.extra.items())
+    base = f"{fmt(r.baseline)} {r.unit}" if r.baseline is not None else "none"
+    if r.baseline_name:
+        base += f" ({r.baseline_name})"
+    p99 = f"  p99 {fmt(r.p99)} {r.unit}" if r.p99 is not None else ""
+    ratio = f"{fmt(r.ratio)}x" if r.ratio is not None else "-"
+    return (
+        f"{r.id:<8} {fmt(r.value)} {r.unit}{p99}  baseline {base}  ratio {ratio}  "
+        f"target {r.target}  -> {r.verdict}" + (f"  [{extras}]" if extras else "")
+    )
+
+
+def table(results: list[Result], quick: bool) -> None:
+    """Print the results table (rich)."""
+    from rich.console import Console
+    from rich.table import Table
+
+    title = "fawkes-py benchmarks" + (" (--quick: not meaningful figures)" if quick else "")
+    t = Table(title=title)
+    for col, just in (
+        ("id", "left"),
+        ("figure", "left"),
+        ("value", "right"),
+        ("unit", "left"),
+        ("baseline", "right"),
+        ("ratio", "right"),
+        ("target", "left"),
+        ("verdict", "left"),
+    ):
+        t.add_column(col, justify=just)  # type: ignore[arg-type]
+    for r in results:
+        style = "green" if r.verdict == "meets" else "red"
+        t.add_row(
+            r.id,
+            r.figure,
+            fmt(r.value) + (f" (p99 {fmt(r.p99)})" if r.p99 is not None else ""),
+            r.unit,
+            fmt(r.baseline),
+            fmt(r.ratio),
+            r.target,
+            f"[{style}]{r.verdict}[/{style}]",
+        )
+    Console(width=max(160, Console().width)).print(t)
+
+
+def merge(out: Path, results: list[Result]) -> list[dict[str, Any]]:
+    """Write ``results`` into ``out``, keeping the rows of ids not measured now."""
+    rows: dict[str, dict[str, Any]] = {}
+    if out.exists():
+        try:
+            old = json.loads(out.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            old = []
+        if isinstance(old, list):
+            for row in old:
+                if isinstance(row, dict) and isinstance(row.get("id"), str):
+                    rows[row["id"]] = row
+    for r in results:
+        rows[r.id] = r.to_json()
+    merged = [rows[k] for k in sorted(rows, key=_id_key)]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.name + ".tmp")
+    tmp.write_text(json.dumps(merged, indent=2) + "\n", encoding="utf-8")
+    tmp.replace(out)
+    return merged
+
+
+# ====================================================================== main
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the selected benchmarks; 0 if all ran (whatever their verdicts), else 1 or 2."""
+    ap = argparse.ArgumentParser(prog="bench/run.py", description=__doc__.split("\n")[0])
+    ap.add_argument("--only", help="comma-separated ids to run, e.g. P1,P2")
+    ap.add_argument("--quick", action="store_true", help="few short rounds (smoke test)")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="results JSON path")
+    ap.add_argument("--list", action="store_true", help="list the registered ids and exit")
+    args = ap.parse_args(argv)
+
+    benches = sorted(discover(), key=lambda b: _id_key(b.id))
+    if args.list:
+        for b in benches:
+            print(f"{b.id:<8} {b.figure}  [{b.target.describe(b.unit)}]")
+        return 0
+    if args.only:
+        wanted = [s.strip() for s in args.only.split(",") if s.strip()]
+        known = {b.id for b in benches}
+        unknown = [w for w in wanted if w not in known]
+        if unknown:
+            print(
+                f"unknown benchmark id(s): {', '.join(unknown)} "
+                f"(known: {', '.join(sorted(known, key=_id_key))})",
+                file=sys.stderr,
+            )
+            return 2
+        benches = [b for b in benches if b.id in wanted]
+
+    print(
+        f"fawkes-py benchmarks: {len(benches)} figure(s), "
+        f"{'quick' if args.quick else 'full'} mode, Python {platform.python_version()} "
+        f"({platform.python_implementation()}), {platform.machine()}",
+        flush=True,
+    )
+    ctx = Context(quick=args.quick)
+    results: list[Result] = []
+    failed: list[str] = []
+    t_start = time.monotonic()
+    try:
+        for b in benches:
+            try:
+                m = b.run(ctx)
+            except Exception:
+                failed.append(b.id)
+                print(f"{b.id:<8} FAILED", file=sys.stderr)
+                traceback.print_exc()
+                continue
+            r = Result.of(b, m, args.quick)
+            results.append(r)
+            print(line(r), flush=True)
+    finally:
+        ctx.close()
+    print(f"({time.monotonic() - t_start:.1f} s)")
+    if results:
+        table(results, args.quick)
+        merge(args.out, results)
+        print(f"results written to {args.out}")
+    if failed:
+        print(f"failed: {', '.join(failed)}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

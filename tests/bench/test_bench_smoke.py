@@ -1,0 +1,90 @@
+"""Smoke test of the benchmark harness (``bench/run.py``, SPEC §23).
+
+Runs the runner in quick mode in a subprocess, writing to a temporary results file, and
+checks the JSON rows it writes and the merge semantics of ``--only``. Figures are never
+compared with targets here: benchmarks measure speed, tests do not.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parents[2]
+RUNNER = REPO / "bench" / "run.py"
+LOCAL_IDS = ("P1", "P2", "P3", "P10", "P10open")
+KEYS = ("id", "value", "unit", "baseline", "ratio")
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, str(RUNNER), *args],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=50,
+        check=False,
+    )
+
+
+def _rows(path: Path) -> dict[str, dict[str, Any]]:
+    data = json.loads(path.read_text(encoding="utf-8"))
+    assert isinstance(data, list)
+    return {row["id"]: row for row in data}
+
+
+def test_quick_run_writes_every_local_figure(tmp_path: Path) -> None:
+    out = tmp_path / "results.json"
+    proc = _run("--quick", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    rows = _rows(out)
+    assert set(LOCAL_IDS) <= set(rows)
+    for ident in LOCAL_IDS:
+        row = rows[ident]
+        for key in KEYS:
+            assert key in row, f"{ident} lacks {key}"
+        assert row["unit"] == "us"
+        assert isinstance(row["value"], float) and math.isfinite(row["value"])
+        assert row["value"] > 0
+        assert row["baseline"] is not None and row["baseline"] > 0
+        assert row["ratio"] == row["value"] / row["baseline"]
+        assert row["verdict"] in ("meets", "misses")
+        assert row["quick"] is True
+        # The one-line report and the table both name the figure.
+        assert proc.stdout.count(ident) >= 2
+
+
+def test_only_replaces_its_rows_and_keeps_the_others(tmp_path: Path) -> None:
+    out = tmp_path / "results.json"
+    old = [
+        {"id": "P1", "value": -1.0, "unit": "us", "baseline": None, "ratio": None},
+        {"id": "P99", "value": 42.0, "unit": "us", "baseline": None, "ratio": None},
+    ]
+    out.write_text(json.dumps(old), encoding="utf-8")
+    proc = _run("--quick", "--only", "P1", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    rows = _rows(out)
+    assert set(rows) == {"P1", "P99"}
+    assert rows["P1"]["value"] > 0
+    assert rows["P1"]["baseline"] is not None
+    assert rows["P99"] == old[1]
+    assert "P2 " not in proc.stdout
+
+
+def test_unknown_id_is_refused_without_writing(tmp_path: Path) -> None:
+    out = tmp_path / "results.json"
+    proc = _run("--quick", "--only", "P1,Pnope", "--out", str(out))
+    assert proc.returncode == 2
+    assert "Pnope" in proc.stderr
+    assert not out.exists()
+
+
+def test_list_names_the_registered_figures() -> None:
+    proc = _run("--list")
+    assert proc.returncode == 0, proc.stderr
+    listed = [line.split()[0] for line in proc.stdout.splitlines() if line.strip()]
+    assert set(LOCAL_IDS) <= set(listed)
