@@ -1,0 +1,121 @@
+"""The public API surface: every subpackage re-exports its names with an explicit __all__,
+and the names SPEC makes normative exist where SPEC says."""
+
+import importlib
+
+import pytest
+
+import fawkes.errors
+
+PACKAGES = [
+    "fawkes.clock",
+    "fawkes.interface",
+    "fawkes.interfaces",
+    "fawkes.blackboard",
+    "fawkes.core",
+    "fawkes.config",
+    "fawkes.logging",
+    "fawkes.aspect",
+    "fawkes.mainloop",
+    "fawkes.plugin",
+]
+
+
+@pytest.mark.parametrize("name", PACKAGES)
+def test_package_all_is_explicit_and_importable(name: str) -> None:
+    mod = importlib.import_module(name)
+    exported = getattr(mod, "__all__", None)
+    assert isinstance(exported, list) and exported, f"{name} has no __all__"
+    assert len(exported) == len(set(exported)), f"{name}.__all__ has duplicates"
+    for attr in exported:
+        assert not attr.startswith("_"), f"{name} exports private name {attr}"
+        assert hasattr(mod, attr), f"{name}.__all__ names missing {attr}"
+
+
+SPEC_NAMES = {
+    "fawkes": ["Application"],
+    "fawkes.interface": ["Interface", "Message", "load_xml", "registry", "FieldInfo"],
+    "fawkes.interface.registry": ["register", "add_path"],
+    "fawkes.blackboard": [
+        "LocalBlackBoard",
+        "BlackBoardInterfaceListener",
+        "BlackBoardInterfaceObserver",
+        "InterfaceInfo",
+        "BBIL_FLAG_DATA",
+        "BBIL_FLAG_MESSAGES",
+        "BBIL_FLAG_READER",
+        "BBIL_FLAG_WRITER",
+        "BBIL_FLAG_ALL",
+    ],
+    "fawkes.core": ["Thread", "OpMode", "SyncPointManager"],
+    "fawkes.mainloop": ["WakeupHook"],
+    "fawkes.clock": ["Time"],
+    "fawkes.config": ["Configuration"],
+    "fawkes.plugin": ["Plugin", "PluginManager", "PluginInfo"],
+    "fawkes.aspect": [
+        "BlackBoardAspect",
+        "BlockedTimingAspect",
+        "ConfigurableAspect",
+        "LoggingAspect",
+        "ClockAspect",
+        "TimeSourceAspect",
+        "MainLoopAspect",
+        "PluginDirectorAspect",
+        "ThreadProducerAspect",
+        "VisionMasterAspect",
+        "VisionAspect",
+        "AspectProviderAspect",
+        "SyncPointManagerAspect",
+        "SyncPointAspect",
+    ],
+}
+
+
+@pytest.mark.parametrize("module,names", sorted(SPEC_NAMES.items()))
+def test_spec_names_exist(module: str, names: list[str]) -> None:
+    mod = importlib.import_module(module)
+    for n in names:
+        assert hasattr(mod, n), f"{module}.{n} is named by SPEC but missing"
+
+
+def test_error_tree_is_rooted_and_complete() -> None:
+    expected = {
+        "InterfaceError": [
+            "InterfaceDefinitionError",
+            "InterfaceNotFoundError",
+            "InterfaceVersionMismatchError",
+            "InterfaceWriteDeniedError",
+            "InterfaceInvalidError",
+            "MessageEnqueueError",
+            "InvalidMessageError",
+            "MessageAlreadyQueuedError",
+            "UnknownTypeError",
+        ],
+        "BlackBoardError": [
+            "WriterActiveError",
+            "NoWritingInstanceError",
+            "BlackBoardOutOfMemoryError",
+        ],
+        "ThreadError": [
+            "CannotInitializeThreadError",
+            "CannotFinalizeThreadError",
+            "AspectNotInitializedError",
+            "DependencyViolationError",
+        ],
+        "SyncPointError": [],
+        "PluginError": ["PluginNotFoundError", "PluginLoadError", "PluginUnloadError"],
+        "ConfigError": ["ConfigEntryNotFoundError", "ConfigTypeMismatchError"],
+        "NetworkError": [],
+    }
+    root = fawkes.errors.FawkesError
+    for branch, leaves in expected.items():
+        b = getattr(fawkes.errors, branch)
+        assert issubclass(b, root)
+        for leaf in leaves:
+            assert issubclass(getattr(fawkes.errors, leaf), b), leaf
+    assert issubclass(fawkes.errors.ConfigEntryNotFoundError, KeyError)
+    assert issubclass(fawkes.errors.ConfigTypeMismatchError, TypeError)
+    assert issubclass(fawkes.errors.NetworkError, ConnectionError)
+    assert issubclass(fawkes.errors.AspectNotInitializedError, AttributeError)
+    for name in fawkes.errors.__all__:
+        assert issubclass(getattr(fawkes.errors, name), root)
