@@ -51,6 +51,7 @@ class SharedInterface:
         "hash",
         "id",
         "info_cache",
+        "info_static",
         "lock",
         "mem_serial",
         "msg_listeners",
@@ -88,7 +89,8 @@ class SharedInterface:
         self.reader_listeners: tuple[Entry, ...] = ()
         self.writer_listeners: tuple[Entry, ...] = ()
         self.notify_writes = False
-        self.info_cache: tuple[bytes, object] | None = None
+        self.info_cache: tuple[bytearray, object] | None = None
+        self.info_static: dict[str, object] | None = None
 
     # ------------------------------------------------------------------ mediator protocol
 
@@ -186,7 +188,6 @@ class SharedInterface:
     def refresh_flags(self) -> None:
         """Recompute ``notify_writes`` after listener changes."""
         self.notify_writes = bool(self.data_listeners)
-        self.info_cache = None
 
     def drop_listener(self, listener: BlackBoardInterfaceListener) -> None:
         """Remove every entry of ``listener``."""

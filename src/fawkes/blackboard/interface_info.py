@@ -9,7 +9,7 @@ from fawkes.clock.time import Time
 __all__ = ["BlackBoardStatistics", "InterfaceInfo"]
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True)
 class InterfaceInfo:
     """A snapshot of one interface on a blackboard.
 

@@ -30,6 +30,10 @@ class Time:
     _usec: int
 
     def __init__(self, sec: int = 0, usec: int = 0) -> None:
+        if type(sec) is int and type(usec) is int and 0 <= usec < _USEC:
+            object.__setattr__(self, "_sec", sec)
+            object.__setattr__(self, "_usec", usec)
+            return
         if isinstance(sec, bool) or not isinstance(sec, int):
             raise TypeError(f"Time sec must be int, got {sec!r}")
         if isinstance(usec, bool) or not isinstance(usec, int):

@@ -79,8 +79,8 @@ class Interface(metaclass=DefinitionMeta):
         "_msgid",
         "_msgq",
         "_owner",
-        "_r_changed",
-        "_r_refreshed",
+        "_prev",
+        "_r_new",
         "_serial",
         "_set_called",
         "_ts_dirty",
@@ -116,9 +116,9 @@ class Interface(metaclass=DefinitionMeta):
         self._ts_dirty = False
         self._ts_foreign = False
         self._last: bytearray | None = None
+        self._prev: bytearray | None = None
         self._auto_ts = True
-        self._r_changed = False
-        self._r_refreshed = False
+        self._r_new = False
         self._buffers: list[bytearray] = []
 
     def _bind(self, mediator: InterfaceMediator, ident: str, writer: bool, owner: str) -> None:
@@ -134,6 +134,7 @@ class Interface(metaclass=DefinitionMeta):
         with mediator.lock:
             self._data[:] = mediator.data
         self._last = None if writer else bytearray(self._data)
+        self._prev = None if writer else bytearray(len(self._data))
 
     # ================================================================== class introspection
 
@@ -269,7 +270,9 @@ class Interface(metaclass=DefinitionMeta):
         if m is None or not self._valid:
             m = self._mediator()
         data = self._data
-        with m.lock:
+        lock = m.lock
+        lock.acquire()
+        try:
             sh = m.data
             if self._ts_dirty:
                 changed = data[16:] != sh[16:]
@@ -287,6 +290,8 @@ class Interface(metaclass=DefinitionMeta):
                         t = source.get_time()
                         _TS.pack_into(data, 0, t.sec, t.usec)
             sh[:] = data
+        finally:
+            lock.release()
         self._set_called = False
         self._ts_dirty = False
         if m.notify_writes:
@@ -304,26 +309,34 @@ class Interface(metaclass=DefinitionMeta):
         m = self._m
         if m is None or not self._valid:
             m = self._mediator()
-        data = self._data
-        with m.lock:
+        last = self._last
+        if last is None:  # a writer reading back the shared block
+            with m.lock:
+                self._data[:] = m.data
+            self._ts_foreign = False
+            self._set_called = False
+            return
+        lock = m.lock
+        lock.acquire()
+        try:
             sh = m.data
-            last = self._last
-            if last is None:  # a writer reading back the shared block
-                data[:] = sh
-                self._ts_foreign = False
+            if last == sh:
+                self._r_new = False
+                if self._data != last:  # local edits: back to what was read
+                    self._data[:] = last
                 self._set_called = False
                 return
-            if last == sh:
-                self._r_changed = self._r_refreshed = False
-                if data != sh:
-                    data[:] = sh
-                return
-            old_sec, old_usec = _TS.unpack_from(last, 0)
-            new_sec, new_usec = _TS.unpack_from(sh, 0)
-            self._r_changed = last[16:] != sh[16:]
-            last[:] = sh
-            data[:] = sh
-        self._r_refreshed = (new_sec, new_usec) > (old_sec, old_usec)
+            # The previous block becomes `_prev`; changed()/refreshed() compare lazily.
+            fresh = self._prev
+            assert fresh is not None
+            fresh[:] = sh
+        finally:
+            lock.release()
+        self._prev = last
+        self._last = fresh
+        self._data[:] = fresh
+        self._set_called = False
+        self._r_new = True
 
     def changed(self) -> bool:
         """Writer: a setter stored a different value since the last ``write()``.
@@ -335,7 +348,11 @@ class Interface(metaclass=DefinitionMeta):
             if m is None:
                 return self._set_called
             return self._data[16:] != m.data[16:]
-        return self._r_changed
+        if not self._r_new:
+            return False
+        last, prev = self._last, self._prev
+        assert last is not None and prev is not None
+        return last[16:] != prev[16:]
 
     def refreshed(self) -> bool:
         """Writer: a setter was called since the last ``write()``.
@@ -344,7 +361,11 @@ class Interface(metaclass=DefinitionMeta):
         """
         if self._writer:
             return self._set_called
-        return self._r_refreshed
+        if not self._r_new:
+            return False
+        last, prev = self._last, self._prev
+        assert last is not None and prev is not None
+        return _TS.unpack_from(last, 0) > _TS.unpack_from(prev, 0)
 
     # ================================================================== timestamps
 
