@@ -66,6 +66,10 @@ class BlockedTimingAspect(Aspect):
 
     wakeup_hook: ClassVar[WakeupHook | None] = None
 
+    def _aspect_opmode(self) -> OpMode | None:
+        """A blocked-timing thread waits for its wake-up (``Thread._default_opmode``)."""
+        return OpMode.WAIT_FOR_WAKEUP
+
 
 class BlockedTimingAspectIniFin(AspectIniFin):
     """Checks the mode, then registers the thread at its hook."""

@@ -44,6 +44,10 @@ class MainLoopAspect(Aspect):
 
     mainloop_executor = AspectResource[MainLoopExecutor]("MainLoopAspect")
 
+    def _aspect_opmode(self) -> OpMode | None:
+        """The main-loop thread is woken once per iteration (``Thread._default_opmode``)."""
+        return OpMode.WAIT_FOR_WAKEUP
+
 
 class MainLoopAspectIniFin(AspectIniFin):
     """Installs the (single) main-loop thread."""

@@ -13,9 +13,9 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, ClassVar
 
 from fawkes.aspect.aspect import Aspect, AspectIniFin, AspectResource
+from fawkes.core.opmode import OpMode
 from fawkes.core.syncpoint import WAIT_FOR_ONE, SyncPoint, WakeupType
 from fawkes.core.syncpoint_manager import SyncPointManager
-from fawkes.core.opmode import OpMode
 from fawkes.errors import SyncPointTimeoutError
 
 if TYPE_CHECKING:

@@ -49,6 +49,12 @@ class VisionAspect(Aspect):
     CONTINUOUS: ClassVar[str] = "continuous"
     vision_thread_mode: ClassVar[str] = "cyclic"
 
+    def _aspect_opmode(self) -> OpMode | None:
+        """CYCLIC: WAIT_FOR_WAKEUP, CONTINUOUS: CONTINUOUS (``Thread._default_opmode``)."""
+        if self.vision_thread_mode == VisionAspect.CONTINUOUS:
+            return OpMode.CONTINUOUS
+        return OpMode.WAIT_FOR_WAKEUP
+
 
 class VisionMasterAspectIniFin(AspectIniFin):
     """Registers the one vision master; vetoes its finalisation while vision threads run."""

@@ -165,11 +165,16 @@ class Thread:
         """
 
     def _default_opmode(self) -> OpMode:
-        """The opmode used when none was given; aspects override this.
+        """The opmode used when none was given: what the aspects ask for, else CONTINUOUS.
 
-        The base returns CONTINUOUS; e.g. BlockedTimingAspect returns WAIT_FOR_WAKEUP.
+        An aspect asks by defining ``_aspect_opmode(self) -> OpMode | None`` (the first one in
+        the bases wins): BlockedTimingAspect, MainLoopAspect and a CYCLIC VisionAspect give
+        WAIT_FOR_WAKEUP. The aspect classes come after ``Thread`` in the bases, so they cannot
+        override this method itself.
         """
-        return OpMode.CONTINUOUS
+        ask: Callable[[], OpMode | None] | None = getattr(self, "_aspect_opmode", None)
+        mode = ask() if ask is not None else None
+        return mode if mode is not None else OpMode.CONTINUOUS
 
     # ------------------------------------------------------------------ for the thread manager
 
