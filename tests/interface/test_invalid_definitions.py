@@ -695,3 +695,48 @@ def test_python_constant_and_field_of_one_name() -> None:
 
     e = _python_error(define)
     assert "duplicate name 'LIMIT'" in e.problem
+
+
+# --------------------------------------------------------------------------- hostile input
+
+
+def test_entity_declarations_are_refused() -> None:
+    lol = "".join(f'<!ENTITY l{i} "{f"&l{i - 1};" * 10}">' for i in range(1, 10))
+    bomb = (
+        f'<?xml version="1.0"?>\n<!DOCTYPE interface [\n<!ENTITY l0 "lol">{lol}]>\n'
+        '<interface name="Bomb"><data><comment>&l9;</comment>'
+        '<field type="int32" name="a">a</field></data></interface>'
+    ).encode()
+    rejects(bomb, r"entity declarations are not supported \(entity 'l0'\)", 3)
+    external = (
+        b'<!DOCTYPE interface [<!ENTITY e SYSTEM "/etc/hostname">]>\n'
+        b'<interface name="Ext"><data><comment>&e;</comment>'
+        b'<field type="int32" name="a">a</field></data></interface>'
+    )
+    rejects(external, r"entity declarations are not supported \(entity 'e'\)", 1)
+
+
+def test_undefined_entity() -> None:
+    raw = doc(data='<field type="int32" name="a">&nope;</field>')
+    rejects(raw, r"not well-formed: undefined entity", line_of(raw, "&nope;"))
+
+
+@pytest.mark.parametrize("length", ["\u0663", "1_0", "0x", "5 5", "five", "++5"])
+def test_length_is_an_ascii_integer(length: str) -> None:
+    raw = doc(data=f'<field type="int32" length="{length}" name="arr">A</field>')
+    rejects(raw, r"bad length .* \(not an integer\)", line_of(raw, "arr"))
+
+
+@pytest.mark.parametrize(("length", "size"), [("0x4", 32), ("+4", 32), (" 4 ", 32), ("04", 32)])
+def test_lenient_integer_forms(length: str, size: int) -> None:
+    raw = doc(data=f'<field type="int32" length="{length}" name="arr">A</field>')
+    cls = load_xml(raw)
+    assert cls.fields()[0].length == 4
+    assert cls.data_size() == size
+
+
+def test_python_names_must_be_plain_identifiers() -> None:
+    e = _python_error(lambda: type("PyNewline", (Interface,), {"value\n": field("int32")}))
+    assert "is not a valid identifier" in e.problem
+    e = _python_error(lambda: type("Bad\n", (Interface,), {"value": field("int32")}))
+    assert "must be a letter followed by" in e.problem

@@ -42,9 +42,12 @@ MAX_TYPE_NAME_LENGTH = 48
 #: interface in one shared-memory segment of a few megabytes; a bigger block is a mistake
 #: (usually a typo in a ``length``), and it is refused before memory is allocated for it.
 MAX_DATA_SIZE = 1 << 20
-_TYPE_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9]*$")
+_TYPE_NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9]*")
 _F32_MAX = 3.4028234663852886e38
-_IDENT_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_IDENT_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+_INT_RE = re.compile(
+    r"(?P<sign>[+-]?)(?:(?P<prefixed>0[xX][0-9a-fA-F]+|0[oO][0-7]+|0[bB][01]+)|(?P<dec>[0-9]+))"
+)
 
 #: Names a ``<data>`` field may not have: they are methods of interface instances.
 RESERVED_FIELD_NAMES: frozenset[str] = frozenset(
@@ -303,13 +306,13 @@ def _constant_int(value: object, ctype: str) -> int | None:
 def parse_int(text: str) -> int | None:
     """An integer written in XML: decimal (leading zeros allowed, as ``atoi``) or with a
     ``0x``/``0o``/``0b`` prefix; None if ``text`` is no integer."""
-    text = text.strip()
-    for base in (0, 10):
-        try:
-            return int(text, base)
-        except ValueError:
-            continue
-    return None
+    m = _INT_RE.fullmatch(text.strip())
+    if m is None:
+        return None
+    sign = -1 if m["sign"] == "-" else 1
+    if m["dec"] is not None:
+        return sign * int(m["dec"], 10)
+    return sign * int(m["prefixed"], 0)
 
 
 def validate_definition(d: InterfaceDef) -> None:
@@ -330,7 +333,7 @@ def validate_definition(d: InterfaceDef) -> None:
             f"characters (has {len(d.type_name)})",
             d.line,
         )
-    if not _TYPE_NAME_RE.match(d.type_name):
+    if not _TYPE_NAME_RE.fullmatch(d.type_name):
         raise _fail(
             src,
             f"interface type name {d.type_name!r} must be a letter followed by [A-Za-z0-9]",
@@ -405,7 +408,7 @@ def validate_definition(d: InterfaceDef) -> None:
 
 
 def _check_ident(src: str, what: str, name: str, line: int | None) -> None:
-    if not isinstance(name, str) or not _IDENT_RE.match(name) or keyword.iskeyword(name):
+    if not isinstance(name, str) or not _IDENT_RE.fullmatch(name) or keyword.iskeyword(name):
         raise _fail(src, f"{what} name {name!r} is not a valid identifier", line)
 
 

@@ -41,6 +41,7 @@ class _Node:
     line: int
     children: list[_Node] = field(default_factory=list)
     text: str = ""
+    parts: list[str] = field(default_factory=list)  # character data until the end tag
 
     def child(self, tag: str) -> _Node | None:
         for c in self.children:
@@ -71,15 +72,28 @@ def _parse_tree(raw: bytes, src: str) -> _Node:
         stack.append(node)
 
     def end(tag: str) -> None:
-        stack.pop()
+        node = stack.pop()
+        node.text = "".join(node.parts)
+        node.parts.clear()
 
     def chars(data: str) -> None:
         if stack:
-            stack[-1].text += data
+            stack[-1].parts.append(data)
 
+    def entity_decl(name: str, *_: object) -> None:
+        # Interface files have no use for entities; refusing them rules out entity
+        # expansion bombs ("billion laughs") and silently skipped external entities.
+        raise InterfaceDefinitionError(
+            src,
+            f"entity declarations are not supported (entity {name!r})",
+            parser.CurrentLineNumber,
+        )
+
+    parser.buffer_text = True
     parser.StartElementHandler = start
     parser.EndElementHandler = end
     parser.CharacterDataHandler = chars
+    parser.EntityDeclHandler = entity_decl
     try:
         parser.Parse(raw, True)
     except xml.parsers.expat.ExpatError as e:
