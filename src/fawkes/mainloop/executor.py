@@ -8,6 +8,11 @@ Both executors keep the same registry of blocked-timing threads per :class:`Wake
   ``max_thread_time`` passed. A late thread is not cancelled: it is named in a rate-limited
   warning, not woken while still busy (missed wake-ups are not queued), and rejoins once it
   finished. The wait is one lock used as a binary semaphore, released by the last thread.
+  A whole iteration (:meth:`ThreadedExecutor.run_iteration`) is *chained*: the last thread of
+  a hook to finish wakes the next hook's threads from its done callback, so the loop's thread
+  sleeps once per iteration instead of once per hook (half the thread hand-offs). It wakes
+  only when the iteration is done or when the current hook used up ``max_thread_time``; then
+  it takes over, warns about the late threads and starts the next hook itself.
 * :class:`InlineExecutor` calls each thread's loop itself, in registration order, in the
   calling thread: deterministic, for simulation, tests and maximum rate.
 """
@@ -31,6 +36,15 @@ _perf = time.perf_counter
 
 #: At most one "thread is late" warning per thread in this many seconds.
 LATE_WARNING_INTERVAL = 5.0
+
+_HOOKS = tuple(WakeupHook)
+_N_HOOKS = len(_HOOKS)
+#: ``_Chain.index`` while the next hook is being started.
+_ADVANCING = -1
+
+#: Results of one iteration: the duration of each hook (seconds, in hook order) and whether
+#: every thread of the hook was in time.
+IterationTimes = tuple[list[float], list[bool]]
 
 
 class HookRun:
@@ -113,6 +127,22 @@ class BlockedTimingExecutor(abc.ABC):
     def run_hook(self, hook: WakeupHook, timeout: float | None) -> bool:
         """Run the threads of ``hook``; True if all finished within ``timeout``."""
 
+    def run_iteration(self, timeout: float | None) -> IterationTimes:
+        """Run every hook in order, each with the budget ``timeout`` (None: no limit).
+
+        Returns:
+            The duration of each hook in hook order, and for each hook whether every thread
+            finished in time.
+        """
+        times = [0.0] * _N_HOOKS
+        oks = [True] * _N_HOOKS
+        run = self.run_hook
+        for i, hook in enumerate(_HOOKS):
+            t0 = _perf()
+            oks[i] = run(hook, timeout)
+            times[i] = _perf() - t0
+        return times, oks
+
     def wakeup_and_wait(self, hook: WakeupHook, timeout: float | None = None) -> None:
         """Run the threads of ``hook`` and wait (the API of a MainLoopAspect thread)."""
         self.run_hook(hook, timeout)
@@ -164,6 +194,149 @@ class ThreadedExecutor(BlockedTimingExecutor):
             if t.busy():
                 self._late(t, hook, f"exceeded max_thread_time ({timeout:.3f} s)")
         return False
+
+    def run_iteration(self, timeout: float | None) -> IterationTimes:
+        """Run every hook in order, chained through the threads' done callbacks.
+
+        The caller sleeps until the iteration is over; it wakes early only when the current
+        hook exceeded ``timeout``, to warn about its late threads and start the next hook.
+        """
+        hooks = self._hooks
+        chain = _Chain(self, [hooks[h] for h in _HOOKS])
+        chain.advance(-1)
+        done = chain.done
+        if timeout is None:
+            done.acquire()
+        else:
+            wait = timeout
+            while not done.acquire(timeout=wait):
+                chain.take_over(timeout)
+                wait = chain.remaining(timeout)
+        return chain.times, chain.oks
+
+
+class _Chain:
+    """One chained iteration of the threaded executor.
+
+    ``index`` is the hook running now (``_ADVANCING`` while someone starts the next hook,
+    ``_N_HOOKS`` when the iteration is over). Whoever brings the current hook's count to zero
+    (its last thread, in that thread's done callback) or takes the hook over after its time
+    budget (the loop's thread) becomes the only *advancer*: it records the hook's time and
+    wakes the following hooks' threads. Done callbacks carry their hook's index, so a late
+    thread finishing after its hook was taken over changes nothing.
+    """
+
+    __slots__ = ("count", "done", "ex", "hook_start", "hooks", "index", "lock", "oks", "times")
+
+    def __init__(self, ex: ThreadedExecutor, hooks: list[tuple[Thread, ...]]) -> None:
+        self.ex = ex
+        self.hooks = hooks
+        self.lock = threading.Lock()
+        self.index = _ADVANCING
+        self.count = 0
+        self.hook_start = 0.0
+        self.times = [0.0] * _N_HOOKS
+        self.oks = [True] * _N_HOOKS
+        self.done = threading.Lock()
+        self.done.acquire()
+
+    def callback(self, index: int) -> Callable[[Thread], None]:
+        """The done callback for the threads of hook ``index``."""
+
+        def finished(_thread: Thread) -> None:
+            with self.lock:
+                if self.index != index:
+                    return  # the hook was taken over (its time was up): nothing to chain
+                self.count -= 1
+                if self.count:
+                    return
+                self.index = _ADVANCING
+            self.advance(index)
+
+        return finished
+
+    def advance(self, finished: int) -> None:
+        """Record hook ``finished`` (-1: none yet) and start the next non-empty hooks.
+
+        Only the advancer calls this. It returns as soon as a hook has threads running (their
+        last done callback continues), or after the last hook (releasing the waiter).
+        """
+        try:
+            now = _perf()
+            if finished >= 0 and self.times[finished] == 0.0:
+                self.times[finished] = now - self.hook_start
+            index = finished + 1
+            hooks = self.hooks
+            while index < _N_HOOKS:
+                threads = hooks[index]
+                if not threads:
+                    index += 1
+                    continue
+                cb = self.callback(index)
+                with self.lock:
+                    self.index = index
+                    self.count = len(threads) + 1  # +1: our share until all are woken
+                    self.hook_start = now
+                skipped = 0
+                for t in threads:
+                    if not t.wakeup_if_idle(cb):
+                        skipped += 1
+                        if t.busy():
+                            self.oks[index] = False
+                            self.ex._late(
+                                t,
+                                _HOOKS[index],
+                                "is still busy from an earlier iteration, not woken",
+                            )
+                with self.lock:
+                    if self.index != index:
+                        return  # taken over meanwhile (only if waking took max_thread_time)
+                    self.count -= skipped + 1
+                    if self.count:
+                        return  # the last done callback continues
+                    self.index = _ADVANCING
+                now = _perf()
+                self.times[index] = now - self.hook_start
+                index += 1
+            with self.lock:
+                self.index = _N_HOOKS
+            self.done.release()
+        except Exception:
+            _log.exception("main loop: starting the next hook failed; ending the iteration")
+            with self.lock:
+                self.index = _N_HOOKS
+            if self.done.locked():
+                self.done.release()
+
+    def take_over(self, timeout: float) -> bool:
+        """On the loop's thread after waiting ``timeout``: end an overdue hook and go on.
+
+        Returns:
+            False if no hook is overdue (the caller waits again).
+        """
+        with self.lock:
+            index = self.index
+            if index < 0 or index >= _N_HOOKS:
+                return False
+            elapsed = _perf() - self.hook_start
+            if elapsed < timeout:
+                return False
+            self.index = _ADVANCING
+        self.times[index] = elapsed
+        self.oks[index] = False
+        hook = _HOOKS[index]
+        for t in self.hooks[index]:
+            if t.busy():
+                self.ex._late(t, hook, f"exceeded max_thread_time ({timeout:.3f} s)")
+        self.advance(index)
+        return True
+
+    def remaining(self, timeout: float) -> float:
+        """Seconds until the current hook's budget is used up (``timeout`` if unknown)."""
+        index = self.index
+        if index < 0 or index >= _N_HOOKS:
+            return timeout
+        return max(0.0, self.hook_start + timeout - _perf())
 
 
 class InlineExecutor(BlockedTimingExecutor):

@@ -121,6 +121,7 @@ class MainLoop:
         self._resyncs = 0
         self._last_warning = -1e9
         self._hook_stats = {h: _HookStats() for h in WakeupHook}
+        self._hook_list = list(self._hook_stats.values())
         self.configure()
 
     # ================================================================== configuration
@@ -183,14 +184,8 @@ class MainLoop:
             if mt is not None:
                 self._run_mainloop_thread(mt)
             else:
-                execute = self._executor.run_hook
-                timeout = self.max_thread_time
-                stats = self._hook_stats
-                for hook in WakeupHook:
-                    t0 = _perf()
-                    ok = execute(hook, timeout)
-                    dt = _perf() - t0
-                    hs = stats[hook]
+                times, oks = self._executor.run_iteration(self.max_thread_time)
+                for hs, dt, ok in zip(self._hook_list, times, oks, strict=True):
                     hs.runs += 1
                     hs.total += dt
                     hs.last = dt
