@@ -20,6 +20,7 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from fawkes._context import _local as _context_local
 from fawkes._context import acting_as
 from fawkes.core.opmode import OpMode
 from fawkes.errors import ThreadError
@@ -105,6 +106,7 @@ class Thread:
         self.__stop_requested = False
         self.__started = False
         self.__py_thread: threading.Thread | None = None
+        self.__inline_once_done = False
         # Statistics.
         self.__loops = 0
         self.__exceptions = 0
@@ -395,11 +397,21 @@ class Thread:
         """
         if self.__stop_requested:
             return
-        with acting_as(self.name):
-            if not self.__dict__.get("_Thread__inline_once_done", False):
-                self.__dict__["_Thread__inline_once_done"] = True
+        # What acting_as() does, without a generator context manager: this runs for every
+        # thread in every inline iteration.
+        local = _context_local
+        previous: str | None = getattr(local, "name", None)
+        local.name = self.name
+        try:
+            if not self.__inline_once_done:
+                self.__inline_once_done = True
                 self.__run_once()
             self.__run_loop(None)
+        finally:
+            if previous is None:
+                del local.name
+            else:
+                local.name = previous
 
     def statistics(self) -> ThreadStatistics:
         """A snapshot of the loop statistics."""

@@ -349,13 +349,29 @@ class InlineExecutor(BlockedTimingExecutor):
     def run_hook(self, hook: WakeupHook, timeout: float | None) -> bool:
         """Call each thread's loop in registration order (``timeout`` only for reporting)."""
         ok = True
+        runner = self.loop_runner
+        start = _perf()
         for t in self._hooks[hook]:
-            start = _perf()
-            self.loop_runner(t)
-            if timeout is not None and _perf() - start > timeout:
+            runner(t)
+            end = _perf()
+            if timeout is not None and end - start > timeout:
                 ok = False
                 self._late(t, hook, f"exceeded max_thread_time ({timeout:.3f} s)")
+            start = end
         return ok
+
+    def run_iteration(self, timeout: float | None) -> IterationTimes:
+        """Run every hook's loops in order in the calling thread."""
+        times = [0.0] * _N_HOOKS
+        oks = [True] * _N_HOOKS
+        hooks = self._hooks
+        run = self.run_hook
+        for i, hook in enumerate(_HOOKS):
+            if hooks[hook]:
+                t0 = _perf()
+                oks[i] = run(hook, timeout)
+                times[i] = _perf() - t0
+        return times, oks
 
 
 def _run_inline(thread: Thread) -> None:

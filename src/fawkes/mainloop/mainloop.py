@@ -242,6 +242,8 @@ class MainLoop:
 
     def _run_tasks(self) -> None:
         tasks = self._tasks
+        if tasks.empty():  # the common case, without the cost of raising queue.Empty
+            return
         while True:
             try:
                 task = tasks.get_nowait()
