@@ -276,3 +276,22 @@ def test_own_slots_are_respected() -> None:
     s.extra = "kept"
     s.value = 2
     assert (s.extra, s.value) == ("kept", 2)
+
+
+def test_enum_aliases_are_part_of_the_definition() -> None:
+    def make(with_alias: bool) -> Any:
+        class AliasIface(Interface):
+            class Mode(IntEnum):
+                OFF = 0
+                ON = 1
+                if with_alias:
+                    DISABLED = 0
+
+            mode: int = field("Mode", "m")
+
+        return AliasIface
+
+    a, b = make(True), make(False)
+    assert [i.name for i in a.definition().enums[0].items] == ["OFF", "ON", "DISABLED"]
+    assert a.hash() != b.hash()
+    assert a.Mode.DISABLED is a.Mode.OFF

@@ -740,3 +740,11 @@ def test_python_names_must_be_plain_identifiers() -> None:
     assert "is not a valid identifier" in e.problem
     e = _python_error(lambda: type("Bad\n", (Interface,), {"value": field("int32")}))
     assert "must be a letter followed by" in e.problem
+
+
+def test_source_kinds() -> None:
+    raw = doc()
+    assert load_xml(bytearray(raw)).type_name() == "BadInterface"
+    assert load_xml(memoryview(raw)).hash() == load_xml(raw).hash()
+    with pytest.raises(TypeError, match="expects a path or the XML as bytes"):
+        load_xml(123)  # type: ignore[arg-type]

@@ -569,3 +569,18 @@ def test_message_class_needs_its_interface() -> None:
 def test_base_classes_cannot_be_instantiated() -> None:
     with pytest.raises(TypeError):
         Interface()
+
+
+def test_enum_aliases() -> None:
+    cls: Any = load_xml(
+        b'<interface name="AliasInterface"><constants><enum name="E"><comment>c</comment>'
+        b'<item name="OFF">o</item><item name="NONE" value="0">n</item><item name="ON">o</item>'
+        b'</enum></constants><data><field type="E" name="e">e</field></data></interface>'
+    )
+    assert list(cls.E.__members__) == ["OFF", "NONE", "ON"]
+    assert cls.E.NONE is cls.E.OFF
+    assert cls.E.ON == 1
+    assert cls.enum_tostring("E", 0) == "OFF"
+    i = cls()
+    i.e = cls.E.NONE
+    assert i.e is cls.E.OFF

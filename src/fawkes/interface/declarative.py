@@ -219,7 +219,9 @@ def parse_interface_class(cls: type) -> InterfaceDef:
             constants.append(ConstantDef(name, value.type, v, value.comment))
         elif isinstance(value, builtin_type) and issubclass(value, IntEnum):
             _check_own_name(src, "enum", name, value)
-            items = tuple(EnumItemDef(m.name, int(m.value), _doc(m)) for m in value)
+            items = tuple(  # __members__ keeps aliases (items sharing a value) too
+                EnumItemDef(n, int(m.value), _doc(m)) for n, m in value.__members__.items()
+            )
             enums.append(EnumDef(value.__name__, items, _doc(value)))
         elif isinstance(value, builtin_type) and issubclass(value, Message):
             _check_own_name(src, "message", name, value)

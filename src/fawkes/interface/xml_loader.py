@@ -257,8 +257,12 @@ def parse_xml(raw: bytes, source: str = "<bytes>") -> InterfaceDef:
 
 
 def _read_source(source: str | os.PathLike[str] | bytes) -> tuple[bytes, str]:
-    if isinstance(source, (bytes, bytearray)):
+    if isinstance(source, (bytes, bytearray, memoryview)):
         return bytes(source), "<bytes>"
+    if not isinstance(source, (str, os.PathLike)):
+        raise TypeError(
+            f"load_xml() expects a path or the XML as bytes, got {type(source).__name__}"
+        )
     path = Path(source)
     try:
         return path.read_bytes(), str(path)
