@@ -54,6 +54,27 @@ def plugin_class_of(module: ModuleType, name: str) -> type[Plugin]:
     return found[0]
 
 
+def _submodules(modname: str) -> list[str]:
+    """The imported submodules of ``modname`` (a plugin package's own modules)."""
+    return [m for m in list(sys.modules) if m.startswith(modname + ".")]
+
+
+def _forget_bytecode(modules: list[ModuleType]) -> None:
+    """Delete the cached bytecode of the modules' source files before a re-import.
+
+    The ``.pyc`` check compares the source's mtime in whole seconds and its size, so an edit
+    within the same second that keeps the size would otherwise re-import the old code.
+    """
+    for module in modules:
+        source = getattr(module, "__file__", None)
+        if not source or not source.endswith(".py"):
+            continue
+        try:
+            Path(importlib.util.cache_from_source(source)).unlink(missing_ok=True)
+        except (OSError, ValueError, NotImplementedError):
+            pass
+
+
 class PluginLoader:
     """Resolves plugin names to classes and remembers which modules each came from."""
 
@@ -73,7 +94,16 @@ class PluginLoader:
         self._registered.pop(name, None)
 
     def modules_of(self, name: str) -> list[str]:
-        """The module names the plugin was imported from (for reloading)."""
+        """The module names the plugin was imported from (for reloading and watching).
+
+        For a registered class this is its module, if that module can be re-imported.
+        """
+        if name in self._registered:
+            modname = self._registered[name].__module__
+            module = sys.modules.get(modname)
+            if module is None or getattr(module, "__spec__", None) is None:
+                return []
+            return [modname]
         return list(self._modules.get(name, []))
 
     def source_files(self, name: str) -> list[Path]:
@@ -146,7 +176,6 @@ class PluginLoader:
         )
 
     def _import(self, name: str, modname: str) -> ModuleType:
-        before = set(sys.modules)
         try:
             module = importlib.import_module(modname)
         except Exception as e:
@@ -155,16 +184,17 @@ class PluginLoader:
                 f"{traceback.format_exc()}",
                 plugin=name,
             ) from e
-        own = [
-            m
-            for m in sys.modules
-            if m not in before and m != modname and m.startswith(modname + ".")
-        ]
-        self._modules[name] = [modname, *own]
+        self._modules[name] = [modname, *_submodules(modname)]
         return module
 
     def _from_file(self, name: str, path: Path) -> type[Plugin]:
         modname = f"fawkes_plugin_{name}"
+        current = sys.modules.get(modname)
+        current_file = getattr(current, "__file__", None)
+        if current is not None and current_file and Path(current_file) == path:
+            # imported before (a listing, an earlier load): reuse it; reload() re-imports
+            self._modules[name] = [modname, *_submodules(modname)]
+            return plugin_class_of(current, name)
         spec = importlib.util.spec_from_file_location(
             modname,
             path,
@@ -177,13 +207,14 @@ class PluginLoader:
         try:
             spec.loader.exec_module(module)
         except Exception as e:
-            sys.modules.pop(modname, None)
+            for m in [modname, *_submodules(modname)]:
+                sys.modules.pop(m, None)
             raise PluginLoadError(
                 f"plugin {name!r}: importing {path} failed: {type(e).__name__}: {e}\n"
                 f"{traceback.format_exc()}",
                 plugin=name,
             ) from e
-        self._modules[name] = [modname]
+        self._modules[name] = [modname, *_submodules(modname)]
         return plugin_class_of(module, name)
 
     def _from_entry_point(self, name: str, ep: metadata.EntryPoint) -> type[Plugin]:
@@ -195,7 +226,7 @@ class PluginLoader:
                 f"{type(e).__name__}: {e}\n{traceback.format_exc()}",
                 plugin=name,
             ) from e
-        self._modules[name] = [ep.module]
+        self._modules[name] = [ep.module, *_submodules(ep.module)]
         if isinstance(obj, ModuleType):
             return plugin_class_of(obj, name)
         if isinstance(obj, type) and issubclass(obj, Plugin):
@@ -209,6 +240,7 @@ class PluginLoader:
         module = sys.modules.get(cls.__module__)
         if module is None or getattr(module, "__spec__", None) is None:
             return cls
+        _forget_bytecode([module])
         try:
             module = importlib.reload(module)
         except Exception as e:
@@ -225,6 +257,7 @@ class PluginLoader:
 
     def _reimport(self, name: str) -> type[Plugin]:
         mods = self._modules.get(name, [])
+        _forget_bytecode([m for m in (sys.modules.get(mod) for mod in mods) if m is not None])
         for mod in reversed(mods):
             sys.modules.pop(mod, None)
         importlib.invalidate_caches()
