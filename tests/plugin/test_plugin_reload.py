@@ -1,0 +1,287 @@
+"""Reloading plugins (SPEC §10): ``reload(name)`` and the file-watching ``PluginReloader``.
+
+Every wait is a bounded poll (at most 10 s); the applications run their main loop in the
+background, as under ``fawkes run --reload``.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from fawkes import Application
+from fawkes.errors import PluginLoadError, PluginUnloadError
+from fawkes.plugin.reloader import PluginReloader, ReloadResult
+
+from ._support import Journal, make_plugin, read_field, wait_for
+from .test_plugin_discovery import plugin_source
+
+BROKEN = "\n\ndef broken(:\n    pass\n"
+
+
+def _value(app: Application, iface_id: str = "Dir") -> Any:
+    return read_field(app, iface_id)
+
+
+def _loops(app: Application) -> int:
+    return app.statistics().mainloop.iterations
+
+
+# ---------------------------------------------------------------------- reload(name)
+
+
+def test_reload_picks_up_a_changed_plugin_file(dir_app: Application, plugin_dir: Path) -> None:
+    path = plugin_dir / "hot.py"
+    path.write_text(plugin_source(value=1))
+    dir_app.start()
+    dir_app.plugin_manager.load("hot")
+    assert wait_for(lambda: _value(dir_app) == 1)
+    path.write_text(plugin_source(value=2))  # same size, most likely the same second
+    dir_app.plugin_manager.reload("hot")
+    assert dir_app.plugin_manager.is_loaded("hot")
+    assert wait_for(lambda: _value(dir_app) == 2)
+    assert dir_app.is_running()
+
+
+def test_reload_of_a_broken_edit_leaves_it_unloaded_until_fixed(
+    dir_app: Application, plugin_dir: Path, journal: Journal
+) -> None:
+    path = plugin_dir / "hot.py"
+    path.write_text(plugin_source(value=1))
+    dir_app.plugin_manager.register("steady", make_plugin("steady", journal))
+    dir_app.start()
+    dir_app.plugin_manager.load("steady,hot")
+    path.write_text(plugin_source(value=2) + BROKEN)
+    with pytest.raises(PluginLoadError) as ei:
+        dir_app.plugin_manager.reload("hot")
+    assert "SyntaxError" in str(ei.value) and "Traceback" in str(ei.value)
+    assert dir_app.plugin_manager.loaded() == ["steady"]
+    before = _value(dir_app, "steady.0")
+    assert wait_for(lambda: _value(dir_app, "steady.0") > before)  # the rest keeps running
+    path.write_text(plugin_source(value=3))
+    dir_app.plugin_manager.reload("hot")  # not loaded now: reload loads the fixed code
+    assert wait_for(lambda: _value(dir_app) == 3)
+    assert dir_app.plugin_manager.loaded() == ["steady", "hot"]
+
+
+def test_reload_refused_by_a_veto_keeps_the_old_code(app: Application, journal: Journal) -> None:
+    cls = make_plugin("p", journal, veto=[0])
+    app.plugin_manager.register("p", cls)
+    app.plugin_manager.load("p")
+    with pytest.raises(PluginUnloadError):
+        app.plugin_manager.reload("p")
+    assert app.plugin_manager.is_loaded("p")
+    assert cls.created[0].is_running()
+    assert journal.who("threads") == ["p"]
+
+
+def test_reload_of_a_package_plugin_reimports_its_submodules(
+    dir_app: Application, plugin_dir: Path
+) -> None:
+    pkg = plugin_dir / "pkg"
+    pkg.mkdir()
+    (pkg / "values.py").write_text("VALUE = 5\n")
+    (pkg / "__init__.py").write_text(
+        plugin_source(iface_id="Pkg").replace("VALUE = 1", "from .values import VALUE")
+    )
+    dir_app.start()
+    dir_app.plugin_manager.load("pkg")
+    assert wait_for(lambda: _value(dir_app, "Pkg") == 5)
+    (pkg / "values.py").write_text("VALUE = 6\n")
+    dir_app.plugin_manager.reload("pkg")
+    assert wait_for(lambda: _value(dir_app, "Pkg") == 6)
+
+
+@pytest.fixture
+def registered_module(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
+    """A module ``tmp_ep_registered`` on sys.path defining a plugin class ``RegPlugin``."""
+    site = tmp_path / "regsite"
+    site.mkdir()
+    path = site / "tmp_ep_registered.py"
+    path.write_text(plugin_source(value=1, iface_id="Reg", cls="RegPlugin"))
+    monkeypatch.syspath_prepend(str(site))
+    yield path
+
+
+def test_reload_of_a_registered_plugin_reloads_its_module(
+    app: Application, registered_module: Path
+) -> None:
+    import tmp_ep_registered  # type: ignore[import-not-found]
+
+    app.plugin_manager.register("reg", tmp_ep_registered.RegPlugin)
+    assert app.plugin_manager.loader.source_files("reg") == [registered_module]
+    app.plugin_manager.load("reg")
+    app.step(1)
+    assert _value(app, "Reg") == 1
+    registered_module.write_text(plugin_source(value=2, iface_id="Reg", cls="RegPlugin"))
+    app.plugin_manager.reload("reg")
+    app.step(1)
+    assert _value(app, "Reg") == 2
+    assert sys.modules["tmp_ep_registered"].VALUE == 2
+
+
+def test_reload_of_the_bundled_examples_plugin(app: Application) -> None:
+    app.plugin_manager.load("examples")
+    old = sys.modules["fawkes.plugins.examples.threads"]
+    app.step(2)
+    app.plugin_manager.reload("examples")
+    assert app.plugin_manager.is_loaded("examples")
+    assert sys.modules["fawkes.plugins.examples.threads"] is not old  # re-imported
+    app.step(3)
+    # nobody kept the interface open across the reload: the new writer starts from zero
+    assert read_field(app, "Example", "test_uint") == 3
+
+
+# ---------------------------------------------------------------------- PluginReloader
+
+
+class _RecordingLogger:
+    """A fawkes-style logger that keeps ``(level, component, message)``."""
+
+    def __init__(self) -> None:
+        self.records: list[tuple[str, str, str]] = []
+
+    def log_info(self, component: str, message: object) -> None:
+        self.records.append(("info", component, str(message)))
+
+    def log_warn(self, component: str, message: object) -> None:
+        self.records.append(("warn", component, str(message)))
+
+    def log_error(self, component: str, message: object) -> None:
+        self.records.append(("error", component, str(message)))
+
+    def log_exception(self, component: str, exc: BaseException, message: object = None) -> None:
+        self.records.append(("error", component, str(message)))
+
+    def errors(self) -> list[str]:
+        return [m for level, _, m in self.records if level == "error"]
+
+
+@pytest.fixture
+def reloader_for() -> Iterator[Any]:
+    made: list[PluginReloader] = []
+
+    def make(app: Application, logger: Any = None) -> PluginReloader:
+        r = PluginReloader(app.plugin_manager, logger, debounce=0.05)
+        made.append(r)
+        return r
+
+    yield make
+    for r in made:
+        r.stop()
+        assert not r.is_running()
+
+
+def _last_result(reloader: PluginReloader, count: int) -> ReloadResult | None:
+    results = reloader.results()
+    return results[-1] if len(results) >= count else None
+
+
+def test_reloader_reloads_an_edited_plugin_and_survives_a_syntax_error(
+    dir_app: Application, plugin_dir: Path, journal: Journal, reloader_for: Any
+) -> None:
+    path = plugin_dir / "hot.py"
+    path.write_text(plugin_source(value=1))
+    dir_app.plugin_manager.register("steady", make_plugin("steady", journal))
+    dir_app.start()
+    dir_app.plugin_manager.load("steady,hot")
+    logger = _RecordingLogger()
+    reloader = reloader_for(dir_app, logger)
+    reloader.start()
+    assert reloader.wait_ready(10)
+    assert reloader.watched()["hot"] == [path]
+    assert wait_for(lambda: _value(dir_app) == 1)
+
+    # 1. an edit is picked up
+    path.write_text(plugin_source(value=2))
+    assert wait_for(lambda: _value(dir_app) == 2, timeout=10)
+    assert wait_for(lambda: _last_result(reloader, 1) is not None)
+    first = reloader.results()[0]
+    assert first.name == "hot" and first.ok and first.files == (path,)
+    assert any("reloaded plugin 'hot'" in m for _, _, m in logger.records)
+
+    # 2. a syntax error is reported; the plugin is unloaded, the rest keeps running
+    path.write_text(plugin_source(value=3) + BROKEN)
+    assert wait_for(lambda: _last_result(reloader, 2) is not None, timeout=10)
+    failed = reloader.results()[1]
+    assert not failed.ok and not failed.loaded
+    assert "SyntaxError" in failed.error
+    assert any("SyntaxError" in m and "Traceback" in m for m in logger.errors())
+    assert dir_app.is_running()
+    assert dir_app.plugin_manager.loaded() == ["steady"]
+    steady = _value(dir_app, "steady.0")
+    assert wait_for(lambda: _value(dir_app, "steady.0") > steady)
+    assert reloader.watched()["hot"] == [path]  # still watched while broken
+
+    # 3. fixing it loads it again
+    path.write_text(plugin_source(value=4))
+    assert wait_for(lambda: _value(dir_app) == 4, timeout=10)
+    assert dir_app.plugin_manager.loaded() == ["steady", "hot"]
+    assert wait_for(lambda: len(reloader.results()) >= 3)
+    assert reloader.results()[2].ok
+    assert "steady" not in [r.name for r in reloader.results()]  # it never reloaded
+
+
+def test_reloader_follows_loads_and_unloads(
+    dir_app: Application, plugin_dir: Path, reloader_for: Any
+) -> None:
+    a = plugin_dir / "pa.py"
+    b_dir = plugin_dir / "other"
+    b_dir.mkdir()
+    b = b_dir / "pb.py"
+    a.write_text(plugin_source(value=1, iface_id="A"))
+    b.write_text(plugin_source(value=1, iface_id="B"))
+    dir_app.plugin_manager.loader.paths.append(b_dir)
+    dir_app.start()
+    reloader = reloader_for(dir_app)
+    reloader.start()
+    assert reloader.wait_ready(10)
+    assert reloader.watched() == {}
+
+    dir_app.plugin_manager.load("pa,pb")  # pb is in another directory: a new watch
+    assert reloader.watched() == {"pa": [a], "pb": [b]}
+    assert reloader.wait_ready(10)
+    b.write_text(plugin_source(value=2, iface_id="B"))
+    assert wait_for(lambda: _value(dir_app, "B") == 2, timeout=10)
+
+    dir_app.plugin_manager.unload("pa")  # unloaded by the user: no longer watched
+    assert reloader.watched() == {"pb": [b]}
+    assert reloader.handle_changes([a]) == []
+    assert not dir_app.plugin_manager.is_loaded("pa")
+
+
+def test_reloader_reports_a_refused_reload(
+    app: Application, registered_module: Path, reloader_for: Any
+) -> None:
+    import tmp_ep_registered
+
+    app.plugin_manager.register("reg", tmp_ep_registered.RegPlugin)
+    app.plugin_manager.register("user", make_plugin("user", Journal(), deps=["reg"]))
+    app.plugin_manager.load("user")
+    logger = _RecordingLogger()
+    reloader = reloader_for(app, logger)
+    reloader.start()
+    [result] = reloader.handle_changes([registered_module])
+    assert result.name == "reg" and not result.ok and result.loaded
+    assert "user" in result.error
+    assert any("keeps running the old code" in m for m in logger.errors())
+    assert app.plugin_manager.loaded() == ["reg", "user"]
+
+
+def test_reloader_start_twice_and_stop_twice(app: Application) -> None:
+    reloader = PluginReloader(app.plugin_manager)
+    with reloader:
+        assert reloader.is_running()
+        with pytest.raises(RuntimeError):
+            reloader.start()
+    assert not reloader.is_running()
+    reloader.stop()
+
+
+def test_reloader_rejects_a_negative_debounce(app: Application) -> None:
+    with pytest.raises(ValueError):
+        PluginReloader(app.plugin_manager, debounce=-1)
