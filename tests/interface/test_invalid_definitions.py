@@ -501,6 +501,7 @@ def test_python_bad_type() -> None:
     e = _python_error(define)
     assert "PyBadType" in e.source
     assert "data field 'value' has unknown type 'int33'" in e.problem
+    assert e.line == define.__code__.co_firstlineno + 2  # the line of the field
 
 
 def test_python_type_not_a_str() -> None:
@@ -516,6 +517,7 @@ def test_python_string_without_length() -> None:
     e = _python_error(define)
     assert "PyNoLength" in e.source
     assert "'text': string needs a length" in e.problem
+    assert e.line == define.__code__.co_firstlineno + 2
 
 
 @pytest.mark.parametrize("length", [0, -1, "abc", True, 2.5])
@@ -547,6 +549,7 @@ def test_python_reserved_message_field() -> None:
 
     e = _python_error(define)
     assert "field of SetMessage name 'hops' is reserved" in e.problem
+    assert e.line == define.__code__.co_firstlineno + 5
 
 
 def test_python_message_timestamp_allowed() -> None:
@@ -619,7 +622,9 @@ def test_python_unknown_ref() -> None:
             class SetMessage(Message):
                 other: int = ref()
 
-    assert "ref to unknown data field 'other'" in _python_error(define).problem
+    e = _python_error(define)
+    assert "ref to unknown data field 'other'" in e.problem
+    assert e.line == define.__code__.co_firstlineno + 5
 
 
 def test_python_ref_outside_message() -> None:
@@ -647,7 +652,10 @@ def test_python_constant_does_not_fit() -> None:
             SMALL: ClassVar[int] = constant("uint8", 300)
             value: int = field("int32")
 
-    assert "value 300 does not fit type uint8" in _python_error(define).problem
+    e = _python_error(define)
+    assert "value 300 does not fit type uint8" in e.problem
+    assert e.line == define.__code__.co_firstlineno + 2
+    assert str(e).startswith(f"{e.source}:{e.line}: ")
 
 
 def test_python_enum_bound_to_other_name() -> None:

@@ -62,12 +62,14 @@ class _FieldDecl:
     type: str
     comment: str
     length: int | None
+    line: int | None = None
 
 
 @dataclass(frozen=True, slots=True)
 class _RefDecl:
     name: str | None
     comment: str
+    line: int | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,9 +77,15 @@ class _ConstDecl:
     type: str
     value: Any
     comment: str
+    line: int | None = None
 
 
 builtin_type = type
+
+
+def _caller_line() -> int:
+    """The line of the class body statement that called a declaration function."""
+    return sys._getframe(2).f_lineno
 
 
 def field(type: str | type[IntEnum], comment: str = "", *, length: int | None = None) -> Any:
@@ -92,17 +100,17 @@ def field(type: str | type[IntEnum], comment: str = "", *, length: int | None = 
     tname = type.__name__ if isinstance(type, builtin_type) else type
     if not isinstance(tname, str):
         raise InterfaceDefinitionError("<python>", f"field type must be a str, got {type!r}")
-    return _FieldDecl(tname, comment, length)
+    return _FieldDecl(tname, comment, length, _caller_line())
 
 
 def ref(name: str | None = None, comment: str = "") -> Any:
     """Declare a message field that refers to the data field of the same (or given) name."""
-    return _RefDecl(name, comment)
+    return _RefDecl(name, comment, _caller_line())
 
 
 def constant(type: str, value: Any, comment: str = "") -> Any:
     """Declare a typed constant; the class attribute becomes the plain value."""
-    return _ConstDecl(type, value, comment)
+    return _ConstDecl(type, value, comment, _caller_line())
 
 
 def _is_definition_item(value: object) -> bool:
@@ -180,11 +188,13 @@ def collect_message_decls(cls: type) -> list[tuple[str, Any]]:
 def _field_def(src: str, name: str, decl: _FieldDecl, what: str) -> FieldDef:
     if decl.type == "string":
         if decl.length is None:
-            raise InterfaceDefinitionError(src, f"{what} '{name}': string needs a length")
-        return FieldDef(name, "string", decl.length, decl.comment)
+            raise InterfaceDefinitionError(
+                src, f"{what} '{name}': string needs a length", decl.line
+            )
+        return FieldDef(name, "string", decl.length, decl.comment, line=decl.line)
     if decl.length is None:
-        return FieldDef(name, decl.type, 1, decl.comment)
-    return FieldDef(name, decl.type, decl.length, decl.comment, is_array=True)
+        return FieldDef(name, decl.type, 1, decl.comment, line=decl.line)
+    return FieldDef(name, decl.type, decl.length, decl.comment, is_array=True, line=decl.line)
 
 
 def _check_own_name(src: str, what: str, name: str, value: type) -> None:
@@ -213,10 +223,12 @@ def parse_interface_class(cls: type) -> InterfaceDef:
         if isinstance(value, _FieldDecl):
             fields.append(_field_def(src, name, value, "data field"))
         elif isinstance(value, _RefDecl):
-            raise InterfaceDefinitionError(src, f"ref() '{name}' is only allowed in messages")
+            raise InterfaceDefinitionError(
+                src, f"ref() '{name}' is only allowed in messages", value.line
+            )
         elif isinstance(value, _ConstDecl):
-            v = check_constant_value(src, name, value.type, value.value, None)
-            constants.append(ConstantDef(name, value.type, v, value.comment))
+            v = check_constant_value(src, name, value.type, value.value, value.line)
+            constants.append(ConstantDef(name, value.type, v, value.comment, value.line))
         elif isinstance(value, builtin_type) and issubclass(value, IntEnum):
             _check_own_name(src, "enum", name, value)
             items = tuple(  # __members__ keeps aliases (items sharing a value) too
@@ -239,13 +251,16 @@ def parse_interface_class(cls: type) -> InterfaceDef:
                 df = data_by_name.get(target)
                 if df is None:
                     raise InterfaceDefinitionError(
-                        src, f"message {mcls.__name__}: ref to unknown data field '{target}'"
+                        src,
+                        f"message {mcls.__name__}: ref to unknown data field '{target}'",
+                        decl.line,
                     )
                 if target != fname:
                     raise InterfaceDefinitionError(
                         src,
                         f"message {mcls.__name__}: ref '{fname}' must have the name of the "
                         f"field it refers to ('{target}')",
+                        decl.line,
                     )
                 refs.append(df)
         messages.append(MessageDef(mcls.__name__, tuple(own + refs), _doc(mcls)))
