@@ -366,16 +366,32 @@ class PluginManager:
     def reload(self, name: str) -> None:
         """Unload, re-import the plugin's modules, and load it again.
 
+        A meta plugin re-imports each of its members. Meta plugins that counted as loaded
+        before and whose members are all loaded again count as loaded again afterwards.
+
         Raises:
             PluginUnloadError: If the unload is refused (nothing changes then).
             PluginLoadError: If the new code fails to import or initialise.
         """
 
         def run() -> None:
+            metas = [e.name for e in self._loaded.values() if name in e.members]
             self._unload(name, force=False)
-            if self._meta_members(name) is None:
-                self.loader.find(name, reload=True)
+            members = self._meta_members(name)
+            try:
+                for n in members if members is not None else [name]:
+                    if self._meta_members(n) is None:
+                        self.loader.find(n, reload=True)
+            except PluginError as e:
+                self._failures[name] = str(e).splitlines()[0]
+                raise
             self._load(name, ())
+            for meta in metas:
+                members = self._meta_members(meta) or []
+                if meta not in self._loaded and all(m in self._loaded for m in members):
+                    with self._lock:
+                        self._loaded[meta] = _Loaded(meta, None, [], members)
+                    self._notify("plugin_loaded", meta)
 
         self._gap(run)
 
