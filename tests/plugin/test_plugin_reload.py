@@ -14,6 +14,7 @@ from typing import Any
 import pytest
 
 from fawkes import Application
+from fawkes.config import Configuration
 from fawkes.errors import PluginLoadError, PluginUnloadError
 from fawkes.plugin.reloader import PluginReloader, ReloadResult
 
@@ -66,6 +67,55 @@ def test_reload_of_a_broken_edit_leaves_it_unloaded_until_fixed(
     dir_app.plugin_manager.reload("hot")  # not loaded now: reload loads the fixed code
     assert wait_for(lambda: _value(dir_app) == 3)
     assert dir_app.plugin_manager.loaded() == ["steady", "hot"]
+
+
+def test_a_failed_reload_is_the_last_failure(dir_app: Application, plugin_dir: Path) -> None:
+    path = plugin_dir / "hot.py"
+    path.write_text(plugin_source(value=1))
+    dir_app.plugin_manager.load("hot")
+    path.write_text(plugin_source(value=2) + BROKEN)
+    with pytest.raises(PluginLoadError):
+        dir_app.plugin_manager.reload("hot")
+    failure = dir_app.plugin_manager.last_failure("hot")
+    assert failure is not None and "SyntaxError" in failure
+    path.write_text(plugin_source(value=3))
+    dir_app.plugin_manager.reload("hot")
+    assert dir_app.plugin_manager.last_failure("hot") is None
+
+
+def _meta_dir_app(make_app: Any, plugin_dir: Path) -> Application:
+    config = Configuration()
+    config.set_strings("/fawkes/plugins/paths", [str(plugin_dir)])
+    config.set_string("/fawkes/meta_plugins/both", "pa,pb")
+    app: Application = make_app(config)
+    (plugin_dir / "pa.py").write_text(plugin_source(value=1, iface_id="A"))
+    (plugin_dir / "pb.py").write_text(plugin_source(value=1, iface_id="B"))
+    app.plugin_manager.load("both")
+    app.step(1)
+    return app
+
+
+def test_reload_of_a_meta_plugin_reimports_its_members(make_app: Any, plugin_dir: Path) -> None:
+    app = _meta_dir_app(make_app, plugin_dir)
+    (plugin_dir / "pa.py").write_text(plugin_source(value=2, iface_id="A"))
+    (plugin_dir / "pb.py").write_text(plugin_source(value=3, iface_id="B"))
+    app.plugin_manager.reload("both")
+    app.step(1)
+    assert (_value(app, "A"), _value(app, "B")) == (2, 3)
+    assert app.plugin_manager.loaded() == ["pa", "pb", "both"]
+
+
+def test_reloading_a_member_keeps_its_meta_plugin_loaded(make_app: Any, plugin_dir: Path) -> None:
+    app = _meta_dir_app(make_app, plugin_dir)
+    (plugin_dir / "pa.py").write_text(plugin_source(value=5, iface_id="A"))
+    app.plugin_manager.reload("pa")
+    app.step(1)
+    assert _value(app, "A") == 5
+    assert app.plugin_manager.is_loaded("both")
+    (plugin_dir / "pa.py").write_text(plugin_source(value=6, iface_id="A") + BROKEN)
+    with pytest.raises(PluginLoadError):
+        app.plugin_manager.reload("pa")
+    assert app.plugin_manager.loaded() == ["pb"]  # a member is gone: so is the meta plugin
 
 
 def test_reload_refused_by_a_veto_keeps_the_old_code(app: Application, journal: Journal) -> None:
