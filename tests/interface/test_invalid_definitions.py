@@ -326,6 +326,7 @@ def test_bad_type_name(name: str) -> None:
         ("bool", "2", r"value 2 does not fit type bool"),
         ("float", "x", r"value 'x' is not a valid float"),
         ("float", "1e39", r"value '1e39' does not fit type float"),
+        ("float", "3.5e38", r"value '3.5e38' does not fit type float"),
         ("double", "1e999", r"value '1e999' does not fit type double"),
         ("complex", "1", r"constant 'C' has unknown type 'complex'"),
     ],
@@ -349,6 +350,7 @@ def test_constant_values_that_fit() -> None:
             '<constant type="int32" value="010" name="LEADING_ZERO">c</constant>',
             '<constant type="bool" value="true" name="YES">c</constant>',
             '<constant type="float" value="1.2" name="F">c</constant>',
+            '<constant type="float" value="3.4028235e38" name="FLT_MAX">c</constant>',
             '<constant type="double" value="-inf" name="NEG_INF">c</constant>',
             '<constant type="string" value="hello" name="S">c</constant>',
         ]
@@ -357,6 +359,7 @@ def test_constant_values_that_fit() -> None:
     assert (cls.U8, cls.I8, cls.HEX, cls.LEADING_ZERO) == (255, -128, 0xFFFFFFFF, 10)
     assert cls.YES is True
     assert cls.F == 1.2 and type(cls.F) is float
+    assert cls.FLT_MAX == 3.4028235e38  # the float of the text, not rounded to float32
     assert cls.NEG_INF == float("-inf")
     assert cls.S == "hello"
 

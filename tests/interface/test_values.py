@@ -230,6 +230,10 @@ def test_float32_rounding(a: Any) -> None:
 def test_float_limits(a: Any) -> None:
     a.f = 3.4028234663852886e38
     assert a.f == 3.4028234663852886e38
+    a.f = -3.4028235e38  # C's FLT_MAX as usually written: rounds to it
+    assert a.f == -3.4028234663852886e38
+    with pytest.raises(ValueError, match="out of range for float32"):
+        a.f = 3.4028235677973366e38  # half an ulp above FLT_MAX would round to inf
     a.f = float("inf")
     assert a.f == float("inf")
     a.f = float("nan")

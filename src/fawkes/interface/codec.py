@@ -25,6 +25,8 @@ from fawkes.interface.field_types import ENUM_TYPE, FieldType
 __all__ = ["FieldCodec", "make_codec"]
 
 _F32_MAX = 3.4028234663852886e38
+#: Finite values below this magnitude round to a finite float32 (at most FLT_MAX), as in C.
+_F32_ROUND_MAX = 3.4028235677973366e38
 
 
 class FieldCodec:
@@ -216,7 +218,7 @@ class FieldCodec:
                     raise ValueError(
                         f"{self._where(index)}: {value!r} is out of range for {self.type_name}"
                     ) from None
-            if self.ftype.size == 4 and math.isfinite(v) and abs(v) > _F32_MAX:
+            if self.ftype.size == 4 and math.isfinite(v) and abs(v) >= _F32_ROUND_MAX:
                 raise ValueError(f"{self._where(index)}: {v!r} is out of range for float32")
             return v
         if kind == "bool":

@@ -13,7 +13,6 @@ import json
 import keyword
 import math
 import re
-import sys
 from dataclasses import dataclass, field
 
 from fawkes.errors import InterfaceDefinitionError
@@ -43,7 +42,7 @@ MAX_TYPE_NAME_LENGTH = 48
 #: (usually a typo in a ``length``), and it is refused before memory is allocated for it.
 MAX_DATA_SIZE = 1 << 20
 _TYPE_NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9]*")
-_F32_MAX = 3.4028234663852886e38
+_F32_ROUND_MAX = 3.4028235677973366e38  # finite values below round to a finite float32
 _IDENT_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _INT_RE = re.compile(
     r"(?P<sign>[+-]?)(?:(?P<prefixed>0[xX][0-9a-fA-F]+|0[oO][0-7]+|0[bB][01]+)|(?P<dec>[0-9]+))"
@@ -279,8 +278,8 @@ def check_constant_value(
         explicit = isinstance(value, float) or (
             isinstance(value, str) and any(w in value.lower() for w in ("inf", "nan"))
         )
-        limit = _F32_MAX if ft.size == 4 else sys.float_info.max
-        if (math.isinf(fvalue) and not explicit) or (math.isfinite(fvalue) and abs(fvalue) > limit):
+        too_big = ft.size == 4 and math.isfinite(fvalue) and abs(fvalue) >= _F32_ROUND_MAX
+        if (math.isinf(fvalue) and not explicit) or too_big:
             raise _fail(
                 source, f"constant '{name}' value {value!r} does not fit type {ctype}", line
             )
