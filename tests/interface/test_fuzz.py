@@ -63,12 +63,14 @@ def mutated_xml(draw: st.DrawFn) -> bytes:
             if len(spans) < 2:
                 continue
             if op == 3:  # swap two attribute values
-                i, j = sorted(draw(st.lists(st.sampled_from(spans), min_size=2, max_size=2)))
-                if i == j or i[1] > j[0]:
+                first, second = sorted(
+                    draw(st.lists(st.sampled_from(spans), min_size=2, max_size=2))
+                )
+                if first == second or first[1] > second[0]:
                     continue
-                a, b = bytes(raw[i[0] : i[1]]), bytes(raw[j[0] : j[1]])
-                raw[j[0] : j[1]] = a
-                raw[i[0] : i[1]] = b
+                a, b = bytes(raw[first[0] : first[1]]), bytes(raw[second[0] : second[1]])
+                raw[second[0] : second[1]] = a
+                raw[first[0] : first[1]] = b
             else:  # replace an attribute value
                 s, e = draw(st.sampled_from(spans))
                 raw[s:e] = draw(st.sampled_from(INTERESTING))

@@ -548,7 +548,7 @@ def test_python_reserved_message_field() -> None:
             value: int = field("int32")
 
             class SetMessage(Message):
-                hops: int = field("int32")
+                hops: int = field("int32")  # type: ignore[assignment]
 
     e = _python_error(define)
     assert "field of SetMessage name 'hops' is reserved" in e.problem
@@ -702,7 +702,7 @@ def test_python_constant_and_field_of_one_name() -> None:
     def define() -> None:
         class PyConstField(Interface):
             LIMIT: ClassVar[int] = constant("int32", 3)
-            LIMIT: int = field("int32")  # type: ignore[misc]
+            LIMIT: int = field("int32")  # type: ignore[no-redef]
 
     e = _python_error(define)
     assert "duplicate name 'LIMIT'" in e.problem

@@ -31,7 +31,10 @@ from fawkes.interface.definition import (
 if TYPE_CHECKING:
     from fawkes.interface.interface import Interface
 
-__all__ = ["load_xml", "parse_xml"]
+__all__ = ["XmlSource", "load_xml", "parse_xml"]
+
+#: What :func:`load_xml` reads: a path, or the XML itself as bytes.
+XmlSource = str | os.PathLike[str] | bytes | bytearray | memoryview
 
 
 @dataclass
@@ -256,7 +259,7 @@ def parse_xml(raw: bytes, source: str = "<bytes>") -> InterfaceDef:
     )
 
 
-def _read_source(source: str | os.PathLike[str] | bytes) -> tuple[bytes, str]:
+def _read_source(source: XmlSource) -> tuple[bytes, str]:
     if isinstance(source, (bytes, bytearray, memoryview)):
         return bytes(source), "<bytes>"
     if not isinstance(source, (str, os.PathLike)):
@@ -270,17 +273,19 @@ def _read_source(source: str | os.PathLike[str] | bytes) -> tuple[bytes, str]:
         raise InterfaceDefinitionError(str(path), f"cannot read file: {e.strerror}") from None
 
 
-def load_xml(source: str | os.PathLike[str] | bytes) -> type[Interface]:
+def load_xml(source: XmlSource) -> type[Interface]:
     """Load a Fawkes interface XML definition into a new (unregistered) class.
 
     Args:
-        source: A path (``str`` or path-like) or the XML itself as ``bytes``.
+        source: A path (``str`` or path-like) or the XML itself (``bytes``, ``bytearray``,
+            ``memoryview``).
 
     Returns:
         A new :class:`~fawkes.interface.Interface` subclass; two loads give two classes.
 
     Raises:
         InterfaceDefinitionError: Naming the source, line and problem.
+        TypeError: If ``source`` is neither a path nor bytes.
     """
     from fawkes.interface.builder import build_interface_class
 
