@@ -1,0 +1,49 @@
+"""The Fawkes network protocol (C++ Fawkes' ``libs/netcomm/fawkes``), spoken by fawkes-py.
+
+A fawkes-py instance serves C++ tools (``ffplugin``, ``ffconfig``, ``fflogview``, a C++
+``RemoteBlackBoard``) through the ``fawkesnet`` plugin, which runs a
+:class:`FawkesNetworkServer` with the four component handlers of
+:mod:`fawkes.netcomm.handlers`; and it uses a C++ Fawkes through :class:`FawkesNetworkClient`
+and :class:`FawkesRemoteBlackBoard` (SPEC §15.1).
+
+Wire format: :mod:`fawkes.netcomm.frame` (framing), :mod:`fawkes.netcomm.ids` (component and
+message ids) and one payload module per component (``plugin_messages``, ``bb_messages``,
+``config_messages``, ``log_messages``); :func:`decode_frame` decodes any frame.
+"""
+
+from fawkes.netcomm.client import FawkesNetworkClient
+from fawkes.netcomm.decode import EmptyMessage, decode_frame, is_known
+from fawkes.netcomm.frame import Frame, FrameDecoder, encode_frame
+from fawkes.netcomm.handler import FawkesNetworkClientHandler, FawkesNetworkHandler
+from fawkes.netcomm.ids import (
+    BBError,
+    BBMsg,
+    ComponentId,
+    ConfigMsg,
+    LoggerMsg,
+    PluginMsg,
+    msg_name,
+)
+from fawkes.netcomm.server import DEFAULT_PORT, FawkesNetworkServer, parse_address
+
+__all__ = [
+    "DEFAULT_PORT",
+    "BBError",
+    "BBMsg",
+    "ComponentId",
+    "ConfigMsg",
+    "EmptyMessage",
+    "FawkesNetworkClient",
+    "FawkesNetworkClientHandler",
+    "FawkesNetworkHandler",
+    "FawkesNetworkServer",
+    "Frame",
+    "FrameDecoder",
+    "LoggerMsg",
+    "PluginMsg",
+    "decode_frame",
+    "encode_frame",
+    "is_known",
+    "msg_name",
+    "parse_address",
+]

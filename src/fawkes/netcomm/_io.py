@@ -1,0 +1,323 @@
+"""The event loop under the server and the client: one selector, one thread, many sockets.
+
+:class:`IOLoop` multiplexes sockets with :mod:`selectors`; other threads hand it work with
+:meth:`IOLoop.call_soon` (a socket pair wakes it). :class:`Connection` is one TCP stream:
+a :class:`~fawkes.netcomm.frame.FrameDecoder` for what comes in and a send queue for what goes
+out. Any thread may send: when nothing is queued the frame is written at once (non-blocking,
+``TCP_NODELAY``, header and payload in one ``send``), otherwise it is queued and the loop
+writes it when the socket becomes writable. A connection whose queue grows beyond its limit
+(a peer that does not read) is closed.
+"""
+
+from __future__ import annotations
+
+import logging
+import selectors
+import socket
+import threading
+from collections import deque
+from collections.abc import Callable
+
+from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, FrameDecoder
+
+__all__ = ["DEFAULT_MAX_QUEUED", "Connection", "IOLoop", "configure_socket"]
+
+_log = logging.getLogger("fawkes.netcomm")
+
+#: Default limit of bytes queued for one connection before it is closed (64 MiB).
+DEFAULT_MAX_QUEUED = 64 * 1024 * 1024
+_RECV_SIZE = 65536
+
+_Callback = Callable[[], None]
+
+
+def configure_socket(sock: socket.socket) -> None:
+    """Make ``sock`` non-blocking with ``TCP_NODELAY`` (small frames leave at once)."""
+    sock.setblocking(False)
+    try:
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    except OSError:  # pragma: no cover - not a TCP socket (socketpair in tests)
+        pass
+
+
+class IOLoop:
+    """A selector with a wake-up socket pair and a queue of calls from other threads.
+
+    Only the thread that runs :meth:`poll` (the loop thread) touches registrations; other
+    threads use :meth:`call_soon`.
+    """
+
+    def __init__(self) -> None:
+        self._sel = selectors.DefaultSelector()
+        self._wake_r, self._wake_w = socket.socketpair()
+        self._wake_r.setblocking(False)
+        self._wake_w.setblocking(False)
+        self._sel.register(self._wake_r, selectors.EVENT_READ, None)
+        self._calls: deque[_Callback] = deque()
+        self._calls_lock = threading.Lock()
+        self._woken = False
+        self._closed = False
+        self.thread: threading.Thread | None = None
+
+    def in_loop_thread(self) -> bool:
+        """True if called from the thread that runs the loop."""
+        return threading.current_thread() is self.thread
+
+    # ------------------------------------------------------------------ registrations
+
+    def register(self, sock: socket.socket, on_read: _Callback) -> None:
+        """Watch ``sock`` for reading (loop thread or before the loop runs)."""
+        self._sel.register(sock, selectors.EVENT_READ, (on_read, None))
+
+    def set_writer(self, sock: socket.socket, on_write: _Callback | None) -> None:
+        """Watch ``sock`` for writability (``on_write``) or stop doing so (None)."""
+        try:
+            key = self._sel.get_key(sock)
+        except (KeyError, ValueError):
+            return
+        on_read = key.data[0]
+        events = selectors.EVENT_READ | (selectors.EVENT_WRITE if on_write else 0)
+        if key.events != events or key.data[1] is not on_write:
+            self._sel.modify(sock, events, (on_read, on_write))
+
+    def unregister(self, sock: socket.socket) -> None:
+        """Stop watching ``sock`` (a no-op if it is not registered)."""
+        try:
+            self._sel.unregister(sock)
+        except (KeyError, ValueError):
+            pass
+
+    # ------------------------------------------------------------------ cross-thread calls
+
+    def call_soon(self, fn: _Callback) -> None:
+        """Run ``fn`` in the loop thread at its next poll (thread-safe)."""
+        with self._calls_lock:
+            self._calls.append(fn)
+            if self._woken:
+                return
+            self._woken = True
+        self.wake()
+
+    def wake(self) -> None:
+        """Interrupt a poll that is waiting."""
+        try:
+            self._wake_w.send(b"\0")
+        except (BlockingIOError, InterruptedError):
+            pass  # the pipe is full: the loop is awake anyway
+        except OSError:
+            pass  # closed during shutdown
+
+    def _run_calls(self) -> None:
+        with self._calls_lock:
+            calls = list(self._calls)
+            self._calls.clear()
+            self._woken = False
+        for fn in calls:
+            try:
+                fn()
+            except Exception:
+                _log.exception("fawkes network loop: a scheduled call failed")
+
+    # ------------------------------------------------------------------ running
+
+    def poll(self, timeout: float | None) -> None:
+        """Wait up to ``timeout`` seconds for events and handle them (loop thread only)."""
+        if self._closed:
+            return
+        for key, mask in self._sel.select(timeout):
+            if key.data is None:
+                try:
+                    while self._wake_r.recv(4096):
+                        pass
+                except (BlockingIOError, InterruptedError):
+                    pass
+                except OSError:
+                    pass
+                continue
+            on_read, on_write = key.data
+            try:
+                if mask & selectors.EVENT_WRITE and on_write is not None:
+                    on_write()
+                if mask & selectors.EVENT_READ:
+                    on_read()
+            except Exception:
+                _log.exception("fawkes network loop: a socket callback failed")
+        self._run_calls()
+
+    def close(self) -> None:
+        """Release the selector and the wake-up pair (after the loop thread ended)."""
+        if self._closed:
+            return
+        self._closed = True
+        self._sel.close()
+        self._wake_r.close()
+        self._wake_w.close()
+
+
+class Connection:
+    """One TCP stream: frame reassembly in, a send queue out.
+
+    Args:
+        loop: The loop that watches the socket.
+        sock: The connected socket (made non-blocking here).
+        ident: The connection's id (a server's client id).
+        peer: The peer address as text, for logs.
+        on_frame: Called in the loop thread for every complete frame.
+        on_close: Called in the loop thread once the connection closed, with the reason.
+        max_payload: Largest payload accepted; a bigger one closes the connection.
+        max_queued: Bytes allowed in the send queue; more closes the connection.
+    """
+
+    def __init__(
+        self,
+        loop: IOLoop,
+        sock: socket.socket,
+        ident: int,
+        peer: str,
+        on_frame: Callable[[Connection, Frame], None],
+        on_close: Callable[[Connection, str], None],
+        max_payload: int = DEFAULT_MAX_PAYLOAD,
+        max_queued: int = DEFAULT_MAX_QUEUED,
+    ) -> None:
+        configure_socket(sock)
+        self.loop = loop
+        self.sock = sock
+        self.ident = ident
+        self.peer = peer
+        self.decoder = FrameDecoder(max_payload)
+        self._on_frame = on_frame
+        self._on_close = on_close
+        self._max_queued = max_queued
+        self._out: deque[memoryview] = deque()
+        self._out_bytes = 0
+        self._lock = threading.Lock()
+        self.closed = False
+        self._closing = False
+        self.frames_in = 0
+        self.frames_out = 0
+
+    def start(self) -> None:
+        """Register with the loop (loop thread, or before the loop runs)."""
+        self.loop.register(self.sock, self._readable)
+
+    # ------------------------------------------------------------------ sending
+
+    def send(self, data: bytes) -> bool:
+        """Send encoded frame bytes from any thread; False if the connection is closed."""
+        wake = False
+        with self._lock:
+            if self.closed or self._closing:
+                return False
+            self.frames_out += 1
+            if self._out:
+                self._out.append(memoryview(data))
+                self._out_bytes += len(data)
+                if self._out_bytes > self._max_queued:
+                    self._closing = True
+                    reason = (
+                        f"send queue overflow ({self._out_bytes} bytes queued, limit "
+                        f"{self._max_queued}): the peer does not read"
+                    )
+                    self.loop.call_soon(lambda: self.close(reason))
+                return True
+            try:
+                n = self.sock.send(data)
+            except (BlockingIOError, InterruptedError):
+                n = 0
+            except OSError as e:
+                self._closing = True
+                reason = f"send failed: {e}"
+                self.loop.call_soon(lambda: self.close(reason))
+                return False
+            if n < len(data):
+                self._out.append(memoryview(data)[n:])
+                self._out_bytes += len(data) - n
+                wake = True
+        if wake:
+            if self.loop.in_loop_thread():
+                self.loop.set_writer(self.sock, self._writable)
+            else:
+                self.loop.call_soon(self._want_write)
+        return True
+
+    def _want_write(self) -> None:
+        if not self.closed:
+            with self._lock:
+                pending = bool(self._out)
+            self.loop.set_writer(self.sock, self._writable if pending else None)
+
+    def _writable(self) -> None:
+        with self._lock:
+            out = self._out
+            try:
+                while out:
+                    chunk = out[0]
+                    n = self.sock.send(chunk)
+                    self._out_bytes -= n
+                    if n < len(chunk):
+                        out[0] = chunk[n:]
+                        return
+                    out.popleft()
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError as e:
+                reason = f"send failed: {e}"
+                self._closing = True
+            else:
+                reason = ""
+        if reason:
+            self.close(reason)
+        elif not self.closed:
+            self.loop.set_writer(self.sock, None)
+
+    def queued_bytes(self) -> int:
+        """Bytes waiting in the send queue."""
+        return self._out_bytes
+
+    # ------------------------------------------------------------------ receiving
+
+    def _readable(self) -> None:
+        try:
+            data = self.sock.recv(_RECV_SIZE)
+        except (BlockingIOError, InterruptedError):
+            return
+        except OSError as e:
+            self.close(f"receive failed: {e}")
+            return
+        if not data:
+            self.close("closed by the peer")
+            return
+        try:
+            frames = self.decoder.feed(data)
+        except ValueError as e:
+            self.close(f"malformed frame: {e}")
+            return
+        for frame in frames:
+            if self.closed:
+                return
+            self.frames_in += 1
+            self._on_frame(self, frame)
+
+    # ------------------------------------------------------------------ closing
+
+    def close(self, reason: str) -> None:
+        """Close the connection (loop thread); ``on_close`` hears the reason once."""
+        with self._lock:
+            if self.closed:
+                return
+            self.closed = True
+            self._out.clear()
+            self._out_bytes = 0
+        self.loop.unregister(self.sock)
+        try:
+            self.sock.close()
+        except OSError:  # pragma: no cover
+            pass
+        self._on_close(self, reason)
+
+    def close_soon(self, reason: str) -> None:
+        """Close the connection from any thread (in the loop thread, at its next poll)."""
+        if self.loop.in_loop_thread():
+            self.close(reason)
+        else:
+            self.loop.call_soon(lambda: self.close(reason))

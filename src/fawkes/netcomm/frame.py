@@ -1,0 +1,133 @@
+"""Frames of the Fawkes network protocol and the stream decoder that reassembles them.
+
+Every message on a Fawkes network connection is one frame: an 8-byte header in network byte
+order (``u16 component_id``, ``u16 message_id``, ``u32 payload_size``) followed by
+``payload_size`` bytes of payload. There is no handshake and no batching: the first bytes on a
+connection are the first frame (SPEC §15.1, ``fawkes-wire/PROTOCOL-NOTES.md`` §1).
+
+TCP delivers a byte stream, so a frame may arrive in any number of pieces and one read may hold
+the end of one frame and the start of the next: :class:`FrameDecoder` copes with any
+segmentation. :func:`encode_frame` gives header and payload as one ``bytes`` object, so a sender
+hands both to the kernel in one write (the C++ transceiver writes them separately, which costs
+a Nagle/delayed-ACK round on every small reply).
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+
+__all__ = [
+    "DEFAULT_MAX_PAYLOAD",
+    "HEADER",
+    "HEADER_SIZE",
+    "Frame",
+    "FrameDecoder",
+    "encode_frame",
+]
+
+#: The frame header: component id, message id, payload size (big endian).
+HEADER = struct.Struct(">HHI")
+#: Size of the frame header in bytes.
+HEADER_SIZE = HEADER.size
+#: Largest payload a decoder accepts by default (64 MiB); bigger announcements are malformed.
+DEFAULT_MAX_PAYLOAD = 64 * 1024 * 1024
+
+
+@dataclass(frozen=True, slots=True)
+class Frame:
+    """One frame: component id, message id and payload.
+
+    Attributes:
+        cid: The component id (1 plugin manager, 2 blackboard, 3 config, 4 network logger).
+        msgid: The message id within the component.
+        payload: The payload bytes (may be empty).
+    """
+
+    cid: int
+    msgid: int
+    payload: bytes = b""
+
+    def encode(self) -> bytes:
+        """The frame as it goes on the wire (header and payload in one ``bytes``)."""
+        return encode_frame(self.cid, self.msgid, self.payload)
+
+
+def encode_frame(cid: int, msgid: int, payload: bytes | bytearray | memoryview = b"") -> bytes:
+    """Header and payload of one frame as a single ``bytes`` object.
+
+    Raises:
+        ValueError: If ``cid`` or ``msgid`` do not fit 16 bits or the payload 32 bits.
+    """
+    if not 0 <= cid <= 0xFFFF or not 0 <= msgid <= 0xFFFF:
+        raise ValueError(f"component id {cid} / message id {msgid} do not fit 16 bits")
+    size = len(payload)
+    if size > 0xFFFFFFFF:
+        raise ValueError(f"payload of {size} bytes does not fit a frame")
+    return HEADER.pack(cid, msgid, size) + bytes(payload)
+
+
+class FrameDecoder:
+    """Reassembles frames from stream data arriving in arbitrary pieces.
+
+    Args:
+        max_payload: The largest payload accepted; a header announcing more is malformed.
+
+    Example::
+
+        dec = FrameDecoder()
+        for frame in dec.feed(sock.recv(65536)):
+            handle(frame)
+    """
+
+    __slots__ = ("_buf", "_max", "_need", "_pos")
+
+    def __init__(self, max_payload: int = DEFAULT_MAX_PAYLOAD) -> None:
+        self._buf = bytearray()
+        self._pos = 0
+        self._max = max_payload
+        self._need = HEADER_SIZE
+
+    @property
+    def buffered(self) -> int:
+        """Bytes received but not yet part of a complete frame."""
+        return len(self._buf) - self._pos
+
+    def feed(self, data: bytes | bytearray | memoryview) -> list[Frame]:
+        """Add received bytes; return the frames completed by them, in order.
+
+        Raises:
+            ValueError: If a header announces a payload larger than ``max_payload`` (the
+                stream cannot be resynchronised: close the connection).
+        """
+        buf = self._buf
+        buf += data
+        if len(buf) - self._pos < self._need:
+            return []
+        frames: list[Frame] = []
+        pos = self._pos
+        end = len(buf)
+        unpack = HEADER.unpack_from
+        while end - pos >= HEADER_SIZE:
+            cid, msgid, size = unpack(buf, pos)
+            if size > self._max:
+                raise ValueError(
+                    f"frame (component {cid}, message {msgid}) announces a payload of {size} "
+                    f"bytes, more than the limit of {self._max}"
+                )
+            stop = pos + HEADER_SIZE + size
+            if stop > end:
+                self._need = stop - pos
+                break
+            frames.append(Frame(cid, msgid, bytes(buf[pos + HEADER_SIZE : stop])))
+            pos = stop
+        else:
+            self._need = HEADER_SIZE
+        if pos == end:
+            buf.clear()
+            pos = 0
+        elif pos > 65536:
+            del buf[:pos]
+            pos = 0
+        self._pos = pos
+        return frames

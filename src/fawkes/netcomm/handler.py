@@ -1,0 +1,54 @@
+"""Handler base classes: who receives the frames of one component.
+
+A server dispatches every frame to the :class:`FawkesNetworkHandler` registered for the
+frame's component id (as C++ ``FawkesNetworkHandler``); a client dispatches to
+:class:`FawkesNetworkClientHandler` objects. Handlers run in the network thread and must not
+block: work that takes long (loading a plugin) goes to a thread of the handler's own.
+
+A handler signals a malformed payload by raising ``ValueError``: the server (or client) then
+closes that connection and logs the reason.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from fawkes.netcomm.frame import Frame
+
+__all__ = ["FawkesNetworkClientHandler", "FawkesNetworkHandler"]
+
+
+class FawkesNetworkHandler:
+    """Server side: handles the frames of one component for all clients.
+
+    Attributes:
+        component_id: The component whose frames this handler receives.
+    """
+
+    component_id: int = 0
+
+    def handle_frame(self, client_id: int, frame: Frame) -> None:
+        """A frame of this component arrived from ``client_id`` (network thread)."""
+
+    def client_connected(self, client_id: int) -> None:
+        """A client connected (network thread)."""
+
+    def client_disconnected(self, client_id: int) -> None:
+        """A client's connection closed; forget what belongs to it (network thread)."""
+
+    def shutdown(self) -> None:
+        """The server stops: release what the handler holds (caller's thread)."""
+
+
+class FawkesNetworkClientHandler:
+    """Client side: handles the frames of one component from the server."""
+
+    def inbound_received(self, frame: Frame) -> None:
+        """A frame of the handler's component arrived (network thread)."""
+
+    def connection_established(self) -> None:
+        """The client connected or reconnected."""
+
+    def connection_died(self) -> None:
+        """The connection was lost or closed (network thread or the closing thread)."""

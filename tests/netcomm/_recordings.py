@@ -1,0 +1,44 @@
+"""The recorded C++ Fawkes conversations of ``../shared/fawkes-wire`` as Python data."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+SHARED = Path(__file__).resolve().parents[2] / ".." / "shared"
+WIRE = SHARED / "fawkes-wire"
+INTERFACES = SHARED / "fawkes-interfaces"
+SCENARIOS = ("plugins", "config", "logger", "bb_list", "bb_rw", "bb_errors", "bb_events")
+
+
+@dataclass(frozen=True)
+class RecFrame:
+    """One recorded frame."""
+
+    index: int
+    dir: str
+    conn: int
+    cid: int
+    msgid: int
+    payload: bytes
+    note: str
+
+
+@cache
+def load(scenario: str) -> tuple[RecFrame, ...]:
+    """The frames of one scenario in time order."""
+    raw = json.loads((WIRE / f"{scenario}.json").read_text(encoding="utf-8"))
+    return tuple(
+        RecFrame(
+            i,
+            f["dir"],
+            int(f["conn"]),
+            int(f["cid"]),
+            int(f["msgid"]),
+            bytes.fromhex(f["payload_hex"]),
+            f.get("note", ""),
+        )
+        for i, f in enumerate(raw)
+    )
