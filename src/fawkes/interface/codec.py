@@ -272,28 +272,18 @@ class FieldCodec:
         return raw.ljust(self.length, b"\0")
 
 
-class _ScalarIntCodec(FieldCodec):
-    """Fast path for scalar integer and byte fields: one range check, one pack."""
+class _ScalarNumberCodec(FieldCodec):
+    """Fast path for scalar numbers: one type and range check, one pack.
 
-    __slots__ = ()
+    A value of exactly the field's Python type (``int``, or ``float`` for float/double) that
+    is in range is packed directly; anything else takes the general, checking path.
+    """
 
-    def __get__(self, obj: Any, objtype: type | None = None) -> Any:
-        if obj is None:
-            return self
-        return self._unpack(obj._data, self.offset)[0]
+    __slots__ = ("_pytype",)
 
-    def __set__(self, obj: Any, value: Any) -> None:
-        if type(value) is int and self._lo <= value <= self._hi:
-            self._pack(obj._data, self.offset, value)
-        else:
-            self.encode_into(obj._data, value)
-        obj._set_called = True
-
-
-class _ScalarFloatCodec(FieldCodec):
-    """Fast path for scalar float and double fields."""
-
-    __slots__ = ()
+    def __init__(self, *args: Any) -> None:
+        super().__init__(*args)
+        self._pytype: Any = float if self.ftype.kind == "float" else int
 
     def __get__(self, obj: Any, objtype: type | None = None) -> Any:
         if obj is None:
@@ -301,7 +291,7 @@ class _ScalarFloatCodec(FieldCodec):
         return self._unpack(obj._data, self.offset)[0]
 
     def __set__(self, obj: Any, value: Any) -> None:
-        if type(value) is float and self._lo <= value <= self._hi:
+        if type(value) is self._pytype and self._lo <= value <= self._hi:
             self._pack(obj._data, self.offset, value)
         else:
             self.encode_into(obj._data, value)
@@ -322,8 +312,6 @@ def make_codec(
     ft = ftype or ENUM_TYPE
     cls: type[FieldCodec] = FieldCodec
     if not is_array and enum is None:
-        if ft.kind in ("int", "byte"):
-            cls = _ScalarIntCodec
-        elif ft.kind == "float":
-            cls = _ScalarFloatCodec
+        if ft.kind in ("int", "byte", "float"):
+            cls = _ScalarNumberCodec
     return cls(name, type_name, ft, offset, length, is_array, enum, owner_name)

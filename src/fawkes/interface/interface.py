@@ -26,6 +26,7 @@ from fawkes.errors import (
     MessageEnqueueError,
     UnknownTypeError,
 )
+from fawkes.interface._field_access import FieldAccess
 from fawkes.interface.codec import FieldCodec
 from fawkes.interface.declarative import DefinitionMeta
 from fawkes.interface.field_info import FieldInfo
@@ -42,7 +43,7 @@ _TS = struct.Struct("=qq")
 _time_ns = _time.time_ns
 
 
-class Interface(metaclass=DefinitionMeta):
+class Interface(FieldAccess, metaclass=DefinitionMeta):
     """Base class of interface types; instances are opened through a blackboard.
 
     Class-level introspection: :meth:`type_name`, :meth:`hash`, :meth:`hash_printable`,
@@ -404,47 +405,6 @@ class Interface(metaclass=DefinitionMeta):
         self._ts_dirty = True
 
     # ================================================================== values
-
-    def _codec(self, name: str) -> FieldCodec:
-        codec = type(self)._codecs.get(name)
-        if codec is None:
-            raise AttributeError(f"interface type {type(self).type_name()} has no field '{name}'")
-        return codec
-
-    def get(self, name: str) -> Any:
-        """The value of the field ``name`` in the private copy."""
-        return self._codec(name).decode(self._data)
-
-    def set(self, name: str, value: Any) -> None:
-        """Set the field ``name`` in the private copy (same checks as attribute assignment)."""
-        self._codec(name).encode_into(self._data, value)
-        self._set_called = True
-
-    def get_element(self, name: str, index: int) -> Any:
-        """One element of the array field ``name``.
-
-        Raises:
-            IndexError: If ``index`` is out of range.
-        """
-        return self._codec(name).get_element(self._data, index)
-
-    def set_element(self, name: str, index: int, value: Any) -> None:
-        """Set one element of the array field ``name``.
-
-        Raises:
-            IndexError: If ``index`` is out of range.
-        """
-        self._codec(name).set_element(self._data, index, value)
-        self._set_called = True
-
-    def to_dict(self) -> dict[str, Any]:
-        """Field values of the private copy by name; enums as item names, arrays as lists."""
-        data = self._data
-        return {n: c.to_plain(c.decode(data)) for n, c in type(self)._codecs.items()}
-
-    def to_bytes(self) -> bytes:
-        """The private copy as the raw C-layout block (``data_size()`` bytes)."""
-        return bytes(self._data)
 
     def from_bytes(self, b: bytes | bytearray | memoryview) -> None:
         """Replace the private copy with a raw block (timestamps included).

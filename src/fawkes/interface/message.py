@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 from fawkes._context import current_fawkes_thread_name
 from fawkes.clock.time import Time
+from fawkes.interface._field_access import FieldAccess
 from fawkes.interface.codec import FieldCodec
 from fawkes.interface.declarative import DefinitionMeta
 from fawkes.interface.field_info import FieldInfo
@@ -36,7 +37,7 @@ __all__ = ["Message"]
 _TS = struct.Struct("=qq")
 
 
-class Message(metaclass=DefinitionMeta):
+class Message(FieldAccess, metaclass=DefinitionMeta):
     """Base class of interface messages.
 
     Construct with keyword values (``SetTestIntMessage(test_int=5)``); fields not given are
@@ -151,37 +152,6 @@ class Message(metaclass=DefinitionMeta):
         return self._hops
 
     # ------------------------------------------------------------------ values
-
-    def _codec(self, name: str) -> FieldCodec:
-        codec = type(self)._codecs.get(name)
-        if codec is None:
-            raise AttributeError(f"message type {type(self).__name__} has no field '{name}'")
-        return codec
-
-    def get(self, name: str) -> Any:
-        """The value of the field ``name``."""
-        return self._codec(name).decode(self._data)
-
-    def set(self, name: str, value: Any) -> None:
-        """Set the field ``name`` (same checks as attribute assignment)."""
-        self._codec(name).encode_into(self._data, value)
-
-    def get_element(self, name: str, index: int) -> Any:
-        """One element of the array field ``name``."""
-        return self._codec(name).get_element(self._data, index)
-
-    def set_element(self, name: str, index: int, value: Any) -> None:
-        """Set one element of the array field ``name``."""
-        self._codec(name).set_element(self._data, index, value)
-
-    def to_dict(self) -> dict[str, Any]:
-        """Field values by name; enums as item names, arrays as lists."""
-        data = self._data
-        return {n: c.to_plain(c.decode(data)) for n, c in type(self)._codecs.items()}
-
-    def to_bytes(self) -> bytes:
-        """The message's C-layout block (``data_size()`` bytes)."""
-        return bytes(self._data)
 
     def from_bytes(self, b: bytes | bytearray | memoryview) -> None:
         """Replace the whole block, e.g. with one received from the network.
