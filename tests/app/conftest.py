@@ -1,0 +1,43 @@
+"""Fixtures of the Application tests: applications that are stopped, and a thread-leak check."""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable, Iterator, Mapping
+from typing import Any
+
+import pytest
+
+from fawkes import Application
+from fawkes.config import Configuration
+from fawkes.testing import wait_until
+
+
+@pytest.fixture(autouse=True)
+def _no_thread_left() -> Iterator[None]:
+    """Every Python thread a test started has ended (soon) after it."""
+    before = set(threading.enumerate())
+    yield
+
+    def leftovers() -> list[str]:
+        return [t.name for t in threading.enumerate() if t not in before and t.is_alive()]
+
+    assert wait_until(lambda: not leftovers(), 5.0), f"threads left running: {leftovers()}"
+
+
+@pytest.fixture
+def make_app() -> Iterator[Callable[..., Application]]:
+    """Makes applications from host config values; stops them after the test."""
+    apps: list[Application] = []
+
+    def make(values: Mapping[str, Any] | None = None) -> Application:
+        cfg = Configuration()
+        for path, value in (values or {}).items():
+            cfg.set_value(path, value)
+        app = Application(cfg)
+        apps.append(app)
+        return app
+
+    yield make
+    for app in reversed(apps):
+        app.stop()
