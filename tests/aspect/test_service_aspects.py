@@ -11,17 +11,19 @@ import pytest
 from fawkes import Application, interfaces
 from fawkes.aspect import (
     BlackBoardAspect,
+    BlockedTimingAspect,
     ClockAspect,
     ConfigurableAspect,
     LoggingAspect,
     TimeSourceAspect,
+    WakeupHook,
 )
 from fawkes.blackboard import BlackBoardInterfaceListener
 from fawkes.clock import Clock, Time
 from fawkes.core import Thread
 from fawkes.errors import CannotInitializeThreadError
 from fawkes.logging import LogRecord
-from fawkes.testing import FakeClock
+from fawkes.testing import FakeClock, Harness
 
 MakeApp = Callable[..., Application]
 TI = interfaces.TestInterface
@@ -185,3 +187,24 @@ def test_a_time_source_without_get_time_is_refused(make_app: MakeApp) -> None:
     with pytest.raises(CannotInitializeThreadError, match="get_time"):
         app.thread_manager.add(Simulator(object()))
     assert app.clock.time_source() is None
+
+
+def test_clock_aspect_in_the_harness_follows_each_step() -> None:
+    class Stamper(Thread, BlockedTimingAspect, ClockAspect, BlackBoardAspect):
+        wakeup_hook = WakeupHook.WORLDSTATE
+
+        def init(self) -> None:
+            self.seen: list[Time] = []
+            self.out = self.blackboard.open_for_writing(TI, "stamper")
+
+        def loop(self) -> None:
+            self.seen.append(self.clock.now())
+            self.out.test_int += 1
+            self.out.write()
+
+    with Harness(Stamper(), clock=FakeClock(Time(10, 0)), tick=0.5) as h:
+        h.step(3)
+        t = h.thread("Stamper")
+        assert isinstance(t, Stamper)
+        assert t.seen == [Time(10, 500_000), Time(11, 0), Time(11, 500_000)]
+        assert h.read("TestInterface::stamper").timestamp() == Time(11, 500_000)
