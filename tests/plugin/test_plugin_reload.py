@@ -6,6 +6,7 @@ background, as under ``fawkes run --reload``.
 
 from __future__ import annotations
 
+import functools
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -28,8 +29,8 @@ def _value(app: Application, iface_id: str = "Dir") -> Any:
     return read_field(app, iface_id)
 
 
-def _loops(app: Application) -> int:
-    return app.statistics().mainloop.iterations
+def _has_value(app: Application, value: int) -> bool:
+    return bool(_value(app) == value)
 
 
 # ---------------------------------------------------------------------- reload(name)
@@ -247,8 +248,10 @@ def test_reloader_reloads_an_edited_plugin_and_survives_a_syntax_error(
     assert wait_for(lambda: _value(dir_app) == 1)
 
     # 1. an edit is picked up
-    path.write_text(plugin_source(value=2))
-    assert wait_for(lambda: _value(dir_app) == 2, timeout=10)
+    path.write_text(
+        plugin_source(value=22)
+    )  # another size: polling watchers compare size + mtime (s)
+    assert wait_for(lambda: _value(dir_app) == 22, timeout=10)
     assert wait_for(lambda: _last_result(reloader, 1) is not None)
     first = reloader.results()[0]
     assert first.name == "hot" and first.ok and first.files == (path,)
@@ -268,12 +271,28 @@ def test_reloader_reloads_an_edited_plugin_and_survives_a_syntax_error(
     assert reloader.watched()["hot"] == [path]  # still watched while broken
 
     # 3. fixing it loads it again
-    path.write_text(plugin_source(value=4))
-    assert wait_for(lambda: _value(dir_app) == 4, timeout=10)
+    path.write_text(plugin_source(value=4444))
+    assert wait_for(lambda: _value(dir_app) == 4444, timeout=10)
     assert dir_app.plugin_manager.loaded() == ["steady", "hot"]
     assert wait_for(lambda: len(reloader.results()) >= 3)
     assert reloader.results()[2].ok
     assert "steady" not in [r.name for r in reloader.results()]  # it never reloaded
+
+
+def test_reloader_in_polling_mode_sees_edits_in_the_same_second(
+    dir_app: Application, plugin_dir: Path
+) -> None:
+    path = plugin_dir / "hot.py"
+    path.write_text(plugin_source(value=1))
+    dir_app.start()
+    dir_app.plugin_manager.load("hot")
+    reloader = PluginReloader(dir_app.plugin_manager, debounce=0.05, force_polling=True)
+    with reloader:
+        assert reloader.wait_ready(10)
+        for value in (2, 3, 4):  # same size each time, quicker than a second apart
+            path.write_text(plugin_source(value=value))
+            assert wait_for(functools.partial(_has_value, dir_app, value), timeout=10), value
+    assert [r.ok for r in reloader.results()] == [True, True, True]
 
 
 def test_reloader_follows_loads_and_unloads(
@@ -295,8 +314,8 @@ def test_reloader_follows_loads_and_unloads(
     dir_app.plugin_manager.load("pa,pb")  # pb is in another directory: a new watch
     assert reloader.watched() == {"pa": [a], "pb": [b]}
     assert reloader.wait_ready(10)
-    b.write_text(plugin_source(value=2, iface_id="B"))
-    assert wait_for(lambda: _value(dir_app, "B") == 2, timeout=10)
+    b.write_text(plugin_source(value=22, iface_id="B"))
+    assert wait_for(lambda: _value(dir_app, "B") == 22, timeout=10)
 
     dir_app.plugin_manager.unload("pa")  # unloaded by the user: no longer watched
     assert reloader.watched() == {"pb": [b]}

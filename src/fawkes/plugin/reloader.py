@@ -63,6 +63,15 @@ class ReloadResult:
     time: float
 
 
+def _stat(path: Path) -> tuple[int, int] | None:
+    """A file's (mtime in ns, size), or None if it cannot be read now."""
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return (st.st_mtime_ns, st.st_size)
+
+
 def _key(path: Path) -> Path:
     """A file's name in its resolved directory: the form watchfiles reports changes in."""
     return path.parent.resolve() / path.name
@@ -99,6 +108,8 @@ class PluginReloader:
         self._lock = threading.RLock()
         self._files: dict[str, frozenset[Path]] = {}
         self._accepted: frozenset[Path] = frozenset()
+        self._stamps: dict[Path, tuple[int, int]] = {}
+        self._pending: dict[Path, tuple[int, int]] = {}
         self._reloading: set[str] = set()
         self._results: deque[ReloadResult] = deque(maxlen=HISTORY)
         self._stop = threading.Event()
@@ -203,6 +214,13 @@ class PluginReloader:
         accepted = frozenset().union(*self._files.values())
         dirs_before = {p.parent for p in self._accepted}
         self._accepted = accepted
+        for p in accepted - self._stamps.keys():
+            stamp = _stat(p)
+            if stamp is not None:
+                self._stamps[p] = stamp
+        for p in self._stamps.keys() - accepted:
+            del self._stamps[p]
+            self._pending.pop(p, None)
         if {p.parent for p in accepted} != dirs_before:
             self._ready.clear()
             self._interrupt.set()
@@ -212,6 +230,9 @@ class PluginReloader:
     def _run(self) -> None:
         import watchfiles
 
+        quiet = logging.getLogger("watchfiles.main")  # "1 change detected": ours says more
+        if quiet.level == logging.NOTSET:
+            quiet.setLevel(logging.WARNING)
         debounce_ms = max(1, int(self.debounce * 1000))
         while not self._stop.is_set():
             with self._lock:
@@ -239,14 +260,40 @@ class PluginReloader:
                     with self._lock:
                         if not self._interrupt.is_set():
                             self._ready.set()
-                    if changes:
-                        self.handle_changes(Path(p) for _, p in changes)
+                    due = self._due({Path(p) for _, p in changes})
+                    if due:
+                        self.handle_changes(due)
             except Exception as e:  # e.g. a watched directory was deleted
                 self._emit(logging.ERROR, f"watching {', '.join(map(str, dirs))} failed: {e}")
                 self._stop.wait(1.0)
 
     def _accept(self, change: Any, path: str) -> bool:
         return Path(path) in self._accepted
+
+    def _due(self, reported: set[Path]) -> list[Path]:
+        """The watched files whose contents changed since they were last handled.
+
+        A file counts as changed when its (mtime in ns, size) differs from the one recorded
+        when it was last handled: at once if watchfiles reported it, else when the new stamp
+        held for one more tick (``rust_timeout``), so a half-written file is not loaded. This
+        also catches what a polling watcher misses (it compares mtimes in whole seconds).
+        Files that do not exist right now (an editor's save in progress) wait.
+        """
+        due: list[Path] = []
+        with self._lock:
+            for f in sorted(self._accepted):
+                now = _stat(f)
+                if now is None:
+                    continue
+                if now == self._stamps.get(f):
+                    self._pending.pop(f, None)
+                elif f in reported or self._pending.get(f) == now:
+                    self._stamps[f] = now
+                    self._pending.pop(f, None)
+                    due.append(f)
+                else:
+                    self._pending[f] = now
+        return due
 
     def handle_changes(self, paths: Iterable[Path]) -> list[ReloadResult]:
         """Reload the plugins owning any of ``paths`` (in load order); their results.
@@ -255,6 +302,10 @@ class PluginReloader:
         """
         changed = {_key(Path(p)) for p in paths}
         with self._lock:
+            for f in changed & self._accepted:
+                stamp = _stat(f)
+                if stamp is not None:
+                    self._stamps[f] = stamp
             owners = {n: tuple(sorted(f & changed)) for n, f in self._files.items() if f & changed}
         order = [n for n in self._pm.loaded() if n in owners]
         order += [n for n in owners if n not in order]
