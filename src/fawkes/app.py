@@ -26,6 +26,7 @@ from fawkes.aspect.plugin_director import PluginDirectorAspectIniFin
 from fawkes.aspect.syncpoint import SyncPointAspectIniFin, SyncPointManagerAspectIniFin
 from fawkes.aspect.thread_producer import ThreadProducerAspectIniFin
 from fawkes.aspect.vision import VisionAspectIniFin, VisionMasterAspectIniFin
+from fawkes.aspect.webview import WebviewAspectIniFin
 from fawkes.blackboard.blackboard import BlackBoard
 from fawkes.blackboard.interface_info import BlackBoardStatistics
 from fawkes.blackboard.local import LocalBlackBoard
@@ -96,6 +97,7 @@ class Application:
         self._lock = threading.Lock()
         self._started = False
         self._stopped = False
+        self._stepped = False
         self._register_aspects()
         self._read_paths()
 
@@ -119,6 +121,7 @@ class Application:
             AspectProviderAspectIniFin(am),
             SyncPointManagerAspectIniFin(self.syncpoint_manager),
             SyncPointAspectIniFin(self.syncpoint_manager),
+            WebviewAspectIniFin(self.statistics),
         ):
             am.register_inifin(inifin)
 
@@ -189,7 +192,8 @@ class Application:
         """
         if self._started and not self._stopped:
             raise RuntimeError("step() is only for an application that is not started")
-        if self.mainloop.statistics().iterations == 0:
+        if not self._stepped:  # read the config once (not a statistics snapshot per step)
+            self._stepped = True
             self.mainloop.configure()
         self.mainloop.step(n)
 
