@@ -1,0 +1,147 @@
+"""A* search and connected components on a 2-D grid of passable cells.
+
+Moves go to the 8 neighbours; a diagonal move needs both orthogonal neighbours passable (no
+cutting corners), so 4-connected components are exactly the sets of mutually reachable cells.
+A step costs its length times ``1 + (cost[a] + cost[b]) / 2``; the octile distance is an
+admissible heuristic for that. Pure Python on flat lists (numpy element access is slower).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections import deque
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["astar", "label_components"]
+
+Cell = tuple[int, int]
+
+_SQRT2 = math.sqrt(2.0)
+
+
+def label_components(passable: NDArray[np.bool_]) -> NDArray[np.int32]:
+    """Label the 4-connected components of passable cells 1, 2, …; blocked cells get 0."""
+    h, w = int(passable.shape[0]), int(passable.shape[1])
+    free = passable.ravel().tolist()
+    labels = [0] * (h * w)
+    current = 0
+    for seed in range(h * w):
+        if not free[seed] or labels[seed]:
+            continue
+        current += 1
+        labels[seed] = current
+        queue = deque([seed])
+        pop = queue.popleft
+        push = queue.append
+        while queue:
+            i = pop()
+            c = i % w
+            if c > 0 and free[i - 1] and not labels[i - 1]:
+                labels[i - 1] = current
+                push(i - 1)
+            if c < w - 1 and free[i + 1] and not labels[i + 1]:
+                labels[i + 1] = current
+                push(i + 1)
+            if i >= w and free[i - w] and not labels[i - w]:
+                labels[i - w] = current
+                push(i - w)
+            if i + w < h * w and free[i + w] and not labels[i + w]:
+                labels[i + w] = current
+                push(i + w)
+    return np.asarray(labels, dtype=np.int32).reshape(h, w)
+
+
+def astar(
+    passable: NDArray[np.bool_],
+    cost: NDArray[np.float64],
+    start: Cell,
+    goal: Cell,
+    max_expansions: int | None = None,
+) -> list[Cell] | None:
+    """The cheapest 8-connected path of cells from ``start`` to ``goal``, both included.
+
+    Args:
+        passable: ``(H, W)`` True where the robot may be.
+        cost: ``(H, W)`` extra cost factor per cell (>= 0).
+        start: ``(row, col)`` start cell (searched from even if not passable).
+        goal: ``(row, col)`` goal cell (must be passable).
+        max_expansions: Give up after expanding this many cells (default: every cell once).
+
+    Returns:
+        The path as ``(row, col)`` cells, or None if the goal cannot be reached.
+    """
+    h, w = int(passable.shape[0]), int(passable.shape[1])
+    n = h * w
+    sr, sc = start
+    gr, gc = goal
+    if not (0 <= sr < h and 0 <= sc < w and 0 <= gr < h and 0 <= gc < w):
+        return None
+    free = passable.ravel().tolist()
+    cst = cost.ravel().tolist()
+    s = sr * w + sc
+    g = gr * w + gc
+    if not free[g]:
+        return None
+    free[s] = True
+    limit = n if max_expansions is None else max_expansions
+    inf = math.inf
+    best = [inf] * n
+    came = [-1] * n
+    closed = bytearray(n)
+    best[s] = 0.0
+
+    def heuristic(i: int) -> float:
+        dr = abs(i // w - gr)
+        dc = abs(i % w - gc)
+        return (dr + dc) + (_SQRT2 - 2.0) * min(dr, dc)
+
+    heap: list[tuple[float, float, int]] = [(heuristic(s), 0.0, s)]
+    pop = heapq.heappop
+    push = heapq.heappush
+    expansions = 0
+    while heap:
+        _, gi, i = pop(heap)
+        if closed[i]:
+            continue
+        if i == g:
+            path: list[Cell] = []
+            while i != -1:
+                path.append(divmod(i, w))
+                i = came[i]
+            path.reverse()
+            return path
+        closed[i] = 1
+        expansions += 1
+        if expansions > limit:
+            return None
+        r, c = divmod(i, w)
+        ci = cst[i]
+        up = r + 1 < h
+        down = r > 0
+        left = c > 0
+        right = c + 1 < w
+        fl = left and free[i - 1]
+        fr = right and free[i + 1]
+        fd = down and free[i - w]
+        fu = up and free[i + w]
+        for j, ok, length in (
+            (i - 1, fl, 1.0),
+            (i + 1, fr, 1.0),
+            (i - w, fd, 1.0),
+            (i + w, fu, 1.0),
+            (i - w - 1, fd and fl, _SQRT2),
+            (i - w + 1, fd and fr, _SQRT2),
+            (i + w - 1, fu and fl, _SQRT2),
+            (i + w + 1, fu and fr, _SQRT2),
+        ):
+            if not ok or not free[j] or closed[j]:
+                continue
+            ng = gi + length * (1.0 + 0.5 * (ci + cst[j]))
+            if ng < best[j]:
+                best[j] = ng
+                came[j] = i
+                push(heap, (ng + heuristic(j), ng, j))
+    return None

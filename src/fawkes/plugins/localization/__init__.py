@@ -1,0 +1,24 @@
+"""``localization``: the robot's pose from odometry, corrected by laser scan matching (SPEC §21).
+
+Publishes ``Position3DInterface::Pose`` (frame ``map``) at SENSOR_PROCESS from
+``MotorInterface::Motor`` odometry (with configurable noise) and ``Laser360Interface::Laser``
+matched against the map. See :mod:`fawkes.plugins.localization.thread` and ``docs/demo.md``.
+"""
+
+from __future__ import annotations
+
+from fawkes.core import Thread
+from fawkes.plugin import Plugin
+from fawkes.plugins.localization.matcher import MatchResult, ScanMatcher
+from fawkes.plugins.localization.thread import LocalizationThread
+
+__all__ = ["LocalizationPlugin", "LocalizationThread", "MatchResult", "ScanMatcher"]
+
+
+class LocalizationPlugin(Plugin):
+    """Odometry plus scan matching against the map."""
+
+    description = "Pose from odometry (with noise) corrected by laser scan matching on the map"
+
+    def threads(self) -> list[Thread]:
+        return [LocalizationThread()]

@@ -1,0 +1,156 @@
+"""``LocalizationThread``: dead reckoning from odometry, corrected by scan matching.
+
+At SENSOR_PROCESS it reads ``MotorInterface::Motor``'s odometry, turns the change since the
+previous iteration into a motion in the robot frame, adds noise (``/demo/localization/noise``:
+standard deviation per metre driven and per radian turned; a deterministic generator seeded
+from ``/demo/localization/seed``) and applies it to the pose estimate. Then, if enabled, it
+matches the latest ``Laser360Interface::Laser`` scan against the map
+(:class:`~fawkes.plugins.localization.matcher.ScanMatcher`) and takes the matched pose when
+the match is good. The result goes to ``Position3DInterface::Pose`` (frame ``map``) with a
+covariance (x, y, yaw entries); ``visibility_history`` counts the published estimates.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from fawkes.aspect import (
+    BlackBoardAspect,
+    BlockedTimingAspect,
+    ConfigurableAspect,
+    LoggingAspect,
+    WakeupHook,
+)
+from fawkes.core import Thread
+from fawkes.plugins._demo.geometry import normalize_angle, yaw_to_quaternion
+from fawkes.plugins._demo.map import map_from_config
+from fawkes.plugins._demo.settings import (
+    LASER_ID,
+    MOTOR_ID,
+    POSE_ID,
+    cfg_bool,
+    cfg_float,
+    cfg_int,
+    cfg_pose,
+    open_reader,
+    open_writer,
+)
+from fawkes.plugins.localization.matcher import MatchResult, ScanMatcher
+
+__all__ = ["LocalizationThread"]
+
+_INT32_MAX = 2**31 - 1
+# covariance slots of (x, y, yaw) in the 6x6 row-major matrix over x, y, z, rx, ry, rz
+_COV_INDEX = (0, 1, 5)
+
+
+class LocalizationThread(
+    Thread, BlockedTimingAspect, BlackBoardAspect, ConfigurableAspect, LoggingAspect
+):
+    """Publishes the robot's estimated pose."""
+
+    wakeup_hook = WakeupHook.SENSOR_PROCESS
+
+    def __init__(self) -> None:
+        super().__init__("LocalizationThread")
+        self.x = self.y = self.theta = 0.0
+        self._odo: tuple[float, float, float, float] | None = None
+        self.matcher: ScanMatcher | None = None
+        self.last_match: MatchResult | None = None
+        self.matches = 0
+        self._iteration = 0
+        self.cov = np.diag([0.1**2, 0.1**2, 0.05**2])
+
+    def init(self) -> None:
+        cfg = self.config
+        world = map_from_config(cfg)
+        start = (
+            cfg_pose(cfg, "/demo/localization/initial_pose")
+            or cfg_pose(cfg, "/demo/sim/start_pose")
+            or world.start
+        )
+        self.x, self.y, self.theta = start
+        self.frame = world.frame
+        self.noise = max(0.0, cfg_float(cfg, "/demo/localization/noise", 0.05))
+        self.rng = np.random.default_rng(cfg_int(cfg, "/demo/localization/seed", 2))
+        self.scan_matching = cfg_bool(cfg, "/demo/localization/scan_matching", True)
+        self.match_every = max(1, cfg_int(cfg, "/demo/localization/match_every", 1))
+        if self.scan_matching:
+            resolution = cfg_float(cfg, "/demo/localization/resolution", 0.05)
+            self.matcher = ScanMatcher(
+                world.distance_grid(resolution),
+                beams=cfg_int(cfg, "/demo/localization/beams", 90),
+                max_range=cfg_float(cfg, "/demo/sim/laser/max_range", 8.0),
+            )
+        bb = self.blackboard
+        self.motor = open_reader(bb, "MotorInterface", MOTOR_ID)
+        self.laser = open_reader(bb, "Laser360Interface", LASER_ID)
+        self.pose = open_writer(bb, "Position3DInterface", POSE_ID)
+        self.pose.frame = self.frame
+        self._publish()
+
+    def loop(self) -> None:
+        self._iteration += 1
+        self._dead_reckoning()
+        matcher = self.matcher
+        if matcher is not None and self._iteration % self.match_every == 0:
+            laser = self.laser
+            laser.read()
+            if laser.refreshed():
+                ranges = np.asarray(laser.distances, dtype=np.float64)
+                result = matcher.match(
+                    self.x, self.y, self.theta, ranges, bool(laser.clockwise_angle)
+                )
+                self.last_match = result
+                if result.ok:
+                    self.matches += 1
+                    self.x, self.y, self.theta = result.x, result.y, result.theta
+                    self.cov = result.covariance
+        self._publish()
+
+    def _dead_reckoning(self) -> None:
+        motor = self.motor
+        motor.read()
+        ox = float(motor.odometry_position_x)
+        oy = float(motor.odometry_position_y)
+        ot = float(motor.odometry_orientation)
+        length = float(motor.odometry_path_length)
+        last = self._odo
+        self._odo = (ox, oy, ot, length)
+        if last is None or length < last[3] - 1e-6:
+            return  # first reading, or the odometry was reset: no motion to apply
+        lx, ly, lt, _ = last
+        c, s = math.cos(lt), math.sin(lt)
+        dx, dy = ox - lx, oy - ly
+        fwd = c * dx + s * dy
+        side = -s * dx + c * dy
+        dtheta = normalize_angle(ot - lt)
+        if fwd == 0.0 and side == 0.0 and dtheta == 0.0:
+            return
+        if self.noise > 0.0:
+            dist = math.hypot(fwd, side)
+            n_t, n_s, n_r = self.rng.normal(0.0, 1.0, 3)
+            fwd += n_t * self.noise * dist
+            side += n_s * 0.5 * self.noise * dist
+            dtheta += n_r * self.noise * (abs(dtheta) + 0.5 * dist)
+            var_t = (self.noise * dist) ** 2
+            var_r = (self.noise * (abs(dtheta) + 0.5 * dist)) ** 2
+            self.cov = self.cov + np.diag([var_t, var_t, var_r])
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        self.x += c * fwd - s * side
+        self.y += s * fwd + c * side
+        self.theta = normalize_angle(self.theta + dtheta)
+
+    def _publish(self) -> None:
+        pose = self.pose
+        pose.translation = (self.x, self.y, 0.0)
+        pose.rotation = yaw_to_quaternion(self.theta)
+        cov = [0.0] * 36
+        for a, ia in enumerate(_COV_INDEX):
+            for b, ib in enumerate(_COV_INDEX):
+                cov[ia * 6 + ib] = float(self.cov[a, b])
+        pose.covariance = cov
+        pose.visibility_history = min(pose.visibility_history + 1, _INT32_MAX)
+        pose.write()

@@ -1,0 +1,533 @@
+"""``NavigatorThread``: goals in, motor commands out, at the ACT hook.
+
+It writes ``NavigatorInterface::Navigator`` and ``NavPathInterface::NavPath``, reads
+``Position3DInterface::Pose`` and ``Laser360Interface::Laser``, and sends ``TransRotMessage``
+to ``MotorInterface::Motor`` every cycle while a goal is active (one zero command when it
+ends). A goal runs DRIVING (follow the planned path, see
+:mod:`fawkes.plugins.navigator.follower`), then TURNING (to the wanted heading), and ends with
+``final`` True and ``error_code`` ERROR_NONE, or an error:
+
+- ERROR_PATH_GEN_FAIL: no path (goal outside the map, inside or too close to an obstacle,
+  unreachable, an unknown frame, no pose yet);
+- ERROR_UNKNOWN_PLACE: a PlaceGoto names no place of the map;
+- ERROR_OBSTRUCTION: no progress for ``stuck_time`` seconds after ``max_replans`` re-plans
+  around the obstacles the laser sees;
+- ERROR_MOTOR: the motor interface has no writer.
+
+``StopMessage`` (msgid 0 or the running goal's) ends the goal at once: ``final`` True,
+``error_code`` ERROR_NONE, ``msgid`` the StopMessage's id, and a zero motor command.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from fawkes.aspect import (
+    BlackBoardAspect,
+    BlockedTimingAspect,
+    ClockAspect,
+    ConfigurableAspect,
+    LoggingAspect,
+    WakeupHook,
+)
+from fawkes.core import Thread
+from fawkes.errors import NoWritingInstanceError
+from fawkes.plugins._demo.geometry import normalize_angle, quaternion_to_yaw
+from fawkes.plugins._demo.map import MapData, map_from_config
+from fawkes.plugins._demo.settings import (
+    LASER_ID,
+    MOTOR_ID,
+    NAVIGATOR_ID,
+    NAVPATH_ID,
+    POSE_ID,
+    cfg_float,
+    cfg_int,
+    cfg_str,
+    open_reader,
+    open_writer,
+)
+from fawkes.plugins.navigator.follower import (
+    DriveLimits,
+    PathFollower,
+    drive_command,
+    laser_points,
+    safe_command,
+)
+from fawkes.plugins.navigator.planner import GlobalPlanner
+
+__all__ = ["NavigatorThread"]
+
+IDLE, DRIVING, TURNING = "idle", "driving", "turning"
+_ROBOT_FRAMES = ("robot", "base_link")
+_MAX_PATH_NODES = 40
+
+
+class NavigatorThread(
+    Thread, BlockedTimingAspect, BlackBoardAspect, ConfigurableAspect, LoggingAspect, ClockAspect
+):
+    """Plans with A*, follows with laser-based avoidance, reports in NavigatorInterface."""
+
+    wakeup_hook = WakeupHook.ACT
+
+    def __init__(self) -> None:
+        super().__init__("NavigatorThread")
+        self.state = IDLE
+        self.follower: PathFollower | None = None
+        self.world: MapData | None = None
+        self._goal = (0.0, 0.0, math.nan)
+        self._tol = (0.15, 0.1)
+        self._turn_left: float | None = None  # relative turn (TurnMessage) still to do
+        self._turn_velocity = 0.0
+        self._prev_theta = 0.0
+        self._best_remaining = math.inf
+        self._last_progress = 0.0
+        self._replans = 0
+        self._turn_start = 0.0
+        self._path_key: tuple[int, int] = (-1, -1)
+        self._path_id = 0
+        self._motor_warned = False
+
+    # ------------------------------------------------------------------ set-up
+
+    def init(self) -> None:
+        cfg = self.config
+        self.world = map_from_config(cfg)
+        self.robot_radius = cfg_float(cfg, "/demo/navigator/robot_radius", 0.25)
+        self.planner = GlobalPlanner(
+            self.world,
+            robot_radius=self.robot_radius,
+            resolution=cfg_float(cfg, "/demo/navigator/resolution", 0.1),
+            inflation=cfg_float(cfg, "/demo/navigator/inflation", 0.7),
+        )
+        self.default_max_velocity = cfg_float(cfg, "/demo/navigator/max_velocity", 0.8)
+        self.default_max_rotation = cfg_float(cfg, "/demo/navigator/max_rotation", 1.5)
+        self.default_security = cfg_float(cfg, "/demo/navigator/security_distance", 0.08)
+        self.default_tol = (
+            cfg_float(cfg, "/demo/navigator/translation_tolerance", 0.15),
+            cfg_float(cfg, "/demo/navigator/orientation_tolerance", 0.1),
+        )
+        self.lookahead = cfg_float(cfg, "/demo/navigator/lookahead", 0.6)
+        self.stuck_time = cfg_float(cfg, "/demo/navigator/stuck_time", 5.0)
+        self.max_replans = cfg_int(cfg, "/demo/navigator/max_replans", 3)
+        self.goto_frame = cfg_str(cfg, "/demo/navigator/goto_frame", "map")
+        bb = self.blackboard
+        self.nav = open_writer(bb, "NavigatorInterface", NAVIGATOR_ID)
+        self.path_if = open_writer(bb, "NavPathInterface", NAVPATH_ID)
+        self.pose = open_reader(bb, "Position3DInterface", POSE_ID)
+        self.laser = open_reader(bb, "Laser360Interface", LASER_ID)
+        self.motor = open_reader(bb, "MotorInterface", MOTOR_ID)
+        nav = self.nav
+        nav.flags = (
+            nav.FLAG_CART_GOTO
+            | nav.FLAG_POLAR_GOTO
+            | nav.FLAG_PLACE_GOTO
+            | nav.FLAG_UPDATES_DEST_DIST
+            | nav.FLAG_SECURITY_DISTANCE
+        )
+        self._reset_parameters()
+        nav.target_frame = self.world.frame
+        nav.final = True
+        nav.error_code = nav.ERROR_NONE
+        nav.write()
+        self._publish_path([])
+
+    def _reset_parameters(self) -> None:
+        nav = self.nav
+        nav.max_velocity = self.default_max_velocity
+        nav.max_rotation = self.default_max_rotation
+        nav.security_distance = self.default_security
+        nav.escaping_enabled = False
+        nav.drive_mode = nav.DriveMode.Forward
+        nav.auto_drive_mode = True
+        nav.stop_at_target = True
+        nav.orientation_mode = nav.OrientationMode.OrientAtTarget
+
+    # ------------------------------------------------------------------ loop
+
+    def loop(self) -> None:
+        now = self.clock.now().to_float()
+        pose = self.pose
+        pose.read()
+        have_pose = pose.visibility_history > 0
+        tx, ty, _ = pose.translation
+        x, y, theta = float(tx), float(ty), quaternion_to_yaw(pose.rotation)
+        self._handle_messages(x, y, theta, have_pose, now)
+        if self.state == DRIVING:
+            self._drive(x, y, theta, now)
+        elif self.state == TURNING:
+            self._turn(theta, now)
+        self._prev_theta = theta
+        nav = self.nav
+        nav.x = x
+        nav.y = y
+        if self.state == DRIVING and self.follower is not None:
+            nav.dest_dist = self.follower.remaining_distance(x, y)
+            self._publish_path_progress()
+        elif self.state == IDLE:
+            nav.dest_dist = 0.0
+        nav.write()
+
+    # ------------------------------------------------------------------ messages
+
+    def _handle_messages(
+        self, x: float, y: float, theta: float, have_pose: bool, now: float
+    ) -> None:
+        nav = self.nav
+        while True:
+            msg: Any = nav.msgq_pop()
+            if msg is None:
+                return
+            kind = msg.type_name()
+            tol = self.default_tol
+            if kind == "StopMessage":
+                if msg.msgid == 0 or msg.msgid == nav.msgid:
+                    self._stop(msg.id())
+                continue
+            if kind in ("CartesianGotoMessage", "CartesianGotoWithToleranceMessage"):
+                if kind.endswith("ToleranceMessage"):
+                    tol = self._tolerance(msg)
+                self._goto_in_frame(
+                    self.goto_frame,
+                    msg.x,
+                    msg.y,
+                    msg.orientation,
+                    tol,
+                    msg.id(),
+                    x,
+                    y,
+                    theta,
+                    have_pose,
+                    now,
+                )
+            elif kind in (
+                "CartesianGotoWithFrameMessage",
+                "CartesianGotoWithFrameWithToleranceMessage",
+            ):
+                if kind.endswith("ToleranceMessage"):
+                    tol = self._tolerance(msg)
+                self._goto_in_frame(
+                    msg.target_frame,
+                    msg.x,
+                    msg.y,
+                    msg.orientation,
+                    tol,
+                    msg.id(),
+                    x,
+                    y,
+                    theta,
+                    have_pose,
+                    now,
+                )
+            elif kind == "PolarGotoMessage":
+                gx = x + msg.dist * math.cos(theta + msg.phi)
+                gy = y + msg.dist * math.sin(theta + msg.phi)
+                ori = normalize_angle(theta + msg.orientation)
+                self._start_goal(gx, gy, ori, tol, msg.id(), x, y, have_pose, now)
+            elif kind in ("PlaceGotoMessage", "PlaceWithOriGotoMessage"):
+                self._goto_place(msg, kind, tol, x, y, have_pose, now)
+            elif kind == "TurnMessage":
+                self._begin(msg.id(), x, y, theta)
+                self._turn_left = float(msg.angle)
+                self._turn_velocity = abs(float(msg.velocity))
+                self._turn_start = now
+                self.state = TURNING
+            else:
+                self._set_parameter(msg, kind)
+
+    def _tolerance(self, msg: Any) -> tuple[float, float]:
+        t = float(msg.translation_tolerance)
+        o = float(msg.orientation_tolerance)
+        return (t if t > 0.0 else self.default_tol[0], o if o > 0.0 else self.default_tol[1])
+
+    def _set_parameter(self, msg: Any, kind: str) -> None:
+        nav = self.nav
+        if kind == "SetMaxVelocityMessage":
+            v = float(msg.max_velocity)
+            nav.max_velocity = v if v > 0.0 else self.default_max_velocity
+        elif kind == "SetMaxRotationMessage":
+            w = float(msg.max_rotation)
+            nav.max_rotation = w if w > 0.0 else self.default_max_rotation
+        elif kind == "SetSecurityDistanceMessage":
+            nav.security_distance = max(0.0, float(msg.security_distance))
+        elif kind == "SetEscapingMessage":
+            nav.escaping_enabled = bool(msg.escaping_enabled)
+        elif kind == "SetDriveModeMessage":
+            nav.drive_mode = msg.drive_mode
+            nav.auto_drive_mode = False
+        elif kind == "SetStopAtTargetMessage":
+            nav.stop_at_target = bool(msg.stop_at_target)
+        elif kind == "SetOrientationModeMessage":
+            nav.orientation_mode = msg.orientation_mode
+        elif kind == "ResetParametersMessage":
+            self._reset_parameters()
+        else:
+            self.logger.log_debug(self.name, f"{kind} is not supported; ignored")
+
+    def _goto_in_frame(
+        self,
+        frame: str,
+        gx: float,
+        gy: float,
+        ori: float,
+        tol: tuple[float, float],
+        msgid: int,
+        x: float,
+        y: float,
+        theta: float,
+        have_pose: bool,
+        now: float,
+    ) -> None:
+        assert self.world is not None
+        frame = frame.strip().lstrip("/")
+        if frame in _ROBOT_FRAMES:
+            c, s = math.cos(theta), math.sin(theta)
+            gx, gy = x + c * gx - s * gy, y + s * gx + c * gy
+            ori = ori if math.isnan(ori) else normalize_angle(theta + ori)
+        elif frame not in ("", self.world.frame):
+            self._begin(msgid, x, y, theta)
+            self._fail(self.nav.ERROR_PATH_GEN_FAIL, f"unknown frame {frame!r}")
+            return
+        self._start_goal(gx, gy, ori, tol, msgid, x, y, have_pose, now)
+
+    def _goto_place(
+        self,
+        msg: Any,
+        kind: str,
+        tol: tuple[float, float],
+        x: float,
+        y: float,
+        have_pose: bool,
+        now: float,
+    ) -> None:
+        assert self.world is not None
+        place = self.world.places.get(str(msg.place).strip())
+        if place is None:
+            self._begin(msg.id(), x, y, 0.0)
+            self._fail(self.nav.ERROR_UNKNOWN_PLACE, f"unknown place {msg.place!r}")
+            return
+        ori = msg.orientation if kind == "PlaceWithOriGotoMessage" else place[2]
+        self._start_goal(place[0], place[1], ori, tol, msg.id(), x, y, have_pose, now)
+
+    # ------------------------------------------------------------------ goals
+
+    def _begin(self, msgid: int, x: float, y: float, ori: float) -> None:
+        nav = self.nav
+        nav.msgid = msgid
+        nav.final = False
+        nav.error_code = nav.ERROR_NONE
+        nav.dest_x, nav.dest_y = x, y
+        nav.dest_ori = 0.0 if math.isnan(ori) else ori
+        self.follower = None
+        self._turn_left = None
+        self._replans = 0
+
+    def _start_goal(
+        self,
+        gx: float,
+        gy: float,
+        ori: float,
+        tol: tuple[float, float],
+        msgid: int,
+        x: float,
+        y: float,
+        have_pose: bool,
+        now: float,
+    ) -> None:
+        self._begin(msgid, gx, gy, ori)
+        if not (math.isfinite(gx) and math.isfinite(gy)):
+            self._fail(self.nav.ERROR_PATH_GEN_FAIL, f"goal ({gx}, {gy}) is not finite")
+            return
+        if not have_pose:
+            self._fail(self.nav.ERROR_PATH_GEN_FAIL, "no pose from localization yet")
+            return
+        self._goal = (gx, gy, ori)
+        self._tol = tol
+        self.planner.clear_overlay()
+        if self._plan(x, y):
+            self.state = DRIVING
+            self._best_remaining = math.inf
+            self._last_progress = now
+            self.logger.log_info(
+                self.name, f"goal #{msgid}: ({gx:.2f}, {gy:.2f}), {self._path_text()}"
+            )
+
+    def _plan(self, x: float, y: float) -> bool:
+        gx, gy, _ = self._goal
+        result = self.planner.plan((x, y), (gx, gy))
+        if not result.ok:
+            self._fail(self.nav.ERROR_PATH_GEN_FAIL, result.reason)
+            return False
+        self.follower = PathFollower(result.waypoints)
+        self._goal = (result.goal[0], result.goal[1], self._goal[2])
+        self._path_id += 1
+        self._publish_path_progress()
+        return True
+
+    def _path_text(self) -> str:
+        f = self.follower
+        n = 0 if f is None else len(f.points) - 1
+        return f"path of {n} segments"
+
+    def _finish(self) -> None:
+        self.state = IDLE
+        self.follower = None
+        self._turn_left = None
+        self._publish_path([])
+        self._send(0.0, 0.0)
+
+    def _fail(self, code: int, reason: str) -> None:
+        nav = self.nav
+        nav.final = True
+        nav.error_code = code
+        self.logger.log_warn(self.name, f"goal #{nav.msgid} failed: {reason}")
+        self._finish()
+
+    def _succeed(self) -> None:
+        nav = self.nav
+        nav.final = True
+        nav.error_code = nav.ERROR_NONE
+        self.logger.log_info(self.name, f"goal #{nav.msgid} reached")
+        self._finish()
+
+    def _stop(self, msgid: int) -> None:
+        nav = self.nav
+        was = nav.msgid
+        nav.msgid = msgid
+        nav.final = True
+        nav.error_code = nav.ERROR_NONE
+        if self.state != IDLE:
+            self.logger.log_info(self.name, f"goal #{was} stopped")
+        self._finish()
+
+    # ------------------------------------------------------------------ control
+
+    def _limits(self) -> DriveLimits:
+        nav = self.nav
+        return DriveLimits(
+            max_velocity=float(nav.max_velocity),
+            max_rotation=float(nav.max_rotation),
+            robot_radius=self.robot_radius,
+            margin=float(nav.security_distance),
+        )
+
+    def _drive(self, x: float, y: float, theta: float, now: float) -> None:
+        f = self.follower
+        assert f is not None
+        gx, gy, ori = self._goal
+        f.update(x, y)
+        if math.hypot(gx - x, gy - y) < self._tol[0]:
+            if math.isnan(ori):
+                self._succeed()
+            else:
+                self.state = TURNING
+                self._turn_start = now
+                self._turn(theta, now)
+            return
+        remaining = f.remaining_distance(x, y)
+        if remaining < self._best_remaining - 0.2:
+            self._best_remaining = remaining
+            self._last_progress = now
+        elif now - self._last_progress > self.stuck_time:
+            self._replan_around_obstacles(x, y, theta, now)
+            return
+        if f.deviation(x, y) > 1.0 and not self._plan(x, y):
+            return
+        limits = self._limits()
+        target = f.lookahead(x, y, self.lookahead)
+        v, w = drive_command(x, y, theta, target, math.hypot(gx - x, gy - y), limits)
+        laser = self.laser
+        laser.read()
+        points = laser_points(
+            np.asarray(laser.distances, dtype=np.float64), bool(laser.clockwise_angle), 3.0
+        )
+        v, w, _ = safe_command(v, w, points, limits)
+        if self.nav.drive_mode == self.nav.DriveMode.MovingNotAllowed:
+            v = w = 0.0
+        self._send(v, w)
+
+    def _replan_around_obstacles(self, x: float, y: float, theta: float, now: float) -> None:
+        self._replans += 1
+        if self._replans > self.max_replans:
+            self._fail(
+                self.nav.ERROR_OBSTRUCTION,
+                f"no progress for {self.stuck_time:.0f} s after {self.max_replans} re-plans",
+            )
+            return
+        laser = self.laser
+        laser.read()
+        local = laser_points(
+            np.asarray(laser.distances, dtype=np.float64), bool(laser.clockwise_angle), 4.0
+        )
+        c, s = math.cos(theta), math.sin(theta)
+        world = np.column_stack(
+            [x + c * local[:, 0] - s * local[:, 1], y + s * local[:, 0] + c * local[:, 1]]
+        )
+        added = self.planner.add_obstacles(world)
+        self.logger.log_info(
+            self.name,
+            f"goal #{self.nav.msgid}: no progress, re-planning around {added} laser points "
+            f"(attempt {self._replans} of {self.max_replans})",
+        )
+        self._best_remaining = math.inf
+        self._last_progress = now
+        self._plan(x, y)
+
+    def _turn(self, theta: float, now: float) -> None:
+        nav = self.nav
+        if self._turn_left is not None:
+            self._turn_left -= normalize_angle(theta - self._prev_theta)
+            err = self._turn_left
+            limit = self._turn_velocity or float(nav.max_rotation)
+        else:
+            err = normalize_angle(self._goal[2] - theta)
+            limit = float(nav.max_rotation)
+        if abs(err) < self._tol[1]:
+            self._succeed()
+            return
+        if now - self._turn_start > 10.0 + abs(err) / max(limit, 0.1):
+            self._fail(nav.ERROR_OBSTRUCTION, "could not turn to the wanted heading")
+            return
+        w = max(-limit, min(limit, 1.5 * err))
+        if abs(w) < 0.25:
+            w = math.copysign(0.25, err)
+        if nav.drive_mode == nav.DriveMode.MovingNotAllowed:
+            w = 0.0
+        self._send(0.0, w)
+
+    def _send(self, v: float, w: float) -> None:
+        motor = self.motor
+        try:
+            motor.msgq_enqueue(motor.create_message("TransRotMessage", vx=v, vy=0.0, omega=w))
+        except NoWritingInstanceError:
+            if self.state != IDLE:
+                self._fail(self.nav.ERROR_MOTOR, f"no writer of {motor.uid}")
+            elif not self._motor_warned:
+                self._motor_warned = True
+                self.logger.log_warn(self.name, f"no writer of {motor.uid}")
+
+    # ------------------------------------------------------------------ path output
+
+    def _publish_path_progress(self) -> None:
+        f = self.follower
+        if f is None:
+            return
+        key = (self._path_id, f.segment)
+        if key != self._path_key:
+            self._path_key = key
+            self._publish_path(f.remaining_waypoints())
+
+    def _publish_path(self, points: list[tuple[float, float]]) -> None:
+        p = self.path_if
+        nodes = points[:_MAX_PATH_NODES]
+        for i in range(_MAX_PATH_NODES):
+            p.set(
+                f"path_node_{i + 1}",
+                f"{nodes[i][0]:.2f},{nodes[i][1]:.2f}" if i < len(nodes) else "",
+            )
+        p.path_length = len(nodes)
+        p.write()
+        if not points:
+            self._path_key = (-1, -1)
