@@ -243,14 +243,19 @@ class _Chain:
     def callback(self, index: int) -> Callable[[Thread], None]:
         """The done callback for the threads of hook ``index``."""
 
+        lock = self.lock
+
         def finished(_thread: Thread) -> None:
-            with self.lock:
+            lock.acquire()  # explicit acquire/release: half the cost of ``with``
+            try:
                 if self.index != index:
                     return  # the hook was taken over (its time was up): nothing to chain
                 self.count -= 1
                 if self.count:
                     return
                 self.index = _ADVANCING
+            finally:
+                lock.release()
             self.advance(index)
 
         return finished
@@ -267,16 +272,18 @@ class _Chain:
                 self.times[finished] = now - self.hook_start
             index = finished + 1
             hooks = self.hooks
+            lock = self.lock
             while index < _N_HOOKS:
                 threads = hooks[index]
                 if not threads:
                     index += 1
                     continue
                 cb = self.callback(index)
-                with self.lock:
-                    self.index = index
-                    self.count = len(threads) + 1  # +1: our share until all are woken
-                    self.hook_start = now
+                lock.acquire()
+                self.index = index
+                self.count = len(threads) + 1  # +1: our share until all are woken
+                self.hook_start = now
+                lock.release()
                 skipped = 0
                 for t in threads:
                     if not t.wakeup_if_idle(cb):
@@ -288,13 +295,16 @@ class _Chain:
                                 _HOOKS[index],
                                 "is still busy from an earlier iteration, not woken",
                             )
-                with self.lock:
+                lock.acquire()
+                try:
                     if self.index != index:
                         return  # taken over meanwhile (only if waking took max_thread_time)
                     self.count -= skipped + 1
                     if self.count:
                         return  # the last done callback continues
                     self.index = _ADVANCING
+                finally:
+                    lock.release()
                 now = _perf()
                 self.times[index] = now - self.hook_start
                 index += 1
@@ -350,9 +360,13 @@ class InlineExecutor(BlockedTimingExecutor):
         """Call each thread's loop in registration order (``timeout`` only for reporting)."""
         ok = True
         runner = self.loop_runner
+        direct = runner is _run_inline
         start = _perf()
         for t in self._hooks[hook]:
-            runner(t)
+            if direct:
+                t.run_inline()
+            else:
+                runner(t)
             end = _perf()
             if timeout is not None and end - start > timeout:
                 ok = False
