@@ -1,0 +1,378 @@
+"""REST routes of plugins, configuration, log, statistics, and the web view itself."""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from typing import TYPE_CHECKING, Any
+
+from starlette.requests import Request
+from starlette.responses import Response
+from starlette.routing import Route
+
+from fawkes.config.values import check_path
+from fawkes.errors import (
+    ConfigError,
+    ConfigTypeMismatchError,
+    PluginError,
+    PluginNotFoundError,
+)
+from fawkes.logging.level import LogLevel
+from fawkes.webview.rest import (
+    BadRequest,
+    authorized,
+    check_token,
+    json_object,
+    ok,
+    services_of,
+)
+from fawkes.webview.services import ROBOT_VIEW_DEFAULTS
+
+if TYPE_CHECKING:
+    from fawkes.config.values import ConfigEntry
+    from fawkes.webview._workers import Workers
+    from fawkes.webview.services import WebviewServices
+
+__all__ = ["HIDDEN_CONFIG_PATHS", "fallback_routes", "routes"]
+
+_log = logging.getLogger("fawkes.webview")
+
+#: Config values shown as ``"(hidden)"`` to requests without the token.
+HIDDEN_CONFIG_PATHS = frozenset({"/webview/token"})
+
+#: Largest ``n`` of ``GET /api/log``.
+MAX_LOG_RECORDS = 10_000
+
+
+def _workers(request: Request) -> Workers:
+    workers: Workers = request.app.state.workers
+    return workers
+
+
+# ---------------------------------------------------------------------- plugins
+
+
+def plugin_list(services: WebviewServices) -> list[dict[str, Any]]:
+    """Every available plugin with its state, threads and last load failure."""
+    pm = services.plugin_manager
+    protected = services.protected_plugins()
+    out = []
+    for info in pm.available():
+        out.append(
+            {
+                "name": info.name,
+                "description": info.description,
+                "loaded": info.loaded,
+                "state": "loaded" if info.loaded else "unloaded",
+                "meta": info.meta,
+                "threads": [t.name for t in pm.threads_of(info.name)],
+                "last_failure": pm.last_failure(info.name),
+                "protected": info.name in protected,
+            }
+        )
+    return out
+
+
+async def get_plugins(request: Request) -> Response:
+    """``GET /api/plugins``: every plugin, loaded or not."""
+    return ok(plugin_list(services_of(request)))
+
+
+def _known_plugin(services: WebviewServices, name: str) -> None:
+    pm = services.plugin_manager
+    if pm.is_loaded(name):
+        return
+    if name not in {p.name for p in pm.available()}:
+        raise BadRequest(404, f"no plugin named {name!r}", name=name)
+
+
+def _refuse_protected(services: WebviewServices, name: str, what: str) -> None:
+    if name in services.protected_plugins():
+        raise BadRequest(
+            409,
+            f"the web view cannot {what} {name!r}: that would stop the web view itself "
+            "(use 'fawkes plugin' or stop the application)",
+            name=name,
+        )
+
+
+async def _plugin_op(request: Request, name: str, op: str) -> Response:
+    services = services_of(request)
+    pm = services.plugin_manager
+    fn = {"loaded": pm.load, "unloaded": pm.unload, "reloaded": pm.reload}[op]
+    try:
+        await _workers(request).run(lambda: fn(name))
+    except PluginNotFoundError as e:
+        raise BadRequest(404, str(e), name=name) from None
+    except PluginError as e:
+        text = str(e)
+        raise BadRequest(
+            409,
+            text,
+            name=name,
+            reason=text.splitlines()[0] if text else type(e).__name__,
+            loaded=pm.is_loaded(name),
+            state="loaded" if pm.is_loaded(name) else "unloaded",
+        ) from None
+    loaded = pm.is_loaded(name)
+    return ok({"name": name, "loaded": loaded, "state": "loaded" if loaded else "unloaded"})
+
+
+async def put_plugin(request: Request) -> Response:
+    """``PUT /api/plugins/{name}`` with ``{"desired_state": "loaded"|"unloaded"}``."""
+    check_token(request)
+    services = services_of(request)
+    name = str(request.path_params["name"])
+    body = await json_object(request)
+    desired = body.get("desired_state")
+    if desired not in ("loaded", "unloaded"):
+        raise BadRequest(
+            400, f"desired_state must be 'loaded' or 'unloaded', got {desired!r}", name=name
+        )
+    _known_plugin(services, name)
+    if desired == "unloaded":
+        _refuse_protected(services, name, "unload")
+    return await _plugin_op(request, name, desired)
+
+
+async def reload_plugin(request: Request) -> Response:
+    """``POST /api/plugins/{name}/reload``: unload, re-import and load again."""
+    check_token(request)
+    services = services_of(request)
+    name = str(request.path_params["name"])
+    _known_plugin(services, name)
+    _refuse_protected(services, name, "reload")
+    return await _plugin_op(request, name, "reloaded")
+
+
+# ---------------------------------------------------------------------- config
+
+
+def _entry(entry: ConfigEntry, show_hidden: bool) -> dict[str, Any]:
+    hidden = entry.path in HIDDEN_CONFIG_PATHS and not show_hidden
+    return {
+        "path": entry.path,
+        "type": entry.type,
+        "value": "(hidden)" if hidden else entry.value,
+        "is_default": entry.is_default,
+    }
+
+
+def _config_path(request: Request) -> str:
+    path = "/" + str(request.path_params.get("path", "")).strip("/")
+    try:
+        return check_path(path)
+    except ValueError as e:
+        raise BadRequest(400, str(e), path=path) from None
+
+
+async def get_config_all(request: Request) -> Response:
+    """``GET /api/config``: every entry (``?prefix=`` to narrow)."""
+    config = services_of(request).config
+    prefix = request.query_params.get("prefix", "")
+    try:
+        entries = config.search(prefix)
+    except ValueError as e:
+        raise BadRequest(400, str(e)) from None
+    show = authorized(request)
+    return ok([_entry(e, show) for e in entries])
+
+
+async def get_config(request: Request) -> Response:
+    """``GET /api/config/{path}``: the entry at the path, or the entries below it."""
+    config = services_of(request).config
+    path = _config_path(request)
+    show = authorized(request)
+    if config.exists(path):
+        return ok(_entry(config.get_entry(path), show))
+    below = config.search(path + "/")
+    if not below:
+        raise BadRequest(404, f"config entry {path} not found", path=path)
+    return ok({"path": path, "entries": [_entry(e, show) for e in below]})
+
+
+def _parse_new_value(config: Any, path: str, body: dict[str, Any]) -> tuple[Any, str | None]:
+    from fawkes.config.yaml_loader import parse_value
+
+    want = body.get("type")
+    if want is not None and not isinstance(want, str):
+        raise BadRequest(400, f"type must be a string such as 'uint', got {want!r}", path=path)
+    if want is None and config.exists(path):
+        want = config.get_type(path)
+    if "value" in body:
+        return body["value"], want
+    text = body.get("text")
+    if not isinstance(text, str):
+        raise BadRequest(
+            400, 'body must be {"value": <JSON value>} or {"text": "<YAML text>"}', path=path
+        )
+    if want == "string":
+        return text, want
+    try:
+        return parse_value(text), want
+    except ConfigError as e:
+        raise BadRequest(400, f"config value {path}: {e}", path=path) from None
+
+
+async def put_config(request: Request) -> Response:
+    """``PUT /api/config/{path}``: set a host value, checked against the entry's type.
+
+    Body ``{"value": v}`` (JSON) or ``{"text": "5"}`` (parsed like YAML), optionally with
+    ``"type"``; without it an existing entry keeps its type.
+    """
+    check_token(request)
+    config = services_of(request).config
+    path = _config_path(request)
+    body = await json_object(request)
+    value, want = _parse_new_value(config, path, body)
+
+    def store() -> None:
+        config.set_value(path, value, want)
+
+    try:
+        await _workers(request).run(store)
+    except ConfigTypeMismatchError as e:
+        raise BadRequest(400, str(e), path=path, type=want) from None
+    except (ConfigError, ValueError, TypeError) as e:
+        raise BadRequest(400, f"config value {path}: {e}", path=path) from None
+    return ok(_entry(config.get_entry(path), True))
+
+
+async def delete_config(request: Request) -> Response:
+    """``DELETE /api/config/{path}``: erase the host value (a default shows again)."""
+    check_token(request)
+    config = services_of(request).config
+    path = _config_path(request)
+    removed = await _workers(request).run(lambda: config.erase(path))
+    entry = _entry(config.get_entry(path), True) if config.exists(path) else None
+    return ok({"path": path, "erased": bool(removed), "entry": entry})
+
+
+# ---------------------------------------------------------------------- log and stats
+
+
+def log_records(
+    services: WebviewServices, level: Any, n: int | None, reveal: bool = False
+) -> list[dict[str, Any]]:
+    """The cached log records, newest first, of at least ``level``.
+
+    The token is redacted from the messages unless ``reveal``.
+    """
+    logger = getattr(services.logger, "logger", services.logger)
+    cache = getattr(logger, "cache_target", None)
+    if cache is None:
+        return []
+    records = [r.to_dict() for r in cache.records(n, min_level=level)]
+    return records if reveal else [services.redact_record(r) for r in records]
+
+
+async def get_log(request: Request) -> Response:
+    """``GET /api/log?level=info&n=100``: cached log records, newest first."""
+    params = request.query_params
+    try:
+        level = LogLevel.parse(params.get("level", "debug"))
+    except ValueError as e:
+        raise BadRequest(400, str(e)) from None
+    n_text = params.get("n", "200")
+    try:
+        n = int(n_text)
+    except ValueError:
+        raise BadRequest(400, f"n must be an integer, got {n_text!r}") from None
+    if not 1 <= n <= MAX_LOG_RECORDS:
+        raise BadRequest(400, f"n must be between 1 and {MAX_LOG_RECORDS}, got {n}")
+    return ok(log_records(services_of(request), level, n, authorized(request)))
+
+
+def stats_dict(services: WebviewServices) -> dict[str, Any] | None:
+    """The Application's statistics as a dict, or None if there are none."""
+    stats = services.app_statistics()
+    if stats is None:
+        return None
+    if dataclasses.is_dataclass(stats) and not isinstance(stats, type):
+        return dataclasses.asdict(stats)
+    return {"value": stats}
+
+
+async def get_stats(request: Request) -> Response:
+    """``GET /api/stats``: main loop, blackboard, plugin and thread statistics."""
+    data = stats_dict(services_of(request))
+    if data is None:
+        raise BadRequest(404, "no statistics: the web view runs without an Application")
+    return ok(data)
+
+
+# ---------------------------------------------------------------------- the web view itself
+
+
+def robot_view(services: WebviewServices) -> dict[str, str]:
+    """The interfaces the robot view shows (config ``/webview/robot/<key>``)."""
+    out = {
+        key: services.config_str(f"/webview/robot/{key}", default)
+        for key, default in ROBOT_VIEW_DEFAULTS.items()
+    }
+    out["map_url"] = services.config_str("/webview/robot/map_url", "/api/demo/map")
+    return out
+
+
+async def get_webview(request: Request) -> Response:
+    """``GET /api/webview``: pages other plugins added, and the robot view's interfaces."""
+    services = services_of(request)
+    pages = [
+        {"owner": owner, "title": entry.title, "url": entry.url}
+        for owner, entry in services.registry.nav()
+    ]
+    return ok({"pages": pages, "robot": robot_view(services)})
+
+
+_map_cache: dict[str, dict[str, Any]] = {}
+
+
+def demo_map(config: Any) -> dict[str, Any]:
+    """The demo map named by ``/demo/map`` as JSON-ready data (cached per map name).
+
+    Raises:
+        BadRequest: 404 if the demo support is missing or the map cannot be read.
+    """
+    try:
+        from fawkes.plugins._demo.map import MAP_CONFIG_KEY, map_from_config
+    except ImportError as e:
+        raise BadRequest(404, f"no demo map: the demo support is not importable ({e})") from None
+    try:
+        spec = str(config.get_value(MAP_CONFIG_KEY, ""))
+    except Exception:
+        spec = ""
+    cached = _map_cache.get(spec)
+    if cached is None:
+        try:
+            cached = map_from_config(config).to_dict()
+        except (OSError, ValueError) as e:
+            raise BadRequest(404, f"no demo map: {e}") from None
+        _map_cache.clear()
+        _map_cache[spec] = cached
+    return cached
+
+
+async def get_demo_map(request: Request) -> Response:
+    """``GET /api/demo/map``: the demo map named by ``/demo/map`` (unless a plugin serves it)."""
+    return ok(demo_map(services_of(request).config))
+
+
+def routes() -> list[Route]:
+    """Plugin, config, log, stats and web view routes."""
+    return [
+        Route("/api/plugins", get_plugins, methods=["GET"]),
+        Route("/api/plugins/{name}", put_plugin, methods=["PUT"]),
+        Route("/api/plugins/{name}/reload", reload_plugin, methods=["POST"]),
+        Route("/api/config", get_config_all, methods=["GET"]),
+        Route("/api/config/{path:path}", get_config, methods=["GET"]),
+        Route("/api/config/{path:path}", put_config, methods=["PUT"]),
+        Route("/api/config/{path:path}", delete_config, methods=["DELETE"]),
+        Route("/api/log", get_log, methods=["GET"]),
+        Route("/api/stats", get_stats, methods=["GET"]),
+        Route("/api/webview", get_webview, methods=["GET"]),
+    ]
+
+
+def fallback_routes() -> list[Route]:
+    """Routes tried after the routes other plugins added (which may replace them)."""
+    return [Route("/api/demo/map", get_demo_map, methods=["GET"])]

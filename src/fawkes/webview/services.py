@@ -1,0 +1,81 @@
+"""``WebviewServices``: what the web view reads and drives, handed to :func:`create_app`.
+
+The ``webview`` plugin fills it from its thread's aspects; tests may build one directly
+from an Application's parts.
+"""
+
+from __future__ import annotations
+
+import secrets
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from fawkes.aspect.webview import WebviewRegistry
+from fawkes.blackboard.blackboard import BlackBoard
+
+__all__ = ["ROBOT_VIEW_DEFAULTS", "WebviewServices", "new_token"]
+
+#: Config keys (below ``/webview/robot/``) and defaults of the interfaces the robot view shows.
+ROBOT_VIEW_DEFAULTS: dict[str, str] = {
+    "pose": "Position3DInterface::Pose",
+    "laser": "Laser360Interface::Laser",
+    "path": "NavPathInterface::NavPath",
+    "navigator": "NavigatorInterface::Navigator",
+}
+
+
+def new_token() -> str:
+    """A fresh random access token (URL-safe, 128 bits)."""
+    return secrets.token_urlsafe(16)
+
+
+@dataclass
+class WebviewServices:
+    """The parts of an Application the web view uses.
+
+    Attributes:
+        blackboard: Where interfaces are listed, read and sent messages to.
+        config: The configuration (``Configuration`` API).
+        logger: The application's ``fawkes.logging.Logger`` (cache target and listeners).
+        plugin_manager: The ``PluginManager``.
+        registry: Pages and routes other plugins added (``WebviewAspect``).
+        token: The token mutating requests must carry (``Authorization: Bearer <token>``).
+        owner: Owner name of the interfaces the web view opens.
+        protected_plugins: Plugins the web view refuses to unload or reload (its own).
+        statistics: Returns the Application's statistics; None uses the registry's.
+    """
+
+    blackboard: BlackBoard
+    config: Any
+    logger: Any
+    plugin_manager: Any
+    registry: WebviewRegistry = field(default_factory=WebviewRegistry)
+    token: str = field(default_factory=new_token)
+    owner: str = "webview"
+    protected_plugins: Callable[[], set[str]] = field(default=lambda: set())
+    statistics: Callable[[], Any] | None = None
+
+    def app_statistics(self) -> Any:
+        """The Application's statistics, or None if nobody provides them."""
+        fn = self.statistics or self.registry.statistics
+        return fn() if fn is not None else None
+
+    def redact(self, text: str) -> str:
+        """``text`` with the token replaced by ``(token)`` (for log lines shown to anyone)."""
+        return text.replace(self.token, "(token)") if self.token and self.token in text else text
+
+    def redact_record(self, record: dict[str, Any]) -> dict[str, Any]:
+        """A log record dict (``LogRecord.to_dict()``) with the token redacted."""
+        message = record.get("message")
+        if isinstance(message, str) and self.token and self.token in message:
+            return {**record, "message": self.redact(message)}
+        return record
+
+    def config_str(self, path: str, default: str) -> str:
+        """A string from the configuration, or ``default`` if missing or not a string."""
+        try:
+            value = self.config.get_value(path, default)
+        except Exception:
+            return default
+        return value if isinstance(value, str) else default

@@ -1,0 +1,433 @@
+"""REST API of the web view (SPEC §17): blackboard, plugins, config, log, stats, OpenAPI.
+
+Most requests go through Starlette's TestClient against the server's ASGI app; the first
+tests also speak real HTTP over loopback to the port the plugin bound.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+
+import httpx2 as httpx
+import pytest
+from starlette.testclient import TestClient
+
+from fawkes import Application
+from fawkes.config import Configuration
+from fawkes.errors import PluginLoadError
+from fawkes.interfaces import NavigatorInterface
+from fawkes.testing import wait_until
+
+from ._fakes import BROKEN_REASON
+from .conftest import Running, start_app
+
+NAV = "/api/blackboard/interfaces/NavigatorInterface/Navigator"
+
+
+@pytest.fixture
+def client(running: Running) -> Iterator[TestClient]:
+    with TestClient(running.thread.server.app, raise_server_exceptions=False) as c:
+        yield c
+
+
+# ---------------------------------------------------------------------- real HTTP, lifecycle
+
+
+def test_real_http_over_loopback(running: Running) -> None:
+    assert running.url.startswith("http://127.0.0.1:")
+    assert running.thread.server.port > 0
+    with httpx.Client(base_url=running.url, timeout=10) as c:
+        r = c.get("/api/blackboard/interfaces")
+        assert r.status_code == 200
+        uids = {i["uid"] for i in r.json()}
+        assert {"Position3DInterface::Pose", "NavigatorInterface::Navigator"} <= uids
+        page = c.get("/")
+        assert page.status_code == 200
+        assert '<canvas id="robot-canvas"' in page.text
+        assert "default-src 'self'" in page.headers["content-security-policy"]
+        for asset in ("app.js", "pages.js", "robot.js", "charts.js", "style.css", "favicon.svg"):
+            assert c.get(f"/static/{asset}").status_code == 200, asset
+
+
+def test_pages_use_no_outside_resources(running: Running) -> None:
+    with httpx.Client(base_url=running.url, timeout=10) as c:
+        texts = [c.get("/").text] + [
+            c.get(f"/static/{a}").text for a in ("app.js", "pages.js", "robot.js", "style.css")
+        ]
+    for text in texts:
+        assert "http://" not in text and "https://" not in text
+
+
+def test_unload_stops_the_server_and_releases_everything(running: Running) -> None:
+    url = running.url
+    bb = running.app.blackboard
+    assert httpx.get(url + "/api/plugins", timeout=10).status_code == 200
+    running.app.plugin_manager.unload("webview")
+    with pytest.raises(httpx.TransportError):
+        httpx.get(url + "/api/plugins", timeout=2)
+    assert all("webview" not in i.readers for i in bb.list_all())
+
+
+def test_taken_port_fails_the_load_with_the_reason(running: Running) -> None:
+    port = running.thread.server.port
+    cfg = Configuration()
+    cfg.set_value("/webview/port", port, "uint")
+    other = Application(cfg)
+    try:
+        with pytest.raises(PluginLoadError, match=str(port)):
+            other.plugin_manager.load("webview")
+    finally:
+        other.stop()
+
+
+def test_token_is_random_unless_configured() -> None:
+    a = start_app("webview", token="")
+    try:
+        token = a.thread.token
+        assert len(token) >= 16 and token != ""
+        cache = a.app.logger.cache_target
+        assert cache is not None
+        assert any(token in r.message for r in cache.records())
+    finally:
+        a.app.stop()
+
+
+# ---------------------------------------------------------------------- blackboard
+
+
+def test_list_interfaces_shape(client: TestClient) -> None:
+    r = client.get("/api/blackboard/interfaces")
+    assert r.status_code == 200
+    by_uid = {i["uid"]: i for i in r.json()}
+    pose = by_uid["Position3DInterface::Pose"]
+    assert pose["type"] == "Position3DInterface" and pose["id"] == "Pose"
+    assert pose["writer"] == "FakeDemoThread" and pose["has_writer"] is True
+    assert len(pose["hash"]) == 32 and isinstance(pose["readers"], list)
+    assert isinstance(pose["timestamp"], float)
+    only = client.get("/api/blackboard/interfaces", params={"type": "Nav*"}).json()
+    assert {i["type"] for i in only} == {"NavigatorInterface", "NavPathInterface"}
+
+
+def test_interface_data(client: TestClient, running: Running) -> None:
+    r = client.get("/api/blackboard/interfaces/Position3DInterface/Pose/data")
+    assert r.status_code == 200
+    data = r.json()
+    assert data["frame"] == "map" and len(data["translation"]) == 3
+    assert float(r.headers["x-fawkes-timestamp"]) > 0
+    nav = client.get(NAV + "/data").json()
+    assert nav["drive_mode"] == "MovingNotAllowed"  # enums by item name
+
+
+def test_reader_per_request_is_closed(client: TestClient, running: Running) -> None:
+    bb = running.app.blackboard
+    before = bb.statistics().readers
+    for _ in range(5):
+        assert client.get(NAV + "/data").status_code == 200
+        assert client.get(NAV).status_code == 200
+    assert client.get("/api/blackboard/interfaces/NavigatorInterface/Nope/data").status_code == 404
+    assert bb.statistics().readers == before
+    assert not bb.list("NavigatorInterface", "Nope")  # a 404 never creates the interface
+
+
+def test_unknown_interface_is_a_404_json_error(client: TestClient) -> None:
+    for path in (
+        "/api/blackboard/interfaces/NavigatorInterface/Nope/data",
+        "/api/blackboard/interfaces/NoSuchInterface/X/data",
+        "/api/blackboard/interfaces/NoSuchInterface/X",
+    ):
+        r = client.get(path)
+        assert r.status_code == 404, path
+        assert r.headers["content-type"].startswith("application/json")
+        assert "Nope" in r.json()["error"] or "NoSuchInterface" in r.json()["error"]
+    bad = client.get("/api/blackboard/interfaces/Bad*Type/X/data")
+    assert bad.status_code == 400 and "Bad*Type" in bad.json()["error"]
+    assert client.get("/api/nothing/here").json()["status"] == 404
+
+
+def test_interface_detail_has_schema(client: TestClient) -> None:
+    d = client.get(NAV).json()
+    assert d["uid"] == "NavigatorInterface::Navigator"
+    fields = {f["name"]: f for f in d["fields"]}
+    assert fields["dest_x"]["kind"] == "float"
+    assert fields["drive_mode"]["kind"] == "enum"
+    assert "AllowBackward" in fields["drive_mode"]["enum"]
+    messages = {m["name"]: m for m in d["messages"]}
+    goto = {f["name"] for f in messages["CartesianGotoMessage"]["fields"]}
+    assert goto == {"x", "y", "orientation"}
+    assert d["data"]["final"] is True
+
+
+def test_send_message_needs_the_token(client: TestClient, running: Running) -> None:
+    path = NAV + "/messages/CartesianGotoMessage"
+    r = client.post(path, json={"x": 1.0, "y": 2.0})
+    assert r.status_code == 401
+    assert "token" in r.json()["error"]
+    assert r.headers["www-authenticate"] == "Bearer"
+    r = client.post(path, json={"x": 1.0}, headers={"Authorization": "Bearer wrong"})
+    assert r.status_code == 403
+    r = client.post(path, json={"x": 1.0}, headers={"Authorization": "Basic abc"})
+    assert r.status_code == 401
+
+
+def test_send_message_reaches_the_writer(client: TestClient, running: Running) -> None:
+    r = client.post(
+        NAV + "/messages/CartesianGotoMessage",
+        json={"x": 3.5, "y": -1.25, "orientation": 0.5},
+        headers=running.auth,
+    )
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["msgid"] >= 1 and body["message_type"] == "CartesianGotoMessage"
+
+    def dest() -> float:
+        return float(client.get(NAV + "/data").json()["dest_x"])
+
+    assert wait_until(lambda: dest() == 3.5, 10.0)
+    # the short name works too
+    r = client.post(NAV + "/messages/Stop", json={}, headers=running.auth)
+    assert r.status_code == 200 and r.json()["message_type"] == "StopMessage"
+
+
+def test_bad_field_value_is_a_400_naming_the_field(client: TestClient, running: Running) -> None:
+    path = NAV + "/messages/CartesianGotoMessage"
+    cases = [
+        ({"x": "far"}, "x"),
+        ({"y": [1, 2]}, "y"),
+        ({"x": 1e39}, "x"),
+        ({"speed": 1.0}, "speed"),
+    ]
+    for values, name in cases:
+        r = client.post(path, json=values, headers=running.auth)
+        assert r.status_code == 400, values
+        assert r.json()["field"] == name
+        assert name in r.json()["error"]
+    r = client.post(
+        NAV + "/messages/SetDriveModeMessage", json={"drive_mode": "Sideways"}, headers=running.auth
+    )
+    assert r.status_code == 400 and r.json()["field"] == "drive_mode"
+    assert "AllowBackward" in r.json()["error"]
+    ok = client.post(
+        NAV + "/messages/SetDriveModeMessage",
+        json={"drive_mode": "AllowBackward"},
+        headers=running.auth,
+    )
+    assert ok.status_code == 200
+
+
+def test_unknown_message_type_and_bad_bodies(client: TestClient, running: Running) -> None:
+    r = client.post(NAV + "/messages/FlyMessage", json={}, headers=running.auth)
+    assert r.status_code == 404
+    assert "CartesianGotoMessage" in r.json()["error"]
+    r = client.post(
+        NAV + "/messages/StopMessage",
+        content=b"{not json",
+        headers={**running.auth, "Content-Type": "application/json"},
+    )
+    assert r.status_code == 400 and "JSON" in r.json()["error"]
+    r = client.post(NAV + "/messages/StopMessage", json=[1, 2], headers=running.auth)
+    assert r.status_code == 400
+    big = client.post(NAV + "/messages/StopMessage", content=b" " * (2 << 20), headers=running.auth)
+    assert big.status_code in (400, 413)
+    # the server still answers
+    assert client.get(NAV + "/data").status_code == 200
+
+
+def test_message_to_interface_without_writer_is_refused(
+    client: TestClient, running: Running
+) -> None:
+    bb = running.app.blackboard
+    reader = bb.open_for_reading(NavigatorInterface, "Orphan", "test")
+    try:
+        r = client.post(
+            "/api/blackboard/interfaces/NavigatorInterface/Orphan/messages/StopMessage",
+            json={},
+            headers=running.auth,
+        )
+        assert r.status_code == 409 and "writer" in r.json()["error"]
+    finally:
+        bb.close(reader)
+
+
+# ---------------------------------------------------------------------- plugins
+
+
+def test_plugins_list(client: TestClient) -> None:
+    plugins = {p["name"]: p for p in client.get("/api/plugins").json()}
+    assert plugins["fakedemo"]["loaded"] is True
+    assert plugins["fakedemo"]["threads"] == ["FakeDemoThread"]
+    assert plugins["quiet"]["state"] == "unloaded"
+    assert plugins["webview"]["protected"] is True
+
+
+def test_plugin_unload_and_load(client: TestClient, running: Running) -> None:
+    pm = running.app.plugin_manager
+    r = client.put("/api/plugins/quiet", json={"desired_state": "loaded"}, headers=running.auth)
+    assert r.status_code == 200 and r.json()["state"] == "loaded"
+    assert pm.is_loaded("quiet")
+    r = client.put("/api/plugins/quiet", json={"desired_state": "unloaded"}, headers=running.auth)
+    assert r.status_code == 200 and r.json()["loaded"] is False
+    assert not pm.is_loaded("quiet")
+    r = client.post("/api/plugins/fakedemo/reload", headers=running.auth)
+    assert r.status_code == 200 and pm.is_loaded("fakedemo")
+
+
+def test_plugin_requests_are_checked(client: TestClient, running: Running) -> None:
+    assert client.put("/api/plugins/quiet", json={"desired_state": "loaded"}).status_code == 401
+    r = client.put("/api/plugins/quiet", json={"desired_state": "maybe"}, headers=running.auth)
+    assert r.status_code == 400 and "desired_state" in r.json()["error"]
+    r = client.put("/api/plugins/nosuch", json={"desired_state": "loaded"}, headers=running.auth)
+    assert r.status_code == 404
+    r = client.put("/api/plugins/webview", json={"desired_state": "unloaded"}, headers=running.auth)
+    assert r.status_code == 409 and running.app.plugin_manager.is_loaded("webview")
+
+
+def test_plugin_load_failure_gives_the_reason(client: TestClient, running: Running) -> None:
+    r = client.put("/api/plugins/broken", json={"desired_state": "loaded"}, headers=running.auth)
+    assert r.status_code == 409
+    assert BROKEN_REASON in r.json()["error"]
+    assert r.json()["loaded"] is False
+    listed = {p["name"]: p for p in client.get("/api/plugins").json()}
+    assert BROKEN_REASON in (listed["broken"]["last_failure"] or "")
+
+
+# ---------------------------------------------------------------------- config
+
+
+def test_config_get(client: TestClient, running: Running) -> None:
+    cfg = running.app.config
+    cfg.set_value("/test/answer", 42, "uint")
+    r = client.get("/api/config/test/answer")
+    assert r.status_code == 200
+    assert r.json() == {"path": "/test/answer", "type": "uint", "value": 42, "is_default": False}
+    below = client.get("/api/config/test").json()
+    assert [e["path"] for e in below["entries"]] == ["/test/answer"]
+    assert client.get("/api/config/test/nothing").status_code == 404
+    every = client.get("/api/config", params={"prefix": "/test"}).json()
+    assert [e["path"] for e in every] == ["/test/answer"]
+
+
+def test_config_token_is_hidden(client: TestClient, running: Running) -> None:
+    r = client.get("/api/config/webview/token")
+    assert r.json()["value"] == "(hidden)"
+    assert running.token not in client.get("/api/config").text
+    shown = client.get("/api/config/webview/token", headers=running.auth)
+    assert shown.json()["value"] == running.token
+
+
+def test_config_put_is_type_checked(client: TestClient, running: Running) -> None:
+    cfg = running.app.config
+    cfg.set_value("/test/speed", 1.5, "float")
+    cfg.set_value("/test/count", 3, "uint")
+    path = "/api/config/test/count"
+    assert client.put(path, json={"value": 4}).status_code == 401
+    r = client.put(path, json={"value": 7}, headers=running.auth)
+    assert r.status_code == 200 and r.json()["value"] == 7 and cfg.get_uint("/test/count") == 7
+    r = client.put(path, json={"value": -1}, headers=running.auth)
+    assert r.status_code == 400 and "uint" in r.json()["error"]
+    r = client.put(path, json={"value": "many"}, headers=running.auth)
+    assert r.status_code == 400 and "/test/count" in r.json()["error"]
+    assert cfg.get_uint("/test/count") == 7
+    r = client.put("/api/config/test/speed", json={"text": "2"}, headers=running.auth)
+    assert r.status_code == 200 and cfg.get_float("/test/speed") == 2.0
+    r = client.put("/api/config/test/speed", json={"text": "fast"}, headers=running.auth)
+    assert r.status_code == 400
+    r = client.put("/api/config/test/new", json={"value": "hello"}, headers=running.auth)
+    assert r.status_code == 200 and cfg.get_string("/test/new") == "hello"
+    r = client.put("/api/config/test/list", json={"text": "[1, 2, 3]"}, headers=running.auth)
+    assert r.status_code == 200 and r.json()["type"] == "uint[]"
+    assert client.put(path, json={}, headers=running.auth).status_code == 400
+    r = client.delete("/api/config/test/new", headers=running.auth)
+    assert r.status_code == 200 and r.json()["erased"] is True and not cfg.exists("/test/new")
+
+
+# ---------------------------------------------------------------------- log, stats, openapi
+
+
+def test_log(client: TestClient, running: Running) -> None:
+    running.app.logger.log_warn("tester", "something odd")
+    running.app.logger.log_debug("tester", "details")
+    records = client.get("/api/log", params={"level": "warn", "n": 50}).json()
+    assert records[0]["message"] == "something odd"
+    assert records[0]["level"] == "WARN" and records[0]["component"] == "tester"
+    assert all(r["level"] in ("WARN", "ERROR") for r in records)
+    assert len(client.get("/api/log", params={"n": 1}).json()) == 1
+    assert client.get("/api/log", params={"level": "loud"}).status_code == 400
+    assert client.get("/api/log", params={"n": "x"}).status_code == 400
+    assert client.get("/api/log", params={"n": 0}).status_code == 400
+    # the token printed at start-up is not shown to requests without it
+    assert running.token not in client.get("/api/log").text
+    assert running.token in client.get("/api/log", headers=running.auth).text
+
+
+def test_stats(client: TestClient, running: Running) -> None:
+    assert wait_until(lambda: running.app.statistics().mainloop.iterations > 2, 10.0)
+    s = client.get("/api/stats").json()
+    assert set(s) == {"mainloop", "blackboard", "plugins", "threads"}
+    assert s["mainloop"]["iterations"] > 2
+    assert any(h["hook"] == "WORLDSTATE" and h["threads"] == 1 for h in s["mainloop"]["hooks"])
+    assert s["blackboard"]["writers"] >= 4
+    assert "webview" in {p["name"] for p in s["plugins"]["loaded"]}
+
+
+def test_openapi(client: TestClient) -> None:
+    spec = client.get("/api/openapi.json").json()
+    assert spec["openapi"].startswith("3.")
+    paths = spec["paths"]
+    for p in (
+        "/api/blackboard/interfaces",
+        "/api/blackboard/interfaces/{type}/{id}/data",
+        "/api/blackboard/interfaces/{type}/{id}/messages/{message_type}",
+        "/api/plugins",
+        "/api/plugins/{name}",
+        "/api/config/{path}",
+        "/api/log",
+        "/api/stats",
+    ):
+        assert p in paths, p
+    assert paths["/api/plugins/{name}"]["put"]["security"] == [{"bearerAuth": []}]
+    json.dumps(spec)
+
+
+def test_demo_map_fallback(client: TestClient) -> None:
+    m = client.get("/api/demo/map").json()
+    assert m["name"] == "office" and len(m["bounds"]) == 4 and m["polygons"]
+
+
+# ---------------------------------------------------------------------- WebviewAspect
+
+
+def test_webview_aspect_adds_and_removes_routes(client: TestClient, running: Running) -> None:
+    pm = running.app.plugin_manager
+    assert client.get("/ext/hello").status_code == 404
+    pm.load("page")
+    r = client.get("/ext/hello")
+    assert r.status_code == 200 and "hello from a plugin" in r.text
+    pages = client.get("/api/webview").json()["pages"]
+    assert {"owner": "PageThread", "title": "Hello", "url": "/ext/hello"} in pages
+    assert "/ext/hello" in client.get("/api/openapi.json").json()["paths"]
+    pm.unload("page")
+    assert client.get("/ext/hello").status_code == 404
+    assert client.get("/api/webview").json()["pages"] == []
+
+
+def test_webview_aspect_works_without_the_web_view() -> None:
+    a = start_app("webview")
+    try:
+        pm = a.app.plugin_manager
+        pm.unload("webview")
+        pm.load("page")  # registers in the Application's registry
+        pm.load("webview")  # a web view started later serves the page
+        thread = pm.threads_of("webview")[0]
+        r = httpx.get(thread.url + "/ext/hello", timeout=10)
+        assert r.status_code == 200
+    finally:
+        a.app.stop()
+
+
+def test_robot_view_config(client: TestClient, running: Running) -> None:
+    robot = client.get("/api/webview").json()["robot"]
+    assert robot["pose"] == "Position3DInterface::Pose"
+    assert robot["navigator"] == "NavigatorInterface::Navigator"
+    running.app.config.set_value("/webview/robot/pose", "Position3DInterface::SimPose")
+    assert client.get("/api/webview").json()["robot"]["pose"] == "Position3DInterface::SimPose"
