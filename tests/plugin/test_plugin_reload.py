@@ -7,6 +7,7 @@ background, as under ``fawkes run --reload``.
 from __future__ import annotations
 
 import functools
+import shutil
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -321,6 +322,33 @@ def test_reloader_follows_loads_and_unloads(
     assert reloader.watched() == {"pb": [b]}
     assert reloader.handle_changes([a]) == []
     assert not dir_app.plugin_manager.is_loaded("pa")
+
+
+def test_reloader_survives_a_deleted_plugin_directory(
+    dir_app: Application, plugin_dir: Path, tmp_path: Path, reloader_for: Any
+) -> None:
+    gone, third = tmp_path / "gone", tmp_path / "third"
+    gone.mkdir()
+    third.mkdir()
+    dir_app.plugin_manager.loader.paths.extend([gone, third])
+    (gone / "pa.py").write_text(plugin_source(value=1, iface_id="A"))
+    (plugin_dir / "pb.py").write_text(plugin_source(value=1, iface_id="B"))
+    (third / "pc.py").write_text(plugin_source(value=1, iface_id="C"))
+    dir_app.start()
+    dir_app.plugin_manager.load("pa,pb")
+    reloader = reloader_for(dir_app, _RecordingLogger())
+    reloader.start()
+    assert reloader.wait_ready(10)
+    shutil.rmtree(gone)
+    dir_app.plugin_manager.load("pc")  # a new directory: the watch restarts without "gone"
+    assert reloader.wait_ready(10)
+    (plugin_dir / "pb.py").write_text(plugin_source(value=22, iface_id="B"))
+    assert wait_for(lambda: _value(dir_app, "B") == 22, timeout=10)
+    assert dir_app.plugin_manager.is_loaded("pa")  # still running its imported code
+    gone.mkdir()
+    (gone / "pa.py").write_text(plugin_source(value=333, iface_id="A"))
+    assert wait_for(lambda: _value(dir_app, "A") == 333, timeout=10)
+    assert reloader.is_running()
 
 
 def test_reloader_reports_a_refused_reload(

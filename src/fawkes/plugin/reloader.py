@@ -234,16 +234,22 @@ class PluginReloader:
         if quiet.level == logging.NOTSET:
             quiet.setLevel(logging.WARNING)
         debounce_ms = max(1, int(self.debounce * 1000))
+        last_error = ""
         while not self._stop.is_set():
             with self._lock:
                 self._interrupt.clear()
-                dirs = sorted({p.parent for p in self._accepted})
+                wanted = sorted({p.parent for p in self._accepted})
                 if self._stop.is_set():
                     break
-                if not dirs:
-                    self._ready.set()
+            # a directory that is gone (its plugin deleted or moved) is watched again once
+            # it is back; until then the others are watched
+            dirs = [d for d in wanted if d.is_dir()]
+            missing = [d for d in wanted if d not in dirs]
             if not dirs:
-                self._interrupt.wait()
+                with self._lock:
+                    if not self._interrupt.is_set():
+                        self._ready.set()
+                self._interrupt.wait(1.0 if missing else None)
                 continue
             try:
                 for changes in watchfiles.watch(
@@ -263,9 +269,16 @@ class PluginReloader:
                     due = self._due({Path(p) for _, p in changes})
                     if due:
                         self.handle_changes(due)
+                    if any(d.is_dir() for d in missing):
+                        break  # watch it again
             except Exception as e:  # e.g. a watched directory was deleted
-                self._emit(logging.ERROR, f"watching {', '.join(map(str, dirs))} failed: {e}")
+                text = f"watching {', '.join(map(str, dirs))} failed: {e}; retrying every second"
+                if text != last_error:  # once per distinct failure, not every second
+                    self._emit(logging.ERROR, text)
+                    last_error = text
                 self._stop.wait(1.0)
+            else:
+                last_error = ""
 
     def _accept(self, change: Any, path: str) -> bool:
         return Path(path) in self._accepted
