@@ -375,16 +375,25 @@ class InlineExecutor(BlockedTimingExecutor):
         return ok
 
     def run_iteration(self, timeout: float | None) -> IterationTimes:
-        """Run every hook's loops in order in the calling thread."""
+        """Run every hook's loops in order in the calling thread (one clock read per loop)."""
+        if self.loop_runner is not _run_inline:
+            return super().run_iteration(timeout)
         times = [0.0] * _N_HOOKS
         oks = [True] * _N_HOOKS
         hooks = self._hooks
-        run = self.run_hook
         for i, hook in enumerate(_HOOKS):
-            if hooks[hook]:
-                t0 = _perf()
-                oks[i] = run(hook, timeout)
-                times[i] = _perf() - t0
+            threads = hooks[hook]
+            if not threads:
+                continue
+            start = first = _perf()
+            for t in threads:
+                t.run_inline()
+                end = _perf()
+                if timeout is not None and end - start > timeout:
+                    oks[i] = False
+                    self._late(t, hook, f"exceeded max_thread_time ({timeout:.3f} s)")
+                start = end
+            times[i] = start - first
         return times, oks
 
 
