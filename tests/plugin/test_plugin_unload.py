@@ -1,16 +1,15 @@
-"""Unloading plugins (SPEC §10): no-op, veto, reverse order, dependencies, vision master."""
+"""Unloading plugins (SPEC §10): no-op, veto, reverse order, dependencies.
+
+The vision master's refusal to unload while vision threads run is in
+tests/aspect/test_dependency_aspects.py.
+"""
 
 from __future__ import annotations
-
-import threading
 
 import pytest
 
 from fawkes import Application
-from fawkes.aspect import VisionAspect, VisionMasterAspect
-from fawkes.core import Thread
 from fawkes.errors import PluginLoadError, PluginUnloadError
-from fawkes.plugin import Plugin
 
 from ._support import Journal, make_plugin, read_field
 
@@ -140,45 +139,4 @@ def test_stop_unloads_everything_in_reverse_despite_vetoes_and_dependencies(
     app.start()
     app.stop()
     assert journal.who("finalize") == ["last.0", "top.0", "base.0"]
-    assert pm.loaded() == []
-
-
-class _Camera(Thread, VisionMasterAspect):
-    def loop(self) -> None:
-        threading.Event().wait(0.01)
-
-
-class _Detector(Thread, VisionAspect):
-    vision_thread_mode = VisionAspect.CONTINUOUS
-
-    def loop(self) -> None:
-        threading.Event().wait(0.01)
-
-
-class _CameraPlugin(Plugin):
-    description = "vision master"
-
-    def threads(self) -> list[Thread]:
-        return [_Camera()]
-
-
-class _DetectorPlugin(Plugin):
-    description = "vision thread"
-
-    def threads(self) -> list[Thread]:
-        return [_Detector()]
-
-
-def test_vision_master_cannot_be_unloaded_while_a_vision_thread_runs(app: Application) -> None:
-    pm = app.plugin_manager
-    pm.register("camera", _CameraPlugin)
-    pm.register("detector", _DetectorPlugin)
-    with pytest.raises(PluginLoadError):  # no master yet: DependencyViolationError
-        pm.load("detector")
-    pm.load("camera,detector")
-    with pytest.raises(PluginUnloadError, match="VisionMasterAspect"):
-        pm.unload("camera")
-    assert pm.loaded() == ["camera", "detector"]
-    pm.unload("detector")
-    pm.unload("camera")
     assert pm.loaded() == []
