@@ -189,6 +189,27 @@ def test_goal_in_an_enclosed_room_fails_at_once(run: Any, tmp_path: Path) -> Non
     assert (nav.msgid, nav.final, nav.error_code) == (msgid, True, nav.ERROR_PATH_GEN_FAIL)
 
 
+def test_obstacle_not_on_the_map_blocking_the_way_gives_error_obstruction(
+    run: Any, tmp_path: Path
+) -> None:
+    world = tmp_path / "blocked.yaml"
+    world.write_text(
+        "bounds: [0, 0, 10, 4]\n"
+        "walls: [[0, 0, 10, 0], [10, 0, 10, 4], [10, 4, 0, 4], [0, 4, 0, 0]]\n"
+        "unmapped_obstacles: [[[5, 0], [5.3, 0], [5.3, 4], [5, 4]]]\n"
+        "start: [1, 2, 0]\n",
+        encoding="utf-8",
+    )
+    app = run("sim,localization,navigator", demo__map=str(world))
+    nav = app.blackboard.open_for_reading("NavigatorInterface", "Navigator")
+    bumper = app.blackboard.open_for_reading("SwitchInterface", "Bumper")
+    msgid = goto(nav, 8.0, 2.0)
+    step_until(app, lambda: (nav.read(), nav.final)[1], 600)
+    assert (nav.msgid, nav.error_code) == (msgid, nav.ERROR_OBSTRUCTION)
+    bumper.read()
+    assert bumper.activation_count == 0
+
+
 def test_unknown_place_reports_error_unknown_place(run: Any) -> None:
     app = run("sim,localization,navigator")
     nav = app.blackboard.open_for_reading("NavigatorInterface", "Navigator")

@@ -3,11 +3,11 @@
 :class:`PathFollower` tracks progress along the waypoint polyline and yields a look-ahead
 point. :func:`drive_command` turns the heading error towards that point into a forward speed
 and turn rate (turn on the spot first when the error is large, slow down towards the goal),
-and :func:`safe_command` checks that command against the laser: the arc the robot would drive
-in the next second (longer when fast) must keep ``margin`` from every laser end point. If it
-does not, the admissible command closest to the wanted one is taken from a fan of slower and
-more strongly turning arcs; if none moves the robot forward, it only turns (a disc can always
-turn on the spot) and reports itself blocked.
+and :func:`safe_command` checks that command against the laser: the next half metre of the
+arc it drives (more when fast) must keep ``margin`` from every laser end point. If it does not,
+the admissible command closest to the wanted one is taken from a fan of slower and more
+strongly turning arcs; if none moves the robot forward, it only turns (a disc can always turn
+on the spot) and reports itself blocked.
 """
 
 from __future__ import annotations
@@ -164,17 +164,17 @@ def laser_points(ranges: FloatArray, clockwise: bool, max_distance: float) -> Fl
 
 
 def _arc_clearance(
-    v: FloatArray, omega: FloatArray, horizon: float, points: FloatArray, radius: float
+    v: FloatArray, omega: FloatArray, length: float, points: FloatArray, radius: float
 ) -> FloatArray:
-    """Smallest clearance of the disc along each arc ``(v[k], omega[k])`` over ``horizon``."""
+    """Smallest clearance of the disc along each arc ``(v[k], omega[k])`` up to ``length``."""
     steps = 8
-    t = np.linspace(horizon / steps, horizon, steps)  # (S,)
-    vt = v[:, None] * t[None, :]
-    th = omega[:, None] * t[None, :]
-    small = np.abs(omega) < 1e-6
-    safe_w = np.where(small, 1.0, omega)[:, None]
-    px = np.where(small[:, None], vt, v[:, None] * np.sin(th) / safe_w)
-    py = np.where(small[:, None], 0.0, v[:, None] * (1.0 - np.cos(th)) / safe_w)
+    s = np.linspace(length / steps, length, steps)  # arc length of the samples
+    kappa = omega / np.maximum(v, 1e-6)
+    straight = np.abs(kappa) < 1e-6
+    safe_k = np.where(straight, 1.0, kappa)[:, None]
+    th = kappa[:, None] * s[None, :]
+    px = np.where(straight[:, None], s[None, :], np.sin(th) / safe_k)
+    py = np.where(straight[:, None], 0.0, (1.0 - np.cos(th)) / safe_k)
     dx = px[:, :, None] - points[None, None, :, 0]
     dy = py[:, :, None] - points[None, None, :, 1]
     d = np.sqrt(dx * dx + dy * dy).min(axis=(1, 2))
@@ -183,42 +183,46 @@ def _arc_clearance(
 
 
 def safe_command(
-    v: float, omega: float, points: FloatArray, limits: DriveLimits
+    v: float,
+    omega: float,
+    points: FloatArray,
+    limits: DriveLimits,
+    max_length: float = math.inf,
 ) -> tuple[float, float, bool]:
     """The admissible command closest to ``(v, omega)`` given laser end points.
+
+    A command is admissible if the disc keeps ``margin`` from every point along its arc for
+    at least 0.5 m, or the braking distance plus 0.3 s of travel if that is longer (but not
+    beyond ``max_length``, the distance to the goal). Slowing down alone does not make a
+    blocked arc admissible, so the fallback steers around a small obstacle.
 
     Returns:
         ``(v, omega, blocked)``; blocked means no forward motion is admissible.
     """
     if v <= 0.0 or points.shape[0] == 0:
         return v, omega, False
-    reach = limits.robot_radius + limits.max_velocity * 1.5 + 0.5
+    reach = limits.robot_radius + 1.5
     near = points[(np.abs(points[:, 0]) < reach) & (np.abs(points[:, 1]) < reach)]
     if near.shape[0] == 0:
         return v, omega, False
 
-    def horizon(speed: FloatArray) -> FloatArray:
-        return 0.6 + speed / limits.deceleration
+    def length(speed: float) -> float:
+        need = max(0.5, speed * speed / (2.0 * limits.deceleration) + 0.3 * speed + 0.1)
+        return max(0.05, min(need, max_length))
 
-    want_v = np.array([v])
-    want_w = np.array([omega])
-    if (
-        _arc_clearance(want_v, want_w, float(horizon(want_v)[0]), near, limits.robot_radius)[0]
-        >= limits.margin
-    ):
+    r = limits.robot_radius
+    if _arc_clearance(np.array([v]), np.array([omega]), length(v), near, r)[0] >= limits.margin:
         return v, omega, False
     wmax = limits.max_rotation
     vs = np.array([v, 0.75 * v, 0.5 * v, 0.3 * v, min(v, 0.1)])
-    ws = np.linspace(-wmax, wmax, 13)
+    ws = np.append(np.linspace(-wmax, wmax, 13), omega)
     cv, cw = np.meshgrid(vs, ws, indexing="ij")
     cv = cv.ravel()
     cw = cw.ravel()
     ok = np.zeros(cv.shape[0], dtype=bool)
     for speed in np.unique(cv):
         sel = cv == speed
-        clear = _arc_clearance(
-            cv[sel], cw[sel], float(horizon(np.array([speed]))[0]), near, limits.robot_radius
-        )
+        clear = _arc_clearance(cv[sel], cw[sel], length(float(speed)), near, r)
         ok[np.flatnonzero(sel)] = clear >= limits.margin
     if not ok.any():
         return 0.0, omega, True

@@ -102,10 +102,14 @@ class GlobalPlanner:
     def add_obstacles(self, points: FloatArray, radius: float | None = None) -> int:
         """Mark discs around ``(P, 2)`` world points as lethal; returns the points used.
 
-        Points that lie on the map's own obstacles (within one cell) are skipped.
+        Args:
+            points: Obstacle points in the world frame.
+            radius: Disc radius; default the robot radius plus 0.1 m.
+
+        Points that lie on the map's own obstacles (within 1.5 cells) are skipped.
         """
         g = self.grid
-        r = self.robot_radius if radius is None else radius
+        r = self.robot_radius + 0.1 if radius is None else radius
         used = 0
         k = math.ceil(r / self.resolution)
         offs = np.arange(-k, k + 1)

@@ -10,8 +10,9 @@ ends). A goal runs DRIVING (follow the planned path, see
 - ERROR_PATH_GEN_FAIL: no path (goal outside the map, inside or too close to an obstacle,
   unreachable, an unknown frame, no pose yet);
 - ERROR_UNKNOWN_PLACE: a PlaceGoto names no place of the map;
-- ERROR_OBSTRUCTION: no progress for ``stuck_time`` seconds after ``max_replans`` re-plans
-  around the obstacles the laser sees;
+- ERROR_OBSTRUCTION: no way around the obstacles the laser sees, or still no progress after
+  ``max_replans`` re-plans around them (a re-plan follows ``blocked_time`` seconds of no
+  admissible forward motion, or ``stuck_time`` seconds without getting closer to the goal);
 - ERROR_MOTOR: the motor interface has no writer.
 
 ``StopMessage`` (msgid 0 or the running goal's) ends the goal at once: ``final`` True,
@@ -49,6 +50,17 @@ from fawkes.plugins._demo.settings import (
     open_reader,
     open_writer,
 )
+from fawkes.plugins.navigator.commands import (
+    MOTION_MESSAGES,
+    GoalCommand,
+    NavDefaults,
+    RejectedCommand,
+    TurnCommand,
+    apply_parameter,
+    motion_command,
+    reset_parameters,
+    write_path,
+)
 from fawkes.plugins.navigator.follower import (
     DriveLimits,
     PathFollower,
@@ -61,8 +73,6 @@ from fawkes.plugins.navigator.planner import GlobalPlanner
 __all__ = ["NavigatorThread"]
 
 IDLE, DRIVING, TURNING = "idle", "driving", "turning"
-_ROBOT_FRAMES = ("robot", "base_link")
-_MAX_PATH_NODES = 40
 
 
 class NavigatorThread(
@@ -84,6 +94,7 @@ class NavigatorThread(
         self._prev_theta = 0.0
         self._best_remaining = math.inf
         self._last_progress = 0.0
+        self._blocked_since = math.inf
         self._replans = 0
         self._turn_start = 0.0
         self._path_key: tuple[int, int] = (-1, -1)
@@ -102,15 +113,21 @@ class NavigatorThread(
             resolution=cfg_float(cfg, "/demo/navigator/resolution", 0.1),
             inflation=cfg_float(cfg, "/demo/navigator/inflation", 0.7),
         )
-        self.default_max_velocity = cfg_float(cfg, "/demo/navigator/max_velocity", 0.8)
-        self.default_max_rotation = cfg_float(cfg, "/demo/navigator/max_rotation", 1.5)
-        self.default_security = cfg_float(cfg, "/demo/navigator/security_distance", 0.08)
-        self.default_tol = (
-            cfg_float(cfg, "/demo/navigator/translation_tolerance", 0.15),
-            cfg_float(cfg, "/demo/navigator/orientation_tolerance", 0.1),
+        d = NavDefaults()
+        self.defaults = NavDefaults(
+            max_velocity=cfg_float(cfg, "/demo/navigator/max_velocity", d.max_velocity),
+            max_rotation=cfg_float(cfg, "/demo/navigator/max_rotation", d.max_rotation),
+            security_distance=cfg_float(
+                cfg, "/demo/navigator/security_distance", d.security_distance
+            ),
+            tolerance=(
+                cfg_float(cfg, "/demo/navigator/translation_tolerance", d.tolerance[0]),
+                cfg_float(cfg, "/demo/navigator/orientation_tolerance", d.tolerance[1]),
+            ),
         )
         self.lookahead = cfg_float(cfg, "/demo/navigator/lookahead", 0.6)
         self.stuck_time = cfg_float(cfg, "/demo/navigator/stuck_time", 5.0)
+        self.blocked_time = cfg_float(cfg, "/demo/navigator/blocked_time", 1.5)
         self.max_replans = cfg_int(cfg, "/demo/navigator/max_replans", 3)
         self.goto_frame = cfg_str(cfg, "/demo/navigator/goto_frame", "map")
         bb = self.blackboard
@@ -127,23 +144,12 @@ class NavigatorThread(
             | nav.FLAG_UPDATES_DEST_DIST
             | nav.FLAG_SECURITY_DISTANCE
         )
-        self._reset_parameters()
+        reset_parameters(nav, self.defaults)
         nav.target_frame = self.world.frame
         nav.final = True
         nav.error_code = nav.ERROR_NONE
         nav.write()
         self._publish_path([])
-
-    def _reset_parameters(self) -> None:
-        nav = self.nav
-        nav.max_velocity = self.default_max_velocity
-        nav.max_rotation = self.default_max_rotation
-        nav.security_distance = self.default_security
-        nav.escaping_enabled = False
-        nav.drive_mode = nav.DriveMode.Forward
-        nav.auto_drive_mode = True
-        nav.stop_at_target = True
-        nav.orientation_mode = nav.OrientationMode.OrientAtTarget
 
     # ------------------------------------------------------------------ loop
 
@@ -176,140 +182,33 @@ class NavigatorThread(
         self, x: float, y: float, theta: float, have_pose: bool, now: float
     ) -> None:
         nav = self.nav
+        world = self.world
+        assert world is not None
         while True:
             msg: Any = nav.msgq_pop()
             if msg is None:
                 return
             kind = msg.type_name()
-            tol = self.default_tol
             if kind == "StopMessage":
                 if msg.msgid == 0 or msg.msgid == nav.msgid:
                     self._stop(msg.id())
-                continue
-            if kind in ("CartesianGotoMessage", "CartesianGotoWithToleranceMessage"):
-                if kind.endswith("ToleranceMessage"):
-                    tol = self._tolerance(msg)
-                self._goto_in_frame(
-                    self.goto_frame,
-                    msg.x,
-                    msg.y,
-                    msg.orientation,
-                    tol,
-                    msg.id(),
-                    x,
-                    y,
-                    theta,
-                    have_pose,
-                    now,
-                )
-            elif kind in (
-                "CartesianGotoWithFrameMessage",
-                "CartesianGotoWithFrameWithToleranceMessage",
-            ):
-                if kind.endswith("ToleranceMessage"):
-                    tol = self._tolerance(msg)
-                self._goto_in_frame(
-                    msg.target_frame,
-                    msg.x,
-                    msg.y,
-                    msg.orientation,
-                    tol,
-                    msg.id(),
-                    x,
-                    y,
-                    theta,
-                    have_pose,
-                    now,
-                )
-            elif kind == "PolarGotoMessage":
-                gx = x + msg.dist * math.cos(theta + msg.phi)
-                gy = y + msg.dist * math.sin(theta + msg.phi)
-                ori = normalize_angle(theta + msg.orientation)
-                self._start_goal(gx, gy, ori, tol, msg.id(), x, y, have_pose, now)
-            elif kind in ("PlaceGotoMessage", "PlaceWithOriGotoMessage"):
-                self._goto_place(msg, kind, tol, x, y, have_pose, now)
-            elif kind == "TurnMessage":
-                self._begin(msg.id(), x, y, theta)
-                self._turn_left = float(msg.angle)
-                self._turn_velocity = abs(float(msg.velocity))
-                self._turn_start = now
-                self.state = TURNING
-            else:
-                self._set_parameter(msg, kind)
-
-    def _tolerance(self, msg: Any) -> tuple[float, float]:
-        t = float(msg.translation_tolerance)
-        o = float(msg.orientation_tolerance)
-        return (t if t > 0.0 else self.default_tol[0], o if o > 0.0 else self.default_tol[1])
-
-    def _set_parameter(self, msg: Any, kind: str) -> None:
-        nav = self.nav
-        if kind == "SetMaxVelocityMessage":
-            v = float(msg.max_velocity)
-            nav.max_velocity = v if v > 0.0 else self.default_max_velocity
-        elif kind == "SetMaxRotationMessage":
-            w = float(msg.max_rotation)
-            nav.max_rotation = w if w > 0.0 else self.default_max_rotation
-        elif kind == "SetSecurityDistanceMessage":
-            nav.security_distance = max(0.0, float(msg.security_distance))
-        elif kind == "SetEscapingMessage":
-            nav.escaping_enabled = bool(msg.escaping_enabled)
-        elif kind == "SetDriveModeMessage":
-            nav.drive_mode = msg.drive_mode
-            nav.auto_drive_mode = False
-        elif kind == "SetStopAtTargetMessage":
-            nav.stop_at_target = bool(msg.stop_at_target)
-        elif kind == "SetOrientationModeMessage":
-            nav.orientation_mode = msg.orientation_mode
-        elif kind == "ResetParametersMessage":
-            self._reset_parameters()
-        else:
-            self.logger.log_debug(self.name, f"{kind} is not supported; ignored")
-
-    def _goto_in_frame(
-        self,
-        frame: str,
-        gx: float,
-        gy: float,
-        ori: float,
-        tol: tuple[float, float],
-        msgid: int,
-        x: float,
-        y: float,
-        theta: float,
-        have_pose: bool,
-        now: float,
-    ) -> None:
-        assert self.world is not None
-        frame = frame.strip().lstrip("/")
-        if frame in _ROBOT_FRAMES:
-            c, s = math.cos(theta), math.sin(theta)
-            gx, gy = x + c * gx - s * gy, y + s * gx + c * gy
-            ori = ori if math.isnan(ori) else normalize_angle(theta + ori)
-        elif frame not in ("", self.world.frame):
-            self._begin(msgid, x, y, theta)
-            self._fail(self.nav.ERROR_PATH_GEN_FAIL, f"unknown frame {frame!r}")
-            return
-        self._start_goal(gx, gy, ori, tol, msgid, x, y, have_pose, now)
-
-    def _goto_place(
-        self,
-        msg: Any,
-        kind: str,
-        tol: tuple[float, float],
-        x: float,
-        y: float,
-        have_pose: bool,
-        now: float,
-    ) -> None:
-        assert self.world is not None
-        place = self.world.places.get(str(msg.place).strip())
-        if place is None:
-            self._begin(msg.id(), x, y, 0.0)
-            self._fail(self.nav.ERROR_UNKNOWN_PLACE, f"unknown place {msg.place!r}")
-            return
-        ori = msg.orientation if kind == "PlaceWithOriGotoMessage" else place[2]
-        self._start_goal(place[0], place[1], ori, tol, msg.id(), x, y, have_pose, now)
+            elif kind in MOTION_MESSAGES:
+                cmd = motion_command(msg, (x, y, theta), world, self.goto_frame, self.defaults)
+                if isinstance(cmd, TurnCommand):
+                    self._begin(msg.id(), x, y, theta)
+                    self._turn_left = cmd.angle
+                    self._turn_velocity = cmd.velocity
+                    self._tol = self.defaults.tolerance
+                    self._turn_start = now
+                    self.state = TURNING
+                elif isinstance(cmd, RejectedCommand):
+                    self._begin(msg.id(), x, y, math.nan)
+                    code = nav.ERROR_UNKNOWN_PLACE if cmd.place_unknown else nav.ERROR_PATH_GEN_FAIL
+                    self._fail(code, cmd.reason)
+                else:
+                    self._start_goal(cmd, msg.id(), x, y, have_pose, now)
+            elif not apply_parameter(nav, msg, self.defaults):
+                self.logger.log_debug(self.name, f"{kind} is not supported; ignored")
 
     # ------------------------------------------------------------------ goals
 
@@ -325,17 +224,9 @@ class NavigatorThread(
         self._replans = 0
 
     def _start_goal(
-        self,
-        gx: float,
-        gy: float,
-        ori: float,
-        tol: tuple[float, float],
-        msgid: int,
-        x: float,
-        y: float,
-        have_pose: bool,
-        now: float,
+        self, cmd: GoalCommand, msgid: int, x: float, y: float, have_pose: bool, now: float
     ) -> None:
+        gx, gy, ori = cmd.x, cmd.y, cmd.ori
         self._begin(msgid, gx, gy, ori)
         if not (math.isfinite(gx) and math.isfinite(gy)):
             self._fail(self.nav.ERROR_PATH_GEN_FAIL, f"goal ({gx}, {gy}) is not finite")
@@ -344,21 +235,23 @@ class NavigatorThread(
             self._fail(self.nav.ERROR_PATH_GEN_FAIL, "no pose from localization yet")
             return
         self._goal = (gx, gy, ori)
-        self._tol = tol
+        self._tol = cmd.tolerance
         self.planner.clear_overlay()
         if self._plan(x, y):
             self.state = DRIVING
             self._best_remaining = math.inf
             self._last_progress = now
+            self._blocked_since = math.inf
             self.logger.log_info(
                 self.name, f"goal #{msgid}: ({gx:.2f}, {gy:.2f}), {self._path_text()}"
             )
 
-    def _plan(self, x: float, y: float) -> bool:
+    def _plan(self, x: float, y: float, error_code: int | None = None) -> bool:
         gx, gy, _ = self._goal
         result = self.planner.plan((x, y), (gx, gy))
         if not result.ok:
-            self._fail(self.nav.ERROR_PATH_GEN_FAIL, result.reason)
+            code = self.nav.ERROR_PATH_GEN_FAIL if error_code is None else error_code
+            self._fail(code, result.reason)
             return False
         self.follower = PathFollower(result.waypoints)
         self._goal = (result.goal[0], result.goal[1], self._goal[2])
@@ -430,8 +323,9 @@ class NavigatorThread(
         if remaining < self._best_remaining - 0.2:
             self._best_remaining = remaining
             self._last_progress = now
+            self._blocked_since = math.inf
         elif now - self._last_progress > self.stuck_time:
-            self._replan_around_obstacles(x, y, theta, now)
+            self._replan_around_obstacles(x, y, theta, now, "no progress")
             return
         if f.deviation(x, y) > 1.0 and not self._plan(x, y):
             return
@@ -443,17 +337,25 @@ class NavigatorThread(
         points = laser_points(
             np.asarray(laser.distances, dtype=np.float64), bool(laser.clockwise_angle), 3.0
         )
-        v, w, _ = safe_command(v, w, points, limits)
+        v, w, blocked = safe_command(v, w, points, limits, math.hypot(gx - x, gy - y) + 0.1)
+        # blocked once since the last progress: re-plan unless progress comes soon
+        if blocked and self._blocked_since == math.inf:
+            self._blocked_since = now
+        elif now - self._blocked_since > self.blocked_time:
+            self._replan_around_obstacles(x, y, theta, now, "blocked")
+            return
         if self.nav.drive_mode == self.nav.DriveMode.MovingNotAllowed:
             v = w = 0.0
         self._send(v, w)
 
-    def _replan_around_obstacles(self, x: float, y: float, theta: float, now: float) -> None:
+    def _replan_around_obstacles(
+        self, x: float, y: float, theta: float, now: float, why: str
+    ) -> None:
         self._replans += 1
         if self._replans > self.max_replans:
             self._fail(
                 self.nav.ERROR_OBSTRUCTION,
-                f"no progress for {self.stuck_time:.0f} s after {self.max_replans} re-plans",
+                f"{why} after {self.max_replans} re-plans around obstacles",
             )
             return
         laser = self.laser
@@ -468,12 +370,13 @@ class NavigatorThread(
         added = self.planner.add_obstacles(world)
         self.logger.log_info(
             self.name,
-            f"goal #{self.nav.msgid}: no progress, re-planning around {added} laser points "
+            f"goal #{self.nav.msgid}: {why}, re-planning around {added} laser points "
             f"(attempt {self._replans} of {self.max_replans})",
         )
         self._best_remaining = math.inf
         self._last_progress = now
-        self._plan(x, y)
+        self._blocked_since = math.inf
+        self._plan(x, y, self.nav.ERROR_OBSTRUCTION)
 
     def _turn(self, theta: float, now: float) -> None:
         nav = self.nav
@@ -520,14 +423,6 @@ class NavigatorThread(
             self._publish_path(f.remaining_waypoints())
 
     def _publish_path(self, points: list[tuple[float, float]]) -> None:
-        p = self.path_if
-        nodes = points[:_MAX_PATH_NODES]
-        for i in range(_MAX_PATH_NODES):
-            p.set(
-                f"path_node_{i + 1}",
-                f"{nodes[i][0]:.2f},{nodes[i][1]:.2f}" if i < len(nodes) else "",
-            )
-        p.path_length = len(nodes)
-        p.write()
+        write_path(self.path_if, points)
         if not points:
             self._path_key = (-1, -1)

@@ -106,8 +106,12 @@ demo:
     # Distance of the look-ahead point on the path; metres
     lookahead: 0.6
 
-    # Seconds without progress before re-planning around what the laser sees
+    # Seconds without getting closer to the goal before re-planning around what the laser
+    # sees
     stuck_time: 5.0
+
+    # Seconds of no admissible forward motion (an obstacle ahead) before re-planning
+    blocked_time: 1.5
 
     # Re-plans without progress before a goal fails with ERROR_OBSTRUCTION
     max_replans: 3
