@@ -24,12 +24,14 @@ from fawkes.netcomm.ids import (
     PluginMsg,
     msg_name,
 )
-from fawkes.netcomm.server import DEFAULT_PORT, FawkesNetworkServer, parse_address
+from fawkes.netcomm.remote_blackboard import FawkesRemoteBlackBoard
+from fawkes.netcomm.server import DEFAULT_PORT, ClientInfo, FawkesNetworkServer, parse_address
 
 __all__ = [
     "DEFAULT_PORT",
     "BBError",
     "BBMsg",
+    "ClientInfo",
     "ComponentId",
     "ConfigMsg",
     "EmptyMessage",
@@ -37,6 +39,7 @@ __all__ = [
     "FawkesNetworkClientHandler",
     "FawkesNetworkHandler",
     "FawkesNetworkServer",
+    "FawkesRemoteBlackBoard",
     "Frame",
     "FrameDecoder",
     "LoggerMsg",

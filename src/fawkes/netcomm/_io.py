@@ -295,8 +295,8 @@ class Connection:
         for frame in frames:
             if self.closed:
                 return
-            self.frames_in += 1
             self._on_frame(self, frame)
+            self.frames_in += 1
 
     # ------------------------------------------------------------------ closing
 

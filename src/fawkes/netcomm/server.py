@@ -17,6 +17,7 @@ import logging
 import socket
 import threading
 from collections.abc import Iterable
+from dataclasses import dataclass
 
 from fawkes.errors import NetworkError
 from fawkes.netcomm._io import DEFAULT_MAX_QUEUED, Connection, IOLoop
@@ -24,7 +25,7 @@ from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, encode_frame
 from fawkes.netcomm.handler import FawkesNetworkHandler
 from fawkes.netcomm.ids import msg_name
 
-__all__ = ["DEFAULT_PORT", "FawkesNetworkServer", "parse_address"]
+__all__ = ["DEFAULT_PORT", "ClientInfo", "FawkesNetworkServer", "parse_address"]
 
 _log = logging.getLogger("fawkes.netcomm")
 
@@ -60,6 +61,25 @@ def parse_address(text: str, default_port: int = DEFAULT_PORT) -> tuple[str, int
     if not 0 <= number <= 0xFFFF:
         raise ValueError(f"address {text!r}: port {number} out of range")
     return host or "127.0.0.1", number
+
+
+@dataclass(frozen=True, slots=True)
+class ClientInfo:
+    """A connected client, for tools and tests.
+
+    Attributes:
+        id: The client id handlers see.
+        peer: The client's address, ``"host:port"``.
+        frames_in: Frames received and handled so far.
+        frames_out: Frames sent (or queued) so far.
+        queued_bytes: Bytes waiting in the send queue.
+    """
+
+    id: int
+    peer: str
+    frames_in: int
+    frames_out: int
+    queued_bytes: int
 
 
 class FawkesNetworkServer:
@@ -301,6 +321,14 @@ class FawkesNetworkServer:
         """Ids of the connected clients."""
         with self._lock:
             return sorted(self._conns)
+
+    def client_info(self) -> list[ClientInfo]:
+        """The connected clients with their frame counters, by id."""
+        with self._lock:
+            conns = sorted(self._conns.values(), key=lambda c: c.ident)
+        return [
+            ClientInfo(c.ident, c.peer, c.frames_in, c.frames_out, c.queued_bytes()) for c in conns
+        ]
 
     def client_address(self, client_id: int) -> str:
         """``"host:port"`` of a connected client, or ``""``."""

@@ -1,0 +1,54 @@
+"""A thread that runs callbacks one after another, so the network thread never runs user code.
+
+Listener and observer callbacks of a remote blackboard run here, in the order their frames
+arrived. A callback may therefore call blocking blackboard operations (open, list) — their
+replies are received by the network thread meanwhile.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+from collections.abc import Callable
+
+__all__ = ["EventThread"]
+
+_log = logging.getLogger("fawkes.netcomm")
+
+
+class EventThread:
+    """Runs queued callables in one thread until stopped.
+
+    Args:
+        name: The Python thread's name.
+    """
+
+    def __init__(self, name: str) -> None:
+        self._q: queue.SimpleQueue[Callable[[], object] | None] = queue.SimpleQueue()
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._thread.start()
+
+    def put(self, fn: Callable[[], object]) -> None:
+        """Run ``fn`` after everything queued before it."""
+        self._q.put(fn)
+
+    def is_current(self) -> bool:
+        """True if called from this thread (from inside a callback)."""
+        return threading.current_thread() is self._thread
+
+    def _run(self) -> None:
+        while True:
+            fn = self._q.get()
+            if fn is None:
+                return
+            try:
+                fn()
+            except Exception:
+                _log.exception("remote blackboard event callback failed")
+
+    def stop(self) -> None:
+        """Run what is queued, then end the thread and join it (not from inside it)."""
+        self._q.put(None)
+        if not self.is_current():
+            self._thread.join()

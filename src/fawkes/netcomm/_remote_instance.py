@@ -1,0 +1,181 @@
+"""The ``InterfaceMediator`` of one proxy instance of a ``FawkesRemoteBlackBoard``.
+
+A C++ ``RemoteBlackBoard`` keeps one proxy per opened instance; so does fawkes-py. The
+mediator's ``data`` is the local mirror of the remote shared block: for a reader the network
+thread copies every ``DATA_REFRESHED``/``DATA_CHANGED`` into it (``read()`` then copies it to
+the private copy as on a local blackboard); for a writer it holds what the last ``write()``
+published, and :meth:`RemoteInstance.notify_write` sends it to the server.
+"""
+
+from __future__ import annotations
+
+import threading
+import time as _time
+import uuid
+from typing import TYPE_CHECKING, Any
+
+from fawkes.clock.clock import Clock
+from fawkes.errors import (
+    InterfaceInvalidError,
+    InvalidMessageError,
+    MessageAlreadyQueuedError,
+    NetworkError,
+    NoWritingInstanceError,
+)
+
+if TYPE_CHECKING:
+    from fawkes.blackboard.interface_listener import BlackBoardInterfaceListener
+    from fawkes.interface.interface import Interface
+    from fawkes.interface.message import Message
+    from fawkes.netcomm.remote_blackboard import FawkesRemoteBlackBoard
+
+__all__ = ["REMOTE_OWNER", "RemoteInstance"]
+
+#: What a proxy reports as owner name of instances held elsewhere (the protocol has no names).
+REMOTE_OWNER = "remote"
+
+Entry = tuple["BlackBoardInterfaceListener", "Interface"]
+
+
+class RemoteInstance:
+    """Mirror block, counts and listener entries of one remote instance (``InterfaceMediator``).
+
+    Args:
+        bb: The remote blackboard the instance belongs to.
+        cls: The interface class.
+        ident: The interface id.
+        serial: The instance serial the server gave.
+        writer: True for a writing instance.
+        has_writer: Whether the interface has a writer (from ``OPEN_SUCCESS``).
+        num_readers: Its reader count (from ``OPEN_SUCCESS``).
+        data: The current data (from ``OPEN_SUCCESS``).
+        mem_serial: The local number of the uid.
+        clock: The clock that time-stamps writes and messages.
+    """
+
+    def __init__(
+        self,
+        bb: FawkesRemoteBlackBoard,
+        cls: type[Interface],
+        ident: str,
+        serial: uuid.UUID,
+        writer: bool,
+        has_writer: bool,
+        num_readers: int,
+        data: bytes,
+        mem_serial: int,
+        clock: Clock,
+    ) -> None:
+        self.bb = bb
+        self.cls = cls
+        self.uid = f"{cls.type_name()}::{ident}"
+        self.serial = serial
+        self.writer = writer
+        self.has_w = has_writer
+        self.n_readers = num_readers
+        self.data = bytearray(data)
+        self.lock = threading.Lock()
+        self.mem_serial = mem_serial
+        self.notify_writes = True
+        self.clock = clock
+        self.iface: Any = None
+        self.data_listeners: tuple[Entry, ...] = ()
+        self.msg_listeners: tuple[Entry, ...] = ()
+        self.reader_listeners: tuple[Entry, ...] = ()
+        self.writer_listeners: tuple[Entry, ...] = ()
+
+    # ------------------------------------------------------------------ mediator protocol
+
+    def notify_write(self, iface: Interface, changed: bool) -> None:
+        """Send the written block to the server (``DATA_CHANGED`` or ``DATA_REFRESHED``).
+
+        Raises:
+            InterfaceInvalidError: If the connection is gone.
+        """
+        with self.lock:
+            data = bytes(self.data)
+        try:
+            self.bb._send_data(self.serial, data, changed)
+        except NetworkError as e:
+            raise InterfaceInvalidError(f"{self.uid}: {e}", uid=self.uid) from e
+
+    def transmit(self, iface: Interface, msg: Message) -> int:
+        """Send ``msg`` from the reader ``iface`` to the remote writer; return its id.
+
+        Raises:
+            InvalidMessageError: If ``msg`` is not a message of this interface type.
+            MessageAlreadyQueuedError: If ``msg`` was enqueued already.
+            NoWritingInstanceError: If the interface has no writer.
+            InterfaceInvalidError: If the connection is gone.
+        """
+        mcls = type(msg)
+        owner_cls = getattr(mcls, "_interface_cls", None)
+        cls = self.cls
+        if owner_cls is not cls and (
+            owner_cls is None
+            or owner_cls.type_name() != cls.type_name()
+            or owner_cls.hash() != cls.hash()
+        ):
+            other = owner_cls.type_name() if owner_cls is not None else "no interface"
+            raise InvalidMessageError(
+                f"{mcls.__name__} (of {other}) is not a message of {self.uid}", uid=self.uid
+            )
+        if msg._enqueued:
+            raise MessageAlreadyQueuedError(
+                f"{mcls.__name__} #{msg._id} is enqueued already; use msgq_enqueue_copy()",
+                uid=self.uid,
+            )
+        if not self.has_w:
+            raise NoWritingInstanceError(
+                f"cannot enqueue {mcls.__name__}: {self.uid} has no writer", uid=self.uid
+            )
+        iface._msgid += 1
+        msgid = iface._msgid
+        source = self.clock.source
+        if source is None:
+            ns = _time.time_ns()
+            msg._mark_enqueued(msgid, iface._serial, ns // 1_000_000_000, (ns // 1000) % 1_000_000)
+        else:
+            t = source.get_time()
+            msg._mark_enqueued(msgid, iface._serial, t.sec, t.usec)
+        try:
+            self.bb._send_message(self.serial, msg)
+        except NetworkError as e:
+            raise InterfaceInvalidError(f"{self.uid}: {e}", uid=self.uid) from e
+        return msgid
+
+    def close_instance(self, iface: Interface) -> None:
+        """Close ``iface`` on its remote blackboard."""
+        self.bb.close(iface)
+
+    def has_writer(self) -> bool:
+        """True if the interface has a writer (as the server last told)."""
+        return self.has_w
+
+    def num_readers(self) -> int:
+        """Number of readers of the interface (as the server last told)."""
+        return self.n_readers
+
+    def writer_name(self) -> str:
+        """This instance's owner if it is the writer, ``"remote"`` for another, else ``""``."""
+        if self.writer:
+            return str(self.iface._owner) if self.iface is not None else ""
+        return REMOTE_OWNER if self.has_w else ""
+
+    def reader_names(self) -> list[str]:
+        """Owner names of the readers (``"remote"`` for each; the protocol carries none)."""
+        return [REMOTE_OWNER] * self.n_readers
+
+    # ------------------------------------------------------------------ listener entries
+
+    def drop_listener(self, listener: BlackBoardInterfaceListener) -> None:
+        """Forget every entry of ``listener``."""
+        self.data_listeners = tuple(e for e in self.data_listeners if e[0] is not listener)
+        self.msg_listeners = tuple(e for e in self.msg_listeners if e[0] is not listener)
+        self.reader_listeners = tuple(e for e in self.reader_listeners if e[0] is not listener)
+        self.writer_listeners = tuple(e for e in self.writer_listeners if e[0] is not listener)
+
+    def drop_all(self) -> None:
+        """Forget every listener entry (the instance is closed or invalid)."""
+        self.data_listeners = self.msg_listeners = ()
+        self.reader_listeners = self.writer_listeners = ()

@@ -1,0 +1,446 @@
+"""``FawkesRemoteBlackBoard``: the blackboard of a (C++ or fawkes-py) Fawkes over its protocol.
+
+The SPEC §3-§5 API against the blackboard component of a Fawkes network server, as C++
+``RemoteBlackBoard`` provides it: open returns proxy instances of the same interface classes
+(so the XML must be the one the server uses: same hash), ``read()``/``write()`` work on a local
+mirror kept up to date by the server's data frames, messages go to the writer wherever it
+lives, listeners hear data, message and reader/writer events, observers hear interfaces being
+created and destroyed. Listener and observer callbacks run in one event thread of this
+blackboard, in arrival order.
+
+If the connection dies every instance becomes invalid (``read()``/``write()`` raise
+``InterfaceInvalidError``, ``is_valid()`` is False) and pending calls raise ``NetworkError``;
+with ``auto_reconnect`` the blackboard reconnects and new instances can be opened
+(``is_alive()`` tells), as in C++.
+
+    with FawkesRemoteBlackBoard("127.0.0.1", 1910) as bb:
+        pose = bb.open_for_reading("Position3DInterface", "Pose")
+        pose.read()
+"""
+
+from __future__ import annotations
+
+import builtins
+import logging
+import threading
+import uuid
+from collections import deque
+from typing import TYPE_CHECKING
+
+from fawkes._context import current_owner_name
+from fawkes.blackboard.blackboard import BlackBoard, check_names
+from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
+from fawkes.blackboard.interface_listener import (
+    BBIL_FLAG_ALL,
+    BBIL_FLAG_DATA,
+    BBIL_FLAG_MESSAGES,
+    BBIL_FLAG_READER,
+    BBIL_FLAG_WRITER,
+    BlackBoardInterfaceListener,
+)
+from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
+from fawkes.clock.clock import Clock
+from fawkes.clock.time import Time
+from fawkes.errors import (
+    InterfaceInvalidError,
+    InterfaceVersionMismatchError,
+    NetworkError,
+)
+from fawkes.interface import registry
+from fawkes.interface.interface import Interface
+from fawkes.netcomm._event_thread import EventThread
+from fawkes.netcomm._remote_inbound import PendingList, PendingOpen, RemoteInbound
+from fawkes.netcomm._remote_instance import REMOTE_OWNER, RemoteInstance
+from fawkes.netcomm.bb_messages import (
+    DataMessage,
+    InterfaceInfoEntry,
+    InterfaceMessageMessage,
+    ListRequestMessage,
+    OpenMessage,
+    SerialMessage,
+)
+from fawkes.netcomm.client import FawkesNetworkClient
+from fawkes.netcomm.ids import BBMsg, ComponentId
+from fawkes.netcomm.server import DEFAULT_PORT
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable
+
+    from fawkes.interface.message import Message
+
+__all__ = ["FawkesRemoteBlackBoard"]
+
+_log = logging.getLogger("fawkes.netcomm")
+_CID = ComponentId.BLACKBOARD
+
+
+class FawkesRemoteBlackBoard(BlackBoard):
+    """A remote blackboard over the Fawkes network protocol (C++ ``RemoteBlackBoard``).
+
+    Args:
+        host: The Fawkes network server (C++ Fawkes, or fawkes-py with ``fawkesnet``).
+        port: Its port (1910 by default).
+        timeout: Seconds to wait for the connection and for each reply.
+        clock: Time-stamps writes and messages (default: system time).
+        auto_reconnect: Reconnect after the connection was lost.
+        reconnect_interval: Seconds between reconnection attempts.
+
+    Raises:
+        NetworkError: If the server cannot be reached within ``timeout``.
+    """
+
+    def __init__(
+        self,
+        host: str = "127.0.0.1",
+        port: int = DEFAULT_PORT,
+        *,
+        timeout: float = 5.0,
+        clock: Clock | None = None,
+        auto_reconnect: bool = True,
+        reconnect_interval: float = 1.0,
+    ) -> None:
+        self.clock = clock or Clock()
+        self.timeout = timeout
+        self._lock = threading.RLock()
+        self._req_lock = threading.Lock()
+        self._instances: dict[uuid.UUID, RemoteInstance] = {}
+        self._mem_serials: dict[str, int] = {}
+        self._listeners: dict[int, tuple[BlackBoardInterfaceListener, int]] = {}
+        self._observers: list[BlackBoardInterfaceObserver] = []
+        self._pending_open: deque[PendingOpen] = deque()
+        self._pending_list: deque[PendingList] = deque()
+        self._closed = False
+        self._events = EventThread(f"fawkesnet-rbb-events:{host}:{port}")
+        self._client = FawkesNetworkClient(
+            host, port, auto_reconnect=auto_reconnect, reconnect_interval=reconnect_interval
+        )
+        self._inbound = RemoteInbound(self)
+        self._client.register_handler(_CID, self._inbound)
+        try:
+            self._client.connect(timeout)
+        except BaseException:
+            self._client.disconnect()
+            self._events.stop()
+            raise
+
+    @property
+    def client(self) -> FawkesNetworkClient:
+        """The network client underneath."""
+        return self._client
+
+    def __repr__(self) -> str:
+        state = "alive" if self.is_alive() else "disconnected"
+        return (
+            f"<FawkesRemoteBlackBoard {self._client.host}:{self._client.port} {state}, "
+            f"{len(self._instances)} instances>"
+        )
+
+    # ================================================================== life cycle
+
+    def is_alive(self) -> bool:
+        """True while connected to the server."""
+        return not self._closed and self._client.connected()
+
+    def close_all(self) -> None:
+        """Close every open instance."""
+        with self._lock:
+            instances = [m.iface for m in self._instances.values()]
+        for iface in instances:
+            self.close(iface)
+
+    def shutdown(self) -> None:
+        """Disconnect and stop the network and event threads (idempotent).
+
+        Every instance becomes invalid; the server closes them.
+        """
+        if self._closed:
+            return
+        self._closed = True
+        self._client.auto_reconnect = False
+        self._client.disconnect()
+        self._events.stop()
+
+    def __enter__(self) -> FawkesRemoteBlackBoard:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.shutdown()
+
+    def _check_call(self) -> None:
+        if self._closed:
+            raise NetworkError("this FawkesRemoteBlackBoard was shut down")
+        if self._client.in_network_thread():
+            raise RuntimeError("blocking remote blackboard call from the network thread")
+
+    # ================================================================== sending (proxies)
+
+    def _send_data(self, serial: uuid.UUID, data: bytes, changed: bool) -> None:
+        msgid = BBMsg.DATA_CHANGED if changed else BBMsg.DATA_REFRESHED
+        self._client.enqueue(_CID, msgid, DataMessage(serial, data).encode())
+
+    def _send_message(self, serial: uuid.UUID, msg: Message) -> None:
+        source = msg.source_id() or serial
+        payload = InterfaceMessageMessage(
+            serial, source, msg.type_name(), msg.id(), msg.hops(), msg.to_bytes()
+        ).encode()
+        self._client.enqueue(_CID, BBMsg.INTERFACE_MESSAGE, payload)
+
+    # ================================================================== opening
+
+    @staticmethod
+    def _resolve(type_: type[Interface] | str) -> type[Interface]:
+        if isinstance(type_, str):
+            return registry.get(type_)
+        if isinstance(type_, type) and issubclass(type_, Interface) and type_._hash:
+            return type_
+        raise TypeError(f"expected an interface class or type name, got {type_!r}")
+
+    def mem_serial_of(self, uid: str) -> int:
+        """The local memory serial of ``uid`` (one number per uid, from 1)."""
+        with self._lock:
+            n = self._mem_serials.get(uid)
+            if n is None:
+                n = len(self._mem_serials) + 1
+                self._mem_serials[uid] = n
+            return n
+
+    def _open(
+        self, type_: type[Interface] | str, ident: str, owner: str | None, writer: bool
+    ) -> Interface:
+        self._check_call()
+        if isinstance(type_, str):
+            check_names(type_, ident)
+        cls = self._resolve(type_)
+        check_names(cls.type_name(), ident)
+        owner_name = owner if owner is not None else current_owner_name()
+        payload = OpenMessage(cls.type_name(), ident, cls.hash()).encode()
+        pend = PendingOpen(cls, ident, writer, owner_name)
+        msgid = BBMsg.OPEN_FOR_WRITING if writer else BBMsg.OPEN_FOR_READING
+        with self._req_lock:
+            self._pending_open.append(pend)
+            try:
+                self._client.enqueue(_CID, msgid, payload)
+            except NetworkError:
+                self._pending_open.remove(pend)
+                raise
+        if not pend.done.wait(self.timeout):
+            with self._req_lock:
+                if not pend.done.is_set():
+                    pend.abandoned = True
+                    raise NetworkError(
+                        f"no reply to opening {cls.type_name()}::{ident} within {self.timeout} s"
+                    )
+        if pend.error is not None:
+            raise pend.error
+        assert pend.iface is not None
+        return pend.iface
+
+    def open_for_writing(  # type: ignore[override]
+        self, type: type[Interface] | str, id: str, owner: str | None = None
+    ) -> Interface:
+        """Open the writing instance of ``type::id`` on the remote blackboard.
+
+        Raises:
+            WriterActiveError: If the interface has a writer already.
+            InterfaceVersionMismatchError: If the server's definition has another hash.
+            InterfaceNotFoundError: If the type is unknown here or on the server.
+            NetworkError: If the connection fails or no reply comes in time.
+        """
+        return self._open(type, id, owner, True)
+
+    def open_for_reading(  # type: ignore[override]
+        self, type: type[Interface] | str, id: str, owner: str | None = None
+    ) -> Interface:
+        """Open a reading instance of ``type::id`` (created remotely if missing).
+
+        Raises:
+            InterfaceVersionMismatchError: If the server's definition has another hash.
+            InterfaceNotFoundError: If the type is unknown here or on the server.
+            NetworkError: If the connection fails or no reply comes in time.
+        """
+        return self._open(type, id, owner, False)
+
+    def open_multiple_for_reading(
+        self, type_pattern: str, id_pattern: str = "*", owner: str | None = None
+    ) -> list[Interface]:
+        """Open a reader for each existing interface matching both patterns (all or none)."""
+        opened: list[Interface] = []
+        try:
+            for info in self.list(type_pattern, id_pattern):
+                cls = registry.get(info.type)
+                if cls.hash() != info.hash:
+                    raise InterfaceVersionMismatchError(
+                        f"{info.uid} has hash {info.hash_printable} on the server, "
+                        f"{cls.hash_printable()} here",
+                        uid=info.uid,
+                    )
+                opened.append(self.open_for_reading(cls, info.id, owner))
+        except BaseException:
+            for iface in opened:
+                self.close(iface)
+            raise
+        return opened
+
+    # ================================================================== closing
+
+    def close(self, iface: Interface) -> None:
+        """Close ``iface`` (a no-op if it is closed or invalid already).
+
+        Raises:
+            InterfaceInvalidError: If ``iface`` belongs to another blackboard.
+        """
+        m = iface._m
+        if not iface._valid:
+            return
+        if not isinstance(m, RemoteInstance) or m.bb is not self:
+            raise InterfaceInvalidError(
+                f"{iface.uid()} is not an instance of this blackboard", uid=iface.uid()
+            )
+        with self._lock:
+            self._instances.pop(m.serial, None)
+            m.drop_all()
+            self._invalidate(m)
+        try:
+            self._client.enqueue(_CID, BBMsg.CLOSE, SerialMessage(m.serial).encode())
+        except NetworkError:
+            pass  # the server closes it when it notices the connection is gone
+
+    @staticmethod
+    def _invalidate(m: RemoteInstance) -> None:
+        iface = m.iface
+        if iface is None:
+            return
+        iface._valid = False
+        if iface._msgq is not None:
+            iface._msgq.flush()
+            iface._msgq = None
+
+    # ================================================================== listing
+
+    def _list(self, msgid: int, payload: bytes) -> list[InterfaceInfo]:
+        self._check_call()
+        pend = PendingList()
+        with self._req_lock:
+            self._pending_list.append(pend)
+            try:
+                self._client.enqueue(_CID, msgid, payload)
+            except NetworkError:
+                self._pending_list.remove(pend)
+                raise
+        if not pend.done.wait(self.timeout):
+            with self._req_lock:
+                if not pend.done.is_set():
+                    pend.abandoned = True
+                    raise NetworkError(f"no interface list within {self.timeout} s")
+        if pend.error is not None:
+            raise pend.error
+        infos = [self._info(e) for e in pend.entries]
+        infos.sort(key=lambda i: i.uid)
+        return infos
+
+    def _info(self, e: InterfaceInfoEntry) -> InterfaceInfo:
+        uid = f"{e.type}::{e.id}"
+        with self._lock:
+            mine = [m for m in self._instances.values() if m.uid == uid and m.iface is not None]
+        my_writer = next((m.iface._owner for m in mine if m.writer), None)
+        my_readers = [m.iface._owner for m in mine if not m.writer]
+        writer = my_writer if my_writer is not None else (REMOTE_OWNER if e.has_writer else "")
+        others = max(0, e.num_readers - len(my_readers))
+        return InterfaceInfo(
+            type=e.type,
+            id=e.id,
+            uid=uid,
+            hash=e.hash,
+            hash_printable=e.hash.hex().upper(),
+            mem_serial=e.mem_serial,
+            has_writer=e.has_writer,
+            num_readers=e.num_readers,
+            writer=writer,
+            readers=(*my_readers, *([REMOTE_OWNER] * others)),
+            timestamp=Time(e.timestamp_sec, e.timestamp_usec),
+        )
+
+    def list_all(self) -> list[InterfaceInfo]:
+        """Every interface of the remote blackboard, sorted by uid."""
+        return self._list(BBMsg.LIST_ALL, b"")
+
+    def list(self, type_pattern: str = "*", id_pattern: str = "*") -> list[InterfaceInfo]:
+        """The remote interfaces matching the glob patterns, sorted by uid."""
+        return self._list(BBMsg.LIST, ListRequestMessage(type_pattern, id_pattern).encode())
+
+    def statistics(self) -> BlackBoardStatistics:
+        """Counts of this blackboard's open instances, listeners and observers."""
+        with self._lock:
+            ms = list(self._instances.values())
+            return BlackBoardStatistics(
+                interfaces=len({m.uid for m in ms}),
+                writers=sum(1 for m in ms if m.writer),
+                readers=sum(1 for m in ms if not m.writer),
+                listeners=len(self._listeners),
+                observers=len(self._observers),
+            )
+
+    # ================================================================== listeners
+
+    def _attach(self, listener: BlackBoardInterfaceListener, flags: int) -> None:
+        groups: list[tuple[int, Iterable[Interface], str]] = [
+            (BBIL_FLAG_DATA, listener._bbil_data, "data_listeners"),
+            (BBIL_FLAG_MESSAGES, listener._bbil_messages, "msg_listeners"),
+            (BBIL_FLAG_READER, listener._bbil_readers, "reader_listeners"),
+            (BBIL_FLAG_WRITER, listener._bbil_writers, "writer_listeners"),
+        ]
+        for flag, ifaces, attr in groups:
+            if not flags & flag:
+                continue
+            for iface in ifaces:
+                m = iface._m
+                if isinstance(m, RemoteInstance) and m.bb is self and iface._valid:
+                    setattr(m, attr, (*getattr(m, attr), (listener, iface)))
+
+    def _detach(self, listener: BlackBoardInterfaceListener) -> None:
+        for m in self._instances.values():
+            m.drop_listener(listener)
+
+    def register_listener(
+        self, listener: BlackBoardInterfaceListener, flags: int = BBIL_FLAG_ALL
+    ) -> None:
+        """Register ``listener`` for the event kinds in ``flags``.
+
+        Raises:
+            ValueError: If the listener is registered already.
+        """
+        with self._lock:
+            if id(listener) in self._listeners:
+                raise ValueError(f"listener {listener.bbil_name!r} is registered already")
+            self._listeners[id(listener)] = (listener, flags)
+            self._attach(listener, flags)
+
+    def update_listener(self, listener: BlackBoardInterfaceListener, flags: int) -> None:
+        """Re-read the listener's interface lists and apply ``flags``."""
+        with self._lock:
+            self._detach(listener)
+            self._listeners[id(listener)] = (listener, flags)
+            self._attach(listener, flags)
+
+    def unregister_listener(self, listener: BlackBoardInterfaceListener) -> None:
+        """Stop delivering events to ``listener``."""
+        with self._lock:
+            if self._listeners.pop(id(listener), None) is not None:
+                self._detach(listener)
+
+    def register_observer(self, observer: BlackBoardInterfaceObserver) -> None:
+        """Register ``observer`` of remote interface creation and destruction."""
+        with self._lock:
+            if all(o is not observer for o in self._observers):
+                self._observers.append(observer)
+
+    def unregister_observer(self, observer: BlackBoardInterfaceObserver) -> None:
+        """Stop delivering events to ``observer``."""
+        with self._lock:
+            self._observers = [o for o in self._observers if o is not observer]
+
+    def _observers_of(
+        self, created: bool, type_name: str, ident: str
+    ) -> builtins.list[BlackBoardInterfaceObserver]:
+        with self._lock:
+            return [o for o in self._observers if o._bbio_matches(created, type_name, ident)]

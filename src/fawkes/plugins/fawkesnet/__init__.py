@@ -1,0 +1,27 @@
+"""``fawkesnet``: serve the C++ Fawkes network protocol (SPEC §15.1).
+
+Loading this plugin lets the C++ tools work against fawkes-py: ``ffplugin`` (plugin manager),
+``ffconfig`` (configuration), ``fflogview`` (log) and any C++ ``RemoteBlackBoard`` (a C++
+``bbsync`` peer, ``ffbblist_remote``...). It listens on ``/fawkes/fawkesnet/listen``
+(``"host:port"``, default ``127.0.0.1:1910``: loopback only unless configured otherwise).
+See ``docs/interop.md``.
+"""
+
+from fawkes.core import Thread
+from fawkes.plugin import Plugin
+from fawkes.plugins.fawkesnet.thread import DEFAULT_LISTEN, LISTEN_KEY, FawkesNetThread
+
+__all__ = ["DEFAULT_LISTEN", "LISTEN_KEY", "FawkesNetPlugin", "FawkesNetThread"]
+
+
+class FawkesNetPlugin(Plugin):
+    """Serves plugin manager, blackboard, configuration and log over the Fawkes protocol."""
+
+    description = "Fawkes network protocol server (C++ tools and RemoteBlackBoard)"
+
+    def threads(self) -> list[Thread]:
+        """The one thread that runs the server."""
+        return [FawkesNetThread(self.name or "fawkesnet")]
+
+
+PLUGIN = FawkesNetPlugin
