@@ -40,7 +40,8 @@ that a Python programmer would expect (``KeyError``, ``TypeError``, ``Connection
     ├── ConfigError                         (.path)
     │   ├── ConfigEntryNotFoundError        also KeyError
     │   └── ConfigTypeMismatchError         also TypeError
-    └── NetworkError                        also ConnectionError
+    ├── NetworkError                        also ConnectionError
+    └── ControlError                        a control request failed in the instance (.kind)
 
 Messages say what was wrong and with which value, e.g.
 ``interface TestInterface::A already has a writer (owner 'MotorThread')``.
@@ -59,6 +60,7 @@ __all__ = [
     "ConfigEntryNotFoundError",
     "ConfigError",
     "ConfigTypeMismatchError",
+    "ControlError",
     "DependencyViolationError",
     "FawkesError",
     "InterfaceDefinitionError",
@@ -380,3 +382,24 @@ class ConfigTypeMismatchError(ConfigError, TypeError):
 
 class NetworkError(FawkesError, ConnectionError):
     """A network peer could not be reached, or the connection failed."""
+
+
+# --------------------------------------------------------------------------- control
+
+
+class ControlError(FawkesError):
+    """A request to a running instance (``fawkes plugin``, ``fawkes bb`` ...) failed there.
+
+    The control endpoint reports errors by class name and message; the client raises this
+    with the instance's message, so a CLI tool prints what the instance said.
+
+    Attributes:
+        kind: The name of the error class raised in the instance (``"PluginNotFoundError"``),
+            or ``"BadRequest"`` for a request the instance could not understand.
+        detail: The full message (e.g. with a traceback) if it has more than one line.
+    """
+
+    def __init__(self, message: str, *, kind: str = "ControlError", detail: str = "") -> None:
+        super().__init__(message)
+        self.kind = kind
+        self.detail = detail

@@ -22,7 +22,15 @@ from fawkes.errors import FawkesError
 __all__ = ["TOOLS", "build_parser", "main"]
 
 #: The tool modules, in the order ``fawkes --help`` lists them.
-TOOLS: tuple[str, ...] = ("fawkes.cli.iface",)
+TOOLS: tuple[str, ...] = (
+    "fawkes.cli.iface",
+    "fawkes.cli.run",
+    "fawkes.cli.plugin",
+    "fawkes.cli.bb",
+    "fawkes.cli.config",
+    "fawkes.cli.log",
+    "fawkes.cli.stats",
+)
 
 
 def build_parser() -> ArgumentParser:

@@ -1,0 +1,104 @@
+"""``fawkes plugin``: list, load, unload and reload plugins of a running instance.
+
+- ``fawkes plugin list [--json]``: every available plugin with its description, whether it
+  is loaded, and its threads.
+- ``fawkes plugin load NAME[,NAME...]``: load plugins in order (dependencies first).
+- ``fawkes plugin unload NAME``: unload a plugin (a thread may veto; plugins depending on it
+  must be unloaded first).
+- ``fawkes plugin reload NAME``: unload, re-import its code, load again.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import TYPE_CHECKING, Any
+
+from rich import box
+from rich.table import Table
+
+from fawkes.cli._common import console, print_json
+from fawkes.cli._instance import add_instance_options, add_json_option, client
+
+if TYPE_CHECKING:
+    from fawkes.cli._common import Subparsers
+
+__all__ = ["add_parser"]
+
+
+def add_parser(subparsers: Subparsers) -> None:
+    """Register ``fawkes plugin`` and its subcommands."""
+    parser = subparsers.add_parser(
+        "plugin",
+        help="list, load, unload and reload plugins of a running instance",
+        description="Plugins of a running instance: list, load, unload, reload.",
+    )
+    sub = parser.add_subparsers(title="commands", dest="command", metavar="COMMAND")
+    sub.required = True
+
+    p = sub.add_parser("list", help="list the available and loaded plugins")
+    p.add_argument("--loaded", action="store_true", help="only the loaded plugins")
+    add_instance_options(p)
+    add_json_option(p)
+    p.set_defaults(handler=_list)
+
+    p = sub.add_parser("load", help="load plugins (a name or a comma-separated list)")
+    p.add_argument("names", metavar="NAME[,NAME...]", help="the plugins, loaded in order")
+    add_instance_options(p)
+    p.set_defaults(handler=_load)
+
+    p = sub.add_parser("unload", help="unload a plugin")
+    p.add_argument("name", metavar="NAME", help="the plugin")
+    add_instance_options(p)
+    p.set_defaults(handler=_unload)
+
+    p = sub.add_parser("reload", help="unload a plugin, re-import its code and load it again")
+    p.add_argument("name", metavar="NAME", help="the plugin")
+    add_instance_options(p)
+    p.set_defaults(handler=_reload)
+
+
+def _list(args: argparse.Namespace) -> int:
+    rows: list[dict[str, Any]] = client(args).call("plugin.list")
+    if args.loaded:
+        rows = [r for r in rows if r["loaded"]]
+    if args.json:
+        print_json(rows)
+        return 0
+    table = Table(box=box.SIMPLE_HEAD, show_edge=False)
+    table.add_column("Plugin", no_wrap=True)
+    table.add_column("Loaded", no_wrap=True)
+    table.add_column("Threads", justify="right", no_wrap=True)
+    table.add_column("Description", overflow="fold")
+    for r in rows:
+        loaded = "yes" if r["loaded"] else "no"
+        desc = r["description"] or ("meta plugin" if r["meta"] else "")
+        threads = str(len(r["threads"])) if r["loaded"] and not r["meta"] else ""
+        table.add_row(r["name"], loaded, threads, desc)
+    out = console()
+    if rows:
+        out.print(table)
+    else:
+        out.print("no plugins" + (" loaded" if args.loaded else " available"))
+    return 0
+
+
+def _load(args: argparse.Namespace) -> int:
+    names = [n.strip() for n in args.names.split(",") if n.strip()]
+    result = client(args).call("plugin.load", names=names)
+    print(f"loaded {', '.join(names)} (now loaded: {', '.join(result['loaded']) or 'none'})")
+    return 0
+
+
+def _unload(args: argparse.Namespace) -> int:
+    result = client(args).call("plugin.unload", name=args.name)
+    if result["was_loaded"]:
+        print(f"unloaded {args.name}")
+    else:
+        print(f"{args.name} was not loaded")
+    return 0
+
+
+def _reload(args: argparse.Namespace) -> int:
+    client(args).call("plugin.reload", name=args.name)
+    print(f"reloaded {args.name}")
+    return 0

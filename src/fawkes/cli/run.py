@@ -1,0 +1,209 @@
+"""``fawkes run``: start a fawkes instance and serve its control endpoint until a signal.
+
+``fawkes run [-p PLUGIN[,PLUGIN...]] [--config-dir D] [--config-db F] [--name NAME] [--reload]
+[--executor threaded|inline]``:
+
+1. builds ``Configuration(defaults_dir=D or default_config_dir(), db_path=F or
+   default_db_path())`` and ``Application(config, capture_log=True)``;
+2. takes the instance name from ``--name``, else ``/fawkes/instance_name``, else the host
+   name, and binds the control socket ``<runtime dir>/<name>.sock`` (an instance of that
+   name already running is an error);
+3. starts the main loop and loads the plugins of ``/fawkes/mainapp/plugins`` (a list or
+   ``"a,b"``), then those of ``-p``, in order; a plugin that fails to load ends the command
+   with a one-line error naming it (status 1);
+4. serves the control endpoint (``fawkes plugin``, ``fawkes bb`` ... from other terminals)
+   and, with ``--reload``, reloads a plugin when one of its source files changes;
+5. on SIGINT (Ctrl-C) or SIGTERM: stops the reloader and the control endpoint, unloads the
+   plugins in reverse order, finalises every thread, and exits with status 0. A second signal
+   while stopping forces an immediate exit (status 130).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+import threading
+from pathlib import Path
+from types import FrameType
+from typing import TYPE_CHECKING, Any
+
+from fawkes.cli._common import fail
+
+if TYPE_CHECKING:
+    from fawkes.cli._common import Subparsers
+
+__all__ = ["add_parser", "plugins_to_load"]
+
+#: Config path of the plugins loaded at start (before those given with ``-p``).
+PLUGINS_PATH = "/fawkes/mainapp/plugins"
+#: Config path of the instance name.
+INSTANCE_NAME_PATH = "/fawkes/instance_name"
+#: Config path of the executor.
+EXECUTOR_PATH = "/fawkes/mainapp/executor"
+
+_PROG = "fawkes run"
+
+
+def add_parser(subparsers: Subparsers) -> None:
+    """Register ``fawkes run``."""
+    p = subparsers.add_parser(
+        "run",
+        help="start a fawkes instance (Ctrl-C stops it)",
+        description="Start a fawkes instance: load plugins, run the main loop, serve the "
+        "control endpoint for the other tools; SIGINT/SIGTERM stop it cleanly.",
+    )
+    p.add_argument(
+        "-p",
+        "--plugins",
+        metavar="PLUGIN[,PLUGIN...]",
+        action="append",
+        default=[],
+        help="plugins to load at start, in order (repeatable)",
+    )
+    p.add_argument(
+        "--config-dir", metavar="DIR", help="the defaults (default: the shipped config dir)"
+    )
+    p.add_argument(
+        "--config-db",
+        metavar="FILE",
+        help="the host database (default: ~/.local/state/fawkes/config.db)",
+    )
+    p.add_argument(
+        "--name", metavar="NAME", help="instance name (default: /fawkes/instance_name, host name)"
+    )
+    p.add_argument(
+        "--reload", action="store_true", help="reload a plugin when its source files change"
+    )
+    p.add_argument(
+        "--executor",
+        choices=("threaded", "inline"),
+        help="how hooks run (default: /fawkes/mainapp/executor, threaded)",
+    )
+    p.set_defaults(handler=_run)
+
+
+def _split(value: Any) -> list[str]:
+    if value is None:
+        return []
+    items = value.split(",") if isinstance(value, str) else [str(v) for v in value]
+    return [i.strip() for i in items if i.strip()]
+
+
+def plugins_to_load(config: Any, requested: list[str]) -> list[str]:
+    """The plugins ``fawkes run`` loads: ``/fawkes/mainapp/plugins``, then ``-p``, no repeats."""
+    names: list[str] = []
+    for name in [*_split(config.get_value(PLUGINS_PATH, None)), *_split(",".join(requested))]:
+        if name not in names:
+            names.append(name)
+    return names
+
+
+class _Signals:
+    """SIGINT/SIGTERM set an event; a second one while stopping exits at once."""
+
+    def __init__(self) -> None:
+        self.event = threading.Event()
+        self.stopping = False
+        self._old: dict[int, Any] = {}
+
+    def install(self) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.signal(sig, self._handle)
+
+    def restore(self) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old.clear()
+
+    def _handle(self, signum: int, frame: FrameType | None) -> None:
+        if self.stopping and self.event.is_set():
+            os.write(2, b"fawkes run: second signal while stopping, exiting at once\n")
+            os._exit(130)
+        self.event.set()
+
+
+def _first_line(e: BaseException) -> str:
+    lines = str(e).strip().splitlines()
+    return lines[0] if lines else type(e).__name__
+
+
+def _run(args: argparse.Namespace) -> int:
+    from fawkes.config import Configuration, default_config_dir, default_db_path
+
+    if args.config_dir is not None and not Path(args.config_dir).expanduser().exists():
+        return fail(f"--config-dir {args.config_dir}: no such file or directory", _PROG)
+    defaults = Path(args.config_dir).expanduser() if args.config_dir else default_config_dir()
+    db = Path(args.config_db).expanduser() if args.config_db else default_db_path()
+    config = Configuration(defaults_dir=defaults, db_path=db)
+    try:
+        return _run_with(args, config)
+    finally:
+        config.close()
+
+
+def _run_with(args: argparse.Namespace, config: Any) -> int:
+    from fawkes.app import Application
+    from fawkes.control import ControlHandlers, UnixControlServer, host_name, socket_path
+    from fawkes.control.paths import check_instance_name, runtime_dir
+    from fawkes.errors import FawkesError, PluginError
+
+    name = args.name or str(config.get_value(INSTANCE_NAME_PATH, "") or "") or host_name()
+    try:
+        check_instance_name(name)
+    except ValueError as e:
+        return fail(e, _PROG)
+    if args.executor:
+        config.set_default_string(EXECUTOR_PATH, args.executor)
+        if not config.is_default(EXECUTOR_PATH):
+            print(
+                f"{_PROG}: warning: the host value of {EXECUTOR_PATH} "
+                f"({config.get_value(EXECUTOR_PATH)!r}) overrides --executor {args.executor}",
+                file=sys.stderr,
+            )
+    path = socket_path(name, runtime_dir(create=True))
+    app = Application(config, capture_log=True)
+    server = UnixControlServer(ControlHandlers(app, name), path)
+    signals = _Signals()
+    reloader: Any = None
+    try:
+        server.bind()
+        signals.install()
+        app.start()
+        for plugin in plugins_to_load(config, args.plugins):
+            if signals.event.is_set():
+                break
+            try:
+                app.plugin_manager.load(plugin)
+            except PluginError as e:
+                app.logger.log_debug("fawkes", f"loading plugin {plugin} failed: {e}")
+                return fail(f"cannot load plugin {plugin!r}: {_first_line(e)}", _PROG)
+        server.start()
+        if args.reload:
+            from fawkes.plugin.reloader import PluginReloader
+
+            reloader = PluginReloader(app.plugin_manager, logger=app.logger)
+            reloader.start()
+        loaded = ", ".join(app.plugin_manager.loaded()) or "none"
+        app.logger.log_info(
+            "fawkes", f"instance {name} running (plugins: {loaded}; control socket {path})"
+        )
+        while not signals.event.wait(0.5):
+            pass
+        app.logger.log_info("fawkes", f"instance {name} stopping")
+        return 0
+    except FawkesError as e:
+        return fail(_first_line(e), _PROG)
+    except ImportError as e:  # --reload without watchfiles
+        return fail(e, _PROG)
+    finally:
+        signals.stopping = True
+        signals.event.set()
+        if reloader is not None:
+            reloader.stop()
+        server.stop()
+        app.stop()
+        signals.restore()

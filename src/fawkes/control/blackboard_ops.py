@@ -1,0 +1,275 @@
+"""Blackboard operations of the control endpoint: list, show, send (on any ``BlackBoard``).
+
+Every operation that looks into an interface opens a reader for it (owner
+:data:`READER_OWNER`), and closes it again before it returns. Field values for messages may be
+given as text (``"5"``, ``"true"``, ``"TEST_ENUM_2"``, ``"1,2,3"``) and are parsed by the field's
+type, or as JSON values, which go to the field's setter as they are.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
+from fawkes.errors import InterfaceNotFoundError, UnknownTypeError
+from fawkes.interface.field_types import basic_type
+
+if TYPE_CHECKING:
+    from fawkes.blackboard.blackboard import BlackBoard
+    from fawkes.blackboard.interface_info import InterfaceInfo
+    from fawkes.interface.definition import FieldDef
+    from fawkes.interface.interface import Interface
+    from fawkes.interface.message import Message
+
+__all__ = [
+    "READER_OWNER",
+    "info_dict",
+    "list_interfaces",
+    "open_existing",
+    "parse_field_value",
+    "parse_uid",
+    "send_message",
+    "show_interface",
+    "snapshot",
+]
+
+#: Owner name of the readers the control endpoint opens.
+READER_OWNER = "fawkes-control"
+
+_TRUE = {"true", "yes", "on", "1"}
+_FALSE = {"false", "no", "off", "0"}
+
+
+def parse_uid(uid: object) -> tuple[str, str]:
+    """Split ``"Type::id"`` into type and id.
+
+    Raises:
+        ValueError: If it is not of that form.
+    """
+    if not isinstance(uid, str) or "::" not in uid:
+        raise ValueError(f"expected an interface as TYPE::ID (e.g. TestInterface::A), got {uid!r}")
+    type_name, ident = uid.split("::", 1)
+    if not type_name or not ident:
+        raise ValueError(f"expected an interface as TYPE::ID (e.g. TestInterface::A), got {uid!r}")
+    return type_name, ident
+
+
+def info_dict(info: InterfaceInfo) -> dict[str, Any]:
+    """An ``InterfaceInfo`` as JSON-ready data."""
+    return {
+        "uid": info.uid,
+        "type": info.type,
+        "id": info.id,
+        "hash": info.hash_printable,
+        "has_writer": info.has_writer,
+        "writer": info.writer,
+        "num_readers": info.num_readers,
+        "readers": list(info.readers),
+        "timestamp": info.timestamp.to_float(),
+    }
+
+
+def list_interfaces(
+    bb: BlackBoard, type_pattern: str = "*", id_pattern: str = "*"
+) -> list[dict[str, Any]]:
+    """Every interface whose type and id match the glob patterns, sorted by uid."""
+    return [info_dict(i) for i in bb.list(type_pattern, id_pattern)]
+
+
+def _find(bb: BlackBoard, uid: str) -> InterfaceInfo:
+    type_name, _ident = parse_uid(uid)
+    for info in bb.list_all():
+        if info.uid == uid:
+            return info
+    raise InterfaceNotFoundError(
+        f"no interface {uid} on the blackboard (see 'fawkes bb list')",
+        uid=uid,
+        type_name=type_name,
+    )
+
+
+def open_existing(bb: BlackBoard, uid: str) -> Interface:
+    """Open a reader for an interface that exists on ``bb`` (close it when done).
+
+    Raises:
+        ValueError: If ``uid`` is not ``TYPE::ID``.
+        InterfaceNotFoundError: If no such interface exists (nothing is created).
+    """
+    info = _find(bb, uid)
+    return bb.open_for_reading(info.type, info.id, owner=READER_OWNER)
+
+
+def snapshot(iface: Interface) -> dict[str, Any]:
+    """What a reader sees: the interface's data and who uses it, as JSON-ready data."""
+    cls = type(iface)
+    values = iface.to_dict()
+    fields = [
+        {"name": f.name, "type": f.type, "length": f.length, "value": values.get(f.name)}
+        for f in cls.fields()
+    ]
+    return {
+        "uid": iface.uid(),
+        "type": cls.type_name(),
+        "id": iface.id(),
+        "hash": cls.hash_printable(),
+        "timestamp": iface.timestamp().to_float(),
+        "has_writer": iface.has_writer(),
+        "writer": iface.writer(),
+        "readers": [r for r in iface.readers() if r != READER_OWNER],
+        "fields": fields,
+        "messages": [m.__name__ for m in cls.message_types()],
+    }
+
+
+def show_interface(bb: BlackBoard, uid: str) -> dict[str, Any]:
+    """The current data of the interface ``uid`` (see :func:`snapshot`).
+
+    Raises:
+        ValueError: If ``uid`` is not ``TYPE::ID``.
+        InterfaceNotFoundError: If no such interface exists.
+    """
+    iface = open_existing(bb, uid)
+    try:
+        iface.read()
+        return snapshot(iface)
+    finally:
+        bb.close(iface)
+
+
+# ---------------------------------------------------------------------------- messages
+
+
+def _message_class(iface: Interface, name: str) -> type[Message]:
+    known = {m.__name__: m for m in type(iface).message_types()}
+    for candidate in (name, f"{name}Message"):
+        if candidate in known:
+            return known[candidate]
+    raise UnknownTypeError(
+        f"interface type {type(iface).type_name()} has no message type {name!r} "
+        f"(known: {', '.join(known) or 'none'})",
+        uid=iface.uid(),
+    )
+
+
+def _field_defs(iface: Interface, mcls: type[Message]) -> dict[str, FieldDef]:
+    for md in type(iface).definition().messages:
+        if md.name == mcls.__name__:
+            return {f.name: f for f in md.fields}
+    return {}
+
+
+def _enum_items(iface: Interface, enum_name: str) -> dict[str, int] | None:
+    for e in type(iface).definition().enums:
+        if e.name == enum_name:
+            return {i.name: i.value for i in e.items}
+    return None
+
+
+def _parse_scalar(fd: FieldDef, text: str, enum: dict[str, int] | None) -> Any:
+    where = f"field '{fd.name}' ({fd.type})"
+    s = text.strip()
+    if enum is not None:
+        if s in enum:
+            return enum[s]
+        try:
+            return int(s, 0)
+        except ValueError:
+            raise ValueError(
+                f"{where}: {text!r} is not one of {', '.join(enum)} (or an integer)"
+            ) from None
+    ft = basic_type(fd.type)
+    kind = ft.kind if ft is not None else "int"
+    if kind == "bool":
+        if s.lower() in _TRUE:
+            return True
+        if s.lower() in _FALSE:
+            return False
+        raise ValueError(f"{where}: {text!r} is not a bool (true/false)")
+    if kind == "float":
+        try:
+            return float(s)
+        except ValueError:
+            raise ValueError(f"{where}: {text!r} is not a number") from None
+    try:
+        return int(s)
+    except ValueError:
+        try:
+            return int(s, 0)
+        except ValueError:
+            raise ValueError(f"{where}: {text!r} is not an integer") from None
+
+
+def parse_field_value(fd: FieldDef, text: str, enum: dict[str, int] | None = None) -> Any:
+    """Parse the text of a value for the field ``fd`` (a message field).
+
+    ``bool``: ``true/false/yes/no/on/off/1/0``; integers in decimal or with ``0x``/``0o``/``0b``;
+    floats as Python reads them; strings as they are; enums by item name or number (``enum``
+    maps item names to values); arrays as ``1,2,3`` or ``[1, 2, 3]``. Range checks are left to
+    the field's setter.
+
+    Raises:
+        ValueError: If the text does not parse; the message names the field and the text.
+    """
+    ft = basic_type(fd.type)
+    if ft is not None and ft.kind == "string":
+        return text
+    if fd.is_array or fd.length > 1:
+        inner = text.strip()
+        if inner.startswith("[") and inner.endswith("]"):
+            inner = inner[1:-1]
+        parts = [p for p in (q.strip() for q in inner.split(",")) if p]
+        return [_parse_scalar(fd, p, enum) for p in parts]
+    return _parse_scalar(fd, text, enum)
+
+
+def _set_fields(iface: Interface, msg: Message, values: Mapping[str, Any]) -> None:
+    mcls = type(msg)
+    defs = _field_defs(iface, mcls)
+    names = [f.name for f in mcls.fields()]
+    for name, raw in values.items():
+        if name not in names:
+            raise ValueError(
+                f"message {mcls.__name__} has no field {name!r} "
+                f"(fields: {', '.join(names) or 'none'})"
+            )
+        fd = defs.get(name)
+        value = raw
+        if isinstance(raw, str) and fd is not None:
+            enum = _enum_items(iface, fd.type)
+            value = parse_field_value(fd, raw, enum)
+        elif isinstance(raw, str) and fd is None:  # pragma: no cover - defs always complete
+            value = raw
+        msg.set(name, value)
+
+
+def send_message(
+    bb: BlackBoard, uid: str, message: str, fields: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """Send a message to the writer of ``uid``: open a reader, enqueue, close.
+
+    Args:
+        bb: The blackboard.
+        uid: ``TYPE::ID`` of an existing interface.
+        message: The message type (``SetTestIntMessage``; the ``Message`` suffix may be left
+            out).
+        fields: Field values by name: text (parsed by the field's type) or JSON values.
+
+    Returns:
+        ``{"uid": ..., "message": <type>, "msgid": <id>}``.
+
+    Raises:
+        ValueError: For a malformed uid, an unknown field or a value that does not parse.
+        TypeError: For a value of the wrong type (from the field's setter).
+        InterfaceNotFoundError: If the interface does not exist.
+        UnknownTypeError: For an unknown message type.
+        NoWritingInstanceError: If the interface has no writer.
+    """
+    iface = open_existing(bb, uid)
+    try:
+        mcls = _message_class(iface, message)
+        msg = mcls()
+        _set_fields(iface, msg, fields or {})
+        msgid = iface.msgq_enqueue(msg)
+        return {"uid": iface.uid(), "message": mcls.__name__, "msgid": msgid}
+    finally:
+        bb.close(iface)

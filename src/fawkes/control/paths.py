@@ -1,0 +1,138 @@
+"""Where control sockets live: one Unix socket per running instance in the runtime dir.
+
+The directory is ``$XDG_RUNTIME_DIR/fawkes`` or, without ``XDG_RUNTIME_DIR``,
+``/tmp/fawkes-<uid>``; it is created with mode 0700 and must belong to the current user (a
+directory of someone else, a symlink or one others can write to is refused). An instance
+named ``robot1`` listens on ``<dir>/robot1.sock``.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import socket
+import stat
+from pathlib import Path
+
+from fawkes.errors import NetworkError
+
+__all__ = [
+    "MAX_SOCKET_PATH",
+    "SOCKET_SUFFIX",
+    "check_instance_name",
+    "host_name",
+    "runtime_dir",
+    "socket_path",
+    "socket_paths",
+]
+
+#: File name suffix of control sockets.
+SOCKET_SUFFIX = ".sock"
+
+#: Longest socket path the kernel accepts (``sun_path`` is 108 bytes with the final NUL).
+MAX_SOCKET_PATH = 107
+
+_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.@+-]{0,63}")
+
+
+def check_instance_name(name: str) -> str:
+    """Return ``name`` if it can name an instance (and so a socket file).
+
+    Letters, digits and ``_ . @ + -``, at most 64 characters, not starting with ``.`` or
+    ``-``.
+
+    Raises:
+        ValueError: If the name is not usable; the message names it.
+    """
+    if not isinstance(name, str) or not _NAME.fullmatch(name):
+        raise ValueError(
+            f"invalid instance name {name!r}: use at most 64 letters, digits and '_.@+-', "
+            "not starting with '.' or '-'"
+        )
+    return name
+
+
+def runtime_dir(create: bool = False) -> Path:
+    """The directory of the control sockets.
+
+    Args:
+        create: Create it (mode 0700) if it does not exist.
+
+    Raises:
+        NetworkError: If the directory is unsafe (not a directory, a symlink, not owned by
+            this user, writable by others) or cannot be created.
+    """
+    xdg = os.environ.get("XDG_RUNTIME_DIR", "")
+    d = Path(xdg) / "fawkes" if xdg else Path("/tmp") / f"fawkes-{os.getuid()}"
+    if create:
+        try:
+            d.mkdir(mode=0o700, parents=bool(xdg), exist_ok=True)
+        except OSError as e:
+            raise NetworkError(f"cannot create the control directory {d}: {e.strerror}") from e
+    try:
+        st = os.lstat(d)
+    except FileNotFoundError:
+        return d
+    except OSError as e:
+        raise NetworkError(f"cannot use the control directory {d}: {e.strerror}") from e
+    if not stat.S_ISDIR(st.st_mode):
+        raise NetworkError(f"control directory {d} is not a directory (or is a symlink)")
+    if st.st_uid != os.getuid():
+        raise NetworkError(f"control directory {d} belongs to uid {st.st_uid}, not to you")
+    if st.st_mode & 0o077:
+        if not create:
+            raise NetworkError(
+                f"control directory {d} is accessible to others (mode "
+                f"{stat.S_IMODE(st.st_mode):o}); expected 700"
+            )
+        os.chmod(d, 0o700)
+    return d
+
+
+def socket_path(instance: str, directory: Path | None = None) -> Path:
+    """The control socket of the instance ``instance``.
+
+    Raises:
+        ValueError: If the instance name is invalid.
+        NetworkError: If the path is too long for a Unix socket, or the directory unsafe.
+    """
+    check_instance_name(instance)
+    d = directory if directory is not None else runtime_dir()
+    path = d / f"{instance}{SOCKET_SUFFIX}"
+    if len(os.fsencode(path)) > MAX_SOCKET_PATH:
+        raise NetworkError(
+            f"control socket path {str(path)!r} is longer than {MAX_SOCKET_PATH} bytes; "
+            "set XDG_RUNTIME_DIR to a shorter directory"
+        )
+    return path
+
+
+def socket_paths(directory: Path | None = None) -> dict[str, Path]:
+    """Every control socket file in the runtime dir, by instance name (sorted by name).
+
+    Stale sockets of instances that died are included; see
+    :func:`fawkes.control.client.running_instances` for the ones that answer.
+    """
+    d = directory if directory is not None else runtime_dir()
+    found: dict[str, Path] = {}
+    try:
+        entries = sorted(d.iterdir())
+    except OSError:
+        return found
+    for p in entries:
+        if p.suffix != SOCKET_SUFFIX:
+            continue
+        try:
+            if not stat.S_ISSOCK(os.lstat(p).st_mode):
+                continue
+        except OSError:
+            continue
+        found[p.name[: -len(SOCKET_SUFFIX)]] = p
+    return found
+
+
+def host_name() -> str:
+    """The host name as an instance name (characters a name may not hold become ``_``)."""
+    raw = socket.gethostname() or "fawkes"
+    name = re.sub(r"[^A-Za-z0-9_.@+-]", "_", raw)[:64].lstrip(".-") or "fawkes"
+    return name
