@@ -8,7 +8,8 @@ aspect, the provider cannot be finalised (its plugin cannot be unloaded).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, ClassVar
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from fawkes.aspect.aspect import Aspect, AspectIniFin, AspectManager
 
@@ -21,7 +22,7 @@ __all__ = ["AspectProviderAspect", "AspectProviderAspectIniFin"]
 class AspectProviderAspect(Aspect):
     """Thread aspect: provides the aspects of ``aspect_provider_inifins``."""
 
-    aspect_provider_inifins: ClassVar[list[AspectIniFin]] = []
+    aspect_provider_inifins: Sequence[AspectIniFin] = ()
 
 
 class AspectProviderAspectIniFin(AspectIniFin):

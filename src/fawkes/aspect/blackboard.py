@@ -8,7 +8,7 @@ unregister are unregistered: an unloaded plugin never leaks interfaces.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING
 
 from fawkes.aspect.aspect import Aspect, AspectIniFin, AspectResource
 from fawkes.blackboard.blackboard import BlackBoard
@@ -27,7 +27,7 @@ class BlackBoardAspect(Aspect):
         blackboard_owner: Owner name for opened interfaces (default: the thread's name).
     """
 
-    blackboard_owner: ClassVar[str | None] = None
+    blackboard_owner: str | None = None
     blackboard = AspectResource[TrackingBlackBoard]("BlackBoardAspect")
 
 

@@ -9,7 +9,7 @@ hook run concurrently, hooks one after another. A BlockedTimingAspect thread run
 from __future__ import annotations
 
 from enum import IntEnum
-from typing import TYPE_CHECKING, ClassVar, Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from fawkes.aspect.aspect import Aspect, AspectIniFin
 from fawkes.core.opmode import OpMode
@@ -64,7 +64,7 @@ class BlockedTimingAspect(Aspect):
         wakeup_hook: The hook to run at (class attribute; may be set per instance).
     """
 
-    wakeup_hook: ClassVar[WakeupHook | None] = None
+    wakeup_hook: WakeupHook | None = None
 
     def _aspect_opmode(self) -> OpMode | None:
         """A blocked-timing thread waits for its wake-up (``Thread._default_opmode``)."""

@@ -7,7 +7,7 @@ timestamps then give simulated time. At most one time source exists at a time.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any
 
 from fawkes.aspect.aspect import Aspect, AspectIniFin, AspectResource
 from fawkes.clock.clock import Clock, TimeSource
@@ -51,7 +51,7 @@ class TimeSourceAspect(Aspect):
             ``get_time() -> Time``; the thread itself is used if it has ``get_time``.
     """
 
-    time_source: ClassVar[Any] = None
+    time_source: Any = None
 
 
 class TimeSourceAspectIniFin(AspectIniFin):

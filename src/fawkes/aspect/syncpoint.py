@@ -10,7 +10,7 @@ whenever its input is ready, independent of the main loop's hooks.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING
 
 from fawkes.aspect.aspect import Aspect, AspectIniFin, AspectResource
 from fawkes.core.opmode import OpMode
@@ -66,9 +66,9 @@ class SyncPointAspect(Aspect):
         syncpoint_emit: Identifier to emit after each loop, or None.
     """
 
-    syncpoint_wait_for: ClassVar[str | None] = None
-    syncpoint_wait_type: ClassVar[WakeupType] = WAIT_FOR_ONE
-    syncpoint_emit: ClassVar[str | None] = None
+    syncpoint_wait_for: str | None = None
+    syncpoint_wait_type: WakeupType = WAIT_FOR_ONE
+    syncpoint_emit: str | None = None
 
 
 class SyncPointAspectIniFin(AspectIniFin):

@@ -33,7 +33,7 @@ class VisionMasterAspect(Aspect):
         vision_master: The provider object handed to vision threads (default: the thread).
     """
 
-    vision_master: ClassVar[Any] = None
+    vision_master: Any = None
 
 
 class VisionAspect(Aspect):
@@ -47,7 +47,7 @@ class VisionAspect(Aspect):
 
     CYCLIC: ClassVar[str] = "cyclic"
     CONTINUOUS: ClassVar[str] = "continuous"
-    vision_thread_mode: ClassVar[str] = "cyclic"
+    vision_thread_mode: str = "cyclic"
 
     def _aspect_opmode(self) -> OpMode | None:
         """CYCLIC: WAIT_FOR_WAKEUP, CONTINUOUS: CONTINUOUS (``Thread._default_opmode``)."""

@@ -139,13 +139,21 @@ class OwnedBlackBoard(BlackBoard):
         """The blackboard behind this view."""
         return self._bb
 
-    def open_for_writing(  # type: ignore[override]
+    @overload
+    def open_for_writing(self, type: type[I], id: str, owner: str | None = None) -> I: ...
+    @overload
+    def open_for_writing(self, type: str, id: str, owner: str | None = None) -> Interface: ...
+    def open_for_writing(
         self, type: type[Interface] | str, id: str, owner: str | None = None
     ) -> Interface:
         """Open the writing instance of ``type::id`` (owner: this view's owner)."""
         return self._bb.open_for_writing(type, id, owner or self.owner)
 
-    def open_for_reading(  # type: ignore[override]
+    @overload
+    def open_for_reading(self, type: type[I], id: str, owner: str | None = None) -> I: ...
+    @overload
+    def open_for_reading(self, type: str, id: str, owner: str | None = None) -> Interface: ...
+    def open_for_reading(
         self, type: type[Interface] | str, id: str, owner: str | None = None
     ) -> Interface:
         """Open a reading instance of ``type::id`` (owner: this view's owner)."""

@@ -14,7 +14,7 @@ import logging
 import struct
 import threading
 from fnmatch import fnmatchcase
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar, overload
 
 from fawkes._context import current_owner_name
 from fawkes.blackboard._shared import SharedInterface, call_safely
@@ -43,6 +43,8 @@ if TYPE_CHECKING:
     from collections.abc import Callable, Iterable
 
 __all__ = ["LocalBlackBoard"]
+
+I = TypeVar("I", bound=Interface)  # noqa: E741
 
 _log = logging.getLogger("fawkes.blackboard")
 _TS = struct.Struct("=qq")
@@ -151,7 +153,11 @@ class LocalBlackBoard(BlackBoard):
             events.append((kind, getattr(listener, kind), listener, (own, serial)))
         return iface
 
-    def open_for_writing(  # type: ignore[override]
+    @overload
+    def open_for_writing(self, type: type[I], id: str, owner: str | None = None) -> I: ...
+    @overload
+    def open_for_writing(self, type: str, id: str, owner: str | None = None) -> Interface: ...
+    def open_for_writing(
         self, type: type[Interface] | str, id: str, owner: str | None = None
     ) -> Interface:
         """Open the writing instance of ``type::id``.
@@ -167,7 +173,11 @@ class LocalBlackBoard(BlackBoard):
         """
         return self._open(type, id, owner, True)
 
-    def open_for_reading(  # type: ignore[override]
+    @overload
+    def open_for_reading(self, type: type[I], id: str, owner: str | None = None) -> I: ...
+    @overload
+    def open_for_reading(self, type: str, id: str, owner: str | None = None) -> Interface: ...
+    def open_for_reading(
         self, type: type[Interface] | str, id: str, owner: str | None = None
     ) -> Interface:
         """Open a reading instance of ``type::id`` (created if missing, zeroed, no writer).

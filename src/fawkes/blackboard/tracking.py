@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import logging
 import threading
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar, overload
 
 from fawkes.blackboard.blackboard import BlackBoard, OwnedBlackBoard
 from fawkes.blackboard.interface_listener import BBIL_FLAG_ALL
@@ -21,6 +21,8 @@ if TYPE_CHECKING:
     from fawkes.interface.interface import Interface
 
 __all__ = ["TrackingBlackBoard"]
+
+I = TypeVar("I", bound="Interface")  # noqa: E741
 
 _log = logging.getLogger("fawkes.blackboard")
 
@@ -41,13 +43,21 @@ class TrackingBlackBoard(OwnedBlackBoard):
             self._opened.append(iface)
         return iface
 
-    def open_for_writing(  # type: ignore[override]
+    @overload
+    def open_for_writing(self, type: type[I], id: str, owner: str | None = None) -> I: ...
+    @overload
+    def open_for_writing(self, type: str, id: str, owner: str | None = None) -> Interface: ...
+    def open_for_writing(
         self, type: type[Interface] | str, id: str, owner: str | None = None
     ) -> Interface:
         """Open the writing instance of ``type::id`` (tracked)."""
         return self._keep(super().open_for_writing(type, id, owner))
 
-    def open_for_reading(  # type: ignore[override]
+    @overload
+    def open_for_reading(self, type: type[I], id: str, owner: str | None = None) -> I: ...
+    @overload
+    def open_for_reading(self, type: str, id: str, owner: str | None = None) -> Interface: ...
+    def open_for_reading(
         self, type: type[Interface] | str, id: str, owner: str | None = None
     ) -> Interface:
         """Open a reading instance of ``type::id`` (tracked)."""

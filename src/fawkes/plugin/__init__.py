@@ -8,6 +8,7 @@ from fawkes.plugin.manager import (
     PluginStatus,
 )
 from fawkes.plugin.plugin import Plugin, PluginInfo
+from fawkes.plugin.reloader import PluginReloader
 
 __all__ = [
     "Plugin",
@@ -16,5 +17,6 @@ __all__ = [
     "PluginLoader",
     "PluginManager",
     "PluginManagerStatistics",
+    "PluginReloader",
     "PluginStatus",
 ]

@@ -37,9 +37,7 @@ class ExampleWriterThread(Thread, BlockedTimingAspect, BlackBoardAspect, Logging
 
     def init(self) -> None:
         """Open the interface for writing and publish its first state."""
-        self.iface = cast(
-            "TestInterface", self.blackboard.open_for_writing(TestInterface, INTERFACE_ID)
-        )
+        self.iface = self.blackboard.open_for_writing(TestInterface, INTERFACE_ID)
         self.iface.test_string = "hello from examples"
         self.iface.write()
         self.logger.log_info(self.name, f"writing {self.iface.uid()}")
@@ -90,9 +88,7 @@ class ExampleReaderThread(Thread, BlockedTimingAspect, BlackBoardAspect, Logging
 
     def init(self) -> None:
         """Open the interface for reading."""
-        self.iface = cast(
-            "TestInterface", self.blackboard.open_for_reading(TestInterface, INTERFACE_ID)
-        )
+        self.iface = self.blackboard.open_for_reading(TestInterface, INTERFACE_ID)
 
     def loop(self) -> None:
         """Read; check for the answer; send the next question when it is time."""
