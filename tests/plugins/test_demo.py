@@ -465,6 +465,21 @@ def test_shipped_demo_config_runs_the_demo() -> None:
         app.stop()
 
 
+def test_loading_the_sim_again_keeps_simulated_time_monotonic(run: Any) -> None:
+    app = run("sim,localization", demo__sim__step=10.0)  # far ahead of the wall clock
+    motor = app.blackboard.open_for_reading("MotorInterface", "Motor")
+    app.step(100)
+    motor.read()
+    before = motor.timestamp()
+    app.plugin_manager.unload("sim")  # (reload would also re-import the modules)
+    app.plugin_manager.load("sim")
+    app.step(1)
+    motor.read()
+    assert motor.refreshed()
+    assert motor.timestamp() > before
+    assert app.clock.now() > before
+
+
 def test_unloading_the_demo_closes_its_interfaces(run: Any) -> None:
     app = run("sim,localization,navigator,agent")
     app.step(5)

@@ -34,4 +34,5 @@ class SimPlugin(Plugin):
     description = "Simulated differential-drive robot with a 360° laser in a 2-D world"
 
     def threads(self) -> list[Thread]:
-        return [SimClockThread(), SimThread()]
+        clock = SimClockThread()
+        return [clock, SimThread(clock.sim_clock)]

@@ -80,6 +80,13 @@ class SimClock:
         """Stop the time; from now on only :meth:`advance` moves it."""
         self._state = (False, self.now_usec(), 0, self._state[3])
 
+    def catch_up(self, usec: int) -> None:
+        """Jump forward to ``usec`` if the clock is behind it (it never goes backwards)."""
+        now = self.now_usec()
+        if usec > now:
+            real, base, anchor, factor = self._state
+            self._state = (real, base + (usec - now), anchor, factor)
+
     def advance(self, seconds: float) -> None:
         """Move the time on by ``seconds`` (step mode only; ignored in real mode)."""
         real, base, anchor, factor = self._state

@@ -45,6 +45,7 @@ from fawkes.plugins._demo.settings import (
     open_writer,
 )
 from fawkes.plugins.sim.base import BaseParams, DiffDriveBase
+from fawkes.plugins.sim.clock import SimClock
 
 __all__ = ["SimThread"]
 
@@ -59,8 +60,9 @@ class SimThread(
 
     wakeup_hook = WakeupHook.SENSOR_ACQUIRE
 
-    def __init__(self) -> None:
+    def __init__(self, sim_clock: SimClock | None = None) -> None:
         super().__init__("SimThread")
+        self.sim_clock = sim_clock
         self.world: MapData | None = None
         self.base: DiffDriveBase | None = None
         self._warned: set[str] = set()
@@ -102,6 +104,7 @@ class SimThread(
         self.laser.clockwise_angle = False
         self.odometry.frame = "odom"
         self.sim_pose.frame = self.world.frame
+        self._keep_time_monotonic()
         self._last = self.clock.now()
         self._publish()
         self.logger.log_info(
@@ -109,6 +112,20 @@ class SimThread(
             f"world {self.world.name!r} from {self.world.source}, robot at "
             f"({start[0]:.2f}, {start[1]:.2f}, {start[2]:.2f})",
         )
+
+    def _keep_time_monotonic(self) -> None:
+        """After a reload, continue the time where the previous sim left its interfaces.
+
+        Readers keep the interfaces (and their last timestamps) alive across an unload; a
+        new clock behind them would make every reader miss updates until it catches up.
+        """
+        if self.sim_clock is None:
+            return
+        latest = max(
+            iface.timestamp().in_usec()
+            for iface in (self.motor, self.laser, self.odometry, self.sim_pose, self.bumper)
+        )
+        self.sim_clock.catch_up(latest + 1)
 
     # ------------------------------------------------------------------ loop
 
