@@ -149,6 +149,36 @@ def test_pausing_the_agent_stops_the_robot(run: Any) -> None:
     assert abs(motor.vx) < 0.01 and abs(motor.omega) < 0.01
 
 
+def test_agent_sends_its_goal_again_when_the_navigator_comes_back(run: Any) -> None:
+    app = run("sim,localization,navigator,agent", demo__agent__waypoints=["5.0,7.25"])
+    agent = agent_of(app)
+    warnings: list[str] = []
+    app.logger.add_listener(
+        lambda r: warnings.append(r.message) if r.level >= LogLevel.WARN else None
+    )
+    app.step(10)
+    app.plugin_manager.unload("navigator")
+    app.step(5)  # no navigator: the agent waits
+    assert any("navigator is gone" in w for w in warnings)
+    app.plugin_manager.load("navigator")
+    step_until(app, lambda: len(agent.arrivals) == 1, 400)
+    assert agent.failures == []
+
+
+def test_navigator_gives_up_when_the_pose_is_lost(run: Any) -> None:
+    app = run("sim,localization,navigator")
+    bb = app.blackboard
+    nav = bb.open_for_reading("NavigatorInterface", "Navigator")
+    motor = bb.open_for_reading("MotorInterface", "Motor")
+    goto(nav, 18.5, 7.25)
+    step_until(app, lambda: (motor.read(), motor.vx > 0.5)[1], 200)
+    app.plugin_manager.unload("localization")
+    app.step(1)
+    nav.read()
+    assert (nav.final, nav.error_code) == (True, nav.ERROR_PATH_GEN_FAIL)
+    step_until(app, lambda: (motor.read(), abs(motor.vx) < 0.01)[1], 20)
+
+
 # ---------------------------------------------------------------------- navigator errors
 
 

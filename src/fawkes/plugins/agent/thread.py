@@ -134,6 +134,11 @@ class AgentThread(
         nav.read()
         if not self.switch.enabled or self._done:
             return
+        if self._sent and not nav.has_writer():
+            self.logger.log_warn(self.name, "the navigator is gone; sending the goal again later")
+            self._sent = 0
+            self._next_at = now + 1.0
+            return
         if self._sent == 0:
             if self._waiting_foreign:
                 if not nav.final:

@@ -8,7 +8,7 @@ ends). A goal runs DRIVING (follow the planned path, see
 ``final`` True and ``error_code`` ERROR_NONE, or an error:
 
 - ERROR_PATH_GEN_FAIL: no path (goal outside the map, inside or too close to an obstacle,
-  unreachable, an unknown frame, no pose yet);
+  unreachable, an unknown frame), or no pose (no writer of the Pose, also while driving);
 - ERROR_UNKNOWN_PLACE: a PlaceGoto names no place of the map;
 - ERROR_OBSTRUCTION: no way around the obstacles the laser sees, or still no progress after
   ``max_replans`` re-plans around them (a re-plan follows ``blocked_time`` seconds of no
@@ -157,11 +157,13 @@ class NavigatorThread(
         now = self.clock.now().to_float()
         pose = self.pose
         pose.read()
-        have_pose = pose.visibility_history > 0
+        have_pose = pose.visibility_history > 0 and pose.has_writer()
         tx, ty, _ = pose.translation
         x, y, theta = float(tx), float(ty), quaternion_to_yaw(pose.rotation)
         self._handle_messages(x, y, theta, have_pose, now)
-        if self.state == DRIVING:
+        if self.state != IDLE and not have_pose:
+            self._fail(self.nav.ERROR_PATH_GEN_FAIL, "lost the pose (no localization)")
+        elif self.state == DRIVING:
             self._drive(x, y, theta, now)
         elif self.state == TURNING:
             self._turn(theta, now)
