@@ -12,11 +12,18 @@ from fawkes.interface import registry
 
 from ._recordings import INTERFACES
 
+_TEST_HASH = bytes.fromhex("e4e201a9c8878d3da3abc9cdf30f5a33")
+
 
 @pytest.fixture(autouse=True)
 def corpus_interfaces() -> None:
-    """Resolve interface types from the C++ XML corpus, so hashes match the recordings."""
-    registry.add_path(INTERFACES)
+    """Resolve interface types from the C++ XML corpus, so hashes match the recordings.
+
+    Loaded once; again only if another test reset the registry meanwhile.
+    """
+    cls = registry.resolve("TestInterface")
+    if cls is None or cls.hash() != _TEST_HASH or INTERFACES not in registry.paths():
+        registry.add_path(INTERFACES)
 
 
 @pytest.fixture(autouse=True)

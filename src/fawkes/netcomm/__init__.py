@@ -12,7 +12,7 @@ message ids) and one payload module per component (``plugin_messages``, ``bb_mes
 """
 
 from fawkes.netcomm.client import FawkesNetworkClient
-from fawkes.netcomm.decode import EmptyMessage, decode_frame, is_known
+from fawkes.netcomm.decode import EmptyMessage, decode_frame, is_known, known_kinds
 from fawkes.netcomm.frame import Frame, FrameDecoder, encode_frame
 from fawkes.netcomm.handler import FawkesNetworkClientHandler, FawkesNetworkHandler
 from fawkes.netcomm.ids import (
@@ -47,6 +47,7 @@ __all__ = [
     "decode_frame",
     "encode_frame",
     "is_known",
+    "known_kinds",
     "msg_name",
     "parse_address",
 ]

@@ -21,7 +21,7 @@ from fawkes.netcomm.plugin_messages import (
     PluginNameMessage,
 )
 
-__all__ = ["EmptyMessage", "decode_frame", "is_known"]
+__all__ = ["EmptyMessage", "decode_frame", "is_known", "known_kinds"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -105,6 +105,11 @@ _DECODERS: dict[tuple[int, int], Callable[[bytes], object]] = {
     (_L, LoggerMsg.UNSUBSCRIBE): _empty,
     (_L, LoggerMsg.LOGMESSAGE): LogMessage.decode,
 }
+
+
+def known_kinds() -> list[tuple[int, int]]:
+    """Every (component id, message id) whose payload layout fawkes-py knows, sorted."""
+    return sorted(_DECODERS)
 
 
 def is_known(cid: int, msgid: int) -> bool:
