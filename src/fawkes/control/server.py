@@ -15,6 +15,7 @@ import logging
 import os
 import socket
 import threading
+import time
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +41,8 @@ MAX_CONNECTIONS = 32
 POLL_INTERVAL = 0.1
 #: How long (seconds) ``stop()`` waits for each thread.
 JOIN_TIMEOUT = 10.0
+#: How long (seconds) ``stop()`` lets a connection finish on its own before cutting it off.
+GRACE_TIMEOUT = 1.0
 #: How long (seconds) a reply may take to be written before the client counts as gone.
 SEND_TIMEOUT = 10.0
 
@@ -128,9 +131,15 @@ class UnixControlServer:
             t.join(JOIN_TIMEOUT)
         with self._lock:
             conns = list(self._conns.items())
-        for _thread, conn in conns:
-            with contextlib.suppress(OSError):
-                conn.shutdown(socket.SHUT_RDWR)
+        # Connections notice the flag within POLL_INTERVAL and end their streams politely;
+        # one still busy after that (a long request, a client not reading) is cut off.
+        grace_end = time.monotonic() + GRACE_TIMEOUT
+        for thread, _conn in conns:
+            thread.join(max(0.0, grace_end - time.monotonic()))
+        for thread, conn in conns:
+            if thread.is_alive():
+                with contextlib.suppress(OSError):
+                    conn.shutdown(socket.SHUT_RDWR)
         for thread, _conn in conns:
             thread.join(JOIN_TIMEOUT)
             if thread.is_alive():
