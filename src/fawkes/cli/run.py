@@ -180,7 +180,8 @@ def _run_with(args: argparse.Namespace, config: Any) -> int:
                 app.plugin_manager.load(plugin)
             except PluginError as e:
                 app.logger.log_debug("fawkes", f"loading plugin {plugin} failed: {e}")
-                return fail(f"cannot load plugin {plugin!r}: {_first_line(e)}", _PROG)
+                why = _first_line(e).removeprefix(f"plugin {plugin!r}: ")
+                return fail(f"cannot load plugin {plugin!r}: {why}", _PROG)
         server.start()
         if args.reload:
             from fawkes.plugin.reloader import PluginReloader
