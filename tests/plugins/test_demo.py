@@ -311,6 +311,31 @@ def test_robot_frame_goals_and_speed_limit(run: Any) -> None:
     assert 0.2 < fastest <= 0.3 + 1e-6
 
 
+def test_turn_and_polar_goto(run: Any) -> None:
+    app = run("sim,localization,navigator")
+    bb = app.blackboard
+    nav = bb.open_for_reading("NavigatorInterface", "Navigator")
+    truth = bb.open_for_reading("Position3DInterface", "SimPose")
+    nav.msgq_enqueue(nav.TurnMessage(angle=math.pi / 2, velocity=0.0))
+    step_until(app, lambda: (nav.read(), nav.final)[1], 200)
+    x, y, ori = pose_of(truth)
+    assert nav.error_code == nav.ERROR_NONE
+    assert abs(math.remainder(ori - math.pi / 2, math.tau)) < 0.15
+    assert math.hypot(x - 2.0, y - 7.25) < 0.05
+    # 2 m to the robot's right (it faces north now): east along the corridor
+    ex, ey, eo = pose_of(bb.open_for_reading("Position3DInterface", "Pose"))
+    nav.msgq_enqueue(nav.PolarGotoMessage(phi=-math.pi / 2, dist=2.0, orientation=0.0))
+    app.step(1)
+    nav.read()
+    want = (ex + 2.0 * math.cos(eo - math.pi / 2), ey + 2.0 * math.sin(eo - math.pi / 2))
+    assert (nav.dest_x, nav.dest_y) == pytest.approx(want, abs=0.05)  # (still settling)
+    assert nav.dest_x == pytest.approx(4.0, abs=0.05)
+    step_until(app, lambda: (nav.read(), nav.final)[1], 300)
+    x, y, ori = pose_of(truth)
+    assert nav.error_code == nav.ERROR_NONE
+    assert math.hypot(x - nav.dest_x, y - nav.dest_y) < 0.3
+
+
 # ---------------------------------------------------------------------- the sim
 
 
