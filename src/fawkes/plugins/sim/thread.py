@@ -30,7 +30,7 @@ from fawkes.aspect import (
     WakeupHook,
 )
 from fawkes.core import Thread
-from fawkes.plugins._demo.geometry import raycast, yaw_to_quaternion
+from fawkes.plugins._demo.geometry import FloatArray, raycast, yaw_to_quaternion
 from fawkes.plugins._demo.map import MapData, map_from_config
 from fawkes.plugins._demo.settings import (
     BUMPER_ID,
@@ -239,7 +239,7 @@ class SimThread(
         iface.visibility_history = min(iface.visibility_history + 1, _INT32_MAX)
         iface.write()
 
-    def scan(self) -> np.ndarray[Any, np.dtype[np.float64]]:
+    def scan(self) -> FloatArray:
         """The 360 laser ranges at the current pose (0.0 where nothing is in range)."""
         base = self.base
         assert base is not None
@@ -247,7 +247,5 @@ class SimThread(
         hit = np.isfinite(r)
         if self.laser_noise > 0.0:
             r = r + self.rng.normal(0.0, self.laser_noise, r.shape[0])
-        out: np.ndarray[Any, np.dtype[np.float64]] = np.where(
-            hit, np.clip(r, 0.001, self.max_range), 0.0
-        )
+        out: FloatArray = np.where(hit, np.clip(r, 0.001, self.max_range), 0.0)
         return out
