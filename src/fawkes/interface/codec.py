@@ -149,10 +149,20 @@ class FieldCodec:
                 raise ValueError(
                     f"{self._where()}: expected {self.length} values, got {len(items)}"
                 )
-            checked = [self._check(v, i) for i, v in enumerate(items)]
-            data[self.offset : self.offset + self.size] = self._struct.pack(*checked)
+            data[self.offset : self.offset + self.size] = self._pack_array(items)
         else:
             self._elem.pack_into(data, self.offset, self._check(value, None))
+
+    def _pack_array(self, items: list[Any]) -> bytes:
+        """Pack array items; all of the field's exact Python type in range: one bulk pack."""
+        kind = self.ftype.kind
+        if kind == "float" and all(type(v) is float for v in items):
+            if self.ftype.size == 8 or max(map(abs, items)) <= _F32_MAX:
+                return self._struct.pack(*items)
+        elif kind in ("int", "byte") and all(type(v) is int for v in items):
+            if self._lo <= min(items) and max(items) <= self._hi:
+                return self._struct.pack(*items)
+        return self._struct.pack(*[self._check(v, i) for i, v in enumerate(items)])
 
     def default(self) -> Any:
         """The value of an all-zero block for this field."""
