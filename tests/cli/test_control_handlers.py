@@ -506,6 +506,26 @@ def test_log_follow(h: ControlHandlers, app: Application) -> None:
         stream.close()
 
 
+def test_log_follow_backlog_then_new_records_without_repeats(
+    h: ControlHandlers, app: Application
+) -> None:
+    from fawkes.logging import CacheLogTarget
+
+    app.logger.add_target(CacheLogTarget())
+    app.logger.log_info("c", "one")
+    app.logger.log_info("c", "two")
+    first, stream = h.open_stream({"op": "log.follow", "args": {"n": 5, "level": "info"}})
+    assert [d["message"] for d in ok(first)["records"]] == ["one", "two"]
+    assert stream is not None
+    try:
+        assert stream.next_event(0.05) is None
+        app.logger.log_info("c", "three")
+        assert [e["message"] for e in _events(stream, 1)] == ["three"]
+        assert stream.next_event(0.05) is None
+    finally:
+        stream.close()
+
+
 def test_stream_end_type() -> None:
     assert StreamEnd("gone").reason == "gone"
 

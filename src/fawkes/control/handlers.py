@@ -257,7 +257,7 @@ class ControlHandlers:
         level = _arg_level(args)
         n = _arg_int(args, "n", DEFAULT_LOG_RECORDS)
         log_stream = LogFollow(app.logger, level)
-        return {"records": self._cached(n, level)}, log_stream
+        return {"records": log_stream.backlog(n)}, log_stream
 
     # ------------------------------------------------------------------ operations
 

@@ -200,16 +200,51 @@ class ConfigWatch(_QueueStream):
 
 
 class LogFollow(_QueueStream):
-    """Reports new log records of at least ``level`` (each ``LogRecord.to_dict()``)."""
+    """Reports new log records of at least ``level`` (each ``LogRecord.to_dict()``).
+
+    The listener is registered when the stream is made; :meth:`backlog` then takes the cached
+    records, and a record that arrived in between is reported once (in the backlog only).
+    """
 
     def __init__(self, logger: Logger, level: LogLevel | str | int = LogLevel.DEBUG) -> None:
         super().__init__()
         self._logger = logger
         self._level = LogLevel.parse(level)
+        self._seen: set[LogRecord] = set()
+        self._seen_lock = threading.Lock()
         logger.add_listener(self._record)
 
+    def backlog(self, n: int) -> list[dict[str, Any]]:
+        """The last ``n`` cached records of at least the level, oldest first."""
+        cache = self._logger.cache_target
+        if cache is None or n <= 0:
+            return []
+        with self._seen_lock:  # the listener checks and queues under this lock too
+            records = cache.records(n, min_level=self._level)
+            records.reverse()
+            self._seen = set(records)
+            backlog = [r.to_dict() for r in records]
+            # drop what the listener queued meanwhile and the backlog already has
+            kept: list[dict[str, Any]] = []
+            while True:
+                try:
+                    kept.append(self._queue.get_nowait())
+                except queue.Empty:
+                    break
+            for event in kept:
+                if event in backlog:
+                    self._seen.discard(next(r for r in records if r.to_dict() == event))
+                else:
+                    self._put(event)
+        return backlog
+
     def _record(self, record: LogRecord) -> None:
-        if record.level >= self._level:
+        if record.level < self._level:
+            return
+        with self._seen_lock:
+            if record in self._seen:
+                self._seen.discard(record)
+                return
             self._put(record.to_dict())
 
     def close(self) -> None:
