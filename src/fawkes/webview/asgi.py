@@ -7,6 +7,7 @@ Routing order: the built-in API and pages, then the routes other plugins added t
 
 from __future__ import annotations
 
+import hashlib
 import logging
 from collections.abc import Sequence
 from pathlib import Path
@@ -15,9 +16,8 @@ from typing import Any
 from starlette.applications import Starlette
 from starlette.exceptions import HTTPException
 from starlette.requests import Request
-from starlette.responses import FileResponse, JSONResponse, PlainTextResponse, Response
-from starlette.routing import BaseRoute, Match, Mount, Route, WebSocketRoute
-from starlette.staticfiles import StaticFiles
+from starlette.responses import JSONResponse, PlainTextResponse, Response
+from starlette.routing import BaseRoute, Match, Route, WebSocketRoute
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from fawkes.webview import api_blackboard, api_system
@@ -112,6 +112,39 @@ class _Extensions:
         await response(scope, receive, send)
 
 
+_TYPES = {
+    ".html": "text/html; charset=utf-8",
+    ".js": "text/javascript; charset=utf-8",
+    ".css": "text/css; charset=utf-8",
+    ".svg": "image/svg+xml",
+    ".png": "image/png",
+    ".json": "application/json",
+}
+
+
+class _Assets:
+    """The files of ``static/``, read once into memory and served with ETags (no threads)."""
+
+    def __init__(self, directory: Path) -> None:
+        self.files: dict[str, tuple[bytes, str, str]] = {}
+        for path in sorted(directory.iterdir()):
+            kind = _TYPES.get(path.suffix)
+            if path.is_file() and kind is not None:
+                body = path.read_bytes()
+                etag = '"' + hashlib.sha1(body).hexdigest()[:16] + '"'
+                self.files[path.name] = (body, kind, etag)
+
+    def response(self, request: Request, name: str) -> Response:
+        entry = self.files.get(name)
+        if entry is None:
+            return PlainTextResponse(f"not found: /static/{name}", status_code=404)
+        body, kind, etag = entry
+        headers = {"ETag": etag, "Cache-Control": "no-cache"}
+        if request.headers.get("if-none-match") == etag:
+            return Response(status_code=304, headers=headers)
+        return Response(body, media_type=kind, headers=headers)
+
+
 async def _bad_request(request: Request, exc: Exception) -> Response:
     assert isinstance(exc, BadRequest)
     return error(exc.status, exc.message, **exc.extra)
@@ -161,8 +194,13 @@ def create_app(services: WebviewServices) -> Starlette:
         ]
         return ok(openapi_spec(extra))
 
+    assets = _Assets(STATIC_DIR)
+
     async def index(request: Request) -> Response:
-        return FileResponse(STATIC_DIR / "index.html", headers={"Cache-Control": "no-cache"})
+        return assets.response(request, "index.html")
+
+    async def static(request: Request) -> Response:
+        return assets.response(request, str(request.path_params["name"]))
 
     routes: list[BaseRoute] = [
         *api_blackboard.routes(),
@@ -170,7 +208,7 @@ def create_app(services: WebviewServices) -> Starlette:
         Route("/api/openapi.json", openapi, methods=["GET"]),
         WebSocketRoute("/api/ws", hub.endpoint),
         Route("/", index, methods=["GET"]),
-        Mount("/static", StaticFiles(directory=STATIC_DIR), name="static"),
+        Route("/static/{name}", static, methods=["GET", "HEAD"]),
     ]
     handlers: dict[Any, Any] = {
         BadRequest: _bad_request,

@@ -4,14 +4,16 @@ A client subscribes to what it shows::
 
     {"op": "subscribe", "uids": ["Position3DInterface::Pose"]}
     {"op": "unsubscribe", "uids": ["Position3DInterface::Pose"]}
-    {"op": "log", "level": "info"}          (null stops the log stream)
+    {"op": "log", "level": "info", "backlog": 300}   (null stops the log stream)
     {"op": "stats", "enable": true}
     {"op": "interfaces", "enable": true}    (the interface list, sent when it changes)
     {"op": "plugins", "enable": true}       (the plugin list, sent when a plugin comes or goes)
 
 and gets ``{"type": "data", "uid", "timestamp", "data"}``, ``{"type": "missing", "uid"}``,
-``{"type": "log", "records"}``, ``{"type": "stats", "stats"}``, ``{"type": "interfaces",
-"interfaces"}``, ``{"type": "plugins", "plugins"}`` or ``{"type": "error", "error"}``.
+``{"type": "log", "records"}`` (with ``"backlog": true`` first: the cached records,
+newest first, then live records oldest first, none twice), ``{"type": "stats", "stats"}``,
+``{"type": "interfaces", "interfaces"}``, ``{"type": "plugins", "plugins"}`` or
+``{"type": "error", "error"}``.
 
 Everything runs in the server's event loop: one tick every 0.1 s reads the subscribed
 interfaces (one reader per interface, shared by all clients; only interfaces someone
@@ -54,7 +56,17 @@ MAX_LOG_BACKLOG = 500
 
 
 class _Client:
-    __slots__ = ("interfaces", "log_level", "logs", "pending", "plugins", "stats", "uids", "wake")
+    __slots__ = (
+        "interfaces",
+        "log_level",
+        "log_skip",
+        "logs",
+        "pending",
+        "plugins",
+        "stats",
+        "uids",
+        "wake",
+    )
 
     def __init__(self) -> None:
         self.uids: set[str] = set()
@@ -64,6 +76,7 @@ class _Client:
         self.plugins = False
         self.pending: dict[str, dict[str, Any]] = {}
         self.logs: list[dict[str, Any]] = []
+        self.log_skip: set[int] = set()
         self.wake = asyncio.Event()
 
     def push(self, key: str, message: dict[str, Any]) -> None:
@@ -203,8 +216,13 @@ class Hub:
                 self._drop_unused()
         elif op == "log":
             level = req.get("level")
+            backlog = req.get("backlog", 0)
+            if isinstance(backlog, bool) or not isinstance(backlog, int):
+                raise ValueError("log: 'backlog' must be a number of records")
             client.log_level = None if level is None else LogLevel.parse(level)
             self._update_log_listener()
+            if client.log_level is not None and backlog > 0:
+                self._send_backlog(client, min(backlog, MAX_LOG_BACKLOG))
         elif op in ("stats", "interfaces", "plugins"):
             enable = req.get("enable", True)
             if not isinstance(enable, bool):
@@ -384,6 +402,23 @@ class Hub:
         except Exception:
             _log.exception("web view: (un)registering the log listener failed")
 
+    def _send_backlog(self, client: _Client, n: int) -> None:
+        """The cached records (newest first); live ones already queued are not sent again.
+
+        The listener is registered before the cache is read, so a record logged meanwhile
+        is in both; the cache target and the listener get the same ``LogRecord`` object.
+        """
+        logger = getattr(self._services.logger, "logger", self._services.logger)
+        cache = getattr(logger, "cache_target", None)
+        records = cache.records(n, min_level=client.log_level) if cache is not None else []
+        client.logs = []
+        client.log_skip = {id(r) for r in records}
+        redact = self._services.redact_record
+        client.push(
+            "log-backlog",
+            {"type": "log", "backlog": True, "records": [redact(r.to_dict()) for r in records]},
+        )
+
     def _send_logs(self) -> None:
         records = []
         while self._log_queue:
@@ -393,7 +428,10 @@ class Hub:
             if level is None:
                 continue
             redact = self._services.redact_record
-            chosen = [redact(r.to_dict()) for r in records if r.level >= level]
+            skip, c.log_skip = c.log_skip, set()
+            chosen = [
+                redact(r.to_dict()) for r in records if r.level >= level and id(r) not in skip
+            ]
             if chosen:
                 c.push_logs(chosen)
 

@@ -9,7 +9,7 @@ const FW = {
   wsOpen: false,
   handlers: new Map(),   // message type -> Set of functions
   subs: new Map(),       // uid -> Set of functions
-  streams: { log: null, stats: 0, interfaces: 0, plugins: 0 },
+  streams: { log: null, logBacklog: 0, stats: 0, interfaces: 0, plugins: 0 },
   pages: {},
   current: null,
   retry: 500,
@@ -96,7 +96,7 @@ function wsConnect() {
     document.getElementById("ws-state").className = "dot on";
     const uids = [...FW.subs.keys()];
     if (uids.length) wsSend({ op: "subscribe", uids: uids });
-    if (FW.streams.log) wsSend({ op: "log", level: FW.streams.log });
+    if (FW.streams.log) wsSend({ op: "log", level: FW.streams.log, backlog: FW.streams.logBacklog });
     for (const op of ["stats", "interfaces", "plugins"]) {
       if (FW.streams[op] > 0) wsSend({ op: op, enable: true });
     }
@@ -154,9 +154,11 @@ function stream(op) {
   };
 }
 
-function logStream(level) {
+/* Stream log records of at least `level` (null: stop), starting with `backlog` cached ones. */
+function logStream(level, backlog) {
   FW.streams.log = level;
-  wsSend({ op: "log", level: level });
+  FW.streams.logBacklog = backlog || 0;
+  wsSend({ op: "log", level: level, backlog: backlog || 0 });
 }
 
 /* ------------------------------------------------------------------ token */

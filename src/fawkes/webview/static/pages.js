@@ -346,22 +346,26 @@ const Log = {
         this.rows = 0;
       });
     }
-    if (!this.off) this.off = on("log", (m) => { for (const r of m.records) this.addRow(r, true); });
+    if (!this.off) {
+      this.off = on("log", (m) => {
+        const body = document.querySelector("#log-table tbody");
+        if (m.backlog) {  // the cached records, newest first
+          body.textContent = "";
+          this.rows = 0;
+          for (const r of m.records) this.addRow(r, false);
+        } else {          // live records, oldest first
+          for (const r of m.records) this.addRow(r, true);
+        }
+      });
+    }
     this.restart();
   },
   hide() {
     logStream(null);
     if (this.off) { this.off(); this.off = null; }
   },
-  async restart() {
-    const level = document.getElementById("log-level").value;
-    logStream(null);
-    const r = await api("GET", "/api/log?level=" + level + "&n=300");
-    const body = document.querySelector("#log-table tbody");
-    body.textContent = "";
-    this.rows = 0;
-    if (r.ok) for (const rec of r.data) this.addRow(rec, false);
-    logStream(level);
+  restart() {
+    logStream(document.getElementById("log-level").value, 300);
   },
   addRow(rec, newest) {
     const body = document.querySelector("#log-table tbody");
@@ -399,9 +403,12 @@ const Config = {
     }
     this.refresh();
   },
+  seq: 0,
   async refresh() {
     const prefix = document.getElementById("config-prefix").value.trim();
+    const seq = ++this.seq;
     const r = await api("GET", "/api/config" + (prefix ? "?prefix=" + encodeURIComponent(prefix) : ""));
+    if (seq !== this.seq) return;  // a newer refresh was asked for meanwhile
     const status = document.getElementById("config-status");
     if (!r.ok) { status.className = "status error"; status.textContent = errorText(r); return; }
     const body = document.querySelector("#config-table tbody");

@@ -176,9 +176,11 @@ const Robot = {
     if (!p || !uid) return;
     const pose = this.pose;
     const ori = pose ? Math.atan2(p[1] - pose.y, p[0] - pose.x) : 0;
-    const status = document.getElementById("robot-status");
+    const goal = document.getElementById("robot-goal");
+    goal.textContent = "sending a goal…";
     const r = await api("POST", ifacePath(uid) + "/messages/CartesianGotoMessage", { x: p[0], y: p[1], orientation: ori });
-    status.textContent = r.ok
+    goal.className = r.ok ? "ok" : "error";
+    goal.textContent = r.ok
       ? "goal (" + p[0].toFixed(2) + ", " + p[1].toFixed(2) + ") sent, message id " + r.data.msgid
       : "goal not sent: " + errorText(r);
   },

@@ -1,0 +1,254 @@
+"""The web view in a real headless Chromium (Debian's, via Playwright) against the demo robot.
+
+The application runs the demo plugins (sim, localization, navigator, agent) and the web view;
+a browser with a fresh profile opens the pages as a person would. ``make test`` installs
+``/usr/bin/chromium`` when it is missing; without it these tests fail (they never skip).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import threading
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import httpx2 as httpx
+import pytest
+
+from fawkes.testing import wait_until
+
+from ._png import read_png
+from .conftest import Running, start_app
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
+DEMO = "sim,localization,navigator,agent,webview"
+NAV = "/api/blackboard/interfaces/NavigatorInterface/Navigator/data"
+
+
+@pytest.fixture(autouse=True)
+def _no_thread_left() -> Iterator[None]:
+    """The demo runs for the whole module: threads are checked once, after the module."""
+    yield
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _no_thread_left_after_module() -> Iterator[None]:
+    """Set up before (torn down after) the demo and the browser: nothing of them is left."""
+    before = set(threading.enumerate())
+    yield
+
+    def leftovers() -> list[str]:
+        return [t.name for t in threading.enumerate() if t not in before and t.is_alive()]
+
+    assert wait_until(lambda: not leftovers(), 10.0), f"threads left running: {leftovers()}"
+
+
+@pytest.fixture(scope="module")
+def demo() -> Iterator[Running]:
+    """The demo robot with the web view (and the test plugins registered)."""
+    r = start_app(DEMO)
+    try:
+        yield r
+    finally:
+        r.app.stop()
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Any]:
+    """Debian's Chromium, headless, driven by Playwright (fresh profile)."""
+    if not os.access(CHROMIUM, os.X_OK):
+        pytest.fail(
+            f"{CHROMIUM} is missing: the browser tests need Debian's chromium; run `make test`, "
+            "which installs it (apt-get install chromium) when it is missing"
+        )
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        try:
+            yield b
+        finally:
+            b.close()
+
+
+@pytest.fixture
+def page(browser: Any, demo: Running) -> Iterator[Any]:
+    """A page of a new context (no storage shared between tests), token handed over."""
+    context = browser.new_context(viewport={"width": 1280, "height": 860})
+    pg = context.new_page()
+    pg.set_default_timeout(20_000)
+    errors: list[str] = []
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    pg.goto(f"{demo.url}/#token={demo.token}")
+    pg.wait_for_selector("#ws-state.on")
+    try:
+        yield pg
+    finally:
+        context.close()
+    assert errors == [], f"JavaScript errors: {errors}"
+
+
+def api(demo: Running, path: str) -> Any:
+    r = httpx.get(demo.url + path, timeout=10)
+    r.raise_for_status()
+    return r.json()
+
+
+def test_blackboard_page_shows_the_pose_changing(page: Any, demo: Running) -> None:
+    page.goto(f"{demo.url}/#/blackboard/Position3DInterface::Pose")
+    cell = page.locator('td.value[data-field="translation"]')
+    page.wait_for_function(
+        "() => { const c = document.querySelector('td.value[data-field=translation]');"
+        " return c && c.textContent.startsWith('['); }"
+    )
+    first = cell.text_content()
+    assert page.locator("#bb-list tr[data-uid='Position3DInterface::Pose']").count() == 1
+    assert wait_until(lambda: cell.text_content() != first, 20.0), f"pose stayed at {first}"
+    assert page.locator('td.value[data-field="frame"]').text_content() == "map"
+
+
+def test_goto_form_sets_the_navigators_destination(page: Any, demo: Running) -> None:
+    page.goto(f"{demo.url}/#/blackboard/NavigatorInterface::Navigator")
+    form = page.locator('form.msgform[data-message="CartesianGotoMessage"]')
+    form.locator('input[name="x"]').fill("3.25")
+    form.locator('input[name="y"]').fill("7.5")
+    form.locator('input[name="orientation"]').fill("0")
+    form.locator('button[type="submit"]').click()
+    page.wait_for_function(
+        "() => document.querySelector('form.msgform[data-message=CartesianGotoMessage] .result')"
+        ".textContent.startsWith('sent')"
+    )
+    assert wait_until(lambda: math.isclose(api(demo, NAV)["dest_x"], 3.25, abs_tol=1e-5), 10.0)
+    page.wait_for_function(
+        "() => document.querySelector('td.value[data-field=dest_x]').textContent === '3.25'"
+    )
+
+
+def test_goto_form_shows_a_bad_value(page: Any, demo: Running) -> None:
+    page.goto(f"{demo.url}/#/blackboard/NavigatorInterface::Navigator")
+    form = page.locator('form.msgform[data-message="CartesianGotoMessage"]')
+    form.locator('input[name="x"]').fill("far away")
+    form.locator('button[type="submit"]').click()
+    result = form.locator(".result.error")
+    result.wait_for()
+    assert "x" in (result.text_content() or "")
+
+
+def test_plugins_page_unloads_and_loads(page: Any, demo: Running) -> None:
+    pm = demo.app.plugin_manager
+    page.goto(f"{demo.url}/#/plugins")
+    row = page.locator('tr[data-plugin="agent"]')
+    row.locator('button[data-action="unload"]').click()
+    page.wait_for_function(
+        "() => document.querySelector('tr[data-plugin=agent] td.state').textContent === 'unloaded'"
+    )
+    assert not pm.is_loaded("agent")
+    row.locator('button[data-action="load"]').click()
+    page.wait_for_function(
+        "() => document.querySelector('tr[data-plugin=agent] td.state').textContent === 'loaded'"
+    )
+    assert pm.is_loaded("agent")
+    # a failing load shows its reason
+    page.locator('tr[data-plugin="broken"] button[data-action="load"]').click()
+    page.locator("#plugin-status pre.error").wait_for()
+    assert "flux capacitor" in (page.locator("#plugin-status").text_content() or "")
+    page.wait_for_function(
+        "() => document.querySelector('tr[data-plugin=broken] td.failure')"
+        ".textContent.includes('flux capacitor')"
+    )
+    # the web view's own plugin cannot be unloaded from the page
+    assert page.locator('tr[data-plugin="webview"] button[data-action="unload"]').is_disabled()
+
+
+def test_log_page_shows_messages_of_plugins(page: Any, demo: Running) -> None:
+    page.goto(f"{demo.url}/#/log")
+    page.wait_for_function(
+        "() => [...document.querySelectorAll('#log-table td')]"
+        ".some(td => td.textContent === 'AgentThread')"
+    )
+    demo.app.plugin_manager.load("quiet")  # logs while the page is open: the live stream
+    try:
+        page.wait_for_function(
+            "() => [...document.querySelectorAll('#log-table td.message')]"
+            ".some(td => td.textContent === 'quiet plugin says hello')"
+        )
+    finally:
+        demo.app.plugin_manager.unload("quiet")
+    page.select_option("#log-level", "error")
+    page.wait_for_function(
+        "() => ![...document.querySelectorAll('#log-table td.message')]"
+        ".some(td => td.textContent === 'quiet plugin says hello')"
+    )
+
+
+def test_config_editor_checks_types(page: Any, demo: Running) -> None:
+    cfg = demo.app.config
+    cfg.set_value("/test/browser/count", 3, "uint")
+    page.goto(f"{demo.url}/#/config")
+    page.fill("#config-prefix", "/test/browser")
+    page.press("#config-prefix", "Enter")
+    page.wait_for_function("() => document.querySelectorAll('#config-table tbody tr').length === 1")
+    row = page.locator('tr[data-path="/test/browser/count"]')
+    row.locator("button", has_text="edit").click()
+    row.locator("input.cfg-edit").fill("-4")
+    row.locator("button", has_text="save").click()
+    row.locator("div.error").wait_for()
+    assert "uint" in (row.locator("div.error").text_content() or "")
+    assert cfg.get_uint("/test/browser/count") == 3
+    row.locator("input.cfg-edit").fill("5")
+    row.locator("button", has_text="save").click()
+    page.wait_for_function(
+        "() => document.querySelector('#config-status').textContent.includes('/test/browser/count')"
+    )
+    assert cfg.get_uint("/test/browser/count") == 5
+
+
+def test_stats_page_charts_the_main_loop(page: Any, demo: Running) -> None:
+    page.goto(f"{demo.url}/#/stats")
+    page.wait_for_function(
+        "() => [...document.querySelectorAll('#stats-hooks td')]"
+        ".some(td => td.textContent === 'ACT')"
+    )
+    assert page.locator("#stats-cards .card").count() >= 5
+
+
+def test_robot_view_shows_the_map_and_takes_goals(page: Any, demo: Running) -> None:
+    page.goto(f"{demo.url}/#/robot")
+    page.wait_for_function(
+        "() => document.querySelector('#robot-status').textContent.includes('pose')"
+    )
+    page.wait_for_timeout(500)  # a few laser scans and path updates
+    ARTIFACTS.mkdir(exist_ok=True)
+    shot = ARTIFACTS / "robot_view.png"
+    page.locator("#robot-canvas").screenshot(path=str(shot))
+    width, height, pixels = read_png(shot)
+    assert width > 300 and height > 200
+    walls = sum(1 for r, g, b in pixels if r < 90 and g < 90 and b < 90)
+    laser = sum(1 for r, g, b in pixels if r > 200 and 60 < g < 120 and b < 80)
+    assert walls > 0.03 * len(pixels), f"only {walls} wall pixels of {len(pixels)}"
+    assert laser > 20, f"only {laser} laser pixels"
+    # a click on the map sends a CartesianGotoMessage to the navigator
+    target = (10.0, 7.5)
+    xy = page.evaluate(
+        "([x, y]) => { const v = Robot.view; return [v.ox + (x - v.x0) * v.scale,"
+        " v.oy + (v.y1 - y) * v.scale]; }",
+        list(target),
+    )
+    page.locator("#robot-canvas").click(position={"x": xy[0], "y": xy[1]})
+    page.wait_for_function(
+        "() => document.querySelector('#robot-goal').textContent.includes('sent,')"
+    )
+    assert wait_until(lambda: abs(api(demo, NAV)["dest_x"] - target[0]) < 0.05, 10.0)
