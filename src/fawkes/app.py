@@ -12,7 +12,7 @@ import logging
 import threading
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fawkes.aspect.aspect import AspectManager
 from fawkes.aspect.aspect_provider import AspectProviderAspectIniFin
@@ -22,6 +22,7 @@ from fawkes.aspect.clock import ClockAspectIniFin, TimeSourceAspectIniFin
 from fawkes.aspect.configurable import ConfigurableAspectIniFin
 from fawkes.aspect.logging import LoggingAspectIniFin
 from fawkes.aspect.mainloop import MainLoopAspectIniFin
+from fawkes.aspect.network import NetworkAspectIniFin
 from fawkes.aspect.plugin_director import PluginDirectorAspectIniFin
 from fawkes.aspect.syncpoint import SyncPointAspectIniFin, SyncPointManagerAspectIniFin
 from fawkes.aspect.thread_producer import ThreadProducerAspectIniFin
@@ -40,6 +41,9 @@ from fawkes.mainloop.mainloop import MainLoop
 from fawkes.mainloop.statistics import MainLoopStatistics
 from fawkes.mainloop.thread_manager import ThreadManager
 from fawkes.plugin.manager import PluginManager, PluginManagerStatistics
+
+if TYPE_CHECKING:
+    from fawkes.net.hub import NetworkHub
 
 __all__ = ["Application", "ApplicationStatistics"]
 
@@ -98,10 +102,23 @@ class Application:
         self._started = False
         self._stopped = False
         self._stepped = False
+        self.network: NetworkHub | None = self._make_network()
         self._register_aspects()
         self._read_paths()
 
     # ------------------------------------------------------------------ wiring
+
+    def _make_network(self) -> NetworkHub | None:
+        """The network hub if ``/fawkes/network/enable`` is true (started by ``start()``)."""
+        try:
+            if not self.config.get_value("/fawkes/network/enable", False):
+                return None
+            from fawkes.net.hub import NetworkHub  # the network sits above the application
+
+            return NetworkHub(self)
+        except Exception as e:  # unusable settings or Zenoh missing: run without the network
+            self.logger.log_error("fawkes", f"network disabled: {e}")
+            return None
 
     def _register_aspects(self) -> None:
         am = self.aspect_manager
@@ -122,6 +139,7 @@ class Application:
             SyncPointManagerAspectIniFin(self.syncpoint_manager),
             SyncPointAspectIniFin(self.syncpoint_manager),
             WebviewAspectIniFin(self.statistics),
+            NetworkAspectIniFin(lambda: self.network),
         ):
             am.register_inifin(inifin)
 
@@ -157,6 +175,11 @@ class Application:
             if self._started:
                 return
             self._started = True
+        if self.network is not None:
+            try:
+                self.network.start()
+            except Exception as e:  # e.g. the port is taken: run on, without the network
+                self.logger.log_error("fawkes", f"network hub not started: {e}")
         self.mainloop.configure()
         self.mainloop.start()
         self.logger.log_info("fawkes", "main loop running")
@@ -180,6 +203,11 @@ class Application:
         except Exception:
             _log.exception("removing threads failed")
         self.mainloop.stop()
+        if self.network is not None:
+            try:
+                self.network.stop()
+            except Exception:
+                _log.exception("stopping the network hub failed")
         if self._own_blackboard and isinstance(self.blackboard, LocalBlackBoard):
             self.blackboard.close_all()
         self.logger.close()

@@ -1,0 +1,327 @@
+"""The per-uid record of a remote blackboard: a local mirror of the served shared block.
+
+:class:`RemoteShared` is the :class:`~fawkes.interface.InterfaceMediator` of the instances a
+:class:`~fawkes.net.RemoteBlackBoard` opens, so they are ordinary instances of the ordinary
+interface classes: ``read()`` copies the mirror (kept current by the data subscription),
+``write()`` copies into the mirror and then, through :meth:`RemoteShared.notify_write`,
+publishes the block to the serving hub; ``msgq_enqueue`` publishes a message frame.
+"""
+
+from __future__ import annotations
+
+import logging
+import struct
+import threading
+import time as _time
+import uuid
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import zenoh
+
+from fawkes.clock.clock import Clock
+from fawkes.errors import (
+    InvalidMessageError,
+    MessageAlreadyQueuedError,
+    NetworkError,
+    NoWritingInstanceError,
+)
+from fawkes.net.frames import DataFrame, MessageFrame, encode_data, encode_message
+from fawkes.net.session import undeclare
+
+if TYPE_CHECKING:
+    from fawkes.blackboard.interface_listener import BlackBoardInterfaceListener
+    from fawkes.interface.interface import Interface
+    from fawkes.interface.message import Message
+
+__all__ = ["RemoteShared", "call_safely"]
+
+_log = logging.getLogger("fawkes.net")
+_TS = struct.Struct("=qq")
+_time_ns = _time.time_ns
+
+Entry = tuple["BlackBoardInterfaceListener", "Interface"]
+
+
+def call_safely(what: str, listener: object, fn: Callable[..., object], *args: object) -> object:
+    """Run a listener callback; log (with traceback) and swallow what it raises."""
+    try:
+        return fn(*args)
+    except Exception:
+        name = getattr(listener, "bbil_name", type(listener).__name__)
+        _log.exception("%s of %s raised an exception (ignored)", what, name)
+        return None
+
+
+class RemoteShared:
+    """Mirror of one served uid: block, lock, known writer/readers, listeners, publishers."""
+
+    __slots__ = (
+        "clock",
+        "closer",
+        "cls",
+        "data",
+        "data_listeners",
+        "hash",
+        "id",
+        "lock",
+        "mem_serial",
+        "msg_listeners",
+        "msg_pub",
+        "notify_writes",
+        "reader_listeners",
+        "readers",
+        "seq",
+        "session",
+        "state",
+        "subs",
+        "type_name",
+        "uid",
+        "write_pub",
+        "writer",
+        "writer_listeners",
+    )
+
+    def __init__(
+        self,
+        cls: type[Interface],
+        ident: str,
+        clock: Clock,
+        session: zenoh.Session,
+        closer: Callable[[Interface], None],
+    ) -> None:
+        self.cls = cls
+        self.type_name = cls.type_name()
+        self.id = ident
+        self.uid = f"{self.type_name}::{ident}"
+        self.hash = cls.hash()
+        self.data = bytearray(cls.data_size())
+        self.lock = threading.Lock()
+        self.mem_serial = 0
+        self.notify_writes = True
+        self.clock = clock
+        self.session = session
+        self.closer = closer
+        self.writer: Interface | None = None
+        self.readers: list[Interface] = []
+        self.state: dict[str, Any] = {"has_writer": False, "writer": "", "readers": []}
+        self.seq = 0
+        self.data_listeners: tuple[Entry, ...] = ()
+        self.msg_listeners: tuple[Entry, ...] = ()
+        self.reader_listeners: tuple[Entry, ...] = ()
+        self.writer_listeners: tuple[Entry, ...] = ()
+        self.subs: list[Any] = []
+        self.write_pub: zenoh.Publisher | None = None
+        self.msg_pub: zenoh.Publisher | None = None
+
+    # ------------------------------------------------------------------ mediator protocol
+
+    def notify_write(self, iface: Interface, changed: bool) -> None:
+        """Publish a remote writer's block (listeners run when the hub's echo arrives)."""
+        pub = self.write_pub
+        if pub is None or iface is not self.writer:
+            return
+        frame = encode_data(self.type_name, self.id, self.hash, iface._serial, iface._data, changed)
+        try:
+            pub.put(frame)
+        except zenoh.ZError as e:
+            raise NetworkError(f"publishing {self.uid} failed: {e}") from None
+
+    def transmit(self, iface: Interface, msg: Message) -> int:
+        """Send ``msg`` from the reader ``iface`` to the (served) writer; returns its id."""
+        mcls = type(msg)
+        owner_cls = getattr(mcls, "_interface_cls", None)
+        if owner_cls is not self.cls and (
+            owner_cls is None
+            or owner_cls.type_name() != self.type_name
+            or owner_cls._hash != self.hash
+        ):
+            other = owner_cls.type_name() if owner_cls is not None else "no interface"
+            raise InvalidMessageError(
+                f"{mcls.__name__} (of {other}) is not a message of {self.uid}", uid=self.uid
+            )
+        if msg._enqueued:
+            raise MessageAlreadyQueuedError(
+                f"{mcls.__name__} #{msg._id} is enqueued already; use msgq_enqueue_copy()",
+                uid=self.uid,
+            )
+        if not self.state.get("has_writer"):
+            raise NoWritingInstanceError(
+                f"cannot enqueue {mcls.__name__}: {self.uid} has no writer", uid=self.uid
+            )
+        pub = self.msg_pub
+        if pub is None:
+            raise NetworkError(f"{self.uid}: not connected")
+        iface._msgid += 1
+        msgid = iface._msgid
+        source = self.clock.source
+        if source is None:
+            ns = _time_ns()
+            sec, usec = ns // 1_000_000_000, (ns // 1000) % 1_000_000
+        else:
+            t = source.get_time()
+            sec, usec = t.sec, t.usec
+        msg._mark_enqueued(msgid, iface._serial, sec, usec)
+        frame = encode_message(
+            self.type_name,
+            self.id,
+            self.hash,
+            mcls.__name__,
+            iface._serial,
+            iface._serial,
+            msg._source_id,
+            msgid,
+            msg._hops,
+            msg._sender_thread,
+            msg._data,
+        )
+        try:
+            pub.put(frame)
+        except zenoh.ZError as e:
+            raise NetworkError(f"sending {mcls.__name__} to {self.uid} failed: {e}") from None
+        return msgid
+
+    def close_instance(self, iface: Interface) -> None:
+        """Close ``iface`` through its remote blackboard."""
+        self.closer(iface)
+
+    def has_writer(self) -> bool:
+        """True if the served interface has a writer (local or remote)."""
+        return bool(self.state.get("has_writer"))
+
+    def num_readers(self) -> int:
+        """Number of readers of the served interface."""
+        return len(self.state.get("readers", ()))
+
+    def writer_name(self) -> str:
+        """Owner of the served interface's writer, or ``""``."""
+        return str(self.state.get("writer", ""))
+
+    def reader_names(self) -> list[str]:
+        """Owners of the served interface's readers."""
+        return [str(r) for r in self.state.get("readers", ())]
+
+    # ------------------------------------------------------------------ bookkeeping
+
+    def instances(self) -> list[Interface]:
+        """Every instance of this client (writer first)."""
+        w = self.writer
+        return ([w] if w is not None else []) + list(self.readers)
+
+    def set_state(self, seq: int, state: Any) -> bool:
+        """Take a state snapshot if it is newer than the one held; True if taken."""
+        if not isinstance(state, dict) or seq <= self.seq:
+            return False
+        readers = state.get("readers")
+        writer = state.get("writer")
+        if not isinstance(readers, list) or not isinstance(writer, str):
+            return False
+        self.seq = seq
+        self.state = {
+            "has_writer": bool(state.get("has_writer")),
+            "writer": writer,
+            "readers": [str(r) for r in readers],
+        }
+        return True
+
+    def drop_listener(self, listener: BlackBoardInterfaceListener) -> None:
+        """Remove every entry of ``listener``."""
+        self.data_listeners = tuple(e for e in self.data_listeners if e[0] is not listener)
+        self.msg_listeners = tuple(e for e in self.msg_listeners if e[0] is not listener)
+        self.reader_listeners = tuple(e for e in self.reader_listeners if e[0] is not listener)
+        self.writer_listeners = tuple(e for e in self.writer_listeners if e[0] is not listener)
+
+    def drop_instance(self, iface: Interface) -> None:
+        """Remove every listener entry registered on the (closing) instance ``iface``."""
+        self.data_listeners = tuple(e for e in self.data_listeners if e[1] is not iface)
+        self.msg_listeners = tuple(e for e in self.msg_listeners if e[1] is not iface)
+        self.reader_listeners = tuple(e for e in self.reader_listeners if e[1] is not iface)
+        self.writer_listeners = tuple(e for e in self.writer_listeners if e[1] is not iface)
+
+    def undeclare(self) -> None:
+        """Undeclare the subscriptions and publishers of this record."""
+        undeclare(*self.subs, self.write_pub, self.msg_pub)
+        self.subs = []
+        self.write_pub = self.msg_pub = None
+
+    # ------------------------------------------------------------------ incoming
+
+    def on_data(self, frame: DataFrame) -> None:
+        """A data frame of the served interface: update the mirror, run data listeners."""
+        if frame.hash != self.hash:
+            raise NetworkError(f"data frame for {self.uid} has a wrong hash")
+        if len(frame.block) != len(self.data):
+            raise NetworkError(
+                f"data frame for {self.uid} has {len(frame.block)} bytes, expected {len(self.data)}"
+            )
+        w = self.writer
+        if w is None or w._serial != frame.serial:  # not the echo of this client's own write
+            with self.lock:
+                self.data[:] = frame.block
+        changed = frame.changed
+        for listener, own in self.data_listeners:
+            call_safely(
+                "bb_interface_data_refreshed", listener, listener.bb_interface_data_refreshed, own
+            )
+            if changed:
+                call_safely(
+                    "bb_interface_data_changed", listener, listener.bb_interface_data_changed, own
+                )
+
+    def on_event(self, doc: dict[str, Any]) -> None:
+        """A reader/writer event of the served interface: new state, listeners."""
+        kind = doc.get("kind")
+        seq = doc.get("seq")
+        serial_hex = doc.get("serial")
+        if not isinstance(seq, int) or not isinstance(serial_hex, str):
+            raise NetworkError(f"malformed event for {self.uid}: {doc!r:.200}")
+        try:
+            serial = uuid.UUID(hex=serial_hex)
+        except ValueError:
+            raise NetworkError(f"malformed event for {self.uid}: bad serial") from None
+        self.set_state(seq, doc.get("state"))
+        if kind in ("reader_added", "reader_removed"):
+            entries = self.reader_listeners
+        elif kind in ("writer_added", "writer_removed"):
+            entries = self.writer_listeners
+        else:
+            raise NetworkError(f"unknown event kind {kind!r} for {self.uid}")
+        name = f"bb_interface_{kind}"
+        for listener, own in entries:
+            call_safely(name, listener, getattr(listener, name), own, serial)
+
+    def on_message(self, frame: MessageFrame) -> None:
+        """A message for this client's writer: listeners (veto), then its queue."""
+        w = self.writer
+        if w is None or w._serial != frame.target:
+            raise NetworkError(f"message for {self.uid} writer {frame.target}, not open here")
+        if frame.hash != self.hash:
+            raise NetworkError(f"message frame for {self.uid} has a wrong hash")
+        mcls = self.cls._messages.get(frame.message_type)
+        if mcls is None:
+            raise NetworkError(f"unknown message type {frame.message_type} for {self.uid}")
+        if len(frame.block) != mcls.data_size():
+            raise NetworkError(
+                f"{frame.message_type} frame has {len(frame.block)} bytes, "
+                f"expected {mcls.data_size()}"
+            )
+        msg = mcls()
+        msg.from_bytes(frame.block)
+        sec, usec = _TS.unpack_from(msg._data, 0)
+        msg._mark_enqueued(frame.msgid, frame.sender, sec, usec, frame.source)
+        msg._hops = min(255, frame.hops + 1)
+        msg._sender_thread = frame.sender_thread or "Unknown"
+        for listener, own in self.msg_listeners:
+            ok = call_safely(
+                "bb_interface_message_received",
+                listener,
+                listener.bb_interface_message_received,
+                own,
+                msg,
+            )
+            if ok is False:
+                return
+        with self.lock:
+            queue = w._msgq
+            if self.writer is w and queue is not None:
+                queue.append(msg)

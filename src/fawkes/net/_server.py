@@ -1,0 +1,597 @@
+"""The serving side of the remote blackboard: one hub-side instance per remote instance.
+
+For every instance a :class:`~fawkes.net.RemoteBlackBoard` opens, the server opens a real
+instance (a *proxy*) of the same kind on the application's blackboard, owned by the remote
+owner's name. So the serving blackboard stays the one authority: the one-writer rule, hash
+checks, ``num_readers()`` and the listener events all come from it, for local and remote
+instances alike. The remote instance takes the proxy's ``serial()``, so serials in events and
+in messages' ``sender_id()`` are the same on both sides.
+
+Per uid with remote instances, an :class:`_Export` listener (attached to one proxy, the
+*anchor*) publishes every write as a data frame and every reader/writer change as an event.
+Remote writers' frames are written through their proxy writer (keeping their timestamps);
+remote readers' message frames are enqueued through their proxy reader (``hops() + 1``);
+messages for a remote writer are taken from its proxy by a message listener and sent to the
+writer's client. A client that vanishes (its liveliness token goes) has its proxies closed, so
+a dead remote writer never blocks the interface.
+"""
+
+from __future__ import annotations
+
+import base64
+import logging
+import re
+import threading
+import uuid
+from typing import TYPE_CHECKING, Any
+
+import zenoh
+
+from fawkes.blackboard.blackboard import BlackBoard, check_names
+from fawkes.blackboard.interface_listener import (
+    BBIL_FLAG_DATA,
+    BBIL_FLAG_MESSAGES,
+    BBIL_FLAG_READER,
+    BBIL_FLAG_WRITER,
+    BlackBoardInterfaceListener,
+)
+from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
+from fawkes.errors import (
+    FawkesError,
+    InterfaceNotFoundError,
+    InterfaceVersionMismatchError,
+    NetworkError,
+    WriterActiveError,
+)
+from fawkes.interface import registry
+from fawkes.net.frames import (
+    ZERO_SERIAL,
+    decode_data,
+    decode_json,
+    decode_message,
+    encode_data,
+    encode_json,
+    encode_message,
+)
+from fawkes.net.keys import Keys
+from fawkes.net.session import undeclare
+
+if TYPE_CHECKING:
+    from fawkes.interface.interface import Interface
+    from fawkes.interface.message import Message
+
+__all__ = ["BlackBoardServer", "error_reply", "info_to_json"]
+
+_log = logging.getLogger("fawkes.net")
+_CLIENT_RE = re.compile(r"[0-9a-f]{32}")
+_HASH_RE = re.compile(r"[0-9A-Fa-f]{32}")
+
+
+def error_reply(e: BaseException) -> dict[str, Any]:
+    """The JSON reply for a failed request: error class name, message and details."""
+    reply: dict[str, Any] = {"ok": False, "error": type(e).__name__, "message": str(e)}
+    for attr in ("uid", "writer", "type_name", "plugin", "path"):
+        value = getattr(e, attr, None)
+        if isinstance(value, str):
+            reply[attr] = value
+    return reply
+
+
+def info_to_json(info: Any) -> dict[str, Any]:
+    """An ``InterfaceInfo`` as JSON-ready data."""
+    return {
+        "type": info.type,
+        "id": info.id,
+        "uid": info.uid,
+        "hash": info.hash_printable,
+        "mem_serial": info.mem_serial,
+        "has_writer": info.has_writer,
+        "num_readers": info.num_readers,
+        "writer": info.writer,
+        "readers": list(info.readers),
+        "timestamp": [info.timestamp.sec, info.timestamp.usec],
+    }
+
+
+def _state(iface: Interface) -> dict[str, Any]:
+    return {"has_writer": iface.has_writer(), "writer": iface.writer(), "readers": iface.readers()}
+
+
+def _shared_block(iface: Interface) -> tuple[bytes, uuid.UUID]:
+    """The shared block of ``iface``'s uid and the serial of its writer (zeros if none)."""
+    m = iface._mediator()
+    with m.lock:
+        block = bytes(m.data)
+    w = getattr(m, "writer", None)
+    serial = getattr(w, "_serial", None)
+    return block, serial if isinstance(serial, uuid.UUID) else ZERO_SERIAL
+
+
+class _Proxy:
+    """A hub-side instance opened for a remote instance."""
+
+    __slots__ = ("client", "export", "forward", "iface", "lock")
+
+    def __init__(self, iface: Interface, client: str, export: _Export) -> None:
+        self.iface = iface
+        self.client = client
+        self.export = export
+        self.forward: _Forward | None = None
+        self.lock = threading.Lock()
+
+
+class _Export(BlackBoardInterfaceListener):
+    """Publishes the data and reader/writer events of one uid to its remote instances."""
+
+    def __init__(self, server: BlackBoardServer, cls: type[Interface], ident: str) -> None:
+        super().__init__(f"net-export {cls.type_name()}::{ident}")
+        self.server = server
+        self.cls = cls
+        self.type_name = cls.type_name()
+        self.ident = ident
+        self.hash = cls.hash()
+        self.proxies: list[_Proxy] = []
+        self.anchor: Interface | None = None
+        self.last = b""
+        self.seq = 0
+        self.seq_lock = threading.Lock()
+        keys = server.keys
+        self.data_pub: zenoh.Publisher | None = server.session.declare_publisher(
+            keys.iface("data", self.type_name, ident),
+            congestion_control=server.congestion,
+            express=server.express,
+        )
+        self.event_key = keys.iface("event", self.type_name, ident)
+
+    def next_seq(self) -> int:
+        with self.seq_lock:
+            self.seq += 1
+            return self.seq
+
+    # ------------------------------------------------------------------ anchoring
+
+    def attach(self, bb: BlackBoard, iface: Interface) -> None:
+        """Listen through ``iface`` (replacing the previous anchor atomically)."""
+        old = self.anchor
+        self.bbil_add_data_interface(iface)
+        self.bbil_add_reader_interface(iface)
+        self.bbil_add_writer_interface(iface)
+        if old is not None:
+            self.bbil_remove_data_interface(old)
+            self.bbil_remove_reader_interface(old)
+            self.bbil_remove_writer_interface(old)
+        flags = BBIL_FLAG_DATA | BBIL_FLAG_READER | BBIL_FLAG_WRITER
+        if old is None:
+            self.last = _shared_block(iface)[0]
+            bb.register_listener(self, flags)
+        else:
+            bb.update_listener(self, flags)
+        self.anchor = iface
+
+    def detach(self, bb: BlackBoard) -> None:
+        """Stop listening and publishing (the last proxy of the uid closed)."""
+        bb.unregister_listener(self)
+        self.anchor = None
+        pub, self.data_pub = self.data_pub, None
+        undeclare(pub)
+
+    # ------------------------------------------------------------------ listener callbacks
+
+    def bb_interface_data_refreshed(self, iface: Interface) -> None:
+        pub = self.data_pub
+        if pub is None:
+            return
+        block, serial = _shared_block(iface)
+        changed = block[16:] != self.last[16:]
+        self.last = block
+        frame = encode_data(self.type_name, self.ident, self.hash, serial, block, changed)
+        try:
+            pub.put(frame)
+        except zenoh.ZError as e:
+            _log.debug("network: publishing %s failed: %s", iface.uid(), e)
+
+    def _event(self, iface: Interface, kind: str, serial: uuid.UUID) -> None:
+        doc = {"kind": kind, "serial": serial.hex, "seq": self.next_seq(), "state": _state(iface)}
+        self.server.session.put(self.event_key, encode_json(doc))
+
+    def bb_interface_reader_added(self, iface: Interface, serial: uuid.UUID) -> None:
+        self._event(iface, "reader_added", serial)
+
+    def bb_interface_reader_removed(self, iface: Interface, serial: uuid.UUID) -> None:
+        self._event(iface, "reader_removed", serial)
+
+    def bb_interface_writer_added(self, iface: Interface, serial: uuid.UUID) -> None:
+        self._event(iface, "writer_added", serial)
+
+    def bb_interface_writer_removed(self, iface: Interface, serial: uuid.UUID) -> None:
+        self._event(iface, "writer_removed", serial)
+
+
+class _Forward(BlackBoardInterfaceListener):
+    """Takes the messages of a proxy writer and sends them to the remote writer's client."""
+
+    def __init__(self, server: BlackBoardServer, proxy: _Proxy) -> None:
+        super().__init__(f"net-forward {proxy.iface.uid()}")
+        self.server = server
+        self.proxy = proxy
+        self.key = server.keys.client_msg(proxy.client)
+
+    def bb_interface_message_received(self, iface: Interface, msg: Message) -> bool:
+        frame = encode_message(
+            iface.type_name(),
+            iface.id(),
+            iface.hash(),
+            msg.type_name(),
+            iface.serial(),
+            msg.sender_id(),
+            msg.source_id(),
+            msg.id(),
+            msg.hops(),
+            msg.sender_thread_name(),
+            msg._data,
+        )
+        self.server.session.put(self.key, frame, congestion_control=zenoh.CongestionControl.BLOCK)
+        return False  # delivered remotely: keep it out of the proxy's own queue
+
+
+class _Observer(BlackBoardInterfaceObserver):
+    """Publishes interface creation and destruction."""
+
+    def __init__(self, server: BlackBoardServer) -> None:
+        super().__init__()
+        self.server = server
+        self.bbio_add_observed_create("*", "*")
+        self.bbio_add_observed_destroy("*", "*")
+
+    def _publish(self, kind: str, type_name: str, ident: str) -> None:
+        key = self.server.keys.iface("obs", type_name, ident)
+        self.server.session.put(key, encode_json({"kind": kind, "type": type_name, "id": ident}))
+
+    def bb_interface_created(self, type: str, id: str) -> None:
+        self._publish("created", type, id)
+
+    def bb_interface_destroyed(self, type: str, id: str) -> None:
+        self._publish("destroyed", type, id)
+
+
+class BlackBoardServer:
+    """Serves ``blackboard`` to remote clients on ``session`` below ``keys``.
+
+    Args:
+        session: The hub's Zenoh session.
+        keys: The instance's key expressions.
+        blackboard: The blackboard to serve.
+        congestion: Congestion control of data publications (``DROP``: a slow network never
+            blocks a writer's thread; ``BLOCK``: no update is ever dropped).
+    """
+
+    def __init__(
+        self,
+        session: zenoh.Session,
+        keys: Keys,
+        blackboard: BlackBoard,
+        congestion: zenoh.CongestionControl = zenoh.CongestionControl.DROP,
+    ) -> None:
+        self.session = session
+        self.keys = keys
+        self.bb = blackboard
+        self.congestion = congestion
+        self.express = True
+        self._lock = threading.RLock()
+        self._exports: dict[str, _Export] = {}
+        self._proxies: dict[uuid.UUID, _Proxy] = {}
+        self._classes: dict[tuple[str, bytes], type[Interface]] = {}
+        self._decls: list[Any] = []
+        self._observer = _Observer(self)
+        self.errors = 0
+
+    # ================================================================== life cycle
+
+    def start(self) -> None:
+        """Declare the queryables and subscribers and observe the blackboard."""
+        s, k = self.session, self.keys
+        self.bb.register_observer(self._observer)
+        self._decls = [
+            s.declare_queryable(k.bb("list"), self._guard_query(self._on_list)),
+            s.declare_queryable(k.bb("open"), self._guard_query(self._on_open)),
+            s.declare_queryable(k.bb("close"), self._guard_query(self._on_close)),
+            s.declare_subscriber(k.iface_all("write"), self._guard(self._on_write)),
+            s.declare_subscriber(k.iface_all("msg"), self._guard(self._on_msg)),
+            s.liveliness().declare_subscriber(k.client_all(), self._guard(self._on_client)),
+            s.liveliness().declare_subscriber(k.writer_all(), self._guard(self._on_writer_token)),
+        ]
+
+    def stop(self) -> None:
+        """Undeclare everything and close every proxy."""
+        undeclare(*self._decls)
+        self._decls = []
+        self.bb.unregister_observer(self._observer)
+        with self._lock:
+            proxies = list(self._proxies.values())
+        for p in proxies:
+            self._close_proxy(p)
+
+    def stats(self) -> dict[str, int]:
+        """Counts of exported uids, proxies and dropped bad inputs."""
+        with self._lock:
+            return {
+                "exports": len(self._exports),
+                "proxies": len(self._proxies),
+                "errors": self.errors,
+            }
+
+    # ================================================================== guards
+
+    def _bad(self, what: str, e: BaseException) -> None:
+        self.errors += 1
+        _log.error("network: rejected %s: %s", what, e)
+
+    def _guard(self, fn: Any) -> Any:
+        def cb(sample: zenoh.Sample) -> None:
+            try:
+                fn(sample)
+            except NetworkError as e:
+                self._bad(f"frame on {sample.key_expr}", e)
+            except Exception:
+                self.errors += 1
+                _log.exception("network: handling a sample on %s failed", sample.key_expr)
+
+        return cb
+
+    def _guard_query(self, fn: Any) -> Any:
+        def cb(query: zenoh.Query) -> None:
+            try:
+                try:
+                    req = decode_json(query.payload.to_bytes() if query.payload else None)
+                    reply = fn(req)
+                except (FawkesError, ValueError, TypeError, KeyError) as e:
+                    if isinstance(e, NetworkError):
+                        self._bad(f"request on {query.key_expr}", e)
+                    reply = error_reply(e)
+                query.reply(query.key_expr, encode_json(reply))
+            except Exception:
+                self.errors += 1
+                _log.exception("network: answering a query on %s failed", query.key_expr)
+
+        return cb
+
+    # ================================================================== requests
+
+    def _on_list(self, req: dict[str, Any]) -> dict[str, Any]:
+        tp = req.get("type", "*")
+        ip = req.get("id", "*")
+        if not isinstance(tp, str) or not isinstance(ip, str):
+            raise ValueError("list: type and id patterns must be strings")
+        return {"ok": True, "interfaces": [info_to_json(i) for i in self.bb.list(tp, ip)]}
+
+    def _class_for(self, type_name: str, ident: str, hash_: bytes) -> type[Interface]:
+        """The class to open ``type_name::ident`` with, checking the client's hash."""
+        uid = f"{type_name}::{ident}"
+        existing = self.bb.list(type_name, ident)
+        known = self._classes.get((type_name, hash_))
+        if existing:
+            have = existing[0].hash
+            if have != hash_:
+                raise InterfaceVersionMismatchError(
+                    f"interface {uid} exists with hash {have.hex().upper()}, the remote "
+                    f"definition has hash {hash_.hex().upper()}",
+                    uid=uid,
+                )
+            if known is not None:
+                return known
+            try:
+                cls = registry.get(type_name)
+            except InterfaceNotFoundError:
+                cls = None
+            if cls is not None and cls.hash() == hash_:
+                return cls
+            opened = self.bb.open_multiple_for_reading(type_name, ident, owner="fawkes-net")
+            try:
+                return type(opened[0])
+            finally:
+                for i in opened:
+                    self.bb.close(i)
+        if known is not None:
+            return known
+        cls = registry.get(type_name)
+        if cls.hash() != hash_:
+            raise InterfaceVersionMismatchError(
+                f"{type_name} here has hash {cls.hash_printable()}, the remote definition "
+                f"has hash {hash_.hex().upper()} (load the same definition on both sides)",
+                uid=uid,
+            )
+        return cls
+
+    def _on_open(self, req: dict[str, Any]) -> dict[str, Any]:
+        client = req.get("client")
+        type_name = req.get("type")
+        ident = req.get("id")
+        hash_hex = req.get("hash")
+        owner = req.get("owner")
+        writer = req.get("writer")
+        if not isinstance(client, str) or not _CLIENT_RE.fullmatch(client):
+            raise ValueError(f"open: bad client id {client!r}")
+        if not isinstance(type_name, str) or not isinstance(ident, str):
+            raise ValueError("open: type and id must be strings")
+        check_names(type_name, ident)
+        if not isinstance(hash_hex, str) or not _HASH_RE.fullmatch(hash_hex):
+            raise ValueError(f"open: bad hash {hash_hex!r}")
+        if not isinstance(owner, str) or len(owner) > 256 or not isinstance(writer, bool):
+            raise ValueError("open: owner must be a string and writer a bool")
+        data = req.get("data")
+        block = base64.b64decode(data, validate=True) if isinstance(data, str) else None
+        with self._lock:
+            cls = self._class_for(type_name, ident, bytes.fromhex(hash_hex))
+            if block is not None and len(block) != cls.data_size():
+                raise ValueError(
+                    f"open: data of {len(block)} bytes for {cls.type_name()} "
+                    f"({cls.data_size()} bytes)"
+                )
+            iface = self._open_instance(cls, ident, owner, writer, client)
+            self._classes[(type_name, cls.hash())] = cls
+            uid = iface.uid()
+            export = self._exports.get(uid)
+            if export is None:
+                export = _Export(self, cls, ident)
+                self._exports[uid] = export
+            proxy = _Proxy(iface, client, export)
+            export.proxies.append(proxy)
+            self._proxies[iface.serial()] = proxy
+            if export.anchor is None:
+                export.attach(self.bb, iface)
+            if writer:
+                fwd = _Forward(self, proxy)
+                fwd.bbil_add_message_interface(iface)
+                self.bb.register_listener(fwd, BBIL_FLAG_MESSAGES)
+                proxy.forward = fwd
+                if block is not None:
+                    iface.from_bytes(block)
+                    iface.write()
+            return {
+                "ok": True,
+                "serial": iface.serial().hex,
+                "mem_serial": iface.mem_serial(),
+                "data": base64.b64encode(iface.to_bytes()).decode("ascii"),
+                "seq": export.next_seq(),
+                "state": _state(iface),
+            }
+
+    def _open_instance(
+        self, cls: type[Interface], ident: str, owner: str, writer: bool, client: str
+    ) -> Interface:
+        if not writer:
+            return self.bb.open_for_reading(cls, ident, owner)
+        try:
+            return self.bb.open_for_writing(cls, ident, owner)
+        except WriterActiveError:
+            uid = f"{cls.type_name()}::{ident}"
+            stale = [
+                p
+                for p in self._proxies.values()
+                if p.client == client and p.iface.is_writer() and p.iface.uid() == uid
+            ]
+            if not stale:
+                raise
+            # The same client lost its link and comes back before its old writer was closed.
+            for p in stale:
+                self._close_proxy(p)
+            return self.bb.open_for_writing(cls, ident, owner)
+
+    def _on_close(self, req: dict[str, Any]) -> dict[str, Any]:
+        client = req.get("client")
+        serial = req.get("serial")
+        if isinstance(client, str) and req.get("all") is True:
+            return {"ok": True, "closed": self._close_client(client)}
+        if not isinstance(client, str) or not isinstance(serial, str):
+            raise ValueError("close: client and serial must be strings")
+        key = uuid.UUID(hex=serial)
+        with self._lock:
+            proxy = self._proxies.get(key)
+            if proxy is None or proxy.client != client:
+                return {"ok": True, "closed": False}
+            self._close_proxy(proxy)
+        return {"ok": True, "closed": True}
+
+    def _close_proxy(self, proxy: _Proxy) -> None:
+        with self._lock:
+            if self._proxies.pop(proxy.iface.serial(), None) is None:
+                return
+            export = proxy.export
+            export.proxies = [p for p in export.proxies if p is not proxy]
+            if proxy.forward is not None:
+                self.bb.unregister_listener(proxy.forward)
+                proxy.forward = None
+            if export.anchor is proxy.iface and export.proxies:
+                export.attach(self.bb, export.proxies[0].iface)
+            try:
+                self.bb.close(proxy.iface)
+            except FawkesError:
+                _log.exception("network: closing %s failed", proxy.iface.uid())
+            if not export.proxies:
+                export.detach(self.bb)
+                self._exports.pop(proxy.iface.uid(), None)
+
+    def _close_client(self, client: str, uid: str | None = None, writer_only: bool = False) -> int:
+        with self._lock:
+            victims = [
+                p
+                for p in self._proxies.values()
+                if p.client == client
+                and (uid is None or p.iface.uid() == uid)
+                and (not writer_only or p.iface.is_writer())
+            ]
+            for p in victims:
+                self._close_proxy(p)
+        return len(victims)
+
+    # ================================================================== samples
+
+    def _on_client(self, sample: zenoh.Sample) -> None:
+        if sample.kind != zenoh.SampleKind.DELETE:
+            return
+        client = str(sample.key_expr).rsplit("/", 1)[-1]
+        n = self._close_client(client)
+        if n:
+            _log.info("network: client %s left; closed its %d instance(s)", client, n)
+
+    def _on_writer_token(self, sample: zenoh.Sample) -> None:
+        if sample.kind != zenoh.SampleKind.DELETE:
+            return
+        parts = str(sample.key_expr).split("/")
+        type_name, ident = self.keys.parse_iface("/".join(parts[:-1]), "writer")
+        self._close_client(parts[-1], f"{type_name}::{ident}", writer_only=True)
+
+    def _on_write(self, sample: zenoh.Sample) -> None:
+        frame = decode_data(sample.payload.to_bytes())
+        proxy = self._proxies.get(frame.serial)
+        if proxy is None or not proxy.iface.is_writer():
+            raise NetworkError(f"data frame for unknown remote writer {frame.serial}")
+        iface = proxy.iface
+        if frame.type_name != iface.type_name() or frame.id != iface.id():
+            raise NetworkError(
+                f"data frame names {frame.type_name}::{frame.id}, the writer is {iface.uid()}"
+            )
+        if frame.hash != iface.hash():
+            raise NetworkError(f"data frame for {iface.uid()} has a wrong hash")
+        if len(frame.block) != iface.data_size():
+            raise NetworkError(
+                f"data frame for {iface.uid()} has {len(frame.block)} bytes, "
+                f"expected {iface.data_size()}"
+            )
+        with proxy.lock:
+            if iface.is_valid():
+                iface.from_bytes(frame.block)
+                iface.write()
+
+    def _on_msg(self, sample: zenoh.Sample) -> None:
+        frame = decode_message(sample.payload.to_bytes())
+        proxy = self._proxies.get(frame.target)
+        if proxy is None or proxy.iface.is_writer():
+            raise NetworkError(f"message frame through unknown remote reader {frame.target}")
+        iface = proxy.iface
+        if frame.type_name != iface.type_name() or frame.id != iface.id():
+            raise NetworkError(
+                f"message frame names {frame.type_name}::{frame.id}, the reader is {iface.uid()}"
+            )
+        if frame.hash != iface.hash():
+            raise NetworkError(f"message frame for {iface.uid()} has a wrong hash")
+        mcls = type(iface)._messages.get(frame.message_type)
+        if mcls is None:
+            raise NetworkError(f"unknown message type {frame.message_type} for {iface.uid()}")
+        if len(frame.block) != mcls.data_size():
+            raise NetworkError(
+                f"{frame.message_type} frame has {len(frame.block)} bytes, "
+                f"expected {mcls.data_size()}"
+            )
+        msg = mcls()
+        msg.from_bytes(frame.block)
+        msg._hops = min(255, frame.hops + 1)
+        msg._sender_thread = frame.sender_thread or "Unknown"
+        with proxy.lock:
+            if not iface.is_valid():
+                return
+            iface._msgid = frame.msgid - 1
+            try:
+                iface.msgq_enqueue(msg)
+            except FawkesError as e:
+                _log.warning("network: remote message %s not delivered: %s", frame.message_type, e)

@@ -1,0 +1,677 @@
+"""``RemoteBlackBoard``: the blackboard of another fawkes instance, over Zenoh.
+
+It connects as a Zenoh *client* (scouting off) to an endpoint where the instance's hub (or a
+router it is connected to) listens, and offers the whole :class:`~fawkes.blackboard.BlackBoard`
+API. The instances it opens are ordinary instances of the ordinary interface classes whose
+mediator is a local mirror of the served block, so plugin code cannot tell them from local
+ones::
+
+    with RemoteBlackBoard("tcp/127.0.0.1:7447", "robot1") as bb:
+        pose = bb.open_for_reading(Position3DInterface, "Pose")
+        pose.read()
+
+Every remote instance has a twin on the serving blackboard (see :mod:`fawkes.net._server`),
+so the one-writer rule, hash checks and listener events hold across processes. When the
+serving instance goes away (its liveliness token disappears) every instance becomes invalid
+(``read()``/``write()`` raise :class:`~fawkes.errors.InterfaceInvalidError`,
+:meth:`RemoteBlackBoard.is_alive` is False); when it comes back the instances are opened
+again automatically, each with a new ``serial()``.
+
+Callbacks of listeners and observers registered here run in Zenoh's threads: keep them short
+and do not open or close remote instances from inside them.
+"""
+
+from __future__ import annotations
+
+import base64
+import logging
+import struct
+import threading
+import time
+import uuid
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import zenoh
+
+from fawkes._context import current_owner_name
+from fawkes.blackboard.blackboard import BlackBoard, check_names
+from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
+from fawkes.blackboard.interface_listener import (
+    BBIL_FLAG_ALL,
+    BBIL_FLAG_DATA,
+    BBIL_FLAG_MESSAGES,
+    BBIL_FLAG_READER,
+    BBIL_FLAG_WRITER,
+    BlackBoardInterfaceListener,
+)
+from fawkes.clock.clock import Clock
+from fawkes.clock.time import Time
+from fawkes.errors import (
+    FawkesError,
+    InterfaceInvalidError,
+    InterfaceVersionMismatchError,
+    NetworkError,
+    WriterActiveError,
+)
+from fawkes.interface import registry
+from fawkes.interface.interface import Interface
+from fawkes.net._errors import remote_error
+from fawkes.net._mirror import RemoteShared, call_safely
+from fawkes.net._worker import Worker
+from fawkes.net.frames import decode_data, decode_json, decode_message, encode_json
+from fawkes.net.keys import Keys
+from fawkes.net.session import close_session, open_session, undeclare, zenoh_config
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
+
+__all__ = ["CLIENT_LEASE_MS", "RemoteBlackBoard"]
+
+_log = logging.getLogger("fawkes.net")
+_TS = struct.Struct("=qq")
+
+#: Lease of a remote blackboard's link: a silent connection is given up after this long.
+CLIENT_LEASE_MS = 1000
+
+
+class RemoteBlackBoard(BlackBoard):
+    """The blackboard of the fawkes instance ``instance``, reached at ``endpoint``.
+
+    Args:
+        endpoint: A Zenoh endpoint, e.g. ``"tcp/127.0.0.1:7447"``.
+        instance: The instance name (``/fawkes/instance_name`` of the serving side).
+        timeout: Seconds to wait for the connection and for each request's answer.
+        clock: The clock that stamps this side's writes and messages (default: system time).
+        zenoh_options: Extra Zenoh configuration keys (TLS certificates, ...).
+        zenoh_config_file: A Zenoh JSON5 configuration file to start from.
+
+    Raises:
+        NetworkError: If the instance is not reachable within ``timeout``.
+    """
+
+    def __init__(
+        self,
+        endpoint: str,
+        instance: str,
+        timeout: float = 5.0,
+        *,
+        clock: Clock | None = None,
+        zenoh_options: Mapping[str, Any] | None = None,
+        zenoh_config_file: str | Path | None = None,
+    ) -> None:
+        if timeout <= 0:
+            raise ValueError(f"timeout must be > 0 seconds, got {timeout!r}")
+        self.endpoint = endpoint
+        self.instance = instance
+        self.timeout = float(timeout)
+        self.keys = Keys(instance)
+        self.client_id = uuid.uuid4().hex
+        self.clock = clock or Clock()
+        self._lock = threading.RLock()
+        self._ops = threading.RLock()
+        self._mirrors: dict[str, RemoteShared] = {}
+        self._listeners: dict[int, tuple[BlackBoardInterfaceListener, int]] = {}
+        self._observers: list[BlackBoardInterfaceObserver] = []
+        self._writer_tokens: dict[str, zenoh.LivelinessToken] = {}
+        self._alive = threading.Event()
+        self._seen = False
+        self._present = False
+        self._closed = False
+        self._reconnects = 0
+        self.errors = 0
+        deadline = time.monotonic() + self.timeout
+        cfg = zenoh_config(
+            mode="client",
+            connect=[endpoint],
+            multicast_scouting=False,
+            lease_ms=CLIENT_LEASE_MS,
+            connect_timeout_ms=max(1, int(self.timeout * 1000)),
+            retry_ms=(100, 500),
+            config_file=zenoh_config_file,
+            extra=zenoh_options,
+        )
+        self._session = open_session(cfg, f"connection to {endpoint} (instance {instance!r})")
+        self._decls: list[Any] = []
+        self._obs_sub: Any = None
+        self._worker = Worker(f"fawkes-net-{instance}")
+        try:
+            live = self._session.liveliness()
+            self._decls.append(
+                live.declare_subscriber(self.keys.alive, self._guard(self._on_alive), history=True)
+            )
+            if not self._alive.wait(max(0.0, deadline - time.monotonic())):
+                raise NetworkError(
+                    f"fawkes instance {instance!r} is not reachable at {endpoint}: no hub of "
+                    f"that name answered within {self.timeout:g} s"
+                )
+            self._decls.append(
+                self._session.declare_subscriber(
+                    self.keys.client_msg(self.client_id), self._guard(self._on_deliver)
+                )
+            )
+            self._token = live.declare_token(self.keys.client(self.client_id))
+        except BaseException:
+            self._worker.stop()
+            close_session(self._session)
+            raise
+
+    # ================================================================== connection
+
+    @property
+    def session(self) -> zenoh.Session:
+        """The Zenoh session of this connection."""
+        return self._session
+
+    def is_alive(self) -> bool:
+        """True while the serving instance is reachable."""
+        return self._alive.is_set() and not self._closed
+
+    def reconnections(self) -> int:
+        """How often the connection came back after being lost."""
+        return self._reconnects
+
+    def wait_alive(self, timeout: float) -> bool:
+        """Wait until the serving instance is reachable (and re-opening is done)."""
+        deadline = time.monotonic() + timeout
+        while not self.is_alive():
+            if self._closed or time.monotonic() >= deadline:
+                return False
+            self._alive.wait(min(0.05, max(0.0, deadline - time.monotonic())))
+        return True
+
+    def close(self, iface: Interface | None = None) -> None:
+        """Close ``iface``, or with no argument: close every instance and disconnect.
+
+        Closing an instance works also while the connection is down (it is then not opened
+        again on reconnection).
+        """
+        if iface is not None:
+            self._close_instance(iface)
+            return
+        with self._ops:
+            if self._closed:
+                return
+            self._closed = True
+        if self._alive.is_set():
+            try:
+                self._request("close", {"client": self.client_id, "all": True})
+            except FawkesError as e:
+                _log.debug("network: closing remote instances failed: %s", e)
+        with self._lock:
+            mirrors = list(self._mirrors.values())
+            self._mirrors.clear()
+        for m in mirrors:
+            for i in m.instances():
+                self._drop(m, i)
+            m.undeclare()
+        undeclare(*self._decls, self._obs_sub, *self._writer_tokens.values(), self._token)
+        self._writer_tokens.clear()
+        self._alive.clear()
+        self._worker.stop()
+        close_session(self._session)
+
+    def shutdown(self) -> None:
+        """Close every instance and disconnect (``close()`` with no argument)."""
+        self.close()
+
+    def __enter__(self) -> RemoteBlackBoard:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _guard(self, fn: Callable[[zenoh.Sample], None]) -> Callable[[zenoh.Sample], None]:
+        def cb(sample: zenoh.Sample) -> None:
+            try:
+                fn(sample)
+            except NetworkError as e:
+                self.errors += 1
+                _log.error("network: rejected frame on %s: %s", sample.key_expr, e)
+            except Exception:
+                self.errors += 1
+                _log.exception("network: handling a sample on %s failed", sample.key_expr)
+
+        return cb
+
+    def _on_alive(self, sample: zenoh.Sample) -> None:
+        if self._closed:
+            return
+        if sample.kind == zenoh.SampleKind.DELETE:
+            self._present = False
+            if self._alive.is_set():
+                _log.warning("network: instance %s went away; instances invalid", self.instance)
+            self._alive.clear()
+            with self._lock:
+                for m in self._mirrors.values():
+                    for i in m.instances():
+                        i._valid = False
+            return
+        self._present = True
+        if self._seen and not self._alive.is_set():
+            self._worker.submit(self._reconnect)
+        else:
+            self._seen = True
+            self._alive.set()
+
+    def _reconnect(self) -> None:
+        """Open every instance again after the serving instance came back."""
+        with self._ops:
+            if self._closed or not self._present or self._alive.is_set():
+                return
+            with self._lock:
+                mirrors = list(self._mirrors.values())
+            for m in mirrors:
+                m.seq = 0
+                for iface in m.instances():
+                    if iface._valid or not self._present:
+                        continue
+                    try:
+                        self._reopen(m, iface)
+                    except FawkesError as e:
+                        _log.error("network: re-opening %s failed: %s", iface.uid(), e)
+            if not self._present:
+                return
+            self._reconnects += 1
+            self._alive.set()
+        _log.info("network: instance %s is back; instances re-opened", self.instance)
+
+    def _reopen(self, m: RemoteShared, iface: Interface) -> None:
+        data = None
+        if iface._writer:
+            with m.lock:
+                data = base64.b64encode(bytes(m.data)).decode("ascii")
+        reply = self._open_request(m, iface._id, iface._owner, iface._writer, data)
+        with self._lock:
+            old = iface._serial
+            iface._serial = uuid.UUID(hex=reply["serial"])
+            iface._mem_serial = m.mem_serial = int(reply["mem_serial"])
+            if not iface._writer:
+                self._take_data(m, reply, force=True)
+                with m.lock:
+                    iface._last = bytearray(m.data)
+            m.set_state(int(reply["seq"]), reply["state"])
+            iface._valid = True
+        _log.debug("network: re-opened %s (serial %s -> %s)", iface.uid(), old, iface._serial)
+
+    # ================================================================== requests
+
+    def _request(self, op: str, doc: dict[str, Any]) -> dict[str, Any]:
+        what = f"{op} on instance {self.instance!r}"
+        try:
+            replies = self._session.get(
+                self.keys.bb(op), payload=encode_json(doc), timeout=self.timeout
+            )
+            for r in replies:
+                ok = r.ok
+                if ok is not None:
+                    reply = decode_json(ok.payload.to_bytes(), "reply")
+                    break
+            else:
+                raise NetworkError(f"{what}: no answer within {self.timeout:g} s")
+        except zenoh.ZError as e:
+            raise NetworkError(f"{what} failed: {e}") from None
+        if reply.get("ok") is not True:
+            raise remote_error(reply, what)
+        return reply
+
+    def _open_request(
+        self, m: RemoteShared, ident: str, owner: str, writer: bool, data: str | None = None
+    ) -> dict[str, Any]:
+        doc = {
+            "client": self.client_id,
+            "type": m.type_name,
+            "id": ident,
+            "hash": m.hash.hex(),
+            "writer": writer,
+            "owner": owner,
+            "data": data,
+        }
+        reply = self._request("open", doc)
+        try:
+            uuid.UUID(hex=reply["serial"])
+            int(reply["mem_serial"])
+            int(reply["seq"])
+            block = base64.b64decode(reply["data"], validate=True)
+        except (KeyError, TypeError, ValueError) as e:
+            raise NetworkError(f"malformed open reply from {self.instance!r}: {e}") from None
+        if len(block) != len(m.data):
+            raise NetworkError(f"open reply for {m.uid} has a block of {len(block)} bytes")
+        reply["block"] = block
+        return reply
+
+    @staticmethod
+    def _take_data(m: RemoteShared, reply: dict[str, Any], force: bool = False) -> None:
+        block: bytes = reply["block"]
+        with m.lock:
+            if force or _TS.unpack_from(block, 0) >= _TS.unpack_from(m.data, 0):
+                m.data[:] = block
+
+    # ================================================================== opening
+
+    @staticmethod
+    def _resolve(type_: type[Interface] | str) -> type[Interface]:
+        if isinstance(type_, str):
+            return registry.get(type_)
+        if isinstance(type_, type) and issubclass(type_, Interface) and type_._hash:
+            return type_
+        raise TypeError(f"expected an interface class or type name, got {type_!r}")
+
+    def _check_usable(self) -> None:
+        if self._closed:
+            raise NetworkError(f"remote blackboard of {self.instance!r} is closed")
+        if not self._alive.is_set():
+            raise NetworkError(f"instance {self.instance!r} is not reachable now")
+
+    def _mirror(self, cls: type[Interface], ident: str) -> tuple[RemoteShared, bool]:
+        uid = f"{cls.type_name()}::{ident}"
+        with self._lock:
+            m = self._mirrors.get(uid)
+            if m is not None:
+                if m.hash != cls.hash():
+                    raise InterfaceVersionMismatchError(
+                        f"interface {uid} is open here with hash {m.hash.hex().upper()}, not "
+                        f"{cls.hash_printable()}",
+                        uid=uid,
+                    )
+                return m, False
+            m = RemoteShared(cls, ident, self.clock, self._session, self._close_instance)
+            s, k = self._session, self.keys
+            m.subs = [
+                s.declare_subscriber(
+                    k.iface("data", m.type_name, ident), self._guard(self._data_cb(m))
+                ),
+                s.declare_subscriber(
+                    k.iface("event", m.type_name, ident), self._guard(self._event_cb(m))
+                ),
+            ]
+            m.msg_pub = s.declare_publisher(
+                k.iface("msg", m.type_name, ident),
+                congestion_control=zenoh.CongestionControl.BLOCK,
+                express=True,
+            )
+            self._mirrors[uid] = m
+            return m, True
+
+    def _open(
+        self, type_: type[Interface] | str, ident: str, owner: str | None, writer: bool
+    ) -> Interface:
+        if isinstance(type_, str):
+            check_names(type_, ident)
+        cls = self._resolve(type_)
+        check_names(cls.type_name(), ident)
+        owner_name = owner if owner is not None else current_owner_name()
+        with self._ops:
+            self._check_usable()
+            m, new = self._mirror(cls, ident)
+            try:
+                if writer and m.writer is not None:
+                    raise WriterActiveError(
+                        f"interface {m.uid} already has a writer (owner '{m.writer._owner}')",
+                        uid=m.uid,
+                        writer=m.writer._owner,
+                    )
+                reply = self._open_request(m, ident, owner_name, writer)
+            except BaseException:
+                if new:
+                    self._forget(m)
+                raise
+            with self._lock:
+                m.mem_serial = int(reply["mem_serial"])
+                self._take_data(m, reply, force=new)
+                m.set_state(int(reply["seq"]), reply["state"])
+                iface = cls()
+                iface._serial = uuid.UUID(hex=reply["serial"])
+                iface._bind(m, ident, writer, owner_name)
+                if writer:
+                    m.writer = iface
+                    m.write_pub = self._session.declare_publisher(
+                        self.keys.iface("write", m.type_name, ident),
+                        congestion_control=zenoh.CongestionControl.BLOCK,
+                        express=True,
+                    )
+                    self._writer_tokens[m.uid] = self._session.liveliness().declare_token(
+                        self.keys.writer(m.type_name, ident, self.client_id)
+                    )
+                else:
+                    m.readers.append(iface)
+            return iface
+
+    def open_for_writing(  # type: ignore[override]
+        self, type: type[Interface] | str, id: str, owner: str | None = None
+    ) -> Interface:
+        """Open the (remote) writing instance of ``type::id`` on the serving instance.
+
+        Raises:
+            WriterActiveError: If the interface has a writer there (local or remote).
+            InterfaceVersionMismatchError: If the serving side has another definition.
+            InterfaceNotFoundError: If ``type`` is unknown here or on the serving side.
+            NetworkError: If the serving instance is not reachable.
+        """
+        return self._open(type, id, owner, True)
+
+    def open_for_reading(  # type: ignore[override]
+        self, type: type[Interface] | str, id: str, owner: str | None = None
+    ) -> Interface:
+        """Open a reading instance of ``type::id`` on the serving instance (created if missing).
+
+        Raises:
+            InterfaceVersionMismatchError: If the serving side has another definition.
+            InterfaceNotFoundError: If ``type`` is unknown here or on the serving side.
+            NetworkError: If the serving instance is not reachable.
+        """
+        return self._open(type, id, owner, False)
+
+    def open_multiple_for_reading(
+        self, type_pattern: str, id_pattern: str = "*", owner: str | None = None
+    ) -> list[Interface]:
+        """Open a reader for each existing served interface matching both patterns (all or none).
+
+        Types unknown on this side raise ``InterfaceNotFoundError`` (nothing stays open).
+        """
+        opened: list[Interface] = []
+        try:
+            for info in self.list(type_pattern, id_pattern):
+                opened.append(self.open_for_reading(info.type, info.id, owner))
+        except BaseException:
+            for iface in opened:
+                self._close_instance(iface)
+            raise
+        return opened
+
+    # ================================================================== closing
+
+    def _drop(self, m: RemoteShared, iface: Interface) -> None:
+        """Forget ``iface`` locally (caller holds no lock)."""
+        with self._lock:
+            m.drop_instance(iface)
+            if iface is m.writer:
+                with m.lock:
+                    m.writer = None
+                    if iface._msgq is not None:
+                        iface._msgq.flush()
+                undeclare(self._writer_tokens.pop(m.uid, None), m.write_pub)
+                m.write_pub = None
+            else:
+                m.readers = [r for r in m.readers if r is not iface]
+            iface._valid = False
+            iface._msgq = None
+
+    def _forget(self, m: RemoteShared) -> None:
+        with self._lock:
+            if self._mirrors.get(m.uid) is m and not m.instances():
+                del self._mirrors[m.uid]
+                m.undeclare()
+
+    def _close_instance(self, iface: Interface) -> None:
+        m = iface._m
+        if not isinstance(m, RemoteShared) or self._mirrors.get(m.uid) is not m:
+            if iface._valid:
+                raise InterfaceInvalidError(
+                    f"{iface._uid} is not an instance of this remote blackboard", uid=iface._uid
+                )
+            return
+        with self._ops:
+            if all(i is not iface for i in m.instances()):
+                return
+            serial = iface._serial
+            was_valid = iface._valid
+            self._drop(m, iface)
+            if was_valid and self._alive.is_set():
+                try:
+                    self._request("close", {"client": self.client_id, "serial": serial.hex})
+                except FawkesError as e:
+                    _log.warning("network: closing %s remotely failed: %s", iface._uid, e)
+            self._forget(m)
+
+    # ================================================================== listing
+
+    def _infos(self, type_pattern: str, id_pattern: str) -> list[InterfaceInfo]:
+        self._check_usable()
+        reply = self._request("list", {"type": type_pattern, "id": id_pattern})
+        out: list[InterfaceInfo] = []
+        try:
+            for d in reply["interfaces"]:
+                sec, usec = d["timestamp"]
+                out.append(
+                    InterfaceInfo(
+                        type=str(d["type"]),
+                        id=str(d["id"]),
+                        uid=str(d["uid"]),
+                        hash=bytes.fromhex(d["hash"]),
+                        hash_printable=str(d["hash"]).upper(),
+                        mem_serial=int(d["mem_serial"]),
+                        has_writer=bool(d["has_writer"]),
+                        num_readers=int(d["num_readers"]),
+                        writer=str(d["writer"]),
+                        readers=tuple(str(r) for r in d["readers"]),
+                        timestamp=Time(int(sec), int(usec)),
+                    )
+                )
+        except (KeyError, TypeError, ValueError) as e:
+            raise NetworkError(f"malformed list reply from {self.instance!r}: {e}") from None
+        return sorted(out, key=lambda i: i.uid)
+
+    def list_all(self) -> list[InterfaceInfo]:
+        """Every interface of the serving instance, sorted by uid."""
+        return self._infos("*", "*")
+
+    def list(self, type_pattern: str = "*", id_pattern: str = "*") -> list[InterfaceInfo]:
+        """The served interfaces matching the glob patterns, sorted by uid."""
+        return self._infos(type_pattern, id_pattern)
+
+    def statistics(self) -> BlackBoardStatistics:
+        """Counts of this side's mirrored interfaces, instances, listeners and observers."""
+        with self._lock:
+            ms = list(self._mirrors.values())
+            return BlackBoardStatistics(
+                interfaces=len(ms),
+                writers=sum(1 for m in ms if m.writer is not None),
+                readers=sum(len(m.readers) for m in ms),
+                listeners=len(self._listeners),
+                observers=len(self._observers),
+            )
+
+    # ================================================================== incoming samples
+
+    def _data_cb(self, m: RemoteShared) -> Callable[[zenoh.Sample], None]:
+        def cb(sample: zenoh.Sample) -> None:
+            m.on_data(decode_data(sample.payload.to_bytes()))
+
+        return cb
+
+    def _event_cb(self, m: RemoteShared) -> Callable[[zenoh.Sample], None]:
+        def cb(sample: zenoh.Sample) -> None:
+            m.on_event(decode_json(sample.payload.to_bytes(), "event"))
+
+        return cb
+
+    def _on_deliver(self, sample: zenoh.Sample) -> None:
+        frame = decode_message(sample.payload.to_bytes())
+        m = self._mirrors.get(f"{frame.type_name}::{frame.id}")
+        if m is None:
+            raise NetworkError(f"message for {frame.type_name}::{frame.id}, not open here")
+        m.on_message(frame)
+
+    def _on_obs(self, sample: zenoh.Sample) -> None:
+        doc = decode_json(sample.payload.to_bytes(), "observer event")
+        kind, type_name, ident = doc.get("kind"), doc.get("type"), doc.get("id")
+        if kind not in ("created", "destroyed"):
+            raise NetworkError(f"unknown observer event {kind!r}")
+        if not isinstance(type_name, str) or not isinstance(ident, str):
+            raise NetworkError("malformed observer event: type and id must be strings")
+        created = kind == "created"
+        for obs in list(self._observers):
+            if obs._bbio_matches(created, type_name, ident):
+                fn = obs.bb_interface_created if created else obs.bb_interface_destroyed
+                call_safely(f"bb_interface_{kind}", obs, fn, type_name, ident)
+
+    # ================================================================== listeners
+
+    def _attach(self, listener: BlackBoardInterfaceListener, flags: int) -> None:
+        groups = [
+            (BBIL_FLAG_DATA, listener._bbil_data, "data_listeners"),
+            (BBIL_FLAG_MESSAGES, listener._bbil_messages, "msg_listeners"),
+            (BBIL_FLAG_READER, listener._bbil_readers, "reader_listeners"),
+            (BBIL_FLAG_WRITER, listener._bbil_writers, "writer_listeners"),
+        ]
+        for flag, ifaces, attr in groups:
+            if not flags & flag:
+                continue
+            for iface in ifaces:
+                m = self._mirrors.get(iface._uid)
+                if m is None or iface._m is not m or all(i is not iface for i in m.instances()):
+                    continue
+                setattr(m, attr, (*getattr(m, attr), (listener, iface)))
+
+    def register_listener(
+        self, listener: BlackBoardInterfaceListener, flags: int = BBIL_FLAG_ALL
+    ) -> None:
+        """Register ``listener``; its callbacks run in Zenoh's threads.
+
+        Raises:
+            ValueError: If the listener is registered already.
+        """
+        with self._lock:
+            if id(listener) in self._listeners:
+                raise ValueError(f"listener {listener.bbil_name!r} is registered already")
+            self._listeners[id(listener)] = (listener, flags)
+            self._attach(listener, flags)
+
+    def update_listener(self, listener: BlackBoardInterfaceListener, flags: int) -> None:
+        """Re-read the listener's interface lists and apply ``flags``."""
+        with self._lock:
+            for m in self._mirrors.values():
+                m.drop_listener(listener)
+            self._listeners[id(listener)] = (listener, flags)
+            self._attach(listener, flags)
+
+    def unregister_listener(self, listener: BlackBoardInterfaceListener) -> None:
+        """Stop delivering events to ``listener`` (a no-op if not registered)."""
+        with self._lock:
+            if self._listeners.pop(id(listener), None) is not None:
+                for m in self._mirrors.values():
+                    m.drop_listener(listener)
+
+    def register_observer(self, observer: BlackBoardInterfaceObserver) -> None:
+        """Register ``observer`` for the serving instance's created/destroyed events."""
+        with self._lock:
+            if any(o is observer for o in self._observers):
+                return
+            self._observers.append(observer)
+            if self._obs_sub is None and not self._closed:
+                self._obs_sub = self._session.declare_subscriber(
+                    self.keys.iface_all("obs"), self._guard(self._on_obs)
+                )
+
+    def unregister_observer(self, observer: BlackBoardInterfaceObserver) -> None:
+        """Stop delivering events to ``observer``."""
+        with self._lock:
+            self._observers = [o for o in self._observers if o is not observer]
+
+    def __repr__(self) -> str:
+        state = "alive" if self.is_alive() else ("closed" if self._closed else "down")
+        return f"<RemoteBlackBoard {self.instance}@{self.endpoint} {state}>"
