@@ -27,6 +27,7 @@ _log = logging.getLogger("fawkes.netcomm")
 #: Default limit of bytes queued for one connection before it is closed (64 MiB).
 DEFAULT_MAX_QUEUED = 64 * 1024 * 1024
 _RECV_SIZE = 65536
+_FLUSH_SIZE = 256 * 1024
 
 _Callback = Callable[[], None]
 
@@ -58,6 +59,10 @@ class IOLoop:
         self._woken = False
         self._closed = False
         self.thread: threading.Thread | None = None
+        # While the loop handles a batch of events, frames it sends itself are queued and
+        # written once per connection after the batch (one send for many replies).
+        self.corked = False
+        self._dirty: list[Connection] = []
 
     def in_loop_thread(self) -> bool:
         """True if called from the thread that runs the loop."""
@@ -124,7 +129,27 @@ class IOLoop:
         """Wait up to ``timeout`` seconds for events and handle them (loop thread only)."""
         if self._closed:
             return
-        for key, mask in self._sel.select(timeout):
+        events = self._sel.select(timeout)
+        self.corked = True
+        try:
+            self._handle(events)
+        finally:
+            self.corked = False
+            self._flush_dirty()
+        self._run_calls()
+        self._flush_dirty()
+
+    def mark_dirty(self, conn: Connection) -> None:
+        """Have ``conn``'s queue written after the current batch (loop thread)."""
+        self._dirty.append(conn)
+
+    def _flush_dirty(self) -> None:
+        dirty, self._dirty = self._dirty, []
+        for conn in dirty:
+            conn.flush()
+
+    def _handle(self, events: list[tuple[selectors.SelectorKey, int]]) -> None:
+        for key, mask in events:
             if key.data is None:
                 try:
                     while self._wake_r.recv(4096):
@@ -142,7 +167,6 @@ class IOLoop:
                     on_read()
             except Exception:
                 _log.exception("fawkes network loop: a socket callback failed")
-        self._run_calls()
 
     def close(self) -> None:
         """Release the selector and the wake-up pair (after the loop thread ended)."""
@@ -209,6 +233,11 @@ class Connection:
             if self.closed or self._closing:
                 return False
             self.frames_out += 1
+            if not self._out and self.loop.corked and self.loop.in_loop_thread():
+                self._out.append(memoryview(data))
+                self._out_bytes += len(data)
+                self.loop.mark_dirty(self)
+                return True
             if self._out:
                 self._out.append(memoryview(data))
                 self._out_bytes += len(data)
@@ -246,29 +275,44 @@ class Connection:
                 pending = bool(self._out)
             self.loop.set_writer(self.sock, self._writable if pending else None)
 
-    def _writable(self) -> None:
+    def flush(self) -> None:
+        """Write what is queued, many frames per ``send`` (loop thread)."""
+        reason = ""
         with self._lock:
+            if self.closed:
+                return
             out = self._out
             try:
                 while out:
-                    chunk = out[0]
-                    n = self.sock.send(chunk)
+                    if len(out) == 1:
+                        chunk = out.popleft()
+                    else:
+                        parts: list[memoryview] = []
+                        size = 0
+                        while out and size < _FLUSH_SIZE:
+                            part = out.popleft()
+                            parts.append(part)
+                            size += len(part)
+                        chunk = memoryview(b"".join(parts))
+                    try:
+                        n = self.sock.send(chunk)
+                    except (BlockingIOError, InterruptedError):
+                        n = 0
                     self._out_bytes -= n
                     if n < len(chunk):
-                        out[0] = chunk[n:]
-                        return
-                    out.popleft()
-            except (BlockingIOError, InterruptedError):
-                return
+                        out.appendleft(chunk[n:])
+                        break
             except OSError as e:
                 reason = f"send failed: {e}"
                 self._closing = True
-            else:
-                reason = ""
+            pending = bool(out)
         if reason:
             self.close(reason)
         elif not self.closed:
-            self.loop.set_writer(self.sock, None)
+            self.loop.set_writer(self.sock, self._writable if pending else None)
+
+    def _writable(self) -> None:
+        self.flush()
 
     def queued_bytes(self) -> int:
         """Bytes waiting in the send queue."""

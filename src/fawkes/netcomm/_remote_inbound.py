@@ -146,7 +146,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
         """Handle one blackboard frame from the server."""
         m = frame.msgid
         if m == BBMsg.DATA_REFRESHED or m == BBMsg.DATA_CHANGED:
-            self._data(DataMessage.decode(frame.payload), m == BBMsg.DATA_CHANGED)
+            self._data(frame.payload, m == BBMsg.DATA_CHANGED)
         elif m == BBMsg.OPEN_SUCCESS:
             self._open_success(OpenSuccessMessage.decode(frame.payload))
         elif m == BBMsg.OPEN_FAILURE:
@@ -203,7 +203,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
             abandoned = pend.abandoned
             if not abandoned:
                 with bb._lock:
-                    bb._instances[msg.serial] = m
+                    bb._instances[m.key] = m
                 pend.iface = iface
         if abandoned:
             self._close_serial(msg.serial)
@@ -237,21 +237,24 @@ class RemoteInbound(FawkesNetworkClientHandler):
         pend.done.set()
 
     def _instance(self, serial: uuid.UUID) -> RemoteInstance | None:
-        with self._bb._lock:
-            return self._bb._instances.get(serial)
+        return self._bb._instances.get(serial.bytes)
 
-    def _data(self, msg: DataMessage, changed: bool) -> None:
-        m = self._instance(msg.serial)
+    def _data(self, payload: bytes, changed: bool) -> None:
+        # The hot path of a remote reader: decoded in place (DataMessage's layout).
+        if len(payload) < 20 or int.from_bytes(payload[16:20], "big") != len(payload) - 20:
+            DataMessage.decode(payload)  # raises the ValueError that names the problem
+        m = self._bb._instances.get(payload[:16])
         if m is None:
             return
-        if len(msg.data) != len(m.data):
+        data = payload[20:]
+        if len(data) != len(m.data):
             _log.warning(
-                "%s: %d data bytes from the server, expected %d", m.uid, len(msg.data), len(m.data)
+                "%s: %d data bytes from the server, expected %d", m.uid, len(data), len(m.data)
             )
             return
         if not m.writer:  # a writer's mirror holds what it wrote itself, not the echo
             with m.lock:
-                m.data[:] = msg.data
+                m.data[:] = data
         entries = m.data_listeners
         if entries:
             what = "bb_interface_data_changed" if changed else "bb_interface_data_refreshed"

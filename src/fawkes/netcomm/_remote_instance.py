@@ -22,6 +22,8 @@ from fawkes.errors import (
     NetworkError,
     NoWritingInstanceError,
 )
+from fawkes.netcomm.bb_messages import data_frame_prefix
+from fawkes.netcomm.ids import BBMsg
 
 if TYPE_CHECKING:
     from fawkes.blackboard.interface_listener import BlackBoardInterfaceListener
@@ -83,6 +85,12 @@ class RemoteInstance:
         self.msg_listeners: tuple[Entry, ...] = ()
         self.reader_listeners: tuple[Entry, ...] = ()
         self.writer_listeners: tuple[Entry, ...] = ()
+        self.key = serial.bytes
+        size = cls.data_size()
+        self.prefixes = (
+            data_frame_prefix(BBMsg.DATA_REFRESHED, serial, size),
+            data_frame_prefix(BBMsg.DATA_CHANGED, serial, size),
+        )
 
     # ------------------------------------------------------------------ mediator protocol
 
@@ -95,7 +103,7 @@ class RemoteInstance:
         with self.lock:
             data = bytes(self.data)
         try:
-            self.bb._send_data(self.serial, data, changed)
+            self.bb.client.send_raw(self.prefixes[changed] + data)
         except NetworkError as e:
             raise InterfaceInvalidError(f"{self.uid}: {e}", uid=self.uid) from e
 

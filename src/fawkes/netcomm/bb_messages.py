@@ -21,6 +21,8 @@ from fawkes.netcomm._wire import (
     need,
     put_fixed,
 )
+from fawkes.netcomm.frame import HEADER
+from fawkes.netcomm.ids import ComponentId
 
 __all__ = [
     "HASH_SIZE",
@@ -38,6 +40,7 @@ __all__ = [
     "OpenMessage",
     "OpenSuccessMessage",
     "SerialMessage",
+    "data_frame_prefix",
 ]
 
 #: Size of the interface type field.
@@ -226,6 +229,15 @@ class EventSerialMessage:
         """Decode an event serial message (exactly 32 bytes)."""
         need(payload, 32, "reader/writer event", exact=True)
         return cls(_serial(payload, 0), _serial(payload, 16))
+
+
+def data_frame_prefix(msgid: int, serial: uuid.UUID, data_size: int) -> bytes:
+    """Frame header + serial + size of a ``DATA_*`` frame: append the data to send it."""
+    return (
+        HEADER.pack(ComponentId.BLACKBOARD, msgid, 20 + data_size)
+        + serial.bytes
+        + _U32.pack(data_size)
+    )
 
 
 @dataclass(frozen=True, slots=True)

@@ -85,9 +85,9 @@ class FawkesNetworkClient:
     def register_handler(self, cid: int, handler: FawkesNetworkClientHandler) -> None:
         """Deliver frames of component ``cid`` to ``handler`` (several handlers may share one)."""
         with self._lock:
-            lst = self._handlers.setdefault(cid, [])
+            lst = self._handlers.get(cid, [])
             if all(h is not handler for h in lst):
-                lst.append(handler)
+                self._handlers[cid] = [*lst, handler]
 
     def deregister_handler(self, cid: int, handler: FawkesNetworkClientHandler) -> None:
         """Stop delivering frames of ``cid`` to ``handler``."""
@@ -255,12 +255,13 @@ class FawkesNetworkClient:
 
     def _dispatch(self, conn: Connection, frame: Frame) -> None:
         waiter = None
-        with self._lock:
-            for i, w in enumerate(self._waiters):
-                if w.cid == frame.cid and frame.msgid in w.msgids:
-                    waiter = self._waiters.pop(i)
-                    break
-            handlers = list(self._handlers.get(frame.cid, ()))
+        if self._waiters:
+            with self._lock:
+                for i, w in enumerate(self._waiters):
+                    if w.cid == frame.cid and frame.msgid in w.msgids:
+                        waiter = self._waiters.pop(i)
+                        break
+        handlers = self._handlers.get(frame.cid, ())  # lists are replaced, never changed
         if waiter is not None:
             waiter.frame = frame
             waiter.done.set()
@@ -283,6 +284,18 @@ class FawkesNetworkClient:
         """
         conn = self._conn
         if conn is None or not conn.send(encode_frame(cid, msgid, payload)):
+            raise NetworkError(
+                f"not connected to the Fawkes network server {self.host}:{self.port}"
+            )
+
+    def send_raw(self, data: bytes) -> None:
+        """Send already encoded frame bytes (see :func:`~fawkes.netcomm.frame.encode_frame`).
+
+        Raises:
+            NetworkError: If the client is not connected.
+        """
+        conn = self._conn
+        if conn is None or not conn.send(data):
             raise NetworkError(
                 f"not connected to the Fawkes network server {self.host}:{self.port}"
             )

@@ -15,7 +15,7 @@ a Nagle/delayed-ACK round on every small reply).
 from __future__ import annotations
 
 import struct
-from dataclasses import dataclass
+from typing import NamedTuple
 
 __all__ = [
     "DEFAULT_MAX_PAYLOAD",
@@ -34,9 +34,8 @@ HEADER_SIZE = HEADER.size
 DEFAULT_MAX_PAYLOAD = 64 * 1024 * 1024
 
 
-@dataclass(frozen=True, slots=True)
-class Frame:
-    """One frame: component id, message id and payload.
+class Frame(NamedTuple):
+    """One frame: component id, message id and payload (a named tuple: cheap to make).
 
     Attributes:
         cid: The component id (1 plugin manager, 2 blackboard, 3 config, 4 network logger).

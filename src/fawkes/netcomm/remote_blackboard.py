@@ -52,7 +52,6 @@ from fawkes.netcomm._event_thread import EventThread
 from fawkes.netcomm._remote_inbound import PendingList, PendingOpen, RemoteInbound
 from fawkes.netcomm._remote_instance import REMOTE_OWNER, RemoteInstance
 from fawkes.netcomm.bb_messages import (
-    DataMessage,
     InterfaceInfoEntry,
     InterfaceMessageMessage,
     ListRequestMessage,
@@ -103,7 +102,7 @@ class FawkesRemoteBlackBoard(BlackBoard):
         self.timeout = timeout
         self._lock = threading.RLock()
         self._req_lock = threading.Lock()
-        self._instances: dict[uuid.UUID, RemoteInstance] = {}
+        self._instances: dict[bytes, RemoteInstance] = {}  # by the serial's 16 bytes
         self._mem_serials: dict[str, int] = {}
         self._listeners: dict[int, tuple[BlackBoardInterfaceListener, int]] = {}
         self._observers: list[BlackBoardInterfaceObserver] = []
@@ -173,10 +172,6 @@ class FawkesRemoteBlackBoard(BlackBoard):
             raise RuntimeError("blocking remote blackboard call from the network thread")
 
     # ================================================================== sending (proxies)
-
-    def _send_data(self, serial: uuid.UUID, data: bytes, changed: bool) -> None:
-        msgid = BBMsg.DATA_CHANGED if changed else BBMsg.DATA_REFRESHED
-        self._client.enqueue(_CID, msgid, DataMessage(serial, data).encode())
 
     def _send_message(self, serial: uuid.UUID, msg: Message) -> None:
         source = msg.source_id() or serial
@@ -297,7 +292,7 @@ class FawkesRemoteBlackBoard(BlackBoard):
                 f"{iface.uid()} is not an instance of this blackboard", uid=iface.uid()
             )
         with self._lock:
-            self._instances.pop(m.serial, None)
+            self._instances.pop(m.key, None)
             m.drop_all()
             self._invalidate(m)
         try:

@@ -54,8 +54,9 @@ from fawkes.netcomm.bb_messages import (
     OpenMessage,
     OpenSuccessMessage,
     SerialMessage,
+    data_frame_prefix,
 )
-from fawkes.netcomm.frame import Frame, encode_frame
+from fawkes.netcomm.frame import Frame
 from fawkes.netcomm.handler import FawkesNetworkHandler
 from fawkes.netcomm.ids import BBError, BBMsg, ComponentId
 
@@ -75,15 +76,33 @@ _CID = ComponentId.BLACKBOARD
 class _Served:
     """One instance opened for a client, with its listener."""
 
-    __slots__ = ("announced", "client", "iface", "listener", "lock", "serial")
+    __slots__ = (
+        "announced",
+        "changed_prefix",
+        "client",
+        "iface",
+        "key",
+        "listener",
+        "lock",
+        "refreshed_prefix",
+        "serial",
+        "shared",
+    )
 
     def __init__(self, client: int, iface: Interface) -> None:
         self.client = client
         self.iface = iface
         self.serial = iface.serial()
+        self.key = self.serial.bytes
         self.lock = threading.Lock()
         self.announced = False
         self.listener: _ServedListener | None = None
+        size = iface.data_size()
+        self.refreshed_prefix = data_frame_prefix(BBMsg.DATA_REFRESHED, self.serial, size)
+        self.changed_prefix = data_frame_prefix(BBMsg.DATA_CHANGED, self.serial, size)
+        # The blackboard's shared block of the uid (the InterfaceMediator's ``data`` and
+        # ``lock``): data frames carry a snapshot of it, taken once per frame.
+        self.shared: Any = iface._m
 
 
 class _ServedListener(BlackBoardInterfaceListener):
@@ -100,23 +119,23 @@ class _ServedListener(BlackBoardInterfaceListener):
         if iface.is_writer():
             self.bbil_add_message_interface(iface)
 
-    def _send_data(self, iface: Interface, msgid: int) -> None:
+    def _send_data(self, prefix: bytes) -> None:
         served = self._served
+        shared = served.shared
         with served.lock:
             if not served.announced:
                 return  # the data goes out with OPEN_SUCCESS
-            if not iface.is_writer():
-                iface.read()
-            payload = DataMessage(served.serial, iface.to_bytes()).encode()
-            self._server.send_raw(served.client, encode_frame(_CID, msgid, payload))
+            with shared.lock:
+                data = bytes(shared.data)
+            self._server.send_raw(served.client, prefix + data)
 
     def bb_interface_data_refreshed(self, iface: Interface) -> None:
         """Send ``DATA_REFRESHED``."""
-        self._send_data(iface, BBMsg.DATA_REFRESHED)
+        self._send_data(self._served.refreshed_prefix)
 
     def bb_interface_data_changed(self, iface: Interface) -> None:
         """Send ``DATA_CHANGED``."""
-        self._send_data(iface, BBMsg.DATA_CHANGED)
+        self._send_data(self._served.changed_prefix)
 
     def bb_interface_message_received(self, iface: Interface, msg: Message) -> bool:
         """Forward the message to the remote writer; keep it out of the local queue."""
@@ -204,7 +223,7 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
         self._bb = blackboard
         self._server = server
         self._lock = threading.Lock()
-        self._served: dict[uuid.UUID, _Served] = {}
+        self._served: dict[bytes, _Served] = {}
         self._observer = _Observer(server)
         blackboard.register_observer(self._observer)
 
@@ -226,9 +245,9 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
         elif m in (BBMsg.OPEN_FOR_READING, BBMsg.OPEN_FOR_WRITING):
             self._open(client_id, OpenMessage.decode(frame.payload), m == BBMsg.OPEN_FOR_WRITING)
         elif m == BBMsg.CLOSE:
-            self._close(client_id, SerialMessage.decode(frame.payload).serial)
-        elif m in (BBMsg.DATA_CHANGED, BBMsg.DATA_REFRESHED):
-            self._data(client_id, DataMessage.decode(frame.payload))
+            self._close(client_id, SerialMessage.decode(frame.payload).serial.bytes)
+        elif m == BBMsg.DATA_CHANGED or m == BBMsg.DATA_REFRESHED:
+            self._data(client_id, frame.payload)
         elif m == BBMsg.INTERFACE_MESSAGE:
             self._message(client_id, InterfaceMessageMessage.decode(frame.payload))
         else:
@@ -283,7 +302,7 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
         served.listener = listener
         self._bb.register_listener(listener, BBIL_FLAG_ALL)
         with self._lock:
-            self._served[served.serial] = served
+            self._served[served.key] = served
         with served.lock:
             if not writer:
                 iface.read()
@@ -293,27 +312,26 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
             self._server.send(client_id, _CID, BBMsg.OPEN_SUCCESS, payload)
             served.announced = True
         if not self._server.client_address(client_id):
-            self._close(client_id, served.serial)  # the client left meanwhile
+            self._close(client_id, served.key)  # the client left meanwhile
 
-    def _own(self, client_id: int, serial: uuid.UUID, what: str) -> _Served | None:
-        with self._lock:
-            served = self._served.get(serial)
+    def _own(self, client_id: int, key: bytes, what: str) -> _Served | None:
+        served = self._served.get(key)
         if served is None or served.client != client_id:
             _log.debug(
                 "blackboard handler: %s from client %d for unknown serial %s ignored",
                 what,
                 client_id,
-                serial,
+                key.hex(),
             )
             return None
         return served
 
-    def _close(self, client_id: int, serial: uuid.UUID) -> None:
-        served = self._own(client_id, serial, "CLOSE")
+    def _close(self, client_id: int, key: bytes) -> None:
+        served = self._own(client_id, key, "CLOSE")
         if served is None:
             return
         with self._lock:
-            self._served.pop(serial, None)
+            self._served.pop(key, None)
         self._release(served)
 
     def _release(self, served: _Served) -> None:
@@ -324,28 +342,32 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
         except Exception:
             _log.exception("closing %s for a remote client failed", served.iface.uid())
 
-    def _data(self, client_id: int, msg: DataMessage) -> None:
-        served = self._own(client_id, msg.serial, "interface data")
+    def _data(self, client_id: int, payload: bytes) -> None:
+        # The hot path of a remote writer: decoded in place (DataMessage's layout).
+        if len(payload) < 20 or int.from_bytes(payload[16:20], "big") != len(payload) - 20:
+            DataMessage.decode(payload)  # raises the ValueError that names the problem
+        served = self._own(client_id, payload[:16], "interface data")
         if served is None:
             return
         iface = served.iface
         if not iface.is_writer():
             _log.warning("client %d sent data for the reading instance %s", client_id, iface.uid())
             return
-        if len(msg.data) != iface.data_size():
+        data = payload[20:]
+        if len(data) != iface.data_size():
             _log.warning(
                 "client %d sent %d data bytes for %s, which has %d; ignored",
                 client_id,
-                len(msg.data),
+                len(data),
                 iface.uid(),
                 iface.data_size(),
             )
             return
-        iface.from_bytes(msg.data)
+        iface.from_bytes(data)
         iface.write()
 
     def _message(self, client_id: int, mm: InterfaceMessageMessage) -> None:
-        served = self._own(client_id, mm.serial, "interface message")
+        served = self._own(client_id, mm.serial.bytes, "interface message")
         if served is None:
             return
         iface: Any = served.iface
@@ -377,7 +399,7 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
         with self._lock:
             mine = [s for s in self._served.values() if s.client == client_id]
             for s in mine:
-                del self._served[s.serial]
+                del self._served[s.key]
         for s in mine:
             self._release(s)
 
