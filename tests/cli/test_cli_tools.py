@@ -199,7 +199,8 @@ def test_log(menv: Env, robot: Instance) -> None:
 
 
 def test_log_follow(menv: Env, robot: Instance) -> None:
-    proc = menv.popen("log", "-f", "-n", "0", "--count", "1", "--level", "info")
+    # --count 3: a main-loop warning of a loaded machine may come in between
+    proc = menv.popen("log", "-f", "-n", "0", "--count", "3", "--level", "info")
     try:
         n = 100
 
