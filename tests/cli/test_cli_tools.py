@@ -310,7 +310,7 @@ def test_two_instances_need_a_name(menv: Env, robot: Instance) -> None:
             str(menv.db),
         )
         line = one_error_line(dup)
-        assert "already listens" in line and "other.sock" in line
+        assert "an instance named 'other' is already running" in line and "other.sock" in line
         assert other.proc.poll() is None
     finally:
         assert other.stop() == 0

@@ -147,7 +147,13 @@ def _run(args: argparse.Namespace) -> int:
 
 def _run_with(args: argparse.Namespace, config: Any) -> int:
     from fawkes.app import Application
-    from fawkes.control import ControlHandlers, UnixControlServer, host_name, socket_path
+    from fawkes.control import (
+        ControlHandlers,
+        UnixControlClient,
+        UnixControlServer,
+        host_name,
+        socket_path,
+    )
     from fawkes.control.paths import check_instance_name, runtime_dir
     from fawkes.errors import FawkesError, PluginError
 
@@ -165,6 +171,8 @@ def _run_with(args: argparse.Namespace, config: Any) -> int:
                 file=sys.stderr,
             )
     path = socket_path(name, runtime_dir(create=True))
+    if UnixControlClient(path).ping(timeout=2.0) is not None:  # before building anything
+        return fail(f"an instance named {name!r} is already running ({path})", _PROG)
     app = Application(config, capture_log=True)
     server = UnixControlServer(ControlHandlers(app, name), path)
     signals = _Signals()
