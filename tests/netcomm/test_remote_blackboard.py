@@ -427,3 +427,39 @@ def test_connection_loss_invalidates_and_reconnection_allows_new_opens() -> None
 def test_unreachable_server_is_a_network_error() -> None:
     with pytest.raises(NetworkError):
         FawkesRemoteBlackBoard("127.0.0.1", _free_port(), timeout=1.0)
+
+
+def test_an_application_can_run_its_plugins_on_a_remote_blackboard() -> None:
+    """Moving one plugin at a time: fawkes-py threads on the (C++) blackboard of another."""
+    from fawkes.app import Application
+    from fawkes.aspect import BlackBoardAspect
+    from fawkes.core import OpMode, Thread
+    from fawkes.plugin import Plugin
+
+    class Publisher(Thread, BlackBoardAspect):
+        def __init__(self) -> None:
+            super().__init__("Publisher", OpMode.WAIT_FOR_WAKEUP)
+
+        def init(self) -> None:
+            self.out: Any = self.blackboard.open_for_writing("TestInterface", "FromPython")
+            self.out.test_string = "moved plugin"
+            self.out.write()
+
+    class PublisherPlugin(Plugin):
+        def threads(self) -> list[Thread]:
+            return [Publisher()]
+
+    with fawkes_app() as (robot, port):
+        rbb = FawkesRemoteBlackBoard("127.0.0.1", port)
+        guest = Application(blackboard=rbb)
+        try:
+            guest.plugin_manager.register("publisher", PublisherPlugin)
+            guest.plugin_manager.load("publisher")
+            r: Any = robot.blackboard.open_for_reading("TestInterface", "FromPython")
+            assert r.has_writer() and r.test_string == "moved plugin"
+            robot.blackboard.close(r)
+            guest.plugin_manager.unload("publisher")
+            wait_for(lambda: robot.blackboard.list_all() == [])  # its instances were closed
+        finally:
+            guest.stop()
+            rbb.shutdown()
