@@ -188,7 +188,7 @@ class _Export(BlackBoardInterfaceListener):
         try:
             pub.put(frame)
         except zenoh.ZError as e:
-            _log.debug("network: publishing %s failed: %s", iface.uid(), e)
+            _log.debug("network: publishing %s failed: %s", iface.uid(), str(e))
 
     def _event(self, iface: Interface, kind: str, serial: uuid.UUID) -> None:
         doc = {"kind": kind, "serial": serial.hex, "seq": self.next_seq(), "state": _state(iface)}
@@ -324,7 +324,7 @@ class BlackBoardServer:
 
     def _bad(self, what: str, e: BaseException) -> None:
         self.errors += 1
-        _log.error("network: rejected %s: %s", what, e)
+        _log.error("network: rejected %s: %s", what, str(e))
 
     def _guard(self, fn: Any) -> Any:
         def cb(sample: zenoh.Sample) -> None:
@@ -352,6 +352,11 @@ class BlackBoardServer:
             except Exception:
                 self.errors += 1
                 _log.exception("network: answering a query on %s failed", query.key_expr)
+            finally:
+                # Finalise the query now: a reference kept elsewhere (a traceback in a log
+                # record) would otherwise keep the querier waiting until its timeout.
+                q: Any = query
+                q.drop()
 
         return cb
 
@@ -594,4 +599,6 @@ class BlackBoardServer:
             try:
                 iface.msgq_enqueue(msg)
             except FawkesError as e:
-                _log.warning("network: remote message %s not delivered: %s", frame.message_type, e)
+                _log.warning(
+                    "network: remote message %s not delivered: %s", frame.message_type, str(e)
+                )

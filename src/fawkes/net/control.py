@@ -226,7 +226,7 @@ class ZenohControlClient:
             try:
                 events.put(decode_json(sample.payload.to_bytes(), "stream event"))
             except NetworkError as e:
-                _log.error("network: rejected stream event: %s", e)
+                _log.error("network: rejected stream event: %s", str(e))
 
         alive = threading.Event()
         alive.set()
@@ -321,7 +321,7 @@ class ControlService:
             try:
                 req = decode_json(payload)
             except NetworkError as e:
-                _log.error("network: rejected control request: %s", e)
+                _log.error("network: rejected control request: %s", str(e))
                 resp = error_response(BAD_REQUEST, str(e))
             else:
                 sid = req.pop("stream", None)
@@ -333,7 +333,7 @@ class ControlService:
                     resp = self._open_stream(req, sid)
             query.reply(query.key_expr, encode_json(jsonable(resp)))
         except zenoh.ZError as e:
-            _log.warning("network: answering a control request failed: %s", e)
+            _log.warning("network: answering a control request failed: %s", str(e))
         finally:
             q: Any = query  # the stubs leave drop() untyped
             q.drop()

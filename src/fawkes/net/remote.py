@@ -200,7 +200,7 @@ class RemoteBlackBoard(BlackBoard):
             try:
                 self._request("close", {"client": self.client_id, "all": True})
             except FawkesError as e:
-                _log.debug("network: closing remote instances failed: %s", e)
+                _log.debug("network: closing remote instances failed: %s", str(e))
         with self._lock:
             mirrors = list(self._mirrors.values())
             self._mirrors.clear()
@@ -230,7 +230,7 @@ class RemoteBlackBoard(BlackBoard):
                 fn(sample)
             except NetworkError as e:
                 self.errors += 1
-                _log.error("network: rejected frame on %s: %s", sample.key_expr, e)
+                _log.error("network: rejected frame on %s: %s", sample.key_expr, str(e))
             except Exception:
                 self.errors += 1
                 _log.exception("network: handling a sample on %s failed", sample.key_expr)
@@ -272,7 +272,7 @@ class RemoteBlackBoard(BlackBoard):
                     try:
                         self._reopen(m, iface)
                     except FawkesError as e:
-                        _log.error("network: re-opening %s failed: %s", iface.uid(), e)
+                        _log.error("network: re-opening %s failed: %s", iface.uid(), str(e))
             if not self._present:
                 return
             self._reconnects += 1
@@ -524,7 +524,7 @@ class RemoteBlackBoard(BlackBoard):
                 try:
                     self._request("close", {"client": self.client_id, "serial": serial.hex})
                 except FawkesError as e:
-                    _log.warning("network: closing %s remotely failed: %s", iface._uid, e)
+                    _log.warning("network: closing %s remotely failed: %s", iface._uid, str(e))
             self._forget(m)
 
     # ================================================================== listing
