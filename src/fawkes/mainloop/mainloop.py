@@ -3,8 +3,9 @@
 Each iteration runs the ten hooks in order through the executor, then runs the tasks that
 waited for a gap (plugin loads and unloads: never while a hook runs), then pads the
 iteration to the desired period. Padding is drift-free (the schedule advances by exactly one
-period), and an iteration that starts more than 10 % of the period late re-synchronises the
-schedule instead of shortening the following periods.
+period), and an iteration that starts more than 10 % of the period late — because the one
+before overran, or the wake-up from the padding came late — re-synchronises the schedule
+instead of shortening the following periods.
 
 Config (read at :meth:`MainLoop.configure`, called by ``start()`` and ``step()``):
 ``/fawkes/mainapp/desired_loop_time`` (µs, default 33333; 0 = as fast as possible),
@@ -292,10 +293,17 @@ class MainLoop:
 
     def _run(self) -> None:
         stop = self._stop
-        next_start = _perf()
+        next_start = _perf()  # when the coming iteration is due
         last_start: float | None = None
         while not stop.is_set():
             now = _perf()
+            period = self.desired_period
+            if period > 0 and now > next_start + 0.1 * period:
+                # Starting late (the previous iteration overran, or the wake-up from the
+                # padding came late): re-synchronise the schedule to now instead of
+                # shortening the next period to catch up.
+                self._resyncs += 1
+                next_start = now
             if last_start is not None:
                 p = now - last_start
                 self._period_last = p
@@ -310,16 +318,10 @@ class MainLoop:
                 self.iterate()
             except Exception:
                 _log.exception("main loop iteration failed")
-            period = self.desired_period
             if period <= 0:
                 continue
             next_start += period
-            now = _perf()
-            if now > next_start + 0.1 * period:
-                self._resyncs += 1
-                next_start = now
-                continue
-            delay = next_start - now
+            delay = next_start - _perf()
             if delay > 0:
                 stop.wait(delay)
         self._run_tasks()
