@@ -13,6 +13,9 @@ from fawkes.testing import wait_until
 
 from ._support import Journal, config
 
+#: Host values every test application gets unless the test gives its own.
+GENEROUS: dict[str, Any] = {"/fawkes/mainapp/max_thread_time": 10_000_000}
+
 
 @pytest.fixture(autouse=True)
 def _no_thread_left() -> Iterator[None]:
@@ -33,11 +36,15 @@ def journal() -> Journal:
 
 @pytest.fixture
 def make_app() -> Iterator[Callable[..., Application]]:
-    """Makes applications from host config values; stops them after the test."""
+    """Makes applications from host config values; stops them after the test.
+
+    ``max_thread_time`` is 10 s unless a test sets it: on a loaded machine a hook may take
+    longer than the default 66 ms, and the tests that count loops must not see a skip.
+    """
     apps: list[Application] = []
 
     def make(values: Mapping[str, Any] | None = None) -> Application:
-        app = Application(config(values))
+        app = Application(config({**GENEROUS, **(values or {})}))
         apps.append(app)
         return app
 

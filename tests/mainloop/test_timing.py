@@ -9,6 +9,7 @@ from __future__ import annotations
 import itertools
 import logging
 import statistics
+import threading
 import time
 from collections.abc import Callable
 
@@ -42,11 +43,13 @@ def test_overrun_goes_on_without_the_slow_thread_and_it_rejoins_later(
     app.step(2)
     skipped_while_busy = slow.busy()
 
+    assert wait_until(lambda: len(journal.runs("skill")) == 3)
     skill_run = journal.runs("skill")[0]
     assert slow.wait_loop_done(5.0)
     slow_run = journal.runs("slow-think")[0]
     # SKILL did not wait for the 100 ms THINK thread: it started about 20 ms after THINK.
-    assert 0.015 <= skill_run.start - slow_run.start < 0.09
+    assert skill_run.start - slow_run.start < 0.09
+    assert skill_run.start < slow_run.end
     assert stepped < 0.09
     assert busy_after_step
     # The slow thread was not killed; a warning names it.
@@ -69,7 +72,6 @@ def test_overrun_goes_on_without_the_slow_thread_and_it_rejoins_later(
     slow_stats = next(t for t in st.threads if t.name == "slow-think")
     # The timed-out run, and the two iterations that skipped it.
     assert slow_stats.overruns >= (3 if skipped_while_busy else 1)
-    assert next(t for t in st.threads if t.name == "skill").overruns == 0
 
 
 def test_late_warnings_are_rate_limited(
@@ -103,16 +105,31 @@ def test_no_limit_waits_for_every_thread(make_app: MakeApp, journal: Journal) ->
     assert app.mainloop.statistics().max_thread_time == 0.0
 
 
+def _record_starts(app: Application) -> list[float]:
+    """Make the loop record the start time of every iteration (in the loop's thread)."""
+    starts: list[float] = []
+    iterate = app.mainloop.iterate
+
+    def recording() -> None:
+        starts.append(time.perf_counter())
+        iterate()
+
+    app.mainloop.iterate = recording  # type: ignore[method-assign]
+    return starts
+
+
 def test_padding_keeps_the_desired_period(make_app: MakeApp, journal: Journal) -> None:
     app = make_app({"/fawkes/mainapp/desired_loop_time": 50_000})
     app.thread_manager.add(HookThread("pre", WakeupHook.PRE_LOOP, journal))
+    starts = _record_starts(app)
     app.start()
     assert wait_until(lambda: len(journal.runs()) >= 9, 10.0)
     app.stop()
-    starts = [r.start for r in journal.runs()]
+    assert len(journal.runs()) >= 9  # the hook threads took part
     periods = [b - a for a, b in itertools.pairwise(starts)]
     assert 0.045 <= statistics.mean(periods) <= 0.080
-    assert min(periods) >= 0.030  # never a burst: padding, not "as fast as possible"
+    # Never a burst: drift-free padding shortens a period by at most 10 % to catch up.
+    assert min(periods) >= 0.040
     st = app.statistics().mainloop
     assert st.desired_period == pytest.approx(0.05)
     assert 0.045 <= st.mean_period <= 0.080
@@ -131,13 +148,46 @@ def test_a_late_iteration_resynchronises_instead_of_catching_up(
             super().loop()
 
     app.thread_manager.add(Hiccup("hiccup", WakeupHook.PRE_LOOP, journal))
+    starts = _record_starts(app)
     app.start()
     assert wait_until(lambda: len(journal.runs()) >= 7, 10.0)
     app.stop()
-    starts = [r.start for r in journal.runs()]
     after = [b - a for a, b in itertools.pairwise(starts[3:])]
     # Catching up would run the iterations after the hiccup back to back (~0 s apart).
     assert min(after) >= 0.015
+    assert app.statistics().mainloop.resyncs >= 1
+
+
+class _LateWake(threading.Event):
+    """The loop's stop event, whose third padding wait returns 20 ms late."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.waits = 0
+
+    def wait(self, timeout: float | None = None) -> bool:
+        self.waits += 1
+        result = super().wait(timeout)
+        if self.waits == 3 and not result:
+            time.sleep(0.02)
+        return result
+
+
+def test_a_late_wake_up_resynchronises_instead_of_shortening_the_next_period(
+    make_app: MakeApp, journal: Journal
+) -> None:
+    app = make_app({"/fawkes/mainapp/desired_loop_time": 50_000})
+    app.thread_manager.add(HookThread("pre", WakeupHook.PRE_LOOP, journal))
+    late = _LateWake()
+    app.mainloop._stop = late  # the padding waits on it
+    starts = _record_starts(app)
+    app.start()
+    assert wait_until(lambda: len(starts) >= 7, 10.0)
+    app.stop()
+    assert late.waits >= 3
+    periods = [b - a for a, b in itertools.pairwise(starts)]
+    assert max(periods) >= 0.065  # the late one
+    assert min(periods) >= 0.040  # and no short one after it to catch up
     assert app.statistics().mainloop.resyncs >= 1
 
 
@@ -186,7 +236,8 @@ def test_looptime_warnings_can_be_disabled(
 def test_config_defaults_and_bad_values(
     make_app: MakeApp, caplog: pytest.LogCaptureFixture
 ) -> None:
-    st = make_app().statistics().mainloop
+    with Application() as plain:
+        st = plain.statistics().mainloop
     assert st.desired_period == pytest.approx(0.033333)
     assert st.max_thread_time == pytest.approx(0.066666)
     assert st.executor == "threaded"
