@@ -269,3 +269,29 @@ def test_listen_address_in_use_fails_the_load() -> None:
         finally:
             other.stop()
         assert app.plugin_manager.is_loaded("fawkesnet")
+
+
+def test_listen_address_forms() -> None:
+    import socket as _socket
+
+    probe = _socket.socket()
+    probe.bind(("127.0.0.1", 0))
+    port = probe.getsockname()[1]
+    probe.close()
+    cfg = Configuration()
+    cfg.set_uint(LISTEN_KEY, port)  # a bare port number: loopback
+    app = Application(cfg)
+    try:
+        app.plugin_manager.load("fawkesnet")
+        server = fawkesnet_server(app)
+        assert (server.host, server.port) == ("127.0.0.1", port)
+    finally:
+        app.stop()
+    bad = Configuration()
+    bad.set_string(LISTEN_KEY, "127.0.0.1:notaport")
+    other = Application(bad)
+    try:
+        with pytest.raises(PluginLoadError, match="notaport"):
+            other.plugin_manager.load("fawkesnet")
+    finally:
+        other.stop()

@@ -424,6 +424,17 @@ def test_connection_loss_invalidates_and_reconnection_allows_new_opens() -> None
         rbb.list_all()
 
 
+def test_close_without_an_instance_closes_the_remote_blackboard() -> None:
+    with fawkes_app() as (app, port):
+        rbb = FawkesRemoteBlackBoard("127.0.0.1", port)
+        r: Any = rbb.open_for_reading("TestInterface", "C")
+        rbb.close()
+        assert not rbb.is_alive() and not r.is_valid()
+        wait_for(lambda: app.blackboard.list_all() == [])
+        with pytest.raises(NetworkError):
+            rbb.open_for_reading("TestInterface", "C")
+
+
 def test_unreachable_server_is_a_network_error() -> None:
     with pytest.raises(NetworkError):
         FawkesRemoteBlackBoard("127.0.0.1", _free_port(), timeout=1.0)

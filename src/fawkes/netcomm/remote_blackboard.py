@@ -278,12 +278,17 @@ class FawkesRemoteBlackBoard(BlackBoard):
 
     # ================================================================== closing
 
-    def close(self, iface: Interface) -> None:
+    def close(self, iface: Interface | None = None) -> None:
         """Close ``iface`` (a no-op if it is closed or invalid already).
+
+        Without an argument, close the remote blackboard itself (:meth:`shutdown`).
 
         Raises:
             InterfaceInvalidError: If ``iface`` belongs to another blackboard.
         """
+        if iface is None:
+            self.shutdown()
+            return
         m = iface._m
         if not iface._valid:
             return

@@ -48,11 +48,18 @@ class FawkesNetThread(
     def init(self) -> None:
         """Bind the configured address and start serving.
 
+        ``/fawkes/fawkesnet/listen`` is ``"host:port"`` (or a bare port number, meaning
+        loopback).
+
         Raises:
             NetworkError: If the address cannot be bound.
             ValueError: If the configured address is malformed.
         """
-        listen = self.config.get_string(LISTEN_KEY, DEFAULT_LISTEN)
+        listen = self.config.get_value(LISTEN_KEY, DEFAULT_LISTEN)
+        if isinstance(listen, int) and not isinstance(listen, bool):
+            listen = f"127.0.0.1:{listen}"  # a bare port number: loopback
+        if not isinstance(listen, str):
+            raise ValueError(f"{LISTEN_KEY} must be 'host:port', got {listen!r}")
         host, port = parse_address(listen)
         server = FawkesNetworkServer(host, port)
         logger: Any = self.logger
