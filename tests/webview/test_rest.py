@@ -431,3 +431,32 @@ def test_robot_view_config(client: TestClient, running: Running) -> None:
     assert robot["navigator"] == "NavigatorInterface::Navigator"
     running.app.config.set_value("/webview/robot/pose", "Position3DInterface::SimPose")
     assert client.get("/api/webview").json()["robot"]["pose"] == "Position3DInterface::SimPose"
+
+
+def test_the_documented_webview_aspect_example_works(running: Running) -> None:
+    """The WebviewAspect example of docs/webview.md, run as written."""
+    from pathlib import Path
+
+    from fawkes.plugin import Plugin
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "webview.md").read_text()
+    block = doc.split("## WebviewAspect", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+    namespace: dict[str, object] = {}
+    exec(compile(block, "docs/webview.md", "exec"), namespace)
+    thread_cls = namespace["BatteryWebThread"]
+
+    class BatteryPlugin(Plugin):
+        def threads(self) -> list[object]:  # type: ignore[override]
+            return [thread_cls()]  # type: ignore[operator]
+
+    pm = running.app.plugin_manager
+    pm.register("battery", BatteryPlugin)
+    pm.load("battery")
+    try:
+        with httpx.Client(base_url=running.url, timeout=10) as c:
+            assert c.get("/api/battery").json() == {"volts": 24.1}
+            assert "24.1 V" in c.get("/ext/battery").text
+            pages = c.get("/api/webview").json()["pages"]
+            assert [p["title"] for p in pages] == ["Battery"]
+    finally:
+        pm.unload("battery")

@@ -144,3 +144,28 @@ def test_reader_is_let_go_when_the_writer_leaves(client: TestClient, running: Ru
         assert hub.open_readers() == 0
         running.app.plugin_manager.load("fakedemo")
         assert receive_until(ws, lambda m: m["type"] == "data")["uid"] == POSE
+
+
+def test_unload_with_a_browser_connected_is_clean(running: Running) -> None:
+    """A live WebSocket over real loopback does not hold up the unload; the client sees it close."""
+    from websockets.exceptions import ConnectionClosed
+    from websockets.sync.client import connect
+
+    url = running.url.replace("http://", "ws://") + "/api/ws"
+    bb = running.app.blackboard
+    with connect(url, open_timeout=10) as ws:
+        ws.send(json.dumps({"op": "subscribe", "uids": [POSE]}))
+        ws.send(json.dumps({"op": "log", "level": "debug"}))
+        for _ in range(50):
+            if json.loads(ws.recv(timeout=10))["type"] == "data":
+                break
+        start = time.monotonic()
+        running.app.plugin_manager.unload("webview")
+        assert time.monotonic() - start < 8.0
+        with pytest.raises(ConnectionClosed):
+            for _ in range(1000):
+                ws.recv(timeout=10)
+    assert all("webview" not in i.readers for i in bb.list_all())
+    logger = running.app.logger
+    target = logger.network_target
+    assert target is None or not target.listeners()
