@@ -35,6 +35,17 @@ from typing import TYPE_CHECKING, Any
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
 from fawkes.logging.level import LogLevel
+from fawkes.webview._hub_state import (
+    LIST_EVERY,
+    MAX_LOG_BACKLOG,
+    MAX_MESSAGE,
+    MAX_UIDS,
+    RETRY_OPEN,
+    STATS_EVERY,
+    TICK,
+    Client,
+    Subscription,
+)
 from fawkes.webview._plain import plain
 
 if TYPE_CHECKING:
@@ -42,70 +53,9 @@ if TYPE_CHECKING:
     from fawkes.logging.record import LogRecord
     from fawkes.webview.services import WebviewServices
 
-__all__ = ["Hub"]
+__all__ = ["MAX_MESSAGE", "Hub"]
 
 _log = logging.getLogger("fawkes.webview")
-
-TICK = 0.1
-STATS_EVERY = 5  # ticks: 2 Hz
-LIST_EVERY = 10  # ticks: 1 Hz
-RETRY_OPEN = 1.0  # seconds between attempts to open a missing interface
-MAX_UIDS = 64
-MAX_MESSAGE = 64 * 1024
-MAX_LOG_BACKLOG = 500
-
-
-class _Client:
-    __slots__ = (
-        "interfaces",
-        "log_level",
-        "log_skip",
-        "logs",
-        "pending",
-        "plugins",
-        "stats",
-        "uids",
-        "wake",
-    )
-
-    def __init__(self) -> None:
-        self.uids: set[str] = set()
-        self.log_level: LogLevel | None = None
-        self.stats = False
-        self.interfaces = False
-        self.plugins = False
-        self.pending: dict[str, dict[str, Any]] = {}
-        self.logs: list[dict[str, Any]] = []
-        self.log_skip: set[int] = set()
-        self.wake = asyncio.Event()
-
-    def push(self, key: str, message: dict[str, Any]) -> None:
-        self.pending[key] = message
-        self.wake.set()
-
-    def push_logs(self, records: list[dict[str, Any]]) -> None:
-        self.logs.extend(records)
-        if len(self.logs) > MAX_LOG_BACKLOG:
-            del self.logs[: len(self.logs) - MAX_LOG_BACKLOG]
-        self.wake.set()
-
-    def take(self) -> list[dict[str, Any]]:
-        out = list(self.pending.values())
-        self.pending.clear()
-        if self.logs:
-            out.append({"type": "log", "records": self.logs})
-            self.logs = []
-        return out
-
-
-class _Subscription:
-    __slots__ = ("last", "missing_sent", "reader", "retry_at")
-
-    def __init__(self) -> None:
-        self.reader: Interface | None = None
-        self.last: dict[str, Any] | None = None
-        self.retry_at = 0.0
-        self.missing_sent = False
 
 
 class Hub:
@@ -126,8 +76,8 @@ class Hub:
         self._services = services
         self._stats_fn = stats
         self._plugins_fn = plugins
-        self._clients: set[_Client] = set()
-        self._subs: dict[str, _Subscription] = {}
+        self._clients: set[Client] = set()
+        self._subs: dict[str, Subscription] = {}
         self._task: asyncio.Task[None] | None = None
         self._log_queue: collections.deque[LogRecord] = collections.deque(maxlen=2000)
         self._log_on = False
@@ -155,7 +105,7 @@ class Hub:
         if self._closing:
             await ws.close(1001)
             return
-        client = _Client()
+        client = Client()
         self._clients.add(client)
         self._ensure_running()
         sender = asyncio.create_task(self._send_loop(ws, client))
@@ -172,7 +122,7 @@ class Hub:
             if not self._clients:
                 await self._stop_ticking()
 
-    async def _receive_loop(self, ws: WebSocket, client: _Client) -> None:
+    async def _receive_loop(self, ws: WebSocket, client: Client) -> None:
         while True:
             try:
                 text = await ws.receive_text()
@@ -186,7 +136,7 @@ class Hub:
                 _log.exception("web view: handling a WebSocket request failed")
                 client.push("error", {"type": "error", "error": f"internal error: {e}"})
 
-    async def _send_loop(self, ws: WebSocket, client: _Client) -> None:
+    async def _send_loop(self, ws: WebSocket, client: Client) -> None:
         while True:
             await client.wake.wait()
             client.wake.clear()
@@ -195,7 +145,7 @@ class Hub:
 
     # ------------------------------------------------------------------ requests
 
-    def _handle(self, client: _Client, text: str) -> None:
+    def _handle(self, client: Client, text: str) -> None:
         if len(text) > MAX_MESSAGE:
             raise ValueError(f"request of {len(text)} characters exceeds {MAX_MESSAGE}")
         try:
@@ -240,7 +190,7 @@ class Hub:
                 f"unknown op {op!r} (subscribe, unsubscribe, log, stats, interfaces, plugins)"
             )
 
-    def _subscribe(self, client: _Client, uids: list[str]) -> None:
+    def _subscribe(self, client: Client, uids: list[str]) -> None:
         for uid in uids:
             if "::" not in uid:
                 raise ValueError(f"subscribe: {uid!r} is not a 'Type::id' uid")
@@ -250,7 +200,7 @@ class Hub:
             client.uids.add(uid)
             sub = self._subs.get(uid)
             if sub is None:
-                sub = self._subs[uid] = _Subscription()
+                sub = self._subs[uid] = Subscription()
                 self._poll(uid, sub, time.monotonic())
             elif sub.last is not None:
                 client.push("data:" + uid, sub.last)
@@ -304,7 +254,7 @@ class Hub:
                 if wanted:
                     self._send_plugins(wanted)
 
-    def _poll(self, uid: str, sub: _Subscription, now: float) -> None:
+    def _poll(self, uid: str, sub: Subscription, now: float) -> None:
         bb = self._services.blackboard
         reader = sub.reader
         if reader is None:
@@ -402,7 +352,7 @@ class Hub:
         except Exception:
             _log.exception("web view: (un)registering the log listener failed")
 
-    def _send_backlog(self, client: _Client, n: int) -> None:
+    def _send_backlog(self, client: Client, n: int) -> None:
         """The cached records (newest first); live ones already queued are not sent again.
 
         The listener is registered before the cache is read, so a record logged meanwhile
@@ -435,7 +385,7 @@ class Hub:
             if chosen:
                 c.push_logs(chosen)
 
-    def _send_stats(self, clients: list[_Client]) -> None:
+    def _send_stats(self, clients: list[Client]) -> None:
         stats = self._stats_fn() if self._stats_fn is not None else None
         if stats is None:
             return
@@ -465,7 +415,7 @@ class Hub:
         """Plugin listener: the plugin list changed (runs in the main loop's gap)."""
         self._plugins_dirty = True
 
-    def _send_plugins(self, clients: list[_Client]) -> None:
+    def _send_plugins(self, clients: list[Client]) -> None:
         self._plugins_dirty = False
         if self._plugins_fn is None:
             return
