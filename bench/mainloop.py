@@ -61,7 +61,7 @@ def _app(executor: str, desired_us: int = 0, max_thread_us: int = 66_666) -> App
     for hook in WakeupHook:
         for i in range(PER_HOOK):
             t = _NoOp(f"noop-{hook.name.lower()}-{i}")
-            t.wakeup_hook = hook  # type: ignore[misc]
+            t.wakeup_hook = hook
             threads.append(t)
     app.thread_manager.add(threads)
     return app
