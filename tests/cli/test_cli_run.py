@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -203,3 +204,50 @@ def test_run_with_the_shipped_defaults(fenv: Env) -> None:
     assert "Traceback" not in err
     with Configuration(db_path=db) as cfg:  # it was the database the instance used
         assert cfg.get_bool("/fawkes/network/enable") is False
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def test_tools_against_an_instance_over_the_network(fenv: Env) -> None:
+    """``-r HOST:PORT``: the same operations through the Zenoh hub (loopback only)."""
+    port = _free_port()
+    (fenv.config_dir / "conf.d").mkdir()
+    (fenv.config_dir / "conf.d" / "net.yaml").write_text(
+        "fawkes:\n  network:\n    enable: true\n    mode: peer\n"
+        f'    listen: ["tcp/127.0.0.1:{port}"]\n    connect: []\n'
+        "    multicast_scouting: false\n"
+    )
+    inst = fenv.start("-p", "examples", name="netbot")
+    remote = ["-r", f"127.0.0.1:{port}"]
+    no_local = {**fenv.env, "XDG_RUNTIME_DIR": str(fenv.root)}  # no socket to fall back on
+    r = fenv.fawkes("plugin", "list", "--loaded", "--json", *remote, env=no_local)
+    assert r.returncode == 0, r.stderr
+    assert [p["name"] for p in json.loads(r.stdout)] == ["examples"]
+    r = fenv.fawkes(
+        "bb", "send", "TestInterface::Example", "SetTestInt", "test_int=11", *remote, env=no_local
+    )
+    assert r.returncode == 0, r.stderr
+
+    def shown() -> bool:
+        out = fenv.fawkes(
+            "bb",
+            "show",
+            "TestInterface::Example",
+            "--json",
+            "-r",
+            f"127.0.0.1:{port}/netbot",
+            env=no_local,
+        ).stdout
+        return {f["name"]: f["value"] for f in json.loads(out)["fields"]}["test_int"] == 11
+
+    assert wait_until(shown)
+    r = fenv.fawkes("bb", "watch", "TestInterface::Example", "--count", "2", *remote, env=no_local)
+    assert r.returncode == 0 and len(r.stdout.splitlines()) == 2, r.stderr
+    line = one_error_line(fenv.fawkes("stats", "-r", f"127.0.0.1:{port}/other", env=no_local))
+    assert "no fawkes instance named 'other'" in line and "netbot" in line
+    assert inst.stop() == 0
+    assert "Traceback" not in inst.log_text()

@@ -255,7 +255,7 @@ def test_stats(menv: Env, robot: Instance) -> None:
         (["bb", "watch", "TestInterface::Nope", "--count", "1"], ["TestInterface::Nope"]),
         (["plugin", "list", "--name", "other"], ["no fawkes instance named 'other'", "robot"]),
         (["plugin", "list", "--name", "../x"], ["invalid instance name"]),
-        (["plugin", "list", "-r", "10.0.0.1"], ["remote not available yet"]),
+        (["plugin", "list", "-r", "host:port"], ["remote 'host:port'", "HOST[:PORT]"]),
         (["log", "--level", "loud"], ["unknown log level 'loud'"]),
     ],
 )

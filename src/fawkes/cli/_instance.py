@@ -1,8 +1,8 @@
 """What the tools that talk to a running instance share: options, connecting, formatting.
 
 Every such tool takes ``--name NAME`` (the instance; default: the only running one) and
-``-r/--remote HOST[:PORT]`` (reserved for remote instances over the network, which is not
-available yet), and most take ``--json``.
+``-r/--remote HOST[:PORT][/INSTANCE]`` (an instance on another machine, through the network
+layer), and most take ``--json``.
 """
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ import argparse
 import datetime
 import json
 import sys
+from collections.abc import Generator
 from typing import Any
 
 from fawkes.errors import ControlError, NetworkError
@@ -18,10 +19,12 @@ from fawkes.errors import ControlError, NetworkError
 __all__ = [
     "add_instance_options",
     "add_json_option",
+    "call",
     "client",
     "format_time",
     "format_value",
     "print_json_line",
+    "stream",
 ]
 
 
@@ -36,8 +39,8 @@ def add_instance_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "-r",
         "--remote",
-        metavar="HOST[:PORT]",
-        help="talk to a remote instance (not available yet)",
+        metavar="HOST[:PORT][/NAME]",
+        help="talk to an instance over the network (a host, host:port or Zenoh endpoint)",
     )
 
 
@@ -47,25 +50,74 @@ def add_json_option(p: argparse.ArgumentParser) -> None:
 
 
 def client(args: argparse.Namespace, timeout: float | None = None) -> Any:
-    """A control client for the instance the arguments choose.
+    """A control client for the instance the arguments choose (close it when done).
+
+    Local instances are reached through their Unix socket; ``-r HOST[:PORT][/INSTANCE]`` (or
+    a Zenoh endpoint) through the network layer.
 
     Raises:
-        NetworkError: For ``-r`` (not available yet), or if the instance is not running.
-        ControlError: For an invalid instance name.
+        NetworkError: If the instance is not running or not reachable, or ``-r`` is given and
+            the network layer is not installed.
+        ControlError: For an invalid instance name or ``-r`` spec.
     """
     from fawkes.control.client import DEFAULT_TIMEOUT, UnixControlClient, find_instance
 
+    t = DEFAULT_TIMEOUT if timeout is None else timeout
+    instance = getattr(args, "instance", None)
     remote = getattr(args, "remote", None)
     if remote:
-        raise NetworkError(
-            f"remote not available yet (-r {remote}): the network layer is not built; "
-            "run the tool on the robot, or use --name for a local instance"
-        )
+        try:
+            from fawkes.net.control import ZenohControlClient, parse_remote
+        except ImportError as e:
+            raise NetworkError(
+                f"-r needs the network layer: pip install 'fawkes-py[net]' ({e})"
+            ) from None
+        try:
+            endpoint, name = parse_remote(remote, instance)
+        except ValueError as e:
+            raise ControlError(str(e), kind="BadRequest") from None
+        return ZenohControlClient(endpoint, name, t)
     try:
-        path = find_instance(getattr(args, "instance", None))
+        path = find_instance(instance)
     except ValueError as e:
         raise ControlError(str(e), kind="BadRequest") from None
-    return UnixControlClient(path, DEFAULT_TIMEOUT if timeout is None else timeout)
+    return UnixControlClient(path, t)
+
+
+def _close(c: Any) -> None:
+    close = getattr(c, "close", None)
+    if close is not None:
+        close()
+
+
+def call(args: argparse.Namespace, op: str, **kw: Any) -> Any:
+    """Run one operation on the chosen instance and return its result (see :func:`client`).
+
+    Raises:
+        ControlError: If it failed in the instance (its message).
+        NetworkError: If the instance cannot be reached.
+    """
+    c = client(args)
+    try:
+        return c.call(op, **kw)
+    finally:
+        _close(c)
+
+
+def stream(args: argparse.Namespace, op: str, **kw: Any) -> Generator[dict[str, Any], None, None]:
+    """The items of a streaming operation (``{"result"}``, ``{"event"}``..., ``{"end"}``).
+
+    Connecting happens at the first ``next()``; closing the generator disconnects.
+    """
+    c = client(args)
+    try:
+        events = c.stream(op, **kw)
+        try:
+            yield from events
+        finally:
+            events.close()
+    finally:
+        _close(c)
 
 
 def format_time(seconds: float | None) -> str:

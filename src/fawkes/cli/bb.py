@@ -25,10 +25,11 @@ from fawkes.cli._common import console, fail, print_json
 from fawkes.cli._instance import (
     add_instance_options,
     add_json_option,
-    client,
+    call,
     format_time,
     format_value,
     print_json_line,
+    stream,
 )
 
 if TYPE_CHECKING:
@@ -96,7 +97,7 @@ def _split_pattern(pattern: str) -> tuple[str, str]:
 
 def _list(args: argparse.Namespace) -> int:
     type_pattern, id_pattern = _split_pattern(args.pattern)
-    rows: list[dict[str, Any]] = client(args).call("bb.list", type=type_pattern, id=id_pattern)
+    rows: list[dict[str, Any]] = call(args, "bb.list", type=type_pattern, id=id_pattern)
     if args.json:
         print_json(rows)
         return 0
@@ -151,7 +152,7 @@ def _print_show(data: dict[str, Any]) -> None:
 
 
 def _show(args: argparse.Namespace) -> int:
-    data = client(args).call("bb.show", uid=args.uid)
+    data = call(args, "bb.show", uid=args.uid)
     if args.json:
         print_json(data)
         return 0
@@ -170,8 +171,8 @@ def _watch(args: argparse.Namespace) -> int:
         return fail("--count must be at least 1")
     if args.interval <= 0:
         return fail("--interval must be positive")
-    events = client(args).stream(
-        "bb.watch", uid=args.uid, interval=args.interval, every_write=args.every_write
+    events = stream(
+        args, "bb.watch", uid=args.uid, interval=args.interval, every_write=args.every_write
     )
     seen = 0
     try:
@@ -214,7 +215,7 @@ def _send(args: argparse.Namespace) -> int:
         fields = parse_assignments(args.fields)
     except ValueError as e:
         return fail(e)
-    result = client(args).call("bb.send", uid=args.uid, message=args.message, fields=fields)
+    result = call(args, "bb.send", uid=args.uid, message=args.message, fields=fields)
     if args.json:
         print_json(result)
         return 0

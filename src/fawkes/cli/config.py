@@ -28,9 +28,10 @@ from fawkes.cli._common import console, fail, print_json
 from fawkes.cli._instance import (
     add_instance_options,
     add_json_option,
-    client,
+    call,
     format_value,
     print_json_line,
+    stream,
 )
 from fawkes.config.values import VALUE_TYPES
 from fawkes.errors import ConfigError
@@ -133,7 +134,7 @@ def _call(args: argparse.Namespace, op: str, **kw: Any) -> Any:
         return _direct(args, op, kw)
     if args.config_dir:
         raise ConfigError("--config-dir is only used together with --config-db")
-    return client(args).call(op, **kw)
+    return call(args, op, **kw)
 
 
 def _describe(entry: dict[str, Any]) -> str:
@@ -201,7 +202,7 @@ def _list(args: argparse.Namespace) -> int:
 def _watch(args: argparse.Namespace) -> int:
     if args.count is not None and args.count < 1:
         return fail("--count must be at least 1")
-    events = client(args).stream("config.watch", prefix=args.prefix)
+    events = stream(args, "config.watch", prefix=args.prefix)
     seen = 0
     try:
         for item in events:

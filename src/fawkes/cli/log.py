@@ -17,7 +17,7 @@ import sys
 from typing import TYPE_CHECKING, Any
 
 from fawkes.cli._common import fail
-from fawkes.cli._instance import add_instance_options, client, print_json_line
+from fawkes.cli._instance import add_instance_options, call, print_json_line, stream
 
 if TYPE_CHECKING:
     from fawkes.cli._common import Subparsers
@@ -77,15 +77,14 @@ def _log(args: argparse.Namespace) -> int:
     if args.count is not None and args.count < 1:
         return fail("--count must be at least 1")
     show = _printer(args.json)
-    c = client(args)
     if not args.follow:
-        result = c.call("log", n=args.n, level=level)
+        result = call(args, "log", n=args.n, level=level)
         for d in result["records"]:
             show(d)
         if not result["cache"]:
             print("(the instance has no cache log target; use -f to follow)", file=sys.stderr)
         return 0
-    events = c.stream("log.follow", n=args.n, level=level)
+    events = stream(args, "log.follow", n=args.n, level=level)
     seen = 0
     try:
         for item in events:

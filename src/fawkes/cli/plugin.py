@@ -17,7 +17,7 @@ from rich import box
 from rich.table import Table
 
 from fawkes.cli._common import console, print_json
-from fawkes.cli._instance import add_instance_options, add_json_option, client
+from fawkes.cli._instance import add_instance_options, add_json_option, call
 
 if TYPE_CHECKING:
     from fawkes.cli._common import Subparsers
@@ -58,7 +58,7 @@ def add_parser(subparsers: Subparsers) -> None:
 
 
 def _list(args: argparse.Namespace) -> int:
-    rows: list[dict[str, Any]] = client(args).call("plugin.list")
+    rows: list[dict[str, Any]] = call(args, "plugin.list")
     if args.loaded:
         rows = [r for r in rows if r["loaded"]]
     if args.json:
@@ -84,13 +84,13 @@ def _list(args: argparse.Namespace) -> int:
 
 def _load(args: argparse.Namespace) -> int:
     names = [n.strip() for n in args.names.split(",") if n.strip()]
-    result = client(args).call("plugin.load", names=names)
+    result = call(args, "plugin.load", names=names)
     print(f"loaded {', '.join(names)} (now loaded: {', '.join(result['loaded']) or 'none'})")
     return 0
 
 
 def _unload(args: argparse.Namespace) -> int:
-    result = client(args).call("plugin.unload", name=args.name)
+    result = call(args, "plugin.unload", name=args.name)
     if result["was_loaded"]:
         print(f"unloaded {args.name}")
     else:
@@ -99,6 +99,6 @@ def _unload(args: argparse.Namespace) -> int:
 
 
 def _reload(args: argparse.Namespace) -> int:
-    client(args).call("plugin.reload", name=args.name)
+    call(args, "plugin.reload", name=args.name)
     print(f"reloaded {args.name}")
     return 0

@@ -162,6 +162,20 @@ def _run_with(args: argparse.Namespace, config: Any) -> int:
         check_instance_name(name)
     except ValueError as e:
         return fail(e, _PROG)
+    if args.name:  # the network hub reads the name from the configuration
+        config.set_default_string(INSTANCE_NAME_PATH, name)
+        effective = str(config.get_value(INSTANCE_NAME_PATH))
+        if effective != name:
+            print(
+                f"{_PROG}: warning: the host value of {INSTANCE_NAME_PATH} ({effective!r}) "
+                f"overrides --name {name}",
+                file=sys.stderr,
+            )
+            name = effective
+            try:
+                check_instance_name(name)
+            except ValueError as e:
+                return fail(f"{INSTANCE_NAME_PATH}: {e}", _PROG)
     if args.executor:
         config.set_default_string(EXECUTOR_PATH, args.executor)
         if not config.is_default(EXECUTOR_PATH):

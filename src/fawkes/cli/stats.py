@@ -16,7 +16,7 @@ from rich.table import Table
 from rich.text import Text
 
 from fawkes.cli._common import console, print_json
-from fawkes.cli._instance import add_instance_options, add_json_option, client
+from fawkes.cli._instance import add_instance_options, add_json_option, call
 
 if TYPE_CHECKING:
     from fawkes.cli._common import Subparsers
@@ -50,7 +50,7 @@ def _table(*columns: str) -> Table:
 
 
 def _stats(args: argparse.Namespace) -> int:
-    s: dict[str, Any] = client(args).call("stats")
+    s: dict[str, Any] = call(args, "stats")
     if args.json:
         print_json(s)
         return 0
