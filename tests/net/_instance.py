@@ -2,7 +2,7 @@
 
 Options: ``--name N --port P`` (the hub listens on tcp/127.0.0.1:P, scouting off),
 ``--writer TestInterface::ID`` (repeatable: local writers; their messages are answered: a
-SetTestIntMessage sets test_int and writes), ``--bbsync PEER=ENDPOINT/INSTANCE:SPEC,...``
+SetTestIntMessage sets test_int and writes), ``--bbsync "PEER=ENDPOINT/INSTANCE;SPEC,..."``
 (loads bbsync reading SPECs from that peer). Commands on stdin, one JSON list per line:
 
 - ``["set", ID, VALUE]``: the writer ID writes test_int = VALUE → ``{"ok": true}``
@@ -16,7 +16,9 @@ SetTestIntMessage sets test_int and writes), ``--bbsync PEER=ENDPOINT/INSTANCE:S
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import json
+import signal
 import sys
 import threading
 import time
@@ -42,6 +44,7 @@ def main() -> int:
     ap.add_argument("--writer", action="append", default=[])
     ap.add_argument("--bbsync", action="append", default=[])
     args = ap.parse_args()
+    faulthandler.register(signal.SIGUSR1)  # `kill -USR1 <pid>` dumps every thread's stack
     cfg = Configuration()
     cfg.set_value("/fawkes/instance_name", args.name)
     cfg.set_value("/fawkes/network/enable", True)
@@ -50,7 +53,7 @@ def main() -> int:
     cfg.set_value("/fawkes/bbsync/interval", 0.1)
     for spec in args.bbsync:
         peer, _, rest = spec.partition("=")
-        target, _, reading = rest.partition(":")
+        target, _, reading = rest.partition(";")
         ep, _, inst = target.rpartition("/")
         cfg.set_value(f"/fawkes/bbsync/peers/{peer}/endpoint", ep)
         cfg.set_value(f"/fawkes/bbsync/peers/{peer}/instance", inst)
@@ -76,7 +79,7 @@ def main() -> int:
                 for msg in w.messages():
                     emit(
                         {
-                            "message": {
+                            "received": {
                                 "iface": ident,
                                 "type": msg.type_name(),
                                 "id": msg.id(),

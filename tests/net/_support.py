@@ -75,7 +75,7 @@ class Instance:
     """A fawkes instance in a subprocess (``tests/net/_instance.py``), driven by stdin lines.
 
     It prints one JSON object per line: ``{"ready": ...}`` once serving, the answer of each
-    command, and ``{"message": ...}`` for every message its writers received.
+    command, and ``{"received": ...}`` for every message its writers received.
     """
 
     def __init__(self, name: str, port: int, *args: str) -> None:
@@ -110,7 +110,7 @@ class Instance:
                 obj = json.loads(line)
             except ValueError:
                 continue
-            (self.messages if "message" in obj else self.lines).put(obj)
+            (self.messages if "received" in obj else self.lines).put(obj)
 
     def _read_err(self) -> None:
         assert self.proc.stderr is not None
@@ -131,7 +131,7 @@ class Instance:
     def next_message(self, timeout: float = 5.0) -> dict[str, Any]:
         """The next message a writer of the instance received."""
         try:
-            return self.messages.get(timeout=timeout)["message"]
+            return self.messages.get(timeout=timeout)["received"]
         except queue.Empty:
             raise AssertionError(f"instance {self.name}: no message; {self.stderr()}") from None
 

@@ -289,10 +289,8 @@ class RemoteBlackBoard(BlackBoard):
             old = iface._serial
             iface._serial = uuid.UUID(hex=reply["serial"])
             iface._mem_serial = m.mem_serial = int(reply["mem_serial"])
-            if not iface._writer:
+            if not iface._writer:  # the next read() reports what changed meanwhile
                 self._take_data(m, reply, force=True)
-                with m.lock:
-                    iface._last = bytearray(m.data)
             m.set_state(int(reply["seq"]), reply["state"])
             iface._valid = True
         _log.debug("network: re-opened %s (serial %s -> %s)", iface.uid(), old, iface._serial)
