@@ -148,6 +148,16 @@ def test_plugins_from_the_config(fenv: Env) -> None:
     assert inst.stop() == 0
 
 
+def test_unusable_plugin_list_in_the_config(fenv: Env) -> None:
+    (fenv.config_dir / "conf.d").mkdir()
+    (fenv.config_dir / "conf.d" / "p.yaml").write_text("fawkes:\n  mainapp:\n    plugins: 5\n")
+    inst = fenv.start(wait=False)
+    assert inst.proc.wait(60) == 1
+    errors = _error_lines(inst.stderr.read_text())
+    assert len(errors) == 1 and "/fawkes/mainapp/plugins" in errors[0], inst.log_text()
+    assert "Traceback" not in inst.log_text()
+
+
 def test_reload_picks_up_an_edited_plugin(fenv: Env) -> None:
     source = (fenv.plugin_dir / "marker.py").read_text()
     fenv.env["WATCHFILES_FORCE_POLLING"] = "1"

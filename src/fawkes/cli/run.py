@@ -30,6 +30,7 @@ from types import FrameType
 from typing import TYPE_CHECKING, Any
 
 from fawkes.cli._common import fail
+from fawkes.errors import ConfigTypeMismatchError
 
 if TYPE_CHECKING:
     from fawkes.cli._common import Subparsers
@@ -87,12 +88,25 @@ def add_parser(subparsers: Subparsers) -> None:
 def _split(value: Any) -> list[str]:
     if value is None:
         return []
-    items = value.split(",") if isinstance(value, str) else [str(v) for v in value]
+    if isinstance(value, str):
+        items = value.split(",")
+    elif isinstance(value, list) and all(isinstance(v, str) for v in value):
+        items = value
+    else:
+        raise ConfigTypeMismatchError(
+            f"config value {PLUGINS_PATH}: expected a list of plugin names or 'a,b', got {value!r}",
+            path=PLUGINS_PATH,
+        )
     return [i.strip() for i in items if i.strip()]
 
 
 def plugins_to_load(config: Any, requested: list[str]) -> list[str]:
-    """The plugins ``fawkes run`` loads: ``/fawkes/mainapp/plugins``, then ``-p``, no repeats."""
+    """The plugins ``fawkes run`` loads: ``/fawkes/mainapp/plugins``, then ``-p``, no repeats.
+
+    Raises:
+        ConfigTypeMismatchError: If ``/fawkes/mainapp/plugins`` is neither a string nor a
+            list of strings.
+    """
     names: list[str] = []
     for name in [*_split(config.get_value(PLUGINS_PATH, None)), *_split(",".join(requested))]:
         if name not in names:
