@@ -10,6 +10,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from fawkes import Application
 from fawkes.aspect import BlackBoardAspect, BlockedTimingAspect, WakeupHook
@@ -535,3 +537,66 @@ def test_non_stream_request_through_open_stream(h: ControlHandlers) -> None:
     assert stream is None and ok(resp)["instance"] == "unit"
     resp, stream = h.open_stream(b"}")
     assert stream is None and err(resp)["kind"] == "BadRequest"
+
+
+# ---------------------------------------------------------------------------- fuzzing
+
+_json_values = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=20),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner),
+    max_leaves=12,
+)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.binary(max_size=200))
+def test_fuzz_raw_bytes_never_raise(data: bytes) -> None:
+    with Application(Configuration()) as app:
+        resp = ControlHandlers(app).handle(data)
+        assert isinstance(resp, dict) and isinstance(resp["ok"], bool)
+        json.dumps(resp, allow_nan=False)
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    op=st.sampled_from(OPERATIONS) | st.text(max_size=10),
+    args=st.dictionaries(
+        st.sampled_from(
+            [
+                "uid",
+                "message",
+                "fields",
+                "names",
+                "name",
+                "path",
+                "text",
+                "value",
+                "type",
+                "prefix",
+                "n",
+                "level",
+                "type",
+                "id",
+                "interval",
+            ]
+        )
+        | st.text(max_size=6),
+        _json_values,
+        max_size=5,
+    ),
+)
+def test_fuzz_requests_get_a_response(op: str, args: dict[str, Any]) -> None:
+    with Application(Configuration()) as app:
+        w = app.blackboard.open_for_writing(TI, "F", owner="w")
+        h = ControlHandlers(app, "fuzz")
+        resp = h.handle({"op": op, "args": args})
+        assert isinstance(resp["ok"], bool)
+        if not resp["ok"]:
+            assert resp["error"]["kind"] != "InternalError", resp
+        json.dumps(resp, allow_nan=False)
+        first, stream = h.open_stream({"op": op, "args": args})
+        json.dumps(first, allow_nan=False)
+        if stream is not None:
+            stream.next_event(0.0)
+            stream.close()
+        w.close()
