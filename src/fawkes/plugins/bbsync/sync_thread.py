@@ -61,12 +61,10 @@ def connect_peer(peer: PeerConfig) -> BlackBoard:
 
 
 def _disconnect(bb: BlackBoard) -> None:
+    """End a connection made by a connector (``shutdown()`` where the blackboard has one)."""
     shutdown = getattr(bb, "shutdown", None)
     if callable(shutdown):
         shutdown()
-    else:
-        close: Any = bb.close
-        close()
 
 
 class _Pair:
@@ -271,7 +269,7 @@ class BBSyncThread(Thread, BlackBoardAspect, LoggingAspect):
             bb.register_listener(listener, BBIL_FLAG_DATA | BBIL_FLAG_MESSAGES)
         except FawkesError as e:
             self.note(f"opening the interfaces of peer {self.peer.name} failed: {e}")
-            self._forget_remote()
+            self._forget_remote(bb)
             _disconnect(bb)
             return
         self.remote_bb = bb
@@ -287,12 +285,22 @@ class BBSyncThread(Thread, BlackBoardAspect, LoggingAspect):
             except FawkesError as e:
                 self.note(f"mirroring {pair.spec} failed: {e}")
 
-    def _forget_remote(self) -> None:
+    def _forget_remote(self, bb: BlackBoard | None = None) -> None:
+        """Drop (and with ``bb``: close) the peer-side instances."""
+        remote = [p.remote for p in self.pairs] + [self._remote_heartbeat]
         for pair in self.pairs:
             with pair.lock:
                 pair.remote = None
                 pair.dirty = True
         self._remote_heartbeat = None
+        if bb is None:
+            return
+        for iface in remote:
+            if iface is not None and iface.is_valid():
+                try:
+                    bb.close(iface)
+                except FawkesError as e:
+                    self.note(f"closing {iface.uid()} on peer {self.peer.name}: {e}")
 
     def _disconnect(self) -> None:
         bb, self.remote_bb = self.remote_bb, None
@@ -303,6 +311,7 @@ class BBSyncThread(Thread, BlackBoardAspect, LoggingAspect):
         try:
             if listener is not None:
                 bb.unregister_listener(listener)
+            self._forget_remote(bb if bb.is_alive() else None)
             _disconnect(bb)
         except FawkesError as e:
             self.note(f"disconnecting from peer {self.peer.name}: {e}")
