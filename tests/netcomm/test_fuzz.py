@@ -115,6 +115,7 @@ def served() -> Iterator[tuple[Any, int]]:
 
 
 def _probe(port: int) -> Frame:
+    """The reply to LIST_LOADED on a new connection (blackboard broadcasts are skipped)."""
     s = socket.create_connection(("127.0.0.1", port), timeout=5)
     try:
         s.sendall(encode_frame(ComponentId.PLUGINMANAGER, PluginMsg.LIST_LOADED))
@@ -122,9 +123,9 @@ def _probe(port: int) -> Frame:
         while True:
             data = s.recv(65536)
             assert data
-            frames = dec.feed(data)
-            if frames:
-                return frames[0]
+            for f in dec.feed(data):
+                if f.cid == ComponentId.PLUGINMANAGER:
+                    return f
     finally:
         s.close()
 
@@ -142,6 +143,7 @@ def test_server_survives_random_frames(
     server = fawkesnet_server(app)
     bb = app.blackboard
     before = ([i.uid for i in bb.list_all()], bb.statistics())
+    accepted = server.connections_accepted
     s = socket.create_connection(("127.0.0.1", port), timeout=5)
     try:
         for data in frames:
@@ -151,11 +153,11 @@ def test_server_survives_random_frames(
                 break  # the server closed the connection on a malformed frame
     finally:
         s.close()
-    _wait(lambda: not server.client_info())
+    _wait(lambda: server.connections_accepted > accepted and not server.client_info())
     _wait(lambda: ([i.uid for i in bb.list_all()], bb.statistics()) == before)
     assert server.is_running()
     assert _probe(port).msgid == PluginMsg.LOADED_LIST
-    _wait(lambda: not server.client_info())
+    _wait(lambda: server.connections_accepted > accepted + 1 and not server.client_info())
 
 
 class Decoding(FawkesNetworkClientHandler):

@@ -467,7 +467,8 @@ def test_an_application_can_run_its_plugins_on_a_remote_blackboard() -> None:
             guest.plugin_manager.register("publisher", PublisherPlugin)
             guest.plugin_manager.load("publisher")
             r: Any = robot.blackboard.open_for_reading("TestInterface", "FromPython")
-            assert r.has_writer() and r.test_string == "moved plugin"
+            assert r.has_writer()
+            wait_for(lambda: (r.read(), r.test_string)[1] == "moved plugin")  # data in flight
             robot.blackboard.close(r)
             guest.plugin_manager.unload("publisher")
             wait_for(lambda: robot.blackboard.list_all() == [])  # its instances were closed

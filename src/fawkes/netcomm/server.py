@@ -108,6 +108,7 @@ class FawkesNetworkServer:
         self._conns: dict[int, Connection] = {}
         self._lock = threading.Lock()
         self._next_id = 1
+        self._accepted = 0
         self._loop: IOLoop | None = None
         self._listener: socket.socket | None = None
         self._stop = threading.Event()
@@ -271,6 +272,7 @@ class FawkesNetworkServer:
             )
             with self._lock:
                 self._conns[ident] = conn
+                self._accepted += 1
                 handlers = list(self._handlers.values())
             conn.start()
             _log.debug("fawkes network client %d connected from %s", ident, peer)
@@ -321,6 +323,11 @@ class FawkesNetworkServer:
         """Ids of the connected clients."""
         with self._lock:
             return sorted(self._conns)
+
+    @property
+    def connections_accepted(self) -> int:
+        """How many client connections were accepted since :meth:`start`."""
+        return self._accepted
 
     def client_info(self) -> list[ClientInfo]:
         """The connected clients with their frame counters, by id."""
