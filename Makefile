@@ -14,7 +14,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/fawkes run -p examples
+	$(BIN)/fawkes run -p demo
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests bench

@@ -18,6 +18,10 @@ PACKAGES = [
     "fawkes.aspect",
     "fawkes.mainloop",
     "fawkes.plugin",
+    "fawkes.testing",
+    "fawkes.control",
+    "fawkes.netcomm",
+    "fawkes.webview",
 ]
 
 
@@ -67,7 +71,9 @@ SPEC_NAMES = {
         "AspectProviderAspect",
         "SyncPointManagerAspect",
         "SyncPointAspect",
+        "WebviewAspect",
     ],
+    "fawkes.netcomm": ["FawkesNetworkClient", "FawkesRemoteBlackBoard"],
 }
 
 

@@ -21,6 +21,7 @@ from fawkes.aspect.plugin_director import PluginDirectorAspect
 from fawkes.aspect.syncpoint import SyncPointAspect, SyncPointManagerAspect
 from fawkes.aspect.thread_producer import ThreadProducerAspect
 from fawkes.aspect.vision import VisionAspect, VisionMasterAspect
+from fawkes.aspect.webview import WebviewAspect, WebviewNavEntry
 
 __all__ = [
     "Aspect",
@@ -42,5 +43,7 @@ __all__ = [
     "VisionAspect",
     "VisionMasterAspect",
     "WakeupHook",
+    "WebviewAspect",
+    "WebviewNavEntry",
     "aspects_of",
 ]

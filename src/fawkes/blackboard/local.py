@@ -123,7 +123,16 @@ class LocalBlackBoard(BlackBoard):
     ) -> Interface:
         if isinstance(type_, str):
             check_names(type_, ident)
-        cls = self._resolve(type_)
+            known = registry.resolve(type_)
+            existing_rec = self._ifaces.get(f"{type_}::{ident}")
+            if known is None and existing_rec is not None:
+                # an existing interface of a type the registry does not know (a plugin's
+                # own class) can still be opened by name: with the class it was created with
+                cls = existing_rec.cls
+            else:
+                cls = known if known is not None else self._resolve(type_)
+        else:
+            cls = self._resolve(type_)
         check_names(cls.type_name(), ident)
         owner_name = owner if owner is not None else current_owner_name()
         uid = f"{cls.type_name()}::{ident}"

@@ -33,3 +33,8 @@ fawkes:
   plugins:
     # Extra directories searched for plugins (besides the fawkes.plugins entry points)
     paths: []
+
+  # Meta plugins: a name that loads a list of plugins in order (`fawkes run -p demo`).
+  meta_plugins:
+    # The simulated demo robot with the web view (what `make run` starts)
+    demo: sim,localization,navigator,agent,webview

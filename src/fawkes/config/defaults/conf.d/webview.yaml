@@ -6,3 +6,7 @@ webview:
 
   # TCP port of the web server
   port: !tcp-port 8088
+
+  # Bearer token for changes through the web view and its REST API; empty: a random token,
+  # printed at start-up
+  token: ""
