@@ -1,0 +1,145 @@
+"""Demo figures P11 and P11mem (SPEC §23): what `make run` costs.
+
+- **P11** — wall time from spawning ``fawkes run -p demo`` (sim, localization, navigator,
+  agent, webview) to the moment it reports the main loop running with every plugin loaded
+  (the ``instance ... running`` log line), median of several launches. Baseline, measured in
+  the same run: spawning ``python -c "import fawkes.app"`` to its exit — the interpreter and
+  import floor any ``fawkes run`` pays before it can do anything.
+- **P11mem** — resident memory (VmRSS, MB) of that process two seconds after it is running.
+  No baseline (null): it is an absolute budget.
+
+Each launch uses a fresh config database with the network hub off and the web view on a free
+loopback port, so it never collides with a running robot.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+from bench.harness import Benchmark, Context, Measurement, Target
+
+__all__ = ["BENCHMARKS"]
+
+READY_MARKER = " running (plugins:"
+READY_TIMEOUT = 60.0
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port: int = s.getsockname()[1]
+        return port
+
+
+def _prepare(tmp: Path) -> dict[str, str]:
+    db = tmp / "config.db"
+    from fawkes.config import Configuration
+
+    with Configuration(db_path=db) as cfg:
+        cfg.set_bool("/fawkes/network/enable", False)
+        cfg.set_uint("/webview/port", _free_port())
+    env = dict(os.environ)
+    env["XDG_RUNTIME_DIR"] = str(tmp / "run")
+    env["XDG_STATE_HOME"] = str(tmp / "state")
+    (tmp / "run").mkdir(mode=0o700)
+    return env
+
+
+def _rss_mb(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024.0
+    raise RuntimeError("P11mem: no VmRSS in /proc status")
+
+
+def _launch_once() -> tuple[float, float]:
+    with tempfile.TemporaryDirectory(prefix="fawkes-bench-") as d:
+        tmp = Path(d)
+        env = _prepare(tmp)
+        cmd = [
+            sys.executable, "-m", "fawkes.cli.main", "run", "-p", "demo",
+            "--config-db", str(tmp / "config.db"), "--name", "benchdemo",
+        ]  # fmt: skip
+        start = time.perf_counter()
+        proc = subprocess.Popen(
+            cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+        )
+        try:
+            assert proc.stdout is not None
+            ready_at: float | None = None
+            deadline = start + READY_TIMEOUT
+            for line in proc.stdout:
+                if READY_MARKER in line:
+                    ready_at = time.perf_counter()
+                    break
+                if time.perf_counter() > deadline:
+                    break
+            if ready_at is None:
+                raise RuntimeError("P11: the demo did not report running within the time limit")
+            time.sleep(2.0)
+            rss = _rss_mb(proc.pid)
+            return ready_at - start, rss
+        finally:
+            proc.terminate()
+            try:
+                proc.wait(15)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(5)
+
+
+def _import_floor() -> float:
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import fawkes.app"], check=True)
+    return time.perf_counter() - start
+
+
+def _launches(ctx: Context) -> list[tuple[float, float]]:
+    def factory() -> Iterator[list[tuple[float, float]]]:
+        yield [_launch_once() for _ in range(ctx.scale(3, 1))]
+
+    return ctx.fixture("demo_launches", factory)
+
+
+def _p11(ctx: Context) -> Measurement:
+    runs = _launches(ctx)
+    floor = statistics.median(_import_floor() for _ in range(ctx.scale(3, 1)))
+    times = [t for t, _ in runs]
+    return Measurement(
+        value=statistics.median(times),
+        baseline=floor,
+        baseline_name='spawn of python -c "import fawkes.app"',
+        extra={"best": min(times), "launches": len(times)},
+    )
+
+
+def _p11mem(ctx: Context) -> Measurement:
+    runs = _launches(ctx)
+    mem = [m for _, m in runs]
+    return Measurement(value=statistics.median(mem), extra={"max": max(mem)})
+
+
+BENCHMARKS = [
+    Benchmark(
+        id="P11",
+        figure="fawkes run -p demo: start to running with all plugins loaded",
+        unit="s",
+        target=Target(max_value=2.0),
+        run=_p11,
+    ),
+    Benchmark(
+        id="P11mem",
+        figure="fawkes run -p demo: resident memory 2 s after start",
+        unit="MB",
+        target=Target(max_value=150.0),
+        run=_p11mem,
+    ),
+]
