@@ -26,7 +26,14 @@ from fawkes.errors import (
     NetworkError,
     NoWritingInstanceError,
 )
-from fawkes.net.frames import DataFrame, MessageFrame, encode_data, encode_message
+from fawkes.net.frames import (
+    DataFrame,
+    DataMatcher,
+    MessageFrame,
+    decode_data,
+    encode_data,
+    encode_message,
+)
 from fawkes.net.session import undeclare
 
 if TYPE_CHECKING:
@@ -65,6 +72,7 @@ class RemoteShared:
         "hash",
         "id",
         "lock",
+        "matcher",
         "mem_serial",
         "msg_listeners",
         "msg_pub",
@@ -80,6 +88,7 @@ class RemoteShared:
         "write_pub",
         "writer",
         "writer_listeners",
+        "writer_serial",
     )
 
     def __init__(
@@ -103,6 +112,8 @@ class RemoteShared:
         self.session = session
         self.closer = closer
         self.writer: Interface | None = None
+        self.writer_serial = b""  # serial bytes of this client's writer (its echoes)
+        self.matcher = DataMatcher(self.type_name, ident, self.hash, cls.data_size())
         self.readers: list[Interface] = []
         self.state: dict[str, Any] = {"has_writer": False, "writer": "", "readers": []}
         self.seq = 0
@@ -246,19 +257,31 @@ class RemoteShared:
 
     # ------------------------------------------------------------------ incoming
 
+    def on_payload(self, buf: bytes) -> None:
+        """A data payload for this uid: the fast check, else a full decode (and its error)."""
+        hit = self.matcher.match(buf)
+        if hit is None:
+            self.on_data(decode_data(buf))
+        else:
+            self.apply(*hit)
+
     def on_data(self, frame: DataFrame) -> None:
-        """A data frame of the served interface: update the mirror, run data listeners."""
+        """A decoded data frame of the served interface: check it, then :meth:`apply`."""
+        if frame.type_name != self.type_name or frame.id != self.id:
+            raise NetworkError(f"data frame for {frame.type_name}::{frame.id} on {self.uid}")
         if frame.hash != self.hash:
             raise NetworkError(f"data frame for {self.uid} has a wrong hash")
         if len(frame.block) != len(self.data):
             raise NetworkError(
                 f"data frame for {self.uid} has {len(frame.block)} bytes, expected {len(self.data)}"
             )
-        w = self.writer
-        if w is None or w._serial != frame.serial:  # not the echo of this client's own write
+        self.apply(frame.changed, frame.serial.bytes, frame.block)
+
+    def apply(self, changed: bool, serial: bytes, block: memoryview) -> None:
+        """Update the mirror (unless it is this client's own write coming back), notify."""
+        if serial != self.writer_serial:
             with self.lock:
-                self.data[:] = frame.block
-        changed = frame.changed
+                self.data[:] = block
         for listener, own in self.data_listeners:
             call_safely(
                 "bb_interface_data_refreshed", listener, listener.bb_interface_data_refreshed, own

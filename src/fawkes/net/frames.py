@@ -67,7 +67,9 @@ __all__ = [
     "VERSION",
     "ZERO_SERIAL",
     "DataFrame",
+    "DataMatcher",
     "MessageFrame",
+    "data_header",
     "decode_data",
     "decode_json",
     "decode_message",
@@ -89,6 +91,7 @@ MAX_JSON_SIZE = 4 << 20
 ZERO_SERIAL = uuid.UUID(int=0)
 
 _DATA = struct.Struct("<2sBBBBBx16s16sI")
+_DATA_PREFIX = MAGIC + bytes((VERSION, KIND_DATA))
 _MSG = struct.Struct("<2sBBBBBB16s16s16s16sIHxxI")
 _TYPE_RE = re.compile(rb"[A-Za-z0-9]{1,48}")
 _ID_RE = re.compile(rb"[A-Za-z0-9 _/.\-]{1,64}")
@@ -176,6 +179,16 @@ def _check_frame(buf: Buffer, header: int, kind: int) -> memoryview:
 # ====================================================================== data frames
 
 
+def data_header(
+    type_name: str, ident: str, hash_: bytes, serial: bytes, size: int, changed: bool = True
+) -> bytes:
+    """Everything of a data frame before the block (senders cache it per writer serial)."""
+    t = type_name.encode("ascii")
+    i = ident.encode("ascii")
+    flags = FLAG_CHANGED if changed else 0
+    return _DATA.pack(MAGIC, VERSION, KIND_DATA, flags, len(t), len(i), hash_, serial, size) + t + i
+
+
 def encode_data(
     type_name: str,
     ident: str,
@@ -185,20 +198,39 @@ def encode_data(
     changed: bool = True,
 ) -> bytes:
     """A data frame for the block of ``type_name::ident``."""
-    t = type_name.encode("ascii")
-    i = ident.encode("ascii")
-    head = _DATA.pack(
-        MAGIC,
-        VERSION,
-        KIND_DATA,
-        FLAG_CHANGED if changed else 0,
-        len(t),
-        len(i),
-        hash_,
-        serial.bytes,
-        len(block),
-    )
-    return b"".join((head, t, i, block))
+    head = data_header(type_name, ident, hash_, serial.bytes, len(block), changed)
+    return b"".join((head, block))
+
+
+class DataMatcher:
+    """Recognises the data frames of one interface fast (the receivers' hot path).
+
+    :meth:`match` checks a payload against the known type, id, hash and size with a few
+    slice comparisons and returns ``(changed, writer serial bytes, block)``; anything else
+    (including every malformed frame) returns None, and the caller decodes it with
+    :func:`decode_data` for a precise error.
+    """
+
+    __slots__ = ("end", "mid", "off", "tail")
+
+    def __init__(self, type_name: str, ident: str, hash_: bytes, size: int) -> None:
+        head = data_header(type_name, ident, hash_, bytes(16), size)
+        self.mid = head[5:24]  # lengths, reserved, hash
+        self.tail = head[40:]  # size, type, id
+        self.off = len(head)
+        self.end = self.off + size
+
+    def match(self, buf: bytes) -> tuple[bool, bytes, memoryview] | None:
+        """``(changed, serial, block)`` if ``buf`` is a well-formed frame of this interface."""
+        if (
+            len(buf) != self.end
+            or buf[0:4] != _DATA_PREFIX
+            or buf[5:24] != self.mid
+            or buf[40 : self.off] != self.tail
+            or buf[4] & ~FLAG_CHANGED
+        ):
+            return None
+        return bool(buf[4] & FLAG_CHANGED), buf[24:40], memoryview(buf)[self.off :]
 
 
 def decode_data(buf: Buffer) -> DataFrame:

@@ -60,7 +60,7 @@ from fawkes.interface.interface import Interface
 from fawkes.net._errors import remote_error
 from fawkes.net._mirror import RemoteShared, call_safely
 from fawkes.net._worker import Worker
-from fawkes.net.frames import decode_data, decode_json, decode_message, encode_json
+from fawkes.net.frames import decode_json, decode_message, encode_json
 from fawkes.net.keys import Keys
 from fawkes.net.session import close_session, open_session, undeclare, zenoh_config
 
@@ -288,6 +288,8 @@ class RemoteBlackBoard(BlackBoard):
         with self._lock:
             old = iface._serial
             iface._serial = uuid.UUID(hex=reply["serial"])
+            if iface is m.writer:
+                m.writer_serial = iface._serial.bytes
             iface._mem_serial = m.mem_serial = int(reply["mem_serial"])
             if not iface._writer:  # the next read() reports what changed meanwhile
                 self._take_data(m, reply, force=True)
@@ -426,10 +428,11 @@ class RemoteBlackBoard(BlackBoard):
                 iface._bind(m, ident, writer, owner_name)
                 if writer:
                     m.writer = iface
+                    m.writer_serial = iface._serial.bytes
                     m.write_pub = self._session.declare_publisher(
                         self.keys.iface("write", m.type_name, ident),
                         congestion_control=zenoh.CongestionControl.BLOCK,
-                        express=True,
+                        express=False,
                     )
                     self._writer_tokens[m.uid] = self._session.liveliness().declare_token(
                         self.keys.writer(m.type_name, ident, self.client_id)
@@ -489,6 +492,7 @@ class RemoteBlackBoard(BlackBoard):
             if iface is m.writer:
                 with m.lock:
                     m.writer = None
+                    m.writer_serial = b""
                     if iface._msgq is not None:
                         iface._msgq.flush()
                 undeclare(self._writer_tokens.pop(m.uid, None), m.write_pub)
@@ -576,8 +580,10 @@ class RemoteBlackBoard(BlackBoard):
     # ================================================================== incoming samples
 
     def _data_cb(self, m: RemoteShared) -> Callable[[zenoh.Sample], None]:
+        on_payload = m.on_payload
+
         def cb(sample: zenoh.Sample) -> None:
-            m.on_data(decode_data(sample.payload.to_bytes()))
+            on_payload(sample.payload.to_bytes())
 
         return cb
 
