@@ -25,6 +25,7 @@ from fawkes.net import RemoteBlackBoard, parse_remote
 from fawkes.net.frames import (
     MAX_FRAME_SIZE,
     MAX_JSON_SIZE,
+    DataMatcher,
     decode_data,
     decode_json,
     decode_message,
@@ -198,6 +199,30 @@ def test_fuzz_valid_headers_with_random_tails(tail: bytes, cut: int) -> None:
             decoder(mangled)
         except NetworkError:
             pass
+
+
+MATCHER = DataMatcher("TestInterface", "A b/c", HASH, 64)
+
+
+def test_data_matcher_takes_exactly_the_frames_of_its_interface() -> None:
+    block = bytes(range(64))
+    hit = MATCHER.match(_data_frame(block, changed=False))
+    assert hit is not None and hit[0] is False and hit[1] == SERIAL.bytes
+    assert bytes(hit[2]) == block
+    other = encode_data("TestInterface", "A b/d", HASH, SERIAL, block)
+    assert MATCHER.match(other) is None
+    assert MATCHER.match(_data_frame(bytes(63))) is None
+    assert MATCHER.match(encode_data("TestInterface", "A b/c", bytes(16), SERIAL, block)) is None
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.binary(max_size=200), st.integers(0, 130))
+def test_fuzz_data_matcher_agrees_with_the_decoder(tail: bytes, cut: int) -> None:
+    raw = _data_frame()[:cut] + tail
+    hit = MATCHER.match(raw)
+    if hit is not None:  # whatever the fast path takes, the full decoder takes too
+        f = decode_data(raw)
+        assert (f.changed, f.serial.bytes, bytes(f.block)) == (hit[0], hit[1], bytes(hit[2]))
 
 
 @settings(max_examples=300, deadline=None)
