@@ -172,3 +172,14 @@ def test_cli_tools_against_the_remote_instance(served: tuple[Application, int]) 
     app.logger.log_info("nettest", "a line for the remote log view")
     r = _fawkes("log", "-n", "20", *remote)
     assert r.returncode == 0 and "a line for the remote log view" in r.stdout, r.stderr
+
+
+def test_fawkes_instances_lists_the_remote_instances(served: tuple[Application, int]) -> None:
+    port = served[1]
+    r = _fawkes("instances", "-r", f"127.0.0.1:{port}", "--json")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout) == [{"name": "ctlbot", "via": f"tcp/127.0.0.1:{port}"}]
+    r = _fawkes("instances", "-r", f"127.0.0.1:{port}")
+    assert r.returncode == 0 and "ctlbot" in r.stdout, r.stderr
+    r = _fawkes("instances", "-r", f"127.0.0.1:{free_port()}", "--timeout", "0.3")
+    assert r.returncode == 1 and "127.0.0.1" in r.stderr

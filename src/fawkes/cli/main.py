@@ -30,6 +30,7 @@ TOOLS: tuple[str, ...] = (
     "fawkes.cli.config",
     "fawkes.cli.log",
     "fawkes.cli.stats",
+    "fawkes.cli.instances",
 )
 
 
