@@ -98,7 +98,11 @@ class Instance:
         self._err: list[str] = []
         self._err_reader = threading.Thread(target=self._read_err, daemon=True)
         self._err_reader.start()
-        first = self.next_line(15.0)
+        try:
+            first = self.next_line(15.0)
+        except BaseException:
+            self.kill()
+            raise
         if not first.get("ready"):
             self.kill()
             raise RuntimeError(f"instance {name} did not start: {first} {self.stderr()}")
