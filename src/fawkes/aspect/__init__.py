@@ -17,6 +17,7 @@ from fawkes.aspect.clock import ClockAspect, TimeSourceAspect
 from fawkes.aspect.configurable import ConfigurableAspect
 from fawkes.aspect.logging import LoggingAspect
 from fawkes.aspect.mainloop import MainLoopAspect
+from fawkes.aspect.network import NetworkAspect
 from fawkes.aspect.plugin_director import PluginDirectorAspect
 from fawkes.aspect.syncpoint import SyncPointAspect, SyncPointManagerAspect
 from fawkes.aspect.thread_producer import ThreadProducerAspect
@@ -35,6 +36,7 @@ __all__ = [
     "ConfigurableAspect",
     "LoggingAspect",
     "MainLoopAspect",
+    "NetworkAspect",
     "PluginDirectorAspect",
     "SyncPointAspect",
     "SyncPointManagerAspect",

@@ -119,10 +119,11 @@ class TrackingBlackBoard(OwnedBlackBoard):
             self.blackboard.unregister_observer(o)
         closed = 0
         for iface in opened:
-            if iface.is_valid():
-                try:
-                    self.blackboard.close(iface)
-                    closed += 1
-                except Exception:
-                    _log.exception("closing %s for %s failed", iface.uid(), self.owner)
+            was_open = iface.is_valid()
+            try:
+                self.blackboard.close(iface)  # invalid remote ones too: no re-open later
+            except Exception:
+                _log.exception("closing %s for %s failed", iface.uid(), self.owner)
+                continue
+            closed += was_open
         return closed

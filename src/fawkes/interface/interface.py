@@ -441,10 +441,14 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         return self._mediator().reader_names()
 
     def close(self) -> None:
-        """Close this instance on its blackboard (a no-op if it is closed already)."""
+        """Close this instance on its blackboard (a no-op if it is closed already).
+
+        A remote instance made invalid by a lost connection is closed too, so it is not
+        re-opened when the connection comes back.
+        """
         m = self._m
-        if m is not None and self._valid:
-            m.close_instance(self)
+        if m is not None:
+            m.close_instance(self)  # also for an invalid (remote) one: it must not reopen
 
     def __enter__(self) -> Interface:
         return self
