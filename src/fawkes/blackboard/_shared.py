@@ -13,11 +13,11 @@ import time as _time
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
+from fawkes.blackboard.notifier import ListenerEntries, call_safely
 from fawkes.clock.clock import Clock
 from fawkes.errors import InvalidMessageError, MessageAlreadyQueuedError, NoWritingInstanceError
 
 if TYPE_CHECKING:
-    from fawkes.blackboard.interface_listener import BlackBoardInterfaceListener
     from fawkes.interface.interface import Interface
     from fawkes.interface.message import Message
 
@@ -26,20 +26,8 @@ __all__ = ["SharedInterface"]
 _log = logging.getLogger("fawkes.blackboard")
 _time_ns = _time.time_ns
 
-Entry = tuple["BlackBoardInterfaceListener", "Interface"]
 
-
-def call_safely(what: str, listener: object, fn: Callable[..., object], *args: object) -> object:
-    """Run a listener callback ``fn(*args)``; log (with traceback) and swallow what it raises."""
-    try:
-        return fn(*args)
-    except Exception:
-        name = getattr(listener, "bbil_name", type(listener).__name__)
-        _log.exception("%s of %s raised an exception (ignored)", what, name)
-        return None
-
-
-class SharedInterface:
+class SharedInterface(ListenerEntries):
     """Shared state of one uid: the block, its lock, writer, readers and listeners."""
 
     __slots__ = (
@@ -47,21 +35,16 @@ class SharedInterface:
         "closer",
         "cls",
         "data",
-        "data_listeners",
         "hash",
         "id",
         "info_cache",
         "info_static",
         "lock",
         "mem_serial",
-        "msg_listeners",
-        "notify_writes",
-        "reader_listeners",
         "readers",
         "type_name",
         "uid",
         "writer",
-        "writer_listeners",
     )
 
     def __init__(
@@ -72,6 +55,7 @@ class SharedInterface:
         clock: Clock,
         closer: Callable[[Interface], None],
     ) -> None:
+        super().__init__()
         self.closer = closer
         self.cls = cls
         self.type_name = cls.type_name()
@@ -84,11 +68,6 @@ class SharedInterface:
         self.clock = clock
         self.writer: Interface | None = None
         self.readers: list[Interface] = []
-        self.data_listeners: tuple[Entry, ...] = ()
-        self.msg_listeners: tuple[Entry, ...] = ()
-        self.reader_listeners: tuple[Entry, ...] = ()
-        self.writer_listeners: tuple[Entry, ...] = ()
-        self.notify_writes = False
         self.info_cache: tuple[bytearray, object] | None = None
         self.info_static: dict[str, object] | None = None
 
@@ -184,23 +163,3 @@ class SharedInterface:
         """Every open instance (writer first)."""
         w = self.writer
         return ([w] if w is not None else []) + list(self.readers)
-
-    def refresh_flags(self) -> None:
-        """Recompute ``notify_writes`` after listener changes."""
-        self.notify_writes = bool(self.data_listeners)
-
-    def drop_listener(self, listener: BlackBoardInterfaceListener) -> None:
-        """Remove every entry of ``listener``."""
-        self.data_listeners = tuple(e for e in self.data_listeners if e[0] is not listener)
-        self.msg_listeners = tuple(e for e in self.msg_listeners if e[0] is not listener)
-        self.reader_listeners = tuple(e for e in self.reader_listeners if e[0] is not listener)
-        self.writer_listeners = tuple(e for e in self.writer_listeners if e[0] is not listener)
-        self.refresh_flags()
-
-    def drop_instance(self, iface: Interface) -> None:
-        """Remove every listener entry registered on the (closing) instance ``iface``."""
-        self.data_listeners = tuple(e for e in self.data_listeners if e[1] is not iface)
-        self.msg_listeners = tuple(e for e in self.msg_listeners if e[1] is not iface)
-        self.reader_listeners = tuple(e for e in self.reader_listeners if e[1] is not iface)
-        self.writer_listeners = tuple(e for e in self.writer_listeners if e[1] is not iface)
-        self.refresh_flags()

@@ -17,18 +17,10 @@ from fnmatch import fnmatchcase
 from typing import TYPE_CHECKING, Any, TypeVar, overload
 
 from fawkes._context import current_owner_name
-from fawkes.blackboard._shared import SharedInterface, call_safely
+from fawkes.blackboard._shared import SharedInterface
 from fawkes.blackboard.blackboard import BlackBoard, check_names
 from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
-from fawkes.blackboard.interface_listener import (
-    BBIL_FLAG_ALL,
-    BBIL_FLAG_DATA,
-    BBIL_FLAG_MESSAGES,
-    BBIL_FLAG_READER,
-    BBIL_FLAG_WRITER,
-    BlackBoardInterfaceListener,
-)
-from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
+from fawkes.blackboard.notifier import ListenerRegistry, call_safely
 from fawkes.clock.clock import Clock
 from fawkes.clock.time import Time
 from fawkes.errors import (
@@ -54,7 +46,7 @@ _Event = tuple[str, "Callable[..., object]", object, tuple[Any, ...]]
 _EventList = list[_Event]
 
 
-class LocalBlackBoard(BlackBoard):
+class LocalBlackBoard(ListenerRegistry, BlackBoard):
     """The in-process blackboard.
 
     Args:
@@ -68,8 +60,7 @@ class LocalBlackBoard(BlackBoard):
         self._lock = threading.RLock()
         self._ifaces: dict[str, SharedInterface] = {}
         self._order: list[SharedInterface] | None = []
-        self._listeners: dict[int, tuple[BlackBoardInterfaceListener, int]] = {}
-        self._observers: list[BlackBoardInterfaceObserver] = []
+        self._init_registry()
         self._mem_serials = itertools.count(1)
 
     # ================================================================== opening
@@ -358,64 +349,14 @@ class LocalBlackBoard(BlackBoard):
 
     # ================================================================== listeners
 
-    def _attach(self, listener: BlackBoardInterfaceListener, flags: int) -> None:
-        groups: list[tuple[int, Iterable[Interface], str]] = [
-            (BBIL_FLAG_DATA, listener._bbil_data, "data_listeners"),
-            (BBIL_FLAG_MESSAGES, listener._bbil_messages, "msg_listeners"),
-            (BBIL_FLAG_READER, listener._bbil_readers, "reader_listeners"),
-            (BBIL_FLAG_WRITER, listener._bbil_writers, "writer_listeners"),
-        ]
-        for flag, ifaces, attr in groups:
-            if not flags & flag:
-                continue
-            for iface in ifaces:
-                rec = self._ifaces.get(iface._uid)
-                if rec is None or iface._m is not rec or not iface._valid:
-                    continue
-                setattr(rec, attr, (*getattr(rec, attr), (listener, iface)))
-                rec.refresh_flags()
+    def _entries_of(self, iface: Interface) -> SharedInterface | None:
+        rec = self._ifaces.get(iface._uid)
+        if rec is None or iface._m is not rec or not iface._valid:
+            return None
+        return rec
 
-    def _detach(self, listener: BlackBoardInterfaceListener) -> None:
-        for rec in self._ifaces.values():
-            rec.drop_listener(listener)
-
-    def register_listener(
-        self, listener: BlackBoardInterfaceListener, flags: int = BBIL_FLAG_ALL
-    ) -> None:
-        """Register ``listener`` for the event kinds in ``flags`` (``BBIL_FLAG_*``).
-
-        Raises:
-            ValueError: If the listener is registered already.
-        """
-        with self._lock:
-            if id(listener) in self._listeners:
-                raise ValueError(f"listener {listener.bbil_name!r} is registered already")
-            self._listeners[id(listener)] = (listener, flags)
-            self._attach(listener, flags)
-
-    def update_listener(self, listener: BlackBoardInterfaceListener, flags: int) -> None:
-        """Re-read the listener's interface lists and apply ``flags``."""
-        with self._lock:
-            self._detach(listener)
-            self._listeners[id(listener)] = (listener, flags)
-            self._attach(listener, flags)
-
-    def unregister_listener(self, listener: BlackBoardInterfaceListener) -> None:
-        """Stop delivering events to ``listener`` (a no-op if not registered)."""
-        with self._lock:
-            if self._listeners.pop(id(listener), None) is not None:
-                self._detach(listener)
-
-    def register_observer(self, observer: BlackBoardInterfaceObserver) -> None:
-        """Register ``observer`` (a no-op if registered already)."""
-        with self._lock:
-            if all(o is not observer for o in self._observers):
-                self._observers.append(observer)
-
-    def unregister_observer(self, observer: BlackBoardInterfaceObserver) -> None:
-        """Stop delivering events to ``observer``."""
-        with self._lock:
-            self._observers = [o for o in self._observers if o is not observer]
+    def _all_entries(self) -> Iterable[SharedInterface]:
+        return list(self._ifaces.values())
 
     @staticmethod
     def _fire(events: _EventList) -> None:

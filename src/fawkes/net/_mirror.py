@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import zenoh
 
+from fawkes.blackboard.notifier import ListenerEntries, call_safely
 from fawkes.clock.clock import Clock
 from fawkes.errors import (
     InvalidMessageError,
@@ -37,30 +38,17 @@ from fawkes.net.frames import (
 from fawkes.net.session import undeclare
 
 if TYPE_CHECKING:
-    from fawkes.blackboard.interface_listener import BlackBoardInterfaceListener
     from fawkes.interface.interface import Interface
     from fawkes.interface.message import Message
 
-__all__ = ["RemoteShared", "call_safely"]
+__all__ = ["RemoteShared"]
 
 _log = logging.getLogger("fawkes.net")
 _TS = struct.Struct("=qq")
 _time_ns = _time.time_ns
 
-Entry = tuple["BlackBoardInterfaceListener", "Interface"]
 
-
-def call_safely(what: str, listener: object, fn: Callable[..., object], *args: object) -> object:
-    """Run a listener callback; log (with traceback) and swallow what it raises."""
-    try:
-        return fn(*args)
-    except Exception:
-        name = getattr(listener, "bbil_name", type(listener).__name__)
-        _log.exception("%s of %s raised an exception (ignored)", what, name)
-        return None
-
-
-class RemoteShared:
+class RemoteShared(ListenerEntries):
     """Mirror of one served uid: block, lock, known writer/readers, listeners, publishers."""
 
     __slots__ = (
@@ -68,16 +56,12 @@ class RemoteShared:
         "closer",
         "cls",
         "data",
-        "data_listeners",
         "hash",
         "id",
         "lock",
         "matcher",
         "mem_serial",
-        "msg_listeners",
         "msg_pub",
-        "notify_writes",
-        "reader_listeners",
         "readers",
         "seq",
         "session",
@@ -87,7 +71,6 @@ class RemoteShared:
         "uid",
         "write_pub",
         "writer",
-        "writer_listeners",
         "writer_serial",
     )
 
@@ -99,6 +82,8 @@ class RemoteShared:
         session: zenoh.Session,
         closer: Callable[[Interface], None],
     ) -> None:
+        super().__init__()
+        self.notify_writes = True
         self.cls = cls
         self.type_name = cls.type_name()
         self.id = ident
@@ -107,7 +92,6 @@ class RemoteShared:
         self.data = bytearray(cls.data_size())
         self.lock = threading.Lock()
         self.mem_serial = 0
-        self.notify_writes = True
         self.clock = clock
         self.session = session
         self.closer = closer
@@ -117,10 +101,6 @@ class RemoteShared:
         self.readers: list[Interface] = []
         self.state: dict[str, Any] = {"has_writer": False, "writer": "", "readers": []}
         self.seq = 0
-        self.data_listeners: tuple[Entry, ...] = ()
-        self.msg_listeners: tuple[Entry, ...] = ()
-        self.reader_listeners: tuple[Entry, ...] = ()
-        self.writer_listeners: tuple[Entry, ...] = ()
         self.subs: list[Any] = []
         self.write_pub: zenoh.Publisher | None = None
         self.msg_pub: zenoh.Publisher | None = None
@@ -235,19 +215,9 @@ class RemoteShared:
         }
         return True
 
-    def drop_listener(self, listener: BlackBoardInterfaceListener) -> None:
-        """Remove every entry of ``listener``."""
-        self.data_listeners = tuple(e for e in self.data_listeners if e[0] is not listener)
-        self.msg_listeners = tuple(e for e in self.msg_listeners if e[0] is not listener)
-        self.reader_listeners = tuple(e for e in self.reader_listeners if e[0] is not listener)
-        self.writer_listeners = tuple(e for e in self.writer_listeners if e[0] is not listener)
-
-    def drop_instance(self, iface: Interface) -> None:
-        """Remove every listener entry registered on the (closing) instance ``iface``."""
-        self.data_listeners = tuple(e for e in self.data_listeners if e[1] is not iface)
-        self.msg_listeners = tuple(e for e in self.msg_listeners if e[1] is not iface)
-        self.reader_listeners = tuple(e for e in self.reader_listeners if e[1] is not iface)
-        self.writer_listeners = tuple(e for e in self.writer_listeners if e[1] is not iface)
+    def refresh_flags(self) -> None:
+        """Every write is published, listeners or not: ``notify_writes`` stays True."""
+        self.notify_writes = True
 
     def undeclare(self) -> None:
         """Undeclare the subscriptions and publishers of this record."""

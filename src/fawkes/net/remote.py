@@ -29,7 +29,7 @@ import struct
 import threading
 import time
 import uuid
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -38,14 +38,7 @@ import zenoh
 from fawkes._context import current_owner_name
 from fawkes.blackboard.blackboard import BlackBoard, check_names
 from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
-from fawkes.blackboard.interface_listener import (
-    BBIL_FLAG_ALL,
-    BBIL_FLAG_DATA,
-    BBIL_FLAG_MESSAGES,
-    BBIL_FLAG_READER,
-    BBIL_FLAG_WRITER,
-    BlackBoardInterfaceListener,
-)
+from fawkes.blackboard.notifier import ListenerRegistry, call_safely
 from fawkes.clock.clock import Clock
 from fawkes.clock.time import Time
 from fawkes.errors import (
@@ -58,7 +51,7 @@ from fawkes.errors import (
 from fawkes.interface import registry
 from fawkes.interface.interface import Interface
 from fawkes.net._errors import remote_error
-from fawkes.net._mirror import RemoteShared, call_safely
+from fawkes.net._mirror import RemoteShared
 from fawkes.net._worker import Worker
 from fawkes.net.frames import decode_json, decode_message, encode_json
 from fawkes.net.keys import Keys
@@ -78,7 +71,7 @@ _TS = struct.Struct("=qq")
 CLIENT_LEASE_MS = 1000
 
 
-class RemoteBlackBoard(BlackBoard):
+class RemoteBlackBoard(ListenerRegistry, BlackBoard):
     """The blackboard of the fawkes instance ``instance``, reached at ``endpoint``.
 
     Args:
@@ -114,8 +107,7 @@ class RemoteBlackBoard(BlackBoard):
         self._lock = threading.RLock()
         self._ops = threading.RLock()
         self._mirrors: dict[str, RemoteShared] = {}
-        self._listeners: dict[int, tuple[BlackBoardInterfaceListener, int]] = {}
-        self._observers: list[BlackBoardInterfaceObserver] = []
+        self._init_registry()
         self._writer_tokens: dict[str, zenoh.LivelinessToken] = {}
         self._alive = threading.Event()
         self._seen = False
@@ -615,66 +607,23 @@ class RemoteBlackBoard(BlackBoard):
 
     # ================================================================== listeners
 
-    def _attach(self, listener: BlackBoardInterfaceListener, flags: int) -> None:
-        groups = [
-            (BBIL_FLAG_DATA, listener._bbil_data, "data_listeners"),
-            (BBIL_FLAG_MESSAGES, listener._bbil_messages, "msg_listeners"),
-            (BBIL_FLAG_READER, listener._bbil_readers, "reader_listeners"),
-            (BBIL_FLAG_WRITER, listener._bbil_writers, "writer_listeners"),
-        ]
-        for flag, ifaces, attr in groups:
-            if not flags & flag:
-                continue
-            for iface in ifaces:
-                m = self._mirrors.get(iface._uid)
-                if m is None or iface._m is not m or all(i is not iface for i in m.instances()):
-                    continue
-                setattr(m, attr, (*getattr(m, attr), (listener, iface)))
+    def _entries_of(self, iface: Interface) -> RemoteShared | None:
+        m = self._mirrors.get(iface._uid)
+        if m is None or iface._m is not m or all(i is not iface for i in m.instances()):
+            return None
+        return m
 
-    def register_listener(
-        self, listener: BlackBoardInterfaceListener, flags: int = BBIL_FLAG_ALL
-    ) -> None:
-        """Register ``listener``; its callbacks run in Zenoh's threads.
-
-        Raises:
-            ValueError: If the listener is registered already.
-        """
-        with self._lock:
-            if id(listener) in self._listeners:
-                raise ValueError(f"listener {listener.bbil_name!r} is registered already")
-            self._listeners[id(listener)] = (listener, flags)
-            self._attach(listener, flags)
-
-    def update_listener(self, listener: BlackBoardInterfaceListener, flags: int) -> None:
-        """Re-read the listener's interface lists and apply ``flags``."""
-        with self._lock:
-            for m in self._mirrors.values():
-                m.drop_listener(listener)
-            self._listeners[id(listener)] = (listener, flags)
-            self._attach(listener, flags)
-
-    def unregister_listener(self, listener: BlackBoardInterfaceListener) -> None:
-        """Stop delivering events to ``listener`` (a no-op if not registered)."""
-        with self._lock:
-            if self._listeners.pop(id(listener), None) is not None:
-                for m in self._mirrors.values():
-                    m.drop_listener(listener)
+    def _all_entries(self) -> Iterable[RemoteShared]:
+        return list(self._mirrors.values())
 
     def register_observer(self, observer: BlackBoardInterfaceObserver) -> None:
         """Register ``observer`` for the serving instance's created/destroyed events."""
         with self._lock:
-            if any(o is observer for o in self._observers):
-                return
-            self._observers.append(observer)
+            super().register_observer(observer)
             if self._obs_sub is None and not self._closed:
                 self._obs_sub = self._session.declare_subscriber(
                     self.keys.iface_all("obs"), self._guard(self._on_obs)
                 )
-
-    def unregister_observer(self, observer: BlackBoardInterfaceObserver) -> None:
-        """Stop delivering events to ``observer``."""
-        with self._lock:
-            self._observers = [o for o in self._observers if o is not observer]
 
     def __repr__(self) -> str:
         state = "alive" if self.is_alive() else ("closed" if self._closed else "down")

@@ -14,6 +14,7 @@ import time as _time
 import uuid
 from typing import TYPE_CHECKING, Any
 
+from fawkes.blackboard.notifier import ListenerEntries
 from fawkes.clock.clock import Clock
 from fawkes.errors import (
     InterfaceInvalidError,
@@ -26,7 +27,6 @@ from fawkes.netcomm.bb_messages import data_frame_prefix
 from fawkes.netcomm.ids import BBMsg
 
 if TYPE_CHECKING:
-    from fawkes.blackboard.interface_listener import BlackBoardInterfaceListener
     from fawkes.interface.interface import Interface
     from fawkes.interface.message import Message
     from fawkes.netcomm.remote_blackboard import FawkesRemoteBlackBoard
@@ -36,10 +36,8 @@ __all__ = ["REMOTE_OWNER", "RemoteInstance"]
 #: What a proxy reports as owner name of instances held elsewhere (the protocol has no names).
 REMOTE_OWNER = "remote"
 
-Entry = tuple["BlackBoardInterfaceListener", "Interface"]
 
-
-class RemoteInstance:
+class RemoteInstance(ListenerEntries):
     """Mirror block, counts and listener entries of one remote instance (``InterfaceMediator``).
 
     Args:
@@ -68,6 +66,7 @@ class RemoteInstance:
         mem_serial: int,
         clock: Clock,
     ) -> None:
+        super().__init__()
         self.bb = bb
         self.cls = cls
         self.uid = f"{cls.type_name()}::{ident}"
@@ -81,10 +80,6 @@ class RemoteInstance:
         self.notify_writes = True
         self.clock = clock
         self.iface: Any = None
-        self.data_listeners: tuple[Entry, ...] = ()
-        self.msg_listeners: tuple[Entry, ...] = ()
-        self.reader_listeners: tuple[Entry, ...] = ()
-        self.writer_listeners: tuple[Entry, ...] = ()
         self.key = serial.bytes
         size = cls.data_size()
         self.prefixes = (
@@ -176,14 +171,6 @@ class RemoteInstance:
 
     # ------------------------------------------------------------------ listener entries
 
-    def drop_listener(self, listener: BlackBoardInterfaceListener) -> None:
-        """Forget every entry of ``listener``."""
-        self.data_listeners = tuple(e for e in self.data_listeners if e[0] is not listener)
-        self.msg_listeners = tuple(e for e in self.msg_listeners if e[0] is not listener)
-        self.reader_listeners = tuple(e for e in self.reader_listeners if e[0] is not listener)
-        self.writer_listeners = tuple(e for e in self.writer_listeners if e[0] is not listener)
-
-    def drop_all(self) -> None:
-        """Forget every listener entry (the instance is closed or invalid)."""
-        self.data_listeners = self.msg_listeners = ()
-        self.reader_listeners = self.writer_listeners = ()
+    def refresh_flags(self) -> None:
+        """Every write goes to the server, listeners or not: ``notify_writes`` stays True."""
+        self.notify_writes = True

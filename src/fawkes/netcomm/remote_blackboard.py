@@ -30,15 +30,8 @@ from typing import TYPE_CHECKING
 from fawkes._context import current_owner_name
 from fawkes.blackboard.blackboard import BlackBoard, check_names
 from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
-from fawkes.blackboard.interface_listener import (
-    BBIL_FLAG_ALL,
-    BBIL_FLAG_DATA,
-    BBIL_FLAG_MESSAGES,
-    BBIL_FLAG_READER,
-    BBIL_FLAG_WRITER,
-    BlackBoardInterfaceListener,
-)
 from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
+from fawkes.blackboard.notifier import ListenerRegistry
 from fawkes.clock.clock import Clock
 from fawkes.clock.time import Time
 from fawkes.errors import (
@@ -73,7 +66,7 @@ _log = logging.getLogger("fawkes.netcomm")
 _CID = ComponentId.BLACKBOARD
 
 
-class FawkesRemoteBlackBoard(BlackBoard):
+class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
     """A remote blackboard over the Fawkes network protocol (C++ ``RemoteBlackBoard``).
 
     Args:
@@ -104,8 +97,7 @@ class FawkesRemoteBlackBoard(BlackBoard):
         self._req_lock = threading.Lock()
         self._instances: dict[bytes, RemoteInstance] = {}  # by the serial's 16 bytes
         self._mem_serials: dict[str, int] = {}
-        self._listeners: dict[int, tuple[BlackBoardInterfaceListener, int]] = {}
-        self._observers: list[BlackBoardInterfaceObserver] = []
+        self._init_registry()
         self._pending_open: deque[PendingOpen] = deque()
         self._pending_list: deque[PendingList] = deque()
         self._closed = False
@@ -382,65 +374,17 @@ class FawkesRemoteBlackBoard(BlackBoard):
 
     # ================================================================== listeners
 
-    def _attach(self, listener: BlackBoardInterfaceListener, flags: int) -> None:
-        groups: list[tuple[int, Iterable[Interface], str]] = [
-            (BBIL_FLAG_DATA, listener._bbil_data, "data_listeners"),
-            (BBIL_FLAG_MESSAGES, listener._bbil_messages, "msg_listeners"),
-            (BBIL_FLAG_READER, listener._bbil_readers, "reader_listeners"),
-            (BBIL_FLAG_WRITER, listener._bbil_writers, "writer_listeners"),
-        ]
-        for flag, ifaces, attr in groups:
-            if not flags & flag:
-                continue
-            for iface in ifaces:
-                m = iface._m
-                if isinstance(m, RemoteInstance) and m.bb is self and iface._valid:
-                    setattr(m, attr, (*getattr(m, attr), (listener, iface)))
+    def _entries_of(self, iface: Interface) -> RemoteInstance | None:
+        m = iface._m
+        if isinstance(m, RemoteInstance) and m.bb is self and iface._valid:
+            return m
+        return None
 
-    def _detach(self, listener: BlackBoardInterfaceListener) -> None:
-        for m in self._instances.values():
-            m.drop_listener(listener)
-
-    def register_listener(
-        self, listener: BlackBoardInterfaceListener, flags: int = BBIL_FLAG_ALL
-    ) -> None:
-        """Register ``listener`` for the event kinds in ``flags``.
-
-        Raises:
-            ValueError: If the listener is registered already.
-        """
-        with self._lock:
-            if id(listener) in self._listeners:
-                raise ValueError(f"listener {listener.bbil_name!r} is registered already")
-            self._listeners[id(listener)] = (listener, flags)
-            self._attach(listener, flags)
-
-    def update_listener(self, listener: BlackBoardInterfaceListener, flags: int) -> None:
-        """Re-read the listener's interface lists and apply ``flags``."""
-        with self._lock:
-            self._detach(listener)
-            self._listeners[id(listener)] = (listener, flags)
-            self._attach(listener, flags)
-
-    def unregister_listener(self, listener: BlackBoardInterfaceListener) -> None:
-        """Stop delivering events to ``listener``."""
-        with self._lock:
-            if self._listeners.pop(id(listener), None) is not None:
-                self._detach(listener)
-
-    def register_observer(self, observer: BlackBoardInterfaceObserver) -> None:
-        """Register ``observer`` of remote interface creation and destruction."""
-        with self._lock:
-            if all(o is not observer for o in self._observers):
-                self._observers.append(observer)
-
-    def unregister_observer(self, observer: BlackBoardInterfaceObserver) -> None:
-        """Stop delivering events to ``observer``."""
-        with self._lock:
-            self._observers = [o for o in self._observers if o is not observer]
+    def _all_entries(self) -> Iterable[RemoteInstance]:
+        return list(self._instances.values())
 
     def _observers_of(
         self, created: bool, type_name: str, ident: str
     ) -> builtins.list[BlackBoardInterfaceObserver]:
-        with self._lock:
-            return [o for o in self._observers if o._bbio_matches(created, type_name, ident)]
+        """The observers of creation (or destruction) of ``type_name::ident``."""
+        return self._observers_matching(created, type_name, ident)

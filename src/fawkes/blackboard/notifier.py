@@ -1,0 +1,194 @@
+"""The notifier: listener bookkeeping every blackboard shares (Fawkes' ``BlackBoardNotifier``).
+
+Two halves, used by the local, the Zenoh and the Fawkes-protocol blackboards alike:
+
+* :class:`ListenerEntries` — the per-uid (or per-instance) lists of ``(listener, instance)``
+  entries for data, message, reader and writer events, kept as immutable tuples so the data
+  path reads them without a lock;
+* :class:`ListenerRegistry` — the blackboard side: ``register_listener`` /
+  ``update_listener`` / ``unregister_listener`` and the observers, distributing a listener's
+  registered instances onto the entries of their records.
+
+:func:`call_safely` runs one callback so that an exception is logged with its traceback and
+breaks nothing else.
+"""
+
+from __future__ import annotations
+
+import abc
+import logging
+import threading
+from collections.abc import Callable, Iterable
+from typing import TYPE_CHECKING
+
+from fawkes.blackboard.interface_listener import (
+    BBIL_FLAG_ALL,
+    BBIL_FLAG_DATA,
+    BBIL_FLAG_MESSAGES,
+    BBIL_FLAG_READER,
+    BBIL_FLAG_WRITER,
+    BlackBoardInterfaceListener,
+)
+from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
+
+if TYPE_CHECKING:
+    from fawkes.interface.interface import Interface
+
+__all__ = ["Entry", "ListenerEntries", "ListenerRegistry", "call_safely"]
+
+_log = logging.getLogger("fawkes.blackboard")
+
+Entry = tuple[BlackBoardInterfaceListener, "Interface"]
+
+#: (flag, the listener's list of instances, the ListenerEntries attribute) per event kind.
+_GROUPS = (
+    (BBIL_FLAG_DATA, "_bbil_data", "data_listeners"),
+    (BBIL_FLAG_MESSAGES, "_bbil_messages", "msg_listeners"),
+    (BBIL_FLAG_READER, "_bbil_readers", "reader_listeners"),
+    (BBIL_FLAG_WRITER, "_bbil_writers", "writer_listeners"),
+)
+
+
+def call_safely(what: str, listener: object, fn: Callable[..., object], *args: object) -> object:
+    """Run a listener callback ``fn(*args)``; log (with traceback) and swallow what it raises."""
+    try:
+        return fn(*args)
+    except Exception:
+        name = getattr(listener, "bbil_name", type(listener).__name__)
+        _log.exception("%s of %s raised an exception (ignored)", what, name)
+        return None
+
+
+class ListenerEntries:
+    """The listener entries of one record, by event kind.
+
+    Attributes:
+        data_listeners: Entries for data refreshed/changed events.
+        msg_listeners: Entries for message events (on writing instances).
+        reader_listeners: Entries for reader added/removed events.
+        writer_listeners: Entries for writer added/removed events.
+        notify_writes: True if ``write()`` must call the record's ``notify_write``.
+    """
+
+    __slots__ = (
+        "data_listeners",
+        "msg_listeners",
+        "notify_writes",
+        "reader_listeners",
+        "writer_listeners",
+    )
+
+    def __init__(self) -> None:
+        self.data_listeners: tuple[Entry, ...] = ()
+        self.msg_listeners: tuple[Entry, ...] = ()
+        self.reader_listeners: tuple[Entry, ...] = ()
+        self.writer_listeners: tuple[Entry, ...] = ()
+        self.notify_writes = False
+
+    def add_entry(self, attr: str, listener: BlackBoardInterfaceListener, iface: Interface) -> None:
+        """Append ``(listener, iface)`` to the entries named ``attr``."""
+        setattr(self, attr, (*getattr(self, attr), (listener, iface)))
+        self.refresh_flags()
+
+    def refresh_flags(self) -> None:
+        """Recompute derived state after a change (``notify_writes``: data listeners exist)."""
+        self.notify_writes = bool(self.data_listeners)
+
+    def _filter(self, keep: Callable[[Entry], bool]) -> None:
+        self.data_listeners = tuple(e for e in self.data_listeners if keep(e))
+        self.msg_listeners = tuple(e for e in self.msg_listeners if keep(e))
+        self.reader_listeners = tuple(e for e in self.reader_listeners if keep(e))
+        self.writer_listeners = tuple(e for e in self.writer_listeners if keep(e))
+        self.refresh_flags()
+
+    def drop_listener(self, listener: BlackBoardInterfaceListener) -> None:
+        """Remove every entry of ``listener``."""
+        self._filter(lambda e: e[0] is not listener)
+
+    def drop_instance(self, iface: Interface) -> None:
+        """Remove every entry registered on the (closing) instance ``iface``."""
+        self._filter(lambda e: e[1] is not iface)
+
+    def drop_all(self) -> None:
+        """Remove every entry."""
+        self._filter(lambda e: False)
+
+
+class ListenerRegistry(abc.ABC):
+    """The listener and observer registration of a blackboard.
+
+    A blackboard mixing this in provides ``_lock`` (an ``RLock``), calls
+    :meth:`_init_registry`, and implements :meth:`_entries_of` (the live record holding an
+    instance's entries) and :meth:`_all_entries`.
+    """
+
+    _lock: threading.RLock
+
+    def _init_registry(self) -> None:
+        self._listeners: dict[int, tuple[BlackBoardInterfaceListener, int]] = {}
+        self._observers: list[BlackBoardInterfaceObserver] = []
+
+    @abc.abstractmethod
+    def _entries_of(self, iface: Interface) -> ListenerEntries | None:
+        """The entries ``iface``'s events are delivered from, or None if it is not live here."""
+
+    @abc.abstractmethod
+    def _all_entries(self) -> Iterable[ListenerEntries]:
+        """Every record with listener entries."""
+
+    def _attach(self, listener: BlackBoardInterfaceListener, flags: int) -> None:
+        for flag, source, attr in _GROUPS:
+            if flags & flag:
+                for iface in getattr(listener, source):
+                    entries = self._entries_of(iface)
+                    if entries is not None:
+                        entries.add_entry(attr, listener, iface)
+
+    def _detach(self, listener: BlackBoardInterfaceListener) -> None:
+        for entries in self._all_entries():
+            entries.drop_listener(listener)
+
+    def register_listener(
+        self, listener: BlackBoardInterfaceListener, flags: int = BBIL_FLAG_ALL
+    ) -> None:
+        """Register ``listener`` for the event kinds in ``flags`` (``BBIL_FLAG_*``).
+
+        Raises:
+            ValueError: If the listener is registered already.
+        """
+        with self._lock:
+            if id(listener) in self._listeners:
+                raise ValueError(f"listener {listener.bbil_name!r} is registered already")
+            self._listeners[id(listener)] = (listener, flags)
+            self._attach(listener, flags)
+
+    def update_listener(self, listener: BlackBoardInterfaceListener, flags: int) -> None:
+        """Re-read the listener's interface lists and apply ``flags``."""
+        with self._lock:
+            self._detach(listener)
+            self._listeners[id(listener)] = (listener, flags)
+            self._attach(listener, flags)
+
+    def unregister_listener(self, listener: BlackBoardInterfaceListener) -> None:
+        """Stop delivering events to ``listener`` (a no-op if not registered)."""
+        with self._lock:
+            if self._listeners.pop(id(listener), None) is not None:
+                self._detach(listener)
+
+    def register_observer(self, observer: BlackBoardInterfaceObserver) -> None:
+        """Register ``observer`` (a no-op if registered already)."""
+        with self._lock:
+            if all(o is not observer for o in self._observers):
+                self._observers.append(observer)
+
+    def unregister_observer(self, observer: BlackBoardInterfaceObserver) -> None:
+        """Stop delivering events to ``observer``."""
+        with self._lock:
+            self._observers = [o for o in self._observers if o is not observer]
+
+    def _observers_matching(
+        self, created: bool, type_name: str, ident: str
+    ) -> list[BlackBoardInterfaceObserver]:
+        """The observers of creation (or destruction) of ``type_name::ident``."""
+        with self._lock:
+            return [o for o in self._observers if o._bbio_matches(created, type_name, ident)]
