@@ -1,6 +1,8 @@
-"""Blackboard rules the implementation does not meet yet (SPEC §3, §5).
+"""Blackboard rules an earlier implementation broke (SPEC §3, §5), kept as regression tests.
 
-Each test names its rule; they move to their thematic module once the implementation passes.
+Each test names its rule: type-name checks before the registry lookup, a reader's change
+detection against the previous read (not its local edits), data-changed ignoring the
+timestamp, and enqueueing while the writer closes.
 """
 
 from __future__ import annotations
