@@ -359,7 +359,8 @@ def test_remote_and_local_instances_interoperate() -> None:
             assert rbb.statistics().readers == 0
             local.close(lw)
             local.close(lr)
-        assert local.list_all() == []
+        # the server closes a disconnected client's instances in its own thread
+        wait_for(lambda: local.list_all() == [])
 
 
 def test_a_message_listener_on_a_remote_writer_can_veto() -> None:
