@@ -3,21 +3,30 @@
 - Every test starts with the interface registry as it found it: the registry is a
   process-wide table of types, and a test that registers a class or adds an XML path must
   not change what later tests resolve by name.
+- Property tests (hypothesis) are derandomized when ``CI`` is set.
 - ``make_app`` makes applications from host config values and stops them after the test;
   ``no_thread_left`` checks that every Python thread a test started has ended (the app,
   aspect and main-loop tests use it for all their tests).
 """
 
+import os
 import threading
 from collections.abc import Callable, Iterator, Mapping
 from typing import Any
 
 import pytest
+from hypothesis import settings
 
 from fawkes import Application
 from fawkes.config import Configuration
 from fawkes.interface import registry
 from fawkes.testing import wait_until
+
+# CI runs the property tests derandomized (the same examples every run: a failure there is a
+# regression, never luck); developers' runs explore new examples each time.
+settings.register_profile("ci", derandomize=True, database=None)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 #: Host values every ``make_app`` application gets unless the test gives its own: on a
 #: loaded machine a hook may take longer than the default 66 ms, and the tests that count

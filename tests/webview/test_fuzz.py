@@ -8,7 +8,7 @@ from typing import Any
 from urllib.parse import quote
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from starlette.testclient import TestClient
 
@@ -82,6 +82,7 @@ def test_fuzzed_interface_paths(
     max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 @given(path=SEGMENT, body=JSON)
+@example(path="%0A0", body=None)  # a newline in a config path: 400 from the handler, not 404
 def test_fuzzed_config_and_plugin_requests(
     fuzz_app: tuple[Running, TestClient], path: str, body: Any
 ) -> None:

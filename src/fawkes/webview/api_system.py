@@ -6,6 +6,7 @@ import dataclasses
 import logging
 from typing import TYPE_CHECKING, Any
 
+from starlette.convertors import Convertor, register_url_convertor
 from starlette.requests import Request
 from starlette.responses import Response
 from starlette.routing import Route
@@ -35,6 +36,25 @@ if TYPE_CHECKING:
 
 __all__ = ["HIDDEN_CONFIG_PATHS", "fallback_routes", "routes"]
 
+
+
+class _ConfigPathConvertor(Convertor[str]):
+    """Like Starlette's ``path`` convertor, but any character (a newline too) matches.
+
+    A config path with odd characters must reach the handler, which answers 400 naming the
+    path, instead of falling through to "no API route" (404).
+    """
+
+    regex = r"[\s\S]*"
+
+    def convert(self, value: str) -> str:
+        return value
+
+    def to_string(self, value: str) -> str:
+        return value
+
+
+register_url_convertor("configpath", _ConfigPathConvertor())
 _log = logging.getLogger("fawkes.webview")
 
 #: Config values shown as ``"(hidden)"`` to requests without the token.
@@ -364,9 +384,9 @@ def routes() -> list[Route]:
         Route("/api/plugins/{name}", put_plugin, methods=["PUT"]),
         Route("/api/plugins/{name}/reload", reload_plugin, methods=["POST"]),
         Route("/api/config", get_config_all, methods=["GET"]),
-        Route("/api/config/{path:path}", get_config, methods=["GET"]),
-        Route("/api/config/{path:path}", put_config, methods=["PUT"]),
-        Route("/api/config/{path:path}", delete_config, methods=["DELETE"]),
+        Route("/api/config/{path:configpath}", get_config, methods=["GET"]),
+        Route("/api/config/{path:configpath}", put_config, methods=["PUT"]),
+        Route("/api/config/{path:configpath}", delete_config, methods=["DELETE"]),
         Route("/api/log", get_log, methods=["GET"]),
         Route("/api/stats", get_stats, methods=["GET"]),
         Route("/api/webview", get_webview, methods=["GET"]),
