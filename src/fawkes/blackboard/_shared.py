@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 from fawkes.blackboard.notifier import ListenerEntries, call_safely
 from fawkes.clock.clock import Clock
-from fawkes.errors import InvalidMessageError, MessageAlreadyQueuedError, NoWritingInstanceError
+from fawkes.errors import NoWritingInstanceError
 
 if TYPE_CHECKING:
     from fawkes.interface.interface import Interface
@@ -75,33 +75,12 @@ class SharedInterface(ListenerEntries):
 
     def notify_write(self, iface: Interface, changed: bool) -> None:
         """Data listeners: each gets *refreshed*, then *changed* if values changed."""
-        for listener, own in self.data_listeners:
-            call_safely(
-                "bb_interface_data_refreshed", listener, listener.bb_interface_data_refreshed, own
-            )
-            if changed:
-                call_safely(
-                    "bb_interface_data_changed", listener, listener.bb_interface_data_changed, own
-                )
+        self.fire_data(changed)
 
     def transmit(self, iface: Interface, msg: Message) -> int:
         """Enqueue ``msg`` from the reader ``iface``: checks, id, listeners (veto), queue."""
+        self.cls._check_sendable(msg, self.uid)
         mcls = type(msg)
-        owner_cls = getattr(mcls, "_interface_cls", None)
-        if owner_cls is not self.cls and (
-            owner_cls is None
-            or owner_cls.type_name() != self.type_name
-            or owner_cls._hash != self.hash
-        ):
-            other = owner_cls.type_name() if owner_cls is not None else "no interface"
-            raise InvalidMessageError(
-                f"{mcls.__name__} (of {other}) is not a message of {self.uid}", uid=self.uid
-            )
-        if msg._enqueued:
-            raise MessageAlreadyQueuedError(
-                f"{mcls.__name__} #{msg._id} is enqueued already; use msgq_enqueue_copy()",
-                uid=self.uid,
-            )
         writer = self.writer
         queue = writer._msgq if writer is not None else None
         if writer is None or queue is None:

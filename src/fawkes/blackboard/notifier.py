@@ -109,6 +109,17 @@ class ListenerEntries:
         """Remove every entry registered on the (closing) instance ``iface``."""
         self._filter(lambda e: e[1] is not iface)
 
+    def fire_data(self, changed: bool) -> None:
+        """Data listeners: each gets *refreshed*, then *changed* if ``changed``, in order."""
+        for listener, own in self.data_listeners:
+            call_safely(
+                "bb_interface_data_refreshed", listener, listener.bb_interface_data_refreshed, own
+            )
+            if changed:
+                call_safely(
+                    "bb_interface_data_changed", listener, listener.bb_interface_data_changed, own
+                )
+
     def drop_all(self) -> None:
         """Remove every entry."""
         self._filter(lambda e: False)

@@ -23,6 +23,8 @@ from fawkes.errors import (
     InterfaceError,
     InterfaceInvalidError,
     InterfaceWriteDeniedError,
+    InvalidMessageError,
+    MessageAlreadyQueuedError,
     MessageEnqueueError,
     UnknownTypeError,
 )
@@ -198,6 +200,33 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
             return enum(int(value)).name
         except ValueError:
             return "UNKNOWN"
+
+    @classmethod
+    def _check_sendable(cls, msg: Message, uid: str) -> None:
+        """Check that ``msg`` may be enqueued on ``uid`` (an instance of this class).
+
+        Every blackboard's ``transmit`` runs this first.
+
+        Raises:
+            InvalidMessageError: If ``msg`` is a message of another interface type or version.
+            MessageAlreadyQueuedError: If ``msg`` was enqueued already.
+        """
+        mcls = type(msg)
+        owner_cls = getattr(mcls, "_interface_cls", None)
+        if owner_cls is not cls and (
+            owner_cls is None
+            or owner_cls.type_name() != cls.type_name()
+            or owner_cls._hash != cls._hash
+        ):
+            other = owner_cls.type_name() if owner_cls is not None else "no interface"
+            raise InvalidMessageError(
+                f"{mcls.__name__} (of {other}) is not a message of {uid}", uid=uid
+            )
+        if msg._enqueued:
+            raise MessageAlreadyQueuedError(
+                f"{mcls.__name__} #{msg._id} is enqueued already; use msgq_enqueue_copy()",
+                uid=uid,
+            )
 
     @classmethod
     def definition(cls) -> InterfaceDef:

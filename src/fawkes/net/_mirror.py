@@ -22,8 +22,6 @@ import zenoh
 from fawkes.blackboard.notifier import ListenerEntries, call_safely
 from fawkes.clock.clock import Clock
 from fawkes.errors import (
-    InvalidMessageError,
-    MessageAlreadyQueuedError,
     NetworkError,
     NoWritingInstanceError,
 )
@@ -120,22 +118,8 @@ class RemoteShared(ListenerEntries):
 
     def transmit(self, iface: Interface, msg: Message) -> int:
         """Send ``msg`` from the reader ``iface`` to the (served) writer; returns its id."""
+        self.cls._check_sendable(msg, self.uid)
         mcls = type(msg)
-        owner_cls = getattr(mcls, "_interface_cls", None)
-        if owner_cls is not self.cls and (
-            owner_cls is None
-            or owner_cls.type_name() != self.type_name
-            or owner_cls._hash != self.hash
-        ):
-            other = owner_cls.type_name() if owner_cls is not None else "no interface"
-            raise InvalidMessageError(
-                f"{mcls.__name__} (of {other}) is not a message of {self.uid}", uid=self.uid
-            )
-        if msg._enqueued:
-            raise MessageAlreadyQueuedError(
-                f"{mcls.__name__} #{msg._id} is enqueued already; use msgq_enqueue_copy()",
-                uid=self.uid,
-            )
         if not self.state.get("has_writer"):
             raise NoWritingInstanceError(
                 f"cannot enqueue {mcls.__name__}: {self.uid} has no writer", uid=self.uid
@@ -252,14 +236,7 @@ class RemoteShared(ListenerEntries):
         if serial != self.writer_serial:
             with self.lock:
                 self.data[:] = block
-        for listener, own in self.data_listeners:
-            call_safely(
-                "bb_interface_data_refreshed", listener, listener.bb_interface_data_refreshed, own
-            )
-            if changed:
-                call_safely(
-                    "bb_interface_data_changed", listener, listener.bb_interface_data_changed, own
-                )
+        self.fire_data(changed)
 
     def on_event(self, doc: dict[str, Any]) -> None:
         """A reader/writer event of the served interface: new state, listeners."""

@@ -18,8 +18,6 @@ from fawkes.blackboard.notifier import ListenerEntries
 from fawkes.clock.clock import Clock
 from fawkes.errors import (
     InterfaceInvalidError,
-    InvalidMessageError,
-    MessageAlreadyQueuedError,
     NetworkError,
     NoWritingInstanceError,
 )
@@ -111,23 +109,8 @@ class RemoteInstance(ListenerEntries):
             NoWritingInstanceError: If the interface has no writer.
             InterfaceInvalidError: If the connection is gone.
         """
+        self.cls._check_sendable(msg, self.uid)
         mcls = type(msg)
-        owner_cls = getattr(mcls, "_interface_cls", None)
-        cls = self.cls
-        if owner_cls is not cls and (
-            owner_cls is None
-            or owner_cls.type_name() != cls.type_name()
-            or owner_cls.hash() != cls.hash()
-        ):
-            other = owner_cls.type_name() if owner_cls is not None else "no interface"
-            raise InvalidMessageError(
-                f"{mcls.__name__} (of {other}) is not a message of {self.uid}", uid=self.uid
-            )
-        if msg._enqueued:
-            raise MessageAlreadyQueuedError(
-                f"{mcls.__name__} #{msg._id} is enqueued already; use msgq_enqueue_copy()",
-                uid=self.uid,
-            )
         if not self.has_w:
             raise NoWritingInstanceError(
                 f"cannot enqueue {mcls.__name__}: {self.uid} has no writer", uid=self.uid
