@@ -9,6 +9,13 @@ main loop wakes BlockedTimingAspect threads once per iteration at their hook).
 The wake-up hand-off is on the main loop's critical path, so it is built from the cheapest
 primitives CPython has: a ``threading.Lock`` used as a binary semaphore that the thread
 sleeps on, and a small lock guarding the queue of pending wake-ups.
+
+Failures (SPEC §6, §24): an exception escaping ``loop()`` is logged and counted and the thread
+goes on; the same failure again and again is logged once with its traceback and then as a
+count at most every :data:`FAILURE_LOG_INTERVAL` seconds. ``SystemExit`` or
+``KeyboardInterrupt`` raised by ``once()`` or ``loop()`` is a failure of the thread: it is
+logged and counted, the thread stops cleanly (pending wake-ups are answered, it is no longer
+busy) and :meth:`Thread.failure` says why.
 """
 
 from __future__ import annotations
@@ -25,10 +32,13 @@ from fawkes._context import acting_as
 from fawkes.core.opmode import OpMode
 from fawkes.errors import ThreadError
 
-__all__ = ["DoneCallback", "Thread", "ThreadStatistics"]
+__all__ = ["FAILURE_LOG_INTERVAL", "DoneCallback", "Thread", "ThreadStatistics"]
 
 _log = logging.getLogger("fawkes.thread")
 _perf_counter = time.perf_counter
+
+#: Repeats of the same failure of one thread are summed up at most once in this many seconds.
+FAILURE_LOG_INTERVAL = 5.0
 
 DoneCallback = Callable[["Thread"], None]
 """Called (in the fawkes thread) with the thread after the loop a wake-up triggered."""
@@ -45,6 +55,8 @@ class ThreadStatistics:
         last_loop_time: Duration of the last ``loop()``; 0.0 before the first.
         mean_loop_time: Mean duration of ``loop()``; 0.0 before the first.
         max_loop_time: Longest ``loop()``; 0.0 before the first.
+        failed: Why the thread stopped on a failure (``SystemExit``/``KeyboardInterrupt`` in
+            ``once()`` or ``loop()``), or None.
     """
 
     name: str
@@ -53,6 +65,59 @@ class ThreadStatistics:
     last_loop_time: float
     mean_loop_time: float
     max_loop_time: float
+    failed: str | None = None
+
+
+class _FailureLog:
+    """Rate limit of one thread's failure messages (identical repeats become a count).
+
+    Two failures are identical if they are of the same type with the same message, raised
+    from the same method. The first is logged with its traceback; repeats within
+    :data:`FAILURE_LOG_INTERVAL` seconds are only counted, and the count is logged with the
+    next repeat after the interval, or when another failure comes, or when the thread ends.
+    """
+
+    __slots__ = ("count", "key", "last", "text")
+
+    def __init__(self) -> None:
+        self.key: tuple[str, str, str] | None = None
+        self.text = ""
+        self.count = 0
+        self.last = 0.0
+
+    def failed(self, thread: str, where: str, exc: BaseException) -> None:
+        key = (where, type(exc).__qualname__, str(exc))
+        now = _perf_counter()
+        if key == self.key:
+            self.count += 1
+            if now - self.last >= FAILURE_LOG_INTERVAL:
+                self.flush(thread)
+            return
+        self.flush(thread)
+        self.key = key
+        self.text = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+        self.last = now
+        _log.error(
+            "exception in %s of thread %r (repeats are counted, logged every %.0f s)",
+            where,
+            thread,
+            FAILURE_LOG_INTERVAL,
+            exc_info=exc,
+        )
+
+    def flush(self, thread: str) -> None:
+        """Log the count of repeats not logged yet, if any."""
+        if self.count and self.key is not None:
+            _log.error(
+                "exception in %s of thread %r repeated %d more times in %.1f s: %s",
+                self.key[0],
+                thread,
+                self.count,
+                _perf_counter() - self.last,
+                self.text,
+            )
+            self.count = 0
+        self.last = _perf_counter()
 
 
 class Thread:
@@ -107,6 +172,8 @@ class Thread:
         self.__started = False
         self.__py_thread: threading.Thread | None = None
         self.__inline_once_done = False
+        self.__failure: str | None = None
+        self.__failure_log = _FailureLog()
         # Statistics.
         self.__loops = 0
         self.__exceptions = 0
@@ -300,7 +367,8 @@ class Thread:
         state = self.__state
         state.acquire()  # explicit acquire/release: half the cost of ``with`` on this path
         try:
-            if self.__in_loop or self.__pending:
+            if self.__in_loop or self.__pending or not self.__started:
+                # not started: initialised while the loop runs; it joins when started
                 return False
             return self.__enqueue(done)
         finally:
@@ -380,6 +448,11 @@ class Thread:
         py.join(timeout)
         return not py.is_alive()
 
+    def failure(self) -> str | None:
+        """Why the thread stopped on a failure (``SystemExit``/``KeyboardInterrupt`` in
+        ``once()`` or ``loop()``), or None while it did not."""
+        return self.__failure
+
     def stop_requested(self) -> bool:
         """True once :meth:`cancel`/:meth:`stop` was called; a long ``loop()`` may poll it."""
         return self.__stop_requested
@@ -410,6 +483,8 @@ class Thread:
             if not self.__inline_once_done:
                 self.__inline_once_done = True
                 self.__run_once()
+                if self.__failure is not None:
+                    return
             self.__run_loop(None)
         finally:
             if previous is None:
@@ -428,6 +503,7 @@ class Thread:
                 last_loop_time=self.__last_time,
                 mean_loop_time=self.__total_time / loops if loops else 0.0,
                 max_loop_time=self.__max_time,
+                failed=self.__failure,
             )
 
     # ------------------------------------------------------------------ the running thread
@@ -439,6 +515,7 @@ class Thread:
             else:
                 self.__run_wait_for_wakeup()
         finally:
+            self.__failure_log.flush(self.name)
             with self.__state:
                 self.__in_loop = False
                 self.__sleeping = False
@@ -476,26 +553,77 @@ class Thread:
             if first:
                 first = False
                 self.__run_once()
+                if self.__failure is not None:
+                    self.__run_loop(callbacks, skip=True)
+                    return
             self.__run_loop(callbacks)
 
     def __run_once(self) -> None:
         try:
             self.once()
-        except Exception:
+        except Exception as e:
             with self.__state:
                 self.__exceptions += 1
-            _log.exception("exception in once() of thread %r", self.name)
+            self.__failure_log.failed(self.name, "once()", e)
+        except (SystemExit, KeyboardInterrupt) as e:
+            if self.__interrupts_caller(e):
+                raise
+            with self.__state:
+                self.__exceptions += 1
+            self.__fail("once()", e)
 
-    def __run_loop(self, callbacks: list[DoneCallback] | None = None) -> None:
-        """Run ``loop()`` once, record it; for WAIT_FOR_WAKEUP end the loop and call back."""
+    def __interrupts_caller(self, exc: BaseException) -> bool:
+        """True for a real Ctrl-C in the main Python thread running an inline loop.
+
+        That one is the user's interrupt of the whole program, not the plugin's failure.
+        """
+        return (
+            isinstance(exc, KeyboardInterrupt)
+            and threading.current_thread() is threading.main_thread()
+        )
+
+    def __fail(self, where: str, exc: BaseException) -> None:
+        """The thread failed (``SystemExit``/``KeyboardInterrupt``): log it and stop it."""
+        reason = f"{type(exc).__name__} raised in {where}" + (f": {exc}" if str(exc) else "")
+        with self.__state:
+            if self.__failure is None:
+                self.__failure = reason
+            self.__stop_requested = True
+        _log.error(
+            "thread %r failed: %s; the thread is stopped (marked failed)",
+            self.name,
+            reason,
+            exc_info=exc,
+        )
+
+    def __run_loop(self, callbacks: list[DoneCallback] | None = None, skip: bool = False) -> None:
+        """Run ``loop()`` once, record it; for WAIT_FOR_WAKEUP end the loop and call back.
+
+        With ``skip`` (``once()`` failed the thread), only end the loop and call back.
+        """
+        if skip:
+            with self.__state:
+                self.__in_loop = False
+                if self.__idle_waiters:
+                    self.__idle.notify_all()
+            self.__call_done([callbacks] if callbacks else [])
+            return
         failed = False
+        fatal: BaseException | None = None
         start = _perf_counter()
         try:
             self.loop()
-        except Exception:
+        except Exception as e:
             failed = True
-            _log.exception("exception in loop() of thread %r", self.name)
+            self.__failure_log.failed(self.name, "loop()", e)
+        except (SystemExit, KeyboardInterrupt) as e:
+            if self.__interrupts_caller(e):
+                raise
+            failed = True
+            fatal = e
         elapsed = _perf_counter() - start
+        if fatal is not None:
+            self.__fail("loop()", fatal)
         state = self.__state
         state.acquire()
         try:

@@ -378,6 +378,7 @@ class MainLoop:
                     max_time=ts.max_loop_time,
                     overruns=ex.overruns(t),
                     exceptions=ts.exceptions,
+                    failed=ts.failed,
                 )
             )
         return MainLoopStatistics(

@@ -43,6 +43,8 @@ class ThreadTimingStatistics:
         max_time: Longest loop.
         overruns: How often it was late for its hook.
         exceptions: Exceptions that escaped its loop.
+        failed: Why the thread stopped on a failure (``SystemExit``/``KeyboardInterrupt`` in
+            its loop), or None.
     """
 
     name: str
@@ -53,6 +55,7 @@ class ThreadTimingStatistics:
     max_time: float
     overruns: int
     exceptions: int
+    failed: str | None = None
 
 
 @dataclass(frozen=True, slots=True)
