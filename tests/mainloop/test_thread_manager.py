@@ -188,7 +188,8 @@ def test_an_exception_in_loop_is_logged_counted_and_the_loop_goes_on(
     assert ran == ["crashy", "fine"] * 3
     assert crashy.statistics().exceptions == 3 and crashy.statistics().loops == 3
     logged = [r for r in caplog.records if "crashy" in r.getMessage()]
-    assert len(logged) == 3 and all(r.exc_info for r in logged)
+    # the first failure with its traceback; identical repeats are only counted (issue 10)
+    assert [bool(r.exc_info) for r in logged] == [True]
     assert "KeyError" in caplog.text
 
 
