@@ -8,8 +8,8 @@ before overran, or the wake-up from the padding came late — re-synchronises th
 instead of shortening the following periods.
 
 Config (read at :meth:`MainLoop.configure`, called by ``start()`` and ``step()``):
-``/fawkes/mainapp/desired_loop_time`` (µs, default 33333; 0 = as fast as possible),
-``/fawkes/mainapp/max_thread_time`` (µs, default 66666; 0 = no limit),
+``/fawkes/mainapp/desired_loop_time`` (µs, default 33333; 0 = as fast as possible; at most
+10 s), ``/fawkes/mainapp/max_thread_time`` (µs, default 66666; 0 = no limit; at most 60 s),
 ``/fawkes/mainapp/enable_looptime_warnings`` (default true),
 ``/fawkes/mainapp/executor`` (``threaded`` default, or ``inline``).
 """
@@ -17,6 +17,7 @@ Config (read at :meth:`MainLoop.configure`, called by ``start()`` and ``step()``
 from __future__ import annotations
 
 import logging
+import math
 import queue
 import threading
 import time
@@ -43,6 +44,11 @@ R = TypeVar("R")
 JITTER_WINDOW = 2000
 #: At most one loop-time warning in this many seconds.
 LOOPTIME_WARNING_INTERVAL = 5.0
+
+#: Largest ``/fawkes/mainapp/desired_loop_time`` (µs): 10 s.
+MAX_DESIRED_LOOP_TIME_US = 10_000_000
+#: Largest ``/fawkes/mainapp/max_thread_time`` (µs): 60 s.
+MAX_THREAD_TIME_US = 60_000_000
 
 
 class _HookStats:
@@ -74,16 +80,50 @@ class _Task:
             self.done.set()
 
 
-def _config_number(config: Any, path: str, default: float) -> float:
+def _num(x: float) -> str:
+    return str(int(x)) if float(x).is_integer() else repr(x)
+
+
+def config_time(
+    config: Any, path: str, default: float, maximum: float, unit: str, minimum: float = 0.0
+) -> float:
+    """Read a time value of the configuration, range-checked (SPEC §24).
+
+    A value that is no number, not finite, or outside ``[minimum, maximum]`` is a logged error
+    and ``default`` is used, so a typo can never stop the loop (a huge value used to end it
+    with ``OverflowError``).
+
+    Args:
+        config: Anything with ``get_value(path, default)``, or None (gives ``default``).
+        path: The config path.
+        default: Used when the value is missing or unusable.
+        maximum: The largest accepted value.
+        unit: The unit for the error message (``"µs"``, ``"s"``).
+        minimum: The smallest accepted value.
+    """
     if config is None:
         return default
     try:
         value = config.get_value(path, default)
     except Exception:
-        _log.exception("reading %s failed; using %s", path, default)
+        _log.exception("reading %s failed; using %s %s", path, default, unit)
         return default
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
-        _log.error("config %s: %r is not a non-negative number; using %s", path, value, default)
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not math.isfinite(value)
+        or not minimum <= value <= maximum
+    ):
+        _log.error(
+            "config %s: %r is out of range (a number from %s to %s %s); using the default %s %s",
+            path,
+            value,
+            _num(minimum),
+            _num(maximum),
+            unit,
+            _num(default),
+            unit,
+        )
         return default
     return float(value)
 
@@ -130,8 +170,14 @@ class MainLoop:
     def configure(self) -> None:
         """Read the main-loop keys from the configuration (only while not running)."""
         cfg = self._config
-        self.desired_period = _config_number(cfg, "/fawkes/mainapp/desired_loop_time", 33333) / 1e6
-        mtt = _config_number(cfg, "/fawkes/mainapp/max_thread_time", 66666) / 1e6
+        self.desired_period = (
+            config_time(
+                cfg, "/fawkes/mainapp/desired_loop_time", 33333, MAX_DESIRED_LOOP_TIME_US, "µs"
+            )
+            / 1e6
+        )
+        mtt = config_time(cfg, "/fawkes/mainapp/max_thread_time", 66666, MAX_THREAD_TIME_US, "µs")
+        mtt /= 1e6
         self.max_thread_time = mtt if mtt > 0 else None
         warn = cfg.get_value("/fawkes/mainapp/enable_looptime_warnings", True) if cfg else True
         self.looptime_warnings = bool(warn)
