@@ -232,7 +232,18 @@ class CannotInitializeThreadError(ThreadError):
 
 
 class CannotFinalizeThreadError(ThreadError):
-    """Finalising a thread failed or was refused."""
+    """Finalising a thread failed or was refused.
+
+    Attributes:
+        abandoned: Names of the threads that did not stop in time and were abandoned
+            (detached from the main loop, not finalised).
+    """
+
+    def __init__(
+        self, message: str, *, thread: str | None = None, abandoned: Sequence[str] = ()
+    ) -> None:
+        super().__init__(message, thread=thread)
+        self.abandoned = tuple(abandoned)
 
 
 class AspectNotInitializedError(ThreadError, AttributeError):

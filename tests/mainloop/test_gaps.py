@@ -1,8 +1,9 @@
-"""Plugin loads, unloads and thread changes happen between iterations (SPEC §9).
+"""Plugin loads, unloads and thread changes happen between iterations (SPEC §9, §24).
 
 A THINK thread records the windows in which its ``loop()`` runs; plugins are loaded and
-unloaded from another Python thread while the loop runs; the new threads' ``init()`` and
-``finalize()`` must never fall inside a window.
+unloaded from another Python thread while the loop runs; the new threads are started and told
+to stop never inside a window. Their ``init()`` and ``finalize()`` run outside the loop, which
+goes on meanwhile (SPEC §24: a slow ``init()`` cannot stall the main loop).
 """
 
 from __future__ import annotations
@@ -54,6 +55,14 @@ def _plugin(stamps: Stamps) -> type[Plugin]:
         def finalize(self) -> None:
             stamps.add("finalize")
 
+        def start(self) -> None:
+            stamps.add("start")
+            super().start()
+
+        def cancel(self) -> None:
+            stamps.add("stop")
+            super().cancel()
+
     class NewcomerPlugin(Plugin):
         description = "one ACT thread that records its life cycle"
 
@@ -97,7 +106,9 @@ def test_plugins_load_and_unload_only_between_iterations(
     windows = [(r.start, r.end) for r in journal.runs()]
     inits, finals = stamps.get("init"), stamps.get("finalize")
     assert len(inits) == 3 and len(finals) == 3
-    for t in inits + finals:
+    starts, stops = stamps.get("start"), stamps.get("stop")
+    assert len(starts) == 3 and len(stops) == 3
+    for t in starts + stops:
         assert not _inside(t, windows), "a plugin changed while a hook ran"
 
 

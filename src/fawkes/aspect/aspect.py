@@ -116,6 +116,15 @@ class AspectIniFin:
     def finalize(self, thread: Thread) -> None:
         """Take the resource away again; called in reverse order after ``finalize()``."""
 
+    def detach(self, thread: Thread) -> None:
+        """Stop involving ``thread`` in the main loop, keeping its resource.
+
+        Called for a thread the framework gives up on (its ``loop()`` does not end at an
+        unload, or its ``init()`` does not return in time): the loop must never wait for it
+        again, while the thread may still use what the aspect gave it. The default does
+        nothing; aspects that register threads with the main loop unregister them here.
+        """
+
     def users(self) -> int:
         """Threads that currently have this aspect initialised (for provider checks)."""
         return 0
@@ -223,6 +232,21 @@ class AspectManager:
                 if inifin is not None and not inifin.prepare_finalize(thread):
                     return aspect.__name__
         return None
+
+    def detach_thread(self, thread: Thread) -> None:
+        """Detach an abandoned ``thread`` from the main loop (every aspect's ``detach``).
+
+        Errors are logged; every aspect is asked.
+        """
+        with self._lock:
+            for aspect in reversed(aspects_of(thread)):
+                inifin = self._inifins.get(aspect)
+                if inifin is None:
+                    continue
+                try:
+                    inifin.detach(thread)
+                except Exception:
+                    _log.exception("detaching %r from aspect %s failed", thread.name, inifin.name)
 
     def finalize_thread(self, thread: Thread) -> None:
         """Finalise every aspect of ``thread`` in reverse base order.

@@ -101,6 +101,10 @@ class BlockedTimingAspectIniFin(AspectIniFin):
         self._registry.remove_thread(thread)
         self._count -= 1
 
+    def detach(self, thread: Thread) -> None:
+        """Unregister from the hook at once (an abandoned thread is never woken again)."""
+        self._registry.remove_thread(thread)
+
     def users(self) -> int:
         """Number of registered threads."""
         return self._count

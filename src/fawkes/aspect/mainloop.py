@@ -78,6 +78,12 @@ class MainLoopAspectIniFin(AspectIniFin):
         assert isinstance(thread, MainLoopAspect)
         del thread.mainloop_executor
 
+    def detach(self, thread: Thread) -> None:
+        """Give the iteration back to the main loop at once (the thread was abandoned)."""
+        if self._owner is thread:
+            self._host.set_mainloop_thread(None)
+            self._owner = None
+
     def users(self) -> int:
         """1 while a main-loop thread is installed."""
         return 0 if self._owner is None else 1

@@ -228,7 +228,7 @@ class MainLoop:
         with self._iter_lock:
             start = _perf()
             mt = self._mainloop_thread
-            if mt is not None:
+            if mt is not None and mt.started():  # not before it started (init() may run)
                 self._run_mainloop_thread(mt)
             else:
                 times, oks = self._executor.run_iteration(self.max_thread_time)

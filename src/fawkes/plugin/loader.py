@@ -6,6 +6,13 @@ entry points of the group ``fawkes.plugins`` (name = plugin name, value = module
 module exposing ``PLUGIN``/one ``Plugin`` subclass); and the bundled plugins
 ``fawkes.plugins.<name>``. A module that fails to import gives ``PluginLoadError`` with the
 traceback.
+
+A plugin name is a dotted Python identifier (``[A-Za-z_][A-Za-z0-9_]*``, parts joined by
+``.``, at most :data:`MAX_PLUGIN_NAME_LENGTH` characters; SPEC §24), so a name can never be a
+path: ``a.b`` is ``<dir>/a/b.py`` (or ``<dir>/a/b/__init__.py``) inside a plugin directory, the
+entry point ``a.b``, or the bundled ``fawkes.plugins.a.b``. :func:`check_plugin_name` is the one
+check every channel passes (the loader and the plugin manager call it); anything else is
+``PluginNotFoundError`` naming the rule, before any file is looked at.
 """
 
 from __future__ import annotations
@@ -13,6 +20,7 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import inspect
+import re
 import sys
 import traceback
 from importlib import metadata
@@ -22,10 +30,67 @@ from types import ModuleType
 from fawkes.errors import PluginLoadError, PluginNotFoundError
 from fawkes.plugin.plugin import Plugin
 
-__all__ = ["PluginLoader", "plugin_class_of"]
+__all__ = [
+    "MAX_PLUGIN_NAME_LENGTH",
+    "PLUGIN_NAME_RULE",
+    "PluginLoader",
+    "check_plugin_name",
+    "is_plugin_name",
+    "plugin_class_of",
+]
 
 ENTRY_POINT_GROUP = "fawkes.plugins"
 BUNDLED_PACKAGE = "fawkes.plugins"
+
+#: The longest plugin name (keeps every derived file name below the file systems' limits).
+MAX_PLUGIN_NAME_LENGTH = 200
+
+#: The rule a plugin name follows, as error messages state it.
+PLUGIN_NAME_RULE = (
+    "a plugin name is a dotted Python identifier "
+    "([A-Za-z_][A-Za-z0-9_]* parts joined by '.', at most "
+    f"{MAX_PLUGIN_NAME_LENGTH} characters), never a path"
+)
+
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)*", re.ASCII)
+
+
+def is_plugin_name(name: object) -> bool:
+    """True if ``name`` is a valid plugin name (see :data:`PLUGIN_NAME_RULE`)."""
+    return (
+        isinstance(name, str)
+        and len(name) <= MAX_PLUGIN_NAME_LENGTH
+        and _NAME.fullmatch(name) is not None
+    )
+
+
+def check_plugin_name(name: object) -> str:
+    """Return ``name`` if it is a valid plugin name.
+
+    This is the one check of plugin names; every channel (API, control socket, Zenoh remote
+    control, fawkesnet, web view) reaches it through the plugin manager before anything is
+    imported.
+
+    Raises:
+        PluginNotFoundError: Naming the rule, if ``name`` is not a dotted Python identifier.
+    """
+    if not is_plugin_name(name):
+        shown = name[:80] + "..." if isinstance(name, str) and len(name) > 80 else name
+        raise PluginNotFoundError(
+            f"invalid plugin name {shown!r}: {PLUGIN_NAME_RULE}",
+            plugin=name if isinstance(name, str) else None,
+        )
+    assert isinstance(name, str)
+    return name
+
+
+def _module_name(name: str) -> str:
+    """The ``sys.modules`` name of a plugin loaded from a plugin directory.
+
+    Dotted names use ``-`` (never part of an identifier), so no two plugin names share a
+    module and the module is no submodule of another.
+    """
+    return "fawkes_plugin_" + name.replace(".", "-")
 
 
 def plugin_class_of(module: ModuleType, name: str) -> type[Plugin]:
@@ -84,7 +149,13 @@ class PluginLoader:
         self._modules: dict[str, list[str]] = {}
 
     def register(self, name: str, cls: type[Plugin]) -> None:
-        """Make ``cls`` loadable as ``name``."""
+        """Make ``cls`` loadable as ``name``.
+
+        Raises:
+            PluginNotFoundError: If ``name`` is not a valid plugin name.
+            TypeError: If ``cls`` is not a ``Plugin`` subclass.
+        """
+        check_plugin_name(name)
         if not (isinstance(cls, type) and issubclass(cls, Plugin)):
             raise TypeError(f"register({name!r}, ...): expected a Plugin subclass, got {cls!r}")
         self._registered[name] = cls
@@ -136,7 +207,8 @@ class PluginLoader:
                 for p in Path(loc).iterdir():
                     if p.is_dir() and (p / "__init__.py").exists() and not p.name.startswith("_"):
                         found.add(p.name)
-        return sorted(found)
+        # a file such as "my-plugin.py" cannot be loaded by name, so it is not listed
+        return sorted(n for n in found if is_plugin_name(n))
 
     def find(self, name: str, reload: bool = False) -> type[Plugin]:
         """The plugin class of ``name``.
@@ -146,15 +218,18 @@ class PluginLoader:
             reload: Re-import the plugin's modules (for ``PluginManager.reload``).
 
         Raises:
-            PluginNotFoundError: If no source knows the name.
+            PluginNotFoundError: If ``name`` is not a valid plugin name, or no source knows it.
             PluginLoadError: If its module fails to import (with the traceback).
         """
+        check_plugin_name(name)
         if name in self._registered:
             return self._reload_registered(name) if reload else self._registered[name]
         if reload and name in self._modules:
             return self._reimport(name)
+        parts = name.split(".")
         for d in self.paths:
-            for candidate in (d / f"{name}.py", d / name / "__init__.py"):
+            base = d.joinpath(*parts)
+            for candidate in (base.with_name(parts[-1] + ".py"), base / "__init__.py"):
                 if candidate.is_file():
                     return self._from_file(name, candidate)
         for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
@@ -188,7 +263,7 @@ class PluginLoader:
         return module
 
     def _from_file(self, name: str, path: Path) -> type[Plugin]:
-        modname = f"fawkes_plugin_{name}"
+        modname = _module_name(name)
         current = sys.modules.get(modname)
         current_file = getattr(current, "__file__", None)
         if current is not None and current_file and Path(current_file) == path:

@@ -6,18 +6,31 @@ every thread of the plugin initialised so far is finalised again, none is starte
 (``prepare_finalize_user()`` and the aspects); one refusal keeps the whole plugin loaded
 (``PluginUnloadError`` names who refused). Dependencies (``Plugin.depends``) are loaded first,
 and a plugin others depend on cannot be unloaded. Meta plugins (config
-``/fawkes/meta_plugins/<name>`` = ``"a,b"`` or a list) load their members in order. All
-changes happen between main-loop iterations.
+``/fawkes/meta_plugins/<name>`` = ``"a,b"`` or a list) load their members in order.
+
+Nothing a plugin does can stall the main loop (SPEC §24): importing the plugin, its
+``threads()`` and the threads' ``init()`` run outside the loop, which keeps running; only
+starting the threads and stopping them happens between iterations. A load whose import,
+``threads()`` or initialisation takes longer than ``/fawkes/plugins/init_timeout`` (seconds,
+default 10, from 0.01 to 3600) fails with ``PluginLoadError`` and is rolled back (a thread
+still in ``init()`` is abandoned and named in the log). An unload whose threads do not stop
+within the thread manager's ``join_timeout`` fails with ``PluginUnloadError``: the plugin is
+unloaded all the same, the threads still running are detached from every hook and listed as
+abandoned in :meth:`PluginManager.statistics`.
+
+Plugin names are checked first (:func:`fawkes.plugin.loader.check_plugin_name`): a name that is
+not a dotted Python identifier is ``PluginNotFoundError`` on every channel.
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import logging
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 from fawkes.core.thread import Thread
 from fawkes.errors import (
@@ -28,8 +41,9 @@ from fawkes.errors import (
     PluginNotFoundError,
     PluginUnloadError,
 )
-from fawkes.mainloop.thread_manager import ThreadManager
-from fawkes.plugin.loader import PluginLoader
+from fawkes.mainloop.mainloop import config_time
+from fawkes.mainloop.thread_manager import AbandonedThread, ThreadManager
+from fawkes.plugin.loader import PluginLoader, check_plugin_name
 from fawkes.plugin.plugin import Plugin, PluginInfo
 
 __all__ = ["PluginListener", "PluginManager", "PluginManagerStatistics", "PluginStatus"]
@@ -37,6 +51,15 @@ __all__ = ["PluginListener", "PluginManager", "PluginManagerStatistics", "Plugin
 _log = logging.getLogger("fawkes.plugin")
 
 META_PREFIX = "/fawkes/meta_plugins/"
+
+#: Config key of the time limit of one plugin load (seconds).
+INIT_TIMEOUT_KEY = "/fawkes/plugins/init_timeout"
+#: Default and range of ``/fawkes/plugins/init_timeout`` (seconds).
+INIT_TIMEOUT_DEFAULT = 10.0
+INIT_TIMEOUT_MIN = 0.01
+INIT_TIMEOUT_MAX = 3600.0
+
+R = TypeVar("R")
 
 
 class PluginListener(Protocol):
@@ -63,10 +86,13 @@ class PluginStatus:
 
 @dataclass(frozen=True, slots=True)
 class PluginManagerStatistics:
-    """Loaded plugins in load order, and the last load failures by plugin name."""
+    """Loaded plugins in load order, the last load failures by plugin name, and the threads
+    given up on (an ``init()`` that did not return in time, a ``loop()`` that did not end at
+    an unload), oldest first."""
 
     loaded: tuple[PluginStatus, ...]
     failures: tuple[tuple[str, str], ...]
+    abandoned: tuple[AbandonedThread, ...] = ()
 
 
 class _Loaded:
@@ -89,7 +115,27 @@ def _split(names: str | Sequence[str]) -> list[str]:
     out = [p.strip() for p in parts if isinstance(p, str) and p.strip()]
     if not out:
         raise PluginNotFoundError(f"no plugin name given in {names!r}")
+    for name in out:
+        check_plugin_name(name)
     return out
+
+
+class _Bounded:
+    """Runs one step of a load in a worker thread; the caller waits at most a time limit."""
+
+    def __init__(self, fn: Callable[[], Any]) -> None:
+        self.fn = fn
+        self.result: Any = None
+        self.error: BaseException | None = None
+        self.finished = threading.Event()
+
+    def run(self) -> None:
+        try:
+            self.result = self.fn()
+        except BaseException as e:  # reported to the caller
+            self.error = e
+        finally:
+            self.finished.set()
 
 
 class PluginManager:
@@ -114,6 +160,8 @@ class PluginManager:
         self._loaded: dict[str, _Loaded] = {}
         self._listeners: list[Any] = []
         self._failures: dict[str, str] = {}
+        self._op_lock = threading.RLock()
+        self._op_workers: set[int] = set()
         self.loader = PluginLoader()
 
     # ------------------------------------------------------------------ discovery
@@ -211,7 +259,9 @@ class PluginManager:
                 )
                 for e in self._loaded.values()
             )
-            return PluginManagerStatistics(loaded, tuple(sorted(self._failures.items())))
+            return PluginManagerStatistics(
+                loaded, tuple(sorted(self._failures.items())), tuple(self._tm.abandoned())
+            )
 
     # ------------------------------------------------------------------ listeners
 
@@ -235,21 +285,83 @@ class PluginManager:
             except Exception:
                 _log.exception("plugin listener %r raised in %s(%r)", li, what, name)
 
+    # ------------------------------------------------------------------ operations
+
+    @contextlib.contextmanager
+    def _operation(self) -> Iterator[None]:
+        """One load/unload/reload at a time (the workers of the running one pass through)."""
+        if threading.get_ident() in self._op_workers:
+            yield
+            return
+        with self._op_lock:
+            yield
+
+    def init_timeout(self) -> float:
+        """``/fawkes/plugins/init_timeout`` in seconds (range-checked, default 10)."""
+        return config_time(
+            self._config,
+            INIT_TIMEOUT_KEY,
+            INIT_TIMEOUT_DEFAULT,
+            INIT_TIMEOUT_MAX,
+            "s",
+            minimum=INIT_TIMEOUT_MIN,
+        )
+
+    def _bounded(self, name: str, what: str, fn: Callable[[], R]) -> R:
+        """Run ``fn`` (a step of loading ``name``) in a worker, within the init timeout.
+
+        Raises:
+            PluginLoadError: If it takes longer (the worker is left to finish on its own).
+        """
+        timeout = self.init_timeout()
+        step = _Bounded(fn)
+
+        def work() -> None:
+            self._op_workers.add(threading.get_ident())
+            try:
+                step.run()
+            finally:
+                self._op_workers.discard(threading.get_ident())
+
+        worker = threading.Thread(target=work, name=f"fawkes-load-{name}", daemon=True)
+        worker.start()
+        if not step.finished.wait(timeout):
+            _log.error(
+                "plugin %s: %s did not return within %g s (%s); the load is abandoned",
+                name,
+                what,
+                timeout,
+                INIT_TIMEOUT_KEY,
+            )
+            raise PluginLoadError(
+                f"plugin {name!r}: {what} did not return within {timeout:g} s "
+                f"({INIT_TIMEOUT_KEY}); the load was abandoned",
+                plugin=name,
+            )
+        if step.error is not None:
+            raise step.error
+        return step.result  # type: ignore[no-any-return]
+
     # ------------------------------------------------------------------ loading
 
     def load(self, names: str | Sequence[str]) -> None:
         """Load plugins in order (a name, a comma-separated list, or a list of names).
 
-        Loading a loaded plugin is a no-op. If one fails, those before it stay loaded.
+        Loading a loaded plugin is a no-op. If one fails, those before it stay loaded. The
+        main loop keeps running meanwhile; the threads start between two iterations.
 
         Raises:
-            PluginNotFoundError: For an unknown name.
-            PluginLoadError: If importing it or initialising one of its threads failed.
+            PluginNotFoundError: For an unknown name, or one that is not a dotted Python
+                identifier (nothing is imported then).
+            PluginLoadError: If importing it or initialising one of its threads failed, or
+                took longer than ``/fawkes/plugins/init_timeout``.
         """
         for name in _split(names):
-            self._gap(functools.partial(self._load, name, ()))
+            with self._operation():
+                self._load(name, ())
 
     def _load(self, name: str, chain: tuple[str, ...]) -> None:
+        check_plugin_name(name)
         if name in self._loaded:
             return
         if name in chain:
@@ -279,7 +391,7 @@ class PluginManager:
             _log.info("loaded meta plugin %s (%s)", name, ", ".join(members))
             self._notify("plugin_loaded", name)
             return
-        cls = self.loader.find(name)
+        cls = self._bounded(name, "importing it", lambda: self.loader.find(name))
         for dep in cls.depends:
             try:
                 self._load(dep, (*chain, name))
@@ -287,27 +399,39 @@ class PluginManager:
                 raise PluginLoadError(
                     f"plugin {name!r}: dependency {dep!r} failed: {e}", plugin=name
                 ) from e
+
+        def create() -> tuple[Plugin, list[Thread]]:
+            try:
+                plugin = cls()
+                plugin.name = name
+                plugin.config = self._config
+                return plugin, list(plugin.threads())
+            except Exception as e:
+                raise PluginLoadError(
+                    f"plugin {name!r}: creating its threads failed: {type(e).__name__}: {e}",
+                    plugin=name,
+                ) from e
+
+        plugin, threads = self._bounded(name, "threads()", create)
         try:
-            plugin = cls()
-            plugin.name = name
-            plugin.config = self._config
-            threads = list(plugin.threads())
-        except Exception as e:
-            raise PluginLoadError(
-                f"plugin {name!r}: creating its threads failed: {type(e).__name__}: {e}",
-                plugin=name,
-            ) from e
-        try:
-            self._tm.initialize(threads)
+            self._tm.initialize(threads, timeout=self.init_timeout(), owner=name)
         except CannotInitializeThreadError as e:
             raise PluginLoadError(
                 f"plugin {name!r}: thread {e.thread!r} failed to initialise: {e}",
                 plugin=name,
                 thread=e.thread,
             ) from e
-        self._tm.start(threads)
-        with self._lock:
-            self._loaded[name] = _Loaded(name, plugin, threads, [])
+
+        def commit() -> None:
+            self._tm.start(threads)
+            with self._lock:
+                self._loaded[name] = _Loaded(name, plugin, threads, [])
+
+        try:
+            self._gap(commit)
+        except BaseException:
+            self._tm.discard(threads)
+            raise
         _log.info("loaded plugin %s (%d threads)", name, len(threads))
         self._notify("plugin_loaded", name)
 
@@ -317,9 +441,14 @@ class PluginManager:
         """Unload a plugin (a no-op if it is not loaded).
 
         Raises:
-            PluginUnloadError: If a thread vetoes, or a loaded plugin depends on it.
+            PluginNotFoundError: If ``name`` is not a dotted Python identifier.
+            PluginUnloadError: If a thread vetoes, a loaded plugin depends on it, or a thread
+                did not stop in time (then the plugin is unloaded all the same and the thread
+                abandoned: detached from the main loop, named in :meth:`statistics`).
         """
-        self._gap(lambda: self._unload(name, force=False))
+        check_plugin_name(name)
+        with self._operation():
+            self._unload(name, force=False)
 
     def _dependents(self, name: str) -> list[str]:
         out = []
@@ -333,10 +462,18 @@ class PluginManager:
         if entry is None:
             return
         if entry.plugin is None:  # meta plugin
+            failure: PluginError | None = None
             for m in reversed(entry.members):
                 if m in self._loaded:
-                    self._unload(m, force)
+                    try:
+                        self._unload(m, force)
+                    except PluginUnloadError as e:
+                        if m in self._loaded:  # refused: nothing more is unloaded
+                            raise
+                        failure = failure or e  # unloaded, with abandoned threads
             self._drop(name)
+            if failure is not None:
+                raise failure
             return
         if not force:
             deps = self._dependents(name)
@@ -345,16 +482,27 @@ class PluginManager:
                     f"cannot unload {name!r}: loaded plugin(s) {', '.join(deps)} depend on it",
                     plugin=name,
                 )
-            refusal = self._tm.prepare_finalize(entry.threads)
+            threads = entry.threads
+            refusal = self._gap(lambda: self._tm.prepare_finalize(threads))
             if refusal is not None:
                 raise PluginUnloadError(f"cannot unload {name!r}: {refusal}", plugin=name)
+        hung: CannotFinalizeThreadError | None = None
         try:
-            self._tm.remove(entry.threads)
+            self._tm.remove(entry.threads, owner=name)
         except CannotFinalizeThreadError as e:
             _log.error("unloading %s: %s", name, e)
+            if e.abandoned:
+                hung = e
         self._drop(name)
         for meta in [e.name for e in self._loaded.values() if name in e.members]:
             self._drop(meta)
+        if hung is not None:
+            raise PluginUnloadError(
+                f"unloading {name!r} failed: thread(s) {', '.join(hung.abandoned)} did not stop "
+                f"within {self._tm.join_timeout:g} s and were abandoned (detached from the main "
+                "loop, not finalised); the plugin is no longer loaded",
+                plugin=name,
+            )
 
     def _drop(self, name: str) -> None:
         with self._lock:
@@ -370,18 +518,23 @@ class PluginManager:
         before and whose members are all loaded again count as loaded again afterwards.
 
         Raises:
+            PluginNotFoundError: If ``name`` is not a dotted Python identifier.
             PluginUnloadError: If the unload is refused (nothing changes then).
             PluginLoadError: If the new code fails to import or initialise.
         """
-
-        def run() -> None:
+        check_plugin_name(name)
+        with self._operation():
             metas = [e.name for e in self._loaded.values() if name in e.members]
             self._unload(name, force=False)
             members = self._meta_members(name)
             try:
                 for n in members if members is not None else [name]:
                     if self._meta_members(n) is None:
-                        self.loader.find(n, reload=True)
+                        self._bounded(
+                            n,
+                            "re-importing it",
+                            functools.partial(self.loader.find, n, reload=True),
+                        )
             except PluginError as e:
                 self._failures[name] = str(e).splitlines()[0]
                 raise
@@ -393,17 +546,12 @@ class PluginManager:
                         self._loaded[meta] = _Loaded(meta, None, [], members)
                     self._notify("plugin_loaded", meta)
 
-        self._gap(run)
-
     def unload_all(self) -> None:
         """Unload everything in reverse load order, vetoes and dependencies notwithstanding."""
-
-        def run() -> None:
+        with self._operation():
             for name in reversed(self.loaded()):
                 if name in self._loaded:
                     try:
                         self._unload(name, force=True)
                     except PluginError as e:
                         _log.error("%s", e)
-
-        self._gap(run)
