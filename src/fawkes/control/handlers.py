@@ -48,6 +48,7 @@ from fawkes.control.protocol import (
 from fawkes.control.streams import BlackBoardWatch, ConfigWatch, LogFollow, Stream
 from fawkes.errors import ControlError, FawkesError, PluginNotFoundError
 from fawkes.logging.level import LogLevel
+from fawkes.plugin.loader import check_plugin_name
 
 if TYPE_CHECKING:
     from fawkes.app import Application
@@ -301,7 +302,7 @@ class ControlHandlers:
         return pm.is_loaded(name) or any(p.name == name for p in pm.available())
 
     def _plugin_unload(self, args: dict[str, Any]) -> Any:
-        name = _arg_str(args, "name")
+        name = check_plugin_name(_arg_str(args, "name"))
         pm = self.app.plugin_manager
         was_loaded = pm.is_loaded(name)
         if not was_loaded and not self._known(name):
@@ -310,7 +311,7 @@ class ControlHandlers:
         return {"name": name, "was_loaded": was_loaded}
 
     def _plugin_reload(self, args: dict[str, Any]) -> Any:
-        name = _arg_str(args, "name")
+        name = check_plugin_name(_arg_str(args, "name"))
         self.app.plugin_manager.reload(name)
         return {"name": name, "loaded": self.app.plugin_manager.is_loaded(name)}
 
