@@ -52,10 +52,10 @@ SPEC_NAMES = {
         "BBIL_FLAG_ALL",
     ],
     "fawkes.core": ["Thread", "OpMode", "SyncPointManager"],
-    "fawkes.mainloop": ["WakeupHook"],
+    "fawkes.mainloop": ["WakeupHook", "AbandonedThread"],
     "fawkes.clock": ["Time"],
     "fawkes.config": ["Configuration"],
-    "fawkes.plugin": ["Plugin", "PluginManager", "PluginInfo"],
+    "fawkes.plugin": ["Plugin", "PluginManager", "PluginInfo", "check_plugin_name"],
     "fawkes.aspect": [
         "BlackBoardAspect",
         "BlockedTimingAspect",

@@ -15,9 +15,10 @@ from fawkes.mainloop.executor import (
 )
 from fawkes.mainloop.mainloop import MainLoop
 from fawkes.mainloop.statistics import HookStatistics, MainLoopStatistics, ThreadTimingStatistics
-from fawkes.mainloop.thread_manager import ThreadManager
+from fawkes.mainloop.thread_manager import AbandonedThread, ThreadManager
 
 __all__ = [
+    "AbandonedThread",
     "BlockedTimingExecutor",
     "HookRun",
     "HookStatistics",

@@ -1,6 +1,11 @@
 """Plugins (Fawkes' ``libs/plugin``): loadable units of threads, and their manager."""
 
-from fawkes.plugin.loader import PluginLoader
+from fawkes.plugin.loader import (
+    PLUGIN_NAME_RULE,
+    PluginLoader,
+    check_plugin_name,
+    is_plugin_name,
+)
 from fawkes.plugin.manager import (
     PluginListener,
     PluginManager,
@@ -11,6 +16,7 @@ from fawkes.plugin.plugin import Plugin, PluginInfo
 from fawkes.plugin.reloader import PluginReloader
 
 __all__ = [
+    "PLUGIN_NAME_RULE",
     "Plugin",
     "PluginInfo",
     "PluginListener",
@@ -19,4 +25,6 @@ __all__ = [
     "PluginManagerStatistics",
     "PluginReloader",
     "PluginStatus",
+    "check_plugin_name",
+    "is_plugin_name",
 ]
