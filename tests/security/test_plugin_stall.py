@@ -289,6 +289,9 @@ def test_the_cli_exits_1_when_an_unload_cannot_stop_a_thread(
         err = capsys.readouterr().err
         assert status == 1
         assert "stall-hanger" in err and "abandoned" in err
+        assert cli_main(["stats", "--name", "stallbot"]) == 0
+        out = capsys.readouterr().out
+        assert "abandoned thread stall-hanger of plugin hanger" in " ".join(out.split())
     finally:
         server.stop()
     assert not a.plugin_manager.is_loaded("hanger")

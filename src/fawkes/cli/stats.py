@@ -104,7 +104,7 @@ def _stats(args: argparse.Namespace) -> int:
                 _ms(t["mean_time"]),
                 _ms(t["max_time"]),
                 str(t["overruns"]),
-                str(t["exceptions"]),
+                str(t["exceptions"]) + (" (failed)" if t.get("failed") else ""),
             )
         out.print()
         out.print(threads)
@@ -120,6 +120,9 @@ def _stats(args: argparse.Namespace) -> int:
         out.print(Text("no plugins loaded"))
     for name, why in plugins["failures"]:
         out.print(Text(f"last load of {name} failed: {why}", style="red"))
+    for a in plugins.get("abandoned", []):
+        owner = f" of plugin {a['plugin']}" if a.get("plugin") else ""
+        out.print(Text(f"abandoned thread {a['name']}{owner}: {a['reason']}", style="red"))
     bb = s.get("blackboard")
     if bb:
         out.print(
