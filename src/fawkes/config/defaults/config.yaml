@@ -12,11 +12,12 @@ include:
 
 fawkes:
   mainapp:
-    # Desired period of one main loop iteration, 0 = as fast as possible; microseconds
+    # Desired period of one main loop iteration, 0 = as fast as possible; microseconds,
+    # 0 to 10000000 (out of range: an error is logged and the default is used)
     desired_loop_time: 33333
 
     # Time a hook's threads may take before the loop goes on without them, 0 = no limit;
-    # microseconds
+    # microseconds, 0 to 60000000
     max_thread_time: 66666
 
     # Warn when an iteration takes longer than 1.1 x desired_loop_time
@@ -33,6 +34,10 @@ fawkes:
   plugins:
     # Extra directories searched for plugins (besides the fawkes.plugins entry points)
     paths: []
+
+    # Seconds a plugin load (import, threads(), the threads' init()) may take before it fails
+    # and is rolled back; 0.01 to 3600
+    init_timeout: 10
 
   # Meta plugins: a name that loads a list of plugins in order (`fawkes run -p demo`).
   meta_plugins:
