@@ -200,3 +200,48 @@ def test_init_timeout_is_range_checked(make_app: MakeApp, caplog: pytest.LogCapt
         caplog.clear()
         assert pm.init_timeout() == 10.0
         assert "/fawkes/plugins/init_timeout" in caplog.text and "out of range" in caplog.text
+
+
+def test_a_plugin_whose_init_loads_another_plugin(make_app: MakeApp) -> None:
+    from fawkes.aspect import PluginDirectorAspect
+    from fawkes.plugin import Plugin
+
+    journal: list[str] = []
+
+    class Inner(Plugin):
+        def threads(self) -> list[Thread]:
+            return [Recorded("inner-thread", journal)]
+
+    class Director(Thread, PluginDirectorAspect):
+        def init(self) -> None:
+            self.plugin_manager.load("inner")  # from init(): not a deadlock
+
+    class Outer(Plugin):
+        def threads(self) -> list[Thread]:
+            return [Director("director")]
+
+    app = make_app({"/fawkes/mainapp/desired_loop_time": 2_000})
+    app.plugin_manager.register("inner", Inner)
+    app.plugin_manager.register("outer", Outer)
+    app.start()
+    app.plugin_manager.load("outer")
+    assert app.plugin_manager.loaded() == ["inner", "outer"]
+    assert journal == ["inner-thread init"]
+
+
+def test_two_removes_of_the_same_threads_finalise_once(make_app: MakeApp) -> None:
+    app = make_app({"/fawkes/mainapp/desired_loop_time": 2_000})
+    journal: list[str] = []
+    t = Recorded("removed-twice", journal)
+    app.thread_manager.add(t)
+    app.start()
+    removers = [
+        threading.Thread(target=app.thread_manager.remove, args=(t,), name=f"remover-{i}")
+        for i in range(2)
+    ]
+    for r in removers:
+        r.start()
+    for r in removers:
+        r.join(10.0)
+    assert journal == ["removed-twice init", "removed-twice finalize"]
+    assert app.thread_manager.threads() == []

@@ -174,6 +174,7 @@ class ThreadManager:
         self._threads: list[Thread] = []
         self._reserved: set[str] = set()
         self._abandoned: list[AbandonedThread] = []
+        self._init_workers: set[int] = set()
         self.join_timeout = JOIN_TIMEOUT
         self.init_timeout: float | None = None
 
@@ -193,6 +194,10 @@ class ThreadManager:
         """The threads given up on (oldest first): detached from the loop, not managed."""
         with self._lock:
             return list(self._abandoned)
+
+    def in_init_worker(self) -> bool:
+        """True if the caller is a worker thread initialising threads (an ``init()``)."""
+        return threading.get_ident() in self._init_workers
 
     def __contains__(self, thread: object) -> bool:
         with self._lock:
@@ -248,8 +253,16 @@ class ThreadManager:
             if timeout is None:
                 run.run()
             else:
+
+                def work() -> None:
+                    self._init_workers.add(threading.get_ident())
+                    try:
+                        run.run()
+                    finally:
+                        self._init_workers.discard(threading.get_ident())
+
                 worker = threading.Thread(
-                    target=run.run, name=f"fawkes-init-{owner or lst[0].name}", daemon=True
+                    target=work, name=f"fawkes-init-{owner or lst[0].name}", daemon=True
                 )
                 worker.start()
                 if not run.finished.wait(timeout):
@@ -337,7 +350,7 @@ class ThreadManager:
         for t in threads:
             try:
                 ok = t._run_prepare_finalize()
-            except Exception as e:
+            except (Exception, SystemExit) as e:
                 _log.exception("prepare_finalize_user() of %r raised", t.name)
                 return f"thread {t.name!r} raised in prepare_finalize_user(): {e}"
             if not ok:
@@ -368,6 +381,10 @@ class ThreadManager:
         def stop() -> list[Thread]:
             with self._lock:
                 managed = [t for t in lst if any(t is x for x in self._threads)]
+                # taken out of management at once (a second remove() finds nothing to do);
+                # the names stay reserved until each is finalised or abandoned
+                self._threads = [x for x in self._threads if not any(x is t for t in managed)]
+                self._reserved.update(t.name for t in managed)
             for t in reversed(managed):
                 t.cancel()
             return managed
@@ -378,10 +395,10 @@ class ThreadManager:
         abandoned: list[str] = []
         for t in reversed(managed):
             stopped = t.join(max(0.0, deadline - time.monotonic()))
-            with self._lock:
-                self._threads = [x for x in self._threads if x is not t]
             if not stopped:
                 self._aspects.detach_thread(t)
+                with self._lock:
+                    self._reserved.discard(t.name)
                 reason = f"loop() did not end within {self.join_timeout:g} s of the stop request"
                 self._remember(AbandonedThread(t.name, owner, reason, time.time()))
                 errors.append(
@@ -392,6 +409,8 @@ class ThreadManager:
                 _log.error("%s", errors[-1])
                 continue
             err = self._finalize_one(t)
+            with self._lock:
+                self._reserved.discard(t.name)
             if err:
                 errors.append(err)
         if errors:
@@ -405,7 +424,7 @@ class ThreadManager:
         error: str | None = None
         try:
             t._run_finalize()
-        except Exception as e:
+        except (Exception, SystemExit) as e:
             _log.exception("finalize() of thread %r raised", t.name)
             error = f"thread {t.name!r}: finalize() failed: {type(e).__name__}: {e}"
         try:

@@ -253,7 +253,7 @@ class PluginLoader:
     def _import(self, name: str, modname: str) -> ModuleType:
         try:
             module = importlib.import_module(modname)
-        except Exception as e:
+        except (Exception, SystemExit) as e:  # sys.exit() at import too
             raise PluginLoadError(
                 f"plugin {name!r}: importing {modname} failed: {type(e).__name__}: {e}\n"
                 f"{traceback.format_exc()}",
@@ -281,7 +281,7 @@ class PluginLoader:
         sys.modules[modname] = module
         try:
             spec.loader.exec_module(module)
-        except Exception as e:
+        except (Exception, SystemExit) as e:  # sys.exit() at import too
             for m in [modname, *_submodules(modname)]:
                 sys.modules.pop(m, None)
             raise PluginLoadError(
@@ -295,7 +295,7 @@ class PluginLoader:
     def _from_entry_point(self, name: str, ep: metadata.EntryPoint) -> type[Plugin]:
         try:
             obj = ep.load()
-        except Exception as e:
+        except (Exception, SystemExit) as e:  # sys.exit() at import too
             raise PluginLoadError(
                 f"plugin {name!r}: loading entry point {ep.value} failed: "
                 f"{type(e).__name__}: {e}\n{traceback.format_exc()}",
@@ -318,7 +318,7 @@ class PluginLoader:
         _forget_bytecode([module])
         try:
             module = importlib.reload(module)
-        except Exception as e:
+        except (Exception, SystemExit) as e:  # sys.exit() at import too
             raise PluginLoadError(
                 f"plugin {name!r}: re-importing {cls.__module__} failed: "
                 f"{type(e).__name__}: {e}\n{traceback.format_exc()}",

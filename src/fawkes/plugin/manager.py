@@ -289,8 +289,11 @@ class PluginManager:
 
     @contextlib.contextmanager
     def _operation(self) -> Iterator[None]:
-        """One load/unload/reload at a time (the workers of the running one pass through)."""
-        if threading.get_ident() in self._op_workers:
+        """One load/unload/reload at a time (the workers of the running one pass through).
+
+        A worker of the running operation (an ``init()`` that loads another plugin) passes.
+        """
+        if threading.get_ident() in self._op_workers or self._tm.in_init_worker():
             yield
             return
         with self._op_lock:
@@ -406,7 +409,7 @@ class PluginManager:
                 plugin.name = name
                 plugin.config = self._config
                 return plugin, list(plugin.threads())
-            except Exception as e:
+            except (Exception, SystemExit) as e:
                 raise PluginLoadError(
                     f"plugin {name!r}: creating its threads failed: {type(e).__name__}: {e}",
                     plugin=name,
@@ -482,8 +485,7 @@ class PluginManager:
                     f"cannot unload {name!r}: loaded plugin(s) {', '.join(deps)} depend on it",
                     plugin=name,
                 )
-            threads = entry.threads
-            refusal = self._gap(lambda: self._tm.prepare_finalize(threads))
+            refusal = self._tm.prepare_finalize(entry.threads)  # outside the loop
             if refusal is not None:
                 raise PluginUnloadError(f"cannot unload {name!r}: {refusal}", plugin=name)
         hung: CannotFinalizeThreadError | None = None
