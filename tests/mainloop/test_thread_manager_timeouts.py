@@ -189,6 +189,10 @@ def test_a_thread_that_does_not_stop_is_abandoned_and_detached(
     assert hanging.is_running()  # still in its loop(); nobody waits for it
     gate.set()
     assert hanging.join(10.0)
+    tm.remove_all()  # an abandoned thread that ended is finalised at the next remove
+    assert journal[-1] == "hanging finalize"
+    tm.remove_all()
+    assert journal.count("hanging finalize") == 1
 
 
 def test_init_timeout_is_range_checked(make_app: MakeApp, caplog: pytest.LogCaptureFixture) -> None:

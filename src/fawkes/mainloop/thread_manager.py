@@ -175,6 +175,7 @@ class ThreadManager:
         self._reserved: set[str] = set()
         self._abandoned: list[AbandonedThread] = []
         self._init_workers: set[int] = set()
+        self._stray: list[Thread] = []  # abandoned at remove(), not finalised yet
         self.join_timeout = JOIN_TIMEOUT
         self.init_timeout: float | None = None
 
@@ -365,7 +366,8 @@ class ThreadManager:
 
         The threads are told to stop between two iterations; the wait for them to end (at
         most :attr:`join_timeout` seconds for all) is outside the main loop. A thread still
-        running then is abandoned: detached from every hook, no longer managed, not finalised.
+        running then is abandoned: detached from every hook, no longer managed, not finalised
+        (should its ``loop()`` end later, the next ``remove()`` or ``remove_all()`` finalises it).
 
         Args:
             threads: The threads.
@@ -377,6 +379,7 @@ class ThreadManager:
                 the others finalised.
         """
         lst = _as_list(threads)
+        self._reap()
 
         def stop() -> list[Thread]:
             with self._lock:
@@ -399,6 +402,7 @@ class ThreadManager:
                 self._aspects.detach_thread(t)
                 with self._lock:
                     self._reserved.discard(t.name)
+                    self._stray.append(t)
                 reason = f"loop() did not end within {self.join_timeout:g} s of the stop request"
                 self._remember(AbandonedThread(t.name, owner, reason, time.time()))
                 errors.append(
@@ -419,6 +423,15 @@ class ThreadManager:
                 thread=abandoned[0] if abandoned else None,
                 abandoned=abandoned,
             )
+
+    def _reap(self) -> None:
+        """Finalise the abandoned threads whose ``loop()`` ended meanwhile (at a later remove)."""
+        with self._lock:
+            ended = [t for t in self._stray if not t.is_running()]
+            self._stray = [t for t in self._stray if t.is_running()]
+        for t in ended:
+            _log.info("abandoned thread %r ended; finalising it now", t.name)
+            self._finalize_one(t, log_only=True)
 
     def _finalize_one(self, t: Thread, log_only: bool = False) -> str | None:
         error: str | None = None
