@@ -112,21 +112,27 @@ def _free_port() -> int:
         return port
 
 
-def test_zenoh_remote_control(layout: dict[str, Path]) -> None:
+def test_zenoh_remote_control(layout: dict[str, Path], xdg: Path) -> None:
     pytest.importorskip("zenoh", reason="the Zenoh channel needs eclipse-zenoh")
+    import fawkes.net
     from fawkes.net import ZenohControlClient
 
     port = _free_port()
+    tcp = f"tcp/127.0.0.1:{port}"
+    # Remote control is served on the owner-only local socket where the hub has one (TCP
+    # control needs credentials there); otherwise on the loopback TCP endpoint.
+    local: Any = getattr(fawkes.net, "local_endpoint", None)
     cfg = config_for(layout)
     cfg.set_value("/fawkes/instance_name", "evilnet")
     cfg.set_value("/fawkes/network/enable", True)
-    cfg.set_value("/fawkes/network/listen", [f"tcp/127.0.0.1:{port}"])
+    cfg.set_value("/fawkes/network/listen", ["local", tcp] if local else [tcp])
     cfg.set_value("/fawkes/mainapp/desired_loop_time", 10000)
     app = Application(cfg)
     app.start()
     try:
         assert app.network is not None and app.network.is_running()
-        with ZenohControlClient(f"tcp/127.0.0.1:{port}", "evilnet", timeout=10.0) as ctl:
+        where = local("evilnet") if local else tcp
+        with ZenohControlClient(where, "evilnet", timeout=10.0) as ctl:
             for name in attack_names(layout["evil"]):
                 for op, args in (
                     ("plugin.load", {"names": name}),
