@@ -227,3 +227,14 @@ def test_available_lists_plugin_infos(app: Application, journal: Journal) -> Non
     assert "TestInterface" in infos["examples"].description
     names = [i.name for i in app.plugin_manager.available()]
     assert names == sorted(names)
+
+
+def test_threads_returning_no_thread_is_a_load_error(app: Application) -> None:
+    class NotThreads(Plugin):
+        def threads(self) -> list[Thread]:
+            return ["not a thread"]  # type: ignore[list-item]
+
+    app.plugin_manager.register("notthreads", NotThreads)
+    with pytest.raises(PluginLoadError, match=r"not a fawkes\.core\.Thread"):
+        app.plugin_manager.load("notthreads")
+    assert not app.plugin_manager.is_loaded("notthreads")

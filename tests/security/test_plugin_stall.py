@@ -171,6 +171,7 @@ def test_a_blocking_init_does_not_stop_the_loop_and_is_rolled_back(
     assert len(errors) == 1 and isinstance(errors[0], PluginLoadError)
     message = str(errors[0])
     assert "stall-blocking" in message and "did not return within 1 s" in message
+    assert "/fawkes/plugins/init_timeout" in message
     assert not a.plugin_manager.is_loaded("blocker")
     assert journal == ["fine init", "blocking init", "fine finalize"]  # rolled back
     assert [i.id for i in a.blackboard.list_all() if i.id == "stall-fine"] == []

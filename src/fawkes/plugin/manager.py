@@ -408,7 +408,11 @@ class PluginManager:
                 plugin = cls()
                 plugin.name = name
                 plugin.config = self._config
-                return plugin, list(plugin.threads())
+                threads = list(plugin.threads())
+                for t in threads:
+                    if not isinstance(t, Thread):
+                        raise TypeError(f"threads() returned {t!r}, not a fawkes.core.Thread")
+                return plugin, threads
             except (Exception, SystemExit) as e:
                 raise PluginLoadError(
                     f"plugin {name!r}: creating its threads failed: {type(e).__name__}: {e}",
@@ -419,8 +423,9 @@ class PluginManager:
         try:
             self._tm.initialize(threads, timeout=self.init_timeout(), owner=name)
         except CannotInitializeThreadError as e:
+            limit = f" (the limit is {INIT_TIMEOUT_KEY})" if "did not return" in str(e) else ""
             raise PluginLoadError(
-                f"plugin {name!r}: thread {e.thread!r} failed to initialise: {e}",
+                f"plugin {name!r}: thread {e.thread!r} failed to initialise: {e}{limit}",
                 plugin=name,
                 thread=e.thread,
             ) from e
