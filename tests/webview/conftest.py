@@ -32,6 +32,17 @@ class Running:
         return {"Authorization": f"Bearer {self.token}"}
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _private_state_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
+    """Token files go to a temporary state dir, never to the user's ~/.local/state."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("XDG_STATE_HOME", str(tmp_path_factory.mktemp("state")))
+    try:
+        yield
+    finally:
+        mp.undo()
+
+
 @pytest.fixture(autouse=True)
 def _no_thread_left() -> Iterator[None]:
     """Every Python thread a test started has ended (soon) after it."""
@@ -44,12 +55,23 @@ def _no_thread_left() -> Iterator[None]:
     assert wait_until(lambda: not leftovers(), 10.0), f"threads left running: {leftovers()}"
 
 
-def start_app(plugins: str = "webview", token: str = TOKEN) -> Running:
-    """An Application with the test plugins registered and ``plugins`` loaded."""
+def start_app(
+    plugins: str = "webview",
+    token: str = TOKEN,
+    settings: dict[str, tuple[Any, str]] | None = None,
+    capture_log: bool = False,
+) -> Running:
+    """An Application with the test plugins registered and ``plugins`` loaded.
+
+    ``settings`` are more config values (path -> (value, type)); an empty ``token`` uses the
+    instance's stored token.
+    """
     cfg = Configuration()
     cfg.set_value("/webview/port", 0, "uint")
     cfg.set_value("/webview/token", token, "string")
-    app = Application(cfg)
+    for path, (value, kind) in (settings or {}).items():
+        cfg.set_value(path, value, kind)
+    app = Application(cfg, capture_log=capture_log)
     for name, cls in TEST_PLUGINS.items():
         app.plugin_manager.register(name, cls)
     app.start()

@@ -7,6 +7,7 @@ a browser with a fresh profile opens the pages as a person would. ``make test`` 
 
 from __future__ import annotations
 
+import http.server
 import math
 import os
 import threading
@@ -32,6 +33,8 @@ CHROMIUM_ARGS = [
     "--disable-background-networking",
     "--disable-component-update",
     "--disable-sync",
+    # evil.example (any port) reaches this machine, as after a DNS rebinding
+    "--host-resolver-rules=MAP evil.example 127.0.0.1",
 ]
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
 DEMO = "sim,localization,navigator,agent,webview"
@@ -252,3 +255,105 @@ def test_robot_view_shows_the_map_and_takes_goals(page: Any, demo: Running) -> N
         "() => document.querySelector('#robot-goal').textContent.includes('sent,')"
     )
     assert wait_until(lambda: abs(api(demo, NAV)["dest_x"] - target[0]) < 0.05, 10.0)
+
+
+# ---------------------------------------------------------------------- Host and Origin (§24)
+
+ATTACK_PAGE = """<!DOCTYPE html><title>another site</title><script>
+window.result = new Promise((done) => {
+  const out = {};
+  let pending = 2;
+  const finish = () => { if (--pending === 0) done(out); };
+  const ws = new WebSocket("ws://127.0.0.1:%(port)d/api/ws");
+  ws.onopen = () => { out.ws = "open"; ws.send(JSON.stringify({op: "log", level: "debug",
+    backlog: 10})); };
+  ws.onmessage = (e) => { out.data = String(e.data).slice(0, 200); ws.close(); };
+  setTimeout(() => done(out), 8000);  // bounded, whatever happens
+  ws.onclose = (e) => { out.ws = (out.ws || "refused") + " closed " + e.code; finish(); };
+  fetch("http://127.0.0.1:%(port)d/api/plugins").then(
+    (r) => r.text().then((t) => { out.fetch = "read " + t.slice(0, 80); finish(); }),
+    (e) => { out.fetch = "failed: " + e; finish(); });
+});
+</script>"""
+
+
+@pytest.fixture
+def other_site(demo: Running) -> Iterator[str]:
+    """A page on another origin (another port of this machine) that attacks the web view."""
+    port = int(demo.url.rsplit(":", 1)[1])
+    body = (ATTACK_PAGE % {"port": port}).encode()
+
+    class Handler(http.server.BaseHTTPRequestHandler):
+        def do_GET(self) -> None:
+            page = self.path == "/"
+            self.send_response(200 if page else 404)
+            self.send_header("Content-Type", "text/html; charset=utf-8")
+            self.send_header("Content-Length", str(len(body) if page else 0))
+            self.end_headers()
+            if page:
+                try:
+                    self.wfile.write(body)
+                except OSError:  # the browser may leave early
+                    pass
+
+        def log_message(self, format: str, *args: Any) -> None:
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+    thread = threading.Thread(target=server.serve_forever, name="other-site", daemon=True)
+    thread.start()
+    try:
+        yield f"http://evil.example:{server.server_address[1]}/"
+    finally:
+        server.shutdown()
+        server.server_close()
+        thread.join(10)
+
+
+def test_a_page_of_another_site_cannot_use_the_web_view(
+    browser: Any, demo: Running, other_site: str
+) -> None:
+    guard = demo.thread.server.app.state.guard
+    hub = demo.thread.server.app.state.hub
+    before = guard.refused
+    context = browser.new_context()
+    try:
+        pg = context.new_page()
+        pg.goto(other_site)
+        out = pg.evaluate("() => window.result")
+    finally:
+        context.close()
+    print("the other site saw:", out)
+    assert "open" not in out["ws"] and "data" not in out, out  # no cross-site WebSocket
+    assert out["fetch"].startswith("failed"), out  # and nothing read over fetch
+    assert guard.refused >= before + 2, "the server itself refused both (not only the browser)"
+    assert wait_until(lambda: hub.clients() == 0, 5.0)
+
+
+def test_a_rebound_host_gets_the_refusal_not_the_pages(browser: Any, demo: Running) -> None:
+    port = int(demo.url.rsplit(":", 1)[1])
+    context = browser.new_context()
+    try:
+        pg = context.new_page()
+        response = pg.goto(f"http://evil.example:{port}/")
+        assert response is not None and response.status == 403
+        text = pg.locator("body").text_content() or ""
+        assert f"Host 'evil.example:{port}' is not an address of this web view" in text
+        assert "/webview/allowed_hosts" in text
+        api_status = pg.evaluate("() => fetch('/api/blackboard/interfaces').then(r => r.status)")
+        assert api_status == 403
+    finally:
+        context.close()
+
+
+def test_the_web_view_works_under_localhost_too(browser: Any, demo: Running) -> None:
+    """The same pages under another of its names: same-origin there, so the WebSocket opens."""
+    port = int(demo.url.rsplit(":", 1)[1])
+    context = browser.new_context()
+    try:
+        pg = context.new_page()
+        pg.goto(f"http://localhost:{port}/#/log")
+        pg.wait_for_selector("#ws-state.on")
+        pg.wait_for_function("() => document.querySelectorAll('#log-table tbody tr').length > 0")
+    finally:
+        context.close()

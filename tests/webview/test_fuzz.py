@@ -38,7 +38,7 @@ SEGMENT = st.text(alphabet=st.characters(codec="utf-8"), min_size=1, max_size=12
 def fuzz_app() -> Iterator[tuple[Running, TestClient]]:
     r = start_app("fakedemo,webview")
     try:
-        with TestClient(r.thread.server.app, raise_server_exceptions=False) as c:
+        with TestClient(r.thread.server.app, base_url=r.url, raise_server_exceptions=False) as c:
             yield r, c
     finally:
         r.app.stop()

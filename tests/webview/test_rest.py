@@ -27,7 +27,9 @@ NAV = "/api/blackboard/interfaces/NavigatorInterface/Navigator"
 
 @pytest.fixture
 def client(running: Running) -> Iterator[TestClient]:
-    with TestClient(running.thread.server.app, raise_server_exceptions=False) as c:
+    with TestClient(
+        running.thread.server.app, base_url=running.url, raise_server_exceptions=False
+    ) as c:
         yield c
 
 
@@ -81,16 +83,32 @@ def test_taken_port_fails_the_load_with_the_reason(running: Running) -> None:
         other.stop()
 
 
-def test_token_is_random_unless_configured() -> None:
-    a = start_app("webview", token="")
+def test_token_is_stored_per_instance_unless_configured() -> None:
+    """Without /webview/token the instance's stored token is used, the same after a restart;
+    it is never logged (SPEC §24)."""
+    settings = {"/fawkes/instance_name": ("stable-token-test", "string")}
+    a = start_app("webview", token="", settings=settings)
     try:
         token = a.thread.token
-        assert len(token) >= 16 and token != ""
+        assert len(token) >= 16
         cache = a.app.logger.cache_target
         assert cache is not None
-        assert any(token in r.message for r in cache.records())
+        assert not any(token in r.message for r in cache.records())
+        assert any("fawkes webview token" in r.message for r in cache.records())
     finally:
         a.app.stop()
+    b = start_app("webview", token="", settings=settings)
+    try:
+        assert b.thread.token == token
+        r = httpx.put(
+            b.url + "/api/plugins/quiet",
+            json={"desired_state": "loaded"},
+            headers={"Authorization": f"Bearer {token}"},
+            timeout=10,
+        )
+        assert r.status_code == 200, r.text
+    finally:
+        b.app.stop()
 
 
 # ---------------------------------------------------------------------- blackboard
@@ -355,8 +373,10 @@ def test_log(client: TestClient, running: Running) -> None:
     assert client.get("/api/log", params={"level": "loud"}).status_code == 400
     assert client.get("/api/log", params={"n": "x"}).status_code == 400
     assert client.get("/api/log", params={"n": 0}).status_code == 400
-    # the token printed at start-up is not shown to requests without it
+    # the web view never logs its token; one a plugin logs is shown only to requests with it
+    running.app.logger.log_info("tester", f"someone pasted {running.token}")
     assert running.token not in client.get("/api/log").text
+    assert "someone pasted (token)" in client.get("/api/log").text
     assert running.token in client.get("/api/log", headers=running.auth).text
 
 

@@ -19,8 +19,13 @@ POSE = "Position3DInterface::Pose"
 
 @pytest.fixture
 def client(running: Running) -> Iterator[TestClient]:
-    with TestClient(running.thread.server.app) as c:
+    with TestClient(running.thread.server.app, base_url=running.url) as c:
         yield c
+
+
+def ws_url(client: TestClient) -> str:
+    """The WebSocket's URL at the client's base URL (the Host the web view answers)."""
+    return str(client.base_url).rstrip("/").replace("http", "ws", 1) + "/api/ws"
 
 
 def receive_until(
@@ -38,7 +43,7 @@ def test_subscribed_interface_data_streams(client: TestClient, running: Running)
     hub = running.thread.server.app.state.hub
     bb = running.app.blackboard
     readers_before = bb.statistics().readers
-    with client.websocket_connect("/api/ws") as ws:
+    with client.websocket_connect(ws_url(client)) as ws:
         ws.send_text(json.dumps({"op": "subscribe", "uids": [POSE]}))
         first = receive_until(ws, lambda m: m["type"] == "data")
         assert first["uid"] == POSE and len(first["data"]["translation"]) == 3
@@ -59,7 +64,7 @@ def test_subscribed_interface_data_streams(client: TestClient, running: Running)
 
 def test_updates_are_paced(client: TestClient) -> None:
     """The fake demo writes every main-loop iteration (30 Hz); clients get at most ~10 Hz."""
-    with client.websocket_connect("/api/ws") as ws:
+    with client.websocket_connect(ws_url(client)) as ws:
         ws.send_text(json.dumps({"op": "subscribe", "uids": [POSE]}))
         receive_until(ws, lambda m: m["type"] == "data")
         start = time.monotonic()
@@ -69,7 +74,7 @@ def test_updates_are_paced(client: TestClient) -> None:
 
 
 def test_missing_interface_and_bad_requests(client: TestClient) -> None:
-    with client.websocket_connect("/api/ws") as ws:
+    with client.websocket_connect(ws_url(client)) as ws:
         ws.send_text(json.dumps({"op": "subscribe", "uids": ["NavigatorInterface::Nope"]}))
         assert (
             receive_until(ws, lambda m: m["type"] == "missing")["uid"] == "NavigatorInterface::Nope"
@@ -90,7 +95,7 @@ def test_missing_interface_and_bad_requests(client: TestClient) -> None:
 
 
 def test_log_stream(client: TestClient, running: Running) -> None:
-    with client.websocket_connect("/api/ws") as ws:
+    with client.websocket_connect(ws_url(client)) as ws:
         ws.send_text(json.dumps({"op": "log", "level": "warn"}))
         ws.send_text(json.dumps({"op": "stats", "enable": True}))
         receive_until(ws, lambda m: m["type"] == "stats")  # the log stream is set up by now
@@ -104,7 +109,7 @@ def test_log_stream(client: TestClient, running: Running) -> None:
 
 def test_log_backlog_then_live_without_duplicates(client: TestClient, running: Running) -> None:
     running.app.logger.log_warn("tester", "before the stream")
-    with client.websocket_connect("/api/ws") as ws:
+    with client.websocket_connect(ws_url(client)) as ws:
         ws.send_text(json.dumps({"op": "log", "level": "info", "backlog": 50}))
         backlog = receive_until(ws, lambda m: m["type"] == "log")
         assert backlog["backlog"] is True
@@ -117,7 +122,7 @@ def test_log_backlog_then_live_without_duplicates(client: TestClient, running: R
 
 
 def test_stats_interfaces_and_plugins_streams(client: TestClient, running: Running) -> None:
-    with client.websocket_connect("/api/ws") as ws:
+    with client.websocket_connect(ws_url(client)) as ws:
         ws.send_text(json.dumps({"op": "stats", "enable": True}))
         stats = receive_until(ws, lambda m: m["type"] == "stats")
         assert stats["stats"]["mainloop"]["iterations"] >= 0
@@ -135,7 +140,7 @@ def test_stats_interfaces_and_plugins_streams(client: TestClient, running: Runni
 def test_reader_is_let_go_when_the_writer_leaves(client: TestClient, running: Running) -> None:
     hub = running.thread.server.app.state.hub
     bb = running.app.blackboard
-    with client.websocket_connect("/api/ws") as ws:
+    with client.websocket_connect(ws_url(client)) as ws:
         ws.send_text(json.dumps({"op": "subscribe", "uids": [POSE]}))
         receive_until(ws, lambda m: m["type"] == "data")
         running.app.plugin_manager.unload("fakedemo")

@@ -8,18 +8,23 @@ pages and routes through :class:`fawkes.aspect.webview.WebviewAspect`. See
 """
 
 from fawkes.webview.asgi import STATIC_DIR, create_app
+from fawkes.webview.guard import HostGuard
 from fawkes.webview.hub import Hub
 from fawkes.webview.openapi import openapi_spec
 from fawkes.webview.server import WebviewServer
-from fawkes.webview.services import ROBOT_VIEW_DEFAULTS, WebviewServices, new_token
+from fawkes.webview.services import ROBOT_VIEW_DEFAULTS, WebviewServices
+from fawkes.webview.token import TokenStore, new_token, token_path
 
 __all__ = [
     "ROBOT_VIEW_DEFAULTS",
     "STATIC_DIR",
+    "HostGuard",
     "Hub",
+    "TokenStore",
     "WebviewServer",
     "WebviewServices",
     "create_app",
     "new_token",
     "openapi_spec",
+    "token_path",
 ]

@@ -37,7 +37,6 @@ if TYPE_CHECKING:
 __all__ = ["HIDDEN_CONFIG_PATHS", "fallback_routes", "routes"]
 
 
-
 class _ConfigPathConvertor(Convertor[str]):
     """Like Starlette's ``path`` convertor, but any character (a newline too) matches.
 

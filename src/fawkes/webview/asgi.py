@@ -22,6 +22,7 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from fawkes.webview import api_blackboard, api_system
 from fawkes.webview._workers import Workers
+from fawkes.webview.guard import HostGuard, HostGuardMiddleware
 from fawkes.webview.hub import Hub
 from fawkes.webview.openapi import openapi_spec
 from fawkes.webview.rest import MAX_BODY, BadRequest, error, ok
@@ -176,8 +177,11 @@ def create_app(services: WebviewServices) -> Starlette:
     """The web view as an ASGI application.
 
     ``app.state`` holds ``services``, ``workers`` (threads of blocking requests; close them
-    with ``app.state.workers.close()`` when done) and ``hub`` (the WebSocket hub; call
-    ``app.state.hub.close()`` when the server stopped).
+    with ``app.state.workers.close()`` when done), ``hub`` (the WebSocket hub; call
+    ``app.state.hub.close()`` when the server stopped) and ``guard`` (the
+    :class:`~fawkes.webview.guard.HostGuard`: only requests whose ``Host`` names the bound
+    address or ``services.allowed_hosts`` are answered; :class:`WebviewServer` calls
+    ``guard.bind(host, port)``, a test client must do it too and use such a base URL).
     """
     hub = Hub(
         services,
@@ -217,8 +221,11 @@ def create_app(services: WebviewServices) -> Starlette:
     }
     app = Starlette(routes=routes, exception_handlers=handlers, max_body_size=MAX_BODY)
     app.router.default = extensions
+    guard = HostGuard(services.allowed_hosts)
+    app.add_middleware(HostGuardMiddleware, guard=guard)
     app.add_middleware(_SecurityHeaders)
     app.state.services = services
     app.state.workers = Workers()
     app.state.hub = hub
+    app.state.guard = guard
     return app

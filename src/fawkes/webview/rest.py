@@ -15,6 +15,7 @@ if TYPE_CHECKING:
     from fawkes.webview.services import WebviewServices
 
 __all__ = [
+    "WRONG_TOKEN",
     "BadRequest",
     "authorized",
     "check_token",
@@ -23,6 +24,14 @@ __all__ = [
     "ok",
     "services_of",
 ]
+
+#: The answer to a wrong (e.g. stale) token: what it means and what to do.
+WRONG_TOKEN = (
+    "wrong token: this is not the web view's current token (it may have been replaced with "
+    "'fawkes webview token --new'); run 'fawkes webview token' on the robot to see the "
+    "current one, then enter it at 'token' (top right of the page) or send it as "
+    "'Authorization: Bearer <token>'"
+)
 
 #: Largest request body the API reads (bytes).
 MAX_BODY = 1 << 20
@@ -68,7 +77,13 @@ def authorized(request: Request) -> bool:
     scheme, _, value = header.partition(" ")
     if scheme.lower() != "bearer" or not value.strip():
         return False
-    return secrets.compare_digest(value.strip(), services_of(request).token)
+    return _same_token(value, services_of(request))
+
+
+def _same_token(value: str, services: WebviewServices) -> bool:
+    """Constant-time comparison (as bytes: a header may hold any character)."""
+    given = value.strip().encode("utf-8", "replace")
+    return secrets.compare_digest(given, services.current_token().encode("utf-8"))
 
 
 def check_token(request: Request) -> None:
@@ -83,10 +98,11 @@ def check_token(request: Request) -> None:
         raise BadRequest(
             401,
             "this request changes the system and needs 'Authorization: Bearer <token>' "
-            "(the token is printed when the web view starts)",
+            "(the token is in the URL printed when the web view starts; "
+            "'fawkes webview token' shows it)",
         )
-    if not secrets.compare_digest(value.strip(), services_of(request).token):
-        raise BadRequest(403, "wrong token")
+    if not _same_token(value, services_of(request)):
+        raise BadRequest(403, WRONG_TOKEN)
 
 
 async def json_body(request: Request) -> Any:

@@ -101,6 +101,7 @@ class WebviewServer:
         sock = _bind(self.host, self.requested_port)
         self._sock = sock
         self._port = int(sock.getsockname()[1])
+        self.app.state.guard.bind(self.host, self._port)
         config = uvicorn.Config(
             self.app,
             host=self.host,

@@ -6,13 +6,13 @@ from an Application's parts.
 
 from __future__ import annotations
 
-import secrets
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 from fawkes.aspect.webview import WebviewRegistry
 from fawkes.blackboard.blackboard import BlackBoard
+from fawkes.webview.token import new_token
 
 __all__ = ["ROBOT_VIEW_DEFAULTS", "WebviewServices", "new_token"]
 
@@ -25,11 +25,6 @@ ROBOT_VIEW_DEFAULTS: dict[str, str] = {
 }
 
 
-def new_token() -> str:
-    """A fresh random access token (URL-safe, 128 bits)."""
-    return secrets.token_urlsafe(16)
-
-
 @dataclass
 class WebviewServices:
     """The parts of an Application the web view uses.
@@ -40,10 +35,15 @@ class WebviewServices:
         logger: The application's ``fawkes.logging.Logger`` (cache target and listeners).
         plugin_manager: The ``PluginManager``.
         registry: Pages and routes other plugins added (``WebviewAspect``).
-        token: The token mutating requests must carry (``Authorization: Bearer <token>``).
+        token: The token mutating requests must carry (``Authorization: Bearer <token>``),
+            unless ``token_source`` gives it.
         owner: Owner name of the interfaces the web view opens.
         protected_plugins: Plugins the web view refuses to unload or reload (its own).
         statistics: Returns the Application's statistics; None uses the registry's.
+        allowed_hosts: Host names besides the bound address that requests may name
+            (``/webview/allowed_hosts``; see :class:`fawkes.webview.guard.HostGuard`).
+        token_source: Returns the current token (a :class:`~fawkes.webview.token.TokenStore`
+            that may be rotated while the web view runs); None: ``token`` is fixed.
     """
 
     blackboard: BlackBoard
@@ -55,20 +55,28 @@ class WebviewServices:
     owner: str = "webview"
     protected_plugins: Callable[[], set[str]] = field(default=lambda: set())
     statistics: Callable[[], Any] | None = None
+    allowed_hosts: tuple[str, ...] = ()
+    token_source: Callable[[], str] | None = None
 
     def app_statistics(self) -> Any:
         """The Application's statistics, or None if nobody provides them."""
         fn = self.statistics or self.registry.statistics
         return fn() if fn is not None else None
 
+    def current_token(self) -> str:
+        """The token mutating requests must carry now."""
+        return self.token_source() if self.token_source is not None else self.token
+
     def redact(self, text: str) -> str:
         """``text`` with the token replaced by ``(token)`` (for log lines shown to anyone)."""
-        return text.replace(self.token, "(token)") if self.token and self.token in text else text
+        token = self.current_token()
+        return text.replace(token, "(token)") if token and token in text else text
 
     def redact_record(self, record: dict[str, Any]) -> dict[str, Any]:
         """A log record dict (``LogRecord.to_dict()``) with the token redacted."""
         message = record.get("message")
-        if isinstance(message, str) and self.token and self.token in message:
+        token = self.current_token()
+        if isinstance(message, str) and token and token in message:
             return {**record, "message": self.redact(message)}
         return record
 

@@ -6,9 +6,15 @@ Config:
     The address to bind; loopback unless you mean to expose the robot.
 ``/webview/port`` (uint, default 8088)
     The port; 0 picks a free one (the log line says which).
-``/webview/token`` (string, default: a new random token per start)
-    The token mutating requests need (``Authorization: Bearer <token>``). It is printed at
-    start-up, through the logger and to stdout, with a URL that hands it to the pages.
+``/webview/token`` (string, default empty: the instance's stored token)
+    The token mutating requests need (``Authorization: Bearer <token>``). Empty: the token
+    stored (0600) in ``$XDG_STATE_HOME/fawkes/webview-<instance>.token``, made on first use
+    and kept across restarts (``fawkes webview token [--new]`` shows or replaces it). It is
+    printed at start-up to stdout only, with a URL that hands it to the pages; it never
+    reaches a log target.
+``/webview/allowed_hosts`` (list of strings, default empty)
+    Host names besides the bound address (``127.0.0.1``, ``localhost``, ``[::1]``) under
+    which the web view answers, e.g. ``robot.local`` or ``robot.example.org:443``.
 
 One thread, ``webview``: its ``init()`` binds the socket and starts the server (a taken port
 fails the load with the reason), its ``finalize()`` stops the server and joins its thread.
@@ -28,6 +34,7 @@ from fawkes.aspect import (
     PluginDirectorAspect,
 )
 from fawkes.aspect.webview import WebviewAspect
+from fawkes.control.paths import host_name
 from fawkes.core import OpMode, Thread
 from fawkes.plugin import Plugin
 
@@ -35,6 +42,9 @@ __all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "WebviewPlugin", "WebviewThread"]
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8088
+
+#: Config path of the instance name (as ``fawkes run`` sets it).
+INSTANCE_NAME_PATH = "/fawkes/instance_name"
 
 
 class WebviewThread(
@@ -63,6 +73,19 @@ class WebviewThread(
             raise ValueError(f"{path} must be a string, got {value!r}")
         return value
 
+    def _allowed_hosts(self) -> tuple[str, ...]:
+        value = self.config.get_value("/webview/allowed_hosts", [])
+        if isinstance(value, str):
+            value = [v for v in value.replace(",", " ").split() if v]
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise ValueError(f"/webview/allowed_hosts must be a list of host names, got {value!r}")
+        return tuple(v.strip() for v in value if v.strip())
+
+    def instance_name(self) -> str:
+        """The instance's name: ``/fawkes/instance_name``, else the host name."""
+        value = self.config.get_value(INSTANCE_NAME_PATH, "")
+        return value if isinstance(value, str) and value else host_name()
+
     def _protected(self) -> set[str]:
         """The plugins whose unload would stop this thread (its own, and meta plugins of it)."""
         mine: set[str] = set()
@@ -77,13 +100,21 @@ class WebviewThread(
 
     def init(self) -> None:
         """Read the config, start the server, announce the URL and the token."""
-        from fawkes.webview import WebviewServer, WebviewServices, new_token
+        from fawkes.control.paths import check_instance_name
+        from fawkes.webview import WebviewServer, WebviewServices
+        from fawkes.webview.token import TokenStore, token_path
 
         host = self._config("/webview/host", DEFAULT_HOST, str)
         port = self._config("/webview/port", DEFAULT_PORT, int)
         if not 0 <= port <= 65535:
             raise ValueError(f"/webview/port must be 0..65535, got {port}")
-        token = self._config("/webview/token", "", str) or new_token()
+        configured = self._config("/webview/token", "", str)
+        store: TokenStore | None = None
+        if configured:
+            token = configured
+        else:
+            store = TokenStore(token_path(check_instance_name(self.instance_name())))
+            token = store.current()
         services = WebviewServices(
             blackboard=self.blackboard,
             config=self.config,
@@ -93,12 +124,23 @@ class WebviewThread(
             token=token,
             owner=self.name,
             protected_plugins=self._protected,
+            allowed_hosts=self._allowed_hosts(),
+            token_source=store.current if store is not None else None,
         )
         server = WebviewServer(services, host, port)
         server.start()
         self.server = server
-        self.logger.log_info(self.name, f"web view on {server.url}/ (token {token})")
-        self.logger.log_info(self.name, f"open {server.url}/#token={token}")
+        # The token goes to stdout only, never to a log target (SPEC §24).
+        where = (
+            f"stored in {store.path}; 'fawkes webview token' prints it"
+            if store is not None
+            else "configured in /webview/token"
+        )
+        self.logger.log_info(
+            self.name,
+            f"web view on {server.url}/ (the token is {where}; the URL printed on stdout "
+            "hands it to the browser)",
+        )
         print(f"fawkes web view: {server.url}/#token={token}", file=sys.stdout, flush=True)
 
     def finalize(self) -> None:
@@ -115,7 +157,7 @@ class WebviewThread(
     @property
     def token(self) -> str:
         """The access token (empty when not running)."""
-        return str(self.server.services.token) if self.server is not None else ""
+        return str(self.server.services.current_token()) if self.server is not None else ""
 
 
 class WebviewPlugin(Plugin):
