@@ -10,6 +10,7 @@ from __future__ import annotations
 import http.server
 import math
 import os
+import re
 import threading
 from collections.abc import Iterator
 from pathlib import Path
@@ -357,3 +358,134 @@ def test_the_web_view_works_under_localhost_too(browser: Any, demo: Running) -> 
         pg.wait_for_function("() => document.querySelectorAll('#log-table tbody tr').length > 0")
     finally:
         context.close()
+
+
+# ---------------------------------------------------------------------- issue 17: the pages
+
+
+def test_meta_plugin_row_follows_its_members(page: Any, demo: Running) -> None:
+    cfg = demo.app.config
+    cfg.set_value("/fawkes/meta_plugins/demo", DEMO, "string")
+    state = "() => (document.querySelector('tr[data-plugin=demo] td.state') || {}).textContent"
+    try:
+        page.goto(f"{demo.url}/#/plugins")
+        page.wait_for_function(f"{state} === 'loaded'")
+        row = page.locator('tr[data-plugin="demo"]')
+        assert row.locator("td").first.text_content() == "demo (meta)"
+        assert row.locator('button[data-action="unload"]').is_disabled()  # holds the web view
+        page.locator('tr[data-plugin="agent"] button[data-action="unload"]').click()
+        page.wait_for_function(f"{state} === 'partial'")
+        assert "not loaded: agent" in (row.text_content() or "")
+        page.locator('tr[data-plugin="agent"] button[data-action="load"]').click()
+        page.wait_for_function(f"{state} === 'loaded'")
+        page.locator('tr[data-plugin="agent"] button[data-action="reload"]').click()
+        page.wait_for_function(
+            "() => document.querySelector('#plugin-status').textContent === 'agent: loaded'"
+        )
+        page.wait_for_function(f"{state} === 'loaded'")
+        assert row.locator('button[data-action="load"]').count() == 0
+    finally:
+        cfg.erase("/fawkes/meta_plugins/demo")
+    assert demo.app.plugin_manager.is_loaded("agent")
+
+
+def test_reader_counts_agree_between_list_and_detail(page: Any, demo: Running) -> None:
+    page.goto(f"{demo.url}/#/blackboard/Position3DInterface::Pose")
+    page.wait_for_function(
+        "() => { const c = document.querySelector('td.value[data-field=translation]');"
+        " return c && c.textContent.startsWith('['); }"
+    )
+    hub = demo.thread.server.app.state.hub
+    assert wait_until(lambda: hub.open_readers() >= 1, 5.0)  # the page's own subscription
+    listed = page.locator("#bb-list tr[data-uid='Position3DInterface::Pose'] td").nth(2)
+    header = page.locator("#bb-num-readers")
+    wanted = str(api(demo, "/api/blackboard/interfaces/Position3DInterface/Pose")["num_readers"])
+    raw = demo.app.blackboard.list("Position3DInterface", "Pose")[0]
+    assert int(wanted) == sum(1 for r in raw.readers if r != "webview")
+    assert wait_until(lambda: listed.text_content() == header.text_content() == wanted, 10.0), (
+        listed.text_content(),
+        header.text_content(),
+        wanted,
+    )
+
+
+def test_log_times_are_24_hour_with_milliseconds(browser: Any, demo: Running) -> None:
+    context = browser.new_context(locale="en-US", timezone_id="America/New_York")
+    try:
+        pg = context.new_page()
+        pg.goto(f"{demo.url}/#/log")
+        pg.wait_for_function("() => document.querySelectorAll('#log-table td.time').length > 0")
+        times = pg.eval_on_selector_all(
+            "#log-table td.time", "cells => cells.map(c => c.textContent)"
+        )
+        stamp = pg.locator("#log-table td.time").first.text_content() or ""
+    finally:
+        context.close()
+    assert all(re.fullmatch(r"\d\d:\d\d:\d\d\.\d{3}", t) for t in times), times[:5]
+    assert "M" not in stamp  # no AM/PM in an en-US browser either
+
+
+def test_plugin_error_text_wraps(page: Any, demo: Running) -> None:
+    page.set_viewport_size({"width": 420, "height": 800})
+    page.goto(f"{demo.url}/#/plugins")
+    page.locator('tr[data-plugin="broken"] button[data-action="load"]').click()
+    pre = page.locator("#plugin-status pre.error")
+    pre.wait_for()
+    style = pre.evaluate("p => getComputedStyle(p).whiteSpace")
+    widths = pre.evaluate("p => [p.scrollWidth, p.clientWidth, p.textContent.length]")
+    assert style == "pre-wrap"
+    assert widths[2] > 60, "the error is long enough to need wrapping at this width"
+    assert widths[0] <= widths[1] + 1, f"clipped: scrollWidth {widths[0]} > {widths[1]}"
+
+
+def test_laser_page_draws_a_polar_chart(page: Any, demo: Running) -> None:
+    page.goto(f"{demo.url}/#/blackboard/Laser360Interface::Laser")
+    page.locator("#bb-polar").wait_for()
+    page.wait_for_function("() => Blackboard.polar && Blackboard.polar.ranges.length === 360")
+    page.wait_for_timeout(300)  # a few live updates
+    ARTIFACTS.mkdir(exist_ok=True)
+    shot = ARTIFACTS / "laser_polar.png"
+    page.locator("#bb-polar").screenshot(path=str(shot))
+    width, height, pixels = read_png(shot)
+    returns = sum(1 for r, g, b in pixels if r > 200 and 60 < g < 120 and b < 80)
+    assert width > 200 and height > 200
+    assert returns > 200, f"only {returns} laser pixels"
+    # beam 0 points forward (up), beam 90 to the left (counter-clockwise)
+    front, left, centre = page.evaluate(
+        "() => { const p = Blackboard.polar;"
+        " return [p.point(0, 1), p.point(90, 1), [p.cx, p.cy]]; }"
+    )
+    assert abs(front[0] - centre[0]) < 1e-6 and front[1] < centre[1]
+    assert left[0] < centre[0] and abs(left[1] - centre[1]) < 1e-6
+
+
+def test_docs_page_lists_and_runs_operations(page: Any, demo: Running) -> None:
+    page.goto(f"{demo.url}/docs")
+    op = page.locator('details.op[data-path="/api/blackboard/interfaces"][data-method="get"]')
+    op.wait_for()
+    assert page.locator("details.op").count() >= 15
+    op.locator("summary").click()
+    op.locator("button.execute").click()
+    status = op.locator(".answer-status")
+    page.wait_for_function(
+        '() => document.querySelector(\'details.op[data-path="/api/blackboard/interfaces"]'
+        " .answer-status').dataset.status === '200'"
+    )
+    assert "Position3DInterface::Pose" in (op.locator("pre.answer").text_content() or "")
+    assert "200" in (status.text_content() or "")
+    # a change, with the token the main page stored: set a config value through the form
+    put = page.locator('details.op[data-path="/api/config/{path}"][data-method="put"]')
+    put.locator("summary").click()
+    put.locator('input[name="path"]').fill("test/docs/value")
+    put.locator("textarea.body").fill('{"value": 42}')
+    put.locator("button.execute").click()
+    page.wait_for_function(
+        '() => document.querySelector(\'details.op[data-path="/api/config/{path}"]'
+        "[data-method=put] .answer-status').dataset.status === '200'"
+    )
+    assert demo.app.config.get_value("/test/docs/value") == 42
+    # a missing path parameter is named, nothing is sent
+    detail = page.locator('details.op[data-path="/api/blackboard/interfaces/{type}/{id}"]').first
+    detail.locator("summary").click()
+    detail.locator("button.execute").click()
+    assert "parameter 'type' is required" in (detail.locator(".answer-status").text_content() or "")

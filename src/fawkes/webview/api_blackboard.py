@@ -40,8 +40,15 @@ _TYPE_RE = re.compile(r"[A-Za-z0-9]{1,48}")
 _ID_RE = re.compile(r"[A-Za-z0-9 _/.\-]{1,64}")
 
 
-def info_dict(info: InterfaceInfo) -> dict[str, Any]:
-    """An ``InterfaceInfo`` as the JSON object the API returns."""
+def info_dict(info: InterfaceInfo, hide_owner: str | None = None) -> dict[str, Any]:
+    """An ``InterfaceInfo`` as the JSON object the API returns.
+
+    Readers owned by ``hide_owner`` (the web view's own: its WebSocket hub and the reader of
+    the request itself) are left out of ``readers`` and ``num_readers``, so the interface
+    list and an interface's detail agree, and looking does not change what is shown.
+    """
+    readers = [r for r in info.readers if hide_owner is None or r != hide_owner]
+    hidden = len(info.readers) - len(readers)
     return {
         "uid": info.uid,
         "type": info.type,
@@ -49,8 +56,8 @@ def info_dict(info: InterfaceInfo) -> dict[str, Any]:
         "hash": info.hash_printable,
         "writer": info.writer,
         "has_writer": info.has_writer,
-        "readers": list(info.readers),
-        "num_readers": info.num_readers,
+        "readers": readers,
+        "num_readers": max(0, info.num_readers - hidden),
         "timestamp": info.timestamp.to_float(),
         "mem_serial": info.mem_serial,
     }
@@ -207,7 +214,7 @@ async def list_interfaces(request: Request) -> Response:
     type_pattern = request.query_params.get("type", "*") or "*"
     id_pattern = request.query_params.get("id", "*") or "*"
     infos = services.blackboard.list(type_pattern, id_pattern)
-    return ok([info_dict(i) for i in infos])
+    return ok([info_dict(i, services.owner) for i in infos])
 
 
 def _path_names(request: Request) -> tuple[str, str]:
@@ -232,7 +239,7 @@ async def interface_detail(request: Request) -> Response:
         ts = reader.timestamp().to_float()
         schema = interface_schema(type(reader))
     infos = services.blackboard.list(type_name, ident)
-    info = info_dict(infos[0]) if infos else {"uid": f"{type_name}::{ident}"}
+    info = info_dict(infos[0], services.owner) if infos else {"uid": f"{type_name}::{ident}"}
     return ok({**info, **schema, "timestamp": ts, "data": data})
 
 

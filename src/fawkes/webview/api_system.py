@@ -19,6 +19,7 @@ from fawkes.errors import (
     PluginNotFoundError,
 )
 from fawkes.logging.level import LogLevel
+from fawkes.plugin.manager import META_PREFIX
 from fawkes.webview.rest import (
     BadRequest,
     authorized,
@@ -71,18 +72,58 @@ def _workers(request: Request) -> Workers:
 # ---------------------------------------------------------------------- plugins
 
 
+def meta_members(services: WebviewServices, name: str) -> list[str] | None:
+    """The members of meta plugin ``name`` (``/fawkes/meta_plugins/<name>``), or None."""
+    try:
+        value = services.config.get_value(META_PREFIX + name, None)
+    except Exception:
+        return None
+    if isinstance(value, str):
+        return [p.strip() for p in value.split(",") if p.strip()]
+    if isinstance(value, (list, tuple)):
+        return [str(p).strip() for p in value if str(p).strip()]
+    return None
+
+
+def plugin_state(services: WebviewServices, name: str) -> dict[str, Any]:
+    """``loaded`` and ``state`` of a plugin; a meta plugin's are derived from its members.
+
+    A meta plugin is ``loaded`` when all its members are (however they came to be loaded:
+    reloading or unloading and loading a member again does not make it look unloaded),
+    ``partial`` when some are, ``unloaded`` when none is. ``members`` lists each member.
+    """
+    pm = services.plugin_manager
+    members = meta_members(services, name)
+    if not members:
+        loaded = bool(pm.is_loaded(name))
+        return {"loaded": loaded, "state": "loaded" if loaded else "unloaded"}
+    flags = [{"name": m, "loaded": bool(pm.is_loaded(m))} for m in members]
+    count = sum(1 for f in flags if f["loaded"])
+    loaded = count == len(flags)
+    state = "loaded" if loaded else ("partial" if count else "unloaded")
+    return {"loaded": loaded, "state": state, "members": flags}
+
+
+def protected_plugins(services: WebviewServices) -> set[str]:
+    """Plugins the web view refuses to unload or reload: its own, and meta plugins of them."""
+    protected = set(services.protected_plugins())
+    for info in services.plugin_manager.available():
+        if info.meta and protected & set(meta_members(services, info.name) or []):
+            protected.add(info.name)
+    return protected
+
+
 def plugin_list(services: WebviewServices) -> list[dict[str, Any]]:
     """Every available plugin with its state, threads and last load failure."""
     pm = services.plugin_manager
-    protected = services.protected_plugins()
+    protected = protected_plugins(services)
     out = []
     for info in pm.available():
         out.append(
             {
                 "name": info.name,
                 "description": info.description,
-                "loaded": info.loaded,
-                "state": "loaded" if info.loaded else "unloaded",
+                **plugin_state(services, info.name),
                 "meta": info.meta,
                 "threads": [t.name for t in pm.threads_of(info.name)],
                 "last_failure": pm.last_failure(info.name),
@@ -106,7 +147,7 @@ def _known_plugin(services: WebviewServices, name: str) -> None:
 
 
 def _refuse_protected(services: WebviewServices, name: str, what: str) -> None:
-    if name in services.protected_plugins():
+    if name in protected_plugins(services):
         raise BadRequest(
             409,
             f"the web view cannot {what} {name!r}: that would stop the web view itself "
@@ -115,12 +156,29 @@ def _refuse_protected(services: WebviewServices, name: str, what: str) -> None:
         )
 
 
+def _unload(services: WebviewServices, name: str) -> None:
+    """Unload ``name``; a meta plugin the manager no longer counts as loaded (a member was
+    unloaded and loaded again) unloads its loaded members, last first."""
+    pm = services.plugin_manager
+    members = meta_members(services, name)
+    if pm.is_loaded(name) or not members:
+        pm.unload(name)
+        return
+    for m in reversed(members):
+        if pm.is_loaded(m):
+            pm.unload(m)
+
+
 async def _plugin_op(request: Request, name: str, op: str) -> Response:
     services = services_of(request)
     pm = services.plugin_manager
-    fn = {"loaded": pm.load, "unloaded": pm.unload, "reloaded": pm.reload}[op]
+    ops = {
+        "loaded": lambda: pm.load(name),
+        "unloaded": lambda: _unload(services, name),
+        "reloaded": lambda: pm.reload(name),
+    }
     try:
-        await _workers(request).run(lambda: fn(name))
+        await _workers(request).run(ops[op])
     except PluginNotFoundError as e:
         raise BadRequest(404, str(e), name=name) from None
     except PluginError as e:
@@ -130,11 +188,9 @@ async def _plugin_op(request: Request, name: str, op: str) -> Response:
             text,
             name=name,
             reason=text.splitlines()[0] if text else type(e).__name__,
-            loaded=pm.is_loaded(name),
-            state="loaded" if pm.is_loaded(name) else "unloaded",
+            **plugin_state(services, name),
         ) from None
-    loaded = pm.is_loaded(name)
-    return ok({"name": name, "loaded": loaded, "state": "loaded" if loaded else "unloaded"})
+    return ok({"name": name, **plugin_state(services, name)})
 
 
 async def put_plugin(request: Request) -> Response:

@@ -203,6 +203,9 @@ def create_app(services: WebviewServices) -> Starlette:
     async def index(request: Request) -> Response:
         return assets.response(request, "index.html")
 
+    async def docs(request: Request) -> Response:
+        return assets.response(request, "docs.html")
+
     async def static(request: Request) -> Response:
         return assets.response(request, str(request.path_params["name"]))
 
@@ -212,6 +215,7 @@ def create_app(services: WebviewServices) -> Starlette:
         Route("/api/openapi.json", openapi, methods=["GET"]),
         WebSocketRoute("/api/ws", hub.endpoint),
         Route("/", index, methods=["GET"]),
+        Route("/docs", docs, methods=["GET"]),
         Route("/static/{name}", static, methods=["GET", "HEAD"]),
     ]
     handlers: dict[Any, Any] = {

@@ -396,7 +396,8 @@ class Hub:
     def _interfaces_message(self) -> tuple[bool, dict[str, Any]]:
         from fawkes.webview.api_blackboard import info_dict
 
-        infos = [info_dict(i) for i in self._services.blackboard.list_all()]
+        owner = self._services.owner
+        infos = [info_dict(i, owner) for i in self._services.blackboard.list_all()]
         shape = [(i["uid"], i["writer"], i["readers"]) for i in infos]
         changed = shape != self._last_list
         self._last_list = shape

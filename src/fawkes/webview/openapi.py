@@ -76,8 +76,20 @@ _SCHEMAS: dict[str, Any] = {
             "name": {"type": "string"},
             "description": {"type": "string"},
             "loaded": {"type": "boolean"},
-            "state": {"type": "string", "enum": ["loaded", "unloaded"]},
+            "state": {
+                "type": "string",
+                "enum": ["loaded", "partial", "unloaded"],
+                "description": "a meta plugin's is derived from its members (partial: some)",
+            },
             "meta": {"type": "boolean"},
+            "members": {
+                "type": "array",
+                "description": "meta plugins only: each member and whether it is loaded",
+                "items": {
+                    "type": "object",
+                    "properties": {"name": {"type": "string"}, "loaded": {"type": "boolean"}},
+                },
+            },
             "threads": {"type": "array", "items": {"type": "string"}},
             "last_failure": {"type": "string", "nullable": True},
             "protected": {"type": "boolean"},
@@ -308,8 +320,10 @@ def openapi_spec(extra_paths: list[tuple[str, list[str]]] | None = None) -> dict
             "version": "1",
             "description": (
                 "REST API of the fawkes-py web view, shaped like Fawkes' webview. Mutating "
-                "requests need 'Authorization: Bearer <token>' (printed at start-up). Live "
-                "data streams over the WebSocket /api/ws."
+                "requests need 'Authorization: Bearer <token>' (in the URL printed at "
+                "start-up; 'fawkes webview token' shows it). Live data streams over the "
+                "WebSocket /api/ws. Requests must name the web view's own address in Host "
+                "(or one of /webview/allowed_hosts) and carry no Origin of another site."
             ),
         },
         "paths": paths,

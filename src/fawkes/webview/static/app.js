@@ -54,6 +54,15 @@ function showValue(v) {
   return String(v);
 }
 
+/* A time (seconds since the epoch) as local 24-hour clock time with milliseconds,
+   e.g. 18:37:03.552 (the same in every browser locale). */
+function clockTime(seconds) {
+  const t = new Date(seconds * 1000);
+  const two = (n) => String(n).padStart(2, "0");
+  return two(t.getHours()) + ":" + two(t.getMinutes()) + ":" + two(t.getSeconds()) + "." +
+    String(t.getMilliseconds()).padStart(3, "0");
+}
+
 /* ------------------------------------------------------------------ REST */
 
 async function api(method, path, body) {

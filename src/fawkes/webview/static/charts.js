@@ -116,3 +116,92 @@ function formatNumber(v) {
   if (a >= 1) return v.toFixed(2);
   return v.toFixed(3);
 }
+
+class PolarChart {
+  /* The ranges of a laser scan around the sensor: beam i of n at i·360°/n from the front
+     (drawn upwards), counter-clockwise unless `clockwise`; a range of 0 is no return. */
+  constructor(canvas) {
+    this.canvas = canvas;
+    this.ranges = [];
+    this.clockwise = false;
+    this.pending = false;
+  }
+
+  set(ranges, clockwise) {
+    this.ranges = Array.isArray(ranges) ? ranges : [];
+    this.clockwise = !!clockwise;
+    if (this.pending) return;
+    this.pending = true;
+    requestAnimationFrame(() => { this.pending = false; this.draw(); });
+  }
+
+  /* The canvas position (CSS pixels) of beam i at range r, for tests and the drawing. */
+  point(i, r) {
+    const n = this.ranges.length || 1;
+    const a = (i * 2 * Math.PI) / n * (this.clockwise ? -1 : 1);
+    return [this.cx - Math.sin(a) * r * this.scale, this.cy - Math.cos(a) * r * this.scale];
+  }
+
+  draw() {
+    const c = this.canvas;
+    const dpr = window.devicePixelRatio || 1;
+    const w = Math.max(100, c.clientWidth), h = Math.max(100, c.clientHeight);
+    if (c.width !== Math.round(w * dpr) || c.height !== Math.round(h * dpr)) {
+      c.width = Math.round(w * dpr); c.height = Math.round(h * dpr);
+    }
+    const g = c.getContext("2d");
+    g.setTransform(dpr, 0, 0, dpr, 0, 0);
+    g.clearRect(0, 0, w, h);
+    const valid = this.ranges.filter((r) => typeof r === "number" && isFinite(r) && r > 0);
+    const max = niceCeil(valid.length ? Math.max(...valid) : 1);
+    this.cx = w / 2; this.cy = h / 2;
+    const radius = Math.min(w, h) / 2 - 18;
+    this.scale = radius / max;
+    this.max = max;
+    // rings and spokes
+    g.strokeStyle = "#d8d8d0"; g.fillStyle = "#6b7280"; g.lineWidth = 1;
+    g.font = "11px system-ui, sans-serif"; g.textAlign = "left"; g.textBaseline = "bottom";
+    for (let k = 1; k <= 4; k++) {
+      const rr = (max * k) / 4;
+      g.beginPath(); g.arc(this.cx, this.cy, rr * this.scale, 0, 2 * Math.PI); g.stroke();
+      const lr = rr * this.scale;  // labels between two spokes, clear of the angle labels
+      g.fillText(formatNumber(rr) + " m", this.cx + lr * 0.38 + 2, this.cy - lr * 0.92 - 1);
+    }
+    g.textAlign = "center"; g.textBaseline = "middle";
+    for (let deg = 0; deg < 360; deg += 45) {
+      const a = (deg * Math.PI) / 180 * (this.clockwise ? -1 : 1);
+      const x = this.cx - Math.sin(a) * (radius + 10), y = this.cy - Math.cos(a) * (radius + 10);
+      g.beginPath(); g.moveTo(this.cx, this.cy);
+      g.lineTo(this.cx - Math.sin(a) * radius, this.cy - Math.cos(a) * radius); g.stroke();
+      g.fillText(deg + "°", x, y);
+    }
+    // the scan: an outline through the returns, and a dot per return
+    g.strokeStyle = "rgba(228, 87, 46, 0.45)"; g.beginPath();
+    let started = false;
+    this.ranges.forEach((r, i) => {
+      if (!(r > 0) || !isFinite(r)) { started = false; return; }
+      const [x, y] = this.point(i, r);
+      if (started) g.lineTo(x, y); else g.moveTo(x, y);
+      started = true;
+    });
+    g.stroke();
+    g.fillStyle = "#e4572e";
+    this.ranges.forEach((r, i) => {
+      if (!(r > 0) || !isFinite(r)) return;
+      const [x, y] = this.point(i, r);
+      g.fillRect(x - 1.5, y - 1.5, 3, 3);
+    });
+    // the sensor, facing up
+    g.fillStyle = "#2d5d7b"; g.beginPath();
+    g.moveTo(this.cx, this.cy - 8); g.lineTo(this.cx - 5, this.cy + 5); g.lineTo(this.cx + 5, this.cy + 5);
+    g.closePath(); g.fill();
+  }
+}
+
+/* The smallest of 1, 2, 5 × 10^k that is at least v. */
+function niceCeil(v) {
+  if (!(v > 0)) return 1;
+  const p = Math.pow(10, Math.floor(Math.log10(v)));
+  for (const m of [1, 2, 5, 10]) if (m * p >= v) return m * p;
+  return 10 * p;
+}

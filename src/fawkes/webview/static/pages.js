@@ -35,6 +35,10 @@ const Blackboard = {
     const filter = document.getElementById("bb-filter").value.toLowerCase();
     body.textContent = "";
     for (const i of this.interfaces) {
+      if (i.uid === this.selected) {  // the detail header follows the list
+        const n = document.getElementById("bb-num-readers");
+        if (n) n.textContent = String(i.num_readers);
+      }
       if (filter && !i.uid.toLowerCase().includes(filter)) continue;
       const tr = el("tr", { class: "clickable" + (i.uid === this.selected ? " selected" : ""), "data-uid": i.uid },
         el("td", { text: i.uid }),
@@ -65,11 +69,22 @@ const Blackboard = {
 
   render(box, uid, d) {
     box.append(el("h2", { text: uid }));
+    const readers = d.readers || [];
     box.append(el("div", { class: "meta" },
       "writer: ", el("span", { id: "bb-writer", text: d.writer || "none" }),
-      " · readers: " + ((d.readers || []).join(", ") || "none") +
+      " · readers: ", el("span", { id: "bb-num-readers", text: String(d.num_readers ?? readers.length) }),
+      (readers.length ? " (" + readers.join(", ") + ")" : "") +
       " · hash " + (d.hash || "") + " · updated ",
-      el("span", { id: "bb-timestamp", text: new Date(d.timestamp * 1000).toLocaleTimeString() })));
+      el("span", { id: "bb-timestamp", text: clockTime(d.timestamp) })));
+    this.polar = null;
+    const ranges = d.fields.find((f) => f.name === "distances" && f.array && f.kind === "float");
+    if (ranges) {  // a laser: its ranges as a polar chart (live)
+      const canvas = el("canvas", { id: "bb-polar", class: "polar", title: "ranges (m) around the sensor" });
+      box.append(el("div", { class: "polar-wrap" }, canvas));
+      this.polar = new PolarChart(canvas);
+      this.polar.set(d.data.distances, d.data.clockwise_angle);
+      Blackboard.polarChart = this.polar;
+    }
     const table = el("table", { class: "list", id: "bb-fields" },
       el("thead", null, el("tr", null, el("th", { text: "field" }), el("th", { text: "type" }),
         el("th", { text: "value" }), el("th"))));
@@ -107,7 +122,8 @@ const Blackboard = {
       }
     }
     const ts = document.getElementById("bb-timestamp");
-    if (ts) ts.textContent = new Date(m.timestamp * 1000).toLocaleTimeString();
+    if (ts) ts.textContent = clockTime(m.timestamp);
+    if (this.polar && m.data.distances) this.polar.set(m.data.distances, m.data.clockwise_angle);
   },
 
   messageForm(uid, m) {
@@ -297,13 +313,16 @@ const Plugins = {
         text: label, onclick: fn });
       if (p.loaded) {
         actions.append(mk("unload", () => this.op(p.name, "unload")), " ", mk("reload", () => this.op(p.name, "reload")));
+      } else if (p.state === "partial") {  // a meta plugin with some members loaded
+        actions.append(mk("load", () => this.op(p.name, "load")), " ", mk("unload", () => this.op(p.name, "unload")));
       } else {
         actions.append(mk("load", () => this.op(p.name, "load")));
       }
+      const missing = (p.members || []).filter((m) => !m.loaded).map((m) => m.name);
       body.append(el("tr", { "data-plugin": p.name },
         el("td", { text: p.name + (p.meta ? " (meta)" : "") }),
-        el("td", { class: p.loaded ? "ok state" : "state", text: p.state }),
-        el("td", { text: p.description }),
+        el("td", { class: (p.loaded ? "ok " : (p.state === "partial" ? "warn " : "")) + "state", text: p.state }),
+        el("td", { text: p.description + (p.state === "partial" ? " — not loaded: " + missing.join(", ") : "") }),
         actions,
         el("td", { class: "error failure", text: p.last_failure || "" })));
     }
@@ -369,11 +388,10 @@ const Log = {
   },
   addRow(rec, newest) {
     const body = document.querySelector("#log-table tbody");
-    const t = new Date(rec.time * 1000);
-    const time = t.toLocaleTimeString() + "." + String(t.getMilliseconds()).padStart(3, "0");
+    const time = clockTime(rec.time);
     const msg = rec.exception ? rec.message + "\n" + rec.exception : rec.message;
     const tr = el("tr", { class: "lvl-" + rec.level },
-      el("td", { text: time }), el("td", { text: rec.level }),
+      el("td", { class: "time", text: time }), el("td", { text: rec.level }),
       el("td", { text: rec.component }), el("td", { class: "message", text: msg }));
     this.filterRow(tr);
     if (newest) body.prepend(tr); else body.append(tr);
