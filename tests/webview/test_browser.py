@@ -489,3 +489,16 @@ def test_docs_page_lists_and_runs_operations(page: Any, demo: Running) -> None:
     detail.locator("summary").click()
     detail.locator("button.execute").click()
     assert "parameter 'type' is required" in (detail.locator(".answer-status").text_content() or "")
+
+
+def test_a_stale_token_is_told_what_to_do(page: Any, demo: Running) -> None:
+    page.goto(f"{demo.url}/#/blackboard/NavigatorInterface::Navigator")
+    page.fill("#token-input", "an-old-token-from-last-week")
+    page.click("#token-form button[type=submit]")
+    form = page.locator('form.msgform[data-message="CartesianGotoMessage"]')
+    form.locator('button[type="submit"]').click()
+    result = form.locator(".result.error")
+    result.wait_for()
+    text = result.text_content() or ""
+    assert "wrong token" in text and "fawkes webview token" in text, text
+    assert "enter it at 'token'" in text
