@@ -83,7 +83,6 @@ const Blackboard = {
       box.append(el("div", { class: "polar-wrap" }, canvas));
       this.polar = new PolarChart(canvas);
       this.polar.set(d.data.distances, d.data.clockwise_angle);
-      Blackboard.polarChart = this.polar;
     }
     const table = el("table", { class: "list", id: "bb-fields" },
       el("thead", null, el("tr", null, el("th", { text: "field" }), el("th", { text: "type" }),
