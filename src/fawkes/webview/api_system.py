@@ -104,10 +104,14 @@ def plugin_state(services: WebviewServices, name: str) -> dict[str, Any]:
     return {"loaded": loaded, "state": state, "members": flags}
 
 
-def protected_plugins(services: WebviewServices) -> set[str]:
-    """Plugins the web view refuses to unload or reload: its own, and meta plugins of them."""
+def protected_plugins(services: WebviewServices, infos: list[Any] | None = None) -> set[str]:
+    """Plugins the web view refuses to unload or reload: its own, and meta plugins of them.
+
+    ``infos`` is ``plugin_manager.available()`` if the caller has it already.
+    """
     protected = set(services.protected_plugins())
-    for info in services.plugin_manager.available():
+    available = infos if infos is not None else services.plugin_manager.available()
+    for info in available:
         if info.meta and protected & set(meta_members(services, info.name) or []):
             protected.add(info.name)
     return protected
@@ -116,9 +120,10 @@ def protected_plugins(services: WebviewServices) -> set[str]:
 def plugin_list(services: WebviewServices) -> list[dict[str, Any]]:
     """Every available plugin with its state, threads and last load failure."""
     pm = services.plugin_manager
-    protected = protected_plugins(services)
+    infos = pm.available()
+    protected = protected_plugins(services, infos)
     out = []
-    for info in pm.available():
+    for info in infos:
         out.append(
             {
                 "name": info.name,
