@@ -1,0 +1,157 @@
+"""``/fawkes/ros2`` parsing and the conversions, without starting ROS 2 (no DDS participant)."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import pytest
+
+from fawkes.blackboard import LocalBlackBoard
+from fawkes.config import Configuration
+from fawkes.errors import ConfigError
+from fawkes.interfaces import Laser360Interface, MotorInterface, NavPathInterface
+from fawkes.interfaces import TestInterface as _TestInterface
+from fawkes.plugins.ros2 import DEFAULT_MAPPINGS, convert, parse_settings, topic_for_interface
+
+
+def cfg(**values: Any) -> Configuration:
+    c = Configuration()
+    for path, value in values.items():
+        c.set_value("/fawkes/ros2/" + path, value)
+    return c
+
+
+def test_defaults_are_the_nav2_and_rviz_names() -> None:
+    s = parse_settings(Configuration())
+    topics = {m.topic: (m.kind, m.interface) for m in s.mappings}
+    assert topics == {
+        "/scan": ("laser_scan", "Laser360Interface::Laser"),
+        "/odom": ("odometry", "Position3DInterface::Odometry"),
+        "/amcl_pose": ("pose", "Position3DInterface::Pose"),
+        "/plan": ("path", "NavPathInterface::NavPath"),
+        "/cmd_vel": ("cmd_vel", "MotorInterface::Motor"),
+        "/goal_pose": ("goal", "NavigatorInterface::Navigator"),
+        "/map": ("map", ""),
+        "/clock": ("clock", ""),
+    }
+    by_name = {m.name: m for m in s.mappings}
+    assert by_name["map"].durability == "transient_local" and by_name["map"].depth == 1
+    assert all(m.reliability == "reliable" for m in s.mappings)
+    assert (s.node_name, s.namespace, s.domain_id, s.executor) == ("fawkes", "", 0, "events")
+    assert s.discovery_range == ""  # not configured: environment, else LOCALHOST
+    assert s.map_source == ""  # no /demo/map: no map to publish
+    assert len(DEFAULT_MAPPINGS) == 8
+
+
+def test_per_mapping_overrides_and_own_mappings() -> None:
+    s = parse_settings(
+        cfg(
+            **{
+                "namespace": "robot1",
+                "domain_id": 7,
+                "discovery_range": "subnet",
+                "topics/scan/topic": "front/scan",
+                "topics/scan/reliability": "best_effort",
+                "topics/scan/rate": 10.0,
+                "topics/scan/frame": "laser",
+                "topics/scan/depth": 3,
+                "topics/plan/enabled": False,
+                "topics/rear/kind": "laser_scan",
+                "topics/rear/interface": "Laser360Interface::Rear",
+                "topics/mine/kind": "json",
+                "topics/mine/interface": "TestInterface::Mine",
+            }
+        )
+    )
+    by_name = {m.name: m for m in s.mappings}
+    assert s.namespace == "/robot1" and s.domain_id == 7 and s.discovery_range == "SUBNET"
+    scan = by_name["scan"]
+    assert (scan.topic, scan.reliability, scan.rate, scan.frame, scan.depth) == (
+        "front/scan", "best_effort", 10.0, "laser", 3)  # fmt: skip
+    assert "plan" not in by_name
+    assert by_name["rear"].topic == "/rear" and by_name["rear"].direction == "out"
+    assert by_name["mine"].ros_type == "std_msgs/msg/String"
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "needle"),
+    [
+        ("domain_id", 300, "domain_id"),
+        ("node_name", "bad name", "node_name"),
+        ("discovery_range", "WORLD", "discovery_range"),
+        ("executor", "fast", "executor"),
+        ("topics/scan/topic", "/2scan", "topics/scan/topic"),
+        ("topics/scan/reliability", "sometimes", "reliability"),
+        ("topics/scan/durability", "forever", "durability"),
+        ("topics/scan/rate", -1.0, "rate"),
+        ("topics/scan/interface", "Position3DInterface::X", "interface"),
+        ("topics/x/kind", "telepathy", "topics/x/kind"),
+        ("topics/odom/topic", "/scan", "used by two mappings"),
+        ("generic/interfaces", ["NoSeparator"], "generic/interfaces"),
+    ],
+)
+def test_bad_values_name_their_key(path: str, value: Any, needle: str) -> None:
+    with pytest.raises(ConfigError, match=needle.replace("/", ".")):
+        parse_settings(cfg(**{path: value}))
+
+
+def test_json_topic_names_are_legal() -> None:
+    assert topic_for_interface("/fawkes", "TestInterface", "Bridge 1") == (
+        "/fawkes/TestInterface/Bridge_1"
+    )
+    assert topic_for_interface("/fawkes", "TransformInterface", "/tf/base-link") == (
+        "/fawkes/TransformInterface/tf/base_link"
+    )
+    assert topic_for_interface("/x", "T", "1st.one") == "/x/T/_1st_one"
+
+
+def test_json_messages_become_interface_messages() -> None:
+    text = json.dumps({"message": "SetTestInt", "fields": {"test_int": -5}})
+    msg = convert.json_to_message(_TestInterface, text)
+    assert msg.type_name() == "SetTestIntMessage" and msg.test_int == -5
+    for bad, needle in (
+        ("{", "not JSON"),
+        ('{"fields": {}}', "expected"),
+        ('{"message": "Nope"}', "no message type 'Nope'"),
+        ('{"message": "SetTestInt", "fields": {"nope": 1}}', "no field 'nope'"),
+        ('{"message": "SetTestInt", "fields": {"test_int": "x"}}', "test_int"),
+    ):
+        with pytest.raises(ValueError, match=needle):
+            convert.json_to_message(_TestInterface, bad)
+
+
+def test_path_points_skip_what_does_not_parse() -> None:
+    bb = LocalBlackBoard()
+    p: Any = bb.open_for_writing(NavPathInterface, "P")
+    p.path_node_1, p.path_node_2, p.path_node_3 = "1.0,2.0", "garbage", "3,4"
+    p.path_length = 3
+    assert convert.path_points(p) == [(1.0, 2.0), (3.0, 4.0)]
+    assert convert.yaw_to_quaternion(math.pi / 2) == pytest.approx(
+        (0.0, 0.0, math.sqrt(0.5), math.sqrt(0.5))
+    )
+
+
+def test_laser_and_twist_conversions_with_the_real_message_classes() -> None:
+    pytest.importorskip("sensor_msgs.msg", reason="the ros2 extra is not installed")
+    from fawkes.plugins.ros2.thread import _import_messages
+
+    msgs = _import_messages()
+    bb = LocalBlackBoard()
+    laser: Any = bb.open_for_writing(Laser360Interface, "L")
+    laser.frame = "base_laser"
+    laser.distances = [0.0] + [1.5] * 359
+    laser.write()
+    scan = convert.laser_to_ros(msgs, laser, "", 0.05, 20.0)
+    t = laser.timestamp()
+    assert (scan.header.stamp.sec, scan.header.stamp.nanosec) == (t.sec, t.usec * 1000)
+    assert scan.header.frame_id == "base_laser" and len(scan.ranges) == 360
+    assert math.isinf(scan.ranges[0]) and scan.ranges[1] == pytest.approx(1.5)
+    laser.clockwise_angle = True
+    assert convert.laser_to_ros(msgs, laser, "x", 0.0, 1.0).angle_increment < 0
+    tw = msgs.Twist()
+    tw.linear.x, tw.angular.z = 0.4, -0.2
+    m = convert.twist_to_message(MotorInterface, tw)
+    assert m.type_name() == "TransRotMessage"
+    assert (m.vx, m.omega) == pytest.approx((0.4, -0.2))
