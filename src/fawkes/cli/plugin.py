@@ -1,7 +1,8 @@
 """``fawkes plugin``: list, load, unload and reload plugins of a running instance.
 
 - ``fawkes plugin list [--json]``: every available plugin with its description, whether it
-  is loaded, and its threads.
+  is loaded, and its threads; then the topics (with rates) of plugins that report them (the
+  ``ros2`` bridge).
 - ``fawkes plugin load NAME[,NAME...]``: load plugins in order (dependencies first).
 - ``fawkes plugin unload NAME``: unload a plugin (a thread may veto; plugins depending on it
   must be unloaded first).
@@ -79,7 +80,32 @@ def _list(args: argparse.Namespace) -> int:
         out.print(table)
     else:
         out.print("no plugins" + (" loaded" if args.loaded else " available"))
+    for r in rows:
+        _print_topics(out, r)
     return 0
+
+
+def _print_topics(out: Any, row: dict[str, Any]) -> None:
+    """The topics (with rates) a loaded plugin reports in its status, e.g. the ros2 bridge."""
+    for status in row.get("status") or []:
+        topics = status.get("topics") if isinstance(status, dict) else None
+        if not topics:
+            continue
+        title = f"{row['name']}: {status.get('node', '')}".rstrip(": ")
+        t = Table(title=title, box=box.SIMPLE_HEAD, show_edge=False)
+        for col in ("Dir", "Topic", "Type", "Interface", "Rate (Hz)", "Count", "Dropped"):
+            t.add_column(col, justify="right" if col[0] in "RCD" and col != "Dir" else "left")
+        for tp in topics:
+            t.add_row(
+                str(tp.get("direction", "")),
+                str(tp.get("topic", "")),
+                str(tp.get("type", "")),
+                str(tp.get("interface", "")),
+                f"{float(tp.get('rate_hz', 0.0)):.1f}",
+                str(tp.get("count", "")),
+                str(tp.get("dropped", "")),
+            )
+        out.print(t)
 
 
 def _load(args: argparse.Namespace) -> int:

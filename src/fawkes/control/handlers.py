@@ -10,7 +10,7 @@ Operations (``args`` in parentheses, ``*`` marks streaming operations):
 
 ============== ===================================================================
 ``ping``       instance name, pid, protocol version, operations
-``plugin.list`` every available plugin: name, description, loaded, meta, threads
+``plugin.list`` every available plugin: name, description, loaded, meta, threads, status
 ``plugin.load`` (``names``: ``"a,b"`` or a list) → the loaded plugins
 ``plugin.unload`` (``name``) → ``{"name", "was_loaded"}``
 ``plugin.reload`` (``name``) → ``{"name"}``
@@ -281,6 +281,7 @@ class ControlHandlers:
                 "loaded": p.loaded,
                 "meta": p.meta,
                 "threads": threads.get(p.name, []),
+                "status": _plugin_status(pm, p.name) if p.loaded else [],
             }
             for p in pm.available()
         ]
@@ -381,3 +382,20 @@ def handle_request(
 ) -> dict[str, Any]:
     """Answer one non-streaming request about ``app`` (see :class:`ControlHandlers`)."""
     return ControlHandlers(app, instance).handle(request)
+
+
+def _plugin_status(pm: Any, name: str) -> list[Any]:
+    """What the plugin's threads report about themselves (``plugin_status()``, if they have it).
+
+    A thread may offer ``plugin_status() -> dict`` (the ros2 bridge lists its topics with
+    rates); one that raises is skipped, so a listing never fails because of a plugin.
+    """
+    out = []
+    for t in pm.threads_of(name):
+        fn = getattr(t, "plugin_status", None)
+        if callable(fn):
+            try:
+                out.append(jsonable(fn()))
+            except Exception:
+                continue
+    return out
