@@ -22,6 +22,7 @@ PACKAGES = [
     "fawkes.control",
     "fawkes.netcomm",
     "fawkes.webview",
+    "fawkes.plugins.ros2",
 ]
 
 

@@ -209,6 +209,20 @@ def demo() -> dict[str, Any]:
     return out
 
 
+def _web_view(thread: Any) -> dict[str, Any]:
+    """What the thread's web view routes answer (its JSON status and its page)."""
+    import asyncio
+
+    routes = {r.path: r for r in thread.webview_routes}
+    api = asyncio.run(routes["/api/ros2/topics"].endpoint(None))
+    page = asyncio.run(routes["/ros2/"].endpoint(None))
+    return {
+        "api": json.loads(api.body),
+        "page_fetches_api": b"/api/ros2/topics" in page.body,
+        "nav": [(n.title, n.url) for n in thread.webview_nav],
+    }
+
+
 def json_bridge() -> dict[str, Any]:
     """Generic JSON bridge: TestInterface fields out, a SetTestIntMessage back in."""
     from fawkes.interfaces import TestInterface
@@ -227,6 +241,8 @@ def json_bridge() -> dict[str, Any]:
     try:
         topic = "/fawkes/TestInterface/Bridge_1"
         app.step()  # POST_LOOP bridges the new interface
+        thread: Any = app.plugin_manager.threads_of("ros2")[0]
+        out["initial"] = [t["count"] for t in thread.plugin_status()["topics"]]
         peer.call(cmd="sub", topic=topic, type="String")
         peer.call(cmd="wait", topic=topic, count=1, timeout=0.5)  # discovery
         deadline = time.monotonic() + 15
@@ -259,8 +275,8 @@ def json_bridge() -> dict[str, Any]:
             time.sleep(0.01)
         time.sleep(0.3)
         out["messages"] = popped + [{"type": m.type_name()} for m in iter(writer.msgq_pop, None)]
-        thread = app.plugin_manager.threads_of("ros2")[0]
-        out["status"] = thread.plugin_status()  # type: ignore[attr-defined]
+        out["status"] = thread.plugin_status()
+        out["web"] = _web_view(thread)
         out["graph"] = peer.call(cmd="graph")
     finally:
         peer.close()

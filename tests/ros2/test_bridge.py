@@ -93,6 +93,7 @@ def test_json_bridge_both_ways_and_status(ready: None) -> None:
     assert got["fields"]["test_string"] == r["written"]["test_string"]
     assert got["timestamp"] == pytest.approx(r["stamp"])
     assert r["messages"] == [{"type": "SetTestIntMessage", "test_int": 4711}]
+    assert r["initial"] == [1, 0]  # bridged with a writer: its current state went out at once
     topics = {t["topic"]: t for t in r["status"]["topics"]}
     out = topics["/fawkes/TestInterface/Bridge_1"]
     assert out["direction"] == "out" and out["count"] >= 1
@@ -102,6 +103,10 @@ def test_json_bridge_both_ways_and_status(ready: None) -> None:
     assert r["status"]["discovery_range"] == "LOCALHOST"
     assert r["status"]["domain_id"] == 42
     assert "/fawkes" in r["graph"]["nodes"]
+    web = r["web"]  # the web view's ROS 2 page and its data
+    assert {t["topic"] for t in web["api"]["topics"]} == set(topics)
+    assert web["api"]["node"] == "/fawkes" and web["page_fetches_api"]
+    assert web["nav"] == [["ROS 2", "/ros2/"]]
 
 
 def test_unload_and_reload_leave_no_participant_thread_or_file(ready: None) -> None:

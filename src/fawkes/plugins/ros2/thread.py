@@ -382,7 +382,10 @@ class Ros2Thread(
             return
         reader = self._reader(m.interface)
         make = self._converter(m)
-        self._listen(m.name, reader, self._publisher_fn(pub, st, make, m.rate))
+        publish = self._publisher_fn(pub, st, make, m.rate)
+        if reader.has_writer():  # loaded after the writer: its current state goes out at once
+            publish(reader, force=True)
+        self._listen(m.name, reader, publish)
 
     def _converter(self, m: Mapping) -> Any:
         msgs = self._msgs
@@ -412,7 +415,7 @@ class Ros2Thread(
         last = [-1e18]
         life = self._life
 
-        def publish(iface: Any) -> None:
+        def publish(iface: Any, force: bool = False) -> None:
             if period:
                 now = time.monotonic()
                 if now - last[0] < period:
@@ -421,7 +424,7 @@ class Ros2Thread(
             iface.read()
             msg = make(iface)
             with life:
-                if self._closing:
+                if self._closing and not force:
                     return
                 pub.publish(msg)
             st.tick()
