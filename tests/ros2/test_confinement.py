@@ -58,3 +58,23 @@ def test_importing_fawkes_and_the_plugin_does_not_load_rclpy() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"
+
+
+def test_without_rclpy_the_plugin_fails_to_load_with_the_install_hint() -> None:
+    code = (
+        "import sys; sys.modules['rclpy'] = None\n"  # as if the ros2 extra were not installed
+        "from fawkes import Application\n"
+        "from fawkes.errors import PluginLoadError\n"
+        "app = Application()\n"
+        "try:\n"
+        "    app.plugin_manager.load('ros2')\n"
+        "except PluginLoadError as e:\n"
+        "    print('ERR', e)\n"
+        "print('LOADED', app.plugin_manager.loaded())\n"
+        "app.stop()\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert "pip install 'fawkes-py[ros2]'" in out.stdout
+    assert "LOADED []" in out.stdout
+    assert "Traceback" not in out.stdout
