@@ -187,7 +187,7 @@ def idle(kind: str, seconds: float) -> None:
         cfg.set_value("/fawkes/logging/targets", ["cache"])
         app = Application(cfg)
         app.start()
-        time.sleep(1.0)
+        time.sleep(min(1.0, seconds))  # settle
         c0, w0 = time.process_time(), _perf()
         time.sleep(seconds)
         c1, w1 = time.process_time(), _perf()
@@ -196,7 +196,7 @@ def idle(kind: str, seconds: float) -> None:
         ros = _rclpy_node("bench_idle")
         ticks = [0]
         ros[1].create_timer(0.01, lambda: ticks.__setitem__(0, ticks[0] + 1))
-        time.sleep(1.0)
+        time.sleep(min(1.0, seconds))
         c0, w0 = time.process_time(), _perf()
         time.sleep(seconds)
         c1, w1 = time.process_time(), _perf()
@@ -396,7 +396,7 @@ def _demo_rate(with_bridge: bool, seconds: float) -> float:
         "sim,localization,navigator,agent,counter" + (",ros2" if with_bridge else "")
     )
     app.start()
-    time.sleep(1.0)
+    time.sleep(min(1.0, seconds))  # settle
     c0, t0 = count[0], _perf()
     time.sleep(seconds)
     c1, t1 = count[0], _perf()

@@ -14,19 +14,21 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[2]
 RUNNER = REPO / "bench" / "run.py"
 LOCAL_IDS = ("P1", "P2", "P3", "P10", "P10open")
 KEYS = ("id", "value", "unit", "baseline", "ratio")
 
 
-def _run(*args: str) -> subprocess.CompletedProcess[str]:
+def _run(*args: str, timeout: float = 50) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, str(RUNNER), *args],
         cwd=REPO,
         capture_output=True,
         text=True,
-        timeout=50,
+        timeout=timeout,
         check=False,
     )
 
@@ -37,9 +39,12 @@ def _rows(path: Path) -> dict[str, dict[str, Any]]:
     return {row["id"]: row for row in data}
 
 
+@pytest.mark.slow
+@pytest.mark.timeout(200)
 def test_quick_run_writes_every_local_figure(tmp_path: Path) -> None:
+    # Every registered module in quick mode (the network, demo and ROS 2 ones spawn processes).
     out = tmp_path / "results.json"
-    proc = _run("--quick", "--out", str(out))
+    proc = _run("--quick", "--out", str(out), timeout=190)
     assert proc.returncode == 0, proc.stderr
     rows = _rows(out)
     assert set(LOCAL_IDS) <= set(rows)
