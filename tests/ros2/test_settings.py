@@ -39,7 +39,7 @@ def test_defaults_are_the_nav2_and_rviz_names() -> None:
     by_name = {m.name: m for m in s.mappings}
     assert by_name["map"].durability == "transient_local" and by_name["map"].depth == 1
     assert all(m.reliability == "reliable" for m in s.mappings)
-    assert (s.node_name, s.namespace, s.domain_id, s.executor) == ("fawkes", "", 0, "events")
+    assert (s.node_name, s.namespace, s.domain_id, s.executor) == ("fawkes", "", None, "events")
     assert s.discovery_range == ""  # not configured: environment, else LOCALHOST
     assert s.map_source == ""  # no /demo/map: no map to publish
     assert len(DEFAULT_MAPPINGS) == 8

@@ -51,7 +51,7 @@ def test_topic_rates_reach_plugin_list_and_its_table() -> None:
         for _ in range(5):
             thread.stats.tick()
             time.sleep(0.01)
-        assert 10.0 < thread.stats.rate() < 200.0  # 5 ticks 10 ms apart (a loaded machine: less)
+        assert 0.0 < thread.stats.rate() <= 101.0  # 5 ticks at least 10 ms apart
         rows = {r["name"]: r for r in h.handle({"op": "plugin.list", "args": {}})["result"]}
         (status,) = rows["reporter"]["status"]  # the broken thread is skipped
         (topic,) = status["topics"]

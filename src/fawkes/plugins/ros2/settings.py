@@ -6,8 +6,10 @@ naming the key. Keys (all under ``/fawkes/ros2``; see ``docs/ros2.md``)::
 
     node_name        string "fawkes"      the ROS 2 node's name
     namespace        string ""            its namespace ("" = the root)
-    domain_id        uint   0             ROS_DOMAIN_ID of the node's context (0-232)
-    discovery_range  string "LOCALHOST"   LOCALHOST, SUBNET, OFF or SYSTEM_DEFAULT
+    domain_id        uint   (unset)       the node's domain (0-232); unset: ROS_DOMAIN_ID, else 0
+    discovery_range  string (unset)       LOCALHOST, SUBNET, OFF or SYSTEM_DEFAULT; unset: the
+                                          environment's ROS_AUTOMATIC_DISCOVERY_RANGE, else
+                                          LOCALHOST
     executor         string "events"      events (rclpy's EventsExecutor) or single_threaded
     default_mapping  bool   true          bridge the standard topics below
     topics/<name>/   per mapping: enabled, kind, topic, interface, frame, child_frame, rate,
@@ -129,7 +131,8 @@ class Ros2Settings:
     Attributes:
         node_name: The node's name.
         namespace: The node's namespace.
-        domain_id: The DDS domain.
+        domain_id: The DDS domain; None when not configured (then the environment's
+            ``ROS_DOMAIN_ID``, else 0).
         discovery_range: ``ROS_AUTOMATIC_DISCOVERY_RANGE`` for the node's context; "" when
             not configured (then the environment's value, else ``LOCALHOST``).
         executor: ``events`` or ``single_threaded``.
@@ -142,7 +145,7 @@ class Ros2Settings:
 
     node_name: str = "fawkes"
     namespace: str = ""
-    domain_id: int = 0
+    domain_id: int | None = None
     discovery_range: str = ""
     executor: str = "events"
     mappings: tuple[Mapping, ...] = ()
@@ -270,7 +273,9 @@ def parse_settings(config: Any) -> Ros2Settings:
     if ns not in ("", "/"):
         _check_topic(ns if ns.startswith("/") else "/" + ns, f"{PREFIX}/namespace")
         ns = ns if ns.startswith("/") else "/" + ns
-    domain = int(_number(config, f"{PREFIX}/domain_id", 0, 0, 232))
+    domain: int | None = None  # not configured: the environment's ROS_DOMAIN_ID, else 0
+    if config.exists(f"{PREFIX}/domain_id"):
+        domain = int(_number(config, f"{PREFIX}/domain_id", 0, 0, 232))
     rng = ""  # not configured: the environment's ROS_AUTOMATIC_DISCOVERY_RANGE, else LOCALHOST
     if config.exists(f"{PREFIX}/discovery_range"):
         rng = _choice(

@@ -167,6 +167,9 @@ class Ros2Thread(
         self._clock_pub: Any = None
         self._clock_stats: TopicStats | None = None
         self._warned: set[str] = set()
+        self._discovery = ""
+        self._domain = 0
+        self._executor_kind = ""
         # Per instance: the routes are bound to this thread (the aspect allows that).
         self.webview_routes = self._routes()  # type: ignore[misc]
         self.webview_nav = [WebviewNavEntry("ROS 2", "/ros2/")]  # type: ignore[misc]
@@ -189,18 +192,26 @@ class Ros2Thread(
                 "pip install 'fawkes-py[ros2]'",
                 plugin="ros2",
             ) from None
+        try:
+            self._msgs = _import_messages()
+        except ImportError as e:
+            raise PluginLoadError(
+                f"the ros2 plugin needs the ROS 2 message packages, {e.name} is missing: "
+                "pip install 'fawkes-py[ros2]'",
+                plugin="ros2",
+            ) from None
         s = self.settings
         rng = s.discovery_range or os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") or "LOCALHOST"
         if rng != "SYSTEM_DEFAULT":
             os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = rng
         self._discovery = rng
+        self._domain = s.domain_id if s.domain_id is not None else _env_domain()
         self._rclpy = rclpy
-        self._msgs = _import_messages()
         ctx = rclpy.Context()
         rclpy.init(
             args=["--ros-args", "--disable-external-lib-logs", "--disable-rosout-logs"],
             context=ctx,
-            domain_id=s.domain_id,
+            domain_id=self._domain,
         )
         self._context = ctx
         try:
@@ -220,9 +231,8 @@ class Ros2Thread(
                 executor = SingleThreadedExecutor(context=ctx)
             executor.add_node(self.node)
             self._executor = executor
-            self._executor_kind = (
-                "events" if executor.__class__.__name__ == "EventsExecutor" else ("single_threaded")
-            )
+            kind = type(executor).__name__
+            self._executor_kind = "events" if kind == "EventsExecutor" else "single_threaded"
             self._stop.clear()
             self._closing = False
             self._spin_thread = threading.Thread(
@@ -236,7 +246,7 @@ class Ros2Thread(
             self.name,
             "ROS 2 node %s (domain %d, discovery %s): %d topics",
             self.node_fqn(),
-            s.domain_id,
+            self._domain,
             rng,
             len(self._stats),
         )
@@ -312,9 +322,9 @@ class Ros2Thread(
         """The bridge's node and topics with counts and rates (for ``fawkes plugin list``)."""
         return {
             "node": self.node_fqn(),
-            "domain_id": self.settings.domain_id,
-            "discovery_range": getattr(self, "_discovery", ""),
-            "executor": getattr(self, "_executor_kind", ""),
+            "domain_id": self._domain,
+            "discovery_range": self._discovery,
+            "executor": self._executor_kind,
             "topics": [st.as_dict() for st in self._stats.values()],
         }
 
@@ -532,6 +542,12 @@ class Ros2Thread(
             self._setup(m)
             back = Mapping(f"json-in-{uid}", "json_in", m.topic + "/messages", uid)
             self._setup(back)
+
+
+def _env_domain() -> int:
+    """``ROS_DOMAIN_ID`` of the environment if it is a valid domain id, else 0."""
+    text = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    return int(text) if text.isdigit() and int(text) <= 232 else 0
 
 
 def _import_messages() -> convert.RosMsgs:
