@@ -155,3 +155,39 @@ def test_laser_and_twist_conversions_with_the_real_message_classes() -> None:
     m = convert.twist_to_message(MotorInterface, tw)
     assert m.type_name() == "TransRotMessage"
     assert (m.vx, m.omega) == pytest.approx((0.4, -0.2))
+
+
+class _Sink:
+    """Stands in for a publisher: keeps what is published."""
+
+    def __init__(self) -> None:
+        self.sent: list[Any] = []
+
+    def publish(self, msg: Any) -> None:
+        self.sent.append(msg)
+
+
+def test_rate_limits_publishing_and_every_write_goes_out_without_one() -> None:
+    from fawkes.plugins.ros2 import Ros2Thread, TopicStats
+
+    thread = Ros2Thread(parse_settings(Configuration()))
+    thread._closing = False  # as after init(): no node needed for the limiter
+    bb = LocalBlackBoard()
+    w: Any = bb.open_for_writing(_TestInterface, "R")
+    r: Any = bb.open_for_reading(_TestInterface, "R")
+    limited, every = _Sink(), _Sink()
+    st1 = TopicStats("/a", "std_msgs/msg/String", "out", "")
+    st2 = TopicStats("/b", "std_msgs/msg/String", "out", "")
+    fn_limited = thread._publisher_fn(limited, st1, lambda i: i.test_int, rate=0.5)
+    fn_every = thread._publisher_fn(every, st2, lambda i: i.test_int, rate=0.0)
+    for k in range(1, 21):
+        w.test_int = k
+        w.write()
+        fn_limited(r)
+        fn_every(r)
+    assert every.sent == list(range(1, 21))
+    assert limited.sent == [1]  # at most one per 2 s
+    assert (st1.count, st2.count) == (1, 20)
+    thread._closing = True  # unloading: nothing goes out any more
+    fn_every(r)
+    assert len(every.sent) == 20
