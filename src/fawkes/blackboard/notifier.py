@@ -137,6 +137,9 @@ class ListenerRegistry(abc.ABC):
 
     def _init_registry(self) -> None:
         self._listeners: dict[int, tuple[BlackBoardInterfaceListener, int]] = {}
+        # The records each listener has entries in (by listener id): detaching visits only
+        # those, so closing many instances each with its own listener stays linear.
+        self._attached: dict[int, dict[int, ListenerEntries]] = {}
         self._observers: list[BlackBoardInterfaceObserver] = []
 
     @abc.abstractmethod
@@ -148,15 +151,17 @@ class ListenerRegistry(abc.ABC):
         """Every record with listener entries."""
 
     def _attach(self, listener: BlackBoardInterfaceListener, flags: int) -> None:
+        attached = self._attached.setdefault(id(listener), {})
         for flag, source, attr in _GROUPS:
             if flags & flag:
                 for iface in getattr(listener, source):
                     entries = self._entries_of(iface)
                     if entries is not None:
                         entries.add_entry(attr, listener, iface)
+                        attached[id(entries)] = entries
 
     def _detach(self, listener: BlackBoardInterfaceListener) -> None:
-        for entries in self._all_entries():
+        for entries in self._attached.pop(id(listener), {}).values():
             entries.drop_listener(listener)
 
     def register_listener(

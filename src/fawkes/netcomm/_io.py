@@ -20,7 +20,7 @@ from collections.abc import Callable
 
 from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, FrameDecoder
 
-__all__ = ["DEFAULT_MAX_QUEUED", "Connection", "IOLoop", "configure_socket"]
+__all__ = ["DEFAULT_MAX_QUEUED", "Connection", "IOLoop", "InboundBudget", "configure_socket"]
 
 _log = logging.getLogger("fawkes.netcomm")
 
@@ -178,6 +178,60 @@ class IOLoop:
         self._wake_w.close()
 
 
+class InboundBudget:
+    """The bytes that incoming, not yet complete frames hold across many connections.
+
+    A server shares one budget between its connections (loop thread only). Each read charges
+    the connection for what its decoder buffers; when the total exceeds ``limit`` the
+    connections holding the most are closed until it fits again, so one peer announcing huge
+    frames cannot crowd out the others, and many peers together cannot exhaust memory.
+
+    Args:
+        limit: The most bytes all connections together may buffer.
+
+    Attributes:
+        enforced: How many connections were closed for exceeding the budget.
+    """
+
+    def __init__(self, limit: int) -> None:
+        if limit < 1:
+            raise ValueError(f"inbound buffer limit must be at least 1 byte, got {limit}")
+        self.limit = limit
+        self.used = 0
+        self.enforced = 0
+        self._holders: dict[int, Connection] = {}
+
+    def charge(self, conn: Connection) -> bool:
+        """Account ``conn``'s buffered bytes now; True if the budget is exceeded."""
+        now = conn.decoder.buffered
+        self.used += now - conn.accounted
+        conn.accounted = now
+        if now:
+            self._holders[id(conn)] = conn
+        else:
+            self._holders.pop(id(conn), None)
+        return self.used > self.limit
+
+    def release(self, conn: Connection) -> None:
+        """Forget ``conn``'s bytes (it closed)."""
+        self.used -= conn.accounted
+        conn.accounted = 0
+        self._holders.pop(id(conn), None)
+
+    def enforce(self) -> None:
+        """Close the biggest holders until the total fits the limit."""
+        holders = sorted(self._holders.values(), key=lambda c: c.accounted, reverse=True)
+        for conn in holders:
+            if self.used <= self.limit:
+                break
+            self.enforced += 1
+            conn.close(
+                f"incoming data limit: {conn.accounted} bytes of unfinished frames, and all "
+                f"connections together hold more than {self.limit} "
+                "(/fawkes/fawkesnet/max_buffered_bytes)"
+            )
+
+
 class Connection:
     """One TCP stream: frame reassembly in, a send queue out.
 
@@ -190,6 +244,7 @@ class Connection:
         on_close: Called in the loop thread once the connection closed, with the reason.
         max_payload: Largest payload accepted; a bigger one closes the connection.
         max_queued: Bytes allowed in the send queue; more closes the connection.
+        budget: The shared limit of incoming buffered bytes (a server's), or None.
     """
 
     def __init__(
@@ -202,8 +257,11 @@ class Connection:
         on_close: Callable[[Connection, str], None],
         max_payload: int = DEFAULT_MAX_PAYLOAD,
         max_queued: int = DEFAULT_MAX_QUEUED,
+        budget: InboundBudget | None = None,
     ) -> None:
         configure_socket(sock)
+        self.budget = budget
+        self.accounted = 0
         self.loop = loop
         self.sock = sock
         self.ident = ident
@@ -336,6 +394,11 @@ class Connection:
         except ValueError as e:
             self.close(f"malformed frame: {e}")
             return
+        budget = self.budget
+        if budget is not None and budget.charge(self):
+            budget.enforce()
+            if self.closed:
+                return
         for frame in frames:
             if self.closed:
                 return
@@ -352,6 +415,8 @@ class Connection:
             self.closed = True
             self._out.clear()
             self._out_bytes = 0
+        if self.budget is not None:
+            self.budget.release(self)
         self.loop.unregister(self.sock)
         try:
             self.sock.close()

@@ -13,24 +13,40 @@ Handlers and any other thread send with :meth:`FawkesNetworkServer.send` and
 
 from __future__ import annotations
 
+import functools
 import logging
 import socket
 import threading
+import time
 from collections.abc import Iterable
 from dataclasses import dataclass
 
 from fawkes.errors import NetworkError
-from fawkes.netcomm._io import DEFAULT_MAX_QUEUED, Connection, IOLoop
+from fawkes.netcomm._io import DEFAULT_MAX_QUEUED, Connection, InboundBudget, IOLoop
+from fawkes.netcomm.dialect import Dialect, parse_dialect
 from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, encode_frame
 from fawkes.netcomm.handler import FawkesNetworkHandler
 from fawkes.netcomm.ids import msg_name
 
-__all__ = ["DEFAULT_PORT", "ClientInfo", "FawkesNetworkServer", "parse_address"]
+__all__ = [
+    "DEFAULT_MAX_BUFFERED",
+    "DEFAULT_MAX_CONNECTIONS",
+    "DEFAULT_PORT",
+    "ClientInfo",
+    "Endpoint",
+    "FawkesNetworkServer",
+    "parse_address",
+    "parse_endpoint",
+]
 
 _log = logging.getLogger("fawkes.netcomm")
 
 #: The port C++ Fawkes listens on.
 DEFAULT_PORT = 1910
+#: Default limit of connected clients; more connections are closed at once.
+DEFAULT_MAX_CONNECTIONS = 128
+#: Default limit of bytes of unfinished incoming frames across all connections (64 MiB).
+DEFAULT_MAX_BUFFERED = 64 * 1024 * 1024
 
 
 def parse_address(text: str, default_port: int = DEFAULT_PORT) -> tuple[str, int]:
@@ -64,6 +80,37 @@ def parse_address(text: str, default_port: int = DEFAULT_PORT) -> tuple[str, int
 
 
 @dataclass(frozen=True, slots=True)
+class Endpoint:
+    """One address the server listens on and the blackboard dialect spoken there.
+
+    Attributes:
+        host: Address to bind.
+        port: TCP port (0: a free one).
+        dialect: The blackboard dialect of every client connecting here.
+    """
+
+    host: str
+    port: int
+    dialect: Dialect = Dialect.MASTER
+
+
+def parse_endpoint(text: str, default_port: int = DEFAULT_PORT) -> Endpoint:
+    """``"host:port"`` or ``"host:port/DIALECT"`` (``1.3`` or ``master``) as an :class:`Endpoint`.
+
+    Without a dialect the endpoint speaks ``master`` (the newer blackboard dialect).
+
+    Raises:
+        ValueError: If the address or the dialect is malformed.
+    """
+    addr, dialect = text.strip(), Dialect.MASTER
+    if "/" in addr:
+        addr, _, name = addr.rpartition("/")
+        dialect = parse_dialect(name, f"endpoint {text!r}: dialect")
+    host, port = parse_address(addr, default_port)
+    return Endpoint(host, port, dialect)
+
+
+@dataclass(frozen=True, slots=True)
 class ClientInfo:
     """A connected client, for tools and tests.
 
@@ -73,6 +120,7 @@ class ClientInfo:
         frames_in: Frames received and handled so far.
         frames_out: Frames sent (or queued) so far.
         queued_bytes: Bytes waiting in the send queue.
+        dialect: The blackboard dialect of its endpoint.
     """
 
     id: int
@@ -80,6 +128,7 @@ class ClientInfo:
     frames_in: int
     frames_out: int
     queued_bytes: int
+    dialect: Dialect = Dialect.MASTER
 
 
 class FawkesNetworkServer:
@@ -88,8 +137,16 @@ class FawkesNetworkServer:
     Args:
         host: Address to bind (default loopback only).
         port: TCP port; 0 picks a free one (see :attr:`port` after :meth:`start`).
-        max_payload: Largest payload accepted from a client.
+        dialect: The blackboard dialect spoken on this endpoint (more endpoints, each with
+            its dialect: :meth:`add_endpoint`).
+        max_payload: Largest payload accepted from a client (at most ``max_buffered``).
         max_queued: Bytes that may wait for one client before it is disconnected.
+        max_connections: Clients served at a time; a connection beyond is closed at once.
+        max_buffered: Bytes of unfinished incoming frames all clients together may hold;
+            beyond it the connections holding most are closed.
+
+    Raises:
+        ValueError: If a limit is not positive.
     """
 
     def __init__(
@@ -97,20 +154,31 @@ class FawkesNetworkServer:
         host: str = "127.0.0.1",
         port: int = DEFAULT_PORT,
         *,
+        dialect: Dialect | str = Dialect.MASTER,
         max_payload: int = DEFAULT_MAX_PAYLOAD,
         max_queued: int = DEFAULT_MAX_QUEUED,
+        max_connections: int = DEFAULT_MAX_CONNECTIONS,
+        max_buffered: int = DEFAULT_MAX_BUFFERED,
     ) -> None:
+        if max_connections < 1:
+            raise ValueError(f"max_connections must be at least 1, got {max_connections}")
+        self._endpoints = [Endpoint(host, port, parse_dialect(dialect))]
         self._host = host
         self._port = port
-        self._max_payload = max_payload
+        self._budget = InboundBudget(max_buffered)
+        self._max_payload = min(max_payload, max_buffered)
         self._max_queued = max_queued
+        self._max_connections = max_connections
         self._handlers: dict[int, FawkesNetworkHandler] = {}
         self._conns: dict[int, Connection] = {}
+        self._dialects: dict[int, Dialect] = {}
         self._lock = threading.Lock()
         self._next_id = 1
         self._accepted = 0
+        self._refused = 0
+        self._refusal_logged = 0.0
         self._loop: IOLoop | None = None
-        self._listener: socket.socket | None = None
+        self._listeners: list[tuple[socket.socket, Endpoint]] = []
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 
@@ -141,15 +209,33 @@ class FawkesNetworkServer:
 
     # ------------------------------------------------------------------ life cycle
 
+    def add_endpoint(self, host: str, port: int, dialect: Dialect | str) -> None:
+        """Listen on ``host:port`` too, speaking ``dialect`` there (before :meth:`start`).
+
+        Raises:
+            RuntimeError: If the server runs already.
+        """
+        if self._thread is not None:
+            raise RuntimeError("endpoints are added before the server starts")
+        self._endpoints.append(Endpoint(host, port, parse_dialect(dialect)))
+
+    def endpoints(self) -> list[Endpoint]:
+        """The endpoints (with the real ports after :meth:`start`)."""
+        return list(self._endpoints)
+
     @property
     def host(self) -> str:
-        """The bound address."""
+        """The bound address (of the first endpoint)."""
         return self._host
 
     @property
     def port(self) -> int:
-        """The bound port (the real one after :meth:`start`, also for port 0)."""
+        """The bound port of the first endpoint (the real one after :meth:`start`)."""
         return self._port
+
+    def client_dialect(self, client_id: int) -> Dialect:
+        """The blackboard dialect of ``client_id``'s endpoint (``MASTER`` if unknown)."""
+        return self._dialects.get(client_id, Dialect.MASTER)
 
     def is_running(self) -> bool:
         """True between :meth:`start` and :meth:`stop`."""
@@ -164,9 +250,40 @@ class FawkesNetworkServer:
         """
         if self._thread is not None:
             return
+        bound: list[tuple[socket.socket, Endpoint]] = []
+        try:
+            for ep in self._endpoints:
+                sock = self._bind(ep)
+                bound.append((sock, Endpoint(ep.host, sock.getsockname()[1], ep.dialect)))
+        except BaseException:
+            for sock, _ep in bound:
+                sock.close()
+            raise
+        self._listeners = bound
+        self._endpoints = [ep for _sock, ep in bound]
+        self._port = self._endpoints[0].port
+        loop = IOLoop()
+        self._loop = loop
+        for sock, ep in bound:
+            loop.register(sock, functools.partial(self._accept, sock, ep))
+        self._stop.clear()
+        t = threading.Thread(target=self._run, name=f"fawkesnet-server:{self._port}", daemon=True)
+        loop.thread = t
+        self._thread = t
+        t.start()
+        for ep in self._endpoints:
+            _log.info(
+                "fawkes network server listening on %s:%d (blackboard dialect %s)",
+                ep.host,
+                ep.port,
+                ep.dialect.value,
+            )
+
+    @staticmethod
+    def _bind(ep: Endpoint) -> socket.socket:
         try:
             infos = socket.getaddrinfo(
-                self._host, self._port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE
+                ep.host, ep.port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE
             )
             family, _type, _proto, _canon, addr = infos[0]
             sock = socket.socket(family, socket.SOCK_STREAM)
@@ -180,19 +297,9 @@ class FawkesNetworkServer:
                 raise
         except OSError as e:
             raise NetworkError(
-                f"fawkes network server cannot listen on {self._host}:{self._port}: {e}"
+                f"fawkes network server cannot listen on {ep.host}:{ep.port}: {e}"
             ) from e
-        self._port = sock.getsockname()[1]
-        self._listener = sock
-        loop = IOLoop()
-        self._loop = loop
-        loop.register(sock, self._accept)
-        self._stop.clear()
-        t = threading.Thread(target=self._run, name=f"fawkesnet-server:{self._port}", daemon=True)
-        loop.thread = t
-        self._thread = t
-        t.start()
-        _log.info("fawkes network server listening on %s:%d", self._host, self._port)
+        return sock
 
     def _run(self) -> None:
         loop = self._loop
@@ -202,10 +309,11 @@ class FawkesNetworkServer:
         self._shutdown_in_loop()
 
     def _shutdown_in_loop(self) -> None:
-        if self._listener is not None and self._loop is not None:
-            self._loop.unregister(self._listener)
-            self._listener.close()
-            self._listener = None
+        if self._loop is not None:
+            for sock, _ep in self._listeners:
+                self._loop.unregister(sock)
+                sock.close()
+        self._listeners = []
         with self._lock:
             conns = list(self._conns.values())
         for conn in conns:
@@ -243,10 +351,23 @@ class FawkesNetworkServer:
 
     # ------------------------------------------------------------------ connections
 
-    def _accept(self) -> None:
-        listener = self._listener
+    def _refuse(self, sock: socket.socket, peer: str) -> None:
+        sock.close()
+        self._refused += 1
+        now = time.monotonic()
+        if now - self._refusal_logged >= 10.0:  # one line per 10 s under a connection flood
+            self._refusal_logged = now
+            _log.warning(
+                "fawkes network server: connection from %s refused: %d clients connected, the "
+                "limit (/fawkes/fawkesnet/max_connections); %d refused so far",
+                peer,
+                len(self._conns),
+                self._refused,
+            )
+
+    def _accept(self, listener: socket.socket, ep: Endpoint) -> None:
         loop = self._loop
-        if listener is None or loop is None:
+        if loop is None:
             return
         for _ in range(64):
             try:
@@ -256,10 +377,13 @@ class FawkesNetworkServer:
             except OSError as e:
                 _log.warning("fawkes network server: accept failed: %s", e)
                 return
+            peer = f"{addr[0]}:{addr[1]}"
+            if len(self._conns) >= self._max_connections:
+                self._refuse(sock, peer)
+                continue
             with self._lock:
                 ident = self._next_id
                 self._next_id += 1
-            peer = f"{addr[0]}:{addr[1]}"
             conn = Connection(
                 loop,
                 sock,
@@ -269,9 +393,11 @@ class FawkesNetworkServer:
                 self._closed,
                 self._max_payload,
                 self._max_queued,
+                self._budget,
             )
             with self._lock:
                 self._conns[ident] = conn
+                self._dialects[ident] = ep.dialect
                 self._accepted += 1
                 handlers = list(self._handlers.values())
             conn.start()
@@ -297,6 +423,8 @@ class FawkesNetworkServer:
                 h.client_disconnected(conn.ident)
             except Exception:
                 _log.exception("client_disconnected of %r failed", h)
+        with self._lock:
+            self._dialects.pop(conn.ident, None)
 
     def _dispatch(self, conn: Connection, frame: Frame) -> None:
         handler = self._handlers.get(frame.cid)
@@ -329,12 +457,35 @@ class FawkesNetworkServer:
         """How many client connections were accepted since :meth:`start`."""
         return self._accepted
 
+    @property
+    def connections_refused(self) -> int:
+        """How many connections were closed at once because ``max_connections`` were served."""
+        return self._refused
+
+    @property
+    def connections_over_budget(self) -> int:
+        """How many connections were closed for exceeding ``max_buffered`` together."""
+        return self._budget.enforced
+
+    @property
+    def buffered_bytes(self) -> int:
+        """Bytes of unfinished incoming frames held right now, all connections together."""
+        return self._budget.used
+
     def client_info(self) -> list[ClientInfo]:
         """The connected clients with their frame counters, by id."""
         with self._lock:
             conns = sorted(self._conns.values(), key=lambda c: c.ident)
         return [
-            ClientInfo(c.ident, c.peer, c.frames_in, c.frames_out, c.queued_bytes()) for c in conns
+            ClientInfo(
+                c.ident,
+                c.peer,
+                c.frames_in,
+                c.frames_out,
+                c.queued_bytes(),
+                self.client_dialect(c.ident),
+            )
+            for c in conns
         ]
 
     def client_address(self, client_id: int) -> str:

@@ -67,7 +67,10 @@ if TYPE_CHECKING:
     from fawkes.interface.message import Message
     from fawkes.netcomm.server import FawkesNetworkServer
 
-__all__ = ["BlackBoardNetworkHandler"]
+__all__ = ["DEFAULT_MAX_INTERFACES_PER_CLIENT", "BlackBoardNetworkHandler"]
+
+#: How many instances one client may hold open at a time (``OPEN_FAILURE`` beyond).
+DEFAULT_MAX_INTERFACES_PER_CLIENT = 1000
 
 _log = logging.getLogger("fawkes.netcomm")
 _CID = ComponentId.BLACKBOARD
@@ -215,15 +218,35 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
     Args:
         blackboard: The blackboard (usually the ``fawkesnet`` thread's view of it).
         server: The server to send through.
+        max_interfaces_per_client: Instances one client may hold open at a time; one more
+            open request is answered with ``OPEN_FAILURE`` (``UNKNOWN_ERR``, the protocol's
+            generic error) and opens nothing.
+
+    Raises:
+        ValueError: If ``max_interfaces_per_client`` is not positive.
     """
 
     component_id = _CID
 
-    def __init__(self, blackboard: BlackBoard, server: FawkesNetworkServer) -> None:
+    def __init__(
+        self,
+        blackboard: BlackBoard,
+        server: FawkesNetworkServer,
+        *,
+        max_interfaces_per_client: int = DEFAULT_MAX_INTERFACES_PER_CLIENT,
+    ) -> None:
+        if max_interfaces_per_client < 1:
+            raise ValueError(
+                f"max_interfaces_per_client must be at least 1, got {max_interfaces_per_client}"
+            )
         self._bb = blackboard
         self._server = server
+        self._max_per_client = max_interfaces_per_client
         self._lock = threading.Lock()
         self._served: dict[bytes, _Served] = {}
+        # The same instances by client: a disconnect closes them in one pass.
+        self._by_client: dict[int, dict[bytes, _Served]] = {}
+        self._cap_logged: set[int] = set()
         self._observer = _Observer(server)
         blackboard.register_observer(self._observer)
 
@@ -262,6 +285,18 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
 
     def _open(self, client_id: int, req: OpenMessage, writer: bool) -> None:
         uid = f"{req.type}::{req.id}"
+        if len(self._by_client.get(client_id, ())) >= self._max_per_client:
+            if client_id not in self._cap_logged:  # once per client: an attack is not news
+                self._cap_logged.add(client_id)
+                _log.warning(
+                    "client %d (%s) holds %d instances, the limit "
+                    "(/fawkes/fawkesnet/max_interfaces_per_client): further opens fail",
+                    client_id,
+                    self._server.client_address(client_id),
+                    self._max_per_client,
+                )
+            self._fail(client_id, BBError.UNKNOWN_ERR)
+            return
         cls = registry.resolve(req.type) if req.type.isalnum() else None
         if cls is None:
             _log.warning("remote open of %s failed: interface type unknown", uid)
@@ -303,6 +338,7 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
         self._bb.register_listener(listener, BBIL_FLAG_ALL)
         with self._lock:
             self._served[served.key] = served
+            self._by_client.setdefault(client_id, {})[served.key] = served
         with served.lock:
             if not writer:
                 iface.read()
@@ -332,6 +368,9 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
             return
         with self._lock:
             self._served.pop(key, None)
+            mine = self._by_client.get(client_id)
+            if mine is not None:
+                mine.pop(key, None)
         self._release(served)
 
     def _release(self, served: _Served) -> None:
@@ -397,9 +436,10 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
     def client_disconnected(self, client_id: int) -> None:
         """Close every instance the client had open."""
         with self._lock:
-            mine = [s for s in self._served.values() if s.client == client_id]
+            mine = list(self._by_client.pop(client_id, {}).values())
             for s in mine:
-                del self._served[s.key]
+                self._served.pop(s.key, None)
+            self._cap_logged.discard(client_id)
         for s in mine:
             self._release(s)
 
@@ -408,6 +448,7 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
         with self._lock:
             everything = list(self._served.values())
             self._served.clear()
+            self._by_client.clear()
         for s in everything:
             self._release(s)
         self._bb.unregister_observer(self._observer)

@@ -22,3 +22,10 @@ fawkes:
     # Address of the Fawkes network protocol server (fawkesnet plugin, for ffplugin,
     # ffconfig, fflogview and C++ RemoteBlackBoard); host:port
     listen: "127.0.0.1:1910"
+
+    # Limits against a flooding client (docs/security.md): clients served at a time,
+    # bytes of unfinished incoming frames of all clients together, and instances one
+    # client may hold open (one more open gets OPEN_FAILURE)
+    max_connections: 128
+    max_buffered_bytes: 67108864
+    max_interfaces_per_client: 1000
