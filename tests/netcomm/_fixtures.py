@@ -16,6 +16,7 @@ from fawkes.app import Application
 from fawkes.aspect import BlackBoardAspect
 from fawkes.config import Configuration
 from fawkes.core import OpMode, Thread
+from fawkes.netcomm.dialect import Dialect
 from fawkes.plugin import Plugin
 from fawkes.plugins.fawkesnet import LISTEN_KEY, FawkesNetThread
 
@@ -86,11 +87,18 @@ RECORDED_PLUGINS: dict[str, type[Plugin]] = {
 
 @contextmanager
 def fawkes_app(
-    *plugins: str, config: Configuration | None = None
+    *plugins: str, config: Configuration | None = None, dialect: Dialect = Dialect.MASTER
 ) -> Iterator[tuple[Application, int]]:
-    """An application with ``fawkesnet`` on a free loopback port and ``plugins`` loaded."""
+    """An application with ``fawkesnet`` on a free loopback port and ``plugins`` loaded.
+
+    With ``dialect`` 1.3 it listens on two ports, one per blackboard dialect (as an instance
+    serving old and new clients at once would), and the port given is the 1.3 one.
+    """
     cfg = config if config is not None else Configuration()
-    cfg.set_string(LISTEN_KEY, "127.0.0.1:0")
+    if dialect is Dialect.MASTER:
+        cfg.set_string(LISTEN_KEY, "127.0.0.1:0")
+    else:
+        cfg.set_strings(LISTEN_KEY, ["127.0.0.1:0", "127.0.0.1:0/1.3"])
     app = Application(cfg)
     try:
         for name, cls in RECORDED_PLUGINS.items():
@@ -100,7 +108,8 @@ def fawkes_app(
             app.plugin_manager.load(p)
         thread: Any = app.plugin_manager.threads_of("fawkesnet")[0]
         assert isinstance(thread, FawkesNetThread) and thread.server is not None
-        yield app, thread.server.port
+        ports = [ep.port for ep in thread.server.endpoints() if ep.dialect is dialect]
+        yield app, ports[0]
     finally:
         app.stop()
 

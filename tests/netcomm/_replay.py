@@ -30,6 +30,7 @@ from fawkes.netcomm.bb_messages import (
     InterfaceMessageMessage,
     SerialMessage,
 )
+from fawkes.netcomm.dialect import Dialect
 
 from ._recordings import RecFrame
 
@@ -78,7 +79,14 @@ class Plan:
 class Replay:
     """Drives one scenario against a server on 127.0.0.1:``port``."""
 
-    def __init__(self, port: int, server: Any, frames: tuple[RecFrame, ...]) -> None:
+    def __init__(
+        self,
+        port: int,
+        server: Any,
+        frames: tuple[RecFrame, ...],
+        dialect: Dialect = Dialect.MASTER,
+    ) -> None:
+        self.dialect = dialect
         self.port = port
         self.server = server
         self.frames = frames
@@ -175,16 +183,17 @@ class Replay:
             assert known == actual, f"recorded serial {recorded} is {known}, now {actual}"
 
     def _rewrite(self, rec: RecFrame) -> bytes:
-        msg = decode_frame(Frame(rec.cid, rec.msgid, rec.payload))
+        d = self.dialect
+        msg = decode_frame(Frame(rec.cid, rec.msgid, rec.payload), d)
         m = self.serials
         if isinstance(msg, SerialMessage):
-            return SerialMessage(m.get(msg.serial, msg.serial)).encode()
+            return SerialMessage(m.get(msg.serial, msg.serial)).encode(d)
         if isinstance(msg, DataMessage):
-            return DataMessage(m.get(msg.serial, msg.serial), msg.data).encode()
+            return DataMessage(m.get(msg.serial, msg.serial), msg.data).encode(d)
         if isinstance(msg, InterfaceMessageMessage):
             return dataclasses.replace(
                 msg, serial=m.get(msg.serial, msg.serial), source=m.get(msg.source, msg.source)
-            ).encode()
+            ).encode(d)
         return rec.payload
 
     # ------------------------------------------------------------------ comparing
@@ -214,8 +223,8 @@ class Replay:
         got = self.recv(rec.conn)
         where = f"[{rec.index}] {rec.note}"
         assert (got.cid, got.msgid) == (rec.cid, rec.msgid), f"{where}: got {got}"
-        expected = decode_frame(Frame(rec.cid, rec.msgid, rec.payload))
-        actual = decode_frame(got)
+        expected = decode_frame(Frame(rec.cid, rec.msgid, rec.payload), self.dialect)
+        actual = decode_frame(got, self.dialect)
         self.match(expected, actual, where)
         self.compared += 1
         return actual
@@ -223,12 +232,18 @@ class Replay:
     def expect_kind(self, conn: int, cid: int, msgid: int) -> Any:
         got = self.recv(conn)
         assert (got.cid, got.msgid) == (cid, msgid), f"expected {cid}/{msgid}, got {got}"
-        return decode_frame(got)
+        return decode_frame(got, self.dialect)
 
     # ------------------------------------------------------------------ running
 
     def run(self, plan: Plan) -> None:
         try:
+            first: dict[int, RecFrame] = {}
+            for rec in self.frames:
+                first.setdefault(rec.conn, rec)
+            for conn, rec in sorted(first.items()):
+                if rec.dir == "s2c":  # connected (and idle) before it got its first frame
+                    self.sock(conn)
             for rec in self.frames:
                 dev = plan.deviations.get(rec.index)
                 if rec.dir == "c2s":

@@ -21,6 +21,8 @@ def corpus_interfaces() -> None:
 
     Loaded once; again only if another test reset the registry meanwhile.
     """
+    if not INTERFACES.is_dir():
+        return  # the modules that need the corpus skip themselves
     cls = registry.resolve("TestInterface")
     if cls is None or cls.hash() != _TEST_HASH or INTERFACES not in registry.paths():
         registry.add_path(INTERFACES)

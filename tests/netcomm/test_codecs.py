@@ -34,7 +34,9 @@ from fawkes.netcomm.plugin_messages import (
     PluginNameMessage,
 )
 
-from ._recordings import SCENARIOS, load
+from ._recordings import SCENARIOS, load, require_recordings
+
+require_recordings()
 
 TEST_HASH = bytes.fromhex("e4e201a9c8878d3da3abc9cdf30f5a33")
 

@@ -8,7 +8,9 @@ from hypothesis import strategies as st
 
 from fawkes.netcomm import Frame, FrameDecoder, encode_frame
 
-from ._recordings import SCENARIOS, load
+from ._recordings import SCENARIOS, load, require_recordings
+
+require_recordings()
 
 
 def test_header_layout_matches_the_recorded_open_failure() -> None:

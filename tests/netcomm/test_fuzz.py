@@ -32,7 +32,9 @@ from fawkes.netcomm import (
 )
 
 from ._fixtures import fawkes_app, fawkesnet_server
-from ._recordings import SCENARIOS, load
+from ._recordings import SCENARIOS, load, require_recordings
+
+require_recordings()
 
 KINDS = [*known_kinds(), (2, 7), (2, 99), (1, 99), (3, 60), (4, 9), (9, 1), (0, 0)]
 RECORDED = [f for s in SCENARIOS for f in load(s) if len(f.payload) < 5000]

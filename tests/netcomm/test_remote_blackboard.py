@@ -38,7 +38,9 @@ from fawkes.netcomm.bb_messages import DataMessage, SerialMessage
 from fawkes.netcomm.handlers import BlackBoardNetworkHandler
 
 from ._fixtures import fawkes_app
-from ._recordings import INTERFACES
+from ._recordings import INTERFACES, require_recordings
+
+require_recordings()
 
 
 class NoSuchInterface(Interface):

@@ -29,9 +29,11 @@ from fawkes.netcomm import (
 )
 from fawkes.netcomm.plugin_messages import PluginNameMessage
 
-from ._recordings import SCENARIOS, RecFrame, load
+from ._recordings import SCENARIOS, RecFrame, load, require_recordings
 from ._script_server import ScriptServer, same_except
 from .test_remote_blackboard import TEST_V2, NoSuchInterface, Recorder, observing, wait_for
+
+require_recordings()
 
 TEST_HASH = bytes.fromhex("e4e201a9c8878d3da3abc9cdf30f5a33")
 DATA_TS = same_except(20, 36)  # DATA_*: the writer's time stamp (fawkes-py sets its own)

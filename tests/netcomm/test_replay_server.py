@@ -14,14 +14,21 @@ from typing import Any
 
 from fawkes.config import Configuration
 from fawkes.netcomm import BBMsg, ComponentId
-from fawkes.netcomm.bb_messages import InterfaceListMessage, InterfaceMessageMessage
+from fawkes.netcomm.bb_messages import (
+    InterfaceListMessage,
+    InterfaceMessageMessage,
+    OpenSuccessMessage,
+)
 from fawkes.netcomm.config_messages import ConfigListMessage, ConfigValueMessage
+from fawkes.netcomm.dialect import Dialect, serial_to_u32
 from fawkes.netcomm.log_messages import LogMessage
 from fawkes.netcomm.plugin_messages import PluginAvailListMessage, PluginListMessage
 
 from ._fixtures import fawkes_app, fawkesnet_server
-from ._recordings import RecFrame, load
+from ._recordings import RecFrame, load, require_recordings
 from ._replay import Deviation, Extra, Plan, Replay
+
+require_recordings()
 
 
 def _run(scenario: str, plan: Plan, *plugins: str, config: Configuration | None = None) -> Replay:
@@ -285,3 +292,86 @@ def test_logger() -> None:
         }
     )
     _run("logger", plan)
+
+
+# ---------------------------------------------------------------------- release 1.3.0
+
+
+def _run_13(scenario: str, plan: Plan, *plugins: str) -> Replay:
+    # The 1.3 endpoint of an instance listening on two ports, one per dialect.
+    with fawkes_app(*plugins, dialect=Dialect.V1_3) as (app, port):
+        replay = Replay(port, fawkesnet_server(app), load(scenario), Dialect.V1_3)
+        replay.run(plan)
+    expected = sum(1 for f in load(scenario) if f.dir == "s2c")
+    skipped = sum(1 for d in plan.deviations.values() if d.check is None)
+    assert replay.compared == expected - skipped
+    return replay
+
+
+def _message_to_writer_13(replay: Replay, rec: RecFrame) -> None:
+    # As _message_to_writer, in the 1.3 layout (no source); the msgid the 1.3 reader chose
+    # (its serial << 16 | n) is passed on unchanged.
+    got = replay.expect_kind(rec.conn, rec.cid, rec.msgid)
+    assert isinstance(got, InterfaceMessageMessage)
+    exp = InterfaceMessageMessage.decode(rec.payload, Dialect.V1_3)
+    assert exp.data[:16] == bytes(16) and got.data[:16] != bytes(16)
+    replay.match(exp.serial, got.serial, "serial")
+    assert (got.msg_type, got.msgid, got.hops, got.data[16:]) == (
+        exp.msg_type,
+        exp.msgid,
+        exp.hops,
+        exp.data[16:],
+    )
+
+
+def test_bb_rw_13() -> None:
+    stamped = Deviation("time enqueued stamped by fawkes-py", _message_to_writer_13)
+    replay = _run_13(
+        "bb_rw_1.3", Plan(deviations={27: stamped, 29: stamped, 31: stamped}), "example"
+    )
+    # u32 serials: five remote instances, each its own stable number
+    assert len(replay.serials) == 5
+    assert all(serial_to_u32(s) is not None for s in replay.serials.values())
+
+
+def test_bb_errors_13() -> None:
+    leak = "fixed upstream leak: a hash mismatch opens nothing"
+    plan = Plan(
+        deviations={
+            14: Deviation(leak + " (no READER_ADDED for a reader that was never opened)"),
+            17: Deviation(leak + " (no INTERFACE_CREATED for HashW)"),
+            18: Deviation(leak + " (no INTERFACE_CREATED for HashW)"),
+            20: Deviation(leak + " (no INTERFACE_CREATED for HashW)"),
+            23: Deviation(leak + ": ErrW has 1 reader, not 2", _open_success_readers_13(1)),
+            28: Deviation(
+                leak + ": no HashW, ErrW has 1 reader",
+                _list_without_leaks({"Test": (True, 1), "ErrW": (True, 1)}),
+            ),
+            32: Deviation(
+                leak + ": ErrW is gone with its last instance, HashW never existed",
+                _list_without_leaks({"Test": (True, 1)}),
+            ),
+        },
+        extras={
+            30: [
+                Extra(
+                    0,
+                    ComponentId.BLACKBOARD,
+                    15,  # INTERFACE_DESTROYED in the 1.3 numbering
+                    "without the leaked reader ErrW is destroyed when A closes it",
+                    lambda m: _is_event(m, "TestInterface", "ErrW"),
+                )
+            ]
+        },
+    )
+    _run_13("bb_errors_1.3", plan, "example")
+
+
+def _open_success_readers_13(n: int) -> Any:
+    def check(replay: Replay, rec: RecFrame) -> None:
+        got = replay.expect_kind(rec.conn, rec.cid, rec.msgid)
+        recorded = OpenSuccessMessage.decode(rec.payload, Dialect.V1_3)
+        replay.match(recorded.serial, got.serial, "serial")
+        assert (got.has_writer, got.num_readers, got.data) == (True, n, recorded.data)
+
+    return check

@@ -218,7 +218,7 @@ def test_number_of_connections_is_capped() -> None:
         refused = [_connect(server.port) for _ in range(3)]
         for s in refused:
             assert _is_closed(s)
-        assert server.connections_refused == 3
+        assert wait_until(lambda: server.connections_refused == 3, 10.0)
         for s in kept:  # the first four are served as before
             s.sendall(_opens(1, f"k{s.fileno()}-"))
             assert _replies(s, 1)[0][0] == BBMsg.OPEN_SUCCESS

@@ -6,6 +6,12 @@ instance serials are 16 raw UUID bytes (RFC 4122 order), counters and sizes are 
 and the data chunks are the raw C structs (host order) — exactly ``Interface.to_bytes()`` /
 ``Message.to_bytes()``. The timestamps inside an ``INTERFACE_LIST`` entry are little endian
 (host order), unlike everything else in that entry.
+
+Release 1.3.0 (the ``1.3`` :class:`~fawkes.netcomm.dialect.Dialect`, PROTOCOL-NOTES §8) has
+``u32`` serials (big endian) where the newer dialect has UUIDs, and no ``source`` in
+``INTERFACE_MESSAGE``. The messages carrying serials take a ``dialect`` in ``encode``/``decode``;
+a 1.3 serial ``n`` is represented by the UUID :func:`~fawkes.netcomm.dialect.serial_from_u32`
+gives (one-to-one), a decoded 1.3 ``INTERFACE_MESSAGE`` has the nil UUID as ``source``.
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ from fawkes.netcomm._wire import (
     need,
     put_fixed,
 )
+from fawkes.netcomm.dialect import Dialect, bb_msgid_to_wire, serial_from_u32, serial_to_u32
 from fawkes.netcomm.frame import HEADER
 from fawkes.netcomm.ids import ComponentId
 
@@ -41,6 +48,7 @@ __all__ = [
     "OpenSuccessMessage",
     "SerialMessage",
     "data_frame_prefix",
+    "serial_size",
 ]
 
 #: Size of the interface type field.
@@ -67,8 +75,28 @@ def _writer_readers(has_writer: bool, num_readers: int) -> int:
     return (_WRITER_BIT if has_writer else 0) | num_readers
 
 
-def _serial(buf: bytes, offset: int) -> uuid.UUID:
-    return uuid.UUID(bytes=bytes(buf[offset : offset + 16]))
+_M = Dialect.MASTER
+_NIL = uuid.UUID(int=0)
+
+
+def serial_size(dialect: Dialect) -> int:
+    """Bytes of an instance serial on the wire: 16 (UUID) or 4 (``u32``, release 1.3.0)."""
+    return 16 if dialect is _M else 4
+
+
+def _serial(buf: bytes, offset: int, dialect: Dialect = _M) -> uuid.UUID:
+    if dialect is _M:
+        return uuid.UUID(bytes=bytes(buf[offset : offset + 16]))
+    return serial_from_u32(_U32.unpack_from(buf, offset)[0])
+
+
+def _put_serial(serial: uuid.UUID, dialect: Dialect) -> bytes:
+    if dialect is _M:
+        return serial.bytes
+    n = serial_to_u32(serial)
+    if n is None:
+        raise ValueError(f"serial {serial} has no 1.3 (u32) number")
+    return _U32.pack(n)
 
 
 def _hash(value: bytes) -> bytes:
@@ -159,24 +187,28 @@ class OpenSuccessMessage:
     num_readers: int
     data: bytes
 
-    def encode(self) -> bytes:
-        """The payload (24 bytes + data)."""
+    def encode(self, dialect: Dialect = _M) -> bytes:
+        """The payload (24 bytes + data; 1.3: 12 bytes + data)."""
         return (
-            self.serial.bytes
+            _put_serial(self.serial, dialect)
             + _WR_SIZE.pack(_writer_readers(self.has_writer, self.num_readers), len(self.data))
             + self.data
         )
 
     @classmethod
-    def decode(cls, payload: bytes) -> OpenSuccessMessage:
+    def decode(cls, payload: bytes, dialect: Dialect = _M) -> OpenSuccessMessage:
         """Decode an open success; the data size must match the rest of the payload."""
-        need(payload, 24, "open success")
-        wr, size = _WR_SIZE.unpack_from(payload, 16)
-        if size != len(payload) - 24:
+        ss = serial_size(dialect)
+        hs = ss + 8
+        need(payload, hs, "open success")
+        wr, size = _WR_SIZE.unpack_from(payload, ss)
+        if size != len(payload) - hs:
             raise ValueError(
-                f"open success: data size {size}, but {len(payload) - 24} data bytes follow"
+                f"open success: data size {size}, but {len(payload) - hs} data bytes follow"
             )
-        return cls(_serial(payload, 0), bool(wr & _WRITER_BIT), wr & 0x7FFFFFFF, payload[24:])
+        return cls(
+            _serial(payload, 0, dialect), bool(wr & _WRITER_BIT), wr & 0x7FFFFFFF, payload[hs:]
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -198,19 +230,19 @@ class OpenFailureMessage:
 
 @dataclass(frozen=True, slots=True)
 class SerialMessage:
-    """``CLOSE``: the 16-byte serial of the instance to close."""
+    """``CLOSE``: the serial of the instance to close (16 bytes; 1.3: 4)."""
 
     serial: uuid.UUID
 
-    def encode(self) -> bytes:
-        """The 16-byte payload."""
-        return self.serial.bytes
+    def encode(self, dialect: Dialect = _M) -> bytes:
+        """The 16-byte (1.3: 4-byte) payload."""
+        return _put_serial(self.serial, dialect)
 
     @classmethod
-    def decode(cls, payload: bytes) -> SerialMessage:
-        """Decode a serial message (exactly 16 bytes)."""
-        need(payload, 16, "close", exact=True)
-        return cls(_serial(payload, 0))
+    def decode(cls, payload: bytes, dialect: Dialect = _M) -> SerialMessage:
+        """Decode a serial message (exactly 16 bytes; 1.3: 4)."""
+        need(payload, serial_size(dialect), "close", exact=True)
+        return cls(_serial(payload, 0, dialect))
 
 
 @dataclass(frozen=True, slots=True)
@@ -220,24 +252,28 @@ class EventSerialMessage:
     serial: uuid.UUID
     event_serial: uuid.UUID
 
-    def encode(self) -> bytes:
-        """The 32-byte payload."""
-        return self.serial.bytes + self.event_serial.bytes
+    def encode(self, dialect: Dialect = _M) -> bytes:
+        """The 32-byte (1.3: 8-byte) payload."""
+        return _put_serial(self.serial, dialect) + _put_serial(self.event_serial, dialect)
 
     @classmethod
-    def decode(cls, payload: bytes) -> EventSerialMessage:
-        """Decode an event serial message (exactly 32 bytes)."""
-        need(payload, 32, "reader/writer event", exact=True)
-        return cls(_serial(payload, 0), _serial(payload, 16))
+    def decode(cls, payload: bytes, dialect: Dialect = _M) -> EventSerialMessage:
+        """Decode an event serial message (exactly 32 bytes; 1.3: 8)."""
+        ss = serial_size(dialect)
+        need(payload, 2 * ss, "reader/writer event", exact=True)
+        return cls(_serial(payload, 0, dialect), _serial(payload, ss, dialect))
 
 
-def data_frame_prefix(msgid: int, serial: uuid.UUID, data_size: int) -> bytes:
-    """Frame header + serial + size of a ``DATA_*`` frame: append the data to send it."""
-    return (
-        HEADER.pack(ComponentId.BLACKBOARD, msgid, 20 + data_size)
-        + serial.bytes
-        + _U32.pack(data_size)
-    )
+def data_frame_prefix(
+    msgid: int, serial: uuid.UUID, data_size: int, dialect: Dialect = _M
+) -> bytes:
+    """Frame header + serial + size of a ``DATA_*`` frame: append the data to send it.
+
+    ``msgid`` is a :class:`~fawkes.netcomm.ids.BBMsg`; it is translated to ``dialect``.
+    """
+    head = _put_serial(serial, dialect) + _U32.pack(data_size)
+    wire = bb_msgid_to_wire(msgid, dialect)
+    return HEADER.pack(ComponentId.BLACKBOARD, wire, len(head) + data_size) + head
 
 
 @dataclass(frozen=True, slots=True)
@@ -247,20 +283,22 @@ class DataMessage:
     serial: uuid.UUID
     data: bytes
 
-    def encode(self) -> bytes:
-        """The payload (20 bytes + data)."""
-        return self.serial.bytes + _U32.pack(len(self.data)) + self.data
+    def encode(self, dialect: Dialect = _M) -> bytes:
+        """The payload (20 bytes + data; 1.3: 8 bytes + data)."""
+        return _put_serial(self.serial, dialect) + _U32.pack(len(self.data)) + self.data
 
     @classmethod
-    def decode(cls, payload: bytes) -> DataMessage:
+    def decode(cls, payload: bytes, dialect: Dialect = _M) -> DataMessage:
         """Decode a data message; the data size must match the rest of the payload."""
-        need(payload, 20, "interface data")
-        (size,) = _U32.unpack_from(payload, 16)
-        if size != len(payload) - 20:
+        ss = serial_size(dialect)
+        hs = ss + 4
+        need(payload, hs, "interface data")
+        (size,) = _U32.unpack_from(payload, ss)
+        if size != len(payload) - hs:
             raise ValueError(
-                f"interface data: data size {size}, but {len(payload) - 20} data bytes follow"
+                f"interface data: data size {size}, but {len(payload) - hs} data bytes follow"
             )
-        return cls(_serial(payload, 0), payload[20:])
+        return cls(_serial(payload, 0, dialect), payload[hs:])
 
 
 @dataclass(frozen=True, slots=True)
@@ -268,7 +306,8 @@ class InterfaceMessageMessage:
     """``INTERFACE_MESSAGE``: an interface message travelling reader → server → writer.
 
     Layout: ``serial[16] source[16] msg_type[64] u32 msgid, u32 hops, u32 data_size`` (108
-    bytes), then the message's data chunk.
+    bytes), then the message's data chunk. Release 1.3.0: ``u32 serial, msg_type[64], u32
+    msgid, u32 hops, u32 data_size`` (80 bytes), no source (decoded as the nil UUID).
     """
 
     serial: uuid.UUID
@@ -280,30 +319,35 @@ class InterfaceMessageMessage:
 
     HEADER_SIZE = 32 + MSGTYPE_SIZE + 12
 
-    def encode(self) -> bytes:
-        """The payload (108 bytes + data)."""
+    def encode(self, dialect: Dialect = _M) -> bytes:
+        """The payload (108 bytes + data; 1.3: 80 bytes + data)."""
+        serials = (
+            self.serial.bytes + self.source.bytes
+            if dialect is _M
+            else _put_serial(self.serial, dialect)
+        )
         return (
-            self.serial.bytes
-            + self.source.bytes
+            serials
             + put_fixed(self.msg_type, MSGTYPE_SIZE, "message type")
             + _MSG_TAIL.pack(self.msgid & 0xFFFFFFFF, self.hops & 0xFFFFFFFF, len(self.data))
             + self.data
         )
 
     @classmethod
-    def decode(cls, payload: bytes) -> InterfaceMessageMessage:
+    def decode(cls, payload: bytes, dialect: Dialect = _M) -> InterfaceMessageMessage:
         """Decode an interface message; the data size must match the rest of the payload."""
-        hs = cls.HEADER_SIZE
+        ss = 32 if dialect is _M else 4
+        hs = ss + MSGTYPE_SIZE + 12
         need(payload, hs, "interface message")
-        msgid, hops, size = _MSG_TAIL.unpack_from(payload, 32 + MSGTYPE_SIZE)
+        msgid, hops, size = _MSG_TAIL.unpack_from(payload, ss + MSGTYPE_SIZE)
         if size != len(payload) - hs:
             raise ValueError(
                 f"interface message: data size {size}, but {len(payload) - hs} bytes follow"
             )
         return cls(
-            _serial(payload, 0),
-            _serial(payload, 16),
-            get_fixed(payload, 32, MSGTYPE_SIZE),
+            _serial(payload, 0, dialect),
+            _serial(payload, 16) if dialect is _M else _NIL,
+            get_fixed(payload, ss, MSGTYPE_SIZE),
             msgid,
             hops,
             payload[hs:],

@@ -2,16 +2,20 @@
 
 :func:`decode_frame` is what a tool or test uses to look into a frame; the handlers and the
 remote blackboard call the payload classes directly. The payload layout depends only on the
-component and message id, never on the direction, so one table serves both sides.
+component and message id, never on the direction, so one table serves both sides. The
+blackboard's layouts and ids also depend on the dialect (release 1.3.0 or newer): give
+``dialect`` for a 1.3 peer's frames.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from fawkes.netcomm import bb_messages as bb
 from fawkes.netcomm import config_messages as cfg
+from fawkes.netcomm.dialect import Dialect, bb_msgid_from_wire, bb_msgid_to_wire
 from fawkes.netcomm.frame import Frame
 from fawkes.netcomm.ids import BBMsg, ComponentId, ConfigMsg, LoggerMsg, PluginMsg
 from fawkes.netcomm.log_messages import LogMessage
@@ -21,7 +25,7 @@ from fawkes.netcomm.plugin_messages import (
     PluginNameMessage,
 )
 
-__all__ = ["EmptyMessage", "decode_frame", "is_known", "known_kinds"]
+__all__ = ["EmptyMessage", "bb_kind", "decode_frame", "is_known", "known_kinds"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -107,26 +111,65 @@ _DECODERS: dict[tuple[int, int], Callable[[bytes], object]] = {
 }
 
 
-def known_kinds() -> list[tuple[int, int]]:
-    """Every (component id, message id) whose payload layout fawkes-py knows, sorted."""
-    return sorted(_DECODERS)
+_WITH_SERIALS = (
+    bb.OpenSuccessMessage,
+    bb.SerialMessage,
+    bb.DataMessage,
+    bb.InterfaceMessageMessage,
+    bb.EventSerialMessage,
+)
 
 
-def is_known(cid: int, msgid: int) -> bool:
-    """True if fawkes-py knows the payload layout of this frame kind."""
-    return (cid, msgid) in _DECODERS
+def _v13(decoder: Callable[[bytes], object]) -> Callable[[bytes], object]:
+    owner = getattr(decoder, "__self__", None)
+    if owner in _WITH_SERIALS:
+        return functools.partial(decoder, dialect=Dialect.V1_3)  # type: ignore[call-arg]
+    return decoder
 
 
-def decode_frame(frame: Frame) -> object | None:
+# Release 1.3.0's blackboard, by wire id: no DATA_REFRESHED, u32 serials.
+_DECODERS_13: dict[tuple[int, int], Callable[[bytes], object]] = {
+    **{k: v for k, v in _DECODERS.items() if k[0] != _B},
+    **{
+        (_B, bb_msgid_to_wire(m, Dialect.V1_3)): _v13(v)
+        for (c, m), v in _DECODERS.items()
+        if c == _B and m != BBMsg.DATA_REFRESHED
+    },
+}
+
+
+def _table(dialect: Dialect) -> dict[tuple[int, int], Callable[[bytes], object]]:
+    return _DECODERS if dialect is Dialect.MASTER else _DECODERS_13
+
+
+def known_kinds(dialect: Dialect = Dialect.MASTER) -> list[tuple[int, int]]:
+    """Every (component id, wire message id) whose payload layout fawkes-py knows, sorted."""
+    return sorted(_table(dialect))
+
+
+def is_known(cid: int, msgid: int, dialect: Dialect = Dialect.MASTER) -> bool:
+    """True if fawkes-py knows the payload layout of this frame kind (wire ids)."""
+    return (cid, msgid) in _table(dialect)
+
+
+def decode_frame(frame: Frame, dialect: Dialect = Dialect.MASTER) -> object | None:
     """The payload object of ``frame``, or None for a frame kind fawkes-py does not know.
 
     Frame kinds without payload give an :class:`EmptyMessage` (a payload sent anyway is
-    ignored, as C++ does).
+    ignored, as C++ does). ``frame.msgid`` is the wire id of ``dialect``.
 
     Raises:
         ValueError: If the payload does not have the layout of its frame kind.
     """
-    decoder = _DECODERS.get((frame.cid, frame.msgid))
+    decoder = _table(dialect).get((frame.cid, frame.msgid))
     if decoder is None:
         return None
     return decoder(frame.payload)
+
+
+def bb_kind(msgid: int, dialect: Dialect) -> BBMsg | None:
+    """The :class:`BBMsg` of blackboard wire id ``msgid`` in ``dialect``, None if unknown."""
+    try:
+        return BBMsg(bb_msgid_from_wire(msgid, dialect))
+    except ValueError:
+        return None

@@ -352,8 +352,8 @@ class FawkesNetworkServer:
     # ------------------------------------------------------------------ connections
 
     def _refuse(self, sock: socket.socket, peer: str) -> None:
-        sock.close()
         self._refused += 1
+        sock.close()
         now = time.monotonic()
         if now - self._refusal_logged >= 10.0:  # one line per 10 s under a connection flood
             self._refusal_logged = now
@@ -514,13 +514,24 @@ class FawkesNetworkServer:
         return conn.send(data) if conn is not None else False
 
     def broadcast(
-        self, cid: int, msgid: int, payload: bytes = b"", clients: Iterable[int] | None = None
+        self,
+        cid: int,
+        msgid: int,
+        payload: bytes = b"",
+        clients: Iterable[int] | None = None,
+        *,
+        dialect: Dialect | None = None,
     ) -> int:
-        """Send one frame to every client (or to ``clients``); returns how many got it."""
+        """Send one frame to every client (or to ``clients``); returns how many got it.
+
+        With ``dialect``, only to the clients of endpoints of that blackboard dialect.
+        """
         data = encode_frame(cid, msgid, payload)
         with self._lock:
             if clients is None:
                 conns = list(self._conns.values())
             else:
                 conns = [c for i in clients if (c := self._conns.get(i)) is not None]
+            if dialect is not None:
+                conns = [c for c in conns if self._dialects.get(c.ident) is dialect]
         return sum(1 for c in conns if c.send(data))

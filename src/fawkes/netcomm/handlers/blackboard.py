@@ -18,6 +18,14 @@ as recorded from Fawkes 1.3 (PROTOCOL-NOTES §7):
   other instances; ``INTERFACE_CREATED``/``_DESTROYED`` broadcast to every client.
 - ``CLOSE``; a disconnect closes every instance of that client.
 
+**Dialects:** each client speaks the blackboard dialect of the endpoint it connected to
+(:meth:`FawkesNetworkServer.client_dialect`). To a release 1.3.0 client (PROTOCOL-NOTES §8)
+instance serials are ``u32`` numbers the handler assigns (one per instance, from 1, stable
+while the instance lives; event serials of instances it does not hold get numbers too), every
+write goes out as one ``DATA_CHANGED`` (1.3.0 has no ``DATA_REFRESHED``), messages carry no
+source (a 1.3 reader's messages get its instance serial as source) and the ids from
+``DATA_CHANGED`` on are one lower.
+
 **Fixed upstream behaviour:** Fawkes 1.3 opens the interface *before* comparing hashes and
 never closes it on a mismatch (the leaked instance outlives the client, and a leaked writer
 blocks the uid for good); fawkes-py compares first and opens nothing. Unknown serials, data of
@@ -55,6 +63,13 @@ from fawkes.netcomm.bb_messages import (
     OpenSuccessMessage,
     SerialMessage,
     data_frame_prefix,
+    serial_size,
+)
+from fawkes.netcomm.dialect import (
+    Dialect,
+    bb_msgid_from_wire,
+    bb_msgid_to_wire,
+    serial_from_u32,
 )
 from fawkes.netcomm.frame import Frame
 from fawkes.netcomm.handler import FawkesNetworkHandler
@@ -76,6 +91,51 @@ _log = logging.getLogger("fawkes.netcomm")
 _CID = ComponentId.BLACKBOARD
 
 
+#: Numbers for instances a 1.3 client only hears of (event serials) kept at most.
+_MAX_FOREIGN_NUMBERS = 65536
+
+
+class _SerialNumbers:
+    """The ``u32`` serials 1.3 clients see for this blackboard's UUID instance serials.
+
+    One number per instance, counted from 1 and never reused, the same for every 1.3
+    client. Served instances keep theirs while open; numbers of other instances (seen only in
+    reader/writer events) are kept for the newest :data:`_MAX_FOREIGN_NUMBERS`.
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._by_uuid: dict[uuid.UUID, int] = {}
+        self._pinned: set[uuid.UUID] = set()
+        self._next = 1
+
+    def wire(self, serial: uuid.UUID, pin: bool = False) -> uuid.UUID:
+        """The UUID standing for ``serial``'s number (:func:`serial_from_u32`)."""
+        with self._lock:
+            n = self._by_uuid.get(serial)
+            if n is None:
+                n = self._next
+                self._next = self._next + 1 if self._next < 0xFFFFFFFF else 1
+                self._by_uuid[serial] = n
+                if len(self._by_uuid) > _MAX_FOREIGN_NUMBERS + len(self._pinned):
+                    self._forget_oldest()
+            if pin:
+                self._pinned.add(serial)
+            return serial_from_u32(n)
+
+    def _forget_oldest(self) -> None:
+        for old in list(self._by_uuid):
+            if old not in self._pinned:
+                del self._by_uuid[old]
+                return
+
+    def release(self, serial: uuid.UUID) -> None:
+        """``serial``'s instance closed: its number is not needed any more."""
+        with self._lock:
+            self._pinned.discard(serial)
+            self._by_uuid.pop(serial, None)
+
+
 class _Served:
     """One instance opened for a client, with its listener."""
 
@@ -83,6 +143,7 @@ class _Served:
         "announced",
         "changed_prefix",
         "client",
+        "dialect",
         "iface",
         "key",
         "listener",
@@ -90,19 +151,35 @@ class _Served:
         "refreshed_prefix",
         "serial",
         "shared",
+        "wire_serial",
     )
 
-    def __init__(self, client: int, iface: Interface) -> None:
+    def __init__(
+        self, client: int, iface: Interface, dialect: Dialect, wire_serial: uuid.UUID
+    ) -> None:
         self.client = client
         self.iface = iface
+        self.dialect = dialect
         self.serial = iface.serial()
-        self.key = self.serial.bytes
+        # What the client calls the instance: its UUID, or for 1.3 the number's UUID.
+        self.wire_serial = wire_serial
+        self.key = wire_serial.bytes
         self.lock = threading.Lock()
         self.announced = False
         self.listener: _ServedListener | None = None
         size = iface.data_size()
-        self.refreshed_prefix = data_frame_prefix(BBMsg.DATA_REFRESHED, self.serial, size)
-        self.changed_prefix = data_frame_prefix(BBMsg.DATA_CHANGED, self.serial, size)
+        if dialect is Dialect.MASTER:
+            self.refreshed_prefix: bytes | None = data_frame_prefix(
+                BBMsg.DATA_REFRESHED, wire_serial, size
+            )
+            self.changed_prefix: bytes | None = data_frame_prefix(
+                BBMsg.DATA_CHANGED, wire_serial, size
+            )
+        else:  # 1.3: one DATA_CHANGED per write, changed or not
+            self.refreshed_prefix = data_frame_prefix(
+                BBMsg.DATA_CHANGED, wire_serial, size, dialect
+            )
+            self.changed_prefix = None
         # The blackboard's shared block of the uid (the InterfaceMediator's ``data`` and
         # ``lock``): data frames carry a snapshot of it, taken once per frame.
         self.shared: Any = iface._m
@@ -111,10 +188,13 @@ class _Served:
 class _ServedListener(BlackBoardInterfaceListener):
     """Sends the events of one served instance to its client."""
 
-    def __init__(self, server: FawkesNetworkServer, served: _Served) -> None:
+    def __init__(
+        self, server: FawkesNetworkServer, served: _Served, numbers: _SerialNumbers
+    ) -> None:
         super().__init__(f"NetIL/{served.iface.uid()}")
         self._server = server
         self._served = served
+        self._numbers = numbers
         iface = served.iface
         self.bbil_add_data_interface(iface)
         self.bbil_add_reader_interface(iface)
@@ -122,7 +202,9 @@ class _ServedListener(BlackBoardInterfaceListener):
         if iface.is_writer():
             self.bbil_add_message_interface(iface)
 
-    def _send_data(self, prefix: bytes) -> None:
+    def _send_data(self, prefix: bytes | None) -> None:
+        if prefix is None:
+            return
         served = self._served
         shared = served.shared
         with served.lock:
@@ -145,16 +227,23 @@ class _ServedListener(BlackBoardInterfaceListener):
         served = self._served
         source = msg.source_id() or msg.sender_id() or uuid.UUID(int=0)
         payload = InterfaceMessageMessage(
-            served.serial, source, msg.type_name(), msg.id(), msg.hops(), msg.to_bytes()
-        ).encode()
-        self._server.send(served.client, _CID, BBMsg.INTERFACE_MESSAGE, payload)
+            served.wire_serial, source, msg.type_name(), msg.id(), msg.hops(), msg.to_bytes()
+        ).encode(served.dialect)
+        self._server.send(
+            served.client,
+            _CID,
+            bb_msgid_to_wire(BBMsg.INTERFACE_MESSAGE, served.dialect),
+            payload,
+        )
         return False
 
     def _event(self, msgid: int, serial: uuid.UUID) -> None:
         served = self._served
         if served.announced:
-            payload = EventSerialMessage(served.serial, serial).encode()
-            self._server.send(served.client, _CID, msgid, payload)
+            d = served.dialect
+            other = serial if d is Dialect.MASTER else self._numbers.wire(serial)
+            payload = EventSerialMessage(served.wire_serial, other).encode(d)
+            self._server.send(served.client, _CID, bb_msgid_to_wire(msgid, d), payload)
 
     def bb_interface_reader_added(self, iface: Interface, serial: uuid.UUID) -> None:
         """Send ``READER_ADDED``."""
@@ -187,7 +276,8 @@ class _Observer(BlackBoardInterfaceObserver):
             payload = InterfaceEventMessage(type_name, ident).encode()
         except ValueError:
             return
-        self._server.broadcast(_CID, msgid, payload)
+        for d in Dialect:
+            self._server.broadcast(_CID, bb_msgid_to_wire(msgid, d), payload, dialect=d)
 
     def bb_interface_created(self, type: str, id: str) -> None:
         """Broadcast ``INTERFACE_CREATED``."""
@@ -247,6 +337,7 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
         # The same instances by client: a disconnect closes them in one pass.
         self._by_client: dict[int, dict[bytes, _Served]] = {}
         self._cap_logged: set[int] = set()
+        self._numbers = _SerialNumbers()
         self._observer = _Observer(server)
         blackboard.register_observer(self._observer)
 
@@ -258,32 +349,40 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
     # ------------------------------------------------------------------ frames
 
     def handle_frame(self, client_id: int, frame: Frame) -> None:
-        """Serve one blackboard request."""
-        m = frame.msgid
+        """Serve one blackboard request (in the dialect of the client's endpoint)."""
+        d = self._server.client_dialect(client_id)
+        m = bb_msgid_from_wire(frame.msgid, d)
         if m == BBMsg.LIST_ALL:
             self._send_list(client_id, self._bb.list_all())
         elif m == BBMsg.LIST:
             req = ListRequestMessage.decode(frame.payload)
             self._send_list(client_id, self._bb.list(req.type_pattern, req.id_pattern))
         elif m in (BBMsg.OPEN_FOR_READING, BBMsg.OPEN_FOR_WRITING):
-            self._open(client_id, OpenMessage.decode(frame.payload), m == BBMsg.OPEN_FOR_WRITING)
+            req_open = OpenMessage.decode(frame.payload)
+            self._open(client_id, req_open, m == BBMsg.OPEN_FOR_WRITING, d)
         elif m == BBMsg.CLOSE:
-            self._close(client_id, SerialMessage.decode(frame.payload).serial.bytes)
+            self._close(client_id, SerialMessage.decode(frame.payload, d).serial.bytes)
         elif m == BBMsg.DATA_CHANGED or m == BBMsg.DATA_REFRESHED:
-            self._data(client_id, frame.payload)
+            self._data(client_id, frame.payload, d)
         elif m == BBMsg.INTERFACE_MESSAGE:
-            self._message(client_id, InterfaceMessageMessage.decode(frame.payload))
+            self._message(client_id, InterfaceMessageMessage.decode(frame.payload, d))
         else:
-            _log.debug("blackboard handler: ignoring message %d from client %d", m, client_id)
+            _log.debug(
+                "blackboard handler: ignoring message %d from client %d", frame.msgid, client_id
+            )
+
+    def _send(self, client_id: int, msgid: int, payload: bytes) -> None:
+        wire = bb_msgid_to_wire(msgid, self._server.client_dialect(client_id))
+        self._server.send(client_id, _CID, wire, payload)
 
     def _send_list(self, client_id: int, infos: list[InterfaceInfo]) -> None:
         payload = InterfaceListMessage(tuple(info_entry(i) for i in infos)).encode()
-        self._server.send(client_id, _CID, BBMsg.INTERFACE_LIST, payload)
+        self._send(client_id, BBMsg.INTERFACE_LIST, payload)
 
     def _fail(self, client_id: int, code: BBError) -> None:
-        self._server.send(client_id, _CID, BBMsg.OPEN_FAILURE, OpenFailureMessage(code).encode())
+        self._send(client_id, BBMsg.OPEN_FAILURE, OpenFailureMessage(code).encode())
 
-    def _open(self, client_id: int, req: OpenMessage, writer: bool) -> None:
+    def _open(self, client_id: int, req: OpenMessage, writer: bool, dialect: Dialect) -> None:
         uid = f"{req.type}::{req.id}"
         if len(self._by_client.get(client_id, ())) >= self._max_per_client:
             if client_id not in self._cap_logged:  # once per client: an attack is not news
@@ -332,8 +431,10 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
             _log.warning("remote open of %s failed: %s", uid, e)
             self._fail(client_id, BBError.UNKNOWN_ERR)
             return
-        served = _Served(client_id, iface)
-        listener = _ServedListener(self._server, served)
+        serial = iface.serial()
+        wire = serial if dialect is Dialect.MASTER else self._numbers.wire(serial, pin=True)
+        served = _Served(client_id, iface, dialect, wire)
+        listener = _ServedListener(self._server, served, self._numbers)
         served.listener = listener
         self._bb.register_listener(listener, BBIL_FLAG_ALL)
         with self._lock:
@@ -343,9 +444,9 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
             if not writer:
                 iface.read()
             payload = OpenSuccessMessage(
-                served.serial, iface.has_writer(), iface.num_readers(), iface.to_bytes()
-            ).encode()
-            self._server.send(client_id, _CID, BBMsg.OPEN_SUCCESS, payload)
+                served.wire_serial, iface.has_writer(), iface.num_readers(), iface.to_bytes()
+            ).encode(dialect)
+            self._send(client_id, BBMsg.OPEN_SUCCESS, payload)
             served.announced = True
         if not self._server.client_address(client_id):
             self._close(client_id, served.key)  # the client left meanwhile
@@ -380,19 +481,24 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
             self._bb.close(served.iface)
         except Exception:
             _log.exception("closing %s for a remote client failed", served.iface.uid())
+        if served.dialect is not Dialect.MASTER:
+            self._numbers.release(served.serial)
 
-    def _data(self, client_id: int, payload: bytes) -> None:
+    def _data(self, client_id: int, payload: bytes, dialect: Dialect = Dialect.MASTER) -> None:
         # The hot path of a remote writer: decoded in place (DataMessage's layout).
-        if len(payload) < 20 or int.from_bytes(payload[16:20], "big") != len(payload) - 20:
-            DataMessage.decode(payload)  # raises the ValueError that names the problem
-        served = self._own(client_id, payload[:16], "interface data")
+        ss = serial_size(dialect)
+        hs = ss + 4
+        if len(payload) < hs or int.from_bytes(payload[ss:hs], "big") != len(payload) - hs:
+            DataMessage.decode(payload, dialect)  # raises the ValueError naming the problem
+        key = payload[:16] if ss == 16 else serial_from_u32(int.from_bytes(payload[:4])).bytes
+        served = self._own(client_id, key, "interface data")
         if served is None:
             return
         iface = served.iface
         if not iface.is_writer():
             _log.warning("client %d sent data for the reading instance %s", client_id, iface.uid())
             return
-        data = payload[20:]
+        data = payload[hs:]
         if len(data) != iface.data_size():
             _log.warning(
                 "client %d sent %d data bytes for %s, which has %d; ignored",
