@@ -36,8 +36,14 @@ class ScriptServer:
     """Plays the server side of ``frames`` on 127.0.0.1 in a thread of its own."""
 
     def __init__(
-        self, frames: tuple[RecFrame, ...], checks: dict[int, Check] | None = None
+        self,
+        frames: tuple[RecFrame, ...],
+        checks: dict[int, Check] | None = None,
+        unanswered: dict[int, list[tuple[int, int]]] | None = None,
     ) -> None:
+        # Client frames (cid, msgid) a connection sends first that the recording lacks and
+        # the script leaves unanswered (the dialect probe of FawkesRemoteBlackBoard "auto").
+        self.unanswered = unanswered or {}
         self.frames = frames
         self.checks = checks or {}
         self.listener = socket.create_server(("127.0.0.1", 0))
@@ -60,6 +66,9 @@ class ScriptServer:
             self.conns[rec.conn] = s
             self.decoders[rec.conn] = FrameDecoder()
             self.inbox[rec.conn] = []
+            for kind in self.unanswered.get(rec.conn, []):
+                got = self._read(rec)
+                assert (got.cid, got.msgid) == kind, f"expected {kind} first, got {got}"
         return s
 
     def _read(self, rec: RecFrame) -> Frame:

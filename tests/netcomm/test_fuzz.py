@@ -30,9 +30,10 @@ from fawkes.netcomm import (
     encode_frame,
     known_kinds,
 )
+from fawkes.netcomm.dialect import Dialect
 
 from ._fixtures import fawkes_app, fawkesnet_server
-from ._recordings import SCENARIOS, load, require_recordings
+from ._recordings import SCENARIOS, SCENARIOS_13, load, require_recordings
 
 require_recordings()
 
@@ -45,6 +46,11 @@ C2S = [
     if f.dir == "c2s" and (f.cid, f.msgid) not in ((1, PluginMsg.LOAD), (1, PluginMsg.UNLOAD))
 ]
 S2C = [f for f in RECORDED if f.dir == "s2c"]
+# Release 1.3.0 (the older blackboard dialect): its recordings and its frame kinds.
+KINDS_13 = [*known_kinds(Dialect.V1_3), (2, 16), (2, 17), (2, 99)]
+RECORDED_13 = [f for s in SCENARIOS_13 for f in load(s)]
+C2S_13 = [f for f in RECORDED_13 if f.dir == "c2s"]
+S2C_13 = [f for f in RECORDED_13 if f.dir == "s2c"]
 
 
 class ErrorLog(logging.Handler):
@@ -90,10 +96,12 @@ def _mutated(frames: list[Any]) -> st.SearchStrategy[bytes]:
     )
 
 
-def _frames(recorded: list[Any]) -> st.SearchStrategy[list[bytes]]:
+def _frames(
+    recorded: list[Any], kinds: list[tuple[int, int]] = KINDS
+) -> st.SearchStrategy[list[bytes]]:
     random_kind = st.builds(
         lambda kind, p: encode_frame(kind[0], kind[1], p),
-        st.sampled_from(KINDS),
+        st.sampled_from(kinds),
         st.binary(max_size=300),
     )
     return st.lists(
@@ -114,6 +122,34 @@ def _wait(pred: Any, timeout: float = 5.0) -> None:
 def served() -> Iterator[tuple[Any, int]]:
     with fawkes_app("example") as (app, port):
         yield app, port
+
+
+@pytest.fixture(scope="module")
+def served_13() -> Iterator[tuple[Any, int]]:
+    with fawkes_app("example", dialect=Dialect.V1_3) as (app, port):
+        yield app, port
+
+
+@pytest.mark.parametrize("dialect", list(Dialect))
+@settings(max_examples=300, deadline=None)
+@given(kind=st.integers(0, 20), payload=st.binary(max_size=400))
+def test_blackboard_decoders_of_both_dialects_raise_only_value_error(
+    dialect: Dialect, kind: int, payload: bytes
+) -> None:
+    # Any payload for any blackboard message id: a decoded object or a ValueError, and what
+    # decodes encodes back to a payload that decodes the same.
+    try:
+        msg = decode_frame(Frame(ComponentId.BLACKBOARD, kind, payload), dialect)
+    except ValueError:
+        return
+    encode = getattr(msg, "encode", None)
+    if encode is None:
+        return
+    try:
+        again = encode(dialect)
+    except TypeError:
+        again = encode()
+    assert decode_frame(Frame(ComponentId.BLACKBOARD, kind, again), dialect) == msg
 
 
 def _probe(port: int) -> Frame:
@@ -141,6 +177,22 @@ def _probe(port: int) -> Frame:
 def test_server_survives_random_frames(
     served: tuple[Any, int], errors: ErrorLog, frames: list[bytes]
 ) -> None:
+    _server_survives(served, frames)
+
+
+@settings(
+    max_examples=60,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(frames=_frames(C2S_13, KINDS_13))
+def test_server_13_endpoint_survives_random_frames(
+    served_13: tuple[Any, int], errors: ErrorLog, frames: list[bytes]
+) -> None:
+    _server_survives(served_13, frames)
+
+
+def _server_survives(served: tuple[Any, int], frames: list[bytes]) -> None:
     app, port = served
     server = fawkesnet_server(app)
     bb = app.blackboard
@@ -163,8 +215,11 @@ def test_server_survives_random_frames(
 
 
 class Decoding(FawkesNetworkClientHandler):
+    def __init__(self, dialect: Dialect = Dialect.MASTER) -> None:
+        self.dialect = dialect
+
     def inbound_received(self, frame: Frame) -> None:
-        decode_frame(frame)  # a ValueError closes the connection
+        decode_frame(frame, self.dialect)  # a ValueError closes the connection
 
 
 @pytest.fixture(scope="module")
@@ -184,11 +239,31 @@ def fake_server() -> Iterator[socket.socket]:
 def test_client_survives_random_frames(
     fake_server: socket.socket, errors: ErrorLog, frames: list[bytes]
 ) -> None:
+    _client_survives(fake_server, frames, Dialect.MASTER)
+
+
+@settings(
+    max_examples=40,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(frames=_frames(S2C_13, KINDS_13), auto=st.booleans())
+def test_client_13_survives_random_frames(
+    fake_server: socket.socket, errors: ErrorLog, frames: list[bytes], auto: bool
+) -> None:
+    _client_survives(fake_server, frames, Dialect.V1_3, auto)
+
+
+def _client_survives(
+    fake_server: socket.socket, frames: list[bytes], dialect: Dialect, auto: bool = False
+) -> None:
     port = fake_server.getsockname()[1]
-    rbb = FawkesRemoteBlackBoard("127.0.0.1", port, auto_reconnect=False)
+    rbb = FawkesRemoteBlackBoard(
+        "127.0.0.1", port, auto_reconnect=False, dialect="auto" if auto else dialect
+    )
     client = FawkesNetworkClient("127.0.0.1", port, auto_reconnect=False)
     for cid in ComponentId:
-        client.register_handler(cid, Decoding())
+        client.register_handler(cid, Decoding(dialect))
     try:
         client.connect()
         peers = [fake_server.accept()[0], fake_server.accept()[0]]

@@ -200,7 +200,7 @@ def test_everything_the_cpp_client_does_in_bb_rw(example_port: int) -> None:
         wait_for(lambda: w.msgq_size() == 3)
         got = w.msgq_list()
         assert [m.id() for m in got] == [1, 2, 3]
-        assert all(m.source_id() == r.serial() and m.hops() == 0 for m in got)
+        assert all(m.source_id() == r.serial() and m.hops() == 1 for m in got)  # +1: this proxy
         assert [e[0] for e in wl.take()] == ["message"] * 3
         # 9. the writer processes its queue and writes; R sees the result
         for m in w.messages():
@@ -398,7 +398,7 @@ def _bb_server(bb: LocalBlackBoard, port: int) -> FawkesNetworkServer:
     return srv
 
 
-def test_connection_loss_invalidates_and_reconnection_allows_new_opens() -> None:
+def test_connection_loss_invalidates_and_reconnection_reopens() -> None:
     registry.add_path(INTERFACES)
     bb = LocalBlackBoard()
     port = _free_port()
@@ -415,16 +415,71 @@ def test_connection_loss_invalidates_and_reconnection_allows_new_opens() -> None
             r.read()
         with pytest.raises(NetworkError):
             rbb.list_all()
+        assert rbb.invalid_instances() == [r]
         srv = _bb_server(bb, port)
         wait_for(rbb.is_alive)
+        # As C++ try_aliveness_restore(): the invalid instance is opened again, same object
+        wait_for(r.is_valid)
+        assert rbb.invalid_instances() == []
+        r.read()
         r2: Any = rbb.open_for_reading("TestInterface", "X")
-        assert r2.is_valid() and not r.is_valid()
-        assert [i.uid for i in bb.list_all()] == ["TestInterface::X"]
+        assert r2.is_valid() and r.serial() != r2.serial()
+        [info] = bb.list_all()
+        assert (info.uid, info.num_readers) == ("TestInterface::X", 2)
     finally:
         rbb.shutdown()
         srv.stop()
     with pytest.raises(NetworkError):
         rbb.list_all()
+
+
+def test_a_reopened_writer_keeps_its_data_and_listeners_hear_again() -> None:
+    registry.add_path(INTERFACES)
+    bb = LocalBlackBoard()
+    port = _free_port()
+    srv = _bb_server(bb, port)
+    rbb = FawkesRemoteBlackBoard("127.0.0.1", port, reconnect_interval=0.05)
+    rec = Recorder()
+    try:
+        w: Any = rbb.open_for_writing("TestInterface", "W")
+        w.test_int = 5
+        w.write()
+        rec.bbil_add_reader_interface(w)
+        rbb.register_listener(rec)
+        srv.stop()  # the server goes away (and closes W) ...
+        wait_for(lambda: not w.is_valid())
+        srv = _bb_server(bb, port)  # ... and comes back empty
+        wait_for(w.is_valid)
+        assert w.test_int == 5  # the writer's private data survived
+        w.write()
+        local: Any = bb.open_for_reading("TestInterface", "W")
+        local.read()
+        assert local.test_int == 5
+        wait_for(lambda: any(e[0] == "reader+" for e in rec.events))
+        bb.close(local)
+    finally:
+        rbb.shutdown()
+        srv.stop()
+
+
+def test_without_auto_reconnect_try_aliveness_restore_reopens() -> None:
+    registry.add_path(INTERFACES)
+    bb = LocalBlackBoard()
+    port = _free_port()
+    srv = _bb_server(bb, port)
+    rbb = FawkesRemoteBlackBoard("127.0.0.1", port, auto_reconnect=False)
+    try:
+        r: Any = rbb.open_for_reading("TestInterface", "T")
+        srv.stop()
+        wait_for(lambda: not r.is_valid())
+        assert not rbb.try_aliveness_restore()  # nobody listens yet
+        srv = _bb_server(bb, port)
+        assert rbb.try_aliveness_restore()
+        assert r.is_valid() and rbb.invalid_instances() == []
+        assert [i.uid for i in bb.list_all()] == ["TestInterface::T"]
+    finally:
+        rbb.shutdown()
+        srv.stop()
 
 
 def test_close_without_an_instance_closes_the_remote_blackboard() -> None:

@@ -27,9 +27,11 @@ from fawkes.netcomm import (
     PluginMsg,
     decode_frame,
 )
+from fawkes.netcomm.bb_messages import InterfaceListMessage
+from fawkes.netcomm.dialect import Dialect, serial_from_u32
 from fawkes.netcomm.plugin_messages import PluginNameMessage
 
-from ._recordings import SCENARIOS, RecFrame, load, require_recordings
+from ._recordings import SCENARIOS, SCENARIOS_13, RecFrame, load, require_recordings
 from ._script_server import ScriptServer, same_except
 from .test_remote_blackboard import TEST_V2, NoSuchInterface, Recorder, observing, wait_for
 
@@ -56,8 +58,9 @@ class Collect(FawkesNetworkClientHandler):
             assert self.cond.wait_for(lambda: len(self.frames) >= n, 10)
 
 
-@pytest.mark.parametrize("scenario", SCENARIOS)
+@pytest.mark.parametrize("scenario", SCENARIOS + SCENARIOS_13)
 def test_every_recorded_server_frame_reaches_the_client_and_decodes(scenario: str) -> None:
+    dialect = Dialect.V1_3 if scenario in SCENARIOS_13 else Dialect.MASTER
     frames = load(scenario)
     script = ScriptServer(frames)
     clients: dict[int, tuple[FawkesNetworkClient, Collect]] = {}
@@ -79,7 +82,7 @@ def test_every_recorded_server_frame_reaches_the_client_and_decodes(scenario: st
                 coll.wait_count(n)
                 got = coll.frames[n - 1]
                 assert got == Frame(rec.cid, rec.msgid, rec.payload), f"[{rec.index}]"
-                assert decode_frame(got) is not None
+                assert decode_frame(got, dialect) is not None
             if last[rec.conn] == rec.index:
                 c.disconnect()
         script.join()
@@ -100,11 +103,11 @@ def _serial(hex_: str) -> uuid.UUID:
 def test_remote_blackboard_presents_bb_list() -> None:
     script = ScriptServer(load("bb_list"))
     try:
-        with FawkesRemoteBlackBoard("127.0.0.1", script.port) as a:
+        with FawkesRemoteBlackBoard("127.0.0.1", script.port, dialect="master") as a:
             (test,) = a.list_all()
             assert (test.uid, test.hash, test.mem_serial) == ("TestInterface::Test", TEST_HASH, 1)
             assert (test.has_writer, test.num_readers, test.timestamp) == (True, 1, Time(0, 0))
-        with FawkesRemoteBlackBoard("127.0.0.1", script.port) as b:
+        with FawkesRemoteBlackBoard("127.0.0.1", script.port, dialect="master") as b:
             assert [i.uid for i in b.list_all()] == ["TestInterface::Test"]
             assert [i.uid for i in b.list("Test*", "T*")] == ["TestInterface::Test"]
             assert b.list("*", "NoMatch*") == []
@@ -123,7 +126,7 @@ def _plugin(client: FawkesNetworkClient, msgid: int, name: str, replies: set[int
 def test_remote_blackboard_presents_bb_events() -> None:
     script = ScriptServer(load("bb_events"))
     try:
-        with FawkesRemoteBlackBoard("127.0.0.1", script.port) as c0:
+        with FawkesRemoteBlackBoard("127.0.0.1", script.port, dialect="master") as c0:
             obs = observing(c0, "c0")
             assert c0.list_all() == []
             done = {PluginMsg.LOADED, PluginMsg.LOAD_FAILED}
@@ -151,9 +154,9 @@ def test_remote_blackboard_speaks_and_presents_bb_rw() -> None:
     script = ScriptServer(load("bb_rw"), checks)
     W_SERIAL = _serial("ca90478d75c945c0b23f66ae1cafc8a1")
     R_SERIAL = _serial("5cb803488ee2451ba4bfb1d035a66354")
-    L = FawkesRemoteBlackBoard("127.0.0.1", script.port)
-    W = FawkesRemoteBlackBoard("127.0.0.1", script.port)
-    R = FawkesRemoteBlackBoard("127.0.0.1", script.port)
+    L = FawkesRemoteBlackBoard("127.0.0.1", script.port, dialect="master")
+    W = FawkesRemoteBlackBoard("127.0.0.1", script.port, dialect="master")
+    R = FawkesRemoteBlackBoard("127.0.0.1", script.port, dialect="master")
     try:
         lobs = observing(L, "L")
         assert [i.uid for i in L.list_all()] == ["TestInterface::Test"]
@@ -200,7 +203,12 @@ def test_remote_blackboard_speaks_and_presents_bb_rw() -> None:
             1,
             R_SERIAL,
         )
-        assert (m2.test_string, m3.summand, m3.addend, m3.hops()) == ("hello", 17, 25, 0)
+        assert (m2.test_string, m3.summand, m3.addend, m3.hops()) == (
+            "hello",
+            17,
+            25,
+            1,
+        )  # hops 0 on the wire, +1 here
         w.msgq_flush()
         w.test_int, w.test_string, w.result = 42, "hello", 42
         w.write()
@@ -248,9 +256,9 @@ def test_remote_blackboard_speaks_and_presents_bb_rw() -> None:
 def test_remote_blackboard_speaks_and_presents_bb_errors() -> None:
     checks = {7: OPEN_HASH, 9: OPEN_HASH, 11: OPEN_HASH, 14: OPEN_HASH}
     script = ScriptServer(load("bb_errors"), checks)
-    A = FawkesRemoteBlackBoard("127.0.0.1", script.port)
-    B = FawkesRemoteBlackBoard("127.0.0.1", script.port)
-    C = FawkesRemoteBlackBoard("127.0.0.1", script.port)
+    A = FawkesRemoteBlackBoard("127.0.0.1", script.port, dialect="master")
+    B = FawkesRemoteBlackBoard("127.0.0.1", script.port, dialect="master")
+    C = FawkesRemoteBlackBoard("127.0.0.1", script.port, dialect="master")
     try:
         with pytest.raises(WriterActiveError):
             A.open_for_writing("TestInterface", "Test")
@@ -287,5 +295,116 @@ def test_remote_blackboard_speaks_and_presents_bb_errors() -> None:
         script.join()
     finally:
         for bb in (A, B, C):
+            bb.shutdown()
+        script.close()
+
+
+# ---------------------------------------------------------------------- release 1.3.0
+
+DATA_TS_13 = same_except(8, 24)  # 1.3 DATA_CHANGED: u32 serial, u32 size, then the time stamp
+MSG_TS_13 = same_except(80, 96)  # 1.3 INTERFACE_MESSAGE: 80-byte header, then time enqueued
+
+
+@pytest.mark.parametrize("dialect", ["1.3", "auto"])
+def test_remote_blackboard_speaks_and_presents_bb_rw_13(dialect: str) -> None:
+    # What the 1.3.0 C++ clients did in bb_rw_1.3, done through FawkesRemoteBlackBoard against
+    # the recorded 1.3.0 server: every client frame must be what the C++ client sent.
+    # With "auto" W probes first (the script leaves the probe unanswered, as an empty
+    # blackboard would leave it undecided) and detects the dialect from its OPEN_SUCCESS.
+    checks = {i: DATA_TS_13 for i in (7, 9, 11, 13, 20, 23, 32, 54)}
+    checks.update({i: MSG_TS_13 for i in (26, 28, 30)})
+    probe = [
+        (ComponentId.BLACKBOARD, 16),
+        (ComponentId.BLACKBOARD, 17),
+        (ComponentId.BLACKBOARD, 0),
+    ]
+    script = ScriptServer(load("bb_rw_1.3"), checks, {1: probe} if dialect == "auto" else None)
+    serial = serial_from_u32
+    L = FawkesRemoteBlackBoard("127.0.0.1", script.port, dialect="1.3")
+    W = FawkesRemoteBlackBoard("127.0.0.1", script.port, dialect=dialect)
+    R = FawkesRemoteBlackBoard("127.0.0.1", script.port, dialect="1.3")
+    try:
+        lobs = observing(L, "L")
+        assert [i.uid for i in L.list_all()] == ["TestInterface::Test"]
+        w: Any = W.open_for_writing("TestInterface", "Wire")
+        assert W.dialect is Dialect.V1_3
+        assert w.serial() == serial(3) and (w.has_writer(), w.num_readers()) == (True, 0)
+        lobs.wait("created", "TestInterface", "Wire")
+        wl = Recorder("W")
+        wl.bbil_add_data_interface(w)
+        wl.bbil_add_reader_interface(w)
+        W.register_listener(wl)
+        for k, flag in ((1, True), (2, False), (3, True)):
+            w.test_bool, w.test_int, w.test_string, w.test_uint = flag, k, f"wire-{k}", 1000 + k
+            w.write()
+        w.write()  # unchanged: still a DATA_CHANGED in 1.3.0; its echo is only "refreshed"
+        wait_for(lambda: len(wl.events) == 7)
+        assert wl.take() == [("refreshed", "Wire"), ("changed", "Wire")] * 3 + [
+            ("refreshed", "Wire")
+        ]
+        recorded = InterfaceListMessage.decode(load("bb_rw_1.3")[16].payload).entries[1]
+        wire = {i.id: i for i in L.list_all()}["Wire"]
+        assert wire.timestamp == Time(recorded.timestamp_sec, recorded.timestamp_usec)
+        r: Any = R.open_for_reading("TestInterface", "Wire")
+        assert r.serial() == serial(4)
+        assert (r.test_bool, r.test_int, r.test_string, r.test_uint) == (True, 3, "wire-3", 1003)
+        wl.wait("reader+", "Wire", serial(4))
+        rl = Recorder("R")
+        rl.bbil_add_data_interface(r)
+        rl.bbil_add_writer_interface(r)
+        R.register_listener(rl)
+        for k, flag in ((4, False), (5, True)):
+            w.test_bool, w.test_int, w.test_string, w.test_uint = flag, -k, f"wire-{k}", 1000 + k
+            w.write()
+        wait_for(lambda: len(rl.events) == 4)
+        r.read()
+        assert (r.test_bool, r.test_int, r.test_string, r.test_uint) == (True, -5, "wire-5", 1005)
+        # a 1.3.0 reader proxy numbers its messages serial << 16 | n
+        assert r.msgq_enqueue(r.SetTestIntMessage(test_int=42)) == 0x40001
+        assert r.msgq_enqueue(r.SetTestStringMessage(test_string="hello")) == 0x40002
+        assert r.msgq_enqueue(r.CalculateMessage(summand=17, addend=25)) == 0x40003
+        wait_for(lambda: w.msgq_size() == 3)
+        m1, m2, m3 = w.msgq_list()
+        assert (m1.type_name(), m1.test_int, m1.id()) == ("SetTestIntMessage", 42, 0x40001)
+        assert (m2.test_string, m3.summand, m3.addend, m3.hops()) == ("hello", 17, 25, 1)
+        w.msgq_flush()
+        w.test_int, w.test_string, w.result = 42, "hello", 42
+        w.write()
+        wait_for(lambda: ("changed", "Wire") in rl.events[4:])
+        r.read()
+        assert (r.test_int, r.test_string, r.result) == (42, "hello", 42)
+        R.close(r)
+        wl.wait("reader-", "Wire", serial(4))
+        r2: Any = R.open_for_reading("TestInterface", "Wire")
+        assert r2.serial() == serial(5)
+        r2l = Recorder("R2")
+        r2l.bbil_add_writer_interface(r2)
+        R.register_listener(r2l)
+        W.close(w)
+        r2l.wait("writer-", "Wire", serial(3))
+        R.close(r2)
+        lobs.wait("destroyed", "TestInterface", "Wire")
+        r3: Any = R.open_for_reading("TestInterface", "Wire2")
+        assert (r3.serial(), r3.has_writer(), r3.num_readers()) == (serial(6), False, 1)
+        r3l = Recorder("R3")
+        r3l.bbil_add_writer_interface(r3)
+        r3l.bbil_add_data_interface(r3)
+        R.register_listener(r3l)
+        w2: Any = W.open_for_writing("TestInterface", "Wire2")
+        assert w2.serial() == serial(7)
+        r3l.wait("writer+", "Wire2", serial(7))
+        w2.test_int = 7
+        w2.write()
+        r3l.wait("changed", "Wire2")
+        r3.read()
+        assert r3.test_int == 7
+        W.close(w2)
+        r3l.wait("writer-", "Wire2", serial(7))
+        R.close(r3)
+        lobs.wait("destroyed", "TestInterface", "Wire2")
+        assert [i.uid for i in L.list_all()] == ["TestInterface::Test"]
+        script.join()
+    finally:
+        for bb in (L, W, R):
             bb.shutdown()
         script.close()

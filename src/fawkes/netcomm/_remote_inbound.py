@@ -5,6 +5,15 @@ answers one connection's requests in order, so the oldest pending open gets the 
 ``OPEN_SUCCESS``/``OPEN_FAILURE``, the oldest pending list the next ``INTERFACE_LIST``), mirror
 blocks and counts are updated at once, and listener/observer callbacks are handed to the
 blackboard's event thread.
+
+Frames arrive in the server's dialect. With ``dialect="auto"`` it is detected at connection
+time by a probe — the 1.3.0 ``LIST`` (id 16) for every interface, the newer ``LIST`` (id 17) for
+none, then ``LIST_ALL``: each server answers only its own ``LIST`` (an unknown id gets no
+reply, C++ logs a warning), so the first of the two ``INTERFACE_LIST`` replies is full from a
+1.3.0 server and empty from a newer one (undecided if the blackboard is empty) — and else from
+the first ``OPEN_SUCCESS`` (payload 12 + data size: 1.3.0, 24 + data size: newer) or interface event
+(``INTERFACE_CREATED`` is 14 in 1.3.0, ``INTERFACE_DESTROYED`` 16 in the newer dialect); an
+event with id 15 (created in one, destroyed in the other) waits until the dialect is known.
 """
 
 from __future__ import annotations
@@ -33,17 +42,19 @@ from fawkes.netcomm.bb_messages import (
     InterfaceInfoEntry,
     InterfaceListMessage,
     InterfaceMessageMessage,
+    ListRequestMessage,
     OpenFailureMessage,
     OpenSuccessMessage,
     SerialMessage,
 )
+from fawkes.netcomm.dialect import Dialect, bb_msgid_from_wire, serial_from_u32
+from fawkes.netcomm.frame import Frame
 from fawkes.netcomm.handler import FawkesNetworkClientHandler
 from fawkes.netcomm.ids import BBError, BBMsg, ComponentId
 
 if TYPE_CHECKING:
     from fawkes.interface.interface import Interface
     from fawkes.interface.message import Message
-    from fawkes.netcomm.frame import Frame
     from fawkes.netcomm.remote_blackboard import FawkesRemoteBlackBoard
 
 __all__ = ["PendingList", "PendingOpen", "RemoteInbound", "open_error"]
@@ -55,10 +66,28 @@ _CID = ComponentId.BLACKBOARD
 class PendingOpen:
     """An open request waiting for its reply."""
 
-    __slots__ = ("abandoned", "cls", "done", "error", "ident", "iface", "owner", "writer")
+    __slots__ = (
+        "abandoned",
+        "cls",
+        "done",
+        "error",
+        "ident",
+        "iface",
+        "owner",
+        "reuse",
+        "writer",
+    )
 
-    def __init__(self, cls: type[Interface], ident: str, writer: bool, owner: str) -> None:
+    def __init__(
+        self,
+        cls: type[Interface],
+        ident: str,
+        writer: bool,
+        owner: str,
+        reuse: Interface | None = None,
+    ) -> None:
         self.cls = cls
+        self.reuse = reuse  # re-opening this (invalid) instance after a reconnection
         self.ident = ident
         self.writer = writer
         self.owner = owner
@@ -111,13 +140,54 @@ def _call(what: str, listener: object, fn: Any, *args: object) -> object:
 class RemoteInbound(FawkesNetworkClientHandler):
     """The blackboard component handler of a :class:`FawkesRemoteBlackBoard`."""
 
+    #: Ambiguous interface events kept at most while the dialect is unknown.
+    MAX_UNDECIDED = 1000
+
+    #: The type pattern of the probe's newer ``LIST``: no type name matches it.
+    NO_TYPE = "!dialect-probe!"
+
     def __init__(self, bb: FawkesRemoteBlackBoard) -> None:
         self._bb = bb
+        self._undecided: list[Frame] = []
+        self._probe: list[InterfaceListMessage] | None = None
 
     # ------------------------------------------------------------------ connection
 
+    def connection_established(self) -> None:
+        """Re-open the instances lost with the previous connection (in the event thread)."""
+        bb = self._bb
+        if bb._dialect is None:
+            self._probe = []
+            try:
+                bb.client.enqueue(_CID, 16, ListRequestMessage("*", "*").encode())
+                bb.client.enqueue(_CID, 17, ListRequestMessage(self.NO_TYPE, "*").encode())
+                bb.client.enqueue(_CID, BBMsg.LIST_ALL)
+            except NetworkError:
+                self._probe = None
+        if bb._lost and bb.client.auto_reconnect and not bb._closed:
+            bb._events.put(bb._reopen)
+
+    def _probed(self, msg: InterfaceListMessage) -> bool:
+        """Take ``msg`` as a probe reply if one is due; True if it was."""
+        probe = self._probe
+        if probe is None:
+            return False
+        probe.append(msg)
+        if len(probe) == 2:
+            self._probe = None
+            bb = self._bb
+            if bb._dialect is None and (probe[0].entries or probe[1].entries):
+                self._decided(Dialect.V1_3 if probe[0].entries else Dialect.MASTER)
+        return True
+
+    def _decided(self, dialect: Dialect) -> None:
+        self._bb._dialect = dialect
+        _log.debug("remote blackboard: the server speaks dialect %s", dialect.value)
+        held, self._undecided = self._undecided, []
+        for f in held:
+            self._handle(f, dialect)
     def connection_died(self) -> None:
-        """Invalidate every instance and fail every waiting call."""
+        """Invalidate every instance (kept for re-opening) and fail every waiting call."""
         bb = self._bb
         with bb._lock:
             instances = list(bb._instances.values())
@@ -125,6 +195,12 @@ class RemoteInbound(FawkesNetworkClientHandler):
             for m in instances:
                 m.drop_all()
                 bb._invalidate(m)
+                if m.iface is not None:
+                    bb._lost.append(m.iface)
+            if bb._fixed_dialect is None:
+                bb._dialect = None  # the server may come back as another version
+            self._undecided.clear()
+            self._probe = None
         with bb._req_lock:
             pending: list[PendingOpen | PendingList] = [*bb._pending_open, *bb._pending_list]
             bb._pending_open.clear()
@@ -142,27 +218,63 @@ class RemoteInbound(FawkesNetworkClientHandler):
 
     # ------------------------------------------------------------------ frames
 
+    def _detect(self, frame: Frame) -> Dialect | None:
+        """The dialect ``frame`` proves, or None (auto detection, PROTOCOL-NOTES §8)."""
+        m, size = frame.msgid, len(frame.payload)
+        if m == BBMsg.OPEN_SUCCESS:
+            bb = self._bb
+            with bb._req_lock:
+                pend = bb._pending_open[0] if bb._pending_open else None
+            if pend is not None:
+                ds = pend.cls.data_size()
+                if size == 12 + ds:
+                    return Dialect.V1_3
+                if size == 24 + ds:
+                    return Dialect.MASTER
+            if size >= 12 and int.from_bytes(frame.payload[8:12]) == size - 12:
+                return Dialect.V1_3
+            return Dialect.MASTER
+        if m == 14 and size == 112:  # 1.3.0 INTERFACE_CREATED (newer 14: a 32-byte event)
+            return Dialect.V1_3
+        if m == 16 and size == 112:  # newer INTERFACE_DESTROYED (1.3.0 16: LIST, never sent)
+            return Dialect.MASTER
+        return None
+
     def inbound_received(self, frame: Frame) -> None:
         """Handle one blackboard frame from the server."""
-        m = frame.msgid
+        bb = self._bb
+        dialect = bb._dialect
+        if dialect is None:
+            dialect = self._detect(frame)
+            if dialect is None:
+                if frame.msgid == 15 and len(self._undecided) < self.MAX_UNDECIDED:
+                    self._undecided.append(frame)  # created (newer) or destroyed (1.3.0)
+                    return
+                dialect = Dialect.MASTER  # ids 0-8 are the same in both
+            else:
+                self._decided(dialect)
+        self._handle(frame, dialect)
+
+    def _handle(self, frame: Frame, d: Dialect) -> None:
+        m = bb_msgid_from_wire(frame.msgid, d)
         if m == BBMsg.DATA_REFRESHED or m == BBMsg.DATA_CHANGED:
-            self._data(frame.payload, m == BBMsg.DATA_CHANGED)
+            self._data(frame.payload, m == BBMsg.DATA_CHANGED, d)
         elif m == BBMsg.OPEN_SUCCESS:
-            self._open_success(OpenSuccessMessage.decode(frame.payload))
+            self._open_success(OpenSuccessMessage.decode(frame.payload, d))
         elif m == BBMsg.OPEN_FAILURE:
             self._open_failure(OpenFailureMessage.decode(frame.payload))
         elif m == BBMsg.INTERFACE_LIST:
             self._list(InterfaceListMessage.decode(frame.payload))
         elif m == BBMsg.INTERFACE_MESSAGE:
-            self._message(InterfaceMessageMessage.decode(frame.payload))
+            self._message(InterfaceMessageMessage.decode(frame.payload, d))
         elif BBMsg.READER_ADDED <= m <= BBMsg.WRITER_REMOVED:
-            self._rw_event(m, EventSerialMessage.decode(frame.payload))
+            self._rw_event(m, EventSerialMessage.decode(frame.payload, d))
         elif m == BBMsg.INTERFACE_CREATED or m == BBMsg.INTERFACE_DESTROYED:
             self._iface_event(
                 m == BBMsg.INTERFACE_CREATED, InterfaceEventMessage.decode(frame.payload)
             )
         else:
-            _log.debug("remote blackboard: ignoring message %d", m)
+            _log.debug("remote blackboard: ignoring message %d", frame.msgid)
 
     def _open_success(self, msg: OpenSuccessMessage) -> None:
         bb = self._bb
@@ -194,9 +306,14 @@ class RemoteInbound(FawkesNetworkClientHandler):
             msg.data,
             bb.mem_serial_of(uid),
             bb.clock,
+            bb._dialect or Dialect.MASTER,
         )
-        iface = cls()
+        reused = pend.reuse
+        iface = reused if reused is not None else cls()
+        kept = bytes(iface._data) if reused is not None and pend.writer else None
         iface._bind(m, pend.ident, pend.writer, pend.owner)
+        if kept is not None:  # a re-opened writer keeps what it holds: write() publishes it
+            iface._data[:] = kept
         iface._serial = msg.serial
         m.iface = iface
         with bb._req_lock:
@@ -210,8 +327,10 @@ class RemoteInbound(FawkesNetworkClientHandler):
         pend.done.set()
 
     def _close_serial(self, serial: uuid.UUID) -> None:
+        bb = self._bb
         try:
-            self._bb.client.enqueue(_CID, BBMsg.CLOSE, SerialMessage(serial).encode())
+            payload = SerialMessage(serial).encode(bb._dialect or Dialect.MASTER)
+            bb.client.enqueue(_CID, bb._wire(BBMsg.CLOSE), payload)
         except NetworkError:
             pass
 
@@ -227,6 +346,8 @@ class RemoteInbound(FawkesNetworkClientHandler):
         pend.done.set()
 
     def _list(self, msg: InterfaceListMessage) -> None:
+        if self._probed(msg):
+            return
         bb = self._bb
         with bb._req_lock:
             pend = bb._pending_list.popleft() if bb._pending_list else None
@@ -239,14 +360,22 @@ class RemoteInbound(FawkesNetworkClientHandler):
     def _instance(self, serial: uuid.UUID) -> RemoteInstance | None:
         return self._bb._instances.get(serial.bytes)
 
-    def _data(self, payload: bytes, changed: bool) -> None:
+    def _data(self, payload: bytes, changed: bool, d: Dialect = Dialect.MASTER) -> None:
         # The hot path of a remote reader: decoded in place (DataMessage's layout).
-        if len(payload) < 20 or int.from_bytes(payload[16:20], "big") != len(payload) - 20:
-            DataMessage.decode(payload)  # raises the ValueError that names the problem
-        m = self._bb._instances.get(payload[:16])
+        if d is Dialect.MASTER:
+            hs = 20
+            if len(payload) < hs or int.from_bytes(payload[16:20], "big") != len(payload) - hs:
+                DataMessage.decode(payload)  # raises the ValueError that names the problem
+            key = payload[:16]
+        else:
+            hs = 8
+            if len(payload) < hs or int.from_bytes(payload[4:8], "big") != len(payload) - hs:
+                DataMessage.decode(payload, d)
+            key = serial_from_u32(int.from_bytes(payload[:4], "big")).bytes
+        m = self._bb._instances.get(key)
         if m is None:
             return
-        data = payload[20:]
+        data = payload[hs:]
         if len(data) != len(m.data):
             _log.warning(
                 "%s: %d data bytes from the server, expected %d", m.uid, len(data), len(m.data)
@@ -256,9 +385,24 @@ class RemoteInbound(FawkesNetworkClientHandler):
             with m.lock:
                 m.data[:] = data
         entries = m.data_listeners
+        if d is not Dialect.MASTER:
+            # 1.3.0 sends one DATA_CHANGED per write, changed or not (it renews the time
+            # stamp only on a change): refreshed always, changed if the bytes differ.
+            changed = data != m.last_wire
+            m.last_wire = data
+            if entries:
+                self._bb._events.put(lambda: self._fire_both(entries, changed))
+            return
         if entries:
             what = "bb_interface_data_changed" if changed else "bb_interface_data_refreshed"
             self._bb._events.put(lambda: self._fire(what, entries, ()))
+
+    def _fire_both(
+        self, entries: tuple[tuple[BlackBoardInterfaceListener, Interface], ...], changed: bool
+    ) -> None:
+        self._fire("bb_interface_data_refreshed", entries, ())
+        if changed:
+            self._fire("bb_interface_data_changed", entries, ())
 
     @staticmethod
     def _fire(
@@ -309,7 +453,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
             ns = _time.time_ns()
             sec, usec = ns // 1_000_000_000, (ns // 1000) % 1_000_000
         msg._mark_enqueued(mm.msgid, mm.source, sec, usec, source=mm.source)
-        msg._hops = mm.hops
+        msg._hops = mm.hops + 1  # one more hop: through this proxy, as the C++ proxy counts
         entries = m.msg_listeners
         if entries:
             self._bb._events.put(lambda: self._deliver(m, msg, entries))

@@ -22,6 +22,7 @@ from fawkes.errors import (
     NoWritingInstanceError,
 )
 from fawkes.netcomm.bb_messages import data_frame_prefix
+from fawkes.netcomm.dialect import Dialect, serial_to_u32
 from fawkes.netcomm.ids import BBMsg
 
 if TYPE_CHECKING:
@@ -49,6 +50,7 @@ class RemoteInstance(ListenerEntries):
         data: The current data (from ``OPEN_SUCCESS``).
         mem_serial: The local number of the uid.
         clock: The clock that time-stamps writes and messages.
+        dialect: The server's blackboard dialect.
     """
 
     def __init__(
@@ -63,8 +65,13 @@ class RemoteInstance(ListenerEntries):
         data: bytes,
         mem_serial: int,
         clock: Clock,
+        dialect: Dialect = Dialect.MASTER,
     ) -> None:
         super().__init__()
+        self.dialect = dialect
+        # The last data the server sent (a 1.3 server sends every write as DATA_CHANGED:
+        # comparing tells refreshed from changed).
+        self.last_wire = bytes(data)
         self.bb = bb
         self.cls = cls
         self.uid = f"{cls.type_name()}::{ident}"
@@ -80,10 +87,14 @@ class RemoteInstance(ListenerEntries):
         self.iface: Any = None
         self.key = serial.bytes
         size = cls.data_size()
-        self.prefixes = (
-            data_frame_prefix(BBMsg.DATA_REFRESHED, serial, size),
-            data_frame_prefix(BBMsg.DATA_CHANGED, serial, size),
-        )
+        if dialect is Dialect.MASTER:
+            self.prefixes = (
+                data_frame_prefix(BBMsg.DATA_REFRESHED, serial, size),
+                data_frame_prefix(BBMsg.DATA_CHANGED, serial, size),
+            )
+        else:  # 1.3.0: every write is a DATA_CHANGED
+            changed = data_frame_prefix(BBMsg.DATA_CHANGED, serial, size, dialect)
+            self.prefixes = (changed, changed)
 
     # ------------------------------------------------------------------ mediator protocol
 
@@ -117,6 +128,8 @@ class RemoteInstance(ListenerEntries):
             )
         iface._msgid += 1
         msgid = iface._msgid
+        if self.dialect is Dialect.V1_3:  # as a 1.3.0 reader proxy numbers: serial << 16 | n
+            msgid = (((serial_to_u32(self.serial) or 0) << 16) | (msgid & 0xFFFF)) & 0xFFFFFFFF
         source = self.clock.source
         if source is None:
             ns = _time.time_ns()

@@ -9,9 +9,19 @@ created and destroyed. Listener and observer callbacks run in one event thread o
 blackboard, in arrival order.
 
 If the connection dies every instance becomes invalid (``read()``/``write()`` raise
-``InterfaceInvalidError``, ``is_valid()`` is False) and pending calls raise ``NetworkError``;
-with ``auto_reconnect`` the blackboard reconnects and new instances can be opened
-(``is_alive()`` tells), as in C++.
+``InterfaceInvalidError``, ``is_valid()`` is False) and pending calls raise ``NetworkError``.
+As C++ ``RemoteBlackBoard::try_aliveness_restore()`` does, the invalid instances are opened
+again once the connection is back — with ``auto_reconnect`` as soon as the client has
+reconnected, otherwise when :meth:`FawkesRemoteBlackBoard.try_aliveness_restore` is called:
+the same ``Interface`` objects become valid again with new serials, their listeners are
+attached again, a writer keeps its private data (its next ``write()`` publishes it), a reader
+gets the server's current data. An instance that cannot be re-opened (e.g. another writer
+took the interface meanwhile) stays invalid and is tried again at the next reconnection.
+
+Both blackboard dialects are spoken: release 1.3.0 and the newer one (``dialect="1.3"``,
+``"master"`` or ``"auto"``, the default: detected from the server's first ``OPEN_SUCCESS`` —
+its size relative to the data size — or interface event; until then ``list()`` with patterns
+is answered from ``LIST_ALL``, which both dialects share).
 
     with FawkesRemoteBlackBoard("127.0.0.1", 1910) as bb:
         pose = bb.open_for_reading("Position3DInterface", "Pose")
@@ -21,6 +31,7 @@ with ``auto_reconnect`` the blackboard reconnects and new instances can be opene
 from __future__ import annotations
 
 import builtins
+import fnmatch
 import logging
 import threading
 import uuid
@@ -52,6 +63,7 @@ from fawkes.netcomm.bb_messages import (
     SerialMessage,
 )
 from fawkes.netcomm.client import FawkesNetworkClient
+from fawkes.netcomm.dialect import Dialect, bb_msgid_to_wire, parse_dialect
 from fawkes.netcomm.ids import BBMsg, ComponentId
 from fawkes.netcomm.server import DEFAULT_PORT
 
@@ -74,11 +86,15 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
         port: Its port (1910 by default).
         timeout: Seconds to wait for the connection and for each reply.
         clock: Time-stamps writes and messages (default: system time).
-        auto_reconnect: Reconnect after the connection was lost.
+        auto_reconnect: Reconnect after the connection was lost (and re-open the
+            instances that became invalid).
         reconnect_interval: Seconds between reconnection attempts.
+        dialect: The server's blackboard dialect: ``"1.3"`` (release 1.3.0), ``"master"``
+            (newer upstream, fawkes-py's default endpoint) or ``"auto"`` (detect it).
 
     Raises:
         NetworkError: If the server cannot be reached within ``timeout``.
+        ValueError: If ``dialect`` is none of the three.
     """
 
     def __init__(
@@ -90,7 +106,13 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
         clock: Clock | None = None,
         auto_reconnect: bool = True,
         reconnect_interval: float = 1.0,
+        dialect: str | Dialect = "auto",
     ) -> None:
+        self._fixed_dialect = (
+            None if dialect == "auto" else parse_dialect(dialect, "remote blackboard dialect")
+        )
+        #: The dialect in use; None while ``auto`` has not detected it yet.
+        self._dialect: Dialect | None = self._fixed_dialect
         self.clock = clock or Clock()
         self.timeout = timeout
         self._lock = threading.RLock()
@@ -100,6 +122,9 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
         self._init_registry()
         self._pending_open: deque[PendingOpen] = deque()
         self._pending_list: deque[PendingList] = deque()
+        # Instances invalid since the connection died, to be re-opened when it is back.
+        self._lost: list[Interface] = []
+        self._restore_lock = threading.Lock()
         self._closed = False
         self._events = EventThread(f"fawkesnet-rbb-events:{host}:{port}")
         self._client = FawkesNetworkClient(
@@ -119,6 +144,14 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
         """The network client underneath."""
         return self._client
 
+    @property
+    def dialect(self) -> Dialect | None:
+        """The server's blackboard dialect (None while ``auto`` has not detected it)."""
+        return self._dialect
+
+    def _wire(self, msgid: int) -> int:
+        return bb_msgid_to_wire(msgid, self._dialect or Dialect.MASTER)
+
     def __repr__(self) -> str:
         state = "alive" if self.is_alive() else "disconnected"
         return (
@@ -132,10 +165,55 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
         """True while connected to the server."""
         return not self._closed and self._client.connected()
 
+    def try_aliveness_restore(self) -> bool:
+        """Reconnect if needed and re-open the invalid instances (C++'s method of this name).
+
+        Returns:
+            True if connected afterwards (instances that could not be re-opened stay invalid
+            and are listed by :meth:`invalid_instances`).
+        """
+        if self._closed:
+            return False
+        if not self._client.connected():
+            try:
+                self._client.connect(self.timeout)
+            except NetworkError:
+                return False
+        self._reopen()
+        return self._client.connected()
+
+    def invalid_instances(self) -> builtins.list[Interface]:
+        """Instances that became invalid with the connection and are not re-opened yet."""
+        with self._lock:
+            return list(self._lost)
+
+    def _reopen(self) -> None:
+        """Open every lost instance again (any thread but the network thread)."""
+        with self._restore_lock:
+            with self._lock:
+                lost, self._lost = self._lost, []
+            failed: list[Interface] = []
+            for iface in lost:
+                if self._closed:
+                    return
+                try:
+                    self._open(type(iface), iface._id, iface._owner, iface._writer, reuse=iface)
+                except Exception as e:
+                    _log.info("re-opening %s after reconnecting failed: %s", iface.uid(), e)
+                    failed.append(iface)
+            with self._lock:
+                self._lost[:0] = failed
+            if len(failed) < len(lost):
+                with self._lock:
+                    listeners = list(self._listeners.values())
+                for listener, flags in listeners:
+                    self.update_listener(listener, flags)
+
     def close_all(self) -> None:
-        """Close every open instance."""
+        """Close every open instance (and forget the invalid ones)."""
         with self._lock:
             instances = [m.iface for m in self._instances.values()]
+            self._lost.clear()
         for iface in instances:
             self.close(iface)
 
@@ -169,8 +247,8 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
         source = msg.source_id() or serial
         payload = InterfaceMessageMessage(
             serial, source, msg.type_name(), msg.id(), msg.hops(), msg.to_bytes()
-        ).encode()
-        self._client.enqueue(_CID, BBMsg.INTERFACE_MESSAGE, payload)
+        ).encode(self._dialect or Dialect.MASTER)
+        self._client.enqueue(_CID, self._wire(BBMsg.INTERFACE_MESSAGE), payload)
 
     # ================================================================== opening
 
@@ -192,7 +270,12 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
             return n
 
     def _open(
-        self, type_: type[Interface] | str, ident: str, owner: str | None, writer: bool
+        self,
+        type_: type[Interface] | str,
+        ident: str,
+        owner: str | None,
+        writer: bool,
+        reuse: Interface | None = None,
     ) -> Interface:
         self._check_call()
         if isinstance(type_, str):
@@ -201,7 +284,7 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
         check_names(cls.type_name(), ident)
         owner_name = owner if owner is not None else current_owner_name()
         payload = OpenMessage(cls.type_name(), ident, cls.hash()).encode()
-        pend = PendingOpen(cls, ident, writer, owner_name)
+        pend = PendingOpen(cls, ident, writer, owner_name, reuse)
         msgid = BBMsg.OPEN_FOR_WRITING if writer else BBMsg.OPEN_FOR_READING
         with self._req_lock:
             self._pending_open.append(pend)
@@ -283,6 +366,8 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
             return
         m = iface._m
         if not iface._valid:
+            with self._lock:  # closed while lost: not re-opened either
+                self._lost = [i for i in self._lost if i is not iface]
             return
         if not isinstance(m, RemoteInstance) or m.bb is not self:
             raise InterfaceInvalidError(
@@ -293,7 +378,8 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
             m.drop_all()
             self._invalidate(m)
         try:
-            self._client.enqueue(_CID, BBMsg.CLOSE, SerialMessage(m.serial).encode())
+            payload = SerialMessage(m.serial).encode(self._dialect or Dialect.MASTER)
+            self._client.enqueue(_CID, self._wire(BBMsg.CLOSE), payload)
         except NetworkError:
             pass  # the server closes it when it notices the connection is gone
 
@@ -358,7 +444,15 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
 
     def list(self, type_pattern: str = "*", id_pattern: str = "*") -> list[InterfaceInfo]:
         """The remote interfaces matching the glob patterns, sorted by uid."""
-        return self._list(BBMsg.LIST, ListRequestMessage(type_pattern, id_pattern).encode())
+        if self._dialect is None:  # LIST has another id in each dialect: filter LIST_ALL
+            return [
+                i
+                for i in self._list(BBMsg.LIST_ALL, b"")
+                if fnmatch.fnmatchcase(i.type, type_pattern)
+                and fnmatch.fnmatchcase(i.id, id_pattern)
+            ]
+        payload = ListRequestMessage(type_pattern, id_pattern).encode()
+        return self._list(self._wire(BBMsg.LIST), payload)
 
     def statistics(self) -> BlackBoardStatistics:
         """Counts of this blackboard's open instances, listeners and observers."""
