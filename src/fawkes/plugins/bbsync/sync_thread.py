@@ -10,6 +10,13 @@ interval; the local mirrors stay open meanwhile (their data is then stale, and t
 ``HeartbeatInterface::bbsync/<peer>`` says ``alive = False``).
 
 Timestamps are kept: a mirror's writer publishes the original block, timestamp included.
+
+Types, the heartbeat's included, are resolved through the interface registry (XML in
+``/fawkes/interfaces/paths`` first), so against C++ Fawkes the XML it was built with gives
+the same hashes (C++ bbsync's ``HeartbeatInterface.xml`` is not the bundled definition).
+One interface that cannot be opened on the peer (hash mismatch, a writer there already...)
+does not stop the others: it is retried on its own with a growing delay (from ``interval``
+doubling up to :data:`MAX_BACKOFF`), as is a peer that cannot be reached.
 """
 
 from __future__ import annotations
@@ -31,20 +38,40 @@ from fawkes.core.opmode import OpMode
 from fawkes.core.thread import Thread
 from fawkes.errors import FawkesError
 from fawkes.interface import registry
-from fawkes.interfaces.heartbeat import HeartbeatInterface
 from fawkes.plugins.bbsync.config import PeerConfig, SyncSpec
 
 if TYPE_CHECKING:
     from fawkes.interface.interface import Interface
     from fawkes.interface.message import Message
 
-__all__ = ["BBSyncThread", "Connector", "connect_peer"]
+__all__ = ["MAX_BACKOFF", "BBSyncThread", "Connector", "connect_peer"]
 
 #: Makes the peer's blackboard (raises NetworkError if it cannot be reached).
 Connector = Callable[[PeerConfig], BlackBoard]
 
 #: A peer that is down this long (seconds) is disconnected and connected anew.
 RECONNECT_AFTER = 3.0
+#: The longest wait (seconds) before retrying a peer or an interface that failed.
+MAX_BACKOFF = 30.0
+
+
+class _Backoff:
+    """When to try again after failures: ``interval``, doubling per failure, capped."""
+
+    def __init__(self) -> None:
+        self.failures = 0
+        self.next_try = 0.0
+
+    def due(self, now: float) -> bool:
+        return now >= self.next_try
+
+    def failed(self, now: float, interval: float) -> None:
+        self.failures += 1
+        self.next_try = now + min(MAX_BACKOFF, interval * 2 ** min(self.failures - 1, 16))
+
+    def reset(self) -> None:
+        self.failures = 0
+        self.next_try = 0.0
 
 
 def connect_peer(peer: PeerConfig) -> BlackBoard:
@@ -78,6 +105,7 @@ class _Pair:
         self.remote: Interface | None = None
         self.lock = threading.Lock()
         self.dirty = True
+        self.backoff = _Backoff()  # of opening the peer side
 
     @property
     def source(self) -> Interface | None:
@@ -169,6 +197,9 @@ class BBSyncThread(Thread, BlackBoardAspect, LoggingAspect):
         self._remote_listener: _Listener | None = None
         self._heartbeat: Any = None
         self._remote_heartbeat: Any = None
+        self._hb_cls: type[Interface] | None = None
+        self._hb_backoff = _Backoff()
+        self._peer_backoff = _Backoff()
         self._last_note = ""
 
     # ------------------------------------------------------------------ life cycle
@@ -188,7 +219,8 @@ class BBSyncThread(Thread, BlackBoardAspect, LoggingAspect):
                 self._local_listener.bbil_add_data_interface(pair.local)
         bb.register_listener(self._local_listener, BBIL_FLAG_DATA | BBIL_FLAG_MESSAGES)
         if self.peer.heartbeat:
-            self._heartbeat = bb.open_for_writing(HeartbeatInterface, f"bbsync/{self.peer.name}")
+            self._hb_cls = registry.get("HeartbeatInterface")
+            self._heartbeat = bb.open_for_writing(self._hb_cls, f"bbsync/{self.peer.name}")
             self._beat(False)
 
     def cancel(self) -> None:
@@ -219,7 +251,7 @@ class BBSyncThread(Thread, BlackBoardAspect, LoggingAspect):
     def _check(self) -> None:
         if self.stop_requested():
             return
-        if self.remote_bb is None:
+        if self.remote_bb is None and self._peer_backoff.due(time.monotonic()):
             self._connect()
         bb = self.remote_bb
         alive = bb is not None and bb.is_alive()
@@ -235,6 +267,8 @@ class BBSyncThread(Thread, BlackBoardAspect, LoggingAspect):
                 self.logger.log_info(self.name, f"peer {self.peer.name} is back")
                 self._last_note = ""
             self._down_since = None
+            if bb is not None:
+                self._open_due(bb)
             for pair in self.pairs:
                 try:
                     pair.sync()
@@ -247,43 +281,84 @@ class BBSyncThread(Thread, BlackBoardAspect, LoggingAspect):
         try:
             bb = self.connector(self.peer)
         except FawkesError as e:
+            self._peer_backoff.failed(time.monotonic(), self.interval)
             self.note(f"peer {self.peer.name} at {self.peer.endpoint} not reachable: {e}")
             return
+        self._peer_backoff.reset()
         listener = _Listener(self, "remote")
-        try:
-            for pair in self.pairs:
-                if pair.reading:
-                    pair.remote = bb.open_for_reading(pair.cls, pair.spec.source_id, self.name)
-                    listener.by_source[id(pair.remote)] = pair
-                    listener.bbil_add_data_interface(pair.remote)
-                else:
-                    pair.remote = bb.open_for_writing(pair.cls, pair.spec.target_id, self.name)
-                    pair.remote.set_auto_timestamping(False)
-                    listener.by_mirror[id(pair.remote)] = pair
-                    listener.bbil_add_message_interface(pair.remote)
-                pair.dirty = True
-            if self.peer.heartbeat:
-                self._remote_heartbeat = bb.open_for_writing(
-                    HeartbeatInterface, f"bbsync/{self.local_instance}", self.name
-                )
-            bb.register_listener(listener, BBIL_FLAG_DATA | BBIL_FLAG_MESSAGES)
-        except FawkesError as e:
-            self.note(f"opening the interfaces of peer {self.peer.name} failed: {e}")
-            self._forget_remote(bb)
-            _disconnect(bb)
-            return
         self.remote_bb = bb
         self._remote_listener = listener
+        for pair in self.pairs:
+            pair.backoff.reset()
+        self._hb_backoff.reset()
+        self._open_due(bb, register=False)
+        try:
+            bb.register_listener(listener, BBIL_FLAG_DATA | BBIL_FLAG_MESSAGES)
+        except FawkesError as e:
+            self.note(f"listening to peer {self.peer.name} failed: {e}")
+            self._disconnect()
+            return
         self.connects += 1
         self.connected_since = time.monotonic()
         self._down_since = None
-        self._last_note = ""
         self.logger.log_info(self.name, f"connected to peer {self.peer.name}")
         for pair in self.pairs:
             try:
                 pair.sync(force=True)
             except FawkesError as e:
                 self.note(f"mirroring {pair.spec} failed: {e}")
+
+    def _open_due(self, bb: BlackBoard, register: bool = True) -> None:
+        """Open the peer side of each pair (and the heartbeat) not open yet whose time came.
+
+        Each is tried on its own: one failure is logged and retried later with backoff, the
+        others go on.
+        """
+        now = time.monotonic()
+        listener = self._remote_listener
+        if listener is None:
+            return
+        added = False
+        for pair in self.pairs:
+            if pair.remote is not None or not pair.backoff.due(now):
+                continue
+            try:
+                if pair.reading:
+                    remote = bb.open_for_reading(pair.cls, pair.spec.source_id, self.name)
+                    listener.by_source[id(remote)] = pair
+                    listener.bbil_add_data_interface(remote)
+                else:
+                    remote = bb.open_for_writing(pair.cls, pair.spec.target_id, self.name)
+                    remote.set_auto_timestamping(False)
+                    listener.by_mirror[id(remote)] = pair
+                    listener.bbil_add_message_interface(remote)
+            except FawkesError as e:
+                pair.backoff.failed(now, self.interval)
+                self.note(
+                    f"opening {pair.spec} on peer {self.peer.name} failed (retried with "
+                    f"backoff; the other interfaces are synced): {e}"
+                )
+                continue
+            with pair.lock:
+                pair.remote = remote
+                pair.dirty = True
+            pair.backoff.reset()
+            added = True
+        hb_cls = self._hb_cls
+        if hb_cls is not None and self._remote_heartbeat is None and self._hb_backoff.due(now):
+            try:
+                self._remote_heartbeat = bb.open_for_writing(
+                    hb_cls, f"bbsync/{self.local_instance}", self.name
+                )
+                self._hb_backoff.reset()
+            except FawkesError as e:
+                self._hb_backoff.failed(now, self.interval)
+                self.note(
+                    f"opening the heartbeat {hb_cls.type_name()}::bbsync/{self.local_instance} "
+                    f"on peer {self.peer.name} failed (the other interfaces are synced): {e}"
+                )
+        if added and register:
+            bb.update_listener(listener, BBIL_FLAG_DATA | BBIL_FLAG_MESSAGES)
 
     def _forget_remote(self, bb: BlackBoard | None = None) -> None:
         """Drop (and with ``bb``: close) the peer-side instances."""

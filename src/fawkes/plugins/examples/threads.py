@@ -1,13 +1,18 @@
-"""The threads of the ``examples`` plugin (see :mod:`fawkes.plugins.examples`)."""
+"""The threads of the ``examples`` plugin (see :mod:`fawkes.plugins.examples`).
+
+``TestInterface`` is resolved through the interface registry when the threads start, so with
+the C++ XML in ``/fawkes/interfaces/paths`` the plugin writes the type C++ peers know (same
+hash); without, it is the bundled definition.
+"""
 
 from __future__ import annotations
 
-from typing import cast
+from typing import Any, cast
 
 from fawkes.aspect import BlackBoardAspect, BlockedTimingAspect, LoggingAspect, WakeupHook
 from fawkes.core import Thread
 from fawkes.errors import NoWritingInstanceError
-from fawkes.interfaces import TestInterface
+from fawkes.interface import registry
 
 __all__ = [
     "INTERFACE_ID",
@@ -37,23 +42,25 @@ class ExampleWriterThread(Thread, BlockedTimingAspect, BlackBoardAspect, Logging
 
     def init(self) -> None:
         """Open the interface for writing and publish its first state."""
-        self.iface = self.blackboard.open_for_writing(TestInterface, INTERFACE_ID)
-        self.iface.test_string = "hello from examples"
-        self.iface.write()
-        self.logger.log_info(self.name, f"writing {self.iface.uid()}")
+        iface: Any = self.blackboard.open_for_writing(registry.get("TestInterface"), INTERFACE_ID)
+        self.iface: Any = iface
+        iface.test_string = "hello from examples"
+        iface.write()
+        self.logger.log_info(self.name, f"writing {iface.uid()}")
 
     def loop(self) -> None:
         """Handle the queued messages, count the iteration, write."""
         iface = self.iface
         for msg in iface.messages():
             self.messages_handled += 1
-            if isinstance(msg, TestInterface.SetTestIntMessage):
+            kind = msg.type_name()
+            if kind == "SetTestIntMessage":
                 iface.test_int = msg.test_int
                 self.logger.log_info(self.name, f"test_int = {msg.test_int}")
-            elif isinstance(msg, TestInterface.SetTestStringMessage):
+            elif kind == "SetTestStringMessage":
                 iface.test_string = msg.test_string
                 self.logger.log_info(self.name, f"test_string = {msg.test_string!r}")
-            elif isinstance(msg, TestInterface.CalculateMessage):
+            elif kind == "CalculateMessage":
                 iface.result = _int32(msg.summand + msg.addend)
                 self.logger.log_debug(
                     self.name, f"result = {msg.summand} + {msg.addend} = {iface.result}"
@@ -88,7 +95,9 @@ class ExampleReaderThread(Thread, BlockedTimingAspect, BlackBoardAspect, Logging
 
     def init(self) -> None:
         """Open the interface for reading."""
-        self.iface = self.blackboard.open_for_reading(TestInterface, INTERFACE_ID)
+        self.iface: Any = self.blackboard.open_for_reading(
+            registry.get("TestInterface"), INTERFACE_ID
+        )
 
     def loop(self) -> None:
         """Read; check for the answer; send the next question when it is time."""
@@ -114,12 +123,12 @@ class ExampleReaderThread(Thread, BlockedTimingAspect, BlackBoardAspect, Logging
         if self._expected is None and every > 0 and self._iterations % every == 0:
             self._ask(iface)
 
-    def _ask(self, iface: TestInterface) -> None:
+    def _ask(self, iface: Any) -> None:
         summand, addend = self._iterations % 1_000_000, 1000
         if iface.result == summand + addend:
             addend += 1  # make sure the answer changes result, so it can be seen
         try:
-            iface.msgq_enqueue(TestInterface.CalculateMessage(summand=summand, addend=addend))
+            iface.msgq_enqueue(iface.CalculateMessage(summand=summand, addend=addend))
         except NoWritingInstanceError:
             return  # no writer right now; ask again next interval
         self._expected = summand + addend
