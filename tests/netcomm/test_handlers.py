@@ -124,8 +124,16 @@ def test_missing_unsendable_and_erased_values(
     assert _get(client, "not-a-path") == ConfigDescriptorMessage("not-a-path")
     cfg.set_uint("/big", 2**40)  # no 64-bit integers on the wire
     assert _get(client, "/big") == ConfigDescriptorMessage("/big")
-    cfg.set_ints("/empty", [])
-    assert _get(client, "/empty") == ConfigValueMessage("/empty", "int", (), True)
+    cfg.set_ints("/empty", [])  # as C++ sends an empty list: UINT, num_values 0, no values
+    assert _get(client, "/empty") == ConfigValueMessage("/empty", "uint", (), True)
+    cfg.set_strings("/empty_strings", [])  # not STRING: C++ would read a scalar string
+    raw = client.request(
+        C,
+        ConfigMsg.GET_VALUE,
+        ConfigDescriptorMessage("/empty_strings").encode(),
+        VALUE_REPLIES,
+    )
+    assert (raw.msgid, len(raw.payload)) == (ConfigMsg.UINT_VALUE, 132)
     cfg.set_default_string("/layered", "default")
     cfg.set_string("/layered", "host")
     erased = client.request(

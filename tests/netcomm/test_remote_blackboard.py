@@ -453,8 +453,7 @@ def test_a_reopened_writer_keeps_its_data_and_listeners_hear_again() -> None:
         assert w.test_int == 5  # the writer's private data survived
         w.write()
         local: Any = bb.open_for_reading("TestInterface", "W")
-        local.read()
-        assert local.test_int == 5
+        wait_for(lambda: (local.read(), local.test_int)[1] == 5)  # the write arrives
         wait_for(lambda: any(e[0] == "reader+" for e in rec.events))
         bb.close(local)
     finally:

@@ -186,6 +186,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
         held, self._undecided = self._undecided, []
         for f in held:
             self._handle(f, dialect)
+
     def connection_died(self) -> None:
         """Invalidate every instance (kept for re-opening) and fail every waiting call."""
         bb = self._bb

@@ -65,6 +65,11 @@ def value_message(entry: ConfigEntry) -> ConfigValueMessage | str:
     if len(entry.path.encode("utf-8")) > 127:
         return "the path is longer than 127 bytes"
     value = tuple(entry.value) if is_list else entry.value  # type: ignore[arg-type]
+    if is_list and not value:
+        # An empty list goes out as C++'s own server sends one: UINT, num_values 0, no value
+        # bytes (config.json[17], /dynamixel/example/servos). As STRING a C++ client would
+        # read a scalar string from bytes that are not there.
+        base = "uint"
     return ConfigValueMessage(entry.path, base, value, is_list, entry.is_default)
 
 
