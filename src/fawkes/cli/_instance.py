@@ -2,7 +2,8 @@
 
 Every such tool takes ``--name NAME`` (the instance; default: the only running one) and
 ``-r/--remote HOST[:PORT][/INSTANCE]`` (an instance on another machine, through the network
-layer), and most take ``--json``.
+layer; ``fawkes://HOST[:PORT]``: a C++ Fawkes or ``fawkesnet``, through the Fawkes protocol),
+and most take ``--json``.
 """
 
 from __future__ import annotations
@@ -40,7 +41,8 @@ def add_instance_options(p: argparse.ArgumentParser) -> None:
         "-r",
         "--remote",
         metavar="HOST[:PORT][/NAME]",
-        help="talk to an instance over the network (a host, host:port or Zenoh endpoint)",
+        help="talk to an instance over the network (a host, host:port or Zenoh endpoint; "
+        "fawkes://HOST[:PORT] for a C++ Fawkes over the Fawkes protocol)",
     )
 
 
@@ -65,6 +67,14 @@ def client(args: argparse.Namespace, timeout: float | None = None) -> Any:
     t = DEFAULT_TIMEOUT if timeout is None else timeout
     instance = getattr(args, "instance", None)
     remote = getattr(args, "remote", None)
+    if remote and remote.startswith("fawkes://"):
+        from fawkes.netcomm.control import FawkesProtocolControlClient, parse_fawkes_url
+
+        try:
+            host, port = parse_fawkes_url(remote)
+        except ValueError as e:
+            raise ControlError(str(e), kind="BadRequest") from None
+        return FawkesProtocolControlClient(host, port, t)
     if remote:
         try:
             from fawkes.net.control import ZenohControlClient, parse_remote

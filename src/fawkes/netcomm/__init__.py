@@ -8,11 +8,14 @@ and :class:`FawkesRemoteBlackBoard` (SPEC §15.1).
 
 Wire format: :mod:`fawkes.netcomm.frame` (framing), :mod:`fawkes.netcomm.ids` (component and
 message ids) and one payload module per component (``plugin_messages``, ``bb_messages``,
-``config_messages``, ``log_messages``); :func:`decode_frame` decodes any frame.
+``config_messages``, ``log_messages``); :func:`decode_frame` decodes any frame. Both
+blackboard dialects are spoken (release 1.3.0 and newer upstream, :class:`Dialect`).
 """
 
 from fawkes.netcomm.client import FawkesNetworkClient
+from fawkes.netcomm.control import FawkesProtocolControlClient
 from fawkes.netcomm.decode import EmptyMessage, decode_frame, is_known, known_kinds
+from fawkes.netcomm.dialect import Dialect
 from fawkes.netcomm.frame import Frame, FrameDecoder, encode_frame
 from fawkes.netcomm.handler import FawkesNetworkClientHandler, FawkesNetworkHandler
 from fawkes.netcomm.ids import (
@@ -25,7 +28,13 @@ from fawkes.netcomm.ids import (
     msg_name,
 )
 from fawkes.netcomm.remote_blackboard import FawkesRemoteBlackBoard
-from fawkes.netcomm.server import DEFAULT_PORT, ClientInfo, FawkesNetworkServer, parse_address
+from fawkes.netcomm.server import (
+    DEFAULT_PORT,
+    ClientInfo,
+    Endpoint,
+    FawkesNetworkServer,
+    parse_address,
+)
 
 __all__ = [
     "DEFAULT_PORT",
@@ -34,11 +43,14 @@ __all__ = [
     "ClientInfo",
     "ComponentId",
     "ConfigMsg",
+    "Dialect",
     "EmptyMessage",
+    "Endpoint",
     "FawkesNetworkClient",
     "FawkesNetworkClientHandler",
     "FawkesNetworkHandler",
     "FawkesNetworkServer",
+    "FawkesProtocolControlClient",
     "FawkesRemoteBlackBoard",
     "Frame",
     "FrameDecoder",
