@@ -2,7 +2,7 @@
 
 Loading this plugin lets the C++ tools work against fawkes-py: ``ffplugin`` (plugin manager),
 ``ffconfig`` (configuration), ``fflogview`` (log) and any C++ ``RemoteBlackBoard`` (a C++
-``bbsync`` peer, ``ffbblist_remote``...). It listens on ``/fawkes/fawkesnet/listen``
+``bbsync`` peer, your own tools). It listens on ``/fawkes/fawkesnet/listen``
 (``"host:port"``, default ``127.0.0.1:1910``: loopback only unless configured otherwise; a
 list of entries listens on each, ``"host:port/1.3"`` speaking release 1.3.0's blackboard
 dialect there) and limits what clients can hold (``max_connections``, ``max_buffered_bytes``,
