@@ -408,3 +408,50 @@ def test_remote_blackboard_speaks_and_presents_bb_rw_13(dialect: str) -> None:
         for bb in (L, W, R):
             bb.shutdown()
         script.close()
+
+
+def test_remote_blackboard_speaks_and_presents_bb_errors_13() -> None:
+    # The bb_errors steps of the 1.3.0 C++ clients, through FawkesRemoteBlackBoard against
+    # the recorded 1.3.0 server (the failures, the upstream leak as a client sees it).
+    checks = {9: OPEN_HASH, 11: OPEN_HASH, 13: OPEN_HASH, 16: OPEN_HASH}
+    script = ScriptServer(load("bb_errors_1.3"), checks)
+    serial = serial_from_u32
+    A = FawkesRemoteBlackBoard("127.0.0.1", script.port, dialect="1.3")
+    B = FawkesRemoteBlackBoard("127.0.0.1", script.port, dialect="1.3")
+    C = FawkesRemoteBlackBoard("127.0.0.1", script.port, dialect="1.3")
+    try:
+        with pytest.raises(WriterActiveError):
+            A.open_for_writing("TestInterface", "Test")
+        a: Any = A.open_for_writing("TestInterface", "ErrW")
+        assert a.serial() == serial(3)
+        al = Recorder("A")
+        al.bbil_add_reader_interface(a)
+        A.register_listener(al)
+        with pytest.raises(WriterActiveError):
+            B.open_for_writing("TestInterface", "ErrW")
+        with pytest.raises(InterfaceNotFoundError):
+            C.open_for_reading(NoSuchInterface, "x")
+        with pytest.raises(InterfaceNotFoundError):
+            C.open_for_writing(NoSuchInterface, "y")
+        with pytest.raises(InterfaceVersionMismatchError):
+            C.open_for_reading(TEST_V2, "ErrW")
+        al.wait("reader+", "ErrW", serial(4))  # the leaked reader, as 1.3.0 numbers it
+        with pytest.raises(InterfaceVersionMismatchError):
+            C.open_for_writing(TEST_V2, "HashW")
+        c: Any = C.open_for_reading("TestInterface", "ErrW")
+        assert c.serial() == serial(6) and (c.has_writer(), c.num_readers()) == (True, 2)
+        al.wait("reader+", "ErrW", serial(6))
+        for i in (24, 25, 26):  # CLOSE / DATA_CHANGED of serial 0x5a5a5a5a, msgid 99
+            rec = _rec("bb_errors_1.3", i)
+            C.client.enqueue(rec.cid, rec.msgid, rec.payload)
+        listing = {i.id: (i.has_writer, i.num_readers) for i in C.list_all()}
+        assert listing == {"Test": (True, 1), "ErrW": (True, 2), "HashW": (True, 0)}
+        C.shutdown()
+        al.wait("reader-", "ErrW", serial(6))
+        A.close(a)
+        assert [i.id for i in A.list_all()] == ["ErrW", "HashW", "Test"]
+        script.join()
+    finally:
+        for bb in (A, B, C):
+            bb.shutdown()
+        script.close()
