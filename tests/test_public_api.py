@@ -111,7 +111,7 @@ def test_error_tree_is_rooted_and_complete() -> None:
         "SyncPointError": [],
         "PluginError": ["PluginNotFoundError", "PluginLoadError", "PluginUnloadError"],
         "ConfigError": ["ConfigEntryNotFoundError", "ConfigTypeMismatchError"],
-        "NetworkError": [],
+        "NetworkError": ["AccessDeniedError"],
     }
     root = fawkes.errors.FawkesError
     for branch, leaves in expected.items():

@@ -41,6 +41,7 @@ that a Python programmer would expect (``KeyError``, ``TypeError``, ``Connection
     │   ├── ConfigEntryNotFoundError        also KeyError
     │   └── ConfigTypeMismatchError         also TypeError
     ├── NetworkError                        also ConnectionError
+    │   └── AccessDeniedError               a network peer may not do this (.what)
     └── ControlError                        a control request failed in the instance (.kind)
 
 Messages say what was wrong and with which value, e.g.
@@ -52,6 +53,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 __all__ = [
+    "AccessDeniedError",
     "AspectNotInitializedError",
     "BlackBoardError",
     "BlackBoardOutOfMemoryError",
@@ -382,6 +384,21 @@ class ConfigTypeMismatchError(ConfigError, TypeError):
 
 class NetworkError(FawkesError, ConnectionError):
     """A network peer could not be reached, or the connection failed."""
+
+
+class AccessDeniedError(NetworkError):
+    """A network peer asked for something its endpoint does not allow.
+
+    An instance's TCP data plane can be read-only (``/fawkes/network/read_only``); opening a
+    writer or sending a message through it is refused with this error.
+
+    Attributes:
+        what: What was refused (``"open for writing"``, ``"plugin.load"``).
+    """
+
+    def __init__(self, message: str, *, what: str = "") -> None:
+        super().__init__(message)
+        self.what = what
 
 
 # --------------------------------------------------------------------------- control

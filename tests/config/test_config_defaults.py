@@ -20,7 +20,7 @@ def test_default_config_dir_holds_the_framework_defaults() -> None:
         assert cfg.get_string("/fawkes/mainapp/executor") == "threaded"
         assert cfg.get_bool("/fawkes/network/enable") is True
         assert cfg.get_string("/fawkes/network/mode") == "peer"
-        assert cfg.get_strings("/fawkes/network/listen") == ["tcp/127.0.0.1:7447"]
+        assert cfg.get_strings("/fawkes/network/listen") == ["local"]
         assert cfg.get_strings("/fawkes/network/connect") == []
         assert cfg.get_bool("/fawkes/network/multicast_scouting") is False
         assert cfg.get_string("/fawkes/fawkesnet/listen") == "127.0.0.1:1910"

@@ -51,11 +51,11 @@ def wait_until(pred: Callable[[], object], timeout: float = 3.0, step: float = 0
 
 
 def network_config(name: str, port: int, **values: Any) -> Configuration:
-    """An in-memory configuration with the network on, listening on ``port``."""
+    """An in-memory configuration with the network on: the local socket and TCP ``port``."""
     cfg = Configuration()
     cfg.set_value("/fawkes/instance_name", name)
     cfg.set_value("/fawkes/network/enable", True)
-    cfg.set_value("/fawkes/network/listen", [endpoint(port)])
+    cfg.set_value("/fawkes/network/listen", ["local", endpoint(port)])
     cfg.set_value("/fawkes/mainapp/desired_loop_time", 10000)
     for path, value in values.items():
         cfg.set_value(path, value)

@@ -174,14 +174,15 @@ def test_peer_that_goes_away_and_comes_back(peer: tuple[Application, int]) -> No
 
 def test_a_peer_that_is_down_at_load_is_connected_later() -> None:
     port = free_port()
-    b = sync_app("appB3", port, reading=["TestInterface::Later"])
+    # Another instance than the module's "peerA" (one name per machine: its local socket).
+    b = sync_app("appB3", port, reading=["TestInterface::Later"], instance="peerLater")
     a = None
     try:
         b.plugin_manager.load("bbsync")  # the peer is not there: loading still works
         mirror = b.blackboard.open_for_reading(TI, "Later")
         hb = b.blackboard.open_for_reading(HeartbeatInterface, "bbsync/peerA")
         assert wait_until(lambda: hb.timestamp().sec > 0 and read(hb, "alive") is False)
-        a, _ = served_app("peerA", port)
+        a, _ = served_app("peerLater", port)
         wa = a.blackboard.open_for_writing(TI, "Later")
         wa.test_int = 7
         wa.write()

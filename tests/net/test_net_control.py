@@ -17,6 +17,7 @@ from fawkes.core import Thread
 from fawkes.errors import ControlError, NetworkError
 from fawkes.interfaces import TestInterface as TI
 from fawkes.net import ZenohControlClient, list_instances
+from fawkes.net.hub import local_endpoint
 from fawkes.plugin import Plugin
 
 from ._support import REPO, endpoint, free_port, served_app, wait_until
@@ -39,7 +40,7 @@ def served() -> Iterator[tuple[Application, int]]:
 
 @pytest.fixture(scope="module")
 def ctl(served: tuple[Application, int]) -> Iterator[ZenohControlClient]:
-    with ZenohControlClient(endpoint(served[1]), "ctlbot", timeout=10.0) as c:
+    with ZenohControlClient(local_endpoint("ctlbot"), "ctlbot", timeout=10.0) as c:
         yield c
 
 
@@ -147,8 +148,8 @@ def _fawkes(*args: str) -> subprocess.CompletedProcess[str]:
 
 
 def test_cli_tools_against_the_remote_instance(served: tuple[Application, int]) -> None:
-    app, port = served
-    remote = ["-r", f"127.0.0.1:{port}/ctlbot"]
+    app = served[0]
+    remote = ["-r", "local/ctlbot"]
     r = _fawkes("plugin", "load", "nettest", *remote)
     assert r.returncode == 0, r.stderr
     assert app.plugin_manager.is_loaded("nettest")

@@ -33,6 +33,7 @@ from fawkes.net.frames import (
     encode_json,
     encode_message,
 )
+from fawkes.net.hub import local_endpoint
 from fawkes.net.keys import Keys, decode_id, encode_id
 from fawkes.net.session import close_session, open_session, zenoh_config
 
@@ -312,25 +313,55 @@ def test_garbage_to_a_remote_blackboard_is_logged_and_dropped(
     attacker: zenoh.Session,
     caplog: pytest.LogCaptureFixture,
 ) -> None:
+    """Garbage on the keys only the hub publishes: stopped by the network session's access
+    control (TCP), dropped as not the hub's (local socket), and, when it even claims the hub's
+    Zenoh id (a forger who knows it), rejected by the decoders and counted."""
     app, port = served
+    assert app.network is not None
     keys = Keys("fuzztarget")
     w = app.blackboard.open_for_writing(TI, "Victim", owner="w")
-    with RemoteBlackBoard(endpoint(port), "fuzztarget", timeout=2.0) as bb:
-        r = bb.open_for_reading(TI, "Victim")
-        rw = bb.open_for_writing(TI, "VictimW")
-        time.sleep(0.05)
-        with caplog.at_level(logging.ERROR, logger="fawkes.net"):
-            wrong_hash = encode_data("TestInterface", "Victim", HASH, SERIAL, bytes(64))
-            wrong_size = encode_data("TestInterface", "Victim", TI.hash(), SERIAL, bytes(32))
-            for payload in [*GARBAGE, wrong_hash, wrong_size]:
-                attacker.put(keys.iface("data", "TestInterface", "Victim"), payload)
-                attacker.put(keys.iface("event", "TestInterface", "Victim"), payload)
-                attacker.put(keys.client_msg(bb.client_id), payload)
-            assert wait_until(lambda: bb.errors >= 3 * len(GARBAGE))
-        assert any("wrong hash" in r.getMessage() for r in caplog.records)
-        r.read()
-        assert r.test_int == 0 and r.is_valid() and rw.msgq_empty()
-        w.test_int = 6
-        w.write()
-        assert wait_until(lambda: (r.read(), r.test_int)[1] == 6)
+    payloads = [
+        *GARBAGE,
+        encode_data("TestInterface", "Victim", HASH, SERIAL, bytes(64)),  # wrong hash
+        encode_data("TestInterface", "Victim", TI.hash(), SERIAL, bytes(32)),  # wrong size
+    ]
+    local = open_session(zenoh_config(mode="client", connect=[local_endpoint("fuzztarget")]))
+    hub_source = app.network._serving[0].server.source  # type: ignore[union-attr]
+    try:
+        with (
+            RemoteBlackBoard(endpoint(port), "fuzztarget", timeout=2.0) as tcp_bb,
+            RemoteBlackBoard(local_endpoint("fuzztarget"), "fuzztarget", timeout=2.0) as bb,
+        ):
+            tr = tcp_bb.open_for_reading(TI, "Victim")
+            r = bb.open_for_reading(TI, "Victim")
+            rw = bb.open_for_writing(TI, "VictimW")
+            time.sleep(0.05)
+            with caplog.at_level(logging.ERROR, logger="fawkes.net"):
+                for payload in payloads:
+                    for sender, source in ((attacker, None), (local, None), (local, hub_source)):
+                        sender.put(
+                            keys.iface("data", "TestInterface", "Victim"),
+                            payload,
+                            source_info=source,
+                        )
+                        sender.put(
+                            keys.iface("event", "TestInterface", "Victim"),
+                            payload,
+                            source_info=source,
+                        )
+                        sender.put(keys.client_msg(bb.client_id), payload, source_info=source)
+                assert wait_until(lambda: bb.errors >= 3 * len(GARBAGE))
+                assert wait_until(lambda: bb.forged >= 3 * len(payloads))
+            assert tcp_bb.errors == 0 and tcp_bb.forged == 0  # nothing got through
+            assert any("wrong hash" in r.getMessage() for r in caplog.records)
+            r.read()
+            tr.read()
+            assert r.test_int == 0 and r.is_valid() and rw.msgq_empty()
+            assert tr.test_int == 0 and tr.is_valid()
+            w.test_int = 6
+            w.write()
+            assert wait_until(lambda: (r.read(), r.test_int)[1] == 6)
+            assert wait_until(lambda: (tr.read(), tr.test_int)[1] == 6)
+    finally:
+        close_session(local)
     w.close()

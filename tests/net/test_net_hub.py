@@ -22,13 +22,14 @@ from ._support import endpoint, free_port, network_config, served_app, wait_unti
 
 def test_settings_defaults_and_values() -> None:
     s = NetworkSettings(Configuration())
-    assert not s.enabled and s.mode == "peer" and s.listen == ["tcp/127.0.0.1:7447"]
+    assert not s.enabled and s.mode == "peer" and s.listen == ["local"]
     assert s.connect == [] and s.multicast is False and s.instance
     cfg = network_config("robo", 7500)
     cfg.set_value("/fawkes/network/connect", "tcp/127.0.0.1:7501, tcp/127.0.0.1:7502")
     cfg.set_value("/fawkes/network/zenoh/transport/link/tx/lease", 3000)
     s = NetworkSettings(cfg)
-    assert s.enabled and s.instance == "robo" and s.listen == ["tcp/127.0.0.1:7500"]
+    assert s.enabled and s.instance == "robo" and s.listen == ["local", "tcp/127.0.0.1:7500"]
+    assert s.network_listen == ["tcp/127.0.0.1:7500"] and s.local and s.has_network
     assert s.connect == ["tcp/127.0.0.1:7501", "tcp/127.0.0.1:7502"]
     assert s.extra == {"transport/link/tx/lease": 3000}
     assert json.loads(s.zenoh_config().get_json("transport/link/tx/lease")) == 3000
@@ -42,6 +43,10 @@ def test_settings_defaults_and_values() -> None:
         ("/fawkes/network/lease_ms", "long", "lease_ms"),
         ("/fawkes/network/data_congestion", "maybe", "data_congestion"),
         ("/fawkes/instance_name", "bad/name", "instance_name"),
+        ("/fawkes/network/read_only", "yes", "read_only"),
+        ("/fawkes/network/auth/user", "alone", "password go together"),
+        ("/fawkes/network/auth/dictionary_file", "/no/such/file", "no such file"),
+        ("/fawkes/network/auth/tls/root_ca_certificate", 5, "must be a string"),
     ],
 )
 def test_bad_settings_are_config_errors(path: str, value: Any, problem: str) -> None:

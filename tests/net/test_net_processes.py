@@ -205,7 +205,7 @@ def test_served_app_fixture_helper_is_on_loopback() -> None:
     try:
         hub = app.network
         assert hub is not None
-        assert hub.settings.listen == [f"tcp/127.0.0.1:{port}"]
+        assert hub.settings.listen == ["local", f"tcp/127.0.0.1:{port}"]
         assert hub.settings.multicast is False
     finally:
         app.stop()

@@ -40,7 +40,8 @@ def add_instance_options(p: argparse.ArgumentParser) -> None:
         "-r",
         "--remote",
         metavar="HOST[:PORT][/NAME]",
-        help="talk to an instance over the network (a host, host:port or Zenoh endpoint)",
+        help="talk to an instance over the network (a host, host:port, Zenoh endpoint, or "
+        "local/NAME for the owner-only local socket of an instance here)",
     )
 
 

@@ -2,7 +2,8 @@
 
 ``fawkes instances [-r HOST[:PORT]] [--json]``: without ``-r`` the instances of this machine
 (their control sockets answer); with ``-r`` those whose network hub is reachable through that
-endpoint (their liveliness token ``fawkes/<name>/alive`` is seen there, SPEC §15).
+endpoint (their liveliness token ``fawkes/<name>/alive`` is seen there, SPEC §15); with
+``-r local`` those whose owner-only local Zenoh socket answers.
 """
 
 from __future__ import annotations
@@ -45,11 +46,20 @@ def _found(args: argparse.Namespace) -> list[dict[str, Any]]:
 
         return [{"name": n, "via": str(p)} for n, p in running_instances().items()]
     try:
-        from fawkes.net.control import list_instances, parse_remote
+        from fawkes.net.control import list_instances, local_endpoints, parse_remote
     except ImportError as e:
         raise NetworkError(
             f"-r needs the network layer: pip install 'fawkes-py[net]' ({e})"
         ) from None
+    if args.remote.strip() == "local":
+        out: list[dict[str, Any]] = []
+        for sock_name, ep in local_endpoints().items():
+            try:
+                names = list_instances(ep, max(0.1, args.timeout))
+            except NetworkError:
+                continue  # the socket of an instance that died
+            out.extend({"name": n, "via": ep} for n in names if n == sock_name)
+        return out
     try:
         endpoint, name = parse_remote(args.remote)
     except ValueError as e:

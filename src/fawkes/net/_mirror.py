@@ -33,7 +33,7 @@ from fawkes.net.frames import (
     encode_data,
     encode_message,
 )
-from fawkes.net.session import undeclare
+from fawkes.net.session import undeclare, zenoh_message
 
 if TYPE_CHECKING:
     from fawkes.interface.interface import Interface
@@ -60,6 +60,7 @@ class RemoteShared(ListenerEntries):
         "matcher",
         "mem_serial",
         "msg_pub",
+        "msg_source",
         "readers",
         "seq",
         "session",
@@ -68,6 +69,7 @@ class RemoteShared(ListenerEntries):
         "type_name",
         "uid",
         "write_pub",
+        "write_source",
         "writer",
         "writer_serial",
     )
@@ -102,6 +104,9 @@ class RemoteShared(ListenerEntries):
         self.subs: list[Any] = []
         self.write_pub: zenoh.Publisher | None = None
         self.msg_pub: zenoh.Publisher | None = None
+        # This session as the source of its frames (the hub takes only the opener's frames).
+        self.write_source: zenoh.SourceInfo | None = None
+        self.msg_source: zenoh.SourceInfo | None = None
 
     # ------------------------------------------------------------------ mediator protocol
 
@@ -112,9 +117,9 @@ class RemoteShared(ListenerEntries):
             return
         frame = encode_data(self.type_name, self.id, self.hash, iface._serial, iface._data, changed)
         try:
-            pub.put(frame)
+            pub.put(frame, source_info=self.write_source)
         except zenoh.ZError as e:
-            raise NetworkError(f"publishing {self.uid} failed: {e}") from None
+            raise NetworkError(f"publishing {self.uid} failed: {zenoh_message(e)}") from None
 
     def transmit(self, iface: Interface, msg: Message) -> int:
         """Send ``msg`` from the reader ``iface`` to the (served) writer; returns its id."""
@@ -151,9 +156,11 @@ class RemoteShared(ListenerEntries):
             msg._data,
         )
         try:
-            pub.put(frame)
+            pub.put(frame, source_info=self.msg_source)
         except zenoh.ZError as e:
-            raise NetworkError(f"sending {mcls.__name__} to {self.uid} failed: {e}") from None
+            raise NetworkError(
+                f"sending {mcls.__name__} to {self.uid} failed: {zenoh_message(e)}"
+            ) from None
         return msgid
 
     def close_instance(self, iface: Interface) -> None:

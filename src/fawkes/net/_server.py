@@ -14,6 +14,15 @@ remote readers' message frames are enqueued through their proxy reader (``hops()
 messages for a remote writer are taken from its proxy by a message listener and sent to the
 writer's client. A client that vanishes (its liveliness token goes) has its proxies closed, so
 a dead remote writer never blocks the interface.
+
+Frames are accepted only from their owner: every frame the hub sends carries the hub
+session's Zenoh id as its ``SourceInfo`` (remote blackboards drop others), and a remote
+writer's data frame or a remote reader's message frame is taken only if its ``SourceInfo``
+names the Zenoh session that opened that writer or reader (the owner of its liveliness
+token). Frames of anybody else are dropped and counted (``stats()["forged"]``). On a
+read-only server (a network endpoint with ``/fawkes/network/read_only``) remote writers are
+refused (:class:`~fawkes.errors.AccessDeniedError`) and remote messages dropped and counted
+(``stats()["refused"]``).
 """
 
 from __future__ import annotations
@@ -37,6 +46,7 @@ from fawkes.blackboard.interface_listener import (
 )
 from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
 from fawkes.errors import (
+    AccessDeniedError,
     FawkesError,
     InterfaceNotFoundError,
     InterfaceVersionMismatchError,
@@ -54,7 +64,7 @@ from fawkes.net.frames import (
     encode_message,
 )
 from fawkes.net.keys import Keys
-from fawkes.net.session import undeclare
+from fawkes.net.session import source_of, undeclare
 
 if TYPE_CHECKING:
     from fawkes.interface.interface import Interface
@@ -65,6 +75,7 @@ __all__ = ["BlackBoardServer", "error_reply", "info_to_json"]
 _log = logging.getLogger("fawkes.net")
 _CLIENT_RE = re.compile(r"[0-9a-f]{32}")
 _HASH_RE = re.compile(r"[0-9A-Fa-f]{32}")
+_ZID_RE = re.compile(r"[0-9a-f]{1,32}")
 
 
 def error_reply(e: BaseException) -> dict[str, Any]:
@@ -110,11 +121,12 @@ def _shared_block(iface: Interface) -> tuple[bytes, uuid.UUID]:
 class _Proxy:
     """A hub-side instance opened for a remote instance."""
 
-    __slots__ = ("client", "export", "forward", "iface", "lock")
+    __slots__ = ("client", "export", "forward", "iface", "lock", "zid")
 
-    def __init__(self, iface: Interface, client: str, export: _Export) -> None:
+    def __init__(self, iface: Interface, client: str, zid: str, export: _Export) -> None:
         self.iface = iface
         self.client = client
+        self.zid = zid  # the Zenoh session that opened it: only its frames are taken
         self.export = export
         self.forward: _Forward | None = None
         self.lock = threading.Lock()
@@ -142,6 +154,7 @@ class _Export(BlackBoardInterfaceListener):
             congestion_control=server.congestion,
             express=server.express,
         )
+        self.source = zenoh.SourceInfo(self.data_pub.id, 0)
         self.event_key = keys.iface("event", self.type_name, ident)
 
     def next_seq(self) -> int:
@@ -202,13 +215,16 @@ class _Export(BlackBoardInterfaceListener):
         changed = block[16:] != self.last[16:]
         self.last = block
         try:
-            pub.put(self._header(getattr(m, "writer", None), changed) + block)
+            pub.put(
+                self._header(getattr(m, "writer", None), changed) + block,
+                source_info=self.source,
+            )
         except zenoh.ZError as e:
             _log.debug("network: publishing %s failed: %s", iface.uid(), str(e))
 
     def _event(self, iface: Interface, kind: str, serial: uuid.UUID) -> None:
         doc = {"kind": kind, "serial": serial.hex, "seq": self.next_seq(), "state": _state(iface)}
-        self.server.session.put(self.event_key, encode_json(doc))
+        self.server.session.put(self.event_key, encode_json(doc), source_info=self.server.source)
 
     def bb_interface_reader_added(self, iface: Interface, serial: uuid.UUID) -> None:
         self._event(iface, "reader_added", serial)
@@ -247,7 +263,11 @@ class _Forward(BlackBoardInterfaceListener):
             msg._data,
         )
         self.server.session.put(
-            self.key, frame, congestion_control=zenoh.CongestionControl.BLOCK, express=True
+            self.key,
+            frame,
+            congestion_control=zenoh.CongestionControl.BLOCK,
+            express=True,
+            source_info=self.server.source,
         )
         return False  # delivered remotely: keep it out of the proxy's own queue
 
@@ -263,7 +283,8 @@ class _Observer(BlackBoardInterfaceObserver):
 
     def _publish(self, kind: str, type_name: str, ident: str) -> None:
         key = self.server.keys.iface("obs", type_name, ident)
-        self.server.session.put(key, encode_json({"kind": kind, "type": type_name, "id": ident}))
+        doc = {"kind": kind, "type": type_name, "id": ident}
+        self.server.session.put(key, encode_json(doc), source_info=self.server.source)
 
     def bb_interface_created(self, type: str, id: str) -> None:
         self._publish("created", type, id)
@@ -281,6 +302,7 @@ class BlackBoardServer:
         blackboard: The blackboard to serve.
         congestion: Congestion control of data publications (``DROP``: a slow network never
             blocks a writer's thread; ``BLOCK``: no update is ever dropped).
+        read_only: Refuse remote writers and drop remote messages (serve reading only).
     """
 
     def __init__(
@@ -289,8 +311,11 @@ class BlackBoardServer:
         keys: Keys,
         blackboard: BlackBoard,
         congestion: zenoh.CongestionControl = zenoh.CongestionControl.DROP,
+        read_only: bool = False,
     ) -> None:
         self.session = session
+        self.zid = str(session.zid())
+        self.read_only = read_only
         self.keys = keys
         self.bb = blackboard
         self.congestion = congestion
@@ -301,7 +326,12 @@ class BlackBoardServer:
         self._classes: dict[tuple[str, bytes], type[Interface]] = {}
         self._decls: list[Any] = []
         self._observer = _Observer(self)
+        # Identity of the hub's own frames (events, observer events, forwarded messages).
+        self._ident_pub: zenoh.Publisher | None = session.declare_publisher(keys.bb("hub"))
+        self.source = zenoh.SourceInfo(self._ident_pub.id, 0)
         self.errors = 0
+        self.forged = 0
+        self.refused = 0
 
     # ================================================================== life cycle
 
@@ -324,18 +354,27 @@ class BlackBoardServer:
         undeclare(*self._decls)
         self._decls = []
         self.bb.unregister_observer(self._observer)
+        pub, self._ident_pub = self._ident_pub, None
+        undeclare(pub)
         with self._lock:
             proxies = list(self._proxies.values())
         for p in proxies:
             self._close_proxy(p)
 
     def stats(self) -> dict[str, int]:
-        """Counts of exported uids, proxies and dropped bad inputs."""
+        """Counts of exported uids and proxies, and of dropped inputs.
+
+        ``errors``: malformed requests and frames; ``forged``: frames for a remote writer or
+        reader that did not come from the Zenoh session owning it; ``refused``: messages
+        dropped because the server is read-only.
+        """
         with self._lock:
             return {
                 "exports": len(self._exports),
                 "proxies": len(self._proxies),
                 "errors": self.errors,
+                "forged": self.forged,
+                "refused": self.refused,
             }
 
     # ================================================================== guards
@@ -343,6 +382,21 @@ class BlackBoardServer:
     def _bad(self, what: str, e: BaseException) -> None:
         self.errors += 1
         _log.error("network: rejected %s: %s", what, str(e))
+
+    def _drop_forged(self, what: str, sample: zenoh.Sample, owner: str) -> None:
+        """Count a frame from someone who does not own its writer/reader (first one: WARN)."""
+        self.forged += 1
+        level = logging.WARNING if self.forged == 1 else logging.DEBUG
+        _log.log(
+            level,
+            "network: dropped a %s on %s from Zenoh session %s (the owner is %s); "
+            "%d dropped so far",
+            what,
+            sample.key_expr,
+            source_of(sample) or "<unnamed>",
+            owner,
+            self.forged,
+        )
 
     def _guard(self, fn: Any) -> Any:
         def cb(sample: zenoh.Sample) -> None:
@@ -385,7 +439,8 @@ class BlackBoardServer:
         ip = req.get("id", "*")
         if not isinstance(tp, str) or not isinstance(ip, str):
             raise ValueError("list: type and id patterns must be strings")
-        return {"ok": True, "interfaces": [info_to_json(i) for i in self.bb.list(tp, ip)]}
+        infos = [info_to_json(i) for i in self.bb.list(tp, ip)]
+        return {"ok": True, "zid": self.zid, "interfaces": infos}
 
     def _class_for(self, type_name: str, ident: str, hash_: bytes) -> type[Interface]:
         """The class to open ``type_name::ident`` with, checking the client's hash."""
@@ -432,8 +487,11 @@ class BlackBoardServer:
         hash_hex = req.get("hash")
         owner = req.get("owner")
         writer = req.get("writer")
+        zid = req.get("zid")
         if not isinstance(client, str) or not _CLIENT_RE.fullmatch(client):
             raise ValueError(f"open: bad client id {client!r}")
+        if not isinstance(zid, str) or not _ZID_RE.fullmatch(zid):
+            raise ValueError(f"open: bad Zenoh session id {zid!r}")
         if not isinstance(type_name, str) or not isinstance(ident, str):
             raise ValueError("open: type and id must be strings")
         check_names(type_name, ident)
@@ -441,6 +499,12 @@ class BlackBoardServer:
             raise ValueError(f"open: bad hash {hash_hex!r}")
         if not isinstance(owner, str) or len(owner) > 256 or not isinstance(writer, bool):
             raise ValueError("open: owner must be a string and writer a bool")
+        if writer and self.read_only:
+            raise AccessDeniedError(
+                f"cannot open {type_name}::{ident} for writing: this network endpoint of "
+                f"{self.keys.instance!r} is read-only (/fawkes/network/read_only)",
+                what="open for writing",
+            )
         data = req.get("data")
         block = base64.b64decode(data, validate=True) if isinstance(data, str) else None
         with self._lock:
@@ -457,7 +521,7 @@ class BlackBoardServer:
             if export is None:
                 export = _Export(self, cls, ident)
                 self._exports[uid] = export
-            proxy = _Proxy(iface, client, export)
+            proxy = _Proxy(iface, client, zid, export)
             export.proxies.append(proxy)
             self._proxies[iface.serial()] = proxy
             if export.anchor is None:
@@ -472,6 +536,7 @@ class BlackBoardServer:
                     iface.write()
             return {
                 "ok": True,
+                "zid": self.zid,
                 "serial": iface.serial().hex,
                 "mem_serial": iface.mem_serial(),
                 "data": base64.b64encode(iface.to_bytes()).decode("ascii"),
@@ -569,6 +634,9 @@ class BlackBoardServer:
         proxy = self._proxies.get(frame.serial)
         if proxy is None or not proxy.iface.is_writer():
             raise NetworkError(f"data frame for unknown remote writer {frame.serial}")
+        if source_of(sample) != proxy.zid:
+            self._drop_forged("data frame", sample, proxy.zid)
+            return
         iface = proxy.iface
         if frame.type_name != iface.type_name() or frame.id != iface.id():
             raise NetworkError(
@@ -591,7 +659,14 @@ class BlackBoardServer:
         proxy = self._proxies.get(frame.target)
         if proxy is None or proxy.iface.is_writer():
             raise NetworkError(f"message frame through unknown remote reader {frame.target}")
+        if source_of(sample) != proxy.zid:
+            self._drop_forged("message frame", sample, proxy.zid)
+            return
         iface = proxy.iface
+        if self.read_only:
+            self.refused += 1
+            _log.debug("network: read-only: dropped %s for %s", frame.message_type, iface.uid())
+            return
         if frame.type_name != iface.type_name() or frame.id != iface.id():
             raise NetworkError(
                 f"message frame names {frame.type_name}::{frame.id}, the reader is {iface.uid()}"

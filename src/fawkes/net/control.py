@@ -18,8 +18,10 @@ answered by :class:`fawkes.control.ControlHandlers`); Zenoh only carries them:
 from __future__ import annotations
 
 import logging
+import os
 import queue
 import re
+import stat
 import threading
 import time
 import uuid
@@ -32,7 +34,13 @@ from fawkes.errors import ControlError, NetworkError
 from fawkes.net._worker import Worker
 from fawkes.net.frames import decode_json, encode_json
 from fawkes.net.keys import Keys
-from fawkes.net.session import close_session, open_session, undeclare, zenoh_config
+from fawkes.net.session import (
+    close_session,
+    open_session,
+    undeclare,
+    zenoh_config,
+    zenoh_message,
+)
 
 if TYPE_CHECKING:
     from fawkes.control.handlers import ControlHandlers
@@ -43,6 +51,7 @@ __all__ = [
     "ControlService",
     "ZenohControlClient",
     "list_instances",
+    "local_endpoints",
     "parse_remote",
 ]
 
@@ -57,12 +66,63 @@ STREAM_GRACE = 3.0
 MAX_STREAMS = 32
 
 
+def local_endpoints() -> dict[str, str]:
+    """The local Zenoh sockets of this user's instances (by name): ``{name: endpoint}``.
+
+    Sockets of instances that died may be included; connecting to one fails.
+    """
+    from fawkes.control import paths
+    from fawkes.net.hub import LOCAL_SUFFIX, local_endpoint
+
+    try:
+        d = paths.runtime_dir()
+        entries = sorted(d.iterdir())
+    except (OSError, NetworkError):
+        return {}
+    found: dict[str, str] = {}
+    for p in entries:
+        if p.suffix != LOCAL_SUFFIX:
+            continue
+        try:
+            if not stat.S_ISSOCK(os.lstat(p).st_mode):
+                continue
+            found[p.stem] = local_endpoint(p.stem, d)
+        except (OSError, ValueError, NetworkError):
+            continue
+    return found
+
+
+def _parse_local(spec: str, instance: str | None) -> tuple[str, str | None]:
+    from fawkes.net.hub import local_endpoint
+
+    if spec.startswith("unixsock-stream/"):  # an explicit socket, optionally /INSTANCE
+        path, sep, name = spec.partition(".zenoh/")
+        endpoint = path + ".zenoh" if sep else spec
+        return endpoint, (Keys(name).instance if name else instance)
+    name = spec[len("local/") :] if spec.startswith("local/") else ""
+    name = name or instance or ""
+    if not name:
+        found = local_endpoints()
+        if len(found) != 1:
+            raise ValueError(
+                f"{len(found)} local fawkes instances ({', '.join(found) or 'none'}); "
+                "name one with -r local/NAME"
+            )
+        name = next(iter(found))
+    try:
+        return local_endpoint(name), name
+    except NetworkError as e:
+        raise ValueError(str(e)) from None
+
+
 def parse_remote(spec: str, instance: str | None = None) -> tuple[str, str | None]:
     """``(endpoint, instance)`` of a ``-r`` argument.
 
     Accepted: ``HOST``, ``HOST:PORT`` (TCP, default port 7447), a Zenoh endpoint
-    (``tcp/HOST:PORT``, ``tls/...``, ...), each optionally followed by ``/INSTANCE``.
-    ``instance`` (``--name``) is used when the spec names none.
+    (``tcp/HOST:PORT``, ``tls/...``, ...), each optionally followed by ``/INSTANCE``;
+    ``local/INSTANCE`` (or ``local``: the only one) for the owner-only local socket of an
+    instance on this machine, or ``unixsock-stream/PATH``. ``instance`` (``--name``) is used
+    when the spec names none.
 
     Raises:
         ValueError: For an empty or malformed spec.
@@ -70,6 +130,8 @@ def parse_remote(spec: str, instance: str | None = None) -> tuple[str, str | Non
     spec = spec.strip()
     if not spec:
         raise ValueError("empty remote: use HOST[:PORT][/INSTANCE] or a Zenoh endpoint")
+    if spec == "local" or spec.startswith(("local/", "unixsock-stream/")):
+        return _parse_local(spec, instance)
     proto = "tcp"
     rest = spec
     m = re.match(r"([a-z][a-z0-9]*)/(.*)", spec)
@@ -187,7 +249,9 @@ class ZenohControlClient:
                 if ok is not None:
                     return decode_json(ok.payload.to_bytes(), "response")
         except zenoh.ZError as e:
-            raise NetworkError(f"request {what} to {self.instance!r} failed: {e}") from None
+            raise NetworkError(
+                f"request {what} to {self.instance!r} failed: {zenoh_message(e)}"
+            ) from None
         raise NetworkError(f"the instance {self.instance!r} did not answer {what} in time")
 
     @staticmethod
@@ -262,6 +326,23 @@ class ZenohControlClient:
         return result if isinstance(result, dict) else None
 
 
+def _redacted(obj: Any) -> Any:
+    """``obj`` (JSON data) with secrets in every string redacted (see ``hub.redact``)."""
+    from fawkes.net.hub import redact
+
+    if isinstance(obj, str):
+        return redact(obj)
+    if isinstance(obj, list):
+        return [_redacted(v) for v in obj]
+    if isinstance(obj, dict):
+        return {k: _redacted(v) for k, v in obj.items()}
+    return obj
+
+
+#: Operations whose answers carry log text (secrets in it are redacted on the network).
+_LOG_OPERATIONS = frozenset({"log", "log.follow"})
+
+
 class ControlService:
     """Serves control requests of one instance on its hub's session.
 
@@ -269,12 +350,27 @@ class ControlService:
         session: The hub's session.
         keys: The instance's keys.
         handlers: The control handlers of the application.
+        refuse: Operations refused here (an ``AccessDeniedError`` response with ``reason``):
+            on a network endpoint without authentication, the ones that change the instance.
+        reason: Why they are refused (the response's message names the operation first).
     """
 
-    def __init__(self, session: zenoh.Session, keys: Keys, handlers: ControlHandlers) -> None:
+    def __init__(
+        self,
+        session: zenoh.Session,
+        keys: Keys,
+        handlers: ControlHandlers,
+        *,
+        refuse: frozenset[str] = frozenset(),
+        reason: str = "",
+    ) -> None:
         self.session = session
         self.keys = keys
         self.handlers = handlers
+        self.refuse = refuse
+        self.reason = reason or "not allowed on this endpoint"
+        #: Requests refused (``refuse``) so far.
+        self.refused = 0
         self._worker = Worker(f"fawkes-net-ctl-{keys.instance}")
         self._lock = threading.Lock()
         self._streams: dict[str, tuple[Stream, threading.Thread]] = {}
@@ -317,6 +413,7 @@ class ControlService:
     def _answer(self, query: zenoh.Query, payload: bytes | None) -> None:
         from fawkes.control.protocol import BAD_REQUEST, error_response, jsonable
 
+        req: Any = None
         try:
             try:
                 req = decode_json(payload)
@@ -324,13 +421,19 @@ class ControlService:
                 _log.error("network: rejected control request: %s", str(e))
                 resp = error_response(BAD_REQUEST, str(e))
             else:
+                op = req.get("op")
                 sid = req.pop("stream", None)
-                if sid is None:
+                if isinstance(op, str) and op in self.refuse:
+                    self.refused += 1
+                    resp = error_response("AccessDeniedError", f"{op} refused: {self.reason}")
+                elif sid is None:
                     resp = self.handlers.handle(req)
                 elif not isinstance(sid, str) or not _SID_RE.fullmatch(sid):
                     resp = error_response(BAD_REQUEST, f"bad stream id {sid!r}")
                 else:
                     resp = self._open_stream(req, sid)
+            if isinstance(req, dict) and req.get("op") in _LOG_OPERATIONS:
+                resp = _redacted(resp)
             query.reply(query.key_expr, encode_json(jsonable(resp)))
         except zenoh.ZError as e:
             _log.warning("network: answering a control request failed: %s", str(e))
@@ -347,14 +450,17 @@ class ControlService:
         resp, stream = self.handlers.open_stream(req)
         if stream is not None:
             thread = threading.Thread(
-                target=self._pump, args=(sid, stream), name=f"fawkes-net-stream-{sid[:8]}"
+                target=self._pump,
+                args=(sid, stream, req.get("op") in _LOG_OPERATIONS),
+                name=f"fawkes-net-stream-{sid[:8]}",
+                daemon=True,
             )
             with self._lock:
                 self._streams[sid] = (stream, thread)
             thread.start()
         return resp
 
-    def _pump(self, sid: str, stream: Stream) -> None:
+    def _pump(self, sid: str, stream: Stream, redact: bool = False) -> None:
         from fawkes.control.protocol import jsonable
         from fawkes.control.streams import StreamEnd
 
@@ -375,7 +481,8 @@ class ControlService:
                 if isinstance(event, StreamEnd):
                     self.session.put(key, encode_json({"end": True, "reason": event.reason}))
                     return
-                self.session.put(key, encode_json(jsonable({"event": event})))
+                doc = jsonable({"event": event})
+                self.session.put(key, encode_json(_redacted(doc) if redact else doc))
             self.session.put(key, encode_json({"end": True, "reason": "the instance stops"}))
         except Exception:
             _log.exception("network: control stream %s failed", sid)

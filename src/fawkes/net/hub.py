@@ -1,34 +1,58 @@
 """``NetworkHub``: one application's presence on the Zenoh network.
 
-The hub opens the application's Zenoh session and serves, below ``fawkes/<instance>``:
+The hub opens the application's Zenoh sessions and serves, below ``fawkes/<instance>``:
 the blackboard (:mod:`fawkes.net._server`), remote control requests of the ``fawkes`` tools
 (:mod:`fawkes.net.control`) and the log (every record as JSON on ``fawkes/<instance>/log``).
 Its liveliness token ``fawkes/<instance>/alive`` tells remote sides that it is up; it is
 declared last on start and undeclared first on stop.
 
-Configuration (all optional; an empty configuration gives a peer on ``tcp/127.0.0.1:7447``):
+Two trust domains, two sessions (see ``docs/security-network.md``):
+
+- the **local** endpoint (``local`` in ``/fawkes/network/listen``, the default): a Unix socket
+  ``unixsock-stream/<runtime dir>/<instance>.zenoh`` (mode 0600 in the 0700 runtime dir of the
+  control sockets), one per instance, so instances run side by side and only this user can
+  connect. Everything is served there, control included.
+- the **network** endpoints (every other ``listen`` entry, ``connect``, multicast scouting):
+  a second session serving the blackboard (read-only with ``/fawkes/network/read_only``) and
+  the log. Control requests that change the instance (plugin load/unload/reload, config
+  set/erase) are refused with an ``AccessDeniedError`` response unless every peer there is
+  authenticated (``/fawkes/network/auth/dictionary_file`` or mutual TLS on ``tls/``
+  endpoints only). A Zenoh access-control list on this session keeps remote sessions from
+  publishing as the hub, answering for it, or listening to remote writers' frames.
+
+Configuration (all optional; an empty configuration gives a peer on the local endpoint):
 
 ================================== ======== =============================================
 key                                default  meaning
 ================================== ======== =============================================
 ``/fawkes/instance_name``          host     the instance name
 ``/fawkes/network/enable``         false    start the hub with the application
-``/fawkes/network/mode``           peer     ``peer``, ``client`` or ``router``
-``/fawkes/network/listen``         [tcp/127.0.0.1:7447] endpoints to listen on
+``/fawkes/network/mode``           peer     ``peer``, ``client`` or ``router`` (network)
+``/fawkes/network/listen``         [local]  ``local`` and/or Zenoh endpoints to listen on
 ``/fawkes/network/connect``        []       endpoints to connect to
 ``/fawkes/network/multicast_scouting`` false find peers by multicast
 ``/fawkes/network/lease_ms``       Zenoh's  lease of the hub's links (ms)
 ``/fawkes/network/data_congestion`` drop    ``drop`` or ``block`` for data publications
-``/fawkes/network/zenoh_config_file`` —     a Zenoh JSON5 file to start from (TLS, ACL)
-``/fawkes/network/zenoh/<key>``    —        any Zenoh key, e.g.
-                                            ``.../zenoh/transport/link/tls/root_ca_certificate``
+``/fawkes/network/read_only``      false    network endpoints serve reading only
+``/fawkes/network/auth/user``      —        this instance's user name (when it connects)
+``/fawkes/network/auth/password``  —        this instance's password (when it connects)
+``/fawkes/network/auth/dictionary_file`` —  ``user:password`` lines: peers must log in
+``/fawkes/network/auth/tls/<key>`` —        ``root_ca_certificate``, ``listen_certificate``,
+                                            ``listen_private_key``, ``connect_certificate``,
+                                            ``connect_private_key``, ``enable_mtls``
+``/fawkes/network/zenoh_config_file`` —     a Zenoh JSON5 file to start from (network)
+``/fawkes/network/zenoh/<key>``    —        any Zenoh key (network session)
 ================================== ======== =============================================
 """
 
 from __future__ import annotations
 
 import logging
+import os
+import re
 import threading
+from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import zenoh
@@ -44,14 +68,70 @@ if TYPE_CHECKING:
     from fawkes.logging.record import LogRecord
     from fawkes.net.control import ControlService
 
-__all__ = ["DEFAULT_LISTEN", "NetworkHub", "NetworkSettings"]
+__all__ = [
+    "CONTROL_OPERATIONS",
+    "DEFAULT_LISTEN",
+    "LOCAL",
+    "LOCAL_SUFFIX",
+    "NetworkHub",
+    "NetworkSettings",
+    "local_endpoint",
+    "redact",
+]
 
 _log = logging.getLogger("fawkes.net")
 
-#: The default listen endpoint (loopback only).
-DEFAULT_LISTEN = ("tcp/127.0.0.1:7447",)
+#: The ``listen`` entry that stands for the instance's owner-only Unix socket.
+LOCAL = "local"
+#: File name suffix of the local Zenoh sockets in the runtime dir.
+LOCAL_SUFFIX = ".zenoh"
+#: The default listen endpoints: the local socket only.
+DEFAULT_LISTEN = (LOCAL,)
+#: Control operations that change the instance: refused on unauthenticated network endpoints.
+CONTROL_OPERATIONS = frozenset(
+    {"plugin.load", "plugin.unload", "plugin.reload", "config.set", "config.erase"}
+)
 _PREFIX = "/fawkes/network"
 _ZENOH_PREFIX = f"{_PREFIX}/zenoh/"
+_AUTH = f"{_PREFIX}/auth"
+_TLS_KEYS = (
+    "root_ca_certificate",
+    "listen_certificate",
+    "listen_private_key",
+    "connect_certificate",
+    "connect_private_key",
+)
+# Secrets in log text: "token abc...", "token=abc...", "#token=...", "Bearer abc...".
+_SECRET_RE = re.compile(r"(?i)(\btoken[\s=:]+|\bbearer\s+|\bpassword[\s=:]+)[^\s)&\"',;]{4,}")
+
+
+def redact(text: str) -> str:
+    """``text`` with access tokens and passwords replaced by ``<redacted>``.
+
+    The log is published on the network (``fawkes/<instance>/log``); a secret that a plugin
+    writes into a log line (the web view's token in its start-up URL) must not travel with it.
+    """
+    return _SECRET_RE.sub(lambda m: m.group(1) + "<redacted>", text)
+
+
+def local_endpoint(instance: str, directory: Path | None = None) -> str:
+    """The Zenoh endpoint of ``instance``'s owner-only local socket.
+
+    Raises:
+        ValueError: For an invalid instance name.
+        NetworkError: If the path is too long for a Unix socket, or the runtime dir unsafe.
+    """
+    from fawkes.control import paths
+
+    paths.check_instance_name(instance)
+    d = directory if directory is not None else paths.runtime_dir()
+    path = d / f"{instance}{LOCAL_SUFFIX}"
+    if len(os.fsencode(path)) > paths.MAX_SOCKET_PATH:
+        raise NetworkError(
+            f"local Zenoh socket path {str(path)!r} is longer than {paths.MAX_SOCKET_PATH} "
+            "bytes; set XDG_RUNTIME_DIR to a shorter directory"
+        )
+    return f"unixsock-stream/{path}"
 
 
 def _strings(config: Any, path: str, default: tuple[str, ...]) -> list[str]:
@@ -61,6 +141,22 @@ def _strings(config: Any, path: str, default: tuple[str, ...]) -> list[str]:
     if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
         raise ConfigError(f"{path} must be a list of endpoint strings, got {value!r}", path=path)
     return list(value)
+
+
+def _string(config: Any, path: str) -> str | None:
+    value = config.get_value(path, None)
+    if value is None or value == "":
+        return None
+    if not isinstance(value, str):
+        raise ConfigError(f"{path} must be a string, got {value!r}", path=path)
+    return value
+
+
+def _bool(config: Any, path: str, default: bool) -> bool:
+    value = config.get_value(path, default)
+    if not isinstance(value, bool):
+        raise ConfigError(f"{path} must be true or false, got {value!r}", path=path)
+    return value
 
 
 class NetworkSettings:
@@ -99,6 +195,7 @@ class NetworkSettings:
         self.congestion = (
             zenoh.CongestionControl.DROP if congestion == "drop" else zenoh.CongestionControl.BLOCK
         )
+        self.read_only = _bool(config, f"{_PREFIX}/read_only", False)
         file = config.get_value(f"{_PREFIX}/zenoh_config_file", "")
         self.config_file: str | None = str(file) if file else None
         self.extra: dict[str, Any] = {}
@@ -106,18 +203,166 @@ class NetworkSettings:
         if callable(search):
             for entry in search(_ZENOH_PREFIX):
                 self.extra[entry.path[len(_ZENOH_PREFIX) :]] = entry.value
+        self.auth_user = _string(config, f"{_AUTH}/user")
+        self.auth_password = _string(config, f"{_AUTH}/password")
+        if (self.auth_user is None) != (self.auth_password is None):
+            raise ConfigError(
+                f"{_AUTH}/user and {_AUTH}/password go together (set both or neither)",
+                path=f"{_AUTH}/user",
+            )
+        self.auth_dictionary = _string(config, f"{_AUTH}/dictionary_file")
+        self.tls = {k: v for k in _TLS_KEYS if (v := _string(config, f"{_AUTH}/tls/{k}"))}
+        self.mtls = _bool(config, f"{_AUTH}/tls/enable_mtls", bool(self.tls))
+        for key in ("auth_dictionary", *self.tls):
+            value = self.auth_dictionary if key == "auth_dictionary" else self.tls[key]
+            where = f"{_AUTH}/dictionary_file" if key == "auth_dictionary" else f"{_AUTH}/tls/{key}"
+            if value is not None and not Path(value).is_file():
+                raise ConfigError(f"{where}: no such file {value!r}", path=where)
+
+    @property
+    def local(self) -> bool:
+        """True if the owner-only local endpoint is served (``local`` in ``listen``)."""
+        return LOCAL in self.listen
+
+    @property
+    def network_listen(self) -> list[str]:
+        """The ``listen`` endpoints other than the local socket."""
+        return [e for e in self.listen if e != LOCAL]
+
+    @property
+    def has_network(self) -> bool:
+        """True if a network session is needed (network endpoints, connect or scouting)."""
+        return bool(self.network_listen or self.connect or self.multicast)
+
+    @property
+    def authenticated(self) -> bool:
+        """True if every peer of the network session has to authenticate.
+
+        That is the case with a user/password dictionary (Zenoh refuses peers without valid
+        credentials), or with mutual TLS when every network listen endpoint is ``tls/`` or
+        ``quic/``. Only then are the control operations served on the network session.
+        """
+        if self.auth_dictionary:
+            return True
+        secure = all(e.startswith(("tls/", "quic/")) for e in self.network_listen)
+        return bool(self.mtls and "root_ca_certificate" in self.tls and secure)
+
+    def local_endpoint(self) -> str:
+        """The local socket's endpoint (``unixsock-stream/<runtime dir>/<instance>.zenoh``)."""
+        return local_endpoint(self.instance)
+
+    def _auth_extra(self) -> dict[str, Any]:
+        extra: dict[str, Any] = {}
+        if self.auth_user is not None:
+            extra["transport/auth/usrpwd/user"] = self.auth_user
+            extra["transport/auth/usrpwd/password"] = self.auth_password
+        if self.auth_dictionary is not None:
+            extra["transport/auth/usrpwd/dictionary_file"] = self.auth_dictionary
+        for k, v in self.tls.items():
+            extra[f"transport/link/tls/{k}"] = v
+        if self.tls:
+            extra["transport/link/tls/enable_mtls"] = self.mtls
+        return extra
+
+    def access_control(self) -> dict[str, Any]:
+        """The Zenoh access-control list of the network session (ingress from remote peers).
+
+        Remote sessions may not publish on the keys only the hub publishes (data frames,
+        events, observer events, messages for clients, the log, stream events), may not
+        subscribe to remote writers' and readers' frames (whose source ids they could copy),
+        may not declare queryables or the ``alive`` token of this instance (answering or
+        appearing as the hub), and may not query Zenoh's admin space (which lists sessions).
+        """
+        base = Keys(self.instance).base
+        rules = [
+            {
+                "id": "fawkes-hub-publishes",
+                "permission": "deny",
+                "flows": ["ingress"],
+                "messages": ["put", "delete"],
+                "key_exprs": [
+                    f"{base}/bb/data/**",
+                    f"{base}/bb/event/**",
+                    f"{base}/bb/obs/**",
+                    f"{base}/bb/client/*/msg",
+                    f"{base}/bb/hub",
+                    f"{base}/log",
+                    f"{base}/ctl/stream/**",
+                ],
+            },
+            {
+                "id": "fawkes-no-eavesdropping",
+                "permission": "deny",
+                "flows": ["ingress"],
+                "messages": ["declare_subscriber"],
+                "key_exprs": [f"{base}/bb/write/**", f"{base}/bb/msg/**"],
+            },
+            {
+                "id": "fawkes-hub-answers",
+                "permission": "deny",
+                "flows": ["ingress"],
+                "messages": ["declare_queryable"],
+                "key_exprs": [f"{base}/**"],
+            },
+            {
+                "id": "fawkes-hub-alive",
+                "permission": "deny",
+                "flows": ["ingress"],
+                "messages": ["liveliness_token"],
+                "key_exprs": [f"{base}/alive"],
+            },
+            {
+                "id": "fawkes-no-admin-space",
+                "permission": "deny",
+                "flows": ["ingress"],
+                "messages": ["query"],
+                "key_exprs": ["@/**"],
+            },
+        ]
+        return {
+            "enabled": True,
+            "default_permission": "allow",
+            "rules": rules,
+            "subjects": [{"id": "fawkes-everybody"}],
+            "policies": [{"rules": [r["id"] for r in rules], "subjects": ["fawkes-everybody"]}],
+        }
 
     def zenoh_config(self) -> zenoh.Config:
-        """The Zenoh configuration of the hub's session."""
+        """The Zenoh configuration of the hub's network session (with its access control)."""
+        extra = {**self._auth_extra(), **self.extra}
+        if not any(k == "access_control" or k.startswith("access_control/") for k in extra):
+            extra["access_control"] = self.access_control()
         return zenoh_config(
             mode=self.mode,
-            listen=self.listen if self.mode != "client" else (),
+            listen=self.network_listen if self.mode != "client" else (),
             connect=self.connect,
             multicast_scouting=self.multicast,
             lease_ms=self.lease_ms,
             config_file=self.config_file,
-            extra=self.extra,
+            extra=extra,
         )
+
+    def local_config(self) -> zenoh.Config:
+        """The Zenoh configuration of the hub's local session (a peer on the local socket)."""
+        return zenoh_config(
+            mode="peer",
+            listen=[self.local_endpoint()],
+            multicast_scouting=False,
+            lease_ms=self.lease_ms,
+        )
+
+
+@dataclass
+class _Serving:
+    """What the hub runs on one session: blackboard server, control, log publisher, token."""
+
+    session: zenoh.Session
+    trusted: bool
+    server: BlackBoardServer | None = None
+    control: ControlService | None = None
+    log_pub: zenoh.Publisher | None = None
+    token: zenoh.LivelinessToken | None = None
+    where: list[str] = field(default_factory=list)
 
 
 class NetworkHub:
@@ -136,12 +381,11 @@ class NetworkHub:
         self.settings = settings or NetworkSettings(app.config)
         self.keys = Keys(self.settings.instance)
         self._lock = threading.Lock()
-        self._session: zenoh.Session | None = None
-        self._server: BlackBoardServer | None = None
-        self._control: ControlService | None = None
-        self._token: zenoh.LivelinessToken | None = None
-        self._log_pub: zenoh.Publisher | None = None
+        self._serving: list[_Serving] = []
+        self._running = False
         self._in_log = threading.local()
+        self._socket: Path | None = None
+        self._log_targets: list[_Serving] = []  # sessions the log is published on
 
     @property
     def instance_name(self) -> str:
@@ -150,95 +394,216 @@ class NetworkHub:
 
     @property
     def session(self) -> zenoh.Session:
-        """The hub's Zenoh session (for ``NetworkAspect`` threads).
+        """The hub's Zenoh session for ``NetworkAspect`` threads.
+
+        The network session if there is one (it reaches other machines), else the local one.
 
         Raises:
             NetworkError: If the hub is not running.
         """
-        s = self._session
-        if s is None:
+        serving = self._serving
+        if not self._running or not serving:
             raise NetworkError(f"the network hub of {self.instance_name!r} is not running")
-        return s
+        return serving[-1].session
+
+    @property
+    def endpoints(self) -> list[str]:
+        """The endpoints the running hub listens on (the local socket first)."""
+        return [e for sv in self._serving for e in sv.where]
 
     def is_running(self) -> bool:
         """True between a successful ``start()`` and ``stop()``."""
-        return self._session is not None
+        return self._running
 
     def statistics(self) -> dict[str, int]:
-        """Counts of served remote instances and of rejected bad inputs."""
-        server = self._server
-        return server.stats() if server is not None else {"exports": 0, "proxies": 0, "errors": 0}
+        """Counts over all sessions: served remote instances and dropped inputs.
+
+        ``exports``, ``proxies``; ``errors`` (malformed requests and frames), ``forged``
+        (frames not from the owner of their writer or reader), ``refused`` (messages
+        dropped by a read-only endpoint, control requests refused for lack of credentials).
+        """
+        out = {"exports": 0, "proxies": 0, "errors": 0, "forged": 0, "refused": 0}
+        for sv in list(self._serving):
+            if sv.server is not None:
+                for k, v in sv.server.stats().items():
+                    out[k] = out.get(k, 0) + v
+            if sv.control is not None:
+                out["refused"] += sv.control.refused
+        return out
 
     def start(self) -> None:
-        """Open the session and serve; idempotent.
+        """Open the sessions and serve; idempotent.
 
         Raises:
-            NetworkError: If the session cannot be opened (e.g. the listen port is taken).
+            NetworkError: If a session cannot be opened (e.g. the listen port is taken, or
+                another instance of this name runs here).
         """
         with self._lock:
-            if self._session is not None:
+            if self._running:
                 return
             s = self.settings
-            session = open_session(
-                s.zenoh_config(), f"the network hub of {s.instance!r} (listen {s.listen})"
-            )
+            serving: list[_Serving] = []
             try:
-                server = BlackBoardServer(session, self.keys, self.app.blackboard, s.congestion)
-                server.start()
-                self._server = server
-                self._control = self._make_control(session)
-                self._log_pub = session.declare_publisher(self.keys.log)
-                self.app.logger.add_listener(self._on_log)
-                self._token = session.liveliness().declare_token(self.keys.alive)
+                # Open every session first: a taken endpoint fails before anything is served.
+                if s.local:
+                    serving.append(self._open_local())
+                if s.has_network or not s.local:
+                    where = s.network_listen if s.mode != "client" else []
+                    session = open_session(
+                        s.zenoh_config(),
+                        f"the network hub of {s.instance!r} (listen {', '.join(where) or '-'})",
+                    )
+                    serving.append(_Serving(session, trusted=False, where=list(where)))
+                for sv in serving:
+                    self._serve(sv)
             except BaseException:
-                self._teardown(session)
+                for sv in reversed(serving):
+                    self._teardown(sv)
+                self._remove_socket()
                 raise
-            self._session = session
-        _log.info("network: instance %s serving (listen %s)", s.instance, ", ".join(s.listen))
+            self._serving = serving
+            self._running = True
+        _log.info(
+            "network: instance %s serving (listen %s)",
+            s.instance,
+            ", ".join(self.endpoints) or "-",
+        )
 
-    def _make_control(self, session: zenoh.Session) -> ControlService | None:
+    def _open_local(self) -> _Serving:
+        from fawkes.control import paths
+
+        s = self.settings
+        paths.runtime_dir(create=True)  # 0700, owned by this user (or refused)
+        endpoint = s.local_endpoint()
+        sock = Path(endpoint.split("/", 1)[1])
+        try:
+            session = open_session(
+                s.local_config(), f"the local network endpoint of {s.instance!r} ({sock})"
+            )
+        except NetworkError as e:
+            if "lock" in str(e).lower() or "in use" in str(e).lower():
+                raise NetworkError(
+                    f"another fawkes instance named {s.instance!r} is running on this machine "
+                    f"(its local endpoint {sock} is taken); choose another name with --name"
+                ) from None
+            raise
+        sv = _Serving(session, trusted=True, where=[endpoint])
+        self._socket = sock
+        try:
+            os.chmod(sock, 0o600)
+        except OSError as e:
+            self._teardown(sv)
+            raise NetworkError(f"cannot make {sock} owner-only: {e.strerror}") from None
+        return sv
+
+    def _serve(self, sv: _Serving) -> None:
+        s = self.settings
+        read_only = s.read_only and not sv.trusted
+        try:
+            sv.server = BlackBoardServer(
+                sv.session, self.keys, self.app.blackboard, s.congestion, read_only=read_only
+            )
+            sv.server.start()
+            sv.control = self._make_control(sv, read_only)
+            sv.log_pub = sv.session.declare_publisher(self.keys.log)
+            if not self._log_targets:
+                self.app.logger.add_listener(self._on_log)
+            self._log_targets.append(sv)
+            sv.token = sv.session.liveliness().declare_token(self.keys.alive)
+        except BaseException:
+            self._teardown(sv)
+            raise
+
+    def _make_control(self, sv: _Serving, read_only: bool) -> ControlService | None:
         try:
             from fawkes.control.handlers import ControlHandlers
             from fawkes.net.control import ControlService
         except ImportError:  # pragma: no cover - control is part of the package
             return None
-        service = ControlService(session, self.keys, ControlHandlers(self.app, self.instance_name))
+        refuse: frozenset[str] = frozenset()
+        reason = ""
+        if not sv.trusted and not self.settings.authenticated:
+            refuse = CONTROL_OPERATIONS
+            reason = (
+                "remote control over the network needs credentials: configure "
+                f"{_AUTH}/dictionary_file (Zenoh user/password) or mutual TLS "
+                f"({_AUTH}/tls/...); on this machine use the local endpoint"
+            )
+        if not sv.trusted and read_only:
+            refuse = refuse | {"bb.send"}
+            reason = reason or (
+                f"this network endpoint of {self.instance_name!r} is read-only "
+                f"({_PREFIX}/read_only)"
+            )
+        service = ControlService(
+            sv.session,
+            self.keys,
+            ControlHandlers(self.app, self.instance_name),
+            refuse=refuse,
+            reason=reason,
+        )
         service.start()
         return service
 
     def stop(self) -> None:
-        """Stop serving and close the session; idempotent."""
+        """Stop serving and close the sessions; idempotent."""
         with self._lock:
-            session, self._session = self._session, None
-            if session is not None:
-                self._teardown(session)
+            serving, self._serving = self._serving, []
+            self._running = False
+            for sv in reversed(serving):
+                self._teardown(sv)
+            self._remove_socket()
 
-    def _teardown(self, session: zenoh.Session) -> None:
-        token, self._token = self._token, None
+    def _remove_socket(self) -> None:
+        sock, self._socket = self._socket, None
+        if sock is not None:
+            for p in (sock, sock.with_name(sock.name + ".lock")):
+                try:
+                    p.unlink()
+                except FileNotFoundError:
+                    pass
+                except OSError as e:
+                    _log.debug("network: removing %s failed: %s", p, e.strerror)
+
+    def _teardown(self, sv: _Serving) -> None:
+        token, sv.token = sv.token, None
         undeclare(token)
-        try:
-            self.app.logger.remove_listener(self._on_log)
-        except Exception:
-            _log.exception("network: removing the log listener failed")
-        control, self._control = self._control, None
+        targets = self._log_targets
+        if sv in targets:
+            targets.remove(sv)
+            if not targets:
+                try:
+                    self.app.logger.remove_listener(self._on_log)
+                except Exception:
+                    _log.exception("network: removing the log listener failed")
+        control, sv.control = sv.control, None
         if control is not None:
             control.stop()
-        server, self._server = self._server, None
+        server, sv.server = sv.server, None
         if server is not None:
             server.stop()
-        pub, self._log_pub = self._log_pub, None
+        pub, sv.log_pub = sv.log_pub, None
         undeclare(pub)
-        close_session(session)
+        close_session(sv.session)
 
     def _on_log(self, record: LogRecord) -> None:
-        pub = self._log_pub
-        if pub is None or getattr(self._in_log, "active", False):
+        targets = self._log_targets
+        if not targets or getattr(self._in_log, "active", False):
             return
         self._in_log.active = True
         try:
-            pub.put(encode_json(record.to_dict()))
-        except zenoh.ZError:
-            pass
+            doc = record.to_dict()
+            for k in ("message", "exception"):
+                if isinstance(doc.get(k), str):
+                    doc[k] = redact(doc[k])
+            payload = encode_json(doc)
+            for sv in list(targets):
+                pub = sv.log_pub
+                if pub is not None:
+                    try:
+                        pub.put(payload)
+                    except zenoh.ZError:
+                        pass
         finally:
             self._in_log.active = False
 

@@ -19,6 +19,12 @@ again automatically, each with a new ``serial()``.
 
 Callbacks of listeners and observers registered here run in Zenoh's threads: keep them short
 and do not open or close remote instances from inside them.
+
+Only the serving hub's frames are taken: its data frames, events and messages carry its Zenoh
+session id (``SourceInfo``), learnt from its replies; a frame from any other session (a forged
+``fawkes/<instance>/bb/data/...`` sample) is dropped and counted (attribute ``forged``).
+A ``RemoteBlackBoard`` left open at interpreter exit is closed then (its threads are daemon
+threads: it never keeps a script from ending).
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ import struct
 import threading
 import time
 import uuid
+import weakref
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -55,7 +62,14 @@ from fawkes.net._mirror import RemoteShared
 from fawkes.net._worker import Worker
 from fawkes.net.frames import decode_json, decode_message, encode_json
 from fawkes.net.keys import Keys
-from fawkes.net.session import close_session, open_session, undeclare, zenoh_config
+from fawkes.net.session import (
+    close_session,
+    open_session,
+    source_of,
+    undeclare,
+    zenoh_config,
+    zenoh_message,
+)
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -115,6 +129,9 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
         self._closed = False
         self._reconnects = 0
         self.errors = 0
+        #: Frames dropped because they did not come from the serving hub's session.
+        self.forged = 0
+        self._hub_zid: str | None = None
         deadline = time.monotonic() + self.timeout
         cfg = zenoh_config(
             mode="client",
@@ -127,6 +144,7 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
             extra=zenoh_options,
         )
         self._session = open_session(cfg, f"connection to {endpoint} (instance {instance!r})")
+        self.zid = str(self._session.zid())
         self._decls: list[Any] = []
         self._obs_sub: Any = None
         self._worker = Worker(f"fawkes-net-{instance}")
@@ -140,9 +158,10 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
                     f"fawkes instance {instance!r} is not reachable at {endpoint}: no hub of "
                     f"that name answered within {self.timeout:g} s"
                 )
+            self._request("list", {"type": "", "id": ""})  # learns the hub's Zenoh id
             self._decls.append(
                 self._session.declare_subscriber(
-                    self.keys.client_msg(self.client_id), self._guard(self._on_deliver)
+                    self.keys.client_msg(self.client_id), self._hub_guard(self._on_deliver)
                 )
             )
             self._token = live.declare_token(self.keys.client(self.client_id))
@@ -150,6 +169,14 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
             self._worker.stop()
             close_session(self._session)
             raise
+        # Closed at exit if the user forgot (never keeps the interpreter from ending).
+        self._finalizer = weakref.finalize(self, RemoteBlackBoard._close_ref, weakref.ref(self))
+
+    @staticmethod
+    def _close_ref(ref: weakref.ReferenceType[RemoteBlackBoard]) -> None:
+        bb = ref()
+        if bb is not None:
+            bb.close()
 
     # ================================================================== connection
 
@@ -205,6 +232,7 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
         self._alive.clear()
         self._worker.stop()
         close_session(self._session)
+        self._finalizer.detach()
 
     def shutdown(self) -> None:
         """Close every instance and disconnect (``close()`` with no argument)."""
@@ -229,11 +257,37 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
 
         return cb
 
+    def _hub_guard(self, fn: Callable[[zenoh.Sample], None]) -> Callable[[zenoh.Sample], None]:
+        """``_guard`` for frames only the hub sends: others are dropped and counted."""
+        guarded = self._guard(fn)
+
+        def cb(sample: zenoh.Sample) -> None:
+            hub = self._hub_zid
+            if hub is None:
+                return  # between a restart of the hub and the first reply of the new one
+            if source_of(sample) != hub:
+                self.forged += 1
+                level = logging.WARNING if self.forged == 1 else logging.DEBUG
+                _log.log(
+                    level,
+                    "network: dropped a frame on %s from Zenoh session %s, not the hub of %s; "
+                    "%d dropped so far",
+                    sample.key_expr,
+                    source_of(sample) or "<unnamed>",
+                    self.instance,
+                    self.forged,
+                )
+                return
+            guarded(sample)
+
+        return cb
+
     def _on_alive(self, sample: zenoh.Sample) -> None:
         if self._closed:
             return
         if sample.kind == zenoh.SampleKind.DELETE:
             self._present = False
+            self._hub_zid = None
             if self._alive.is_set():
                 _log.warning("network: instance %s went away; instances invalid", self.instance)
             self._alive.clear()
@@ -305,9 +359,12 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
             else:
                 raise NetworkError(f"{what}: no answer within {self.timeout:g} s")
         except zenoh.ZError as e:
-            raise NetworkError(f"{what} failed: {e}") from None
+            raise NetworkError(f"{what} failed: {zenoh_message(e)}") from None
         if reply.get("ok") is not True:
             raise remote_error(reply, what)
+        zid = reply.get("zid")
+        if isinstance(zid, str):
+            self._hub_zid = zid
         return reply
 
     def _open_request(
@@ -321,6 +378,7 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
             "writer": writer,
             "owner": owner,
             "data": data,
+            "zid": self.zid,
         }
         reply = self._request("open", doc)
         try:
@@ -374,10 +432,10 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
             s, k = self._session, self.keys
             m.subs = [
                 s.declare_subscriber(
-                    k.iface("data", m.type_name, ident), self._guard(self._data_cb(m))
+                    k.iface("data", m.type_name, ident), self._hub_guard(self._data_cb(m))
                 ),
                 s.declare_subscriber(
-                    k.iface("event", m.type_name, ident), self._guard(self._event_cb(m))
+                    k.iface("event", m.type_name, ident), self._hub_guard(self._event_cb(m))
                 ),
             ]
             m.msg_pub = s.declare_publisher(
@@ -385,6 +443,7 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
                 congestion_control=zenoh.CongestionControl.BLOCK,
                 express=True,
             )
+            m.msg_source = zenoh.SourceInfo(m.msg_pub.id, 0)
             self._mirrors[uid] = m
             return m, True
 
@@ -426,6 +485,7 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
                         congestion_control=zenoh.CongestionControl.BLOCK,
                         express=False,
                     )
+                    m.write_source = zenoh.SourceInfo(m.write_pub.id, 0)
                     self._writer_tokens[m.uid] = self._session.liveliness().declare_token(
                         self.keys.writer(m.type_name, ident, self.client_id)
                     )
@@ -622,7 +682,7 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
             super().register_observer(observer)
             if self._obs_sub is None and not self._closed:
                 self._obs_sub = self._session.declare_subscriber(
-                    self.keys.iface_all("obs"), self._guard(self._on_obs)
+                    self.keys.iface_all("obs"), self._hub_guard(self._on_obs)
                 )
 
     def __repr__(self) -> str:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import atexit
 import json
+import re
 import threading
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -25,10 +26,21 @@ import zenoh
 
 from fawkes.errors import NetworkError
 
-__all__ = ["MODES", "close_session", "open_session", "undeclare", "zenoh_config"]
+__all__ = [
+    "MODES",
+    "close_session",
+    "open_session",
+    "source_of",
+    "undeclare",
+    "zenoh_config",
+    "zenoh_message",
+]
 
 #: The Zenoh session modes a fawkes hub can run in.
 MODES = ("peer", "client", "router")
+
+#: `` at /path/to/src/file.rs:61`` (Zenoh's error texts name their Rust source location).
+_RUST_LOCATION = re.compile(r"\s*\bat\s+\S+?\.rs:\d+(?::\d+)?\.?")
 
 _open: set[zenoh.Session] = set()
 _open_lock = threading.Lock()
@@ -89,8 +101,30 @@ def zenoh_config(
         for key, value in (extra or {}).items():
             cfg.insert_json5(key, json.dumps(value))
     except zenoh.ZError as e:
-        raise NetworkError(f"bad Zenoh configuration: {e}") from None
+        raise NetworkError(f"bad Zenoh configuration: {zenoh_message(e)}") from None
     return cfg
+
+
+def zenoh_message(error: BaseException) -> str:
+    """The text of a Zenoh error without the Rust source locations it carries.
+
+    ``Address already in use (os error 98) at /root/.cargo/.../tcp.rs:61.`` becomes
+    ``Address already in use (os error 98)``: a user-facing message never shows internals.
+    """
+    text = _RUST_LOCATION.sub("", str(error)).strip()
+    return text.rstrip(".") or type(error).__name__
+
+
+def source_of(sample: Any) -> str | None:
+    """The Zenoh id (hex) of the session that declared itself the source of ``sample``.
+
+    Frames of the fawkes network layer carry their publisher's ``SourceInfo``; a sample
+    without one has no claimed source (None).
+    """
+    info = getattr(sample, "source_info", None)
+    if info is None:
+        return None
+    return str(info.source_id.zid)
 
 
 def open_session(cfg: zenoh.Config, what: str = "Zenoh session") -> zenoh.Session:
@@ -102,7 +136,7 @@ def open_session(cfg: zenoh.Config, what: str = "Zenoh session") -> zenoh.Sessio
     try:
         session = zenoh.open(cfg)
     except zenoh.ZError as e:
-        raise NetworkError(f"cannot open {what}: {e}") from None
+        raise NetworkError(f"cannot open {what}: {zenoh_message(e)}") from None
     with _open_lock:
         _open.add(session)
     return session

@@ -9,8 +9,23 @@ fawkes:
     # Zenoh session mode: peer, client or router
     mode: peer
 
-    # Endpoints to listen on; loopback only by default
-    listen: ["tcp/127.0.0.1:7447"]
+    # Endpoints to listen on. "local" is this instance's owner-only Unix socket
+    # (unixsock-stream/<runtime dir>/<instance>.zenoh, mode 0600): local tools reach it with
+    # -r local/NAME and nobody else on the machine can connect. Add TCP endpoints only when
+    # needed, e.g. ["local", "tcp/0.0.0.0:7447"]; a TCP peer then gets the blackboard and the
+    # log, and remote control only with credentials (auth below, docs/security-network.md).
+    listen: ["local"]
+
+    # Make the TCP (non-local) data plane read-only: remote writers and messages refused
+    read_only: false
+
+    # Credentials for network endpoints (see docs/security-network.md), e.g.
+    # auth:
+    #   dictionary_file: /etc/fawkes/zenoh-users.txt   # "user:password" lines: peers log in
+    #   tls:                                           # mutual TLS on tls/ endpoints
+    #     root_ca_certificate: /etc/fawkes/ca.pem
+    #     listen_certificate: /etc/fawkes/robot.pem
+    #     listen_private_key: /etc/fawkes/robot-key.pem
 
     # Endpoints to connect to, e.g. ["tcp/192.168.1.10:7447"]
     connect: []
