@@ -3,8 +3,10 @@
 :func:`zenoh_config` turns the fawkes network settings (mode, endpoints, multicast scouting,
 lease, TLS and any other Zenoh key) into a ``zenoh.Config``; :func:`open_session` opens it and
 raises :class:`~fawkes.errors.NetworkError` instead of ``zenoh.ZError``. Every session opened
-here is closed at interpreter exit if its owner forgot to (a Zenoh session left open makes
-CPython's exit hang).
+here is closed at interpreter exit if its owner forgot to: Zenoh runs Python callbacks in
+non-daemon threads of its own, which would keep ``threading._shutdown`` waiting for ever, so
+the sessions (and the clients registered with :func:`close_at_exit`) are closed when
+``threading`` starts shutting down, before it joins those threads.
 
 TLS and access control are plain Zenoh configuration: pass the keys through ``extra`` (for a
 hub: config ``/fawkes/network/zenoh/...`` or a Zenoh JSON5 file in
@@ -18,6 +20,7 @@ import atexit
 import json
 import re
 import threading
+import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -28,6 +31,7 @@ from fawkes.errors import NetworkError
 
 __all__ = [
     "MODES",
+    "close_at_exit",
     "close_session",
     "open_session",
     "source_of",
@@ -44,6 +48,7 @@ _RUST_LOCATION = re.compile(r"\s*\bat\s+\S+?\.rs:\d+(?::\d+)?\.?")
 
 _open: set[zenoh.Session] = set()
 _open_lock = threading.Lock()
+_closers: weakref.WeakSet[Any] = weakref.WeakSet()
 
 
 def zenoh_config(
@@ -169,9 +174,41 @@ def undeclare(*objs: Any) -> None:
             pass
 
 
-@atexit.register
+def close_at_exit(client: Any) -> None:
+    """Have ``client.close()`` called at interpreter exit unless it is gone by then.
+
+    For the network clients (``RemoteBlackBoard``, ``ZenohControlClient``): a script that
+    never closes one still ends (held weakly: registering keeps nothing alive).
+    """
+    with _open_lock:
+        _closers.add(client)
+
+
 def _close_all() -> None:
+    with _open_lock:
+        clients = list(_closers)
+        _closers.clear()
+    for c in clients:
+        try:
+            c.close()
+        except Exception:  # exiting: a failing close must not stop the rest
+            pass
     with _open_lock:
         sessions = list(_open)
     for s in sessions:
         close_session(s)
+
+
+def _register() -> None:
+    # threading's own exit hook runs before it joins the non-daemon threads (Zenoh's callback
+    # threads among them); the plain atexit hook would run only after that join.
+    hook = getattr(threading, "_register_atexit", None)
+    if callable(hook):
+        try:
+            hook(_close_all)
+        except RuntimeError:  # interpreter already shutting down
+            pass
+    atexit.register(_close_all)
+
+
+_register()
