@@ -25,7 +25,8 @@ import stat
 import threading
 import time
 import uuid
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import zenoh
@@ -47,6 +48,7 @@ if TYPE_CHECKING:
     from fawkes.control.streams import Stream
 
 __all__ = [
+    "CONFIG_ENV",
     "DEFAULT_PORT",
     "ControlService",
     "ZenohControlClient",
@@ -157,13 +159,26 @@ def parse_remote(spec: str, instance: str | None = None) -> tuple[str, str | Non
     return endpoint, name
 
 
-def _client_session(endpoint: str, timeout: float) -> zenoh.Session:
+#: Environment variable naming a Zenoh JSON5 file the ``fawkes`` tools use for ``-r``
+#: (credentials: ``transport/auth/usrpwd/...`` or TLS certificates, see
+#: ``docs/security-network.md``).
+CONFIG_ENV = "FAWKES_ZENOH_CONFIG"
+
+
+def _client_session(
+    endpoint: str,
+    timeout: float,
+    zenoh_options: Mapping[str, Any] | None = None,
+    zenoh_config_file: str | Path | None = None,
+) -> zenoh.Session:
     cfg = zenoh_config(
         mode="client",
         connect=[endpoint],
         multicast_scouting=False,
         connect_timeout_ms=max(1, int(timeout * 1000)),
         retry_ms=(100, 500),
+        config_file=zenoh_config_file or os.environ.get(CONFIG_ENV) or None,
+        extra=zenoh_options,
     )
     return open_session(cfg, f"connection to {endpoint}")
 
@@ -180,13 +195,22 @@ def _instances_on(session: zenoh.Session, timeout: float) -> list[str]:
     return sorted(names)
 
 
-def list_instances(endpoint: str, timeout: float = 2.0) -> list[str]:
+def list_instances(
+    endpoint: str,
+    timeout: float = 2.0,
+    *,
+    zenoh_options: Mapping[str, Any] | None = None,
+    zenoh_config_file: str | Path | None = None,
+) -> list[str]:
     """The names of the fawkes instances reachable through ``endpoint``.
+
+    ``zenoh_options``/``zenoh_config_file`` (default: the file named by
+    ``$FAWKES_ZENOH_CONFIG``) carry credentials for an authenticated endpoint.
 
     Raises:
         NetworkError: If the endpoint cannot be reached.
     """
-    session = _client_session(endpoint, timeout)
+    session = _client_session(endpoint, timeout, zenoh_options, zenoh_config_file)
     try:
         return _instances_on(session, timeout)
     finally:
@@ -200,16 +224,30 @@ class ZenohControlClient:
         endpoint: The Zenoh endpoint to connect to.
         instance: The instance name; None takes the only instance reachable there.
         timeout: Seconds for connecting and for each response.
+        zenoh_options: Extra Zenoh configuration keys (credentials:
+            ``transport/auth/usrpwd/user``, TLS certificates, ...).
+        zenoh_config_file: A Zenoh JSON5 file to start from (default: the file named by
+            ``$FAWKES_ZENOH_CONFIG``, which is how ``fawkes ... -r`` gets credentials).
 
     Raises:
         NetworkError: If the endpoint or the instance is not reachable, or ``instance`` is
             None and not exactly one instance is.
     """
 
-    def __init__(self, endpoint: str, instance: str | None = None, timeout: float = 30.0):
+    def __init__(
+        self,
+        endpoint: str,
+        instance: str | None = None,
+        timeout: float = 30.0,
+        *,
+        zenoh_options: Mapping[str, Any] | None = None,
+        zenoh_config_file: str | Path | None = None,
+    ):
         self.endpoint = endpoint
         self.timeout = timeout
-        self._session = _client_session(endpoint, min(timeout, 5.0))
+        self._session = _client_session(
+            endpoint, min(timeout, 5.0), zenoh_options, zenoh_config_file
+        )
         try:
             found = _instances_on(self._session, min(timeout, 2.0))
             if instance is None:
