@@ -59,12 +59,16 @@ class ApplicationStatistics:
         blackboard: Counts of interfaces and instances.
         plugins: Loaded plugins and recent load failures.
         threads: Loop statistics of every managed thread.
+        network: The network hub's counts (``NetworkHub.statistics()``: served remote
+            instances, dropped ``forged`` frames, ``refused`` requests, ``errors``), or None
+            when the hub is not running.
     """
 
     mainloop: MainLoopStatistics
     blackboard: BlackBoardStatistics | None
     plugins: PluginManagerStatistics
     threads: tuple[ThreadStatistics, ...]
+    network: dict[str, int] | None = None
 
 
 class Application:
@@ -249,4 +253,9 @@ class Application:
             blackboard=bb_stats,
             plugins=self.plugin_manager.statistics(),
             threads=tuple(t.statistics() for t in self.thread_manager.threads()),
+            network=(
+                self.network.statistics()
+                if self.network is not None and self.network.is_running()
+                else None
+            ),
         )

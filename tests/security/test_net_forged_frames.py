@@ -11,9 +11,14 @@ listening to remote writers at all.
 
 from __future__ import annotations
 
+import os
+import re
+import subprocess
+import sys
 import time
 import uuid
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 import zenoh
@@ -28,6 +33,7 @@ from fawkes.net.keys import Keys
 from fawkes.net.session import close_session, open_session, zenoh_config
 
 KEYS = Keys("forgebot")
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
@@ -82,6 +88,8 @@ def test_forged_frames_for_a_remote_writer_are_dropped_and_counted(
             assert wait_until(lambda: app.network.statistics()["forged"] >= before + 40)  # type: ignore[union-attr]
             reader.read()
             assert reader.test_int == 1  # never 666 or 667
+            stats = app.statistics().network  # what `fawkes stats` shows
+            assert stats is not None and stats["forged"] >= before + 40
             w.test_int = 2
             w.write()  # the owner still writes
             assert wait_until(lambda: (reader.read(), reader.test_int)[1] == 2)
@@ -158,6 +166,23 @@ def test_remote_readers_take_data_only_from_the_hub(
     finally:
         close_session(attacker)
         w.close()
+
+
+def test_fawkes_stats_shows_the_dropped_frames(served: tuple[Application, str]) -> None:
+    assert served[0].network is not None
+    env = dict(os.environ, PYTHONPATH=str(REPO / "src"))
+    r = subprocess.run(
+        [sys.executable, "-m", "fawkes.cli.main", "stats", "-r", "local/forgebot"],
+        capture_output=True,
+        text=True,
+        timeout=40,
+        env=env,
+        check=False,
+    )
+    assert r.returncode == 0, r.stderr
+    m = re.search(r"network: \d+ remote instances, (\d+) forged frames dropped", r.stdout)
+    assert m, r.stdout
+    assert int(m.group(1)) >= 1  # the tests above (module order) had frames dropped
 
 
 def test_a_tcp_peer_can_neither_eavesdrop_on_writers_nor_answer_for_the_hub(

@@ -129,4 +129,13 @@ def _stats(args: argparse.Namespace) -> int:
                 f"{bb['observers']} observers"
             )
         )
+    net = s.get("network")
+    if net:
+        out.print(
+            Text(
+                f"network: {net.get('proxies', 0)} remote instances, "
+                f"{net.get('forged', 0)} forged frames dropped, "
+                f"{net.get('refused', 0)} requests refused, {net.get('errors', 0)} bad inputs"
+            )
+        )
     return 0
