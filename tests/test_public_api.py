@@ -21,6 +21,7 @@ PACKAGES = [
     "fawkes.testing",
     "fawkes.control",
     "fawkes.netcomm",
+    "fawkes.net",
     "fawkes.webview",
 ]
 
@@ -74,6 +75,14 @@ SPEC_NAMES = {
         "WebviewAspect",
     ],
     "fawkes.netcomm": ["FawkesNetworkClient", "FawkesRemoteBlackBoard"],
+    "fawkes.net": [
+        "RemoteBlackBoard",
+        "ZenohControlClient",
+        "NetworkHub",
+        "local_endpoint",
+        "parse_remote",
+        "list_instances",
+    ],
 }
 
 

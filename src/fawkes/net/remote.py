@@ -6,7 +6,7 @@ API. The instances it opens are ordinary instances of the ordinary interface cla
 mediator is a local mirror of the served block, so plugin code cannot tell them from local
 ones::
 
-    with RemoteBlackBoard("tcp/127.0.0.1:7447", "robot1") as bb:
+    with RemoteBlackBoard(local_endpoint("robot1"), "robot1") as bb:  # or "tcp/HOST:7447"
         pose = bb.open_for_reading(Position3DInterface, "Pose")
         pose.read()
 
