@@ -66,8 +66,11 @@ def test_application_starts_and_stops_the_hub() -> None:
         assert bb.is_alive()
     app.stop()
     assert not app.network.is_running()
-    with socket.socket() as s:  # the port is free again
+    with socket.socket() as s:  # nobody listens on the port again
+        # SO_REUSEADDR: a closed connection in TIME_WAIT does not count, a listener does.
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         s.bind(("127.0.0.1", port))
+        s.listen()
 
 
 def test_network_off_by_default_and_with_a_bad_config() -> None:
@@ -152,3 +155,24 @@ def test_log_records_are_published() -> None:
     finally:
         close_session(s)
         app.stop()
+
+
+def test_the_network_session_gets_the_hubs_access_control_unless_one_is_given(
+    tmp_path: Any,
+) -> None:
+    cfg = network_config("aclbot", 7600)
+    zc = NetworkSettings(cfg).zenoh_config()
+    assert json.loads(zc.get_json("access_control/enabled")) is True
+    rules = json.loads(zc.get_json("access_control/rules"))
+    assert {"fawkes/aclbot/bb/data/**", "fawkes/aclbot/log"} <= {
+        k for r in rules for k in r["key_exprs"]
+    }
+    cfg.set_value("/fawkes/network/zenoh/access_control/enabled", False)
+    assert (
+        json.loads(NetworkSettings(cfg).zenoh_config().get_json("access_control/enabled")) is False
+    )
+    own = tmp_path / "zenoh.json5"
+    own.write_text('{access_control: {enabled: true, default_permission: "allow"}}')
+    cfg = network_config("aclbot", 7600, **{"/fawkes/network/zenoh_config_file": str(own)})
+    zc = NetworkSettings(cfg).zenoh_config()
+    assert json.loads(zc.get_json("access_control/rules")) in (None, [])

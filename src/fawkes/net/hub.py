@@ -61,7 +61,14 @@ from fawkes.errors import ConfigError, NetworkError
 from fawkes.net._server import BlackBoardServer
 from fawkes.net.frames import encode_json
 from fawkes.net.keys import Keys, default_instance_name
-from fawkes.net.session import MODES, close_session, open_session, undeclare, zenoh_config
+from fawkes.net.session import (
+    MODES,
+    close_session,
+    open_session,
+    undeclare,
+    zenoh_config,
+    zenoh_message,
+)
 
 if TYPE_CHECKING:
     from fawkes.app import Application
@@ -330,7 +337,17 @@ class NetworkSettings:
     def zenoh_config(self) -> zenoh.Config:
         """The Zenoh configuration of the hub's network session (with its access control)."""
         extra = {**self._auth_extra(), **self.extra}
-        if not any(k == "access_control" or k.startswith("access_control/") for k in extra):
+        own = any(k == "access_control" or k.startswith("access_control/") for k in extra)
+        if not own and self.config_file:
+            try:  # a hand-written ACL in the JSON5 file replaces the hub's
+                own = zenoh.Config.from_file(self.config_file).get_json(
+                    "access_control/enabled"
+                ) in ("true", True)
+            except zenoh.ZError as e:
+                raise NetworkError(
+                    f"{_PREFIX}/zenoh_config_file {self.config_file!r}: {zenoh_message(e)}"
+                ) from None
+        if not own:
             extra["access_control"] = self.access_control()
         return zenoh_config(
             mode=self.mode,
