@@ -11,6 +11,7 @@ listening to remote writers at all.
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import subprocess
@@ -214,3 +215,36 @@ def test_a_tcp_peer_can_neither_eavesdrop_on_writers_nor_answer_for_the_hub(
         fake.undeclare()
         reader.close()
         close_session(spy)
+
+
+def test_a_foreign_session_cannot_close_anothers_instances(
+    served: tuple[Application, str],
+) -> None:
+    app, _ = served
+    ep = local_endpoint("forgebot")
+    attacker = _foreign(ep)
+    try:
+        with RemoteBlackBoard(ep, "forgebot", timeout=3.0) as bb:
+            w = bb.open_for_writing(TI, "Kept")
+            seen = [
+                str(r.ok.key_expr)
+                for r in attacker.liveliness().get("fawkes/forgebot/bb/client/*", timeout=1.0)
+                if r.ok is not None
+            ]
+            assert f"fawkes/forgebot/bb/client/{bb.client_id}" in seen  # the id is public
+            for doc in (
+                {"client": bb.client_id, "all": True, "zid": str(attacker.zid())},
+                {"client": bb.client_id, "serial": w.serial().hex, "zid": str(attacker.zid())},
+            ):
+                replies = list(
+                    attacker.get(KEYS.bb("close"), payload=json.dumps(doc).encode(), timeout=2.0)
+                )
+                assert any(r.ok is not None for r in replies)
+            assert app.blackboard.list("TestInterface", "Kept")[0].has_writer
+            w.test_int = 8
+            w.write()
+            reader = app.blackboard.open_for_reading(TI, "Kept", owner="check")
+            assert wait_until(lambda: (reader.read(), reader.test_int)[1] == 8)
+            reader.close()
+    finally:
+        close_session(attacker)

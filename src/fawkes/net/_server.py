@@ -566,16 +566,21 @@ class BlackBoardServer:
             return self.bb.open_for_writing(cls, ident, owner)
 
     def _on_close(self, req: dict[str, Any]) -> dict[str, Any]:
+        # Only the session that opened an instance closes it: the request names that
+        # session's Zenoh id, which only the hub learns (client ids are visible to all).
         client = req.get("client")
         serial = req.get("serial")
+        zid = req.get("zid")
+        if not isinstance(zid, str):
+            raise ValueError("close: the Zenoh session id is missing")
         if isinstance(client, str) and req.get("all") is True:
-            return {"ok": True, "closed": self._close_client(client)}
+            return {"ok": True, "closed": self._close_client(client, zid=zid)}
         if not isinstance(client, str) or not isinstance(serial, str):
             raise ValueError("close: client and serial must be strings")
         key = uuid.UUID(hex=serial)
         with self._lock:
             proxy = self._proxies.get(key)
-            if proxy is None or proxy.client != client:
+            if proxy is None or proxy.client != client or proxy.zid != zid:
                 return {"ok": True, "closed": False}
             self._close_proxy(proxy)
         return {"ok": True, "closed": True}
@@ -599,12 +604,19 @@ class BlackBoardServer:
                 export.detach(self.bb)
                 self._exports.pop(proxy.iface.uid(), None)
 
-    def _close_client(self, client: str, uid: str | None = None, writer_only: bool = False) -> int:
+    def _close_client(
+        self,
+        client: str,
+        uid: str | None = None,
+        writer_only: bool = False,
+        zid: str | None = None,
+    ) -> int:
         with self._lock:
             victims = [
                 p
                 for p in self._proxies.values()
                 if p.client == client
+                and (zid is None or p.zid == zid)
                 and (uid is None or p.iface.uid() == uid)
                 and (not writer_only or p.iface.is_writer())
             ]

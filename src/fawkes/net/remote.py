@@ -217,7 +217,7 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
             self._closed = True
         if self._alive.is_set():
             try:
-                self._request("close", {"client": self.client_id, "all": True})
+                self._request("close", {"client": self.client_id, "all": True, "zid": self.zid})
             except FawkesError as e:
                 _log.debug("network: closing remote instances failed: %s", str(e))
         with self._lock:
@@ -576,7 +576,9 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
             self._drop(m, iface)
             if was_valid and self._alive.is_set():
                 try:
-                    self._request("close", {"client": self.client_id, "serial": serial.hex})
+                    self._request(
+                        "close", {"client": self.client_id, "serial": serial.hex, "zid": self.zid}
+                    )
                 except FawkesError as e:
                     _log.warning("network: closing %s remotely failed: %s", iface._uid, str(e))
             self._forget(m)
