@@ -248,3 +248,27 @@ def test_a_foreign_session_cannot_close_anothers_instances(
             reader.close()
     finally:
         close_session(attacker)
+
+
+@pytest.mark.parametrize("where", ["local", "tcp"])
+def test_a_copied_liveliness_token_that_goes_does_not_close_the_owners_writer(
+    served: tuple[Application, str], where: str
+) -> None:
+    app, tcp = served
+    ep = local_endpoint("forgebot") if where == "local" else tcp
+    attacker = _foreign(ep)
+    try:
+        with RemoteBlackBoard(ep, "forgebot", timeout=3.0) as bb:
+            w = bb.open_for_writing(TI, "Token")
+            for key in (
+                KEYS.writer("TestInterface", "Token", bb.client_id),
+                KEYS.client(bb.client_id),
+            ):
+                token = attacker.liveliness().declare_token(key)
+                time.sleep(0.2)
+                token.undeclare()  # Zenoh reports a DELETE only when the last such token goes
+            time.sleep(0.5)
+            assert app.blackboard.list("TestInterface", "Token")[0].has_writer
+            w.close()
+    finally:
+        close_session(attacker)
