@@ -23,6 +23,7 @@ PACKAGES = [
     "fawkes.netcomm",
     "fawkes.net",
     "fawkes.webview",
+    "fawkes.plugins.ros2",
 ]
 
 
