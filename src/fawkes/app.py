@@ -35,6 +35,7 @@ from fawkes.clock.clock import Clock
 from fawkes.config.configuration import Configuration
 from fawkes.core.syncpoint_manager import SyncPointManager
 from fawkes.core.thread import ThreadStatistics
+from fawkes.errors import ConfigError, ConfigTypeMismatchError
 from fawkes.interface import registry
 from fawkes.logging.logger import Logger
 from fawkes.mainloop.mainloop import MainLoop
@@ -48,6 +49,20 @@ if TYPE_CHECKING:
 __all__ = ["Application", "ApplicationStatistics"]
 
 _log = logging.getLogger("fawkes.app")
+
+_EXECUTOR_PATH = "/fawkes/mainapp/executor"
+_EXECUTORS = ("threaded", "inline")
+
+
+def _origin(config: Any, path: str) -> str:
+    """Where ``config`` got the value at ``path`` (file:line, database), for error messages."""
+    origin = getattr(config, "origin", None)
+    if callable(origin):
+        try:
+            return str(origin(path))
+        except Exception:  # a config object of another kind: name the key only
+            pass
+    return "configuration"
 
 
 @dataclass(frozen=True, slots=True)
@@ -85,6 +100,11 @@ class Application:
         capture_log: bool = False,
     ) -> None:
         self.config: Any = config if config is not None else Configuration()
+        # Values that would fail later with a raw exception are checked before anything
+        # (log targets, threads, sockets) exists, so a bad file leaves nothing to clean up.
+        self._check_executor()
+        interface_paths = self._paths("/fawkes/interfaces/paths")
+        plugin_paths = self._paths("/fawkes/plugins/paths")
         if isinstance(blackboard, LocalBlackBoard):
             self.clock = blackboard.clock
         else:
@@ -104,7 +124,7 @@ class Application:
         self._stepped = False
         self.network: NetworkHub | None = self._make_network()
         self._register_aspects()
-        self._read_paths()
+        self._read_paths(interface_paths, plugin_paths)
 
     # ------------------------------------------------------------------ wiring
 
@@ -144,22 +164,44 @@ class Application:
             am.register_inifin(inifin)
 
     def _paths(self, key: str) -> list[Path]:
-        try:
-            value = self.config.get_value(key, [])
-        except Exception:
-            _log.exception("reading %s failed", key)
-            return []
+        """The directories of a ``string``/``string[]`` config value (none if unset).
+
+        Raises:
+            ConfigTypeMismatchError: If the value is of another type; the message names
+                the file (or database) and the key.
+        """
+        value = self.config.get_value(key, [])
         if isinstance(value, str):
             value = [value]
-        return [Path(str(v)).expanduser() for v in value or []]
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise ConfigTypeMismatchError(
+                f"{_origin(self.config, key)}: {key}: expected a directory or a list of "
+                f"directories (strings), got {value!r}",
+                path=key,
+            )
+        return [Path(v).expanduser() for v in value]
 
-    def _read_paths(self) -> None:
-        for d in self._paths("/fawkes/interfaces/paths"):
+    def _check_executor(self) -> None:
+        """Refuse an unknown ``/fawkes/mainapp/executor`` before anything starts.
+
+        Raises:
+            ConfigError: Naming the file (or database), the key and the allowed names.
+        """
+        name = self.config.get_value(_EXECUTOR_PATH, "threaded")
+        if name not in _EXECUTORS:
+            raise ConfigError(
+                f"{_origin(self.config, _EXECUTOR_PATH)}: {_EXECUTOR_PATH}: unknown executor "
+                f"{name!r} (one of: {', '.join(_EXECUTORS)})",
+                path=_EXECUTOR_PATH,
+            )
+
+    def _read_paths(self, interface_paths: list[Path], plugin_paths: list[Path]) -> None:
+        for d in interface_paths:
             try:
                 registry.add_path(d)
             except Exception as e:
                 self.logger.log_error("fawkes", f"interface path {d}: {e}")
-        self.plugin_manager.loader.paths.extend(self._paths("/fawkes/plugins/paths"))
+        self.plugin_manager.loader.paths.extend(plugin_paths)
 
     # ------------------------------------------------------------------ life cycle
 

@@ -201,7 +201,10 @@ def _run_with(args: argparse.Namespace, config: Any) -> int:
     path = socket_path(name, runtime_dir(create=True))
     if UnixControlClient(path).ping(timeout=2.0) is not None:  # before building anything
         return fail(f"an instance named {name!r} is already running ({path})", _PROG)
-    app = Application(config, capture_log=True)
+    try:
+        app = Application(config, capture_log=True)
+    except FawkesError as e:  # a config value the application cannot work with
+        return fail(_first_line(e), _PROG)
     server = UnixControlServer(ControlHandlers(app, name), path)
     signals = _Signals()
     reloader: Any = None

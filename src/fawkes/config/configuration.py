@@ -73,8 +73,9 @@ class Configuration:
     ) -> None:
         self._lock = threading.RLock()
         self._defaults_dir = None if defaults_dir is None else Path(defaults_dir)
+        self._sources: dict[str, str] = {}
         self._defaults: dict[str, TypedValue] = (
-            {} if defaults_dir is None else load_defaults(defaults_dir)
+            {} if defaults_dir is None else load_defaults(defaults_dir, self._sources)
         )
         self._store = HostStore(db_path)
         self._handlers: list[ChangeHandler] = []
@@ -141,6 +142,21 @@ class Configuration:
             ConfigEntryNotFoundError: If no value is at the path.
         """
         return self.get_entry(path).is_default
+
+    def origin(self, path: str) -> str:
+        """Where the value at ``path`` was written, for error messages about it.
+
+        ``"conf.d/robot.yaml:12"`` for a default read from YAML, ``"host database FILE"``
+        for a host value, ``"a default set in this process"`` for ``set_default_*`` (e.g.
+        ``fawkes run --set``), ``"no value"`` if nothing is at the path.
+        """
+        found = self._lookup(path)
+        if found is None:
+            return "no value"
+        if not found[1]:
+            return f"host database {self._store.name}"
+        with self._lock:
+            return self._sources.get(path, "a default set in this process")
 
     def get_type(self, path: str) -> str:
         """The type name of the value at ``path`` (``"uint"``, ``"string[]"``, ...).
@@ -361,6 +377,7 @@ class Configuration:
         value = make(path)
         with self._lock:
             self._defaults[path] = value
+            self._sources.pop(path, None)
             hidden = self._store.get(path) is not None
         if not hidden:
             self._notify_changed(path, value)
@@ -420,6 +437,7 @@ class Configuration:
         check_path(path)
         with self._lock:
             removed = self._defaults.pop(path, None) is not None
+            self._sources.pop(path, None)
             hidden = removed and self._store.get(path) is not None
         if removed and not hidden:
             self._notify_erased(path)

@@ -71,6 +71,12 @@ _FLOAT = "tag:yaml.org,2002:float"
 _BOOL = "tag:yaml.org,2002:bool"
 _NULL = "tag:yaml.org,2002:null"
 _MERGE = "tag:yaml.org,2002:merge"
+_SEQ = "tag:yaml.org,2002:seq"
+_MAP = "tag:yaml.org,2002:map"
+#: Deepest nesting of mappings and lists a file may have. Fawkes' files nest a handful of
+#: levels; the limit keeps PyYAML's recursive composer (and ours) far from Python's
+#: recursion limit, so a hostile file is a ConfigError, not a RecursionError.
+MAX_DEPTH = 64
 
 
 class _Loader(yaml.SafeLoader):
@@ -130,8 +136,9 @@ def _local_tag(tag: str) -> str | None:
 class _FileReader:
     """Turns the documents of one YAML file into a value tree and a list of includes."""
 
-    def __init__(self, source: str) -> None:
+    def __init__(self, source: str, sources: dict[str, str] | None = None) -> None:
         self.source = source
+        self.sources = sources
         self.includes: list[_Include] = []
         self._walking: set[int] = set()
         self._entries = 0
@@ -202,8 +209,22 @@ class _FileReader:
             return TypedValue("string", node.value)
         raise self.error(node, f"{path}: value {node.value!r} has unsupported tag {tag}", path)
 
+    def check_tag(self, node: Node, path: str) -> None:
+        """Refuse a list or mapping with an explicit tag (``!!python/object:...``, ``!!set``).
+
+        Only plain YAML lists and mappings carry configuration; any other tag is an error
+        (scalars are checked by :meth:`scalar`), never silently read as a string list.
+        """
+        plain = _SEQ if isinstance(node, SequenceNode) else _MAP
+        if isinstance(node, (SequenceNode, MappingNode)) and node.tag != plain:
+            kind = "list" if isinstance(node, SequenceNode) else "mapping"
+            raise self.error(
+                node, f"{path}: {kind} {_excerpt(node)} has unsupported tag {node.tag}", path
+            )
+
     def sequence(self, node: SequenceNode, path: str) -> TypedValue:
         """The typed list value of a sequence node at ``path``."""
+        self.check_tag(node, path)
         items: list[TypedValue] = []
         for index, item in enumerate(node.value):
             if not isinstance(item, ScalarNode):
@@ -245,6 +266,9 @@ class _FileReader:
         """Add the values of a mapping node below ``parts`` to ``tree``."""
         if id(node) in self._walking:
             raise self.error(node, f"/{'/'.join(parts)}: recursive alias")
+        self.check_tag(node, "/" + "/".join(parts))
+        if len(parts) > MAX_DEPTH:
+            raise self.error(node, f"/{'/'.join(parts[:4])}/...: nested deeper than {MAX_DEPTH}")
         self._walking.add(id(node))
         try:
             merges = [(k, v) for k, v in node.value if k.tag == _MERGE]
@@ -285,12 +309,16 @@ class _FileReader:
                 here[last] = child
             self.mapping(node, parts, tree)
         else:
-            here[last] = self.value(node, "/" + "/".join(parts))
+            path = "/" + "/".join(parts)
+            here[last] = self.value(node, path)
+            if self.sources is not None:
+                self.sources[path] = f"{self.source}:{node.start_mark.line + 1}"
 
     # ---------------------------------------------------------------- documents
 
     def include_list(self, node: Node) -> None:
         """Record the entries of an ``include:`` value."""
+        self.check_tag(node, "include")
         entries = node.value if isinstance(node, SequenceNode) else [node]
         for entry in entries:
             if not isinstance(entry, ScalarNode) or not entry.value.strip():
@@ -327,6 +355,7 @@ class _FileReader:
     def read(self, text: str) -> _Tree:
         """Parse the text of the file and return its value tree."""
         try:
+            check_depth(text, self.source)
             documents = [d for d in yaml.compose_all(text, Loader=_Loader) if d is not None]
         except yaml.MarkedYAMLError as exc:
             mark = exc.problem_mark or exc.context_mark
@@ -342,6 +371,49 @@ class _FileReader:
         for index, document in enumerate(documents):
             self.document(document, tree, meta=len(documents) > 1 and index == 0)
         return tree
+
+
+def check_depth(text: str, source: str) -> None:
+    """Refuse YAML nested deeper than :data:`MAX_DEPTH` before it is composed.
+
+    PyYAML's parser is a state machine (no recursion), its composer is recursive: scanning
+    the events first turns ``{a: {a: {a: ...}}}`` 5,000 levels deep into one error line.
+
+    Raises:
+        ConfigError: Naming the file and line where the limit is crossed.
+        yaml.YAMLError: For a syntax error (reported by the caller).
+    """
+    # One frame per open collection: [is_mapping, expecting_key, last key]; keys give the
+    # path named in the error.
+    frames: list[list[object]] = []
+
+    def after_value() -> None:
+        if frames and frames[-1][0]:
+            frames[-1][1] = True
+
+    for event in yaml.parse(text, Loader=_Loader):
+        if isinstance(event, yaml.CollectionStartEvent):
+            if len(frames) >= MAX_DEPTH:
+                keys = [str(f[2]) for f in frames if f[0] and f[2] is not None]
+                shown = "/" + "/".join(keys[:4]) + ("/..." if len(keys) > 4 else "")
+                line = event.start_mark.line + 1 if event.start_mark is not None else 0
+                raise ConfigError(
+                    f"{source}:{line}: {shown}: mappings and lists nested deeper than "
+                    f"{MAX_DEPTH} levels",
+                    path=shown,
+                )
+            if frames and frames[-1][0]:
+                frames[-1][1] = False  # a collection as a value (or a complex key)
+            frames.append([isinstance(event, yaml.MappingStartEvent), True, None])
+        elif isinstance(event, yaml.CollectionEndEvent):
+            frames.pop()
+            after_value()
+        elif isinstance(event, (yaml.ScalarEvent, yaml.AliasEvent)):
+            if frames and frames[-1][0] and frames[-1][1]:
+                frames[-1][1] = False
+                frames[-1][2] = getattr(event, "value", "*")
+            else:
+                after_value()
 
 
 def _excerpt(node: Node) -> str:
@@ -402,11 +474,15 @@ def _resolve(include: _Include, base: Path) -> list[Path]:
     return [target]
 
 
-def load_defaults(location: str | os.PathLike[str]) -> dict[str, TypedValue]:
+def load_defaults(
+    location: str | os.PathLike[str], sources: dict[str, str] | None = None
+) -> dict[str, TypedValue]:
     """Read the default layer from a config directory (or a single YAML file).
 
     Args:
         location: A directory with ``config.yaml`` and/or ``conf.d/``, or one YAML file.
+        sources: If given, filled with ``path -> "file:line"`` of the value that won, so
+            that a later error about a value can name where it was written.
 
     Returns:
         The values by path (``/a/b/c``).
@@ -444,7 +520,7 @@ def load_defaults(location: str | os.PathLike[str]) -> dict[str, TypedValue]:
             raise ConfigError(f"{file}: cannot read config file: no such file") from None
         except (OSError, UnicodeDecodeError) as exc:
             raise ConfigError(f"{file}: cannot read config file: {exc}") from exc
-        reader = _FileReader(str(file))
+        reader = _FileReader(str(file), sources)
         _merge(tree, reader.read(text))
         return reader.includes
 
@@ -494,6 +570,7 @@ def parse_value(text: str) -> ConfigValue:
         ConfigError: If the text is not a scalar or a list of scalars.
     """
     try:
+        check_depth(text, f"value {text[:40]!r}")
         node = yaml.compose(text, Loader=_Loader)
     except yaml.MarkedYAMLError as exc:
         raise ConfigError(f"value {text!r} is not valid YAML: {exc.problem}") from exc
