@@ -219,7 +219,8 @@ class _Generator:
             if text:
                 width = LINE_LENGTH - len(ind) - 3
                 out += [
-                    f"{ind}#: {ln}" for ln in textwrap.wrap(text, width, break_on_hyphens=False)
+                    f"{ind}#: {ln}"
+                    for ln in textwrap.wrap(_comment_text(text), width, break_on_hyphens=False)
                 ]
             out.append(f"{ind}{item.name} = {item.value}")
         return out
@@ -323,10 +324,8 @@ def _pystr(s: str) -> str:
 
 def _docstring(indent: str, text: str) -> list[str]:
     """A docstring at ``indent``: one line if it fits, else wrapped paragraphs."""
-    body = text.replace("\\", "\\\\").replace('"""', '\\"\\"\\"')
-    if body.endswith('"'):
-        body = body[:-1] + '\\"'
-    paragraphs = [" ".join(p.split()) for p in body.split("\n\n") if p.strip()] or [""]
+    paragraphs = [_escape_doc(" ".join(p.split())) for p in text.split("\n\n") if p.strip()]
+    paragraphs = paragraphs or [""]
     if len(paragraphs) == 1:
         one = f'{indent}"""{paragraphs[0]}"""'
         if len(one) <= LINE_LENGTH:
@@ -340,6 +339,50 @@ def _docstring(indent: str, text: str) -> list[str]:
     out += [f"{indent}{ln}" if ln else "" for ln in lines[1:]]
     out.append(f'{indent}"""')
     return out
+
+
+def _escape_doc(text: str) -> str:
+    """``text`` as the body of a ``\"\"\"`` docstring whose value is ``text`` again.
+
+    Backslashes are doubled, every quote of a run of three or more and a final quote are
+    escaped (so no comment can close the docstring early and turn into code), and characters
+    a source file cannot hold or show (NUL, other controls, lone surrogates) become escapes.
+    White space is left alone: the caller wraps it.
+    """
+    out: list[str] = []
+    n = len(text)
+    i = 0
+    while i < n:
+        ch = text[i]
+        if ch == '"':
+            j = i
+            while j < n and text[j] == '"':
+                j += 1
+            run = j - i
+            escape = run >= 3 or j == n
+            out.append('\\"' * run if escape else '"' * run)
+            i = j
+            continue
+        if ch == "\\":
+            out.append("\\\\")
+        elif ch.isspace() or ch.isprintable():
+            out.append(ch)
+        elif ord(ch) < 0x100:
+            out.append(f"\\x{ord(ch):02x}")
+        elif ord(ch) < 0x10000:
+            out.append(f"\\u{ord(ch):04x}")
+        else:
+            out.append(f"\\U{ord(ch):08x}")
+        i += 1
+    return "".join(out)
+
+
+def _comment_text(text: str) -> str:
+    """``text`` for a ``#:`` comment: one line, unprintable characters as escapes."""
+    return "".join(
+        ch if ch.isprintable() else ch.encode("unicode_escape").decode("ascii")
+        for ch in " ".join(text.split())
+    )
 
 
 def _wrap_paragraphs(paragraphs: list[str], width: int) -> list[str]:
