@@ -17,6 +17,7 @@ import time
 import weakref
 from pathlib import Path
 
+from fawkes.config.locations import default_db_path
 from fawkes.config.values import TypedValue, make_value
 from fawkes.errors import ConfigError, ConfigTypeMismatchError
 
@@ -38,6 +39,60 @@ _INHERITED: list[sqlite3.Connection] = []
 """Connections a forked child inherited; kept alive and never closed in the child."""
 
 
+#: Mode of directories the store creates and of the default state directory.
+DIR_MODE = 0o700
+#: Mode of the database file and its ``-wal``/``-shm`` companions.
+FILE_MODE = 0o600
+
+
+def _make_dirs(directory: Path) -> None:
+    """Create ``directory`` and missing parents, each new one ``DIR_MODE`` (umask aside)."""
+    missing: list[Path] = []
+    d = directory
+    while not d.exists():
+        missing.append(d)
+        if d.parent == d:
+            break
+        d = d.parent
+    for d in reversed(missing):
+        try:
+            d.mkdir(mode=DIR_MODE)
+        except FileExistsError:  # another process was faster
+            continue
+        os.chmod(d, DIR_MODE)  # the umask may have taken bits away; never adds any
+
+
+def _tighten(path: Path, mode: int) -> None:
+    """Take group and other permissions away from ``path`` if it has any and is ours."""
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        return
+    if st.st_mode & 0o077 and st.st_uid == os.getuid():
+        os.chmod(path, st.st_mode & mode & 0o7777)
+
+
+def _private_files(db: Path) -> None:
+    """Make the database file private before SQLite opens it (SPEC §24, issue 10 item 14).
+
+    Host values can name plugin paths whose code runs at the next start, so no other user
+    may read or write them: missing directories are created ``0700``, the database is
+    created ``0600`` (SQLite gives its ``-wal``/``-shm`` files the database's mode), and an
+    existing database, its companions and the default state directory lose any group or
+    other permission. A directory given explicitly (``--config-db /some/dir/x.db``) that
+    exists already is the user's choice and is left as it is.
+    """
+    _make_dirs(db.parent)
+    if db.parent.resolve() == default_db_path().parent.resolve():
+        _tighten(db.parent, DIR_MODE)
+    try:
+        os.close(os.open(db, os.O_WRONLY | os.O_CREAT | os.O_EXCL, FILE_MODE))
+    except FileExistsError:  # SQLite opens it (or reports it as not a database)
+        pass
+    for f in (db, db.with_name(db.name + "-wal"), db.with_name(db.name + "-shm")):
+        _tighten(f, FILE_MODE)
+
+
 def _encode(value: TypedValue) -> str:
     raw = list(value.value) if isinstance(value.value, tuple) else value.value
     return json.dumps(raw, ensure_ascii=False)
@@ -52,7 +107,7 @@ class HostStore:
         self.name = ":memory:" if self.path is None else str(self.path)
         if self.path is not None:
             try:
-                self.path.parent.mkdir(parents=True, exist_ok=True)
+                _private_files(self.path)
             except OSError as exc:
                 raise ConfigError(f"cannot open config database {self.name}: {exc}") from exc
         conn = self._open()
