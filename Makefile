@@ -1,7 +1,13 @@
 # fawkes-py — two set-up commands: `make run` and `make test`.
+# `make run` installs only what the demo needs (network, web view, simulation, hot reload for
+# the README's plugin example); `make test` adds the test and lint tools and every other extra.
+# pip runs without -q: its progress is what a first `make run` shows while it installs.
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
+RUN_EXTRAS := net,web,sim,reload
+TEST_EXTRAS := dev,net,web,sim,record,reload
+RUN_STAMP := $(VENV)/.installed-run
 STAMP := $(VENV)/.installed
 
 .PHONY: run test bench lint typecheck clean chromium
@@ -9,11 +15,17 @@ STAMP := $(VENV)/.installed
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
 
-$(STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/pip install -q -e '.[dev,net,web,sim,record,reload]'
+$(RUN_STAMP): $(BIN)/python pyproject.toml
+	@echo "make run: installing fawkes-py with the demo's extras [$(RUN_EXTRAS)] into $(VENV)"
+	$(BIN)/pip install --progress-bar on -e '.[$(RUN_EXTRAS)]'
+	touch $(RUN_STAMP)
+
+$(STAMP): $(RUN_STAMP) pyproject.toml
+	@echo "make: installing the test and lint tools and all extras [$(TEST_EXTRAS)] into $(VENV)"
+	$(BIN)/pip install --progress-bar on -e '.[$(TEST_EXTRAS)]'
 	touch $(STAMP)
 
-run: $(STAMP)
+run: $(RUN_STAMP)
 	$(BIN)/fawkes run -p demo
 
 lint: $(STAMP)
