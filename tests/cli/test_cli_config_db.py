@@ -42,8 +42,10 @@ def test_set_get_list_erase(
     assert (status, out) == (0, '/robot/name = "rex"  (string, default)\n')
     status, out, _ = _run(capsys, "config", "list", *opts, "/robot/", "--json")
     assert json.loads(out) == [
-        {"path": "/robot/name", "type": "string", "value": "rex", "is_default": True},
-        {"path": "/robot/speed", "type": "float", "value": 2.0, "is_default": False},
+        {"path": "/robot/name", "type": "string", "value": "rex", "is_default": True}
+        | {"changed": False, "default": "rex"},
+        {"path": "/robot/speed", "type": "float", "value": 2.0, "is_default": False}
+        | {"changed": True, "default": 1.5},
     ]
     status, out, _ = _run(capsys, "config", "list", *opts, "/robot/")
     assert "/robot/speed" in out and "host" in out and "default" in out

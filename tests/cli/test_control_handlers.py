@@ -314,6 +314,8 @@ def test_config_get_set_erase_list(h: ControlHandlers, app: Application) -> None
         "type": "uint",
         "value": 3,
         "is_default": True,
+        "changed": False,
+        "default": 3,
     }
     assert ok(call(h, "config.set", path="/c/n", text="4"))["value"] == 4
     assert app.config.get_uint("/c/n") == 4
@@ -327,6 +329,25 @@ def test_config_get_set_erase_list(h: ControlHandlers, app: Application) -> None
     r = ok(call(h, "config.erase", path="/c/s"))
     assert r == {"path": "/c/s", "erased": True, "entry": None}
     assert ok(call(h, "config.erase", path="/c/s"))["erased"] is False
+
+
+def test_config_list_changed_marks_host_values_that_differ(
+    h: ControlHandlers, app: Application
+) -> None:
+    app.config.set_default_uint("/m/same", 1)
+    app.config.set_default_uint("/m/other", 1)
+    app.config.set_uint("/m/same", 1)  # a host value equal to its default: no change
+    app.config.set_uint("/m/other", 2)
+    app.config.set_string("/m/new", "x")
+    rows = ok(call(h, "config.list", prefix="/m/", changed=True))
+    assert [(r["path"], r["value"], r["default"], r["changed"]) for r in rows] == [
+        ("/m/new", "x", None, True),
+        ("/m/other", 2, 1, True),
+    ]
+    every = {r["path"]: r["changed"] for r in ok(call(h, "config.list", prefix="/m/"))}
+    assert every == {"/m/new": True, "/m/other": True, "/m/same": False}
+    e = err(call(h, "config.list", prefix="/m/", changed="yes"))
+    assert "changed" in e["message"]
 
 
 def test_config_set_keeps_the_stored_type(h: ControlHandlers, app: Application) -> None:
@@ -347,6 +368,8 @@ def test_config_set_keeps_the_stored_type(h: ControlHandlers, app: Application) 
         "type": "int",
         "value": 7,
         "is_default": False,
+        "changed": True,
+        "default": None,
     }
     app.config.set_uint("/x/u", 1)
     e = err(call(h, "config.set", path="/x/u", text="-1"))

@@ -7,7 +7,10 @@
   is an error naming both types; ``--type`` sets the type explicitly (``--type string``
   takes VALUE verbatim).
 - ``fawkes config erase PATH``: remove the host value (the default shows again).
-- ``fawkes config list [PREFIX] [--json]``: every value below a prefix.
+- ``fawkes config list [PREFIX] [--changed] [--json]``: every value below a prefix; with
+  ``--changed`` only the host values that differ from the defaults, next to the default.
+- ``fawkes config reset PATH | --all``: erase the host value at PATH and every host value
+  below it (``--all``: every host value), so the defaults show again.
 - ``fawkes config watch [PREFIX] [--count N] [--json]``: print changes as they happen.
 
 Without ``--config-db`` the tools work on the running instance (so its change handlers see
@@ -33,7 +36,7 @@ from fawkes.cli._instance import (
     print_json_line,
     stream,
 )
-from fawkes.config.values import VALUE_TYPES
+from fawkes.config.values import VALUE_TYPES, check_path
 from fawkes.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -81,9 +84,21 @@ def add_parser(subparsers: Subparsers) -> None:
 
     p = sub.add_parser("list", help="list the values below a prefix")
     p.add_argument("prefix", metavar="PREFIX", nargs="?", default="", help="e.g. /fawkes/")
+    p.add_argument(
+        "--changed",
+        action="store_true",
+        help="only host values that differ from the defaults (with the default they hide)",
+    )
     _options(p)
     add_json_option(p)
     p.set_defaults(handler=_list)
+
+    p = sub.add_parser("reset", help="erase host values: PATH and everything below it, or --all")
+    p.add_argument("path", metavar="PATH", nargs="?", help="e.g. /webview or /webview/port")
+    p.add_argument("--all", action="store_true", help="erase every host value")
+    _options(p)
+    add_json_option(p)
+    p.set_defaults(handler=_reset)
 
     p = sub.add_parser("watch", help="print changes of values below a prefix as they happen")
     p.add_argument("prefix", metavar="PREFIX", nargs="?", default="", help="e.g. /fawkes/")
@@ -124,7 +139,9 @@ def _direct(args: argparse.Namespace, op: str, kw: dict[str, Any]) -> Any:
             )
         if op == "config.erase":
             return config_ops.config_erase(cfg, kw["path"])
-        return config_ops.config_list(cfg, kw["prefix"])
+        if op == "config.reset":
+            return config_ops.config_reset(cfg, kw["path"])
+        return config_ops.config_list(cfg, kw["prefix"], kw.get("changed", False))
 
 
 def _call(args: argparse.Namespace, op: str, **kw: Any) -> Any:
@@ -179,23 +196,70 @@ def _erase(args: argparse.Namespace) -> int:
 
 
 def _list(args: argparse.Namespace) -> int:
-    rows: list[dict[str, Any]] = _call(args, "config.list", prefix=args.prefix)
+    kw: dict[str, Any] = {"prefix": args.prefix}
+    if args.changed:
+        kw["changed"] = True
+    rows: list[dict[str, Any]] = _call(args, "config.list", **kw)
     if args.json:
         print_json(rows)
         return 0
     out = console()
     if not rows:
-        out.print("no values" + (f" below {args.prefix}" if args.prefix else ""))
+        what = "no changed values" if args.changed else "no values"
+        out.print(what + (f" below {args.prefix}" if args.prefix else ""))
         return 0
     table = Table(box=box.SIMPLE_HEAD, show_edge=False)
     table.add_column("Path", no_wrap=True)
     table.add_column("Type", no_wrap=True)
     table.add_column("Value", overflow="fold")
-    table.add_column("Layer", no_wrap=True)
+    if args.changed:
+        table.add_column("Default", overflow="fold")
+    else:
+        table.add_column("Layer", no_wrap=True)
     for r in rows:
-        layer = "default" if r["is_default"] else "host"
-        table.add_row(r["path"], r["type"], format_value(r["value"]), layer)
+        if args.changed:
+            default = "-" if r.get("default") is None else format_value(r["default"])
+            table.add_row(r["path"], r["type"], format_value(r["value"]), default)
+        else:
+            layer = "default" if r["is_default"] else "host"
+            table.add_row(r["path"], r["type"], format_value(r["value"]), layer)
     out.print(table)
+    return 0
+
+
+def _under(path: str, root: str) -> bool:
+    return path == root or path.startswith(root + "/")
+
+
+def _reset(args: argparse.Namespace) -> int:
+    if args.all == (args.path is not None):
+        return fail("give either PATH or --all", "fawkes config reset")
+    erased: list[str]
+    if args.config_db:
+        erased = _call(args, "config.reset", path=args.path)
+    else:
+        # Through the instance: list the host values, then erase each (its change handlers
+        # hear every erase, exactly as for 'fawkes config erase').
+        root = "" if args.path is None else args.path
+        if root:
+            try:
+                check_path(root)
+            except ValueError as e:
+                raise ConfigError(str(e), path=root) from None
+        rows: list[dict[str, Any]] = _call(args, "config.list", prefix=root)
+        targets = [
+            r["path"] for r in rows if not r["is_default"] and (not root or _under(r["path"], root))
+        ]
+        erased = [p for p in targets if _call(args, "config.erase", path=p)["erased"]]
+    if args.json:
+        print_json({"erased": erased})
+    elif not erased:
+        where = "" if args.path is None else f" at or below {args.path}"
+        print(f"no host values{where}: nothing to reset")
+    else:
+        for path in erased:
+            print(f"reset {path}")
+        print(f"{len(erased)} host value(s) erased; the defaults show again")
     return 0
 
 

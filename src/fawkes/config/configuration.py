@@ -143,6 +143,64 @@ class Configuration:
         """
         return self.get_entry(path).is_default
 
+    def default_entry(self, path: str) -> ConfigEntry | None:
+        """The default-layer value at ``path``, also when a host value hides it; else None.
+
+        With :meth:`is_changed` this is what a config editor shows next to a host value
+        ("changed from 33333").
+        """
+        check_path(path)
+        with self._lock:
+            value = self._defaults.get(path)
+        return None if value is None else ConfigEntry(path, value.type, value.public(), True)
+
+    def is_changed(self, path: str) -> bool:
+        """True if a host value is at ``path`` and differs from the default (or has none).
+
+        A host value equal to its default (same type and value) is not a change: it is
+        what ``fawkes config list --changed`` leaves out and ``reset`` would not alter.
+        """
+        check_path(path)
+        with self._lock:
+            host = self._store.get(path)
+            default = self._defaults.get(path)
+        return host is not None and not _same(host, default)
+
+    def changed(self, prefix: str = "") -> list[ConfigEntry]:
+        """The host values below ``prefix`` that differ from the defaults, sorted by path.
+
+        Raises:
+            ValueError: If ``prefix`` is neither empty nor starts with ``/``.
+        """
+        check_prefix(prefix)
+        with self._lock:
+            host = self._store.items(prefix)
+            defaults = dict(self._defaults)
+        entries = [
+            ConfigEntry(p, v.type, v.public(), False)
+            for p, v in host
+            if not _same(v, defaults.get(p))
+        ]
+        entries.sort(key=lambda entry: entry.path)
+        return entries
+
+    def reset(self, prefix: str = "") -> list[str]:
+        """Erase every host value whose path starts with ``prefix`` (``""``: all of them).
+
+        Each is erased as :meth:`erase` does (handlers hear about each one); the defaults
+        show again.
+
+        Returns:
+            The paths erased, sorted.
+
+        Raises:
+            ValueError: If ``prefix`` is neither empty nor starts with ``/``.
+        """
+        check_prefix(prefix)
+        with self._lock:
+            paths = sorted(p for p, _ in self._store.items(prefix))
+        return [p for p in paths if self.erase(p)]
+
     def origin(self, path: str) -> str:
         """Where the value at ``path`` was written, for error messages about it.
 
@@ -482,6 +540,11 @@ class Configuration:
                 handler.config_value_erased(path)
             except Exception:
                 _logger.exception("config change handler %r failed for %s", handler, path)
+
+
+def _same(host: TypedValue, default: TypedValue | None) -> bool:
+    """True if a host value equals the default (type and value; NaN equals NaN)."""
+    return default is not None and repr(host) == repr(default)
 
 
 def _typed(path: str, value: object, value_type: str | None) -> TypedValue:

@@ -27,20 +27,32 @@ __all__ = [
     "config_erase",
     "config_get",
     "config_list",
+    "config_reset",
     "config_set",
     "entry_dict",
     "value_for",
 ]
 
 
-def entry_dict(entry: ConfigEntry) -> dict[str, Any]:
-    """A ``ConfigEntry`` as JSON-ready data."""
-    return {
+def entry_dict(entry: ConfigEntry, cfg: Configuration | None = None) -> dict[str, Any]:
+    """A ``ConfigEntry`` as JSON-ready data.
+
+    With ``cfg`` it also says whether the value differs from the default layer:
+    ``"changed"`` (a host value that differs from its default, or has none) and
+    ``"default"`` (the default value, also when a host value hides it; None if there is
+    none) -- what ``fawkes config list --changed`` filters on and a config editor marks.
+    """
+    out: dict[str, Any] = {
         "path": entry.path,
         "type": entry.type,
         "value": entry.value,
         "is_default": entry.is_default,
     }
+    if cfg is not None:
+        default = entry if entry.is_default else cfg.default_entry(entry.path)
+        out["changed"] = not entry.is_default and cfg.is_changed(entry.path)
+        out["default"] = None if default is None else default.value
+    return out
 
 
 def _path(path: object) -> str:
@@ -57,11 +69,18 @@ def config_get(cfg: Configuration, path: str) -> dict[str, Any]:
         ConfigError: For an invalid path.
         ConfigEntryNotFoundError: If nothing is stored there.
     """
-    return entry_dict(cfg.get_entry(_path(path)))
+    return entry_dict(cfg.get_entry(_path(path)), cfg)
 
 
-def config_list(cfg: Configuration, prefix: str = "") -> list[dict[str, Any]]:
+def config_list(
+    cfg: Configuration, prefix: str = "", changed: bool = False
+) -> list[dict[str, Any]]:
     """Every entry whose path starts with ``prefix``, sorted by path.
+
+    Args:
+        cfg: The configuration.
+        prefix: ``""`` or a path prefix starting with ``/``.
+        changed: Only the host values that differ from the defaults.
 
     Raises:
         ConfigError: For a prefix that is neither empty nor starts with ``/``.
@@ -70,7 +89,24 @@ def config_list(cfg: Configuration, prefix: str = "") -> list[dict[str, Any]]:
         check_prefix(prefix)
     except ValueError as e:
         raise ConfigError(str(e)) from None
-    return [entry_dict(e) for e in cfg.search(prefix)]
+    entries = cfg.changed(prefix) if changed else cfg.search(prefix)
+    return [entry_dict(e, cfg) for e in entries]
+
+
+def config_reset(cfg: Configuration, path: str | None = None) -> list[str]:
+    """Erase the host value at ``path`` and every host value below it; None: all of them.
+
+    Returns:
+        The paths whose host values were erased, sorted (the defaults show again).
+
+    Raises:
+        ConfigError: For an invalid path.
+    """
+    if path is None:
+        return cfg.reset("")
+    path = _path(path)
+    erased = [path] if cfg.erase(path) else []
+    return sorted(erased + cfg.reset(path + "/"))
 
 
 def _article(type_name: str) -> str:
@@ -148,7 +184,7 @@ def config_set(
     """
     checked, type_name = value_for(cfg, path, text=text, value=value, value_type=value_type)
     cfg.set_value(path, checked, type_name)
-    return entry_dict(cfg.get_entry(path))
+    return entry_dict(cfg.get_entry(path), cfg)
 
 
 def config_erase(cfg: Configuration, path: str) -> dict[str, Any]:
@@ -164,7 +200,7 @@ def config_erase(cfg: Configuration, path: str) -> dict[str, Any]:
     path = _path(path)
     erased = cfg.erase(path)
     try:
-        entry: dict[str, Any] | None = entry_dict(cfg.get_entry(path))
+        entry: dict[str, Any] | None = entry_dict(cfg.get_entry(path), cfg)
     except KeyError:
         entry = None
     return {"path": path, "erased": erased, "entry": entry}

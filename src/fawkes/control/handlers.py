@@ -18,7 +18,7 @@ Operations (``args`` in parentheses, ``*`` marks streaming operations):
 ``bb.show``    (``uid``) → data, writer, readers, message types
 ``bb.send``    (``uid``, ``message``, ``fields``: name → text or value) → ``{"msgid"}``
 ``bb.watch`` * (``uid``, ``interval``, ``every_write``) → the data on each change
-``config.get`` (``path``) → entry; ``config.list`` (``prefix``) → entries
+``config.get`` (``path``) → entry; ``config.list`` (``prefix``, ``changed``) → entries
 ``config.set`` (``path``, ``text`` or ``value``, ``type``) → the new entry
 ``config.erase`` (``path``) → ``{"erased", "entry"}``
 ``config.watch`` * (``prefix``) → changes
@@ -352,7 +352,10 @@ class ControlHandlers:
         return config_ops.config_erase(self.app.config, _arg_str(args, "path"))
 
     def _config_list(self, args: dict[str, Any]) -> Any:
-        return config_ops.config_list(self.app.config, _arg_str(args, "prefix", ""))
+        changed = args.get("changed", False)
+        if not isinstance(changed, bool):
+            raise _bad_request(f"argument 'changed' must be true or false, got {changed!r}")
+        return config_ops.config_list(self.app.config, _arg_str(args, "prefix", ""), changed)
 
     def _cached(self, n: int, level: LogLevel) -> list[dict[str, Any]]:
         cache = self.app.logger.cache_target
