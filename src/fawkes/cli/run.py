@@ -1,19 +1,27 @@
 """``fawkes run``: start a fawkes instance and serve its control endpoint until a signal.
 
-``fawkes run [-p PLUGIN[,PLUGIN...]] [--config-dir D] [--config-db F] [--name NAME] [--reload]
-[--executor threaded|inline]``:
+``fawkes run [-f LAUNCH.yaml] [-p PLUGIN[,PLUGIN...]] [--plugin-path DIR] [--set /PATH=VALUE]
+[--config-dir D] [--config-db F] [--name NAME] [--reload] [--executor threaded|inline]``:
 
 1. builds ``Configuration(defaults_dir=D or default_config_dir(), db_path=F or
-   default_db_path())`` and ``Application(config, capture_log=True)``;
-2. takes the instance name from ``--name``, else ``/fawkes/instance_name``, else the host
-   name, and binds the control socket ``<runtime dir>/<name>.sock`` (an instance of that
-   name already running is an error);
-3. starts the main loop and loads the plugins of ``/fawkes/mainapp/plugins`` (a list or
-   ``"a,b"``), then those of ``-p``, in order; a plugin that fails to load ends the command
-   with a one-line error naming it (status 1);
-4. serves the control endpoint (``fawkes plugin``, ``fawkes bb`` ... from other terminals)
+   default_db_path())``; the values of the launch file's ``config:`` and then those of
+   ``--set`` (repeatable, YAML rules; a value keeps the type of the one it replaces) become
+   defaults of this run: nothing is written to the host database, and a host value at the
+   same path still wins (a warning names it and ``fawkes config reset``);
+2. takes the instance name from ``--name``, else the launch file's ``name``, else
+   ``/fawkes/instance_name``, else the host name. If an instance of that name is running,
+   an explicit name (``--name``, launch file, host value) is an error with a hint; the host
+   name default becomes ``NAME-2``, ``NAME-3``, ... (printed, so the tools can be given
+   ``--name``). It binds the control socket ``<runtime dir>/<name>.sock``;
+3. builds ``Application(config, capture_log=True)`` and puts the directories of
+   ``--plugin-path`` and the launch file's ``plugin_paths`` before those of
+   ``/fawkes/plugins/paths`` (for this run only);
+4. starts the main loop and loads the plugins of ``/fawkes/mainapp/plugins`` (a list or
+   ``"a,b"``), then those of the launch file, then those of ``-p``, in order; a plugin that
+   fails to load ends the command with a one-line error naming it (status 1);
+5. serves the control endpoint (``fawkes plugin``, ``fawkes bb`` ... from other terminals)
    and, with ``--reload``, reloads a plugin when one of its source files changes;
-5. on SIGINT (Ctrl-C) or SIGTERM: stops the reloader and the control endpoint, unloads the
+6. on SIGINT (Ctrl-C) or SIGTERM: stops the reloader and the control endpoint, unloads the
    plugins in reverse order, finalises every thread, and exits with status 0. A second signal
    while stopping forces an immediate exit (status 130).
 """
@@ -25,6 +33,7 @@ import os
 import signal
 import sys
 import threading
+from collections.abc import Sequence
 from pathlib import Path
 from types import FrameType
 from typing import TYPE_CHECKING, Any
@@ -35,7 +44,7 @@ from fawkes.errors import ConfigTypeMismatchError
 if TYPE_CHECKING:
     from fawkes.cli._common import Subparsers
 
-__all__ = ["add_parser", "plugins_to_load"]
+__all__ = ["add_parser", "apply_run_values", "plugins_to_load"]
 
 #: Config path of the plugins loaded at start (before those given with ``-p``).
 PLUGINS_PATH = "/fawkes/mainapp/plugins"
@@ -62,6 +71,27 @@ def add_parser(subparsers: Subparsers) -> None:
         action="append",
         default=[],
         help="plugins to load at start, in order (repeatable)",
+    )
+    p.add_argument(
+        "-f",
+        "--file",
+        metavar="LAUNCH.yaml",
+        help="a launch file: instance name, plugins, plugin paths, config values for this run",
+    )
+    p.add_argument(
+        "--plugin-path",
+        metavar="DIR",
+        action="append",
+        default=[],
+        help="also look for plugins in DIR, for this run only (repeatable)",
+    )
+    p.add_argument(
+        "--set",
+        metavar="/PATH=VALUE",
+        action="append",
+        default=[],
+        dest="set_values",
+        help="a config value for this run only, in YAML (repeatable; not stored)",
     )
     p.add_argument(
         "--config-dir", metavar="DIR", help="the defaults (default: the shipped config dir)"
@@ -100,15 +130,17 @@ def _split(value: Any) -> list[str]:
     return [i.strip() for i in items if i.strip()]
 
 
-def plugins_to_load(config: Any, requested: list[str]) -> list[str]:
-    """The plugins ``fawkes run`` loads: ``/fawkes/mainapp/plugins``, then ``-p``, no repeats.
+def plugins_to_load(config: Any, requested: list[str], launched: Sequence[str] = ()) -> list[str]:
+    """The plugins ``fawkes run`` loads: ``/fawkes/mainapp/plugins``, then those of the
+    launch file (``launched``), then ``-p``; no repeats.
 
     Raises:
         ConfigTypeMismatchError: If ``/fawkes/mainapp/plugins`` is neither a string nor a
             list of strings.
     """
     names: list[str] = []
-    for name in [*_split(config.get_value(PLUGINS_PATH, None)), *_split(",".join(requested))]:
+    configured = _split(config.get_value(PLUGINS_PATH, None))
+    for name in [*configured, *launched, *_split(",".join(requested))]:
         if name not in names:
             names.append(name)
     return names
@@ -145,21 +177,92 @@ def _first_line(e: BaseException) -> str:
     return lines[0] if lines else type(e).__name__
 
 
+def apply_run_values(config: Any, values: Sequence[tuple[str, Any, str]]) -> None:
+    """Make ``(path, value, where)`` defaults of this run (``--set``, launch files).
+
+    A value given as text is read with the YAML rules (``fawkes config set``); a value
+    keeps the type of the value it replaces (``--set /x=2`` where a float is stored
+    gives 2.0); nothing is written to the host database. A host value at the same path
+    still wins: a warning on stderr names it and how to remove it.
+
+    Raises:
+        ConfigError: For an invalid path or a value that does not fit the stored type; the
+            message names ``where`` (the option or the file and line).
+    """
+    from fawkes.control.config_ops import value_for
+    from fawkes.errors import ConfigError
+
+    for path, raw, where in values:
+        try:
+            if isinstance(raw, _Text):
+                value, vtype = value_for(config, path, text=str(raw))
+            else:
+                value, vtype = value_for(config, path, value=raw)
+        except ConfigError as e:
+            raise type(e)(f"{where}: {_first_line(e)}", path=path) from None
+        if config.exists(path) and not config.is_default(path):
+            print(
+                f"{_PROG}: warning: the host value of {path} ({config.origin(path)}) overrides "
+                f"{where}; 'fawkes config reset {path}' removes it",
+                file=sys.stderr,
+            )
+        config.set_default_value(path, value, vtype, origin=where)
+
+
+class _Text(str):
+    """A value given as YAML text (``--set``), as opposed to a string value of a file."""
+
+
+def _set_option_values(items: list[str]) -> list[tuple[str, Any, str]]:
+    """``--set /PATH=VALUE`` options as values for :func:`apply_run_values`."""
+    from fawkes.errors import ConfigError
+
+    out: list[tuple[str, Any, str]] = []
+    for item in items:
+        path, sep, text = item.partition("=")
+        if not sep or not path.startswith("/"):
+            raise ConfigError(f"--set {item!r}: expected /PATH=VALUE, e.g. /webview/port=8090")
+        out.append((path.strip(), _Text(text), f"--set {item}"))
+    return out
+
+
 def _run(args: argparse.Namespace) -> int:
-    from fawkes.config import Configuration, default_config_dir, default_db_path
+    from fawkes.config import Configuration, default_config_dir, default_db_path, load_launch_file
 
     if args.config_dir is not None and not Path(args.config_dir).expanduser().exists():
         return fail(f"--config-dir {args.config_dir}: no such file or directory", _PROG)
+    for d in args.plugin_path:
+        if not Path(d).expanduser().is_dir():
+            return fail(f"--plugin-path {d}: no such directory", _PROG)
+    launch = load_launch_file(Path(args.file).expanduser()) if args.file else None
     defaults = Path(args.config_dir).expanduser() if args.config_dir else default_config_dir()
     db = Path(args.config_db).expanduser() if args.config_db else default_db_path()
     config = Configuration(defaults_dir=defaults, db_path=db)
     try:
-        return _run_with(args, config)
+        run_values: list[tuple[str, Any, str]] = []
+        if launch is not None:
+            run_values += [
+                (p, v.public(), launch.sources.get(p, str(launch.path)))
+                for p, v in launch.values.items()
+            ]
+        run_values += _set_option_values(args.set_values)
+        apply_run_values(config, run_values)
+        return _run_with(args, config, launch)
     finally:
         config.close()
 
 
-def _run_with(args: argparse.Namespace, config: Any) -> int:
+def _free_name(name: str, directory: Path) -> str | None:
+    """``name`` if no instance of it runs, else the first free ``name-2`` ... ``name-9``."""
+    from fawkes.control import UnixControlClient, socket_path
+
+    for candidate in [name, *(f"{name}-{n}" for n in range(2, 10))]:
+        if UnixControlClient(socket_path(candidate, directory)).ping(timeout=2.0) is None:
+            return candidate
+    return None
+
+
+def _run_with(args: argparse.Namespace, config: Any, launch: Any = None) -> int:
     from fawkes.app import Application
     from fawkes.control import (
         ControlHandlers,
@@ -171,18 +274,30 @@ def _run_with(args: argparse.Namespace, config: Any) -> int:
     from fawkes.control.paths import check_instance_name, runtime_dir
     from fawkes.errors import FawkesError, PluginError
 
-    name = args.name or str(config.get_value(INSTANCE_NAME_PATH, "") or "") or host_name()
+    given = args.name or (launch.name if launch is not None else None)
+    configured = str(config.get_value(INSTANCE_NAME_PATH, "") or "")
+    name = given or configured or host_name()
+    explicit = bool(given or configured)
     try:
         check_instance_name(name)
     except ValueError as e:
         return fail(e, _PROG)
-    if args.name:  # the network hub reads the name from the configuration
+    if not explicit:  # the host name default: take a distinct one if an instance has it
+        free = _free_name(name, runtime_dir(create=True))
+        if free is not None and free != name:
+            print(
+                f"{_PROG}: an instance named {name!r} is already running; this one is "
+                f"{free!r} (give the tools --name {free})",
+                flush=True,
+            )
+            name, given = free, free
+    if given:  # the network hub reads the name from the configuration
         config.set_default_string(INSTANCE_NAME_PATH, name)
         effective = str(config.get_value(INSTANCE_NAME_PATH))
         if effective != name:
             print(
                 f"{_PROG}: warning: the host value of {INSTANCE_NAME_PATH} ({effective!r}) "
-                f"overrides --name {name}",
+                f"overrides the name {name}",
                 file=sys.stderr,
             )
             name = effective
@@ -200,11 +315,19 @@ def _run_with(args: argparse.Namespace, config: Any) -> int:
             )
     path = socket_path(name, runtime_dir(create=True))
     if UnixControlClient(path).ping(timeout=2.0) is not None:  # before building anything
-        return fail(f"an instance named {name!r} is already running ({path})", _PROG)
+        return fail(
+            f"an instance named {name!r} is already running ({path}); start this one with "
+            f"--name OTHER (or stop that one)",
+            _PROG,
+        )
     try:
         app = Application(config, capture_log=True)
     except FawkesError as e:  # a config value the application cannot work with
         return fail(_first_line(e), _PROG)
+    extra_paths = [Path(d).expanduser().resolve() for d in args.plugin_path]
+    if launch is not None:
+        extra_paths += launch.plugin_paths
+    app.plugin_manager.loader.paths[0:0] = extra_paths  # searched first, this run only
     server = UnixControlServer(ControlHandlers(app, name), path)
     signals = _Signals()
     reloader: Any = None
@@ -212,7 +335,8 @@ def _run_with(args: argparse.Namespace, config: Any) -> int:
         server.bind()
         signals.install()
         app.start()
-        for plugin in plugins_to_load(config, args.plugins):
+        launched = launch.plugins if launch is not None else []
+        for plugin in plugins_to_load(config, args.plugins, launched):
             if signals.event.is_set():
                 break
             try:

@@ -6,11 +6,13 @@ A :class:`Configuration` has two layers: defaults read from YAML files (a config
 with ``config.yaml`` and ``conf.d/*.yaml``, see :func:`load_defaults`), overridden by host
 values stored at once in a SQLite database. :class:`ConfigurationChangeHandler` objects hear
 about changes below a path prefix. :func:`default_config_dir` is the directory of the
-framework's shipped defaults.
+framework's shipped defaults. :func:`load_launch_file` reads a launch file for
+``fawkes run -f`` (instance name, plugins, plugin paths, config values for one run).
 """
 
 from fawkes.config.change_handler import ChangeHandler, ConfigurationChangeHandler
 from fawkes.config.configuration import Configuration
+from fawkes.config.launch import LaunchFile, load_launch_file
 from fawkes.config.locations import default_config_dir, default_db_path
 from fawkes.config.values import (
     LIST_TYPES,
@@ -31,9 +33,11 @@ __all__ = [
     "ConfigValue",
     "Configuration",
     "ConfigurationChangeHandler",
+    "LaunchFile",
     "TypedValue",
     "default_config_dir",
     "default_db_path",
     "load_defaults",
+    "load_launch_file",
     "parse_value",
 ]

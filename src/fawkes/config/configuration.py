@@ -430,12 +430,17 @@ class Configuration:
 
     # ---------------------------------------------------------------- defaults
 
-    def _set_default(self, path: str, make: Callable[[str], TypedValue]) -> None:
+    def _set_default(
+        self, path: str, make: Callable[[str], TypedValue], origin: str | None = None
+    ) -> None:
         check_path(path)
         value = make(path)
         with self._lock:
             self._defaults[path] = value
-            self._sources.pop(path, None)
+            if origin is None:
+                self._sources.pop(path, None)
+            else:
+                self._sources[path] = origin
             hidden = self._store.get(path) is not None
         if not hidden:
             self._notify_changed(path, value)
@@ -480,9 +485,20 @@ class Configuration:
         """Set the default ``string[]`` at ``path`` (this process only)."""
         self._set_default(path, lambda p: make_value(p, "string[]", values))
 
-    def set_default_value(self, path: str, value: object, value_type: str | None = None) -> None:
-        """Set a default at ``path``, typed as :meth:`set_value` does (this process only)."""
-        self._set_default(path, lambda p: _typed(p, value, value_type))
+    def set_default_value(
+        self,
+        path: str,
+        value: object,
+        value_type: str | None = None,
+        *,
+        origin: str | None = None,
+    ) -> None:
+        """Set a default at ``path``, typed as :meth:`set_value` does (this process only).
+
+        ``origin`` says where the value was written (``"--set /x=1"``, ``"robot.yaml:4"``)
+        for :meth:`origin` and so for error messages about it.
+        """
+        self._set_default(path, lambda p: _typed(p, value, value_type), origin)
 
     def erase_default(self, path: str) -> bool:
         """Remove the default at ``path`` (this process only).
