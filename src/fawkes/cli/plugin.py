@@ -6,6 +6,7 @@
 - ``fawkes plugin unload NAME``: unload a plugin (a thread may veto; plugins depending on it
   must be unloaded first).
 - ``fawkes plugin reload NAME``: unload, re-import its code, load again.
+- ``fawkes plugin new NAME``: write a plugin package skeleton (:mod:`fawkes.cli.plugin_new`).
 """
 
 from __future__ import annotations
@@ -55,6 +56,10 @@ def add_parser(subparsers: Subparsers) -> None:
     p.add_argument("name", metavar="NAME", help="the plugin")
     add_instance_options(p)
     p.set_defaults(handler=_reload)
+
+    from fawkes.cli.plugin_new import add_new_parser
+
+    add_new_parser(sub)
 
 
 def _list(args: argparse.Namespace) -> int:
