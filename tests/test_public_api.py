@@ -110,7 +110,11 @@ def test_error_tree_is_rooted_and_complete() -> None:
         ],
         "SyncPointError": [],
         "PluginError": ["PluginNotFoundError", "PluginLoadError", "PluginUnloadError"],
-        "ConfigError": ["ConfigEntryNotFoundError", "ConfigTypeMismatchError"],
+        "ConfigError": [
+            "ConfigEntryNotFoundError",
+            "ConfigTypeMismatchError",
+            "ConfigValueError",
+        ],
         "NetworkError": [],
     }
     root = fawkes.errors.FawkesError
@@ -121,6 +125,7 @@ def test_error_tree_is_rooted_and_complete() -> None:
             assert issubclass(getattr(fawkes.errors, leaf), b), leaf
     assert issubclass(fawkes.errors.ConfigEntryNotFoundError, KeyError)
     assert issubclass(fawkes.errors.ConfigTypeMismatchError, TypeError)
+    assert issubclass(fawkes.errors.ConfigValueError, ValueError)
     assert issubclass(fawkes.errors.NetworkError, ConnectionError)
     assert issubclass(fawkes.errors.AspectNotInitializedError, AttributeError)
     for name in fawkes.errors.__all__:

@@ -35,7 +35,7 @@ from fawkes.clock.clock import Clock
 from fawkes.config.configuration import Configuration
 from fawkes.core.syncpoint_manager import SyncPointManager
 from fawkes.core.thread import ThreadStatistics
-from fawkes.errors import ConfigError, ConfigTypeMismatchError
+from fawkes.errors import ConfigTypeMismatchError, ConfigValueError
 from fawkes.interface import registry
 from fawkes.logging.logger import Logger
 from fawkes.mainloop.mainloop import MainLoop
@@ -185,11 +185,12 @@ class Application:
         """Refuse an unknown ``/fawkes/mainapp/executor`` before anything starts.
 
         Raises:
-            ConfigError: Naming the file (or database), the key and the allowed names.
+            ConfigValueError: Naming the file (or database), the key and the allowed names
+                (also a ``ValueError``, as the main loop's own check).
         """
         name = self.config.get_value(_EXECUTOR_PATH, "threaded")
         if name not in _EXECUTORS:
-            raise ConfigError(
+            raise ConfigValueError(
                 f"{_origin(self.config, _EXECUTOR_PATH)}: {_EXECUTOR_PATH}: unknown executor "
                 f"{name!r} (one of: {', '.join(_EXECUTORS)})",
                 path=_EXECUTOR_PATH,

@@ -39,7 +39,8 @@ that a Python programmer would expect (``KeyError``, ``TypeError``, ``Connection
     │   └── PluginUnloadError
     ├── ConfigError                         (.path)
     │   ├── ConfigEntryNotFoundError        also KeyError
-    │   └── ConfigTypeMismatchError         also TypeError
+    │   ├── ConfigTypeMismatchError         also TypeError
+    │   └── ConfigValueError                also ValueError
     ├── NetworkError                        also ConnectionError
     └── ControlError                        a control request failed in the instance (.kind)
 
@@ -60,6 +61,7 @@ __all__ = [
     "ConfigEntryNotFoundError",
     "ConfigError",
     "ConfigTypeMismatchError",
+    "ConfigValueError",
     "ControlError",
     "DependencyViolationError",
     "FawkesError",
@@ -372,6 +374,13 @@ class ConfigEntryNotFoundError(ConfigError, KeyError):
 
 class ConfigTypeMismatchError(ConfigError, TypeError):
     """The value at the path has another type than asked for."""
+
+    def __init__(self, message: str, *, path: str | None = None) -> None:
+        ConfigError.__init__(self, message, path=path)
+
+
+class ConfigValueError(ConfigError, ValueError):
+    """A value has the right type but one the framework cannot use (``executor: bogus``)."""
 
     def __init__(self, message: str, *, path: str | None = None) -> None:
         ConfigError.__init__(self, message, path=path)

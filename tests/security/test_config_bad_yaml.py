@@ -17,7 +17,7 @@ import pytest
 from fawkes import Application
 from fawkes.config import Configuration, parse_value
 from fawkes.config.yaml_loader import MAX_DEPTH, load_defaults
-from fawkes.errors import ConfigError, ConfigTypeMismatchError
+from fawkes.errors import ConfigError, ConfigTypeMismatchError, ConfigValueError
 
 
 def _fawkes_run(tmp_path: Path, config_yaml: str) -> subprocess.CompletedProcess[str]:
@@ -133,7 +133,7 @@ def test_a_deep_value_for_config_set_is_an_error() -> None:
 def test_application_names_file_and_key_of_a_bad_executor(tmp_path: Path) -> None:
     path = _write(tmp_path, "fawkes:\n  mainapp:\n    executor: bogus\n")
     with Configuration(defaults_dir=path) as config:
-        with pytest.raises(ConfigError) as info:
+        with pytest.raises(ConfigValueError) as info:
             Application(config)
     assert info.value.path == "/fawkes/mainapp/executor"
     assert f"{path}:3: /fawkes/mainapp/executor: unknown executor 'bogus'" in str(info.value)
