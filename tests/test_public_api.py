@@ -22,6 +22,7 @@ PACKAGES = [
     "fawkes.control",
     "fawkes.netcomm",
     "fawkes.webview",
+    "fawkes.tf",
 ]
 
 
@@ -72,6 +73,15 @@ SPEC_NAMES = {
         "SyncPointManagerAspect",
         "SyncPointAspect",
         "WebviewAspect",
+        "TransformAspect",
+    ],
+    "fawkes.tf": [
+        "Transformer",
+        "TransformPublisher",
+        "TransformListener",
+        "StampedTransform",
+        "Transform",
+        "static_transforms_from_config",
     ],
     "fawkes.netcomm": ["FawkesNetworkClient", "FawkesRemoteBlackBoard"],
 }
@@ -112,6 +122,7 @@ def test_error_tree_is_rooted_and_complete() -> None:
         "PluginError": ["PluginNotFoundError", "PluginLoadError", "PluginUnloadError"],
         "ConfigError": ["ConfigEntryNotFoundError", "ConfigTypeMismatchError"],
         "NetworkError": [],
+        "TransformError": ["UnknownFrameError", "ConnectivityError", "ExtrapolationError"],
     }
     root = fawkes.errors.FawkesError
     for branch, leaves in expected.items():

@@ -25,6 +25,7 @@ from fawkes.aspect.mainloop import MainLoopAspectIniFin
 from fawkes.aspect.network import NetworkAspectIniFin
 from fawkes.aspect.plugin_director import PluginDirectorAspectIniFin
 from fawkes.aspect.syncpoint import SyncPointAspectIniFin, SyncPointManagerAspectIniFin
+from fawkes.aspect.tf import TransformAspectIniFin
 from fawkes.aspect.thread_producer import ThreadProducerAspectIniFin
 from fawkes.aspect.vision import VisionAspectIniFin, VisionMasterAspectIniFin
 from fawkes.aspect.webview import WebviewAspectIniFin
@@ -140,6 +141,7 @@ class Application:
             SyncPointAspectIniFin(self.syncpoint_manager),
             WebviewAspectIniFin(self.statistics),
             NetworkAspectIniFin(lambda: self.network),
+            TransformAspectIniFin(self.blackboard, self.config),
         ):
             am.register_inifin(inifin)
 

@@ -41,6 +41,11 @@ that a Python programmer would expect (``KeyError``, ``TypeError``, ``Connection
     │   ├── ConfigEntryNotFoundError        also KeyError
     │   └── ConfigTypeMismatchError         also TypeError
     ├── NetworkError                        also ConnectionError
+    ├── TransformError                      (.target, .source)
+    │   ├── UnknownFrameError               a frame nobody published (.frame), also LookupError
+    │   ├── ConnectivityError               the frames are in disconnected trees
+    │   └── ExtrapolationError              time outside the buffered range (.time, .earliest,
+    │                                       .latest)
     └── ControlError                        a control request failed in the instance (.kind)
 
 Messages say what was wrong and with which value, e.g.
@@ -60,8 +65,10 @@ __all__ = [
     "ConfigEntryNotFoundError",
     "ConfigError",
     "ConfigTypeMismatchError",
+    "ConnectivityError",
     "ControlError",
     "DependencyViolationError",
+    "ExtrapolationError",
     "FawkesError",
     "InterfaceDefinitionError",
     "InterfaceError",
@@ -87,6 +94,8 @@ __all__ = [
     "SyncPointReleasedByOwnerError",
     "SyncPointTimeoutError",
     "ThreadError",
+    "TransformError",
+    "UnknownFrameError",
     "UnknownTypeError",
 ]
 
@@ -382,6 +391,64 @@ class ConfigTypeMismatchError(ConfigError, TypeError):
 
 class NetworkError(FawkesError, ConnectionError):
     """A network peer could not be reached, or the connection failed."""
+
+
+# --------------------------------------------------------------------------- transforms
+
+
+class TransformError(FawkesError):
+    """A transform between two coordinate frames could not be found (``fawkes.tf``).
+
+    Attributes:
+        target: The frame the result was asked in, if known.
+        source: The frame the data is given in, if known.
+    """
+
+    def __init__(self, message: str, *, target: str = "", source: str = "") -> None:
+        super().__init__(message)
+        self.target = target
+        self.source = source
+
+
+class UnknownFrameError(TransformError, LookupError):
+    """A frame that no transform names (not published, or expired from the buffer).
+
+    Attributes:
+        frame: The unknown frame.
+    """
+
+    def __init__(self, message: str, *, frame: str, target: str = "", source: str = "") -> None:
+        super().__init__(message, target=target, source=source)
+        self.frame = frame
+
+
+class ConnectivityError(TransformError):
+    """Both frames are known, but they lie in trees that no transform connects."""
+
+
+class ExtrapolationError(TransformError):
+    """The requested time lies outside the buffered range of a transform on the path.
+
+    Attributes:
+        time: The requested time, seconds (float).
+        earliest: The oldest buffered time of the offending link, seconds.
+        latest: The newest buffered time of the offending link, seconds.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        time: float,
+        earliest: float,
+        latest: float,
+        target: str = "",
+        source: str = "",
+    ) -> None:
+        super().__init__(message, target=target, source=source)
+        self.time = time
+        self.earliest = earliest
+        self.latest = latest
 
 
 # --------------------------------------------------------------------------- control

@@ -20,6 +20,7 @@ from fawkes.aspect.mainloop import MainLoopAspect
 from fawkes.aspect.network import NetworkAspect
 from fawkes.aspect.plugin_director import PluginDirectorAspect
 from fawkes.aspect.syncpoint import SyncPointAspect, SyncPointManagerAspect
+from fawkes.aspect.tf import TransformAspect, TransformAspectMode
 from fawkes.aspect.thread_producer import ThreadProducerAspect
 from fawkes.aspect.vision import VisionAspect, VisionMasterAspect
 from fawkes.aspect.webview import WebviewAspect, WebviewNavEntry
@@ -42,6 +43,8 @@ __all__ = [
     "SyncPointManagerAspect",
     "ThreadProducerAspect",
     "TimeSourceAspect",
+    "TransformAspect",
+    "TransformAspectMode",
     "VisionAspect",
     "VisionMasterAspect",
     "WakeupHook",
