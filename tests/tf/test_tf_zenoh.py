@@ -4,15 +4,12 @@ from __future__ import annotations
 
 import math
 
-import pytest
+from tests.net._support import endpoint, served_app
 
-pytest.importorskip("zenoh", reason="the net extra (eclipse-zenoh) is not installed")
-
-from fawkes.clock import Time  # noqa: E402
-from fawkes.net import RemoteBlackBoard  # noqa: E402
-from fawkes.testing import wait_until  # noqa: E402
-from fawkes.tf import Transform, TransformListener, TransformPublisher  # noqa: E402
-from tests.net._support import endpoint, served_app  # noqa: E402
+from fawkes.clock import Time
+from fawkes.net import RemoteBlackBoard
+from fawkes.testing import wait_until
+from fawkes.tf import Transform, TransformListener, TransformPublisher
 
 
 def test_transform_crosses_instances_over_zenoh() -> None:

@@ -7,7 +7,9 @@ from ``/demo/localization/seed``) and applies it to the pose estimate. Then, if 
 matches the latest ``Laser360Interface::Laser`` scan against the map
 (:class:`~fawkes.plugins.localization.matcher.ScanMatcher`) and takes the matched pose when
 the match is good. The result goes to ``Position3DInterface::Pose`` (frame ``map``) with a
-covariance (x, y, yaw entries); ``visibility_history`` counts the published estimates.
+covariance (x, y, yaw entries); ``visibility_history`` counts the published estimates. The
+correction of odometry, ``map -> odom`` (pose ∘ odometry⁻¹), is published as a transform
+(``TransformInterface::/tf/odom``), stamped with the odometry's time.
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ from fawkes.aspect import (
     BlockedTimingAspect,
     ConfigurableAspect,
     LoggingAspect,
+    TransformAspect,
+    TransformAspectMode,
     WakeupHook,
 )
 from fawkes.core import Thread
@@ -38,6 +42,7 @@ from fawkes.plugins._demo.settings import (
     open_writer,
 )
 from fawkes.plugins.localization.matcher import MatchResult, ScanMatcher
+from fawkes.tf import Transform
 
 __all__ = ["LocalizationThread"]
 
@@ -47,11 +52,18 @@ _COV_INDEX = (0, 1, 5)
 
 
 class LocalizationThread(
-    Thread, BlockedTimingAspect, BlackBoardAspect, ConfigurableAspect, LoggingAspect
+    Thread,
+    BlockedTimingAspect,
+    BlackBoardAspect,
+    ConfigurableAspect,
+    LoggingAspect,
+    TransformAspect,
 ):
-    """Publishes the robot's estimated pose."""
+    """Publishes the robot's estimated pose and the map -> odom transform."""
 
     wakeup_hook = WakeupHook.SENSOR_PROCESS
+    tf_mode = TransformAspectMode.ONLY_PUBLISHER
+    tf_frame_id = "odom"
 
     def __init__(self) -> None:
         super().__init__("LocalizationThread")
@@ -154,3 +166,10 @@ class LocalizationThread(
         pose.covariance = cov
         pose.visibility_history = min(pose.visibility_history + 1, _INT32_MAX)
         pose.write()
+        if self._odo is not None:  # map -> odom = (map -> base_link) * (odom -> base_link)^-1
+            ox, oy, ot, _ = self._odo
+            correction = Transform.from_2d(self.x, self.y, self.theta) * (
+                Transform.from_2d(ox, oy, ot).inverse()
+            )
+            stamp = self.motor.timestamp()
+            self.tf_publisher.send_transform(correction, stamp, "map", "odom")

@@ -11,7 +11,8 @@ from now on), ray-casts the laser at the new pose, and publishes:
 - ``Position3DInterface::Odometry`` (frame ``odom``) and ``Position3DInterface::SimPose``
   (ground truth, frame ``map``);
 - ``SwitchInterface::Bumper``: ``enabled`` while the robot presses against an obstacle,
-  ``activation_count`` the number of collisions so far.
+  ``activation_count`` the number of collisions so far;
+- the transform ``odom -> base_link`` (``TransformInterface::/tf/base_link``) from odometry.
 """
 
 from __future__ import annotations
@@ -27,6 +28,8 @@ from fawkes.aspect import (
     ClockAspect,
     ConfigurableAspect,
     LoggingAspect,
+    TransformAspect,
+    TransformAspectMode,
     WakeupHook,
 )
 from fawkes.core import Thread
@@ -54,11 +57,19 @@ _INT32_MAX = 2**31 - 1
 
 
 class SimThread(
-    Thread, BlockedTimingAspect, BlackBoardAspect, ConfigurableAspect, LoggingAspect, ClockAspect
+    Thread,
+    BlockedTimingAspect,
+    BlackBoardAspect,
+    ConfigurableAspect,
+    LoggingAspect,
+    ClockAspect,
+    TransformAspect,
 ):
     """Integrates the base, handles motor messages, ray-casts the laser, publishes."""
 
     wakeup_hook = WakeupHook.SENSOR_ACQUIRE
+    tf_mode = TransformAspectMode.ONLY_PUBLISHER
+    tf_frame_id = "base_link"  # odom -> base_link, from odometry
 
     def __init__(self, sim_clock: SimClock | None = None) -> None:
         super().__init__("SimThread")
@@ -100,7 +111,7 @@ class SimThread(
         self.bumper = open_writer(self.blackboard, "SwitchInterface", BUMPER_ID)
         self.motor.motor_state = self.motor.MOTOR_ENABLED
         self.motor.drive_mode = self.motor.DRIVE_MODE_TRANS_ROT
-        self.laser.frame = cfg_str(cfg, "/demo/sim/laser/frame", "base_laser")
+        self.laser.frame = cfg_str(cfg, "/demo/sim/laser/frame", "laser")
         self.laser.clockwise_angle = False
         self.odometry.frame = "odom"
         self.sim_pose.frame = self.world.frame
@@ -221,6 +232,13 @@ class SimThread(
         motor.write()
 
         self._write_pose(self.odometry, base.odo_x, base.odo_y, base.odo_theta)
+        self.tf_publisher.send(
+            "odom",
+            "base_link",
+            (base.odo_x, base.odo_y, 0.0),
+            yaw_to_quaternion(base.odo_theta),
+            self.odometry.timestamp(),
+        )
         self._write_pose(self.sim_pose, base.x, base.y, base.theta)
 
         bumper = self.bumper

@@ -56,8 +56,9 @@ demo:
       # Standard deviation of the range noise; metres
       noise: 0.01
 
-      # Frame name written to Laser360Interface::Laser
-      frame: base_laser
+      # Frame name written to Laser360Interface::Laser (its pose on the robot: the static
+      # transform /fawkes/tf/static/laser below)
+      frame: laser
 
   localization:
     # Odometry noise: standard deviation per metre driven and per radian turned
@@ -136,3 +137,15 @@ demo:
 
     # Patrol from the start (SwitchInterface::Agent enables and disables it at run time)
     enabled: true
+
+# The demo's frames (docs/tf.md): map -> odom (localization), odom -> base_link (sim
+# odometry), and the laser's mount on the robot, published by the static_transforms plugin.
+fawkes:
+  tf:
+    static:
+      laser:
+        frame: base_link
+        child_frame: laser
+        # At the robot's centre, 0.3 m above the floor (the sim ray-casts from the centre)
+        translation: [0.0, 0.0, 0.3]
+        rotation: [0.0, 0.0, 0.0, 1.0]
