@@ -99,7 +99,7 @@ def a() -> Any:
         ("i32", True),
         ("u8", [1]),
         ("by", b"a"),
-        ("color", "RED"),
+        ("color", b"RED"),
         ("color", 1.0),
         ("f", "1.5"),
         ("f", None),
@@ -157,6 +157,21 @@ def test_integer_like_values_are_accepted(a: Any) -> None:
     assert a.i32 == 42 and type(a.i32) is int
     a.color = AllTypes.Color.BLUE
     assert a.i32 == 42
+
+
+def test_enum_item_names_are_accepted(a: Any) -> None:
+    """Enum fields take item names (as to_dict() and JSON recordings give them)."""
+    a.set("color", "BLUE")
+    assert a.color is AllTypes.Color.BLUE
+    a.colors = ["BLUE", AllTypes.Color.RED]
+    assert a.to_dict()["colors"] == ["BLUE", "RED"]
+    msg = AllTypes.PaintMessage(new_color="BLUE")
+    assert msg.new_color is AllTypes.Color.BLUE
+    before = a.to_bytes()
+    with pytest.raises(ValueError, match=r"AllTypesInterface\.color': 'PURPLE' is not an item "
+                       r"of Color \(one of RED, "):
+        a.color = "PURPLE"
+    assert a.to_bytes() == before
 
 
 def test_bool_field(a: Any) -> None:
@@ -494,8 +509,9 @@ def test_message_construction() -> None:
         M(colour=1)
     with pytest.raises(ValueError, match=r"PaintMessage\.note"):
         M(note="abcd")
+    assert M(new_color="GREEN").new_color is AllTypes.Color.GREEN  # item names work too
     with pytest.raises(TypeError, match=r"PaintMessage\.new_color"):
-        M(new_color="GREEN")
+        M(new_color=b"GREEN")
 
 
 def test_message_without_values_is_zero() -> None:

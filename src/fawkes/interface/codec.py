@@ -244,6 +244,16 @@ class FieldCodec:
         # int, byte, enum
         if type(value) is int:
             v = value
+        elif self.enum is not None and isinstance(value, str):
+            # an item name, as to_dict() and JSON recordings give enum values
+            member = self.enum.__members__.get(value)
+            if member is None:
+                names = ", ".join(self.enum.__members__)
+                raise ValueError(
+                    f"{self._where(index)}: {value!r} is not an item of {self.type_name} "
+                    f"(one of {names})"
+                )
+            v = int(member)
         elif isinstance(value, (str, bytes, float, bool)) or value is None:
             raise TypeError(
                 f"{self._where(index)}: expected an integer, got {type(value).__name__} {value!r}"
