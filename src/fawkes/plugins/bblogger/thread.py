@@ -139,6 +139,9 @@ class BBLoggerThread(Thread, BlockedTimingAspect, BlackBoardAspect, ClockAspect,
     Attributes:
         path: The file being written (after ``init()``).
         messages_written: Messages written so far.
+        start_ns: The clock's time when the recording started, ns. An interface's state
+            from before it is recorded with this log time (its own timestamp is the
+            record's publish time), so replay does not wait through the time before.
     """
 
     blackboard_owner = "bblogger"
@@ -149,6 +152,7 @@ class BBLoggerThread(Thread, BlockedTimingAspect, BlackBoardAspect, ClockAspect,
         self.wakeup_hook = settings.hook
         self.path = Path(settings.file)
         self.messages_written = 0
+        self.start_ns = 0
         self._recorded: dict[str, _Recorded] = {}
         self._schemas: dict[str, int] = {}
         self._observer = _Observer(settings.patterns)
@@ -169,6 +173,7 @@ class BBLoggerThread(Thread, BlockedTimingAspect, BlackBoardAspect, ClockAspect,
             self._fh, chunk_size=self.settings.chunk_size, compression=CompressionType.NONE
         )
         self._writer.start(profile="fawkes", library="fawkes-py bblogger")
+        self.start_ns = time_to_ns(self.clock.now())
         self.blackboard.register_observer(self._observer)
         self._last_flush = time.monotonic()
         self.logger.log_info(self.name, f"recording to {self.path} ({self.settings.encoding})")
@@ -227,9 +232,17 @@ class BBLoggerThread(Thread, BlockedTimingAspect, BlackBoardAspect, ClockAspect,
             ns = time_to_ns(iface.timestamp())
             if ns == rec.last_ns or ns == 0:
                 continue
+            first = rec.last_ns == 0
             rec.last_ns = ns
             data = iface.to_bytes() if raw else json.dumps(iface.to_dict()).encode()
-            self._writer.add_message(rec.channel, ns, data, now_ns, self.messages_written)
+            if first and ns < self.start_ns:
+                # the state the interface had when the recording started: stamped at the
+                # start (so the recording spans only its own time), the original time kept
+                # as the record's publish_time
+                log_ns, publish_ns = self.start_ns, ns
+            else:
+                log_ns, publish_ns = ns, now_ns
+            self._writer.add_message(rec.channel, log_ns, data, publish_ns, self.messages_written)
             self.messages_written += 1
             self._pending = True
         if self._pending and time.monotonic() - self._last_flush >= self.settings.flush_interval:
