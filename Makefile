@@ -10,7 +10,7 @@ $(BIN)/python:
 	$(PY) -m venv $(VENV)
 
 $(STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/pip install -q -e '.[dev,net,web,sim,record,reload]'
+	$(BIN)/pip install -q -e '.[dev,net,web,sim,record,reload,foxglove]'
 	touch $(STAMP)
 
 run: $(STAMP)
