@@ -8,7 +8,10 @@ What a recording holds (see ``docs/record_replay.md``):
   ``jsonschema``) derived from the interface's fields, for ``raw`` the schema encoding
   ``fawkes-c-struct`` whose data is a small JSON document naming the type, its hash and data
   size (message encoding ``fawkes-raw``: the C-layout block, time header included);
-- one message per published change, ``log_time`` = the interface timestamp in ns.
+- one message per published change, ``log_time`` = the interface timestamp in ns;
+- with ``schemas: foxglove`` also views for Foxglove (metadata ``fawkes_view``): a typed
+  channel with the uid as topic (the interface's own channel then has topic
+  ``"Type::id/fields"``), ``/tf`` and ``/map``. :func:`read_flushed` skips the views.
 
 :func:`read_flushed` reads what a recorder flushed, also from a file whose recorder crashed
 (no summary, no footer, possibly a torn last record).
@@ -27,10 +30,12 @@ from fawkes.interface.interface import Interface
 
 __all__ = [
     "ENCODINGS",
+    "FIELDS_SUFFIX",
     "JSON_MESSAGE_ENCODING",
     "JSON_SCHEMA_ENCODING",
     "RAW_MESSAGE_ENCODING",
     "RAW_SCHEMA_ENCODING",
+    "VIEW_METADATA",
     "RecordedMessage",
     "json_schema",
     "ns_to_time",
@@ -45,6 +50,11 @@ RAW_SCHEMA_ENCODING = "fawkes-c-struct"
 RAW_MESSAGE_ENCODING = "fawkes-raw"
 ENCODINGS = ("json", "raw")
 """The values of ``/fawkes/bblogger/encoding``."""
+VIEW_METADATA = "fawkes_view"
+"""Channel metadata key of channels that are a view for viewers (``schemas: foxglove``),
+not interface data: replay skips them."""
+FIELDS_SUFFIX = "/fields"
+"""Topic suffix of an interface's own channel when its Foxglove-typed view has the uid."""
 
 _INT_RANGES: dict[str, tuple[int, int]] = {
     "int8": (-(2**7), 2**7 - 1),
@@ -165,8 +175,11 @@ class RecordedMessage:
         return out
 
 
-def read_flushed(path: str | Path) -> Iterator[RecordedMessage]:
+def read_flushed(path: str | Path, views: bool = False) -> Iterator[RecordedMessage]:
     """The messages of an MCAP recording in file order, tolerating an unfinished file.
+
+    Only interface data unless ``views``: channels marked ``fawkes_view`` (Foxglove-typed
+    views of ``schemas: foxglove``) are skipped.
 
     Reads records sequentially (``mcap.stream_reader.StreamReader``) and stops silently at
     the end of what was written: a file whose recorder crashed has no summary or footer and
@@ -196,6 +209,8 @@ def read_flushed(path: str | Path) -> Iterator[RecordedMessage]:
                 if ch is None:
                     continue
                 md = ch.metadata
+                if VIEW_METADATA in md and not views:
+                    continue
                 type_name, _, ident = ch.topic.partition("::")
                 yield RecordedMessage(
                     topic=ch.topic,

@@ -15,6 +15,7 @@ from fawkes.aspect import (
     BlackBoardAspect,
     BlockedTimingAspect,
     ClockAspect,
+    ConfigurableAspect,
     LoggingAspect,
     WakeupHook,
 )
@@ -24,11 +25,14 @@ from fawkes.errors import ConfigError
 from fawkes.interface.interface import Interface
 from fawkes.plugins._mcap import (
     ENCODINGS,
+    FIELDS_SUFFIX,
     JSON_MESSAGE_ENCODING,
     JSON_SCHEMA_ENCODING,
     RAW_MESSAGE_ENCODING,
     RAW_SCHEMA_ENCODING,
+    VIEW_METADATA,
     json_schema,
+    ns_to_time,
     raw_schema,
     time_to_ns,
 )
@@ -36,6 +40,8 @@ from fawkes.plugins._mcap import (
 __all__ = ["PREFIX", "BBLoggerThread", "LoggerSettings", "parse_settings"]
 
 PREFIX = "/fawkes/bblogger"
+SCHEMAS = ("fawkes", "foxglove")
+"""The values of ``/fawkes/bblogger/schemas``."""
 
 
 @dataclass(frozen=True)
@@ -49,6 +55,9 @@ class LoggerSettings:
         hook: The hook the recorder runs at.
         chunk_size: MCAP chunk size in bytes (a crash loses at most one unflushed chunk).
         flush_interval: Seconds (monotonic) between flushes; 0 flushes every loop.
+        schemas: ``"fawkes"`` (one channel per interface) or ``"foxglove"``: also typed
+            channels with Foxglove's schemas (``foxglove.LaserScan`` ... and ``/tf`` as
+            ``foxglove.FrameTransforms``, ``/map``), so Foxglove's 3D panel draws it.
     """
 
     file: str
@@ -57,6 +66,7 @@ class LoggerSettings:
     hook: WakeupHook = WakeupHook.POST_LOOP
     chunk_size: int = 16384
     flush_interval: float = 0.5
+    schemas: str = "fawkes"
 
 
 def _hook(value: str, path: str) -> WakeupHook:
@@ -100,7 +110,14 @@ def parse_settings(config: Any) -> LoggerSettings:
     flush = float(config.get_float(f"{PREFIX}/flush_interval", 0.5))
     if flush < 0:
         raise ConfigError(f"{PREFIX}/flush_interval must be >= 0", path=f"{PREFIX}/flush_interval")
+    schemas = str(config.get_string(f"{PREFIX}/schemas", "fawkes")).strip().lower()
+    if schemas not in SCHEMAS:
+        raise ConfigError(
+            f"{PREFIX}/schemas: {schemas!r} is not one of {', '.join(SCHEMAS)}",
+            path=f"{PREFIX}/schemas",
+        )
     return LoggerSettings(
+        schemas=schemas,
         file=str(config.get_string(f"{PREFIX}/file", "bblog-{time}.mcap")),
         patterns=parse_patterns(
             list(config.get_strings(f"{PREFIX}/interfaces", ["*::*"])), f"{PREFIX}/interfaces"
@@ -131,9 +148,13 @@ class _Recorded:
     iface: Interface
     channel: int
     last_ns: int
+    typed: int | None = None  # the Foxglove-typed channel (schemas: foxglove)
+    convert: Any = None
 
 
-class BBLoggerThread(Thread, BlockedTimingAspect, BlackBoardAspect, ClockAspect, LoggingAspect):
+class BBLoggerThread(
+    Thread, BlockedTimingAspect, BlackBoardAspect, ClockAspect, ConfigurableAspect, LoggingAspect
+):
     """Records the matching interfaces: one MCAP message per new interface timestamp.
 
     Attributes:
@@ -160,6 +181,7 @@ class BBLoggerThread(Thread, BlockedTimingAspect, BlackBoardAspect, ClockAspect,
         self._fh: Any = None
         self._last_flush = 0.0
         self._pending = False
+        self._tf_channel: int | None = None
 
     def init(self) -> None:
         """Open the output file, write the MCAP header and register the observer."""
@@ -174,6 +196,8 @@ class BBLoggerThread(Thread, BlockedTimingAspect, BlackBoardAspect, ClockAspect,
         )
         self._writer.start(profile="fawkes", library="fawkes-py bblogger")
         self.start_ns = time_to_ns(self.clock.now())
+        if self.settings.schemas == "foxglove":
+            self._open_views()
         self.blackboard.register_observer(self._observer)
         self._last_flush = time.monotonic()
         self.logger.log_info(self.name, f"recording to {self.path} ({self.settings.encoding})")
@@ -196,6 +220,61 @@ class BBLoggerThread(Thread, BlockedTimingAspect, BlackBoardAspect, ClockAspect,
             self._schemas[key] = sid
         return sid
 
+    def _proto_schema(self, cls: Any) -> int:
+        schema = cls.get_schema()
+        sid = self._schemas.get(schema.name)
+        if sid is None:
+            sid = self._writer.register_schema(schema.name, schema.encoding, schema.data)
+            self._schemas[schema.name] = sid
+        return sid
+
+    def _typed(self, type_name: str) -> tuple[int, Any] | None:
+        """(schema id, converter) of a type with a Foxglove mapping, else None."""
+        from fawkes.plugins.foxglove.convert import converter_for
+
+        found = converter_for(type_name)
+        if found is None:
+            return None
+        return self._proto_schema(found[0]), found[1]
+
+    def _open_views(self) -> None:
+        """The ``/tf`` and ``/map`` channels of ``schemas: foxglove``."""
+        from foxglove.messages import FrameTransforms, SceneUpdate
+
+        from fawkes.plugins.foxglove.convert import map_scene
+
+        meta = {VIEW_METADATA: "foxglove"}
+        self._tf_channel = self._writer.register_channel(
+            "/tf", "protobuf", self._proto_schema(FrameTransforms), meta
+        )
+        if self.config.exists("/demo/map"):
+            try:
+                from fawkes.plugins._demo.map import map_from_config
+
+                scene = map_scene(map_from_config(self.config), self.clock.now())
+            except Exception as e:  # no usable map: record the rest
+                self.logger.log_warn(self.name, f"no /map channel: {e}")
+                return
+            ch = self._writer.register_channel(
+                "/map", "protobuf", self._proto_schema(SceneUpdate), meta
+            )
+            self._writer.add_message(ch, self.start_ns, scene.encode(), self.start_ns, 0)
+
+    def _write_views(self, rec: _Recorded, log_ns: int, publish_ns: int) -> None:
+        if rec.typed is not None:
+            data = rec.convert(rec.iface).encode()
+            self._writer.add_message(rec.typed, log_ns, data, publish_ns, self.messages_written)
+        if self._tf_channel is not None and rec.iface.type_name() == "TransformInterface":
+            from fawkes.plugins.foxglove.convert import frame_transforms
+            from fawkes.tf import stamped_from_interface
+
+            tf = stamped_from_interface(rec.iface)
+            if tf is not None:
+                data = frame_transforms([tf], ns_to_time(log_ns)).encode()
+                self._writer.add_message(
+                    self._tf_channel, log_ns, data, publish_ns, self.messages_written
+                )
+
     def _scan(self) -> None:
         self._observer.dirty.clear()
         for info in self.blackboard.list():
@@ -210,13 +289,20 @@ class BBLoggerThread(Thread, BlockedTimingAspect, BlackBoardAspect, ClockAspect,
                 if self.settings.encoding == "json"
                 else (RAW_MESSAGE_ENCODING)
             )
+            typed = self._typed(cls.type_name()) if self.settings.schemas == "foxglove" else None
             channel = self._writer.register_channel(
-                info.uid,
+                info.uid + FIELDS_SUFFIX if typed else info.uid,
                 enc,
                 self._schema_id(cls),
                 {"type": cls.type_name(), "id": info.id, "hash": cls.hash_printable()},
             )
-            self._recorded[info.uid] = _Recorded(iface, channel, 0)
+            rec = _Recorded(iface, channel, 0)
+            if typed is not None:
+                rec.typed = self._writer.register_channel(
+                    info.uid, "protobuf", typed[0], {VIEW_METADATA: "foxglove"}
+                )
+                rec.convert = typed[1]
+            self._recorded[info.uid] = rec
 
     def loop(self) -> None:
         """Record every interface whose timestamp changed; re-scan after a creation."""
@@ -243,6 +329,8 @@ class BBLoggerThread(Thread, BlockedTimingAspect, BlackBoardAspect, ClockAspect,
             else:
                 log_ns, publish_ns = ns, now_ns
             self._writer.add_message(rec.channel, log_ns, data, publish_ns, self.messages_written)
+            if self.settings.schemas == "foxglove":
+                self._write_views(rec, log_ns, publish_ns)
             self.messages_written += 1
             self._pending = True
         if self._pending and time.monotonic() - self._last_flush >= self.settings.flush_interval:
