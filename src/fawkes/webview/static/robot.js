@@ -8,6 +8,10 @@ const Robot = {
   laser: null,      // Laser360Interface data
   path: null,       // NavPathInterface data
   nav: null,        // NavigatorInterface data
+  poseFrame: "map", // frame of the pose (the view's fixed frame)
+  tfs: {},          // child frame -> {parent, x, y, yaw}: the tree from TransformInterface /tf/*
+  tfUids: new Set(),
+  tfListed: 0,      // when the /tf/* interfaces were last listed (ms)
   unsubs: [],
   view: null,       // world -> canvas transform
   pending: false,
@@ -22,7 +26,7 @@ const Robot = {
     }
     this.cfg = FW.robotConfig || {};
     if (!this.map) await this.loadMap();
-    const keys = [["pose", (m) => { this.pose = poseOf(m.data); }],
+    const keys = [["pose", (m) => { this.pose = poseOf(m.data); this.poseFrame = (m.data && m.data.frame) || "map"; }],
       ["laser", (m) => { this.laser = m.data; }],
       ["path", (m) => { this.path = m.data; }],
       ["navigator", (m) => { this.nav = m.data; }]];
@@ -35,12 +39,56 @@ const Robot = {
         this.schedule();
       }));
     }
+    this.watchTf();
     this.schedule();
   },
 
   hide() {
     for (const u of this.unsubs) u();
     this.unsubs = [];
+    this.tfUids = new Set();
+  },
+
+  /* Subscribe to every TransformInterface /tf/<child> (again at most every 2 s, for new ones). */
+  async watchTf() {
+    const now = Date.now();
+    if (now - this.tfListed < 2000) return;
+    this.tfListed = now;
+    const r = await api("GET", "/api/blackboard/interfaces");
+    if (!r.ok || !Array.isArray(r.data)) return;
+    for (const i of r.data) {
+      if (i.type !== "TransformInterface" || !String(i.id).startsWith("/tf/")) continue;
+      const uid = i.type + "::" + i.id;
+      if (this.tfUids.has(uid)) continue;
+      this.tfUids.add(uid);
+      this.unsubs.push(subscribe(uid, (m) => {
+        if (m.type !== "data" || !m.data || !m.data.child_frame) return;
+        const p = poseOf(m.data);
+        if (p) this.tfs[m.data.child_frame] = { parent: m.data.frame, x: p.x, y: p.y, yaw: p.yaw };
+      }));
+    }
+  },
+
+  /* The 2-D pose {x, y, yaw} of `frame` in `target` through the tree, or null if not linked. */
+  frameIn(frame, target) {
+    let x = 0, y = 0, yaw = 0, f = frame;
+    for (let n = 0; n < 50 && f !== target; n++) {
+      const t = this.tfs[f];
+      if (!t) return null;
+      const c = Math.cos(t.yaw), s = Math.sin(t.yaw);
+      [x, y, yaw] = [t.x + c * x - s * y, t.y + s * x + c * y, t.yaw + yaw];
+      f = t.parent;
+    }
+    return f === target ? { x: x, y: y, yaw: yaw } : null;
+  },
+
+  /* Where the laser's origin is in the view's frame: through the tree if the laser frame is
+     linked to the pose's frame, else (no transforms) at the robot's pose. */
+  laserOrigin() {
+    const frame = this.laser && this.laser.frame;
+    const viaTf = frame ? this.frameIn(frame, this.poseFrame) : null;
+    if (!viaTf && frame && Object.keys(this.tfs).length) this.watchTf();
+    return viaTf || this.pose;
   },
 
   async loadMap() {
@@ -133,15 +181,16 @@ const Robot = {
       line(g, a - 7, b - 7, a + 7, b + 7); line(g, a - 7, b + 7, a + 7, b - 7);
       g.lineWidth = 1;
     }
-    // laser end points
-    if (pose && this.laser && Array.isArray(this.laser.distances)) {
+    // laser end points, from the laser's frame (map <- odom <- base_link <- laser)
+    const lo = this.laser ? this.laserOrigin() : null;
+    if (lo && Array.isArray(this.laser.distances)) {
       const d = this.laser.distances, n = d.length, cw = !!this.laser.clockwise_angle;
       g.fillStyle = "#e4572e";
       for (let i = 0; i < n; i++) {
         const r = d[i];
         if (!r || r <= 0 || !isFinite(r)) continue;
-        const a = pose.yaw + (cw ? -1 : 1) * (2 * Math.PI * i / n);
-        const [px, py] = P(pose.x + r * Math.cos(a), pose.y + r * Math.sin(a));
+        const a = lo.yaw + (cw ? -1 : 1) * (2 * Math.PI * i / n);
+        const [px, py] = P(lo.x + r * Math.cos(a), lo.y + r * Math.sin(a));
         g.fillRect(px - 1.5, py - 1.5, 3, 3);
       }
     }
