@@ -10,8 +10,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import pytest
+
 from fawkes import Application
 from fawkes.config import Configuration
+from fawkes.errors import PluginLoadError
 from fawkes.interfaces import NavigatorInterface
 from fawkes.interfaces import TestInterface as TI
 from fawkes.plugins._mcap import read_flushed, time_to_ns
@@ -105,3 +108,26 @@ def test_initial_state_is_stamped_at_the_recording_start(tmp_path: Path) -> None
         assert h.read("TestInterface::Old").test_int == 7
         h.step(advance=0.5)
         assert h.read("TestInterface::Old").test_int == 8
+
+
+def test_replay_rate_scales_the_pace(tmp_path: Path) -> None:
+    path = tmp_path / "rate.mcap"
+    with Harness(config={"/fawkes/bblogger/file": str(path)}) as h:
+        h.load(BBLoggerPlugin, name="bblogger")
+        ti = h.open_writer(TI, "R")
+        for i in range(1, 5):
+            ti.test_int = i
+            ti.write()
+            h.step(advance=1.0)  # one record per recorded second
+    cfg = {"/fawkes/bblogreplay/file": str(path), "/fawkes/bblogreplay/rate": 4.0}
+    with Harness(config=cfg) as h:
+        h.load(BBLogReplayPlugin, name="bblogreplay")
+        h.step()
+        assert h.read("TestInterface::R").test_int == 1
+        h.step(advance=0.5)  # 2 recorded seconds at 4x
+        assert h.read("TestInterface::R").test_int == 3
+        h.step(advance=0.25)
+        assert h.read("TestInterface::R").test_int == 4
+    with Harness(config={**cfg, "/fawkes/bblogreplay/rate": 0.0}) as h:
+        with pytest.raises(PluginLoadError, match="rate must be > 0"):
+            h.load(BBLogReplayPlugin, name="bblogreplay")

@@ -8,6 +8,7 @@ Keys (see ``docs/record_replay.md``)::
     /fawkes/bblogger/hook            string "POST_LOOP"          a WakeupHook name
     /fawkes/bblogger/chunk_size      int    16384                MCAP chunk size (bytes)
     /fawkes/bblogger/flush_interval  float  0.5                  seconds between flushes
+    /fawkes/bblogger/schemas         string "fawkes"             "foxglove": also typed views
 """
 
 from __future__ import annotations

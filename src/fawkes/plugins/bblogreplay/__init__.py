@@ -6,6 +6,7 @@ Keys (see ``docs/record_replay.md``)::
     /fawkes/bblogreplay/hook      string "SENSOR_ACQUIRE"  a WakeupHook name
     /fawkes/bblogreplay/realtime  bool   true         recorded pace vs. one step per loop
     /fawkes/bblogreplay/loop      bool   false        start over at the end
+    /fawkes/bblogreplay/rate      float  1.0          speed of real-time replay (2.0: 2x)
 """
 
 from __future__ import annotations

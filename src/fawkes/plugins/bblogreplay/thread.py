@@ -41,12 +41,14 @@ class ReplaySettings:
         realtime: True: at the recorded pace relative to the clock; False: one recorded
             time step (all messages of the next log time) per loop.
         loop: Start over at the end of the recording.
+        rate: Recorded seconds per clock second in real-time mode (2.0: twice as fast).
     """
 
     file: str
     hook: WakeupHook = WakeupHook.SENSOR_ACQUIRE
     realtime: bool = True
     loop: bool = False
+    rate: float = 1.0
 
 
 def parse_settings(config: Any) -> ReplaySettings:
@@ -66,7 +68,11 @@ def parse_settings(config: Any) -> ReplaySettings:
         raise ConfigError(
             f"{PREFIX}/hook: unknown hook {hook_s!r} (one of {names})", path=f"{PREFIX}/hook"
         ) from None
+    rate = float(config.get_float(f"{PREFIX}/rate", 1.0))
+    if not (rate > 0 and rate < float("inf")):
+        raise ConfigError(f"{PREFIX}/rate must be > 0, got {rate}", path=f"{PREFIX}/rate")
     return ReplaySettings(
+        rate=rate,
         file=path,
         hook=hook,
         realtime=bool(config.get_bool(f"{PREFIX}/realtime", True)),
@@ -114,6 +120,12 @@ class BBLogReplayThread(Thread, BlockedTimingAspect, BlackBoardAspect, ClockAspe
         self._writers: dict[str, Interface] = {}
         self._next = 0
         self._offset_ns: int | None = None
+        self._first_ns = 0
+
+    @property
+    def total(self) -> int:
+        """Messages in the recording (one pass)."""
+        return len(self.messages)
 
     def init(self) -> None:
         """Read the recording, check every type and hash, open the writers.
@@ -187,9 +199,10 @@ class BBLogReplayThread(Thread, BlockedTimingAspect, BlackBoardAspect, ClockAspe
             return
         if self.settings.realtime:
             now = time_to_ns(self.clock.now())
-            if self._offset_ns is None:
-                self._offset_ns = now - msgs[self._next].log_time
-            due = now - self._offset_ns
+            if self._offset_ns is None:  # anchor: (clock time, recorded time) of this pass
+                self._offset_ns = now
+                self._first_ns = msgs[self._next].log_time
+            due = self._first_ns + round((now - self._offset_ns) * self.settings.rate)
             while self._next < len(msgs) and msgs[self._next].log_time <= due:
                 self._publish(msgs[self._next])
                 self._next += 1
