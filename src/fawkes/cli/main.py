@@ -32,6 +32,7 @@ TOOLS: tuple[str, ...] = (
     "fawkes.cli.stats",
     "fawkes.cli.instances",
     "fawkes.cli.tf",
+    "fawkes.cli.recording",
 )
 
 
