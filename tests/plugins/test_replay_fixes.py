@@ -13,6 +13,7 @@ from typing import Any
 import pytest
 
 from fawkes import Application
+from fawkes.clock import Time
 from fawkes.config import Configuration
 from fawkes.errors import PluginLoadError
 from fawkes.interfaces import NavigatorInterface
@@ -131,3 +132,27 @@ def test_replay_rate_scales_the_pace(tmp_path: Path) -> None:
     with Harness(config={**cfg, "/fawkes/bblogreplay/rate": 0.0}) as h:
         with pytest.raises(PluginLoadError, match="rate must be > 0"):
             h.load(BBLogReplayPlugin, name="bblogreplay")
+
+
+def test_every_write_is_recorded_not_one_per_loop(tmp_path: Path) -> None:
+    """A writer faster than the main loop (1 kHz vs 30 Hz) loses nothing: the recorder taps
+    every write (a listener in the writer's thread) and writes them out in its loop."""
+    path = tmp_path / "fast.mcap"
+    with Harness(config={"/fawkes/bblogger/file": str(path)}) as h:
+        h.load(BBLoggerPlugin, name="bblogger")
+        ti = h.open_writer(TI, "Fast")
+        ti.set_auto_timestamping(False)
+        h.step()  # the recorder picks the new interface up (observer, then a re-scan)
+        n = 0
+        for _loop in range(3):
+            for _ in range(40):  # 40 writes between two loops, 1 ms apart
+                n += 1
+                ti.test_int = n
+                ti.set_timestamp(Time.from_float(1.0 + n / 1000))
+                ti.write()
+            ti.write()  # no new data: not a record
+            h.step()
+        thread: Any = h.thread("BBLoggerThread")
+        assert thread.dropped == 0
+    got = [m.values()["test_int"] for m in read_flushed(path)]
+    assert got == list(range(1, n + 1))

@@ -19,6 +19,7 @@ from fawkes.aspect import (
     LoggingAspect,
     WakeupHook,
 )
+from fawkes.blackboard import BBIL_FLAG_DATA, BlackBoardInterfaceListener
 from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
 from fawkes.core.thread import Thread
 from fawkes.errors import ConfigError
@@ -150,6 +151,21 @@ class _Recorded:
     last_ns: int
     typed: int | None = None  # the Foxglove-typed channel (schemas: foxglove)
     convert: Any = None
+    scratch: Any = None  # an unbound instance the queued blocks are decoded in
+    tap: Any = None
+
+
+class _Tap(BlackBoardInterfaceListener):
+    """Queues every write of one recorded interface (runs in the writer's thread)."""
+
+    def __init__(self, owner: BBLoggerThread, rec: _Recorded) -> None:
+        super().__init__(f"bblogger {rec.iface.uid()}")
+        self._owner = owner
+        self._rec = rec
+        self.bbil_add_data_interface(rec.iface)
+
+    def bb_interface_data_refreshed(self, iface: Interface) -> None:
+        self._owner._capture(self._rec)
 
 
 class BBLoggerThread(
@@ -160,6 +176,8 @@ class BBLoggerThread(
     Attributes:
         path: The file being written (after ``init()``).
         messages_written: Messages written so far.
+        dropped: Writes not recorded because more than ``max_queue`` were waiting (the
+            recorder fell behind; warned once).
         start_ns: The clock's time when the recording started, ns. An interface's state
             from before it is recorded with this log time (its own timestamp is the
             record's publish time), so replay does not wait through the time before.
@@ -182,6 +200,11 @@ class BBLoggerThread(
         self._last_flush = 0.0
         self._pending = False
         self._tf_channel: int | None = None
+        self._tap_lock = threading.Lock()
+        self._queue: list[tuple[_Recorded, bytes, bool]] = []
+        self._warned_drop = False
+        self.dropped = 0
+        self.max_queue = 1_000_000
 
     def init(self) -> None:
         """Open the output file, write the MCAP header and register the observer."""
@@ -262,13 +285,13 @@ class BBLoggerThread(
 
     def _write_views(self, rec: _Recorded, log_ns: int, publish_ns: int) -> None:
         if rec.typed is not None:
-            data = rec.convert(rec.iface).encode()
+            data = rec.convert(rec.scratch).encode()
             self._writer.add_message(rec.typed, log_ns, data, publish_ns, self.messages_written)
-        if self._tf_channel is not None and rec.iface.type_name() == "TransformInterface":
+        if self._tf_channel is not None and rec.scratch.type_name() == "TransformInterface":
             from fawkes.plugins.foxglove.convert import frame_transforms
             from fawkes.tf import stamped_from_interface
 
-            tf = stamped_from_interface(rec.iface)
+            tf = stamped_from_interface(rec.scratch)
             if tf is not None:
                 data = frame_transforms([tf], ns_to_time(log_ns)).encode()
                 self._writer.add_message(
@@ -297,31 +320,60 @@ class BBLoggerThread(
                 {"type": cls.type_name(), "id": info.id, "hash": cls.hash_printable()},
             )
             rec = _Recorded(iface, channel, 0)
+            rec.scratch = cls()
             if typed is not None:
                 rec.typed = self._writer.register_channel(
                     info.uid, "protobuf", typed[0], {VIEW_METADATA: "foxglove"}
                 )
                 rec.convert = typed[1]
             self._recorded[info.uid] = rec
+            rec.tap = _Tap(self, rec)
+            self.blackboard.register_listener(rec.tap, BBIL_FLAG_DATA)
+            self._capture(rec, initial=True)
 
-    def loop(self) -> None:
-        """Record every interface whose timestamp changed; re-scan after a creation."""
-        if self._observer.dirty.is_set():
-            self._scan()
-        now_ns = time_to_ns(self.clock.now())
-        raw = self.settings.encoding == "raw"
-        for rec in self._recorded.values():
+    def _capture(self, rec: _Recorded, initial: bool = False) -> None:
+        """Queue the interface's current data (in the writer's thread for every write)."""
+        with self._tap_lock:
             iface = rec.iface
             if not iface.is_valid():
-                continue
+                return
             iface.read()
-            ns = time_to_ns(iface.timestamp())
-            if ns == rec.last_ns or ns == 0:
+            data = iface.to_bytes()
+            if len(self._queue) >= self.max_queue:
+                self.dropped += 1
+                return
+            self._queue.append((rec, data, initial))
+
+    def loop(self) -> None:
+        """Write what the taps queued since the last loop; re-scan after a creation."""
+        if self._observer.dirty.is_set():
+            self._scan()
+        self._drain()
+        if self.dropped and not self._warned_drop:
+            self._warned_drop = True
+            self.logger.log_warn(
+                self.name, f"{self.dropped} records dropped: the recorder cannot keep up"
+            )
+        if self._pending and time.monotonic() - self._last_flush >= self.settings.flush_interval:
+            self.flush()
+
+    def _drain(self) -> None:
+        with self._tap_lock:
+            items, self._queue = self._queue, []
+        if not items:
+            return
+        now_ns = time_to_ns(self.clock.now())
+        raw = self.settings.encoding == "raw"
+        foxglove = self.settings.schemas == "foxglove"
+        for rec, block, initial in items:
+            scratch = rec.scratch
+            scratch.from_bytes(block)
+            ns = time_to_ns(scratch.timestamp())
+            if ns == rec.last_ns or ns == 0:  # a write without new data, or never written
                 continue
-            first = rec.last_ns == 0
             rec.last_ns = ns
-            data = iface.to_bytes() if raw else json.dumps(iface.to_dict()).encode()
-            if first and ns < self.start_ns:
+            data = block if raw else json.dumps(scratch.to_dict()).encode()
+            if initial and ns < self.start_ns:
                 # the state the interface had when the recording started: stamped at the
                 # start (so the recording spans only its own time), the original time kept
                 # as the record's publish_time
@@ -329,12 +381,10 @@ class BBLoggerThread(
             else:
                 log_ns, publish_ns = ns, now_ns
             self._writer.add_message(rec.channel, log_ns, data, publish_ns, self.messages_written)
-            if self.settings.schemas == "foxglove":
+            if foxglove:
                 self._write_views(rec, log_ns, publish_ns)
             self.messages_written += 1
             self._pending = True
-        if self._pending and time.monotonic() - self._last_flush >= self.settings.flush_interval:
-            self.flush()
 
     def flush(self) -> None:
         """Close the current chunk and push it to the OS (readable after a crash)."""
@@ -344,10 +394,15 @@ class BBLoggerThread(
         self._last_flush = time.monotonic()
 
     def finalize(self) -> None:
-        """Finish the file (summary, footer) and close it."""
+        """Record what is still queued, finish the file (summary, footer) and close it."""
         self.blackboard.unregister_observer(self._observer)
+        for rec in self._recorded.values():
+            if rec.tap is not None:
+                self.blackboard.unregister_listener(rec.tap)
+                rec.tap = None
         try:
             if self._writer is not None:
+                self._drain()
                 self._writer.finish()
         finally:
             self._writer = None
