@@ -168,8 +168,11 @@ def test_enum_item_names_are_accepted(a: Any) -> None:
     msg = AllTypes.PaintMessage(new_color="BLUE")
     assert msg.new_color is AllTypes.Color.BLUE
     before = a.to_bytes()
-    with pytest.raises(ValueError, match=r"AllTypesInterface\.color': 'PURPLE' is not an item "
-                       r"of Color \(one of RED, "):
+    with pytest.raises(
+        ValueError,
+        match=r"AllTypesInterface\.color': 'PURPLE' is not an item "
+        r"of Color \(one of RED, ",
+    ):
         a.color = "PURPLE"
     assert a.to_bytes() == before
 
