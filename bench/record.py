@@ -8,6 +8,9 @@ once with ``bblogger`` recording every interface (JSON). Measured in the same ru
   the recorder minus without it. Baseline: the process's CPU without the recorder.
 - **P19recmb** — MB the recording grows per minute. No baseline.
 
+``--quick`` (the smoke test) runs the sim alone for 0.3 s: it shows the harness works, the
+figures mean nothing then.
+
 Extras: ``dropped`` (writes of the 1 kHz interface that are not in the file, must be 0),
 ``writes`` (how many it wrote), ``records`` (messages in the file), ``seconds``.
 """
@@ -28,7 +31,7 @@ __all__ = ["BENCHMARKS"]
 DEMO = "sim,static_transforms,localization,navigator,agent"
 
 
-def _session(seconds: float, record_to: Path | None) -> dict[str, Any]:
+def _session(seconds: float, record_to: Path | None, plugins: str = DEMO) -> dict[str, Any]:
     from fawkes import Application
     from fawkes.clock import Time
     from fawkes.config import Configuration, default_config_dir
@@ -44,7 +47,7 @@ def _session(seconds: float, record_to: Path | None) -> dict[str, Any]:
     writes = 0
     try:
         app.start()
-        app.plugin_manager.load(DEMO)
+        app.plugin_manager.load(plugins)
         fast = app.blackboard.open_for_writing(TestInterface, "Fast1kHz", "bench")
         fast.set_auto_timestamping(False)
         recorder: Any = None
@@ -89,11 +92,13 @@ def _runs(ctx: Context) -> dict[str, Any]:
     def factory() -> Iterator[dict[str, Any]]:
         from fawkes.plugins._mcap import read_flushed
 
-        seconds = 1.0 if ctx.quick else 20.0
+        # quick (the smoke test): the sim alone for a moment, only to show the harness works
+        seconds = 0.3 if ctx.quick else 20.0
+        plugins = "sim" if ctx.quick else DEMO
         with tempfile.TemporaryDirectory(prefix="fawkes-bench-rec-") as d:
             path = Path(d) / "demo.mcap"
-            without = _session(seconds, None)
-            with_rec = _session(seconds, path)
+            without = _session(seconds, None, plugins)
+            with_rec = _session(seconds, path, plugins)
             msgs = list(read_flushed(path))
             fast = [m for m in msgs if m.topic == "TestInterface::Fast1kHz"]
             yield {
