@@ -156,3 +156,29 @@ def test_every_write_is_recorded_not_one_per_loop(tmp_path: Path) -> None:
         assert thread.dropped == 0
     got = [m.values()["test_int"] for m in read_flushed(path)]
     assert got == list(range(1, n + 1))
+
+
+def test_recorder_uses_the_interfaces_own_class(tmp_path: Path) -> None:
+    """With the C++ TestInterface XML in the interface paths (another hash than the bundled
+    one), the bundled TestInterface an instance writes is still recorded, by its own class."""
+    from fawkes.interface import registry
+
+    corpus = Path(__file__).resolve().parents[2] / ".." / "shared" / "fawkes-interfaces"
+    if not (corpus / "TestInterface.xml").is_file():
+        pytest.skip(f"the interface corpus is missing: {corpus} (shared/ beside the repository)")
+    registry.add_path(corpus)  # the suite's conftest restores the registry afterwards
+    assert registry.get("TestInterface").hash() != TI.hash()
+    path = tmp_path / "own.mcap"
+    with Harness(config={"/fawkes/bblogger/file": str(path)}) as h:
+        ti = h.open_writer(TI, "Bundled")
+        h.load(BBLoggerPlugin, name="bblogger")
+        ti.test_int = 5
+        ti.write()
+        h.step()
+    [m] = list(read_flushed(path))
+    assert m.hash == TI.hash_printable() and m.values()["test_int"] == 5
+    with Harness(config={"/fawkes/bblogreplay/file": str(path)}) as h:  # and replayed
+        h.load(BBLogReplayPlugin, name="bblogreplay")
+        h.step()
+        replayed = h.app.blackboard.open_for_reading(TI, "Bundled")
+        assert replayed.test_int == 5

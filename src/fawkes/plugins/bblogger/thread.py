@@ -22,7 +22,7 @@ from fawkes.aspect import (
 from fawkes.blackboard import BBIL_FLAG_DATA, BlackBoardInterfaceListener
 from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
 from fawkes.core.thread import Thread
-from fawkes.errors import ConfigError
+from fawkes.errors import ConfigError, InterfaceVersionMismatchError
 from fawkes.interface.interface import Interface
 from fawkes.plugins._mcap import (
     ENCODINGS,
@@ -38,7 +38,13 @@ from fawkes.plugins._mcap import (
     time_to_ns,
 )
 
-__all__ = ["PREFIX", "BBLoggerThread", "LoggerSettings", "parse_settings"]
+__all__ = [
+    "PREFIX",
+    "BBLoggerThread",
+    "LoggerSettings",
+    "open_existing_reader",
+    "parse_settings",
+]
 
 PREFIX = "/fawkes/bblogger"
 SCHEMAS = ("fawkes", "foxglove")
@@ -130,6 +136,32 @@ def parse_settings(config: Any) -> LoggerSettings:
     )
 
 
+def open_existing_reader(blackboard: Any, info: Any, owner: str | None = None) -> Interface:
+    """A reader of the existing interface ``info`` (an ``InterfaceInfo``), by its own class.
+
+    Opening by type name resolves through the registry, which may know another definition
+    of the type (an XML directory in ``/fawkes/interfaces/paths`` with the C++
+    ``TestInterface`` while the instance uses the bundled one): then the bundled class with the
+    interface's hash is used.
+
+    Raises:
+        InterfaceVersionMismatchError: If no known class has the interface's hash.
+    """
+    import importlib
+
+    from fawkes.interface import registry
+
+    cls = registry.resolve(info.type)
+    if cls is not None and cls.hash() != info.hash:
+        bundled = getattr(importlib.import_module("fawkes.interfaces"), info.type, None)
+        if bundled is not None and bundled.hash() == info.hash:
+            cls = bundled
+    iface: Interface = blackboard.open_for_reading(
+        info.type if cls is None else cls, info.id, owner
+    )
+    return iface
+
+
 class _Observer(BlackBoardInterfaceObserver):
     """Sets a flag when a matching interface is created (the loop then re-scans)."""
 
@@ -201,6 +233,7 @@ class BBLoggerThread(
         self._pending = False
         self._tf_channel: int | None = None
         self._tap_lock = threading.Lock()
+        self._refused: set[str] = set()
         self._queue: list[tuple[_Recorded, bytes, bool]] = []
         self._warned_drop = False
         self.dropped = 0
@@ -303,9 +336,14 @@ class BBLoggerThread(
         for info in self.blackboard.list():
             if info.uid in self._recorded or not self._matches(info.type, info.id):
                 continue
-            if info.writer == self.blackboard_owner:
+            if info.writer == self.blackboard_owner or info.uid in self._refused:
                 continue
-            iface = self.blackboard.open_for_reading(info.type, info.id)
+            try:
+                iface = open_existing_reader(self.blackboard, info)
+            except InterfaceVersionMismatchError as e:  # skip it, record the others
+                self._refused.add(info.uid)
+                self.logger.log_warn(self.name, f"not recording {info.uid}: {e}")
+                continue
             cls = type(iface)
             enc = (
                 JSON_MESSAGE_ENCODING

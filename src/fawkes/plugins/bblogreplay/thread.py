@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -88,6 +89,12 @@ def _resolve(msg: RecordedMessage) -> type[Interface]:
             "(register it or add its XML directory to the interface registry)",
             uid=msg.topic,
         )
+    if msg.hash and msg.hash.upper() != cls.hash_printable():
+        # the registry may know another definition of the type (an XML path): the bundled
+        # class is the one if it has the recorded hash
+        bundled = getattr(importlib.import_module("fawkes.interfaces"), msg.type_name, None)
+        if bundled is not None and bundled.hash_printable() == msg.hash.upper():
+            return bundled  # type: ignore[no-any-return]
     if msg.hash and msg.hash.upper() != cls.hash_printable():
         raise InterfaceVersionMismatchError(
             f"bblogreplay: recorded interface {msg.topic} has hash {msg.hash.upper()}, "

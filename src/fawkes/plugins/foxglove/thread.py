@@ -40,10 +40,10 @@ from fawkes.aspect import (
 )
 from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
 from fawkes.core.thread import Thread
-from fawkes.errors import ConfigError
+from fawkes.errors import ConfigError, InterfaceVersionMismatchError
 from fawkes.interface.interface import Interface
 from fawkes.plugins._mcap import json_schema, time_to_ns
-from fawkes.plugins.bblogger.thread import parse_patterns
+from fawkes.plugins.bblogger.thread import open_existing_reader, parse_patterns
 from fawkes.plugins.foxglove.convert import (
     converter_for,
     frame_transforms,
@@ -228,6 +228,7 @@ class FoxgloveThread(
         self.messages_sent = 0
         self.messages_received = 0
         self._served: dict[str, _Served] = {}
+        self._refused: set[str] = set()
         self._observer = _Observer(settings.patterns)
         self._incoming: queue.SimpleQueue[tuple[str, str, bytes]] = queue.SimpleQueue()
         self._resend = threading.Event()
@@ -318,7 +319,14 @@ class FoxgloveThread(
         for info in self.blackboard.list():
             if info.uid in self._served or not self._matches(info.type, info.id):
                 continue
-            iface = self.blackboard.open_for_reading(info.type, info.id)
+            if info.uid in self._refused:
+                continue
+            try:
+                iface = open_existing_reader(self.blackboard, info)
+            except InterfaceVersionMismatchError as e:  # serve the others
+                self._refused.add(info.uid)
+                self.logger.log_warn(self.name, f"not serving {info.uid}: {e}")
+                continue
             cls = type(iface)
             meta = {"type": cls.type_name(), "id": info.id, "hash": cls.hash_printable()}
             typed = converter_for(cls.type_name())
