@@ -21,8 +21,10 @@ PACKAGES = [
     "fawkes.testing",
     "fawkes.control",
     "fawkes.netcomm",
+    "fawkes.net",
     "fawkes.webview",
     "fawkes.tf",
+    "fawkes.plugins.ros2",
 ]
 
 
@@ -84,6 +86,14 @@ SPEC_NAMES = {
         "static_transforms_from_config",
     ],
     "fawkes.netcomm": ["FawkesNetworkClient", "FawkesRemoteBlackBoard"],
+    "fawkes.net": [
+        "RemoteBlackBoard",
+        "ZenohControlClient",
+        "NetworkHub",
+        "local_endpoint",
+        "parse_remote",
+        "list_instances",
+    ],
 }
 
 
@@ -121,7 +131,7 @@ def test_error_tree_is_rooted_and_complete() -> None:
         "SyncPointError": [],
         "PluginError": ["PluginNotFoundError", "PluginLoadError", "PluginUnloadError"],
         "ConfigError": ["ConfigEntryNotFoundError", "ConfigTypeMismatchError"],
-        "NetworkError": [],
+        "NetworkError": ["AccessDeniedError"],
         "TransformError": ["UnknownFrameError", "ConnectivityError", "ExtrapolationError"],
     }
     root = fawkes.errors.FawkesError
