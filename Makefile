@@ -6,7 +6,7 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 RUN_EXTRAS := net,web,sim,reload
-TEST_EXTRAS := dev,net,web,sim,record,reload,ros2
+TEST_EXTRAS := dev,net,web,sim,record,reload,ros2,foxglove
 RUN_STAMP := $(VENV)/.installed-run
 STAMP := $(VENV)/.installed
 

@@ -23,6 +23,7 @@ PACKAGES = [
     "fawkes.netcomm",
     "fawkes.net",
     "fawkes.webview",
+    "fawkes.tf",
     "fawkes.plugins.ros2",
 ]
 
@@ -74,6 +75,15 @@ SPEC_NAMES = {
         "SyncPointManagerAspect",
         "SyncPointAspect",
         "WebviewAspect",
+        "TransformAspect",
+    ],
+    "fawkes.tf": [
+        "Transformer",
+        "TransformPublisher",
+        "TransformListener",
+        "StampedTransform",
+        "Transform",
+        "static_transforms_from_config",
     ],
     "fawkes.netcomm": ["FawkesNetworkClient", "FawkesRemoteBlackBoard"],
     "fawkes.net": [
@@ -126,6 +136,7 @@ def test_error_tree_is_rooted_and_complete() -> None:
             "ConfigValueError",
         ],
         "NetworkError": ["AccessDeniedError"],
+        "TransformError": ["UnknownFrameError", "ConnectivityError", "ExtrapolationError"],
     }
     root = fawkes.errors.FawkesError
     for branch, leaves in expected.items():
