@@ -23,6 +23,7 @@ PACKAGES = [
     "fawkes.netcomm",
     "fawkes.net",
     "fawkes.webview",
+    "fawkes.tf",
     "fawkes.plugins.ros2",
 ]
 
@@ -74,6 +75,15 @@ SPEC_NAMES = {
         "SyncPointManagerAspect",
         "SyncPointAspect",
         "WebviewAspect",
+        "TransformAspect",
+    ],
+    "fawkes.tf": [
+        "Transformer",
+        "TransformPublisher",
+        "TransformListener",
+        "StampedTransform",
+        "Transform",
+        "static_transforms_from_config",
     ],
     "fawkes.netcomm": ["FawkesNetworkClient", "FawkesRemoteBlackBoard"],
     "fawkes.net": [
@@ -120,8 +130,13 @@ def test_error_tree_is_rooted_and_complete() -> None:
         ],
         "SyncPointError": [],
         "PluginError": ["PluginNotFoundError", "PluginLoadError", "PluginUnloadError"],
-        "ConfigError": ["ConfigEntryNotFoundError", "ConfigTypeMismatchError"],
+        "ConfigError": [
+            "ConfigEntryNotFoundError",
+            "ConfigTypeMismatchError",
+            "ConfigValueError",
+        ],
         "NetworkError": ["AccessDeniedError"],
+        "TransformError": ["UnknownFrameError", "ConnectivityError", "ExtrapolationError"],
     }
     root = fawkes.errors.FawkesError
     for branch, leaves in expected.items():
@@ -131,6 +146,7 @@ def test_error_tree_is_rooted_and_complete() -> None:
             assert issubclass(getattr(fawkes.errors, leaf), b), leaf
     assert issubclass(fawkes.errors.ConfigEntryNotFoundError, KeyError)
     assert issubclass(fawkes.errors.ConfigTypeMismatchError, TypeError)
+    assert issubclass(fawkes.errors.ConfigValueError, ValueError)
     assert issubclass(fawkes.errors.NetworkError, ConnectionError)
     assert issubclass(fawkes.errors.AspectNotInitializedError, AttributeError)
     for name in fawkes.errors.__all__:

@@ -39,9 +39,15 @@ that a Python programmer would expect (``KeyError``, ``TypeError``, ``Connection
     │   └── PluginUnloadError
     ├── ConfigError                         (.path)
     │   ├── ConfigEntryNotFoundError        also KeyError
-    │   └── ConfigTypeMismatchError         also TypeError
+    │   ├── ConfigTypeMismatchError         also TypeError
+    │   └── ConfigValueError                also ValueError
     ├── NetworkError                        also ConnectionError
     │   └── AccessDeniedError               a network peer may not do this (.what)
+    ├── TransformError                      (.target, .source)
+    │   ├── UnknownFrameError               a frame nobody published (.frame), also LookupError
+    │   ├── ConnectivityError               the frames are in disconnected trees
+    │   └── ExtrapolationError              time outside the buffered range (.time, .earliest,
+    │                                       .latest)
     └── ControlError                        a control request failed in the instance (.kind)
 
 Messages say what was wrong and with which value, e.g.
@@ -62,8 +68,11 @@ __all__ = [
     "ConfigEntryNotFoundError",
     "ConfigError",
     "ConfigTypeMismatchError",
+    "ConfigValueError",
+    "ConnectivityError",
     "ControlError",
     "DependencyViolationError",
+    "ExtrapolationError",
     "FawkesError",
     "InterfaceDefinitionError",
     "InterfaceError",
@@ -89,6 +98,8 @@ __all__ = [
     "SyncPointReleasedByOwnerError",
     "SyncPointTimeoutError",
     "ThreadError",
+    "TransformError",
+    "UnknownFrameError",
     "UnknownTypeError",
 ]
 
@@ -390,6 +401,13 @@ class ConfigTypeMismatchError(ConfigError, TypeError):
         ConfigError.__init__(self, message, path=path)
 
 
+class ConfigValueError(ConfigError, ValueError):
+    """A value has the right type but one the framework cannot use (``executor: bogus``)."""
+
+    def __init__(self, message: str, *, path: str | None = None) -> None:
+        ConfigError.__init__(self, message, path=path)
+
+
 # --------------------------------------------------------------------------- network
 
 
@@ -410,6 +428,64 @@ class AccessDeniedError(NetworkError):
     def __init__(self, message: str, *, what: str = "") -> None:
         super().__init__(message)
         self.what = what
+
+
+# --------------------------------------------------------------------------- transforms
+
+
+class TransformError(FawkesError):
+    """A transform between two coordinate frames could not be found (``fawkes.tf``).
+
+    Attributes:
+        target: The frame the result was asked in, if known.
+        source: The frame the data is given in, if known.
+    """
+
+    def __init__(self, message: str, *, target: str = "", source: str = "") -> None:
+        super().__init__(message)
+        self.target = target
+        self.source = source
+
+
+class UnknownFrameError(TransformError, LookupError):
+    """A frame that no transform names (not published, or expired from the buffer).
+
+    Attributes:
+        frame: The unknown frame.
+    """
+
+    def __init__(self, message: str, *, frame: str, target: str = "", source: str = "") -> None:
+        super().__init__(message, target=target, source=source)
+        self.frame = frame
+
+
+class ConnectivityError(TransformError):
+    """Both frames are known, but they lie in trees that no transform connects."""
+
+
+class ExtrapolationError(TransformError):
+    """The requested time lies outside the buffered range of a transform on the path.
+
+    Attributes:
+        time: The requested time, seconds (float).
+        earliest: The oldest buffered time of the offending link, seconds.
+        latest: The newest buffered time of the offending link, seconds.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        time: float,
+        earliest: float,
+        latest: float,
+        target: str = "",
+        source: str = "",
+    ) -> None:
+        super().__init__(message, target=target, source=source)
+        self.time = time
+        self.earliest = earliest
+        self.latest = latest
 
 
 # --------------------------------------------------------------------------- control

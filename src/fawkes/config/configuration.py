@@ -73,8 +73,9 @@ class Configuration:
     ) -> None:
         self._lock = threading.RLock()
         self._defaults_dir = None if defaults_dir is None else Path(defaults_dir)
+        self._sources: dict[str, str] = {}
         self._defaults: dict[str, TypedValue] = (
-            {} if defaults_dir is None else load_defaults(defaults_dir)
+            {} if defaults_dir is None else load_defaults(defaults_dir, self._sources)
         )
         self._store = HostStore(db_path)
         self._handlers: list[ChangeHandler] = []
@@ -141,6 +142,79 @@ class Configuration:
             ConfigEntryNotFoundError: If no value is at the path.
         """
         return self.get_entry(path).is_default
+
+    def default_entry(self, path: str) -> ConfigEntry | None:
+        """The default-layer value at ``path``, also when a host value hides it; else None.
+
+        With :meth:`is_changed` this is what a config editor shows next to a host value
+        ("changed from 33333").
+        """
+        check_path(path)
+        with self._lock:
+            value = self._defaults.get(path)
+        return None if value is None else ConfigEntry(path, value.type, value.public(), True)
+
+    def is_changed(self, path: str) -> bool:
+        """True if a host value is at ``path`` and differs from the default (or has none).
+
+        A host value equal to its default (same type and value) is not a change: it is
+        what ``fawkes config list --changed`` leaves out and ``reset`` would not alter.
+        """
+        check_path(path)
+        with self._lock:
+            host = self._store.get(path)
+            default = self._defaults.get(path)
+        return host is not None and not _same(host, default)
+
+    def changed(self, prefix: str = "") -> list[ConfigEntry]:
+        """The host values below ``prefix`` that differ from the defaults, sorted by path.
+
+        Raises:
+            ValueError: If ``prefix`` is neither empty nor starts with ``/``.
+        """
+        check_prefix(prefix)
+        with self._lock:
+            host = self._store.items(prefix)
+            defaults = dict(self._defaults)
+        entries = [
+            ConfigEntry(p, v.type, v.public(), False)
+            for p, v in host
+            if not _same(v, defaults.get(p))
+        ]
+        entries.sort(key=lambda entry: entry.path)
+        return entries
+
+    def reset(self, prefix: str = "") -> list[str]:
+        """Erase every host value whose path starts with ``prefix`` (``""``: all of them).
+
+        Each is erased as :meth:`erase` does (handlers hear about each one); the defaults
+        show again.
+
+        Returns:
+            The paths erased, sorted.
+
+        Raises:
+            ValueError: If ``prefix`` is neither empty nor starts with ``/``.
+        """
+        check_prefix(prefix)
+        with self._lock:
+            paths = sorted(p for p, _ in self._store.items(prefix))
+        return [p for p in paths if self.erase(p)]
+
+    def origin(self, path: str) -> str:
+        """Where the value at ``path`` was written, for error messages about it.
+
+        ``"conf.d/robot.yaml:12"`` for a default read from YAML, ``"host database FILE"``
+        for a host value, ``"a default set in this process"`` for ``set_default_*`` (e.g.
+        ``fawkes run --set``), ``"no value"`` if nothing is at the path.
+        """
+        found = self._lookup(path)
+        if found is None:
+            return "no value"
+        if not found[1]:
+            return f"host database {self._store.name}"
+        with self._lock:
+            return self._sources.get(path, "a default set in this process")
 
     def get_type(self, path: str) -> str:
         """The type name of the value at ``path`` (``"uint"``, ``"string[]"``, ...).
@@ -356,11 +430,17 @@ class Configuration:
 
     # ---------------------------------------------------------------- defaults
 
-    def _set_default(self, path: str, make: Callable[[str], TypedValue]) -> None:
+    def _set_default(
+        self, path: str, make: Callable[[str], TypedValue], origin: str | None = None
+    ) -> None:
         check_path(path)
         value = make(path)
         with self._lock:
             self._defaults[path] = value
+            if origin is None:
+                self._sources.pop(path, None)
+            else:
+                self._sources[path] = origin
             hidden = self._store.get(path) is not None
         if not hidden:
             self._notify_changed(path, value)
@@ -405,9 +485,20 @@ class Configuration:
         """Set the default ``string[]`` at ``path`` (this process only)."""
         self._set_default(path, lambda p: make_value(p, "string[]", values))
 
-    def set_default_value(self, path: str, value: object, value_type: str | None = None) -> None:
-        """Set a default at ``path``, typed as :meth:`set_value` does (this process only)."""
-        self._set_default(path, lambda p: _typed(p, value, value_type))
+    def set_default_value(
+        self,
+        path: str,
+        value: object,
+        value_type: str | None = None,
+        *,
+        origin: str | None = None,
+    ) -> None:
+        """Set a default at ``path``, typed as :meth:`set_value` does (this process only).
+
+        ``origin`` says where the value was written (``"--set /x=1"``, ``"robot.yaml:4"``)
+        for :meth:`origin` and so for error messages about it.
+        """
+        self._set_default(path, lambda p: _typed(p, value, value_type), origin)
 
     def erase_default(self, path: str) -> bool:
         """Remove the default at ``path`` (this process only).
@@ -420,6 +511,7 @@ class Configuration:
         check_path(path)
         with self._lock:
             removed = self._defaults.pop(path, None) is not None
+            self._sources.pop(path, None)
             hidden = removed and self._store.get(path) is not None
         if removed and not hidden:
             self._notify_erased(path)
@@ -464,6 +556,11 @@ class Configuration:
                 handler.config_value_erased(path)
             except Exception:
                 _logger.exception("config change handler %r failed for %s", handler, path)
+
+
+def _same(host: TypedValue, default: TypedValue | None) -> bool:
+    """True if a host value equals the default (type and value; NaN equals NaN)."""
+    return default is not None and repr(host) == repr(default)
 
 
 def _typed(path: str, value: object, value_type: str | None) -> TypedValue:
