@@ -1,4 +1,4 @@
-"""Mutual TLS: the recipe in docs/security-network.md, run as written, and connected with.
+"""Mutual TLS: the recipe in docs/security.md, run as written, and connected with.
 
 Issue 10 item 2 (b): remote control over TCP only with credentials; a TLS setup a user can
 copy. The test runs the documented ``openssl`` block in a temporary directory, serves an
@@ -24,7 +24,7 @@ from fawkes.net import RemoteBlackBoard, ZenohControlClient
 from fawkes.plugin import Plugin
 
 REPO = Path(__file__).resolve().parents[2]
-DOC = REPO / "docs" / "security-network.md"
+DOC = REPO / "docs" / "security.md"
 
 
 class TlsPlugin(Plugin):

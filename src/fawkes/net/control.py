@@ -161,7 +161,7 @@ def parse_remote(spec: str, instance: str | None = None) -> tuple[str, str | Non
 
 #: Environment variable naming a Zenoh JSON5 file the ``fawkes`` tools use for ``-r``
 #: (credentials: ``transport/auth/usrpwd/...`` or TLS certificates, see
-#: ``docs/security-network.md``).
+#: ``docs/security.md``).
 CONFIG_ENV = "FAWKES_ZENOH_CONFIG"
 
 

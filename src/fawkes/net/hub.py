@@ -6,7 +6,7 @@ the blackboard (:mod:`fawkes.net._server`), remote control requests of the ``faw
 Its liveliness token ``fawkes/<instance>/alive`` tells remote sides that it is up; it is
 declared last on start and undeclared first on stop.
 
-Two trust domains, two sessions (see ``docs/security-network.md``):
+Two trust domains, two sessions (see ``docs/security.md``):
 
 - the **local** endpoint (``local`` in ``/fawkes/network/listen``, the default): a Unix socket
   ``unixsock-stream/<runtime dir>/<instance>.zenoh`` (mode 0600 in the 0700 runtime dir of the

@@ -13,13 +13,13 @@ fawkes:
     # (unixsock-stream/<runtime dir>/<instance>.zenoh, mode 0600): local tools reach it with
     # -r local/NAME and nobody else on the machine can connect. Add TCP endpoints only when
     # needed, e.g. ["local", "tcp/0.0.0.0:7447"]; a TCP peer then gets the blackboard and the
-    # log, and remote control only with credentials (auth below, docs/security-network.md).
+    # log, and remote control only with credentials (auth below, docs/security.md).
     listen: ["local"]
 
     # Make the TCP (non-local) data plane read-only: remote writers and messages refused
     read_only: false
 
-    # Credentials for network endpoints (see docs/security-network.md), e.g.
+    # Credentials for network endpoints (see docs/security.md), e.g.
     # auth:
     #   dictionary_file: /etc/fawkes/zenoh-users.txt   # "user:password" lines: peers log in
     #   tls:                                           # mutual TLS on tls/ endpoints
