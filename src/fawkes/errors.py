@@ -41,7 +41,10 @@ that a Python programmer would expect (``KeyError``, ``TypeError``, ``Connection
     │   ├── ConfigEntryNotFoundError        also KeyError
     │   └── ConfigTypeMismatchError         also TypeError
     ├── NetworkError                        also ConnectionError
-    └── ControlError                        a control request failed in the instance (.kind)
+    ├── ControlError                        a control request failed in the instance (.kind)
+    └── SkillError                          behaviour engine (.skill)
+        ├── SkillDefinitionError            a skill class is malformed (unknown state ...)
+        └── SkillStringError                bad skill string: syntax, unknown skill, bad argument
 
 Messages say what was wrong and with which value, e.g.
 ``interface TestInterface::A already has a writer (owner 'MotorThread')``.
@@ -78,6 +81,9 @@ __all__ = [
     "PluginLoadError",
     "PluginNotFoundError",
     "PluginUnloadError",
+    "SkillDefinitionError",
+    "SkillError",
+    "SkillStringError",
     "SyncPointAlreadyRegisteredError",
     "SyncPointError",
     "SyncPointInvalidComponentError",
@@ -403,3 +409,34 @@ class ControlError(FawkesError):
         super().__init__(message)
         self.kind = kind
         self.detail = detail
+
+
+# --------------------------------------------------------------------------- skiller
+
+
+class SkillError(FawkesError):
+    """The behaviour engine (``fawkes.skiller``) refused a skill or a skill string.
+
+    Attributes:
+        skill: The skill's name, or ``""`` if none is concerned.
+    """
+
+    def __init__(self, message: str, *, skill: str = "") -> None:
+        super().__init__(message)
+        self.skill = skill
+
+
+class SkillDefinitionError(SkillError):
+    """A skill class is malformed: a transition names an unknown state, a name is missing ..."""
+
+
+class SkillStringError(SkillError):
+    """A skill string cannot be run: a syntax error, an unknown skill or a bad argument.
+
+    Attributes:
+        text: The skill string.
+    """
+
+    def __init__(self, message: str, *, text: str, skill: str = "") -> None:
+        super().__init__(message, skill=skill)
+        self.text = text

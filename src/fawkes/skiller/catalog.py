@@ -1,0 +1,27 @@
+"""``SkillCatalogInterface``: the skiller's list of skills and its live state, for remote tools.
+
+The skiller writes ``SkillCatalogInterface::Skiller``: ``catalog`` is the JSON list of
+:meth:`SkillRegistry.describe` (name, doc, parameters, graph, source), ``state`` the JSON
+snapshot of the running skill string (active states, trace). ``fawkes skill list`` and
+``fawkes skill status`` read it through the ordinary blackboard operations of a running
+instance (locally or with ``-r``), so no tool needs a skiller-specific protocol.
+"""
+
+from __future__ import annotations
+
+from fawkes.interface import Interface, field
+
+__all__ = ["CATALOG_ID", "SkillCatalogInterface"]
+
+CATALOG_ID = "Skiller"
+"""The id the skiller writes the catalogue under."""
+
+
+class SkillCatalogInterface(Interface):
+    """The skills a skiller knows (JSON) and the state of its running skill string (JSON)."""
+
+    catalog: str = field(
+        "string", "JSON list of the skills: name, doc, parameters, graph.", length=65536
+    )
+    state: str = field("string", "JSON snapshot of the running skill string.", length=16384)
+    generation: int = field("uint32", "Grows whenever the catalogue changes (reload).")

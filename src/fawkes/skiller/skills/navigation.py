@@ -1,0 +1,128 @@
+"""Built-in skills of the demo robot on ``NavigatorInterface::Navigator``: goto, relgoto, stop.
+
+Each sends one command, then watches the navigator's ``msgid`` / ``final`` / ``error_code``:
+FINAL when it reports the command done without error, FAILED with an error naming the
+navigator's error code otherwise (or when there is no navigator). A skill reset while the
+robot still moves (a new skill string, StopExec) sends ``StopMessage`` for its command.
+"""
+
+from __future__ import annotations
+
+import math
+
+from fawkes.errors import NoWritingInstanceError
+from fawkes.interface.message import Message
+from fawkes.interfaces.navigator import NavigatorInterface
+from fawkes.skiller.hsm import Skill, T, on_exit, on_init
+
+__all__ = ["NAVIGATOR_ID", "Goto", "NavigatorSkill", "RelGoto", "Stop", "error_names"]
+
+NAVIGATOR_ID = "Navigator"
+"""The id of the navigator's interface."""
+
+
+def error_names(code: int) -> str:
+    """The ``ERROR_*`` constants or-ed into ``code``: ``"ERROR_OBSTRUCTION"``."""
+    names = [
+        n
+        for n in dir(NavigatorInterface)
+        if n.startswith("ERROR_") and n != "ERROR_NONE" and getattr(NavigatorInterface, n) & code
+    ]
+    return "|".join(sorted(names)) or str(code)
+
+
+class NavigatorSkill(Skill):
+    """Common part: send :meth:`command` in SEND, then wait in MOVING for the outcome."""
+
+    msgid = 0
+
+    def nav(self) -> NavigatorInterface:
+        return self.reader(NavigatorInterface, NAVIGATOR_ID)
+
+    def command(self) -> Message:
+        """The message to send (subclasses)."""
+        return NavigatorInterface.StopMessage()
+
+    def ours(self) -> bool:
+        return bool(self.nav().msgid == self.msgid)
+
+    @on_init("SEND")
+    def send(self) -> None:
+        try:
+            self.msgid = self.nav().msgq_enqueue(self.command())
+        except NoWritingInstanceError:
+            self.fail(f"no navigator: NavigatorInterface::{NAVIGATOR_ID} has no writer")
+
+    def arrived(self) -> bool:
+        nav = self.nav()
+        return self.ours() and bool(nav.final) and nav.error_code == 0
+
+    def nav_failed(self) -> bool:
+        nav = self.nav()
+        if self.ours() and nav.final and nav.error_code != 0:
+            code = int(nav.error_code)
+            self.error = f"the navigator failed: {error_names(code)} (error code {code})"
+            return True
+        return False
+
+    def navigator_gone(self) -> bool:
+        return not self.nav().has_writer()
+
+    @on_exit("MOVING")
+    def stop_unfinished(self) -> None:
+        nav = self.nav()
+        if self.running and self.ours() and not nav.final and nav.has_writer():
+            nav.msgq_enqueue(NavigatorInterface.StopMessage(msgid=self.msgid))
+
+    transitions = [
+        T("SEND", "MOVING", cond=True, desc="sent"),
+        T("MOVING", "FINAL", cond=arrived, desc="arrived"),
+        T("MOVING", "FAILED", cond=nav_failed, desc="navigator error"),
+        T("MOVING", "FAILED", cond=navigator_gone, desc="the navigator is gone"),
+    ]
+
+
+class Goto(NavigatorSkill):
+    """Drive to ``(x, y)`` with heading ``ori`` in the map frame, or to the map's ``place``.
+
+    ``ori`` left out (NaN) means any heading.
+    """
+
+    name = "goto"
+    states = ["SEND", "MOVING"]
+
+    def setup(
+        self, x: float = math.nan, y: float = math.nan, ori: float = math.nan, place: str = ""
+    ) -> None:
+        if not place and not (math.isfinite(x) and math.isfinite(y)):
+            self.fail("goto needs finite x and y (map frame), or place")
+        self.x, self.y, self.ori, self.place = x, y, ori, place
+
+    def command(self) -> Message:
+        if self.place:
+            return NavigatorInterface.PlaceGotoMessage(place=self.place)
+        return NavigatorInterface.CartesianGotoWithFrameMessage(
+            x=self.x, y=self.y, orientation=self.ori, target_frame="map"
+        )
+
+
+class RelGoto(NavigatorSkill):
+    """Drive ``x`` metres forward and ``y`` metres to the left of the robot (its frame)."""
+
+    name = "relgoto"
+    states = ["SEND", "MOVING"]
+
+    def setup(self, x: float, y: float, ori: float = math.nan) -> None:
+        self.x, self.y, self.ori = x, y, ori
+
+    def command(self) -> Message:
+        return NavigatorInterface.CartesianGotoWithFrameMessage(
+            x=self.x, y=self.y, orientation=self.ori, target_frame="base_link"
+        )
+
+
+class Stop(NavigatorSkill):
+    """Stop the robot (``StopMessage``); final when the navigator reports it."""
+
+    name = "stop"
+    states = ["SEND", "MOVING"]
