@@ -71,7 +71,7 @@ class NavigatorSkill(Skill):
     @on_exit("MOVING")
     def stop_unfinished(self) -> None:
         nav = self.nav()
-        if self.running and self.ours() and not nav.final and nav.has_writer():
+        if self.ours() and not nav.final and nav.has_writer():
             nav.msgq_enqueue(NavigatorInterface.StopMessage(msgid=self.msgid))
 
     transitions = [
