@@ -509,7 +509,8 @@ def test_shipped_demo_config_runs_the_demo() -> None:
     app = Application(cfg)
     try:
         app.plugin_manager.load("sim,localization,navigator,agent")
-        assert app.plugin_manager.loaded() == ["sim", "localization", "navigator", "agent"]
+        loaded = app.plugin_manager.loaded()
+        assert loaded == ["sim", "localization", "navigator", "skiller", "agent"]
         t0 = app.clock.now()
         app.step(40)
         assert app.clock.now() - t0 == pytest.approx(40 * 0.05, abs=1e-6)
@@ -538,7 +539,7 @@ def test_loading_the_sim_again_keeps_simulated_time_monotonic(run: Any) -> None:
 def test_unloading_the_demo_closes_its_interfaces(run: Any) -> None:
     app = run("sim,localization,navigator,agent")
     app.step(5)
-    for name in ("agent", "navigator", "localization", "sim"):
+    for name in ("agent", "skiller", "navigator", "localization", "sim"):
         app.plugin_manager.unload(name)
     assert app.blackboard.list_all() == []
     assert app.clock.source is None

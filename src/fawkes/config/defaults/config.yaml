@@ -37,4 +37,4 @@ fawkes:
   # Meta plugins: a name that loads a list of plugins in order (`fawkes run -p demo`).
   meta_plugins:
     # The simulated demo robot with the web view (what `make run` starts)
-    demo: sim,localization,navigator,agent,webview
+    demo: sim,localization,navigator,speech,skiller,agent,webview

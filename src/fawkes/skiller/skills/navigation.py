@@ -13,7 +13,7 @@ import math
 from fawkes.errors import NoWritingInstanceError
 from fawkes.interface.message import Message
 from fawkes.interfaces.navigator import NavigatorInterface
-from fawkes.skiller.hsm import Skill, T, on_exit, on_init
+from fawkes.skiller.hsm import Skill, T, on_exit, on_init, on_loop
 
 __all__ = ["NAVIGATOR_ID", "Goto", "NavigatorSkill", "RelGoto", "Stop", "error_names"]
 
@@ -35,6 +35,7 @@ class NavigatorSkill(Skill):
     """Common part: send :meth:`command` in SEND, then wait in MOVING for the outcome."""
 
     msgid = 0
+    acked = False
 
     def nav(self) -> NavigatorInterface:
         return self.reader(NavigatorInterface, NAVIGATOR_ID)
@@ -68,6 +69,17 @@ class NavigatorSkill(Skill):
     def navigator_gone(self) -> bool:
         return not self.nav().has_writer()
 
+    @on_loop("MOVING")
+    def watch(self) -> None:
+        if self.ours():
+            self.acked = True
+
+    def taken_over(self) -> bool:
+        return self.acked and not self.ours()
+
+    def not_taken(self) -> bool:
+        return not self.acked and not self.ours() and self.time_in_state() >= 5.0
+
     @on_exit("MOVING")
     def stop_unfinished(self) -> None:
         nav = self.nav()
@@ -79,6 +91,8 @@ class NavigatorSkill(Skill):
         T("MOVING", "FINAL", cond=arrived, desc="arrived"),
         T("MOVING", "FAILED", cond=nav_failed, desc="navigator error"),
         T("MOVING", "FAILED", cond=navigator_gone, desc="the navigator is gone"),
+        T("MOVING", "FAILED", cond=taken_over, desc="another command took over the navigator"),
+        T("MOVING", "FAILED", cond=not_taken, desc="the navigator did not take the command in 5 s"),
     ]
 
 

@@ -9,7 +9,7 @@
 #   Position3DInterface::Pose         localization  estimated pose, frame map
 #   NavigatorInterface::Navigator     navigator   goals, status (final, error_code, dest_*)
 #   NavPathInterface::NavPath         navigator   planned path, nodes "x,y" in frame map
-#   SwitchInterface::Agent            agent       enabled while the agent patrols
+#   SwitchInterface::Agent            agent       enabled while the agent patrols (via skiller)
 
 demo:
   # The world: a bundled map name (office) or a path to a map YAML file
@@ -133,6 +133,12 @@ demo:
     # After another command took over the navigator, resume the patrol this long after it
     # ended; seconds
     resume_after: 10.0
+
+    # Times a failed waypoint is tried again before it is skipped
+    retries: 1
+
+    # Say something at each stop (when the speech plugin runs)
+    speak: true
 
     # Patrol from the start (SwitchInterface::Agent enables and disables it at run time)
     enabled: true
