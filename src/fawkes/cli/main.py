@@ -31,6 +31,7 @@ TOOLS: tuple[str, ...] = (
     "fawkes.cli.log",
     "fawkes.cli.stats",
     "fawkes.cli.instances",
+    "fawkes.cli.skill",
 )
 
 

@@ -3,13 +3,14 @@
 The skiller writes ``SkillCatalogInterface::Skiller``: ``catalog`` is the JSON list of
 :meth:`SkillRegistry.describe` (name, doc, parameters, graph, source), ``state`` the JSON
 snapshot of the running skill string (active states, trace). ``fawkes skill list`` and
-``fawkes skill status`` read it through the ordinary blackboard operations of a running
-instance (locally or with ``-r``), so no tool needs a skiller-specific protocol.
+``fawkes skill status`` read it, and ``fawkes skill stop`` sends its StopMessage, through the
+ordinary blackboard operations of a running instance (locally or with ``-r``), so no tool
+needs a skiller-specific protocol.
 """
 
 from __future__ import annotations
 
-from fawkes.interface import Interface, field
+from fawkes.interface import Interface, Message, field
 
 __all__ = ["CATALOG_ID", "SkillCatalogInterface"]
 
@@ -25,3 +26,7 @@ class SkillCatalogInterface(Interface):
     )
     state: str = field("string", "JSON snapshot of the running skill string.", length=16384)
     generation: int = field("uint32", "Grows whenever the catalogue changes (reload).")
+
+    class StopMessage(Message):
+        """Stop the running skill string if no reader holds exclusive control (for tools whose
+        requests each use a reader of their own: acquire, StopExec and release in one)."""

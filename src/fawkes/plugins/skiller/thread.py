@@ -225,6 +225,15 @@ class SkillerThread(
                 if not controller or controller == src:
                     self._restart()
                     changed = True
+        while True:
+            tool: Any = self.catalog.msgq_pop()
+            if tool is None:
+                break
+            if tool.type_name() == "StopMessage":
+                if sk.exclusive_controller:
+                    self.messages_ignored += 1
+                else:
+                    pending = _STOP
         if pending is _STOP:
             self._stop()
             changed = True
