@@ -9,10 +9,10 @@ from collections.abc import Iterator
 from typing import Any
 
 import pytest
-from webview.conftest import Running, start_app
-from webview.test_browser import CHROMIUM, CHROMIUM_ARGS
 
 from fawkes.testing import wait_until
+from webview.conftest import Running, start_app
+from webview.test_browser import CHROMIUM, CHROMIUM_ARGS
 
 
 @pytest.fixture(scope="module")

@@ -228,6 +228,7 @@ class Skill:
     _subskills: ClassVar[dict[str, SubSkill]] = {}
     _state_names: ClassVar[tuple[str, ...]] = ()
     _by_src: ClassVar[dict[str, tuple[T, ...]]] = {}
+    _params: ClassVar[tuple[inspect.Parameter, ...] | None] = None
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -309,12 +310,16 @@ class Skill:
     @classmethod
     def parameters(cls) -> list[inspect.Parameter]:
         """The keyword parameters of :meth:`setup` (the skill's arguments)."""
-        sig = inspect.signature(cls.setup)
-        return [
-            p
-            for p in list(sig.parameters.values())[1:]
-            if p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)
-        ]
+        cached = cls.__dict__.get("_params")
+        if cached is None:
+            sig = inspect.signature(cls.setup)
+            cached = tuple(
+                p
+                for p in list(sig.parameters.values())[1:]
+                if p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)
+            )
+            cls._params = cached
+        return list(cached)
 
     @classmethod
     def describe(cls) -> dict[str, Any]:

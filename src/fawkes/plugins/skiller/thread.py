@@ -323,13 +323,18 @@ class SkillerThread(
             cat.generation = self.registry.generation
         state: dict[str, Any] = {}
         if ex is not None:
-            snap = ex.snapshot()
             state = {
-                "text": snap["text"],
-                "status": snap["status"],
-                "error": snap["error"],
-                "active": [c["active"] for c in snap["calls"]],
-                "trace": [c["trace"][-10:] for c in snap["calls"]],
+                "text": ex.text,
+                "status": ex.status.name,
+                "error": ex.error,
+                "active": [s.active_path() for s in ex.skills],
+                "trace": [
+                    [
+                        {"src": t.src, "dst": t.dst, "reason": t.reason, "time": t.time}
+                        for t in list(s.trace)[-10:]
+                    ]
+                    for s in ex.skills
+                ],
             }
         text = json.dumps(state, separators=(",", ":"))
         cat.state = text if len(text.encode()) < 16384 else json.dumps({"truncated": True})
