@@ -22,6 +22,7 @@ PACKAGES = [
     "fawkes.control",
     "fawkes.netcomm",
     "fawkes.webview",
+    "fawkes.skiller",
 ]
 
 
@@ -112,6 +113,7 @@ def test_error_tree_is_rooted_and_complete() -> None:
         "PluginError": ["PluginNotFoundError", "PluginLoadError", "PluginUnloadError"],
         "ConfigError": ["ConfigEntryNotFoundError", "ConfigTypeMismatchError"],
         "NetworkError": [],
+        "SkillError": ["SkillDefinitionError", "SkillStringError"],
     }
     root = fawkes.errors.FawkesError
     for branch, leaves in expected.items():
