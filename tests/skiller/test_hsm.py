@@ -293,3 +293,28 @@ def test_describe_lists_parameters_and_graph() -> None:
     assert names == ["WAIT", "FINAL", "FAILED"]
     kinds = {(e["src"], e["dst"], e["kind"]) for e in d["graph"]["transitions"]}
     assert ("WAIT", "FAILED", "timeout") in kinds
+
+
+class Impatient(Skill):
+    """Runs patience(limit) as a sub-skill but leaves after 1 s on its own timeout."""
+
+    name = "impatient"
+    states = [SubSkill("INNER", "patience", args={"limit": 10.0}), "GAVE_UP"]
+    transitions = [
+        T("INNER", "GAVE_UP", timeout=1.0, desc="too slow"),
+        T("GAVE_UP", "FINAL", cond=True),
+    ]
+
+
+def test_leaving_a_sub_skill_state_by_timeout_resets_the_sub_skill(ctx: Any) -> None:
+    h, c = ctx
+    c.registry.add(Impatient)
+    sk = c.create("impatient", {})
+    inner = sk.sub
+    assert inner is not None and inner.name == "patience"
+    h.clock.advance(0.5)
+    assert sk.step() is S.S_RUNNING
+    h.clock.advance(0.5)
+    assert sk.step() is S.S_FINAL
+    assert inner.status is S.S_INACTIVE and sk.sub is None
+    assert [t.reason for t in sk.trace] == ["too slow", "always"]

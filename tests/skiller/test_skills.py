@@ -240,3 +240,15 @@ def test_catalogue_interface_describes_state(h: Harness) -> None:
     state = json.loads(cat.state)
     assert state["status"] == "S_RUNNING"
     assert state["active"] == [["wait:WAITING"]]
+
+
+def test_a_path_skill_replaces_a_builtin_until_its_file_is_gone(tmp_path: Path) -> None:
+    f = tmp_path / "mywait.py"
+    f.write_text(SKILL_V1.replace('"probe"', '"wait"'))
+    reg = SkillRegistry()
+    assert reg.discover([str(tmp_path)]) == {}
+    assert reg.sources["wait"].kind == "path"
+    f.unlink()
+    assert reg.check_reload() == [str(f)]
+    assert reg.sources["wait"].kind == "builtin"
+    assert reg.get("wait") is not None and reg.get("wait").__module__.endswith("basic")  # type: ignore[union-attr]

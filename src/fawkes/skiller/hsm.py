@@ -559,6 +559,9 @@ class Skill:
                 f"more than {MAX_CHAINED_TRANSITIONS} chained transitions in one cycle "
                 f"(last {src} -> {dst}): the state machine loops without waiting"
             )
+        if self.sub is not None:  # left by a transition of its own while the sub-skill ran
+            self.sub.reset()
+            self.sub = None
         self._in_state = False
         self._hooks_of("exit", src)
         now = self.ctx.now()

@@ -82,6 +82,7 @@ class SkillRegistry:
         self._skills: dict[str, type[Skill]] = {}
         self.sources: dict[str, SkillSource] = {}
         self.errors: dict[str, str] = {}
+        self._shadowed: dict[str, list[tuple[type[Skill], SkillSource]]] = {}
         self._paths: list[Path] = []
         self._files: dict[Path, tuple[int, int, list[str]]] = {}
         self.generation = 0
@@ -111,14 +112,23 @@ class SkillRegistry:
         """
         if not (inspect.isclass(cls) and issubclass(cls, Skill) and cls.name and cls.states):
             raise SkillDefinitionError(f"{cls!r} is not a skill class with a name and states")
+        src = source or SkillSource("added", cls.__module__)
+        old = self._skills.get(cls.name)
+        if old is not None and self.sources[cls.name].origin != src.origin:
+            self._shadowed.setdefault(cls.name, []).append((old, self.sources[cls.name]))
         self._skills[cls.name] = cls
-        self.sources[cls.name] = source or SkillSource("added", cls.__module__)
+        self.sources[cls.name] = src
         self.generation += 1
 
     def remove(self, name: str) -> None:
-        """Forget skill ``name`` (a no-op if unknown)."""
+        """Forget skill ``name`` (a no-op if unknown); a skill it replaced comes back."""
         if self._skills.pop(name, None) is not None:
             self.sources.pop(name, None)
+            shadowed = self._shadowed.get(name)
+            if shadowed:
+                cls, src = shadowed.pop()
+                self._skills[name] = cls
+                self.sources[name] = src
             self.generation += 1
 
     def describe(self) -> list[dict[str, object]]:
