@@ -115,6 +115,7 @@ class SkillerThread(
         self._next_reload = 0.0
         self._catalog_gen = -1
         self._state_key: Any = None
+        self._exec_count = 0
         self.web_reader: Any = None
         self.messages_ignored = 0
         try:
@@ -260,6 +261,7 @@ class SkillerThread(
             self.execution = None
         sk.skill_string = fit(text, 1024)
         sk.msgid = msg.id()
+        self._exec_count += 1
         try:
             self.execution = self.ctx.execute(text)
         except SkillStringError as e:
@@ -287,6 +289,7 @@ class SkillerThread(
         sk.msgid = 0
         sk.error = ""
         sk.status = SkillStatus.S_INACTIVE
+        self._exec_count += 1
 
     def _restart(self) -> None:
         """RestartInterpreterMessage: stop the skill string, forget and re-discover skills."""
@@ -305,7 +308,7 @@ class SkillerThread(
         ex = self.execution
         key = (
             self.registry.generation,
-            id(ex),
+            self._exec_count,
             None if ex is None else tuple(tuple(s.active_path()) for s in ex.skills),
             None if ex is None else ex.status,
         )
