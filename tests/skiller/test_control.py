@@ -188,3 +188,22 @@ def test_catalog_lists_the_builtin_skills(h: Harness) -> None:
     params = [p["name"] for p in skills["goto"]["parameters"]]
     assert params == ["x", "y", "ori", "place"]
     assert skills["wait"]["doc"].startswith("Wait until")
+
+
+def test_debug_interface_draws_the_running_skill_as_dot(h: Harness) -> None:
+    from fawkes.interfaces import SkillerDebugInterface
+
+    (a,) = readers(h, 1)
+    a.msgq_enqueue(Exec(skill_string="wait(seconds=1)"))
+    h.step()
+    dbg: Any = h.read("SkillerDebugInterface::Skiller")
+    assert dbg.graph_fsm == "wait"
+    assert dbg.graph.startswith('digraph "wait" {')
+    assert '"WAITING" [style="rounded,filled,bold", fillcolor=gold' in dbg.graph
+    assert '"WAITING" -> "FINAL" [label="time is up"];' in dbg.graph
+    h.send(dbg, SkillerDebugInterface.SetGraphColoredMessage(graph_colored=False))
+    h.send(dbg, SkillerDebugInterface.SetGraphMessage(graph_fsm="goto"))
+    h.step()
+    dbg.read()
+    assert dbg.graph_fsm == "goto" and "fillcolor" not in dbg.graph
+    assert '"SEND" -> "MOVING"' in dbg.graph

@@ -44,6 +44,7 @@ from fawkes.core import Thread
 from fawkes.errors import SkillStringError
 from fawkes.interface.interface import Interface
 from fawkes.interfaces.skiller import SkillerInterface
+from fawkes.interfaces.skiller_debug import SkillerDebugInterface
 from fawkes.skiller import (
     CATALOG_ID,
     SkillCatalogInterface,
@@ -52,6 +53,7 @@ from fawkes.skiller import (
     SkillRegistry,
     SkillStatus,
 )
+from fawkes.skiller.dot import graph_dot
 
 __all__ = ["SKILLER_ID", "SkillerThread", "fit"]
 
@@ -144,6 +146,11 @@ class SkillerThread(
         self.skiller.status = SkillStatus.S_INACTIVE
         self.skiller.write()
         self.catalog = self.blackboard.open_for_writing(SkillCatalogInterface, CATALOG_ID)
+        self.debug = self.blackboard.open_for_writing(SkillerDebugInterface, SKILLER_ID)
+        self.debug.graph_fsm = "ACTIVE"
+        self.debug.graph_dir = SkillerDebugInterface.GraphDirectionEnum.GD_LEFT_RIGHT
+        self.debug.graph_colored = True
+        self._graph_choice = "ACTIVE"
         self._write_catalog()
         self._watch.bbil_add_reader_interface(self.skiller)
         self.blackboard.register_listener(self._watch, BBIL_FLAG_READER)
@@ -161,7 +168,7 @@ class SkillerThread(
             if self.execution is not None:
                 self.execution.reset()
             self.ctx.close()
-            for iface in (self.web_reader, self.catalog, self.skiller):
+            for iface in (self.web_reader, self.debug, self.catalog, self.skiller):
                 if iface is not None:
                     self.blackboard.close(iface)
             self.web_reader = None
@@ -249,6 +256,8 @@ class SkillerThread(
                 changed = True
         if changed:
             sk.write()
+        if self._debug_messages():
+            self._state_key = None
         self._write_catalog()
 
     # ------------------------------------------------------------------ actions
@@ -342,6 +351,48 @@ class SkillerThread(
         text = json.dumps(state, separators=(",", ":"))
         cat.state = text if len(text.encode()) < 16384 else json.dumps({"truncated": True})
         cat.write()
+        self._write_debug()
+
+    def _debug_messages(self) -> bool:
+        """SkillerDebugInterface messages: which graph, direction, colours."""
+        dbg: Any = self.debug
+        changed = False
+        while True:
+            msg: Any = dbg.msgq_pop()
+            if msg is None:
+                return changed
+            kind = msg.type_name()
+            if kind == "SetGraphMessage":
+                self._graph_choice = str(msg.graph_fsm) or "ACTIVE"
+            elif kind == "SetGraphDirectionMessage":
+                dbg.graph_dir = msg.graph_dir
+            elif kind == "SetGraphColoredMessage":
+                dbg.graph_colored = bool(msg.graph_colored)
+            changed = True
+
+    def _write_debug(self) -> None:
+        """The chosen (or the running) skill's graph as dot, active state highlighted."""
+        dbg: Any = self.debug
+        ex = self.execution
+        name, active, graph = "", "", None
+        if self._graph_choice == "ACTIVE":
+            if ex is not None and ex.skills:
+                first = ex.skills[0]
+                name, active, graph = first.name, first.current, type(first).graph()
+        else:
+            cls = self.registry.get(self._graph_choice)
+            if cls is not None:
+                name, graph = cls.name, cls.graph()
+                if ex is not None:
+                    active = next((s.current for s in ex.skills if s.name == cls.name), "")
+        dot = (
+            ""
+            if graph is None
+            else graph_dot(name, graph, active, int(dbg.graph_dir), bool(dbg.graph_colored))
+        )
+        dbg.graph_fsm = fit(name or self._graph_choice, 32)
+        dbg.graph = fit(dot, 8192)
+        dbg.write()
 
     def snapshot(self) -> dict[str, Any]:
         """The skiller's state for the web view: interface fields and the execution's graphs."""
