@@ -79,10 +79,10 @@ function layout(graph) {
     const l = level.get(s.name);
     const r = rows.get(l) || 0;
     rows.set(l, r + 1);
-    pos.set(s.name, { x: 20 + l * 190, y: 20 + r * 70 });
+    pos.set(s.name, { x: 20 + l * 250, y: 20 + r * 80 });
   }
-  const height = 40 + Math.max(...rows.values()) * 70;
-  return { pos: pos, width: 60 + (maxLevel + 2) * 190, height: height };
+  const height = 40 + Math.max(...rows.values()) * 80;
+  return { pos: pos, width: 60 + (maxLevel + 2) * 250, height: height };
 }
 
 const W = 130, H = 34;
@@ -102,22 +102,33 @@ function drawGraph(title, graph, active, taken) {
   marker.append(svg("path", { d: "M 0 0 L 10 5 L 0 10 z" }));
   defs.append(marker);
   root.append(defs);
-  const seen = new Map();
+  const groups = new Map();  // parallel transitions: one arrow, their labels stacked
   for (const t of graph.transitions) {
-    const a = pos.get(t.src), b = pos.get(t.dst);
-    if (!a || !b) continue;
     const key = t.src + ">" + t.dst;
-    const n = seen.get(key) || 0;
-    seen.set(key, n + 1);
+    if (!groups.has(key)) groups.set(key, { src: t.src, dst: t.dst, labels: [] });
+    groups.get(key).labels.push(t.label);
+  }
+  for (const [key, e] of groups) {
+    const a = pos.get(e.src), b = pos.get(e.dst);
+    if (!a || !b) continue;
     const g = svg("g", { class: "edge" + (taken.has(key) ? " taken" : ""),
-      "data-src": t.src, "data-dst": t.dst });
+      "data-src": e.src, "data-dst": e.dst });
     let x1 = a.x + W, y1 = a.y + H / 2, x2 = b.x, y2 = b.y + H / 2;
-    if (b.x <= a.x) { x1 = a.x + W / 2; y1 = a.y + H; x2 = b.x + W / 2; y2 = b.y + H; }
-    const bend = 18 * n + (b.x <= a.x ? 30 : 0);
+    const back = b.x <= a.x;
+    if (back) { x1 = a.x + W / 2; y1 = a.y + H; x2 = b.x + W / 2; y2 = b.y + H; }
+    const bend = back ? 30 : 0;
     const mx = (x1 + x2) / 2, my = (y1 + y2) / 2 + bend;
     g.append(svg("path", { d: `M ${x1} ${y1} Q ${mx} ${my} ${x2} ${y2}`,
       "marker-end": `url(#arrow-${title})` }));
-    g.append(svg("text", { x: mx, y: (y1 + y2) / 2 + bend / 2 - 3 }, t.label));
+    // level edges: labels above the arrow; edges to another row: left of it, going down
+    const level = y1 === y2 && !back;
+    const lx = level ? mx : mx - 6;
+    const ly = level ? y1 - 4 - 11 * (e.labels.length - 1) : (y1 + y2) / 2 + bend / 2 + 2;
+    const text = svg("text", { x: lx, y: ly, class: level ? "" : "side" });
+    e.labels.forEach((label, i) => {
+      text.append(svg("tspan", { x: lx, dy: i === 0 ? 0 : 11 }, label));
+    });
+    g.append(text);
     root.append(g);
   }
   for (const s of graph.states) {
