@@ -45,7 +45,7 @@ import math
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, ClassVar, TypeVar, overload
+from typing import TYPE_CHECKING, Any, ClassVar, NoReturn, TypeVar, overload
 
 from fawkes.errors import SkillDefinitionError, SkillStringError
 from fawkes.interfaces.skiller import SkillerInterface
@@ -442,7 +442,7 @@ class Skill:
         """Seconds of clock time since the active state was entered."""
         return self.ctx.now() - self._entered
 
-    def fail(self, error: str) -> None:
+    def fail(self, error: str) -> NoReturn:
         """Fail now with ``error`` (from a hook or condition; leaves to FAILED at once)."""
         raise _Failure(error)
 
