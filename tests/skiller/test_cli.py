@@ -148,3 +148,27 @@ def test_no_skiller_is_a_clear_error(capsys: Any, instance: Any, tmp_path: Path)
         assert "runs no skiller" in err or "no writer" in err
     finally:
         app.plugin_manager.load("skiller")
+
+
+def test_a_remote_controller_is_released_when_its_reader_closes(instance: Any) -> None:
+    from fawkes.net import RemoteBlackBoard
+
+    app, port = instance
+    local = app.blackboard.open_for_reading(SkillerInterface, "Skiller")
+    try:
+        with RemoteBlackBoard(f"tcp/127.0.0.1:{port}", NAME, timeout=5.0) as rbb:
+            remote = rbb.open_for_reading(SkillerInterface, "Skiller")
+            remote.msgq_enqueue(SkillerInterface.AcquireControlMessage(steal_control=False))
+            assert wait_until(lambda: (local.read(), local.exclusive_controller != "")[1], 10.0)
+            controller = local.exclusive_controller
+            mid = remote.msgq_enqueue(
+                SkillerInterface.ExecSkillMessage(skill_string="wait(seconds=9)")
+            )
+            assert wait_until(lambda: (local.read(), local.msgid == mid)[1], 10.0)
+            assert local.skill_string == "wait(seconds=9)"
+            remote.close()
+            assert wait_until(lambda: (local.read(), local.exclusive_controller == "")[1], 10.0), (
+                f"control of {controller} not released"
+            )
+    finally:
+        local.close()
