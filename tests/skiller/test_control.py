@@ -49,6 +49,15 @@ def test_exec_runs_wait_to_final_and_not_again(h: Harness) -> None:
     assert state(a)[2] is S.S_FINAL and len(ex.skills[0].trace) == trace_len
 
 
+def test_an_accepted_skill_is_running_for_one_cycle_even_if_it_ends_at_once(h: Harness) -> None:
+    (a,) = readers(h, 1)
+    mid = a.msgq_enqueue(Exec(skill_string="wait(seconds=0)"))
+    h.step()
+    assert state(a) == ("wait(seconds=0)", mid, S.S_RUNNING, "")
+    h.step()
+    assert state(a) == ("wait(seconds=0)", mid, S.S_FINAL, "")
+
+
 def test_last_exec_of_a_cycle_wins_and_replaces_the_running_one(h: Harness) -> None:
     a, b = readers(h, 2)
     a.msgq_enqueue(Exec(skill_string="wait(seconds=5)"))

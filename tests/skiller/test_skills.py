@@ -56,6 +56,8 @@ def test_say_speaks_through_the_speech_plugin(h: Harness) -> None:
 
 def test_say_without_speech_fails(h: Harness) -> None:
     r = run(h, "say(text='anyone?')")
+    assert status(r)[0] is S.S_RUNNING  # accepted: RUNNING in the cycle it was taken
+    h.step()
     st, err = status(r)
     assert st is S.S_FAILED and "has no writer" in err
 
@@ -117,9 +119,11 @@ def test_replacing_a_moving_goto_stops_the_robot(h: Harness) -> None:
 
 def test_goto_without_navigator_and_with_bad_arguments(h: Harness) -> None:
     r = run(h, "goto(x=1, y=1)")
+    h.step()
     st, err = status(r)
     assert st is S.S_FAILED and "no navigator" in err
     r = run(h, "goto(y=1)")
+    h.step()
     st, err = status(r)
     assert st is S.S_FAILED and "finite x and y" in err
 
@@ -186,6 +190,7 @@ def test_changed_skill_file_is_reloaded_and_interfaces_stay_open(tmp_path: Path)
         t: Any = h.thread("SkillerThread")
         probe_writer = h.open_writer(ProbeIface, "probe")
         r = run(h, "probe()")
+        h.step()
         assert status(r) == (S.S_FINAL, "")
         opened = [i for i in t.ctx._interfaces.values() if i.uid() == "TestInterface::probe"]
         assert len(opened) == 1
@@ -202,8 +207,10 @@ def test_changed_skill_file_is_reloaded_and_interfaces_stay_open(tmp_path: Path)
         assert probe["doc"] == "Version two, with a level."
         assert [p["name"] for p in probe["parameters"]] == ["level"]
         r = run(h, "probe(level=2)")
+        h.step()
         assert status(r) == (S.S_FINAL, "")
         r = run(h, "probe(level=1)")
+        h.step()
         assert status(r) == (S.S_FAILED, "probe: low")
         again = [i for i in t.ctx._interfaces.values() if i.uid() == "TestInterface::probe"]
         assert again[0] is opened[0] and again[0].is_valid()

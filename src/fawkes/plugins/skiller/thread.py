@@ -13,9 +13,10 @@ Each iteration (SPEC §19):
    there is one; StopExec is also ignored without a controller). Of the ExecSkill/StopExec
    messages of one iteration only the last counts;
 4. an accepted ExecSkill resets the running skill string and starts the new one:
-   ``skill_string``, ``msgid`` = the message's id, ``status`` RUNNING — or S_FAILED with
-   ``error`` for a syntax error, an unknown skill or a bad argument; StopExec resets it,
-   clears ``skill_string``, ``msgid`` 0, status S_INACTIVE;
+   ``skill_string``, ``msgid`` = the message's id, ``status`` RUNNING (written in this
+   iteration even if the skill ends at once: its outcome is reported from the next one) — or
+   S_FAILED with ``error`` for a syntax error, an unknown skill or a bad argument; StopExec
+   resets it, clears ``skill_string``, ``msgid`` 0, status S_INACTIVE;
 5. a RUNNING skill string is stepped once; once FINAL or FAILED it is not run again until
    the next ExecSkill;
 6. the interface is written when something changed, and ``SkillCatalogInterface::Skiller``
@@ -242,16 +243,20 @@ class SkillerThread(
                     self.messages_ignored += 1
                 else:
                     pending = _STOP
+        fresh = False
         if pending is _STOP:
             self._stop()
             changed = True
         elif pending is not None:
-            self._exec(pending)
+            fresh = self._exec(pending)
             changed = True
         ex = self.execution
-        if ex is not None and ex.status is SkillStatus.S_RUNNING:
-            ex.step()
-            if ex.status is not SkillStatus.S_RUNNING:
+        if ex is not None and sk.status == SkillStatus.S_RUNNING:
+            if ex.status is SkillStatus.S_RUNNING:
+                ex.step()
+            # an accepted skill string is RUNNING for at least the cycle it was accepted in;
+            # its outcome is reported from the next cycle on
+            if ex.status is not SkillStatus.S_RUNNING and not fresh:
                 self._end(ex)
                 changed = True
         if changed:
@@ -262,7 +267,8 @@ class SkillerThread(
 
     # ------------------------------------------------------------------ actions
 
-    def _exec(self, msg: Any) -> None:
+    def _exec(self, msg: Any) -> bool:
+        """Take an ExecSkill; True if it was accepted (status RUNNING)."""
         sk = self.skiller
         text = str(msg.skill_string)
         if self.execution is not None:
@@ -277,11 +283,10 @@ class SkillerThread(
             sk.status = SkillStatus.S_FAILED
             sk.error = fit(str(e), 128)
             self.logger.log_warn(self.name, f"skill string refused: {e}")
-            return
+            return False
         sk.error = ""
         sk.status = SkillStatus.S_RUNNING
-        if self.execution.status is not SkillStatus.S_RUNNING:
-            self._end(self.execution)
+        return True
 
     def _end(self, ex: SkillExecution) -> None:
         sk = self.skiller
