@@ -21,8 +21,10 @@ PACKAGES = [
     "fawkes.testing",
     "fawkes.control",
     "fawkes.netcomm",
+    "fawkes.net",
     "fawkes.webview",
     "fawkes.skiller",
+    "fawkes.plugins.ros2",
 ]
 
 
@@ -75,6 +77,14 @@ SPEC_NAMES = {
         "WebviewAspect",
     ],
     "fawkes.netcomm": ["FawkesNetworkClient", "FawkesRemoteBlackBoard"],
+    "fawkes.net": [
+        "RemoteBlackBoard",
+        "ZenohControlClient",
+        "NetworkHub",
+        "local_endpoint",
+        "parse_remote",
+        "list_instances",
+    ],
 }
 
 
@@ -112,7 +122,7 @@ def test_error_tree_is_rooted_and_complete() -> None:
         "SyncPointError": [],
         "PluginError": ["PluginNotFoundError", "PluginLoadError", "PluginUnloadError"],
         "ConfigError": ["ConfigEntryNotFoundError", "ConfigTypeMismatchError"],
-        "NetworkError": [],
+        "NetworkError": ["AccessDeniedError"],
         "SkillError": ["SkillDefinitionError", "SkillStringError"],
     }
     root = fawkes.errors.FawkesError
