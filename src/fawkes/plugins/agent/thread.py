@@ -38,9 +38,6 @@ from fawkes.aspect import (
 )
 from fawkes.core import Thread
 from fawkes.errors import NoWritingInstanceError
-from fawkes.interfaces.navigator import NavigatorInterface
-from fawkes.interfaces.skiller import SkillerInterface
-from fawkes.interfaces.speech_synth import SpeechSynthInterface
 from fawkes.plugins._demo.settings import (
     AGENT_ID,
     NAVIGATOR_ID,
@@ -133,8 +130,8 @@ class Patrol(Skill):
 
     # ------------------------------------------------------------------ helpers
 
-    def skiller(self) -> SkillerInterface:
-        return self.reader(SkillerInterface, "Skiller")
+    def skiller(self) -> Any:
+        return self.reader("SkillerInterface", "Skiller")
 
     def in_control(self) -> bool:
         sk = self.skiller()
@@ -147,9 +144,8 @@ class Patrol(Skill):
         """Send ``text`` to the skiller (remembering its message id)."""
         self.text = text
         try:
-            self.sent = self.skiller().msgq_enqueue(
-                SkillerInterface.ExecSkillMessage(skill_string=text)
-            )
+            sk = self.skiller()
+            self.sent = sk.msgq_enqueue(sk.create_message("ExecSkillMessage", skill_string=text))
         except NoWritingInstanceError:
             self.sent = 0
 
@@ -183,9 +179,8 @@ class Patrol(Skill):
         if now - self.last_acquire >= 1.0:
             self.last_acquire = now
             try:
-                self.skiller().msgq_enqueue(
-                    SkillerInterface.AcquireControlMessage(steal_control=False)
-                )
+                sk = self.skiller()
+                sk.msgq_enqueue(sk.create_message("AcquireControlMessage", steal_control=False))
             except NoWritingInstanceError:
                 pass
 
@@ -246,7 +241,7 @@ class Patrol(Skill):
         )
 
     def others_done(self) -> bool:
-        nav = self.reader(NavigatorInterface, NAVIGATOR_ID)
+        nav: Any = self.reader("NavigatorInterface", NAVIGATOR_ID)
         sk = self.skiller()
         free = not sk.exclusive_controller or self.in_control()
         return free and (bool(nav.final) or not nav.has_writer())
@@ -348,7 +343,7 @@ class AgentThread(
     def stop_skills(self, text: str, dwell: bool = True) -> str:
         """The skill string at a stop: ``say`` (if a speech synthesis runs) and ``wait``."""
         parts = []
-        speech = self.ctx.interface(SpeechSynthInterface, "Speech", writer=False)
+        speech = self.ctx.interface("SpeechSynthInterface", "Speech", writer=False)
         if self.speak and speech.has_writer():
             parts.append(f"say(text={text!r}, wait=False)")
         parts.append(f"wait(seconds={self.dwell if dwell else 0.0!r})")
@@ -392,11 +387,11 @@ class AgentThread(
             return
         patrol.reset()
         self.patrol = None
-        sk: Any = self.ctx.interface(SkillerInterface, "Skiller", writer=False)
+        sk: Any = self.ctx.interface("SkillerInterface", "Skiller", writer=False)
         sk.read()
         if sk.has_writer() and sk.exclusive_controller == str(sk.serial()):
-            sk.msgq_enqueue(SkillerInterface.StopExecMessage())
-            sk.msgq_enqueue(SkillerInterface.ReleaseControlMessage())
+            sk.msgq_enqueue(sk.create_message("StopExecMessage"))
+            sk.msgq_enqueue(sk.create_message("ReleaseControlMessage"))
 
     def _handle_switch(self) -> None:
         sw: Any = self.switch

@@ -29,7 +29,7 @@ import json
 import threading
 import time
 import uuid
-from typing import Any
+from typing import Any, cast
 
 from fawkes.aspect import (
     BlackBoardAspect,
@@ -44,8 +44,6 @@ from fawkes.blackboard import BBIL_FLAG_READER, BlackBoardInterfaceListener
 from fawkes.core import Thread
 from fawkes.errors import SkillStringError
 from fawkes.interface.interface import Interface
-from fawkes.interfaces.skiller import SkillerInterface
-from fawkes.interfaces.skiller_debug import SkillerDebugInterface
 from fawkes.skiller import (
     CATALOG_ID,
     SkillCatalogInterface,
@@ -143,20 +141,24 @@ class SkillerThread(
         for origin, err in self.registry.discover(paths).items():
             self.logger.log_warn(self.name, f"skills of {origin} not loaded: {err}")
         self.ctx = SkillContext(self.blackboard, self.clock, self.registry, self.logger, self.name)
-        self.skiller = self.blackboard.open_for_writing(SkillerInterface, SKILLER_ID)
+        self.skiller: Any = cast(
+            Any, self.blackboard.open_for_writing("SkillerInterface", SKILLER_ID)
+        )
         self.skiller.status = SkillStatus.S_INACTIVE
         self.skiller.write()
         self.catalog = self.blackboard.open_for_writing(SkillCatalogInterface, CATALOG_ID)
-        self.debug = self.blackboard.open_for_writing(SkillerDebugInterface, SKILLER_ID)
+        self.debug: Any = cast(
+            Any, self.blackboard.open_for_writing("SkillerDebugInterface", SKILLER_ID)
+        )
         self.debug.graph_fsm = "ACTIVE"
-        self.debug.graph_dir = SkillerDebugInterface.GraphDirectionEnum.GD_LEFT_RIGHT
+        self.debug.graph_dir = type(self.debug).GraphDirectionEnum.GD_LEFT_RIGHT
         self.debug.graph_colored = True
         self._graph_choice = "ACTIVE"
         self._write_catalog()
         self._watch.bbil_add_reader_interface(self.skiller)
         self.blackboard.register_listener(self._watch, BBIL_FLAG_READER)
         self.web_reader = self.blackboard.open_for_reading(
-            SkillerInterface, SKILLER_ID, owner="webview-skills"
+            "SkillerInterface", SKILLER_ID, owner="webview-skills"
         )
         self._next_reload = time.monotonic() + self.reload_interval
         self.logger.log_info(
@@ -418,12 +420,12 @@ class SkillerThread(
         with self.lock:
             return self.registry.describe()
 
-    def send(self, message: Any) -> int:
-        """Enqueue ``message`` through the web view's reader (source: that reader)."""
+    def send(self, message: str, **fields: Any) -> int:
+        """Enqueue a ``message`` (type name) through the web view's reader (its source)."""
         reader = self.web_reader
         if reader is None:
             raise RuntimeError("the skiller is not running")
-        return int(reader.msgq_enqueue(message))
+        return int(reader.msgq_enqueue(reader.create_message(message, **fields)))
 
     def web_reader_serial(self) -> str:
         """The serial of the web view's reader (its messages' source)."""

@@ -25,7 +25,6 @@ from starlette.requests import Request
 from starlette.responses import Response
 from starlette.routing import Route
 
-from fawkes.interfaces.skiller import SkillerInterface
 from fawkes.webview.rest import BadRequest, check_token, json_object, ok
 
 if TYPE_CHECKING:
@@ -83,8 +82,8 @@ def routes(thread: SkillerThread) -> list[Route]:
                 "(tick 'take control' to steal it)",
             )
         if steal:
-            thread.send(SkillerInterface.AcquireControlMessage(steal_control=True))
-        msgid = thread.send(SkillerInterface.ExecSkillMessage(skill_string=text))
+            thread.send("AcquireControlMessage", steal_control=True)
+        msgid = thread.send("ExecSkillMessage", skill_string=text)
         return ok({"msgid": msgid, "skill_string": text})
 
     async def stop(request: Request) -> Response:
@@ -94,15 +93,15 @@ def routes(thread: SkillerThread) -> list[Route]:
             raise BadRequest(409, f"the skiller is controlled exclusively by {other}: not stopped")
         mine = bool(thread.skiller.exclusive_controller)
         if not mine:
-            thread.send(SkillerInterface.AcquireControlMessage(steal_control=False))
-        msgid = thread.send(SkillerInterface.StopExecMessage())
+            thread.send("AcquireControlMessage", steal_control=False)
+        msgid = thread.send("StopExecMessage")
         if not mine:
-            thread.send(SkillerInterface.ReleaseControlMessage())
+            thread.send("ReleaseControlMessage")
         return ok({"msgid": msgid})
 
     async def release(request: Request) -> Response:
         check_token(request)
-        msgid = thread.send(SkillerInterface.ReleaseControlMessage())
+        msgid = thread.send("ReleaseControlMessage")
         return ok({"msgid": msgid})
 
     return [

@@ -10,7 +10,7 @@ skill of the skiller talks to it.
 from __future__ import annotations
 
 from collections import deque
-from typing import Any
+from typing import Any, cast
 
 from fawkes.aspect import (
     BlackBoardAspect,
@@ -21,7 +21,6 @@ from fawkes.aspect import (
     WakeupHook,
 )
 from fawkes.core import Thread
-from fawkes.interfaces.speech_synth import SpeechSynthInterface
 from fawkes.plugin import Plugin
 
 __all__ = ["SPEECH_ID", "SpeechPlugin", "SpeechThread"]
@@ -57,7 +56,9 @@ class SpeechThread(
                 raise ValueError(f"/speech/{path} must be 0..60 seconds, got {v}")
         self.per_char = float(per_char)
         self.minimum = float(minimum)
-        self.iface: Any = self.blackboard.open_for_writing(SpeechSynthInterface, SPEECH_ID)
+        self.iface: Any = cast(
+            Any, self.blackboard.open_for_writing("SpeechSynthInterface", SPEECH_ID)
+        )
         self.iface.final = True
         self.iface.duration = 0.0
         self.iface.write()

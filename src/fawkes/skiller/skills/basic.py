@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from fawkes.errors import NoWritingInstanceError
-from fawkes.interfaces.speech_synth import SpeechSynthInterface
 from fawkes.skiller.hsm import Skill, T, on_init
 
 __all__ = ["SPEECH_ID", "Say", "Wait"]
@@ -47,14 +47,14 @@ class Say(Skill):
 
     @on_init("SPEAK")
     def send(self) -> None:
-        speech = self.reader(SpeechSynthInterface, SPEECH_ID)
+        speech: Any = self.reader("SpeechSynthInterface", SPEECH_ID)
         try:
-            self.msgid = speech.msgq_enqueue(SpeechSynthInterface.SayMessage(text=self.text))
+            self.msgid = speech.msgq_enqueue(speech.create_message("SayMessage", text=self.text))
         except NoWritingInstanceError:
             self.fail(f"nobody speaks: SpeechSynthInterface::{SPEECH_ID} has no writer")
 
     def taken(self) -> bool:
-        speech = self.reader(SpeechSynthInterface, SPEECH_ID)
+        speech: Any = self.reader("SpeechSynthInterface", SPEECH_ID)
         return bool(speech.msgid == self.msgid) and (speech.final or not self.wait)
 
     transitions = [

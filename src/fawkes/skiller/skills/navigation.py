@@ -9,10 +9,10 @@ robot still moves (a new skill string, StopExec) sends ``StopMessage`` for its c
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from fawkes.errors import NoWritingInstanceError
 from fawkes.interface.message import Message
-from fawkes.interfaces.navigator import NavigatorInterface
 from fawkes.skiller.hsm import Skill, T, on_exit, on_init, on_loop
 
 __all__ = ["NAVIGATOR_ID", "Goto", "NavigatorSkill", "RelGoto", "Stop", "error_names"]
@@ -21,12 +21,15 @@ NAVIGATOR_ID = "Navigator"
 """The id of the navigator's interface."""
 
 
-def error_names(code: int) -> str:
-    """The ``ERROR_*`` constants or-ed into ``code``: ``"ERROR_OBSTRUCTION"``."""
+def error_names(code: int, cls: Any) -> str:
+    """The ``ERROR_*`` constants of ``cls`` or-ed into ``code``: ``"ERROR_OBSTRUCTION"``."""
     names = [
         n
-        for n in dir(NavigatorInterface)
-        if n.startswith("ERROR_") and n != "ERROR_NONE" and getattr(NavigatorInterface, n) & code
+        for n in dir(cls)
+        if n.startswith("ERROR_")
+        and n != "ERROR_NONE"
+        and isinstance(getattr(cls, n), int)
+        and getattr(cls, n) & code
     ]
     return "|".join(sorted(names)) or str(code)
 
@@ -37,12 +40,14 @@ class NavigatorSkill(Skill):
     msgid = 0
     acked = False
 
-    def nav(self) -> NavigatorInterface:
-        return self.reader(NavigatorInterface, NAVIGATOR_ID)
+    def nav(self) -> Any:
+        """The navigator's interface, by type name (a registered C++ definition wins)."""
+        return self.reader("NavigatorInterface", NAVIGATOR_ID)
 
     def command(self) -> Message:
         """The message to send (subclasses)."""
-        return NavigatorInterface.StopMessage()
+        msg: Message = self.nav().create_message("StopMessage")
+        return msg
 
     def ours(self) -> bool:
         return bool(self.nav().msgid == self.msgid)
@@ -62,7 +67,7 @@ class NavigatorSkill(Skill):
         nav = self.nav()
         if self.ours() and nav.final and nav.error_code != 0:
             code = int(nav.error_code)
-            self.error = f"the navigator failed: {error_names(code)} (error code {code})"
+            self.error = f"the navigator failed: {error_names(code, type(nav))} (error code {code})"
             return True
         return False
 
@@ -84,7 +89,7 @@ class NavigatorSkill(Skill):
     def stop_unfinished(self) -> None:
         nav = self.nav()
         if self.ours() and not nav.final and nav.has_writer():
-            nav.msgq_enqueue(NavigatorInterface.StopMessage(msgid=self.msgid))
+            nav.msgq_enqueue(nav.create_message("StopMessage", msgid=self.msgid))
 
     transitions = [
         T("SEND", "MOVING", cond=True, desc="sent"),
@@ -114,10 +119,16 @@ class Goto(NavigatorSkill):
 
     def command(self) -> Message:
         if self.place:
-            return NavigatorInterface.PlaceGotoMessage(place=self.place)
-        return NavigatorInterface.CartesianGotoWithFrameMessage(
-            x=self.x, y=self.y, orientation=self.ori, target_frame="map"
+            place: Message = self.nav().create_message("PlaceGotoMessage", place=self.place)
+            return place
+        goal: Message = self.nav().create_message(
+            "CartesianGotoWithFrameMessage",
+            x=self.x,
+            y=self.y,
+            orientation=self.ori,
+            target_frame="map",
         )
+        return goal
 
 
 class RelGoto(NavigatorSkill):
@@ -130,9 +141,14 @@ class RelGoto(NavigatorSkill):
         self.x, self.y, self.ori = x, y, ori
 
     def command(self) -> Message:
-        return NavigatorInterface.CartesianGotoWithFrameMessage(
-            x=self.x, y=self.y, orientation=self.ori, target_frame="base_link"
+        goal: Message = self.nav().create_message(
+            "CartesianGotoWithFrameMessage",
+            x=self.x,
+            y=self.y,
+            orientation=self.ori,
+            target_frame="base_link",
         )
+        return goal
 
 
 class Stop(NavigatorSkill):
