@@ -32,6 +32,8 @@ TOOLS: tuple[str, ...] = (
     "fawkes.cli.stats",
     "fawkes.cli.instances",
     "fawkes.cli.webview",
+    "fawkes.cli.tf",
+    "fawkes.cli.recording",
     "fawkes.cli.skill",
 )
 
