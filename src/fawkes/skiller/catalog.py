@@ -10,9 +10,9 @@ needs a skiller-specific protocol.
 
 from __future__ import annotations
 
-from fawkes.interface import Interface, Message, field
+from fawkes.interface import Interface, Message, field, registry
 
-__all__ = ["CATALOG_ID", "SkillCatalogInterface"]
+__all__ = ["CATALOG_ID", "SkillCatalogInterface", "register_catalog_type"]
 
 CATALOG_ID = "Skiller"
 """The id the skiller writes the catalogue under."""
@@ -30,3 +30,16 @@ class SkillCatalogInterface(Interface):
     class StopMessage(Message):
         """Stop the running skill string if no reader holds exclusive control (for tools whose
         requests each use a reader of their own: acquire, StopExec and release in one)."""
+
+
+def register_catalog_type() -> None:
+    """Make ``SkillCatalogInterface`` known to the interface registry by name (if it is not).
+
+    It is not a C++ Fawkes type, so it is not in :mod:`fawkes.interfaces`; registering it lets
+    name-based users (``bb.show``, recorders and their replay in this process) find it.
+    """
+    if registry.resolve(SkillCatalogInterface.type_name()) is None:
+        registry.register(SkillCatalogInterface)
+
+
+register_catalog_type()

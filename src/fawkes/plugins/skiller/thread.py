@@ -52,6 +52,7 @@ from fawkes.skiller import (
     SkillRegistry,
     SkillStatus,
 )
+from fawkes.skiller.catalog import register_catalog_type
 from fawkes.skiller.dot import graph_dot
 
 __all__ = ["SKILLER_ID", "SkillerThread", "fit"]
@@ -146,6 +147,7 @@ class SkillerThread(
         )
         self.skiller.status = SkillStatus.S_INACTIVE
         self.skiller.write()
+        register_catalog_type()  # again: a registry reset (tests) forgets it
         self.catalog = self.blackboard.open_for_writing(SkillCatalogInterface, CATALOG_ID)
         self.debug: Any = cast(
             Any, self.blackboard.open_for_writing("SkillerDebugInterface", SKILLER_ID)
