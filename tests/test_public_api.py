@@ -24,6 +24,7 @@ PACKAGES = [
     "fawkes.net",
     "fawkes.webview",
     "fawkes.tf",
+    "fawkes.skiller",
     "fawkes.plugins.ros2",
 ]
 
@@ -137,6 +138,7 @@ def test_error_tree_is_rooted_and_complete() -> None:
         ],
         "NetworkError": ["AccessDeniedError"],
         "TransformError": ["UnknownFrameError", "ConnectivityError", "ExtrapolationError"],
+        "SkillError": ["SkillDefinitionError", "SkillStringError"],
     }
     root = fawkes.errors.FawkesError
     for branch, leaves in expected.items():

@@ -34,6 +34,7 @@ TOOLS: tuple[str, ...] = (
     "fawkes.cli.webview",
     "fawkes.cli.tf",
     "fawkes.cli.recording",
+    "fawkes.cli.skill",
 )
 
 
