@@ -51,11 +51,18 @@ def test_ctrl_c_while_tools_are_connected(fenv: Env) -> None:
             if p.poll() is None:
                 p.kill()
                 p.communicate(timeout=10)
-    # the watch is told the stream ended (status 1, one line), the follower ends quietly
-    assert watch.returncode == 1
-    assert "the instance is stopping" in werr and "Traceback" not in werr
-    assert follow.returncode == 0 and "Traceback" not in ferr
+    # one rule for the streaming tools: ended by the instance → status 1 and one line why
+    for code, err in ((watch.returncode, werr), (follow.returncode, ferr)):
+        assert code == 1
+        assert one_error_line_text(err).endswith("the instance is stopping"), err
+        assert "Traceback" not in err
     assert "Traceback" not in inst.log_text()
+
+
+def one_error_line_text(err: str) -> str:
+    """The only ``fawkes: error:`` line of a tool's stderr."""
+    [line] = [x for x in err.splitlines() if x.startswith("fawkes: error: ")]
+    return line
 
 
 @pytest.mark.parametrize(

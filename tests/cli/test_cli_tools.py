@@ -328,3 +328,28 @@ def test_help_lists_every_tool(menv: Env) -> None:
     for tool in ("run", "plugin", "bb", "config", "log", "stats", "iface"):
         assert tool in r.stdout
     assert "fawkes-py" in menv.fawkes("--version").stdout
+
+
+def test_bb_send_ids_count_up_and_name_the_sender(menv: Env, robot: Instance) -> None:
+    ids: list[int] = []
+    senders: list[str] = []
+    for n in (1, 2):
+        r = menv.fawkes("bb", "send", UID, "SetTestInt", f"test_int={n}")
+        assert r.returncode == 0, r.stderr
+        head, _, tail = r.stdout.strip().partition("(message id ")
+        assert head == f"sent SetTestIntMessage to {UID} "
+        msgid, _, sender = tail.rstrip(")").partition(", sender ")
+        ids.append(int(msgid))
+        senders.append(sender)
+    assert ids[1] == ids[0] + 1  # one reader kept by the instance: ids count up
+    assert senders[0] == senders[1] and senders[0].startswith("fawkes-control ")
+    # the kept reader is not counted as a reader of the interface
+    [info] = [i for i in _json(menv, "bb", "list") if i["uid"] == UID]
+    assert info["readers"] == ["ExampleReaderThread"]
+
+
+def test_bb_send_without_arguments_names_only_what_is_required(menv: Env) -> None:
+    r = menv.fawkes("bb", "send")
+    assert r.returncode == 2
+    line = one_error_line(r)
+    assert "TYPE::ID, MESSAGE" in line and "FIELD=VALUE" not in line

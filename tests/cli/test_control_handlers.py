@@ -265,8 +265,54 @@ def test_bb_send_errors(
     assert e["kind"] == kind
     for n in needles:
         assert n in e["message"]
-    # no reader is left behind, nothing was queued
-    assert loaded.blackboard.list_all()[0].num_readers == 0
+    # at most the one reader the endpoint keeps for messages, nothing was queued
+    assert set(loaded.blackboard.list_all()[0].readers) <= {READER_OWNER}
+
+
+class _Recorder(Thread, BlackBoardAspect, BlockedTimingAspect):
+    """Writes TestInterface::M and records (sender_id, id) of every message it gets."""
+
+    wakeup_hook = WakeupHook.WORLDSTATE
+
+    def __init__(self) -> None:
+        super().__init__(name="RecorderThread")
+        self.got: list[tuple[Any, int]] = []
+
+    def init(self) -> None:
+        self.iface: Any = self.blackboard.open_for_writing(TI, "M")
+        self.iface.write()
+
+    def loop(self) -> None:
+        for msg in self.iface.messages():
+            self.got.append((msg.sender_id(), msg.id()))
+
+
+def test_bb_send_ids_count_up_over_requests(h: ControlHandlers, app: Application) -> None:
+    rec = _Recorder()
+    app.thread_manager.add(rec)
+    try:
+        sent = [
+            ok(call(h, "bb.send", uid="TestInterface::M", message="SetTestInt", fields={}))
+            for _ in range(2)
+        ]
+        # another connection of the same instance shares the kept reader
+        other = ControlHandlers(app, "unit")
+        sent.append(ok(call(other, "bb.send", uid="TestInterface::M", message="SetTestInt")))
+        assert [r["msgid"] for r in sent] == [1, 2, 3]
+        assert len({r["sender_id"] for r in sent}) == 1
+        assert sent[0]["sender"] == READER_OWNER
+        app.step()
+        assert [i for _s, i in rec.got] == [1, 2, 3]
+        assert {str(s) for s, _i in rec.got} == {sent[0]["sender_id"]}
+        # the kept reader is hidden from the listing, as every tool reader is
+        [row] = ok(call(h, "bb.list"))
+        assert row["readers"] == [] and row["num_readers"] == 0
+        assert app.blackboard.list_all()[0].readers == (READER_OWNER,)
+    finally:
+        app.thread_manager.remove(rec)
+    # the writer went: the next listing closes the kept reader, the interface is gone
+    assert ok(call(h, "bb.list")) == []
+    assert app.blackboard.list_all() == []
 
 
 def test_bb_send_without_writer(h: ControlHandlers, app: Application) -> None:
@@ -445,10 +491,10 @@ def test_bb_watch_reports_first_state_then_changes(h: ControlHandlers, loaded: A
         loaded.step()
         [ev] = _events(stream, 1)
         assert {f["name"]: f["value"] for f in ev["fields"]}["test_int"] == 9
-        assert loaded.blackboard.list_all()[0].num_readers == 1
+        assert loaded.blackboard.list_all()[0].num_readers == 2  # the watch's, the sender's
     finally:
         stream.close()
-    assert loaded.blackboard.list_all()[0].num_readers == 0
+    assert loaded.blackboard.list_all()[0].num_readers == 1  # the reader kept for messages
 
 
 def test_bb_watch_every_write_and_end(h: ControlHandlers, app: Application) -> None:

@@ -9,7 +9,10 @@
   (values parsed by the field's type: ``test_int=5``, ``test_bool=true``, ``enum=ITEM``,
   ``array=1,2,3``; the ``Message`` suffix of the type may be left out).
 
-Each request opens a reader for the interface in the instance and closes it again.
+Each request opens a reader for the interface in the instance and closes it again, except
+``send``: messages go through one reader per interface that the instance keeps, so message
+ids count up over requests and ``(sender id, message id)`` names each message (the output
+says both).
 """
 
 from __future__ import annotations
@@ -81,7 +84,11 @@ def add_parser(subparsers: Subparsers) -> None:
     p.add_argument("uid", metavar="TYPE::ID", help="the interface")
     p.add_argument("message", metavar="MESSAGE", help="the message type, e.g. SetTestIntMessage")
     p.add_argument(
-        "fields", metavar="FIELD=VALUE", nargs="*", help="field values (parsed by field type)"
+        "fields",
+        metavar="FIELD=VALUE",
+        nargs="*",
+        default=[],  # with a default argparse does not list the optional fields as required
+        help="field values (optional; parsed by the field's type)",
     )
     add_instance_options(p)
     add_json_option(p)
@@ -219,5 +226,10 @@ def _send(args: argparse.Namespace) -> int:
     if args.json:
         print_json(result)
         return 0
-    print(f"sent {result['message']} to {result['uid']} (message id {result['msgid']})")
+    sender = result.get("sender", "?")
+    sender_id = result.get("sender_id", "")
+    print(
+        f"sent {result['message']} to {result['uid']} "
+        f"(message id {result['msgid']}, sender {sender} {sender_id})"
+    )
     return 0

@@ -3,7 +3,9 @@
 - ``fawkes log [-n N] [--level LEVEL] [--json]``: the last ``N`` (50) records of the
   instance's log cache, oldest first, as the console prints them.
 - ``fawkes log -f``: then keep printing new records until Ctrl-C (``--count N`` stops after N
-  new records).
+  new records). Like every streaming tool it exits with status 0 when it stopped on its own
+  (Ctrl-C, ``--count``) and with status 1 and one line saying why when the instance ended the
+  stream (it stopped).
 
 ``--level`` (``debug``, ``info``, ``warn``, ``error``) shows only records of at least that
 level. The instance keeps records in its ``cache`` log target (``/fawkes/logging/targets``);
@@ -97,8 +99,8 @@ def _log(args: argparse.Namespace) -> int:
                 if args.count is not None and seen >= args.count:
                     break
             elif item.get("end"):
-                print(f"(log ended: {item.get('reason', '')})", file=sys.stderr)
-                break
+                # the streaming tools' one rule: ended by the instance → status 1
+                return fail(f"following the log ended: {item.get('reason', '')}")
     except KeyboardInterrupt:
         pass
     finally:

@@ -1,17 +1,23 @@
 """Blackboard operations of the control endpoint: list, show, send (on any ``BlackBoard``).
 
 Every operation that looks into an interface opens a reader for it (owner
-:data:`READER_OWNER`), and closes it again before it returns. Field values for messages may be
-given as text (``"5"``, ``"true"``, ``"TEST_ENUM_2"``, ``"1,2,3"``) and are parsed by the field's
-type, or as JSON values, which go to the field's setter as they are.
+:data:`READER_OWNER`), and closes it again before it returns. Messages are the exception: they
+go through one long-lived reader per interface and tool (:class:`MessageSender`), because a
+message id counts per reader instance (SPEC §4, as in C++ Fawkes): with a fresh reader per
+request every message would have id 1, and the ``(sender_id, id)`` pair that names a message
+would not tell two requests apart. Field values for messages may be given as text (``"5"``,
+``"true"``, ``"TEST_ENUM_2"``, ``"1,2,3"``) and are parsed by the field's type, or as JSON
+values, which go to the field's setter as they are.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import threading
+import weakref
+from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
-from fawkes.errors import InterfaceNotFoundError, UnknownTypeError
+from fawkes.errors import InterfaceNotFoundError, NoWritingInstanceError, UnknownTypeError
 from fawkes.interface.field_types import basic_type
 
 if TYPE_CHECKING:
@@ -23,8 +29,11 @@ if TYPE_CHECKING:
 
 __all__ = [
     "READER_OWNER",
+    "MessageSender",
+    "close_message_sender",
     "info_dict",
     "list_interfaces",
+    "message_sender",
     "open_existing",
     "parse_field_value",
     "parse_uid",
@@ -55,7 +64,8 @@ def parse_uid(uid: object) -> tuple[str, str]:
 
 
 def info_dict(info: InterfaceInfo) -> dict[str, Any]:
-    """An ``InterfaceInfo`` as JSON-ready data."""
+    """An ``InterfaceInfo`` as JSON-ready data (the control endpoint's own readers hidden)."""
+    readers = [r for r in info.readers if r != READER_OWNER]
     return {
         "uid": info.uid,
         "type": info.type,
@@ -63,8 +73,8 @@ def info_dict(info: InterfaceInfo) -> dict[str, Any]:
         "hash": info.hash_printable,
         "has_writer": info.has_writer,
         "writer": info.writer,
-        "num_readers": info.num_readers,
-        "readers": list(info.readers),
+        "num_readers": info.num_readers - (len(info.readers) - len(readers)),
+        "readers": readers,
         "timestamp": info.timestamp.to_float(),
     }
 
@@ -72,7 +82,12 @@ def info_dict(info: InterfaceInfo) -> dict[str, Any]:
 def list_interfaces(
     bb: BlackBoard, type_pattern: str = "*", id_pattern: str = "*"
 ) -> list[dict[str, Any]]:
-    """Every interface whose type and id match the glob patterns, sorted by uid."""
+    """Every interface whose type and id match the glob patterns, sorted by uid.
+
+    Readers the control endpoint keeps for messages to interfaces that lost their writer are
+    closed first, so an interface nobody else uses is not kept alive by them.
+    """
+    message_sender(bb).prune()
     return [info_dict(i) for i in bb.list(type_pattern, id_pattern)]
 
 
@@ -242,10 +257,121 @@ def _set_fields(iface: Interface, msg: Message, values: Mapping[str, Any]) -> No
         msg.set(name, value)
 
 
+class MessageSender:
+    """The long-lived readers through which one tool sends messages: one per interface.
+
+    Message ids count per reader instance, so keeping the reader makes the ids of successive
+    requests count up (1, 2, 3, ...) and ``(sender_id, id)`` name each message uniquely. A
+    reader is dropped (closed) when its interface has lost its writer (checked on each send
+    and by :meth:`prune`), so it never keeps an unused interface alive; a new writer gets a
+    new reader, with a new ``sender_id``.
+
+    Args:
+        bb: The blackboard.
+        owner: The owner name of the readers (hidden from reader counts by the tools).
+    """
+
+    def __init__(self, bb: BlackBoard, owner: str = READER_OWNER) -> None:
+        self.bb = bb
+        self.owner = owner
+        self._lock = threading.Lock()
+        self._readers: dict[str, Interface] = {}
+
+    def _reader(self, uid: str) -> Interface:
+        iface = self._readers.get(uid)
+        if iface is not None and iface.is_valid() and iface.has_writer():
+            return iface
+        if iface is not None:
+            self._drop(uid)
+        info = _find(self.bb, uid)
+        iface = self.bb.open_for_reading(info.type, info.id, owner=self.owner)
+        self._readers[uid] = iface
+        return iface
+
+    def _drop(self, uid: str) -> None:
+        iface = self._readers.pop(uid, None)
+        if iface is not None and iface.is_valid():
+            self.bb.close(iface)
+
+    def send(
+        self, uid: str, build: Callable[[Interface], Message]
+    ) -> tuple[Interface, Message, int]:
+        """Enqueue ``build(reader)`` through the kept reader of ``uid``.
+
+        Returns:
+            The reader (its ``serial()`` is the message's ``sender_id``), the enqueued message
+            and its id.
+
+        Raises:
+            ValueError: If ``uid`` is not ``TYPE::ID``.
+            InterfaceNotFoundError: If no such interface exists.
+            NoWritingInstanceError: If the interface has no writer (the reader is closed).
+        """
+        with self._lock:
+            iface = self._reader(uid)
+            try:
+                msg = build(iface)
+                msgid = iface.msgq_enqueue(msg)
+            except NoWritingInstanceError:
+                self._drop(uid)
+                raise
+            return iface, msg, msgid
+
+    def prune(self) -> int:
+        """Close the kept readers whose interface has no writer; returns how many."""
+        with self._lock:
+            stale = [u for u, i in self._readers.items() if not i.is_valid() or not i.has_writer()]
+            for uid in stale:
+                self._drop(uid)
+            return len(stale)
+
+    def close(self) -> None:
+        """Close every kept reader."""
+        with self._lock:
+            for uid in list(self._readers):
+                self._drop(uid)
+
+    def uids(self) -> list[str]:
+        """The uids of the interfaces a reader is kept for."""
+        with self._lock:
+            return sorted(self._readers)
+
+
+_senders: weakref.WeakKeyDictionary[BlackBoard, dict[str, MessageSender]] = (
+    weakref.WeakKeyDictionary()
+)
+_senders_lock = threading.Lock()
+
+
+def message_sender(bb: BlackBoard, owner: str = READER_OWNER) -> MessageSender:
+    """The :class:`MessageSender` of ``owner`` on ``bb`` (made on first use, then kept).
+
+    Every control connection of an instance (CLI over the Unix socket or the network) shares
+    the one of :data:`READER_OWNER`; the web view has its own.
+    """
+    with _senders_lock:
+        per_bb = _senders.get(bb)
+        if per_bb is None:
+            per_bb = _senders[bb] = {}
+        sender = per_bb.get(owner)
+        if sender is None:
+            sender = per_bb[owner] = MessageSender(bb, owner)
+        return sender
+
+
+def close_message_sender(bb: BlackBoard, owner: str = READER_OWNER) -> None:
+    """Close and forget the :class:`MessageSender` of ``owner`` on ``bb`` (if any)."""
+    with _senders_lock:
+        per_bb = _senders.get(bb)
+        sender = per_bb.pop(owner, None) if per_bb is not None else None
+    if sender is not None:
+        sender.close()
+
+
 def send_message(
     bb: BlackBoard, uid: str, message: str, fields: Mapping[str, Any] | None = None
 ) -> dict[str, Any]:
-    """Send a message to the writer of ``uid``: open a reader, enqueue, close.
+    """Send a message to the writer of ``uid`` through the control endpoint's kept reader.
 
     Args:
         bb: The blackboard.
@@ -255,7 +381,8 @@ def send_message(
         fields: Field values by name: text (parsed by the field's type) or JSON values.
 
     Returns:
-        ``{"uid": ..., "message": <type>, "msgid": <id>}``.
+        ``{"uid": ..., "message": <type>, "msgid": <id>, "sender": <owner>,
+        "sender_id": <the reader's serial>}``; ``msgid`` counts up over requests.
 
     Raises:
         ValueError: For a malformed uid, an unknown field or a value that does not parse.
@@ -264,12 +391,19 @@ def send_message(
         UnknownTypeError: For an unknown message type.
         NoWritingInstanceError: If the interface has no writer.
     """
-    iface = open_existing(bb, uid)
-    try:
+
+    def build(iface: Interface) -> Message:
         mcls = _message_class(iface, message)
         msg = mcls()
         _set_fields(iface, msg, fields or {})
-        msgid = iface.msgq_enqueue(msg)
-        return {"uid": iface.uid(), "message": mcls.__name__, "msgid": msgid}
-    finally:
-        bb.close(iface)
+        return msg
+
+    sender = message_sender(bb)
+    iface, msg, msgid = sender.send(uid, build)
+    return {
+        "uid": iface.uid(),
+        "message": type(msg).__name__,
+        "msgid": msgid,
+        "sender": sender.owner,
+        "sender_id": str(iface.serial()),
+    }

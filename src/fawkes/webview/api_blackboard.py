@@ -16,7 +16,8 @@ from starlette.requests import Request
 from starlette.responses import Response
 from starlette.routing import Route
 
-from fawkes.errors import FawkesError, NoWritingInstanceError
+from fawkes.control.blackboard_ops import message_sender
+from fawkes.errors import FawkesError, InterfaceNotFoundError, NoWritingInstanceError
 from fawkes.interface.field_types import basic_type
 from fawkes.webview.rest import BadRequest, check_token, json_object, ok, services_of
 
@@ -250,21 +251,28 @@ async def send_message(request: Request) -> Response:
     type_name, ident = _path_names(request)
     message_type = str(request.path_params["message_type"])
     values = await json_object(request)
-    with open_existing(services, type_name, ident) as reader:
-        msg = build_message(reader, message_type, values)
-        try:
-            msgid = reader.msgq_enqueue(msg)
-        except NoWritingInstanceError:
-            raise BadRequest(
-                409, f"interface {type_name}::{ident} has no writer to receive the message"
-            ) from None
-        except FawkesError as e:
-            raise BadRequest(409, f"cannot send {msg.type_name()}: {e}") from None
+    _check_names(type_name, ident)
+    uid = f"{type_name}::{ident}"
+    sender = message_sender(services.blackboard, services.owner)
+    try:
+        _reader, msg, msgid = sender.send(
+            uid, lambda reader: build_message(reader, message_type, values)
+        )
+    except InterfaceNotFoundError:
+        raise BadRequest(404, f"no interface {uid} on the blackboard") from None
+    except NoWritingInstanceError:
+        raise BadRequest(409, f"interface {uid} has no writer to receive the message") from None
+    except BadRequest:
+        raise
+    except FawkesError as e:
+        raise BadRequest(409, f"cannot send {message_type} to {uid}: {e}") from None
     return ok(
         {
             "msgid": msgid,
-            "uid": f"{type_name}::{ident}",
+            "uid": uid,
             "message_type": msg.type_name(),
+            "sender": services.owner,
+            "sender_id": str(_reader.serial()),
         }
     )
 

@@ -100,6 +100,8 @@ class NavigatorThread(
         self._path_key: tuple[int, int] = (-1, -1)
         self._path_id = 0
         self._motor_warned = False
+        self._goals = 0  # goals accepted so far: names a goal in the log ("goal #3")
+        self._goal_origin = ""  # the message that started the goal, as (sender, id) text
 
     # ------------------------------------------------------------------ set-up
 
@@ -196,6 +198,7 @@ class NavigatorThread(
                     self._stop(msg.id())
             elif kind in MOTION_MESSAGES:
                 cmd = motion_command(msg, (x, y, theta), world, self.goto_frame, self.defaults)
+                self._goal_origin = _origin(msg)
                 if isinstance(cmd, TurnCommand):
                     self._begin(msg.id(), x, y, theta)
                     self._turn_left = cmd.angle
@@ -215,6 +218,7 @@ class NavigatorThread(
     # ------------------------------------------------------------------ goals
 
     def _begin(self, msgid: int, x: float, y: float, ori: float) -> None:
+        self._goals += 1
         nav = self.nav
         nav.msgid = msgid
         nav.final = False
@@ -245,7 +249,9 @@ class NavigatorThread(
             self._last_progress = now
             self._blocked_since = math.inf
             self.logger.log_info(
-                self.name, f"goal #{msgid}: ({gx:.2f}, {gy:.2f}), {self._path_text()}"
+                self.name,
+                f"goal #{self._goals} ({self._goal_origin}): ({gx:.2f}, {gy:.2f}), "
+                f"{self._path_text()}",
             )
 
     def _plan(self, x: float, y: float, error_code: int | None = None) -> bool:
@@ -277,24 +283,25 @@ class NavigatorThread(
         nav = self.nav
         nav.final = True
         nav.error_code = code
-        self.logger.log_warn(self.name, f"goal #{nav.msgid} failed: {reason}")
+        self.logger.log_warn(
+            self.name, f"goal #{self._goals} ({self._goal_origin}) failed: {reason}"
+        )
         self._finish()
 
     def _succeed(self) -> None:
         nav = self.nav
         nav.final = True
         nav.error_code = nav.ERROR_NONE
-        self.logger.log_info(self.name, f"goal #{nav.msgid} reached")
+        self.logger.log_info(self.name, f"goal #{self._goals} ({self._goal_origin}) reached")
         self._finish()
 
     def _stop(self, msgid: int) -> None:
         nav = self.nav
-        was = nav.msgid
         nav.msgid = msgid
         nav.final = True
         nav.error_code = nav.ERROR_NONE
         if self.state != IDLE:
-            self.logger.log_info(self.name, f"goal #{was} stopped")
+            self.logger.log_info(self.name, f"goal #{self._goals} ({self._goal_origin}) stopped")
         self._finish()
 
     # ------------------------------------------------------------------ control
@@ -372,7 +379,7 @@ class NavigatorThread(
         added = self.planner.add_obstacles(world)
         self.logger.log_info(
             self.name,
-            f"goal #{self.nav.msgid}: {why}, re-planning around {added} laser points "
+            f"goal #{self._goals}: {why}, re-planning around {added} laser points "
             f"(attempt {self._replans} of {self.max_replans})",
         )
         self._best_remaining = math.inf
@@ -408,10 +415,10 @@ class NavigatorThread(
             motor.msgq_enqueue(motor.create_message("TransRotMessage", vx=v, vy=0.0, omega=w))
         except NoWritingInstanceError:
             if self.state != IDLE:
-                self._fail(self.nav.ERROR_MOTOR, f"no writer of {motor.uid}")
+                self._fail(self.nav.ERROR_MOTOR, f"no writer of {motor.uid()}")
             elif not self._motor_warned:
                 self._motor_warned = True
-                self.logger.log_warn(self.name, f"no writer of {motor.uid}")
+                self.logger.log_warn(self.name, f"no writer of {motor.uid()}")
 
     # ------------------------------------------------------------------ path output
 
@@ -428,3 +435,14 @@ class NavigatorThread(
         write_path(self.path_if, points)
         if not points:
             self._path_key = (-1, -1)
+
+
+def _origin(msg: Any) -> str:
+    """The ``(sender, id)`` pair that names a message uniquely, as log text.
+
+    Message ids count per reader instance (SPEC §4), so the id alone does not tell two
+    senders apart; the sender is the thread that made the message and its reader's serial.
+    """
+    sender = msg.sender_id()
+    serial = str(sender)[:8] if sender is not None else "?"
+    return f"message {msg.id()} from {msg.sender_thread_name()} {serial}"

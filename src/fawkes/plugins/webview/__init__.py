@@ -144,10 +144,13 @@ class WebviewThread(
         print(f"fawkes web view: {server.url}/#token={token}", file=sys.stdout, flush=True)
 
     def finalize(self) -> None:
-        """Stop the server and join its threads."""
+        """Stop the server and join its threads; close the readers kept for messages."""
+        from fawkes.control.blackboard_ops import close_message_sender
+
         server, self.server = self.server, None
         if server is not None and not server.stop():
             self.logger.log_warn(self.name, "web view server threads did not all stop in time")
+        close_message_sender(self.blackboard, self.name)
 
     @property
     def url(self) -> str:
