@@ -424,8 +424,10 @@ class PluginManager:
             self._tm.initialize(threads, timeout=self.init_timeout(), owner=name)
         except CannotInitializeThreadError as e:
             limit = f" (the limit is {INIT_TIMEOUT_KEY})" if "did not return" in str(e) else ""
+            # the thread manager's text names the thread already: say it once
+            what = "" if f"thread {e.thread!r}" in str(e) else f"thread {e.thread!r} failed: "
             raise PluginLoadError(
-                f"plugin {name!r}: thread {e.thread!r} failed to initialise: {e}{limit}",
+                f"plugin {name!r}: {what}{e}{limit}",
                 plugin=name,
                 thread=e.thread,
             ) from e
