@@ -3,8 +3,9 @@
 - ``fawkes bb list [TYPE::ID] [--json]``: the interfaces (glob patterns, default ``*::*``)
   with writer, readers and the time of the last write.
 - ``fawkes bb show TYPE::ID [--json]``: the current data of one interface.
-- ``fawkes bb watch TYPE::ID [--every-write] [--interval S] [--count N] [--json]``: print the
-  data whenever it changes, until Ctrl-C (or ``N`` updates).
+- ``fawkes bb watch TYPE::ID [--every-write] [--interval S] [--count N] [--precision D]
+  [--json]``: print the data whenever it changes, until Ctrl-C (or ``N`` updates); floats
+  with the digits of their field's type (float32: ``0.1``), or ``D`` digits after the point.
 - ``fawkes bb send TYPE::ID MESSAGE [FIELD=VALUE ...]``: send a message to the writer
   (values parsed by the field's type: ``test_int=5``, ``test_bool=true``, ``enum=ITEM``,
   ``array=1,2,3``; the ``Message`` suffix of the type may be left out).
@@ -18,6 +19,8 @@ says both).
 from __future__ import annotations
 
 import argparse
+import math
+import struct
 from typing import TYPE_CHECKING, Any
 
 from rich import box
@@ -38,7 +41,7 @@ from fawkes.cli._instance import (
 if TYPE_CHECKING:
     from fawkes.cli._common import Subparsers
 
-__all__ = ["add_parser", "parse_assignments"]
+__all__ = ["add_parser", "format_number", "parse_assignments"]
 
 
 def add_parser(subparsers: Subparsers) -> None:
@@ -76,6 +79,13 @@ def add_parser(subparsers: Subparsers) -> None:
         "--interval", type=float, default=0.1, metavar="S", help="seconds between reads (0.1)"
     )
     p.add_argument("--count", type=int, metavar="N", help="stop after N updates")
+    p.add_argument(
+        "--precision",
+        type=int,
+        metavar="D",
+        help="digits after the point for float/double fields (default: as many as the "
+        "field's type holds: float32 values as 0.1, not 0.10000000149011612)",
+    )
     add_instance_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object per update")
     p.set_defaults(handler=_watch)
@@ -142,7 +152,7 @@ def _fields_table(data: dict[str, Any]) -> Table:
             if f["length"] == 1 or f["type"] == "string"
             else f"{f['type']}[{f['length']}]"
         )
-        table.add_row(f["name"], typ, format_value(f["value"]))
+        table.add_row(f["name"], typ, format_number(f["value"], f["type"]))
     return table
 
 
@@ -167,8 +177,42 @@ def _show(args: argparse.Namespace) -> int:
     return 0
 
 
-def _watch_line(data: dict[str, Any]) -> str:
-    values = " ".join(f"{f['name']}={format_value(f['value'])}" for f in data["fields"])
+def _float32_text(value: float) -> str:
+    """The shortest text that reads back as the same float32 (``0.1``, not ``0.100000001``)."""
+    for digits in range(6, 10):
+        text = f"{value:.{digits}g}"
+        if struct.unpack("<f", struct.pack("<f", float(text)))[0] == value:
+            return text
+    return repr(value)
+
+
+def format_number(value: Any, type_name: str, precision: int | None = None) -> str:
+    """A field value as text fit for its type.
+
+    ``float`` fields hold float32, so their values are shown with the digits a float32 has
+    (the shortest text that reads back to the same float32); ``double`` fields as Python
+    prints them (the shortest round trip). ``precision`` instead gives every floating-point
+    value that many digits after the point. Lists are formatted element by element; other
+    values as :func:`~fawkes.cli._instance.format_value` does.
+    """
+    if isinstance(value, list):
+        return "[" + ", ".join(format_number(v, type_name, precision) for v in value) + "]"
+    if isinstance(value, float) and type_name in ("float", "double") and math.isfinite(value):
+        if precision is not None:
+            return f"{value:.{precision}f}"
+        if type_name == "float":
+            try:
+                return _float32_text(value)
+            except OverflowError:
+                return repr(value)
+        return repr(value)
+    return format_value(value)
+
+
+def _watch_line(data: dict[str, Any], precision: int | None = None) -> str:
+    values = " ".join(
+        f"{f['name']}={format_number(f['value'], f['type'], precision)}" for f in data["fields"]
+    )
     writer = "" if data["has_writer"] else "  (no writer)"
     return f"{format_time(data['timestamp'])}  {values}{writer}"
 
@@ -178,6 +222,8 @@ def _watch(args: argparse.Namespace) -> int:
         return fail("--count must be at least 1")
     if args.interval <= 0:
         return fail("--interval must be positive")
+    if args.precision is not None and not 0 <= args.precision <= 17:
+        return fail(f"--precision must be 0..17, got {args.precision}")
     events = stream(
         args, "bb.watch", uid=args.uid, interval=args.interval, every_write=args.every_write
     )
@@ -189,7 +235,7 @@ def _watch(args: argparse.Namespace) -> int:
                 if args.json:
                     print_json_line(data)
                 else:
-                    print(_watch_line(data), flush=True)
+                    print(_watch_line(data, args.precision), flush=True)
                 seen += 1
                 if args.count is not None and seen >= args.count:
                     break
