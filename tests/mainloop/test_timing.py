@@ -17,6 +17,8 @@ import pytest
 
 from fawkes import Application
 from fawkes.aspect import WakeupHook
+from fawkes.mainloop import executor
+from fawkes.mainloop import mainloop as mainloop_module
 from fawkes.testing import wait_until
 
 from ._support import HookThread, Journal
@@ -25,8 +27,12 @@ MakeApp = Callable[..., Application]
 
 
 def test_overrun_goes_on_without_the_slow_thread_and_it_rejoins_later(
-    make_app: MakeApp, journal: Journal, caplog: pytest.LogCaptureFixture
+    make_app: MakeApp,
+    journal: Journal,
+    caplog: pytest.LogCaptureFixture,
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
+    monkeypatch.setattr(executor, "GRACE_LOOPS", 0)  # warn about the very first loop too
     app = make_app(
         {"/fawkes/mainapp/max_thread_time": 20_000, "/fawkes/mainapp/desired_loop_time": 0}
     )
@@ -52,11 +58,8 @@ def test_overrun_goes_on_without_the_slow_thread_and_it_rejoins_later(
     assert skill_run.start < slow_run.end
     assert stepped < 0.09
     assert busy_after_step
-    # The slow thread was not killed; a warning names it.
+    # The slow thread was not killed.
     assert slow.is_running()
-    late = [r for r in caplog.records if "slow-think" in r.getMessage()]
-    assert late and late[0].levelno == logging.WARNING
-    assert "max_thread_time" in late[0].getMessage()
     # Missed wake-ups are not queued: after its loop it does not run the skipped ones.
     time.sleep(0.05)
     if skipped_while_busy:
@@ -67,11 +70,19 @@ def test_overrun_goes_on_without_the_slow_thread_and_it_rejoins_later(
     app.step()
     assert wait_until(lambda: slow.statistics().loops == 2)
     st = app.statistics().mainloop
+    # Once its loop was measured, a warning names it, with what the loop took.
+    late = [r for r in caplog.records if "slow-think" in r.getMessage()]
+    assert late and late[0].levelno == logging.WARNING
+    assert "exceeded max_thread_time" in late[0].getMessage()
+    assert "its loop took" in late[0].getMessage()
     think = next(h for h in st.hooks if h.hook == "THINK")
     assert think.overruns >= 1
     slow_stats = next(t for t in st.threads if t.name == "slow-think")
-    # The timed-out run, and the two iterations that skipped it.
-    assert slow_stats.overruns >= (3 if skipped_while_busy else 1)
+    # Counted as its max is measured: each of its two loops took longer than the budget (the
+    # iterations that skipped it while it was busy are the same overrun, not more).
+    assert slow_stats.loops == 2
+    assert slow_stats.overruns == 2
+    assert slow_stats.max_time > 0.02
 
 
 def test_late_warnings_are_rate_limited(
@@ -204,15 +215,21 @@ def test_desired_loop_time_zero_runs_back_to_back(make_app: MakeApp, journal: Jo
 
 
 def test_looptime_warning_when_an_iteration_takes_too_long(
-    make_app: MakeApp, journal: Journal, caplog: pytest.LogCaptureFixture
+    make_app: MakeApp,
+    journal: Journal,
+    caplog: pytest.LogCaptureFixture,
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
+    monkeypatch.setattr(mainloop_module, "GRACE_ITERATIONS", 0)
     app = make_app(
         {"/fawkes/mainapp/desired_loop_time": 10_000, "/fawkes/mainapp/max_thread_time": 0}
     )
     app.thread_manager.add(HookThread("long", WakeupHook.THINK, journal, sleep=0.03))
     caplog.set_level(logging.WARNING, logger="fawkes.mainloop")
     app.step()
-    assert any("main loop iteration took" in r.getMessage() for r in caplog.records)
+    [warning] = [r for r in caplog.records if "main loop iteration took" in r.getMessage()]
+    # it names who took the time
+    assert "slowest: hook THINK" in warning.getMessage() and "'long'" in warning.getMessage()
     assert app.statistics().mainloop.loop_time_overruns == 1
 
 

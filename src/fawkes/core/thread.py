@@ -21,6 +21,7 @@ busy) and :meth:`Thread.failure` says why.
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 from collections import deque
@@ -57,6 +58,9 @@ class ThreadStatistics:
         max_loop_time: Longest ``loop()``; 0.0 before the first.
         failed: Why the thread stopped on a failure (``SystemExit``/``KeyboardInterrupt`` in
             ``once()`` or ``loop()``), or None.
+        overruns: How many ``loop()`` calls took longer than the loop budget
+            (:meth:`Thread.set_loop_budget`; the main loop's ``max_thread_time``), measured
+            like ``max_loop_time``.
     """
 
     name: str
@@ -66,6 +70,7 @@ class ThreadStatistics:
     mean_loop_time: float
     max_loop_time: float
     failed: str | None = None
+    overruns: int = 0
 
 
 class _FailureLog:
@@ -180,6 +185,8 @@ class Thread:
         self.__last_time = 0.0
         self.__total_time = 0.0
         self.__max_time = 0.0
+        self.__budget = math.inf
+        self.__overruns = 0
 
     def __repr__(self) -> str:
         mode = self.__resolved or self.__opmode
@@ -504,7 +511,16 @@ class Thread:
                 mean_loop_time=self.__total_time / loops if loops else 0.0,
                 max_loop_time=self.__max_time,
                 failed=self.__failure,
+                overruns=self.__overruns,
             )
+
+    def set_loop_budget(self, seconds: float | None) -> None:
+        """Count a ``loop()`` longer than ``seconds`` as an overrun (None: no budget).
+
+        The main loop's executor sets its ``max_thread_time`` here, so a thread's overruns are
+        measured exactly like its ``max_loop_time``.
+        """
+        self.__budget = math.inf if seconds is None or seconds <= 0 else float(seconds)
 
     # ------------------------------------------------------------------ the running thread
 
@@ -634,6 +650,8 @@ class Thread:
             self.__total_time += elapsed
             if elapsed > self.__max_time:
                 self.__max_time = elapsed
+            if elapsed > self.__budget:
+                self.__overruns += 1
             if callbacks is not None:
                 self.__in_loop = False
                 if self.__idle_waiters:

@@ -5,9 +5,9 @@ Both executors keep the same registry of blocked-timing threads per :class:`Wake
 
 * :class:`ThreadedExecutor` (Fawkes semantics) wakes every thread of the hook, which then run
   concurrently in their own Python threads, and waits until all are done or
-  ``max_thread_time`` passed. A late thread is not cancelled: it is named in a rate-limited
-  warning, not woken while still busy (missed wake-ups are not queued), and rejoins once it
-  finished. The wait is one lock used as a binary semaphore, released by the last thread.
+  ``max_thread_time`` passed. A late thread is not cancelled: it is not woken while still
+  busy (missed wake-ups are not queued), and rejoins once it finished. The wait is one lock
+  used as a binary semaphore, released by the last thread.
   A whole iteration (:meth:`ThreadedExecutor.run_iteration`) is *chained*: the last thread of
   a hook to finish wakes the next hook's threads from its done callback, so the loop's thread
   sleeps once per iteration instead of once per hook (half the thread hand-offs). It wakes
@@ -15,6 +15,18 @@ Both executors keep the same registry of blocked-timing threads per :class:`Wake
   it takes over, warns about the late threads and starts the next hook itself.
 * :class:`InlineExecutor` calls each thread's loop itself, in registration order, in the
   calling thread: deterministic, for simulation, tests and maximum rate.
+
+Overruns are attributed to the thread that caused them, and counted the way the thread's own
+``max_loop_time`` is measured: a thread overran when one of its ``loop()`` calls took longer
+than ``max_thread_time``. When a hook runs out of time, its busy threads are only *suspects*:
+a thread that was still waiting for the CPU (woken, but its loop had not started, e.g. while
+another thread held the interpreter lock, or while its ``once()`` ran) did not cause the
+overrun. Once a suspect's loop finished, its measured duration decides: longer than the
+budget is an overrun (counted, and named in a warning rate-limited per thread), otherwise it
+is a debug record. A thread busy for much longer than the budget (:data:`STUCK_FACTOR` times,
+at least a second) is warned about while still busy. The first :data:`GRACE_LOOPS` loops of a
+thread after it was added (start-up, plugin load: imports, caches, first allocations) are
+counted but logged at debug level only.
 """
 
 from __future__ import annotations
@@ -27,7 +39,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from fawkes.aspect.blocked_timing import WakeupHook
-from fawkes.core.thread import Thread
+from fawkes.core.thread import Thread, ThreadStatistics
 
 __all__ = ["BlockedTimingExecutor", "HookRun", "InlineExecutor", "ThreadedExecutor"]
 
@@ -36,6 +48,10 @@ _perf = time.perf_counter
 
 #: At most one "thread is late" warning per thread in this many seconds.
 LATE_WARNING_INTERVAL = 5.0
+#: The first loops of a thread after it was added are not warned about (only counted).
+GRACE_LOOPS = 2
+#: A suspect still busy after this many budgets (and at least 1 s) is warned about at once.
+STUCK_FACTOR = 10.0
 
 _HOOKS = tuple(WakeupHook)
 _N_HOOKS = len(_HOOKS)
@@ -83,9 +99,19 @@ class _ThreadTiming:
     """Per-thread bookkeeping of the executor."""
 
     hook: WakeupHook
-    overruns: int = 0
     last_warning: float = -1e9
-    late: bool = False
+
+
+@dataclass
+class _Suspect:
+    """A thread that was busy when its hook ran out of time, until its loop is measured."""
+
+    thread: Thread
+    hook: WakeupHook
+    budget: float
+    loops: int  # loops it had finished when it became a suspect
+    since: float
+    reported: bool = False  # warned about (and counted) while still busy
 
 
 class BlockedTimingExecutor(abc.ABC):
@@ -95,12 +121,19 @@ class BlockedTimingExecutor(abc.ABC):
         self._lock = threading.Lock()
         self._hooks: dict[WakeupHook, tuple[Thread, ...]] = {h: () for h in WakeupHook}
         self._timing: dict[int, _ThreadTiming] = {}
+        self._suspects: dict[int, _Suspect] = {}
+        self._suspect_lock = threading.Lock()
+        #: ``perf_counter()`` of the last :meth:`add_thread` (start-up, plugin loads).
+        self.last_added = -1e9
+        self._budget: float | None = None  # the max_thread_time the threads count against
 
     def add_thread(self, hook: WakeupHook, thread: Thread) -> None:
         """Wake ``thread`` at ``hook`` from the next iteration on."""
         with self._lock:
             self._hooks[hook] = (*self._hooks[hook], thread)
             self._timing[id(thread)] = _ThreadTiming(hook)
+            self.last_added = _perf()
+        thread.set_loop_budget(self._budget)
 
     def remove_thread(self, thread: Thread) -> None:
         """Stop waking ``thread``."""
@@ -109,6 +142,8 @@ class BlockedTimingExecutor(abc.ABC):
                 if any(t is thread for t in threads):
                     self._hooks[hook] = tuple(t for t in threads if t is not thread)
             self._timing.pop(id(thread), None)
+        with self._suspect_lock:
+            self._suspects.pop(id(thread), None)
 
     def threads(self, hook: WakeupHook) -> tuple[Thread, ...]:
         """The threads of ``hook`` in registration order."""
@@ -119,9 +154,24 @@ class BlockedTimingExecutor(abc.ABC):
         return [(h, t) for h in WakeupHook for t in self._hooks[h]]
 
     def overruns(self, thread: Thread) -> int:
-        """How often ``thread`` was still running when its hook's time was up."""
-        timing = self._timing.get(id(thread))
-        return timing.overruns if timing is not None else 0
+        """How many loops of ``thread`` took longer than the budget of its hook.
+
+        Counted by the thread itself (:meth:`Thread.set_loop_budget`), exactly as its
+        ``max_loop_time`` is measured, so a thread with overruns has a max above the budget.
+        """
+        if self._suspects:
+            self.check_suspects()
+        if id(thread) not in self._timing:
+            return 0
+        return thread.statistics().overruns
+
+    def set_budget(self, budget: float | None) -> None:
+        """Make every thread count its loops against ``budget`` (``max_thread_time``)."""
+        if budget == self._budget:
+            return
+        self._budget = budget
+        for _hook, t in self.all_threads():
+            t.set_loop_budget(budget)
 
     @abc.abstractmethod
     def run_hook(self, hook: WakeupHook, timeout: float | None) -> bool:
@@ -134,6 +184,8 @@ class BlockedTimingExecutor(abc.ABC):
             The duration of each hook in hook order, and for each hook whether every thread
             finished in time.
         """
+        if timeout != self._budget:
+            self.set_budget(timeout)
         times = [0.0] * _N_HOOKS
         oks = [True] * _N_HOOKS
         run = self.run_hook
@@ -147,20 +199,89 @@ class BlockedTimingExecutor(abc.ABC):
         """Run the threads of ``hook`` and wait (the API of a MainLoopAspect thread)."""
         self.run_hook(hook, timeout)
 
-    def _late(self, thread: Thread, hook: WakeupHook, what: str) -> None:
-        timing = self._timing.get(id(thread))
-        if timing is None:
+    def _late(self, thread: Thread, hook: WakeupHook, budget: float | None) -> None:
+        """``thread`` was busy when ``hook`` used up ``budget``: a suspect until measured."""
+        if budget is None or id(thread) not in self._timing:
             return
-        timing.overruns += 1
+        key = id(thread)
+        with self._suspect_lock:
+            if key in self._suspects:
+                return
+            loops = thread.statistics().loops
+            self._suspects[key] = _Suspect(thread, hook, budget, loops, _perf())
+
+    def check_suspects(self) -> None:
+        """Decide about the suspects whose loop finished (cheap when there are none)."""
+        with self._suspect_lock:
+            if not self._suspects:
+                return
+            now = _perf()
+            for key, s in list(self._suspects.items()):
+                timing = self._timing.get(key)
+                if timing is None:
+                    del self._suspects[key]
+                    continue
+                ts = s.thread.statistics()
+                if ts.loops > s.loops:  # its loop is over: its own duration decides
+                    del self._suspects[key]
+                    if s.reported:
+                        continue
+                    if ts.last_loop_time > s.budget:
+                        self._overrun(s.thread, timing, s.hook, s.budget, ts)
+                    else:
+                        _log.debug(
+                            "hook %s ran over max_thread_time (%.3f s) while thread %r waited "
+                            "to run (its loop took %.1f ms): not its overrun",
+                            s.hook.name,
+                            s.budget,
+                            s.thread.name,
+                            ts.last_loop_time * 1e3,
+                        )
+                elif not s.thread.busy():
+                    del self._suspects[key]  # it stopped without running the loop
+                elif not s.reported and now - s.since > max(1.0, STUCK_FACTOR * s.budget):
+                    s.reported = True
+                    _log.warning(
+                        "thread %r at hook %s has been busy for %.1f s (max_thread_time %.3f s; "
+                        "it keeps running and rejoins when done)",
+                        s.thread.name,
+                        s.hook.name,
+                        now - s.since + s.budget,
+                        s.budget,
+                    )
+
+    def _overrun(
+        self,
+        thread: Thread,
+        timing: _ThreadTiming,
+        hook: WakeupHook,
+        budget: float,
+        ts: ThreadStatistics,
+    ) -> None:
         now = _perf()
+        loops, took = ts.loops, ts.last_loop_time
+        if loops <= GRACE_LOOPS:
+            _log.debug(
+                "thread %r at hook %s: loop %d took %.1f ms, more than max_thread_time "
+                "(%.3f s); not warned in the first %d loops after start or load",
+                thread.name,
+                hook.name,
+                loops,
+                took * 1e3,
+                budget,
+                GRACE_LOOPS,
+            )
+            return
         if now - timing.last_warning >= LATE_WARNING_INTERVAL:
             timing.last_warning = now
             _log.warning(
-                "thread %r at hook %s %s (overrun #%d; it keeps running and rejoins when done)",
+                "thread %r at hook %s exceeded max_thread_time (%.3f s): its loop took %.1f ms "
+                "(overrun #%d; it keeps running and rejoins when done)",
                 thread.name,
                 hook.name,
-                what,
-                timing.overruns,
+                budget,
+                took * 1e3,
+                ts.overruns,
             )
 
 
@@ -173,26 +294,29 @@ class ThreadedExecutor(BlockedTimingExecutor):
         A thread still busy from an earlier iteration is skipped (counted as an overrun).
 
         Returns:
-            True if every woken thread finished in time (and none had to be skipped).
+            True if every woken thread finished in time (a thread still busy from earlier
+            and skipped does not make the hook late: its own overrun is counted once).
         """
         threads = self._hooks[hook]
         if not threads:
             return True
         run = HookRun(len(threads))
         finished = run.finished
-        all_in = True
+        if timeout != self._budget:
+            self.set_budget(timeout)
+        if self._suspects:
+            self.check_suspects()
         for t in threads:
             if not t.wakeup_if_idle(finished):
                 finished(None)
                 if t.busy():
-                    all_in = False
-                    self._late(t, hook, "is still busy from an earlier iteration, not woken")
+                    self._late(t, hook, timeout)  # still busy from an earlier iteration
         finished(None)
         if run.wait(timeout):
-            return all_in
+            return True
         for t in threads:
             if t.busy():
-                self._late(t, hook, f"exceeded max_thread_time ({timeout:.3f} s)")
+                self._late(t, hook, timeout)
         return False
 
     def run_iteration(self, timeout: float | None) -> IterationTimes:
@@ -201,8 +325,12 @@ class ThreadedExecutor(BlockedTimingExecutor):
         The caller sleeps until the iteration is over; it wakes early only when the current
         hook exceeded ``timeout``, to warn about its late threads and start the next hook.
         """
+        if timeout != self._budget:
+            self.set_budget(timeout)
+        if self._suspects:
+            self.check_suspects()
         hooks = self._hooks
-        chain = _Chain(self, [hooks[h] for h in _HOOKS])
+        chain = _Chain(self, [hooks[h] for h in _HOOKS], timeout)
         chain.advance(-1)
         done = chain.done
         if timeout is None:
@@ -226,10 +354,24 @@ class _Chain:
     thread finishing after its hook was taken over changes nothing.
     """
 
-    __slots__ = ("count", "done", "ex", "hook_start", "hooks", "index", "lock", "oks", "times")
+    __slots__ = (
+        "budget",
+        "count",
+        "done",
+        "ex",
+        "hook_start",
+        "hooks",
+        "index",
+        "lock",
+        "oks",
+        "times",
+    )
 
-    def __init__(self, ex: ThreadedExecutor, hooks: list[tuple[Thread, ...]]) -> None:
+    def __init__(
+        self, ex: ThreadedExecutor, hooks: list[tuple[Thread, ...]], budget: float | None
+    ) -> None:
         self.ex = ex
+        self.budget = budget
         self.hooks = hooks
         self.lock = threading.Lock()
         self.index = _ADVANCING
@@ -288,13 +430,8 @@ class _Chain:
                 for t in threads:
                     if not t.wakeup_if_idle(cb):
                         skipped += 1
-                        if t.busy():
-                            self.oks[index] = False
-                            self.ex._late(
-                                t,
-                                _HOOKS[index],
-                                "is still busy from an earlier iteration, not woken",
-                            )
+                        if t.busy():  # still busy from an earlier iteration: not woken
+                            self.ex._late(t, _HOOKS[index], self.budget)
                 lock.acquire()
                 try:
                     if self.index != index:
@@ -337,7 +474,7 @@ class _Chain:
         hook = _HOOKS[index]
         for t in self.hooks[index]:
             if t.busy():
-                self.ex._late(t, hook, f"exceeded max_thread_time ({timeout:.3f} s)")
+                self.ex._late(t, hook, timeout)
         self.advance(index)
         return True
 
@@ -358,6 +495,8 @@ class InlineExecutor(BlockedTimingExecutor):
 
     def run_hook(self, hook: WakeupHook, timeout: float | None) -> bool:
         """Call each thread's loop in registration order (``timeout`` only for reporting)."""
+        if timeout != self._budget:
+            self.set_budget(timeout)
         ok = True
         runner = self.loop_runner
         direct = runner is _run_inline
@@ -370,7 +509,8 @@ class InlineExecutor(BlockedTimingExecutor):
             end = _perf()
             if timeout is not None and end - start > timeout:
                 ok = False
-                self._late(t, hook, f"exceeded max_thread_time ({timeout:.3f} s)")
+                self._late(t, hook, timeout)
+                self.check_suspects()  # its loop is over: measured at once
             start = end
         return ok
 
@@ -378,6 +518,8 @@ class InlineExecutor(BlockedTimingExecutor):
         """Run every hook's loops in order in the calling thread (one clock read per loop)."""
         if self.loop_runner is not _run_inline:
             return super().run_iteration(timeout)
+        if timeout != self._budget:
+            self.set_budget(timeout)
         times = [0.0] * _N_HOOKS
         oks = [True] * _N_HOOKS
         hooks = self._hooks
@@ -391,7 +533,8 @@ class InlineExecutor(BlockedTimingExecutor):
                 end = _perf()
                 if timeout is not None and end - start > timeout:
                     oks[i] = False
-                    self._late(t, hook, f"exceeded max_thread_time ({timeout:.3f} s)")
+                    self._late(t, hook, timeout)
+                    self.check_suspects()  # its loop is over: measured at once
                 start = end
             times[i] = start - first
         return times, oks

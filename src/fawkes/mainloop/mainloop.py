@@ -44,6 +44,8 @@ R = TypeVar("R")
 JITTER_WINDOW = 2000
 #: At most one loop-time warning in this many seconds.
 LOOPTIME_WARNING_INTERVAL = 5.0
+#: Iterations after start-up or a thread was added (plugin load) without loop-time warnings.
+GRACE_ITERATIONS = 3
 
 #: Largest ``/fawkes/mainapp/desired_loop_time`` (µs): 10 s.
 MAX_DESIRED_LOOP_TIME_US = 10_000_000
@@ -161,6 +163,8 @@ class MainLoop:
         self._overruns = 0
         self._resyncs = 0
         self._last_warning = -1e9
+        self._seen_added = -1e9
+        self._grace_until = GRACE_ITERATIONS  # the first iterations after start-up
         self._hook_stats = {h: _HookStats() for h in WakeupHook}
         self._hook_list = list(self._hook_stats.values())
         self.configure()
@@ -228,6 +232,7 @@ class MainLoop:
         with self._iter_lock:
             start = _perf()
             mt = self._mainloop_thread
+            times: list[float] = []
             if mt is not None and mt.started():  # not before it started (init() may run)
                 self._run_mainloop_thread(mt)
             else:
@@ -241,7 +246,7 @@ class MainLoop:
                     if not ok:
                         hs.overruns += 1
             work = _perf() - start
-            self._record_iteration(work)
+            self._record_iteration(work, times if mt is None or not mt.started() else None)
         self._run_tasks()
 
     def _run_mainloop_thread(self, thread: Thread) -> None:
@@ -254,8 +259,12 @@ class MainLoop:
                 if self._stop.is_set() or not thread.is_running():
                     break
 
-    def _record_iteration(self, work: float) -> None:
+    def _record_iteration(self, work: float, times: list[float] | None = None) -> None:
         self._iterations += 1
+        ex = self._executor
+        if ex.last_added != self._seen_added:  # threads were added: a new grace period
+            self._seen_added = ex.last_added
+            self._grace_until = self._iterations - 1 + GRACE_ITERATIONS
         self._loop_last = work
         self._loop_total += work
         if work > self._loop_max:
@@ -264,15 +273,37 @@ class MainLoop:
         if period > 0 and work > 1.1 * period:
             self._overruns += 1
             now = _perf()
-            if self.looptime_warnings and now - self._last_warning >= LOOPTIME_WARNING_INTERVAL:
-                self._last_warning = now
-                _log.warning(
-                    "main loop iteration took %.1f ms, desired loop time is %.1f ms",
+            if self._iterations <= self._grace_until:
+                _log.debug(
+                    "main loop iteration took %.1f ms (desired %.1f ms) right after start-up "
+                    "or a plugin load: not warned",
                     work * 1e3,
                     period * 1e3,
                 )
+            elif self.looptime_warnings and now - self._last_warning >= LOOPTIME_WARNING_INTERVAL:
+                self._last_warning = now
+                _log.warning(
+                    "main loop iteration took %.1f ms, desired loop time is %.1f ms%s",
+                    work * 1e3,
+                    period * 1e3,
+                    self._slowest(times),
+                )
         if not self._first_iteration.is_set():
             self._first_iteration.set()
+
+    def _slowest(self, times: list[float] | None) -> str:
+        """``" (slowest: hook ACT 80.2 ms, its thread Nav 79.9 ms)"``: who took the time."""
+        if not times:
+            return ""
+        i = max(range(len(times)), key=times.__getitem__)
+        hook = list(WakeupHook)[i]
+        text = f" (slowest: hook {hook.name} {times[i] * 1e3:.1f} ms"
+        threads = self._executor.threads(hook)
+        if threads:
+            stats = [(t.statistics().last_loop_time, t.name) for t in threads]
+            took, name = max(stats)
+            text += f", its thread {name!r} {took * 1e3:.1f} ms"
+        return text + ")"
 
     def step(self, n: int = 1) -> None:
         """Run ``n`` iterations back to back in the caller, without padding.

@@ -18,7 +18,7 @@ class HookStatistics:
         last_time: Duration of its last run.
         mean_time: Mean duration.
         max_time: Longest duration.
-        overruns: Runs in which a thread was late (max_thread_time exceeded or still busy).
+        overruns: Runs that took longer than max_thread_time.
     """
 
     hook: str
@@ -41,7 +41,7 @@ class ThreadTimingStatistics:
         last_time: Duration of its last loop.
         mean_time: Mean loop duration.
         max_time: Longest loop.
-        overruns: How often it was late for its hook.
+        overruns: Loops that took longer than max_thread_time (measured like ``max_time``).
         exceptions: Exceptions that escaped its loop.
         failed: Why the thread stopped on a failure (``SystemExit``/``KeyboardInterrupt`` in
             its loop), or None.
