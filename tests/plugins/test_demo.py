@@ -20,6 +20,7 @@ from fawkes.config import Configuration, default_config_dir
 from fawkes.logging import LogLevel
 from fawkes.plugins._demo import quaternion_to_yaw
 from fawkes.plugins.agent import AgentThread
+from fawkes.plugins.navigator import PlanningThread
 
 STEP = 0.05
 
@@ -43,11 +44,31 @@ def run() -> Iterator[Any]:
         app = Application(make_config(**values))
         apps.append(app)
         app.plugin_manager.load(plugins)
-        return app
+        return settle_planning(app)
 
     yield start
     for app in apps:
         app.stop()
+
+
+def settle_planning(app: Application) -> Application:
+    """Make each ``app.step()`` wait for the navigator's planning thread to be idle.
+
+    A* runs in a continuous thread of the navigator (off the ACT hook), in real time, while
+    the inline steps here are far faster than real time: waiting after each step makes a
+    path arrive in the cycle after it was asked for, as deterministically as before.
+    """
+    step = app.step
+
+    def stepping(n: int = 1) -> None:
+        for _ in range(n):
+            step(1)
+            for t in app.thread_manager.threads():
+                if isinstance(t, PlanningThread):
+                    assert t.wait_idle(10.0), "the planning thread did not finish in 10 s"
+
+    app.step = stepping  # type: ignore[method-assign]
+    return app
 
 
 def pose_of(iface: Any) -> tuple[float, float, float]:
@@ -506,7 +527,7 @@ def test_shipped_demo_config_runs_the_demo() -> None:
     cfg.set_string("/fawkes/mainapp/executor", "inline")
     cfg.set_uint("/fawkes/mainapp/desired_loop_time", 0)
     cfg.set_strings("/fawkes/logging/targets", ["cache"])
-    app = Application(cfg)
+    app = settle_planning(Application(cfg))
     try:
         app.plugin_manager.load("sim,localization,navigator,agent")
         assert app.plugin_manager.loaded() == ["sim", "localization", "navigator", "agent"]

@@ -15,6 +15,7 @@ from fawkes import Application
 from fawkes.config import Configuration
 from fawkes.control import ControlHandlers
 from fawkes.logging import LogLevel
+from fawkes.plugins.navigator import PlanningThread
 
 
 def make_config() -> Configuration:
@@ -29,6 +30,16 @@ def make_config() -> Configuration:
 @pytest.fixture
 def app() -> Iterator[Application]:
     a = Application(make_config())
+    step = a.step
+
+    def stepping(n: int = 1) -> None:  # paths arrive in the next cycle (see test_demo.py)
+        for _ in range(n):
+            step(1)
+            for t in a.thread_manager.threads():
+                if isinstance(t, PlanningThread):
+                    assert t.wait_idle(10.0)
+
+    a.step = stepping  # type: ignore[method-assign]
     yield a
     a.stop()
 

@@ -3,7 +3,8 @@
 Accepts goals through ``NavigatorInterface::Navigator`` (CartesianGoto and its variants,
 PolarGoto, PlaceGoto, Turn, Stop, the Set*Message parameters), plans on the map
 (:class:`GlobalPlanner`), publishes the path in ``NavPathInterface::NavPath`` and drives the
-base through ``MotorInterface::Motor`` at the ACT hook. See ``docs/demo.md``.
+base through ``MotorInterface::Motor`` at the ACT hook. The A* searches run in a continuous
+thread of the plugin (:class:`PlanningThread`), not at the hook. See ``docs/demo.md``.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from fawkes.core import Thread
 from fawkes.plugin import Plugin
 from fawkes.plugins.navigator.follower import DriveLimits, PathFollower, drive_command, safe_command
 from fawkes.plugins.navigator.planner import GlobalPlanner, PlanResult
+from fawkes.plugins.navigator.planning import PlanningThread
 from fawkes.plugins.navigator.thread import NavigatorThread
 
 __all__ = [
@@ -21,6 +23,7 @@ __all__ = [
     "NavigatorThread",
     "PathFollower",
     "PlanResult",
+    "PlanningThread",
     "drive_command",
     "safe_command",
 ]
@@ -32,4 +35,6 @@ class NavigatorPlugin(Plugin):
     description = "Navigator: A* on the map, path following with laser obstacle avoidance"
 
     def threads(self) -> list[Thread]:
-        return [NavigatorThread()]
+        """The ACT thread and the continuous thread that runs its A* searches."""
+        planning = PlanningThread()
+        return [planning, NavigatorThread(planning)]

@@ -157,8 +157,10 @@ class GlobalPlanner:
             return None
         return int(rows[best] + r0), int(cols[best] + c0)
 
-    def plan(self, start: Point, goal: Point) -> PlanResult:
-        """A path from ``start`` to ``goal`` (see the module docstring)."""
+    def check_goal(self, start: Point, goal: Point) -> PlanResult | None:
+        """The refusal of a goal that needs no search (outside the map, inside an obstacle,
+        unreachable from ``start`` on the static map), or None. Cheap: for the caller's
+        thread before it hands the search to another one."""
         gx, gy = goal
         g = self.grid
         if not self.world.in_bounds(gx, gy):
@@ -169,6 +171,39 @@ class GlobalPlanner:
             return PlanResult(
                 False, reason=f"goal ({gx:.2f}, {gy:.2f}) is inside an obstacle", outside=True
             )
+        goal_cell = self._nearest_free_static(*g.cell_of(gx, gy), self.snap_radius)
+        start_cell = self._nearest_free_static(*g.cell_of(*start), 2.0 * self.snap_radius)
+        if goal_cell is None or start_cell is None:
+            return None  # plan() says why
+        if self.labels[start_cell] != self.labels[goal_cell]:
+            return PlanResult(False, reason=f"goal ({gx:.2f}, {gy:.2f}) cannot be reached")
+        return None
+
+    def _nearest_free_static(self, row: int, col: int, radius: float) -> tuple[int, int] | None:
+        g = self.grid
+        if g.contains_cell(row, col) and not self._static_lethal[row, col]:
+            return row, col
+        k = max(1, math.ceil(radius / self.resolution))
+        r0, r1 = max(0, row - k), min(g.height, row + k + 1)
+        c0, c1 = max(0, col - k), min(g.width, col + k + 1)
+        if r0 >= r1 or c0 >= c1:
+            return None
+        rows, cols = np.nonzero(~self._static_lethal[r0:r1, c0:c1])
+        if rows.size == 0:
+            return None
+        d2 = (rows + r0 - row) ** 2 + (cols + c0 - col) ** 2
+        best = int(np.argmin(d2))
+        if d2[best] > k * k:
+            return None
+        return int(rows[best] + r0), int(cols[best] + c0)
+
+    def plan(self, start: Point, goal: Point) -> PlanResult:
+        """A path from ``start`` to ``goal`` (see the module docstring)."""
+        gx, gy = goal
+        g = self.grid
+        refused = self.check_goal(start, goal)
+        if refused is not None and refused.outside:
+            return refused
         goal_cell = self._nearest_free(*g.cell_of(gx, gy), self.snap_radius)
         if goal_cell is None:
             return PlanResult(False, reason=f"goal ({gx:.2f}, {gy:.2f}) is too close to obstacles")

@@ -68,22 +68,34 @@ from fawkes.plugins.navigator.follower import (
     laser_points,
     safe_command,
 )
-from fawkes.plugins.navigator.planner import GlobalPlanner
+from fawkes.plugins.navigator.planner import GlobalPlanner, PlanResult
+from fawkes.plugins.navigator.planning import PlanningThread
 
 __all__ = ["NavigatorThread"]
 
-IDLE, DRIVING, TURNING = "idle", "driving", "turning"
+IDLE, PLANNING, DRIVING, TURNING = "idle", "planning", "driving", "turning"
 
 
 class NavigatorThread(
     Thread, BlockedTimingAspect, BlackBoardAspect, ConfigurableAspect, LoggingAspect, ClockAspect
 ):
-    """Plans with A*, follows with laser-based avoidance, reports in NavigatorInterface."""
+    """Plans with A*, follows with laser-based avoidance, reports in NavigatorInterface.
+
+    Args:
+        planning: The plugin's :class:`PlanningThread` that runs the A* searches off the ACT
+            hook (the robot waits, stopped, in state PLANNING until the path is there). None
+            plans in this thread's own loop (a thread used on its own, e.g. in a test).
+    """
 
     wakeup_hook = WakeupHook.ACT
 
-    def __init__(self) -> None:
+    def __init__(self, planning: PlanningThread | None = None) -> None:
         super().__init__("NavigatorThread")
+        self.planning = planning
+        self._pending = 0  # serial of the plan asked for
+        self._pending_code: int | None = None
+        self._pending_new_goal = False
+        self._now = 0.0
         self.state = IDLE
         self.follower: PathFollower | None = None
         self.world: MapData | None = None
@@ -115,6 +127,8 @@ class NavigatorThread(
             resolution=cfg_float(cfg, "/demo/navigator/resolution", 0.1),
             inflation=cfg_float(cfg, "/demo/navigator/inflation", 0.7),
         )
+        if self.planning is not None:
+            self.planning.attach(self.planner)
         d = NavDefaults()
         self.defaults = NavDefaults(
             max_velocity=cfg_float(cfg, "/demo/navigator/max_velocity", d.max_velocity),
@@ -157,6 +171,7 @@ class NavigatorThread(
 
     def loop(self) -> None:
         now = self.clock.now().to_float()
+        self._now = now
         pose = self.pose
         pose.read()
         have_pose = pose.visibility_history > 0 and pose.has_writer()
@@ -165,6 +180,8 @@ class NavigatorThread(
         self._handle_messages(x, y, theta, have_pose, now)
         if self.state != IDLE and not have_pose:
             self._fail(self.nav.ERROR_PATH_GEN_FAIL, "lost the pose (no localization)")
+        elif self.state == PLANNING:
+            self._poll_plan()
         elif self.state == DRIVING:
             self._drive(x, y, theta, now)
         elif self.state == TURNING:
@@ -242,30 +259,69 @@ class NavigatorThread(
             return
         self._goal = (gx, gy, ori)
         self._tol = cmd.tolerance
-        self.planner.clear_overlay()
-        if self._plan(x, y):
-            self.state = DRIVING
-            self._best_remaining = math.inf
-            self._last_progress = now
-            self._blocked_since = math.inf
+        quick = self.planner.check_goal((x, y), (gx, gy))  # refusals need no search
+        if quick is not None:
+            self._fail(self.nav.ERROR_PATH_GEN_FAIL, quick.reason)
+            return
+        self._plan(x, y, new_goal=True, clear=True)
+
+    def _plan(
+        self,
+        x: float,
+        y: float,
+        error_code: int | None = None,
+        *,
+        new_goal: bool = False,
+        clear: bool = False,
+        obstacles: Any = None,
+    ) -> None:
+        """Plan from ``(x, y)`` to the goal: in the planning thread (state PLANNING until the
+        answer is there), or at once without one."""
+        gx, gy, _ = self._goal
+        planning = self.planning
+        if planning is None:
+            if clear:
+                self.planner.clear_overlay()
+            if obstacles is not None:
+                self.planner.add_obstacles(obstacles)
+            self._planned(self.planner.plan((x, y), (gx, gy)), error_code, new_goal)
+            return
+        self._pending = planning.request((x, y), (gx, gy), clear_overlay=clear, obstacles=obstacles)
+        self._pending_code = error_code
+        self._pending_new_goal = new_goal
+        self.follower = None
+        self.state = PLANNING
+        self._send(0.0, 0.0)
+
+    def _poll_plan(self) -> None:
+        planning = self.planning
+        assert planning is not None
+        answer = planning.result(self._pending)
+        if answer is None:
+            self._send(0.0, 0.0)  # wait, stopped, for the path
+            return
+        self._planned(answer.result, self._pending_code, self._pending_new_goal)
+
+    def _planned(self, result: PlanResult, error_code: int | None, new_goal: bool) -> None:
+        if not result.ok:
+            code = self.nav.ERROR_PATH_GEN_FAIL if error_code is None else error_code
+            self._fail(code, result.reason)
+            return
+        self.follower = PathFollower(result.waypoints)
+        self._goal = (result.goal[0], result.goal[1], self._goal[2])
+        self._path_id += 1
+        self.state = DRIVING
+        self._best_remaining = math.inf
+        self._last_progress = self._now
+        self._blocked_since = math.inf
+        self._publish_path_progress()
+        if new_goal:
+            gx, gy, _ = self._goal
             self.logger.log_info(
                 self.name,
                 f"goal #{self._goals} ({self._goal_origin}): ({gx:.2f}, {gy:.2f}), "
                 f"{self._path_text()}",
             )
-
-    def _plan(self, x: float, y: float, error_code: int | None = None) -> bool:
-        gx, gy, _ = self._goal
-        result = self.planner.plan((x, y), (gx, gy))
-        if not result.ok:
-            code = self.nav.ERROR_PATH_GEN_FAIL if error_code is None else error_code
-            self._fail(code, result.reason)
-            return False
-        self.follower = PathFollower(result.waypoints)
-        self._goal = (result.goal[0], result.goal[1], self._goal[2])
-        self._path_id += 1
-        self._publish_path_progress()
-        return True
 
     def _path_text(self) -> str:
         f = self.follower
@@ -273,6 +329,8 @@ class NavigatorThread(
         return f"path of {n} segments"
 
     def _finish(self) -> None:
+        if self.state == PLANNING and self.planning is not None:
+            self.planning.drop_request()
         self.state = IDLE
         self.follower = None
         self._turn_left = None
@@ -336,7 +394,8 @@ class NavigatorThread(
         elif now - self._last_progress > self.stuck_time:
             self._replan_around_obstacles(x, y, theta, now, "no progress")
             return
-        if f.deviation(x, y) > 1.0 and not self._plan(x, y):
+        if f.deviation(x, y) > 1.0:
+            self._plan(x, y)
             return
         limits = self._limits()
         target = f.lookahead(x, y, self.lookahead)
@@ -376,16 +435,12 @@ class NavigatorThread(
         world = np.column_stack(
             [x + c * local[:, 0] - s * local[:, 1], y + s * local[:, 0] + c * local[:, 1]]
         )
-        added = self.planner.add_obstacles(world)
         self.logger.log_info(
             self.name,
-            f"goal #{self._goals}: {why}, re-planning around {added} laser points "
+            f"goal #{self._goals}: {why}, re-planning around {len(world)} laser points "
             f"(attempt {self._replans} of {self.max_replans})",
         )
-        self._best_remaining = math.inf
-        self._last_progress = now
-        self._blocked_since = math.inf
-        self._plan(x, y, self.nav.ERROR_OBSTRUCTION)
+        self._plan(x, y, self.nav.ERROR_OBSTRUCTION, obstacles=world)
 
     def _turn(self, theta: float, now: float) -> None:
         nav = self.nav
