@@ -95,3 +95,58 @@ def test_no_motor_writer_is_named_by_its_uid(app: Application) -> None:
     warnings = [r.message for r in log if r.level >= LogLevel.WARN]
     assert "no writer of MotorInterface::Motor" in warnings, warnings
     assert not any("bound method" in w for w in warnings)
+
+
+# ---------------------------------------------------------------------- item 5: lost robot
+
+
+def test_reloading_the_sim_reinitialises_the_localization(app: Application) -> None:
+    app.plugin_manager.load("sim,localization")
+    bb = app.blackboard
+    motor = bb.open_for_reading("MotorInterface", "Motor")
+    pose = bb.open_for_reading("Position3DInterface", "Pose")
+    truth = bb.open_for_reading("Position3DInterface", "SimPose")
+    app.step(2)
+    motor.msgq_enqueue(motor.TransRotMessage(vx=0.5, vy=0.0, omega=0.0))
+    for _ in range(40):
+        motor.msgq_enqueue(motor.TransRotMessage(vx=0.5, vy=0.0, omega=0.0))
+        app.step()
+    pose.read()
+    moved = float(pose.translation[0])
+    truth.read()
+    start_x = 2.0  # the office map's start pose
+    assert moved > start_x + 0.5  # it drove
+    app.plugin_manager.unload("sim")
+    app.plugin_manager.load("sim")  # a new robot at the start pose
+    app.step(3)
+    pose.read()
+    truth.read()
+    x, y = float(pose.translation[0]), float(pose.translation[1])
+    tx, ty = float(truth.translation[0]), float(truth.translation[1])
+    assert abs(x - tx) < 0.2 and abs(y - ty) < 0.2, ((x, y), (tx, ty))
+    assert abs(x - start_x) < 0.2
+
+
+def test_set_initial_pose_moves_the_estimate(app: Application) -> None:
+    from fawkes.plugins._demo import yaw_to_quaternion
+
+    app.plugin_manager.load("sim,localization")
+    log = records(app)
+    bb = app.blackboard
+    loc = bb.open_for_reading("LocalizationInterface", "Localization")
+    pose = bb.open_for_reading("Position3DInterface", "Pose")
+    app.step(2)
+    loc.read()
+    assert loc.map == "office"
+    msg = loc.SetInitialPoseMessage(
+        frame="map", translation=(5.0, 7.25, 0.0), rotation=tuple(yaw_to_quaternion(1.0))
+    )
+    loc.msgq_enqueue(msg)
+    app.step(1)
+    pose.read()
+    assert abs(float(pose.translation[0]) - 5.0) < 0.3
+    assert any("re-initialised at (5.00, 7.25, 1.00)" in r.message for r in log)
+    # a pose in another frame is refused with a warning naming the frame
+    loc.msgq_enqueue(loc.SetInitialPoseMessage(frame="odom", rotation=(0.0, 0.0, 0.0, 1.0)))
+    app.step(1)
+    assert any("'odom' ignored" in r.message for r in log if r.level >= LogLevel.WARN)

@@ -15,6 +15,7 @@ __all__ = [
     "AGENT_ID",
     "BUMPER_ID",
     "LASER_ID",
+    "LOCALIZATION_ID",
     "MOTOR_ID",
     "NAVIGATOR_ID",
     "NAVPATH_ID",
@@ -49,6 +50,8 @@ NAVPATH_ID = "NavPath"
 """``NavPathInterface::NavPath``: the planned path (writer: navigator)."""
 AGENT_ID = "Agent"
 """``SwitchInterface::Agent``: ``enabled`` while the agent patrols (writer: agent)."""
+LOCALIZATION_ID = "Localization"
+"""``LocalizationInterface::Localization``: takes SetInitialPoseMessage (writer: localization)."""
 
 
 def cfg_float(config: Any, path: str, default: float) -> float:

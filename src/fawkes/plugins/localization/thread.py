@@ -13,6 +13,8 @@ covariance (x, y, yaw entries); ``visibility_history`` counts the published esti
 from __future__ import annotations
 
 import math
+import uuid
+from typing import Any
 
 import numpy as np
 
@@ -23,11 +25,13 @@ from fawkes.aspect import (
     LoggingAspect,
     WakeupHook,
 )
+from fawkes.blackboard import BBIL_FLAG_WRITER, BlackBoardInterfaceListener
 from fawkes.core import Thread
-from fawkes.plugins._demo.geometry import normalize_angle, yaw_to_quaternion
+from fawkes.plugins._demo.geometry import normalize_angle, quaternion_to_yaw, yaw_to_quaternion
 from fawkes.plugins._demo.map import map_from_config
 from fawkes.plugins._demo.settings import (
     LASER_ID,
+    LOCALIZATION_ID,
     MOTOR_ID,
     POSE_ID,
     cfg_bool,
@@ -62,6 +66,9 @@ class LocalizationThread(
         self.matches = 0
         self._iteration = 0
         self.cov = np.diag([0.1**2, 0.1**2, 0.05**2])
+        self.reinits = 0  # re-initialisations (a new odometry source or a SetInitialPose)
+        self._watch = _WriterWatch()
+        self._seen_writers = 0
 
     def init(self) -> None:
         cfg = self.config
@@ -72,6 +79,7 @@ class LocalizationThread(
             or world.start
         )
         self.x, self.y, self.theta = start
+        self.start_pose = start
         self.frame = world.frame
         self.noise = max(0.0, cfg_float(cfg, "/demo/localization/noise", 0.05))
         self.rng = np.random.default_rng(cfg_int(cfg, "/demo/localization/seed", 2))
@@ -89,10 +97,23 @@ class LocalizationThread(
         self.laser = open_reader(bb, "Laser360Interface", LASER_ID)
         self.pose = open_writer(bb, "Position3DInterface", POSE_ID)
         self.pose.frame = self.frame
+        self.loc = open_writer(bb, "LocalizationInterface", LOCALIZATION_ID)
+        self.loc.map = world.name[:63]
+        self.loc.write()
+        # a new writer of the odometry (the sim reloaded) means a robot back at its start
+        self._watch.bbil_add_writer_interface(self.motor)
+        bb.register_listener(self._watch, BBIL_FLAG_WRITER)
+        self._seen_writers = self._watch.writers_added
         self._publish()
+
+    def finalize(self) -> None:
+        """Stop listening for the odometry's writers."""
+        self.blackboard.unregister_listener(self._watch)
 
     def loop(self) -> None:
         self._iteration += 1
+        self._check_source()
+        self._handle_messages()
         self._dead_reckoning()
         matcher = self.matcher
         if matcher is not None and self._iteration % self.match_every == 0:
@@ -109,6 +130,58 @@ class LocalizationThread(
                     self.x, self.y, self.theta = result.x, result.y, result.theta
                     self.cov = result.covariance
         self._publish()
+
+    def _check_source(self) -> None:
+        """Re-initialise when the odometry got a new writer since the last cycle.
+
+        A new writer of ``MotorInterface::Motor`` (the sim was reloaded) starts a new robot
+        at its start pose with fresh odometry: the old estimate would leave the robot lost
+        for good, so the estimate goes back to the initial pose.
+        """
+        added = self._watch.writers_added
+        if added == self._seen_writers:
+            return
+        self._seen_writers = added
+        self._reinit(self.start_pose, "the odometry has a new writer (the sim was restarted)")
+
+    def _reinit(self, pose: tuple[float, float, float], why: str, cov: Any = None) -> None:
+        self.x, self.y, self.theta = pose
+        self._odo = None  # the next odometry reading is the new reference
+        self.cov = np.diag([0.1**2, 0.1**2, 0.05**2]) if cov is None else cov
+        self.reinits += 1
+        self.logger.log_info(
+            self.name,
+            f"re-initialised at ({pose[0]:.2f}, {pose[1]:.2f}, {pose[2]:.2f}): {why}",
+        )
+
+    def _handle_messages(self) -> None:
+        """SetInitialPoseMessage (as RViz' "2D Pose Estimate"): the estimate jumps there."""
+        loc = self.loc
+        while True:
+            msg: Any = loc.msgq_pop()
+            if msg is None:
+                return
+            if msg.type_name() != "SetInitialPoseMessage":
+                continue
+            frame = str(msg.frame)
+            if frame not in ("", self.frame):
+                self.logger.log_warn(
+                    self.name,
+                    f"SetInitialPoseMessage in frame {frame!r} ignored: poses are in "
+                    f"{self.frame!r}",
+                )
+                continue
+            tx, ty, _ = msg.translation
+            q = msg.rotation
+            if not all(math.isfinite(v) for v in (tx, ty, *q)) or not any(q):
+                self.logger.log_warn(self.name, "SetInitialPoseMessage ignored: not a finite pose")
+                continue
+            full = msg.covariance
+            cov = np.array([[full[a * 6 + b] for b in _COV_INDEX] for a in _COV_INDEX])
+            use = cov if np.all(np.isfinite(cov)) and np.any(cov) else None
+            origin = msg.sender_thread_name()
+            pose = (float(tx), float(ty), quaternion_to_yaw(q))
+            self._reinit(pose, f"initial pose from {origin} (message {msg.id()})", use)
 
     def _dead_reckoning(self) -> None:
         motor = self.motor
@@ -154,3 +227,15 @@ class LocalizationThread(
         pose.covariance = cov
         pose.visibility_history = min(pose.visibility_history + 1, _INT32_MAX)
         pose.write()
+
+
+class _WriterWatch(BlackBoardInterfaceListener):
+    """Counts the writers added to the watched interfaces (events come from other threads;
+    an int increment is atomic enough for a counter compared in the owner's loop)."""
+
+    def __init__(self) -> None:
+        super().__init__("LocalizationOdometryWatch")
+        self.writers_added = 0
+
+    def bb_interface_writer_added(self, iface: Any, serial: uuid.UUID) -> None:
+        self.writers_added += 1
