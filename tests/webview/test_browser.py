@@ -502,3 +502,50 @@ def test_a_stale_token_is_told_what_to_do(page: Any, demo: Running) -> None:
     text = result.text_content() or ""
     assert "wrong token" in text and "fawkes webview token" in text, text
     assert "enter it at 'token'" in text
+
+
+def test_robot_view_set_pose_tool_sends_an_initial_pose(page: Any, demo: Running) -> None:
+    """Issue 17 item 5: "set pose" (as RViz' 2D Pose Estimate): press, drag the heading."""
+    page.goto(f"{demo.url}/#/robot")
+    page.wait_for_function(
+        "() => document.querySelector('#robot-status').textContent.includes('pose')"
+    )
+    truth = api(demo, "/api/blackboard/interfaces/Position3DInterface/SimPose/data")
+    # near the true pose, so the robot is not lost for the tests after this one
+    target = (round(truth["translation"][0] + 0.3, 1), round(truth["translation"][1], 1))
+
+    def to_page(x: float, y: float) -> tuple[float, float]:
+        box = page.locator("#robot-canvas").bounding_box()
+        cx, cy = page.evaluate(
+            "([x, y]) => { const v = Robot.view; return [v.ox + (x - v.x0) * v.scale,"
+            " v.oy + (v.y1 - y) * v.scale]; }",
+            [x, y],
+        )
+        return box["x"] + cx, box["y"] + cy
+
+    page.click("#robot-setpose")
+    assert page.get_attribute("#robot-setpose", "aria-pressed") == "true"
+    start = to_page(*target)
+    heading = to_page(target[0], target[1] + 1.0)  # dragged "up": yaw +90°
+    page.mouse.move(*start)
+    page.mouse.down()
+    page.mouse.move(*heading, steps=5)
+    page.mouse.up()
+    page.wait_for_function(
+        "() => document.querySelector('#robot-goal').textContent.includes(') set, message id')"
+    )
+    shown = page.text_content("#robot-goal") or ""
+    m = re.search(r"pose \((-?[\d.]+), (-?[\d.]+), (-?[\d.]+)\) set", shown)
+    assert m, shown
+    sent = tuple(float(v) for v in m.groups())
+    # where the mouse went, to a pixel
+    assert abs(sent[0] - target[0]) < 0.1 and abs(sent[1] - target[1]) < 0.1, shown
+    assert sent[2] == 1.57, shown
+    assert page.get_attribute("#robot-setpose", "aria-pressed") == "false"  # one shot
+    expected = f"re-initialised at ({sent[0]:.2f}, {sent[1]:.2f}, 1.57): initial pose from"
+
+    def reinitialised() -> bool:
+        records = api(demo, "/api/log?level=info&n=200")
+        return any(expected in r["message"] for r in records)
+
+    assert wait_until(reinitialised, 10.0)

@@ -22,6 +22,8 @@ ROBOT_VIEW_DEFAULTS: dict[str, str] = {
     "laser": "Laser360Interface::Laser",
     "path": "NavPathInterface::NavPath",
     "navigator": "NavigatorInterface::Navigator",
+    # the "set pose" tool sends SetInitialPoseMessage here (as RViz' "2D Pose Estimate")
+    "localization": "LocalizationInterface::Localization",
 }
 
 

@@ -1,4 +1,5 @@
-/* fawkes-py web view: the robot view (map, pose, laser, planned path; click to send a goal). */
+/* fawkes-py web view: the robot view (map, pose, laser, planned path; click to send a goal;
+   the "set pose" tool tells the localization where the robot is: press and drag the heading). */
 "use strict";
 
 const Robot = {
@@ -12,12 +13,17 @@ const Robot = {
   view: null,       // world -> canvas transform
   pending: false,
   inited: false,
+  settingPose: false, // the "set pose" tool is armed
+  drag: null,         // [x, y] world point where the set-pose drag started
 
   async show() {
     const canvas = document.getElementById("robot-canvas");
     if (!this.inited) {
       this.inited = true;
-      canvas.addEventListener("click", (ev) => this.click(ev));
+      canvas.addEventListener("click", (ev) => { if (!this.settingPose && !this.drag) this.click(ev); });
+      canvas.addEventListener("mousedown", (ev) => this.poseStart(ev));
+      canvas.addEventListener("mouseup", (ev) => this.poseEnd(ev));
+      document.getElementById("robot-setpose").addEventListener("click", () => this.armPose(!this.settingPose));
       window.addEventListener("resize", () => this.schedule());
     }
     this.cfg = FW.robotConfig || {};
@@ -168,6 +174,45 @@ const Robot = {
     if (!v) return null;
     const cx = ev.clientX - rect.left, cy = ev.clientY - rect.top;
     return [v.x0 + (cx - v.ox) / v.scale, v.y1 - (cy - v.oy) / v.scale];
+  },
+
+  armPose(on) {
+    this.settingPose = on;
+    const b = document.getElementById("robot-setpose");
+    b.setAttribute("aria-pressed", on ? "true" : "false");
+    b.classList.toggle("active", on);
+    document.getElementById("robot-hint").textContent = on
+      ? "press where the robot is, drag in its heading, release"
+      : "click on the map to send the robot there";
+  },
+
+  poseStart(ev) {
+    if (!this.settingPose) return;
+    this.drag = this.toWorld(ev);
+  },
+
+  async poseEnd(ev) {
+    const start = this.drag;
+    if (!this.settingPose || !start) return;
+    const end = this.toWorld(ev) || start;
+    this.armPose(false);
+    const dx = end[0] - start[0], dy = end[1] - start[1];
+    // no drag: keep the heading the estimate has now
+    const yaw = Math.hypot(dx, dy) > 0.05 ? Math.atan2(dy, dx) : (this.pose ? this.pose.yaw : 0);
+    const uid = this.cfg.localization;
+    const goal = document.getElementById("robot-goal");
+    setTimeout(() => { this.drag = null; }, 0); // the click that follows is not a goal
+    if (!uid) { goal.className = "error"; goal.textContent = "no localization configured"; return; }
+    goal.textContent = "setting the pose…";
+    const r = await api("POST", ifacePath(uid) + "/messages/SetInitialPoseMessage", {
+      frame: (this.map && this.map.frame) || "map",
+      translation: [start[0], start[1], 0],
+      rotation: [0, 0, Math.sin(yaw / 2), Math.cos(yaw / 2)],
+    });
+    goal.className = r.ok ? "ok" : "error";
+    goal.textContent = r.ok
+      ? "pose (" + start[0].toFixed(2) + ", " + start[1].toFixed(2) + ", " + yaw.toFixed(2) + ") set, message id " + r.data.msgid
+      : "pose not set: " + errorText(r);
   },
 
   async click(ev) {
