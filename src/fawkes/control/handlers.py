@@ -10,7 +10,7 @@ Operations (``args`` in parentheses, ``*`` marks streaming operations):
 
 ============== ===================================================================
 ``ping``       instance name, pid, protocol version, operations
-``plugin.list`` every available plugin: name, description, loaded, meta, threads
+``plugin.list`` every available plugin: name, description, loaded, meta, threads, status
 ``plugin.load`` (``names``: ``"a,b"`` or a list) → the loaded plugins
 ``plugin.unload`` (``name``) → ``{"name", "was_loaded"}``
 ``plugin.reload`` (``name``) → ``{"name"}``
@@ -18,7 +18,7 @@ Operations (``args`` in parentheses, ``*`` marks streaming operations):
 ``bb.show``    (``uid``) → data, writer, readers, message types
 ``bb.send``    (``uid``, ``message``, ``fields``: name → text or value) → ``{"msgid"}``
 ``bb.watch`` * (``uid``, ``interval``, ``every_write``) → the data on each change
-``config.get`` (``path``) → entry; ``config.list`` (``prefix``) → entries
+``config.get`` (``path``) → entry; ``config.list`` (``prefix``, ``changed``) → entries
 ``config.set`` (``path``, ``text`` or ``value``, ``type``) → the new entry
 ``config.erase`` (``path``) → ``{"erased", "entry"}``
 ``config.watch`` * (``prefix``) → changes
@@ -282,6 +282,7 @@ class ControlHandlers:
                 "loaded": p.loaded,
                 "meta": p.meta,
                 "threads": threads.get(p.name, []),
+                "status": _plugin_status(pm, p.name) if p.loaded else [],
             }
             for p in pm.available()
         ]
@@ -353,7 +354,10 @@ class ControlHandlers:
         return config_ops.config_erase(self.app.config, _arg_str(args, "path"))
 
     def _config_list(self, args: dict[str, Any]) -> Any:
-        return config_ops.config_list(self.app.config, _arg_str(args, "prefix", ""))
+        changed = args.get("changed", False)
+        if not isinstance(changed, bool):
+            raise _bad_request(f"argument 'changed' must be true or false, got {changed!r}")
+        return config_ops.config_list(self.app.config, _arg_str(args, "prefix", ""), changed)
 
     def _cached(self, n: int, level: LogLevel) -> list[dict[str, Any]]:
         cache = self.app.logger.cache_target
@@ -382,3 +386,20 @@ def handle_request(
 ) -> dict[str, Any]:
     """Answer one non-streaming request about ``app`` (see :class:`ControlHandlers`)."""
     return ControlHandlers(app, instance).handle(request)
+
+
+def _plugin_status(pm: Any, name: str) -> list[Any]:
+    """What the plugin's threads report about themselves (``plugin_status()``, if they have it).
+
+    A thread may offer ``plugin_status() -> dict`` (the ros2 bridge lists its topics with
+    rates); one that raises is skipped, so a listing never fails because of a plugin.
+    """
+    out = []
+    for t in pm.threads_of(name):
+        fn = getattr(t, "plugin_status", None)
+        if callable(fn):
+            try:
+                out.append(jsonable(fn()))
+            except Exception:
+                continue
+    return out
