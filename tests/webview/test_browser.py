@@ -549,3 +549,36 @@ def test_robot_view_set_pose_tool_sends_an_initial_pose(page: Any, demo: Running
         return any(expected in r["message"] for r in records)
 
     assert wait_until(reinitialised, 10.0)
+
+
+def test_config_page_marks_changed_values(page: Any, demo: Running) -> None:
+    """Issue 17 item 13: host values that differ from the defaults are marked (and filtered)."""
+    cfg = demo.app.config
+    cfg.set_default_uint("/test/mark/a", 1)
+    cfg.set_uint("/test/mark/a", 2)  # differs from its default: changed
+    cfg.set_default_uint("/test/mark/b", 1)
+    cfg.set_uint("/test/mark/b", 1)  # equal to its default: not changed
+    cfg.set_uint("/test/mark/c", 7)  # no default at all: changed
+    page.goto(f"{demo.url}/#/config")
+    page.fill("#config-prefix", "/test/mark")
+    page.press("#config-prefix", "Enter")
+    page.wait_for_function("() => document.querySelectorAll('#config-table tbody tr').length === 3")
+    marked = page.eval_on_selector_all(
+        "#config-table tbody tr.cfg-changed", "rows => rows.map(r => r.dataset.path)"
+    )
+    assert marked == ["/test/mark/a", "/test/mark/c"]
+    mark = page.locator('tr[data-path="/test/mark/a"] .cfg-changed-mark')
+    assert mark.text_content() == "changed" and mark.get_attribute("title") == "default: 1"
+    assert (
+        page.locator('tr[data-path="/test/mark/c"] .cfg-changed-mark').get_attribute("title")
+        == "no default"
+    )
+    page.check("#config-changed")
+    page.wait_for_function("() => document.querySelectorAll('#config-table tbody tr').length === 2")
+    # resetting the value takes the mark away
+    page.locator('tr[data-path="/test/mark/a"]').locator("button", has_text="reset").click()
+    page.wait_for_function("() => document.querySelectorAll('#config-table tbody tr').length === 1")
+    assert cfg.get_uint("/test/mark/a") == 1
+    page.uncheck("#config-changed")
+    page.wait_for_function("() => document.querySelectorAll('#config-table tbody tr').length === 3")
+    assert page.locator('tr[data-path="/test/mark/a"] .cfg-changed-mark').count() == 0

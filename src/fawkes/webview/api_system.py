@@ -228,14 +228,22 @@ async def reload_plugin(request: Request) -> Response:
 # ---------------------------------------------------------------------- config
 
 
-def _entry(entry: ConfigEntry, show_hidden: bool) -> dict[str, Any]:
+def _entry(entry: ConfigEntry, show_hidden: bool, config: Any = None) -> dict[str, Any]:
+    """An entry as JSON; with ``config`` also ``changed`` (a host value that differs from the
+    default, or has none) and ``default`` (the default value, None if there is none), for
+    the config page's marks of changed values."""
     hidden = entry.path in HIDDEN_CONFIG_PATHS and not show_hidden
-    return {
+    out: dict[str, Any] = {
         "path": entry.path,
         "type": entry.type,
         "value": "(hidden)" if hidden else entry.value,
         "is_default": entry.is_default,
     }
+    if config is not None and hasattr(config, "is_changed"):
+        default = entry if entry.is_default else config.default_entry(entry.path)
+        out["changed"] = not entry.is_default and bool(config.is_changed(entry.path))
+        out["default"] = None if default is None else ("(hidden)" if hidden else default.value)
+    return out
 
 
 def _config_path(request: Request) -> str:
@@ -255,7 +263,7 @@ async def get_config_all(request: Request) -> Response:
     except ValueError as e:
         raise BadRequest(400, str(e)) from None
     show = authorized(request)
-    return ok([_entry(e, show) for e in entries])
+    return ok([_entry(e, show, config) for e in entries])
 
 
 async def get_config(request: Request) -> Response:
@@ -264,11 +272,11 @@ async def get_config(request: Request) -> Response:
     path = _config_path(request)
     show = authorized(request)
     if config.exists(path):
-        return ok(_entry(config.get_entry(path), show))
+        return ok(_entry(config.get_entry(path), show, config))
     below = config.search(path + "/")
     if not below:
         raise BadRequest(404, f"config entry {path} not found", path=path)
-    return ok({"path": path, "entries": [_entry(e, show) for e in below]})
+    return ok({"path": path, "entries": [_entry(e, show, config) for e in below]})
 
 
 def _parse_new_value(config: Any, path: str, body: dict[str, Any]) -> tuple[Any, str | None]:
@@ -315,7 +323,7 @@ async def put_config(request: Request) -> Response:
         raise BadRequest(400, str(e), path=path, type=want) from None
     except (ConfigError, ValueError, TypeError) as e:
         raise BadRequest(400, f"config value {path}: {e}", path=path) from None
-    return ok(_entry(config.get_entry(path), True))
+    return ok(_entry(config.get_entry(path), True, config))
 
 
 async def delete_config(request: Request) -> Response:

@@ -417,6 +417,7 @@ const Config = {
       this.inited = true;
       document.getElementById("config-reload").addEventListener("click", () => this.refresh());
       document.getElementById("config-prefix").addEventListener("change", () => this.refresh());
+      document.getElementById("config-changed").addEventListener("change", () => this.refresh());
     }
     this.refresh();
   },
@@ -430,7 +431,8 @@ const Config = {
     if (!r.ok) { status.className = "status error"; status.textContent = errorText(r); return; }
     const body = document.querySelector("#config-table tbody");
     body.textContent = "";
-    for (const e of r.data) body.append(this.row(e));
+    const onlyChanged = document.getElementById("config-changed").checked;
+    for (const e of r.data) if (!onlyChanged || e.changed) body.append(this.row(e));
   },
   text(e) {
     if (typeof e.value === "string") return e.value;
@@ -439,8 +441,13 @@ const Config = {
   row(e) {
     const value = el("td", { class: "value", text: this.text(e) });
     const actions = el("td");
-    const tr = el("tr", { "data-path": e.path },
-      el("td", { text: e.path }), el("td", { text: e.type + (e.is_default ? " (default)" : "") }), value, actions);
+    const type = el("td", { text: e.type + (e.is_default ? " (default)" : "") });
+    if (e.changed) {
+      const dflt = e.default === null || e.default === undefined ? "no default" : "default: " + this.text({ value: e.default });
+      type.append(" ", el("span", { class: "cfg-changed-mark", text: "changed", title: dflt }));
+    }
+    const tr = el("tr", { "data-path": e.path, class: e.changed ? "cfg-changed" : "" },
+      el("td", { text: e.path }), type, value, actions);
     const edit = el("button", { class: "small", type: "button", text: "edit", onclick: () => this.edit(tr, e, value, actions) });
     actions.append(edit);
     if (!e.is_default) {
