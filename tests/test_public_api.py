@@ -21,6 +21,7 @@ PACKAGES = [
     "fawkes.testing",
     "fawkes.control",
     "fawkes.netcomm",
+    "fawkes.net",
     "fawkes.webview",
     "fawkes.plugins.ros2",
 ]
@@ -75,6 +76,14 @@ SPEC_NAMES = {
         "WebviewAspect",
     ],
     "fawkes.netcomm": ["FawkesNetworkClient", "FawkesRemoteBlackBoard"],
+    "fawkes.net": [
+        "RemoteBlackBoard",
+        "ZenohControlClient",
+        "NetworkHub",
+        "local_endpoint",
+        "parse_remote",
+        "list_instances",
+    ],
 }
 
 
@@ -116,7 +125,7 @@ def test_error_tree_is_rooted_and_complete() -> None:
             "ConfigTypeMismatchError",
             "ConfigValueError",
         ],
-        "NetworkError": [],
+        "NetworkError": ["AccessDeniedError"],
     }
     root = fawkes.errors.FawkesError
     for branch, leaves in expected.items():

@@ -22,13 +22,14 @@ from ._support import endpoint, free_port, network_config, served_app, wait_unti
 
 def test_settings_defaults_and_values() -> None:
     s = NetworkSettings(Configuration())
-    assert not s.enabled and s.mode == "peer" and s.listen == ["tcp/127.0.0.1:7447"]
+    assert not s.enabled and s.mode == "peer" and s.listen == ["local"]
     assert s.connect == [] and s.multicast is False and s.instance
     cfg = network_config("robo", 7500)
     cfg.set_value("/fawkes/network/connect", "tcp/127.0.0.1:7501, tcp/127.0.0.1:7502")
     cfg.set_value("/fawkes/network/zenoh/transport/link/tx/lease", 3000)
     s = NetworkSettings(cfg)
-    assert s.enabled and s.instance == "robo" and s.listen == ["tcp/127.0.0.1:7500"]
+    assert s.enabled and s.instance == "robo" and s.listen == ["local", "tcp/127.0.0.1:7500"]
+    assert s.network_listen == ["tcp/127.0.0.1:7500"] and s.local and s.has_network
     assert s.connect == ["tcp/127.0.0.1:7501", "tcp/127.0.0.1:7502"]
     assert s.extra == {"transport/link/tx/lease": 3000}
     assert json.loads(s.zenoh_config().get_json("transport/link/tx/lease")) == 3000
@@ -42,6 +43,10 @@ def test_settings_defaults_and_values() -> None:
         ("/fawkes/network/lease_ms", "long", "lease_ms"),
         ("/fawkes/network/data_congestion", "maybe", "data_congestion"),
         ("/fawkes/instance_name", "bad/name", "instance_name"),
+        ("/fawkes/network/read_only", "yes", "read_only"),
+        ("/fawkes/network/auth/user", "alone", "password go together"),
+        ("/fawkes/network/auth/dictionary_file", "/no/such/file", "no such file"),
+        ("/fawkes/network/auth/tls/root_ca_certificate", 5, "must be a string"),
     ],
 )
 def test_bad_settings_are_config_errors(path: str, value: Any, problem: str) -> None:
@@ -61,8 +66,11 @@ def test_application_starts_and_stops_the_hub() -> None:
         assert bb.is_alive()
     app.stop()
     assert not app.network.is_running()
-    with socket.socket() as s:  # the port is free again
+    with socket.socket() as s:  # nobody listens on the port again
+        # SO_REUSEADDR: a closed connection in TIME_WAIT does not count, a listener does.
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         s.bind(("127.0.0.1", port))
+        s.listen()
 
 
 def test_network_off_by_default_and_with_a_bad_config() -> None:
@@ -147,3 +155,24 @@ def test_log_records_are_published() -> None:
     finally:
         close_session(s)
         app.stop()
+
+
+def test_the_network_session_gets_the_hubs_access_control_unless_one_is_given(
+    tmp_path: Any,
+) -> None:
+    cfg = network_config("aclbot", 7600)
+    zc = NetworkSettings(cfg).zenoh_config()
+    assert json.loads(zc.get_json("access_control/enabled")) is True
+    rules = json.loads(zc.get_json("access_control/rules"))
+    assert {"fawkes/aclbot/bb/data/**", "fawkes/aclbot/log"} <= {
+        k for r in rules for k in r["key_exprs"]
+    }
+    cfg.set_value("/fawkes/network/zenoh/access_control/enabled", False)
+    assert (
+        json.loads(NetworkSettings(cfg).zenoh_config().get_json("access_control/enabled")) is False
+    )
+    own = tmp_path / "zenoh.json5"
+    own.write_text('{access_control: {enabled: true, default_permission: "allow"}}')
+    cfg = network_config("aclbot", 7600, **{"/fawkes/network/zenoh_config_file": str(own)})
+    zc = NetworkSettings(cfg).zenoh_config()
+    assert json.loads(zc.get_json("access_control/rules")) in (None, [])
