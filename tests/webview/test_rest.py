@@ -317,7 +317,17 @@ def test_config_get(client: TestClient, running: Running) -> None:
     cfg.set_value("/test/answer", 42, "uint")
     r = client.get("/api/config/test/answer")
     assert r.status_code == 200
-    assert r.json() == {"path": "/test/answer", "type": "uint", "value": 42, "is_default": False}
+    assert r.json() == {
+        "path": "/test/answer",
+        "type": "uint",
+        "value": 42,
+        "is_default": False,
+        "changed": True,  # a host value without a default (issue 17 item 13)
+        "default": None,
+    }
+    cfg.set_default_uint("/test/answer", 42)
+    same = client.get("/api/config/test/answer").json()
+    assert (same["changed"], same["default"]) == (False, 42)
     below = client.get("/api/config/test").json()
     assert [e["path"] for e in below["entries"]] == ["/test/answer"]
     assert client.get("/api/config/test/nothing").status_code == 404
