@@ -24,6 +24,7 @@ from fawkes.cli.main import main as cli_main
 from fawkes.config import Configuration
 from fawkes.control import ControlHandlers, UnixControlServer, runtime_dir, socket_path
 from fawkes.errors import ControlError
+from fawkes.plugin import is_plugin_name
 
 EVIL = """
 from pathlib import Path
@@ -214,11 +215,25 @@ def test_web_view_plugin_api(layout: dict[str, Path]) -> None:
         with TestClient(thread.server.app, base_url=thread.url) as web:
             for name in [*attack_names(layout["evil"]), "..", "evil.py"]:
                 quoted = name.replace("/", "%2F")
-                for path in (f"/api/plugins/{quoted}", f"/api/plugins/{name}"):
+                # Quoted, the name reaches the plugin routes: the naming rule (400); a bare
+                # '..' the client resolves itself (no plugin route: 404).
+                path = f"/api/plugins/{quoted}"
+                if name == ".." or is_plugin_name(name):  # 'evil.py': a name, but no plugin
                     r = web.put(path, json={"desired_state": "loaded"}, headers=auth)
-                    assert r.status_code in (400, 404, 405), (path, r.status_code)
-                    r = web.post(f"{path}/reload", headers=auth)
-                    assert r.status_code in (400, 404, 405), (path, r.status_code)
+                    assert r.status_code == 404, (path, r.status_code)
+                    continue
+                r = web.put(path, json={"desired_state": "loaded"}, headers=auth)
+                assert r.status_code == 400, (path, r.status_code, r.text)
+                assert "dotted Python identifier" in r.text, r.text
+                r = web.post(f"{path}/reload", headers=auth)
+                assert r.status_code == 400, (path, r.status_code, r.text)
+                assert "dotted Python identifier" in r.text, r.text
+                # Unquoted, the client resolves '..' first: another route, or none (404).
+                path = f"/api/plugins/{name}"
+                r = web.put(path, json={"desired_state": "loaded"}, headers=auth)
+                assert r.status_code in (400, 404, 405), (path, r.status_code)
+                r = web.post(f"{path}/reload", headers=auth)
+                assert r.status_code in (400, 404, 405), (path, r.status_code)
         assert app.plugin_manager.loaded() == ["webview"]
     finally:
         app.stop()

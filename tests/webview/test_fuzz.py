@@ -83,6 +83,7 @@ def test_fuzzed_interface_paths(
 )
 @given(path=SEGMENT, body=JSON)
 @example(path="%0A0", body=None)  # a newline in a config path: 400 from the handler, not 404
+@example(path="%2F", body={"desired_state": "loaded"})  # a slash: the naming rule, not a 405
 def test_fuzzed_config_and_plugin_requests(
     fuzz_app: tuple[Running, TestClient], path: str, body: Any
 ) -> None:

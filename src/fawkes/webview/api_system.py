@@ -19,6 +19,7 @@ from fawkes.errors import (
     PluginNotFoundError,
 )
 from fawkes.logging.level import LogLevel
+from fawkes.plugin.loader import check_plugin_name
 from fawkes.plugin.manager import META_PREFIX
 from fawkes.webview.rest import (
     BadRequest,
@@ -144,6 +145,10 @@ async def get_plugins(request: Request) -> Response:
 
 
 def _known_plugin(services: WebviewServices, name: str) -> None:
+    try:
+        check_plugin_name(name)
+    except PluginNotFoundError as e:
+        raise BadRequest(400, str(e), name=name) from None
     pm = services.plugin_manager
     if pm.is_loaded(name):
         return
@@ -449,8 +454,10 @@ def routes() -> list[Route]:
     """Plugin, config, log, stats and web view routes."""
     return [
         Route("/api/plugins", get_plugins, methods=["GET"]),
-        Route("/api/plugins/{name}", put_plugin, methods=["PUT"]),
-        Route("/api/plugins/{name}/reload", reload_plugin, methods=["POST"]),
+        # ``:path`` so that a name with a slash reaches the handler and gets the naming rule
+        # (400), not a routing 404/405.
+        Route("/api/plugins/{name:path}", put_plugin, methods=["PUT"]),
+        Route("/api/plugins/{name:path}/reload", reload_plugin, methods=["POST"]),
         Route("/api/config", get_config_all, methods=["GET"]),
         Route("/api/config/{path:configpath}", get_config, methods=["GET"]),
         Route("/api/config/{path:configpath}", put_config, methods=["PUT"]),
