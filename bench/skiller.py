@@ -17,11 +17,11 @@ from __future__ import annotations
 
 import statistics
 import time
+from typing import Any
 
 from bench.harness import Benchmark, Context, Measurement, Target, percentile, time_each
 from fawkes import Application
 from fawkes.config import Configuration
-from fawkes.interfaces import SkillerInterface
 
 __all__ = ["BENCHMARKS"]
 
@@ -45,21 +45,22 @@ def _p18(ctx: Context) -> Measurement:
     app = _app()
     try:
         iterate = app.mainloop.iterate
-        reader = app.blackboard.open_for_reading(SkillerInterface, "Skiller", owner="bench")
-        running = SkillerInterface.SkillStatusEnum.S_RUNNING
+        # By type name, as the skiller opens it: the registry's definition (a C++ XML one
+        # from the interface paths wins over the bundled class, whose hash may differ).
+        reader: Any = app.blackboard.open_for_reading("SkillerInterface", "Skiller", owner="bench")
+        iface = type(reader)
+        running = iface.SkillStatusEnum.S_RUNNING
         texts = ("wait(seconds=1000)", "wait(seconds=999)")
         trials = ctx.scale(2000, 200)
         iterations: list[int] = []
         us: list[float] = []
         clock = time.perf_counter_ns
         for _ in range(50):  # warm-up
-            reader.msgq_enqueue(SkillerInterface.ExecSkillMessage(skill_string=texts[0]))
+            reader.msgq_enqueue(iface.ExecSkillMessage(skill_string=texts[0]))
             iterate()
         for i in range(trials):
             t0 = clock()
-            msgid = reader.msgq_enqueue(
-                SkillerInterface.ExecSkillMessage(skill_string=texts[i % 2])
-            )
+            msgid = reader.msgq_enqueue(iface.ExecSkillMessage(skill_string=texts[i % 2]))
             n = 0
             while n < MAX_ITERATIONS:
                 iterate()

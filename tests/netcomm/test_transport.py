@@ -211,12 +211,15 @@ def test_client_reconnects_after_the_server_restarts() -> None:
         c.connect()
         srv.stop()
         _until(lambda: not c.connected())
+        # The handlers hear of the loss from the receiver thread, just after the state changed.
+        _until(lambda: coll.died == 1)
         assert coll.died == 1
         srv2 = FawkesNetworkServer("127.0.0.1", port)
         srv2.add_handler(Echo(srv2))
         srv2.start()
         try:
             _until(c.connected)
+            _until(lambda: coll.established == 2)
             assert coll.established == 2
             assert c.request(7, 1, b"again", {2}).payload == b"again"
         finally:

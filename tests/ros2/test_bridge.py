@@ -38,7 +38,7 @@ def test_scan_reaches_an_rclpy_subscriber_with_the_interface_values_and_stamp(
     assert demo["count/scan"] >= 5
     scan, bb = demo["scan"], demo["bb_scan"]
     assert scan["stamp"] == bb["stamp"]  # the write time of the last scan
-    assert scan["frame"] == "base_laser"
+    assert scan["frame"] == "laser"  # the laser interface's own frame (the demo's tf frame)
     assert len(scan["ranges"]) == 360
     assert scan["ranges"] == pytest.approx(bb["distances"])
     assert any(math.isinf(r) for r in scan["ranges"]) or all(r > 0 for r in scan["ranges"])

@@ -81,7 +81,7 @@ def laser_to_ros(msgs: RosMsgs, iface: Any, frame: str, range_min: float, range_
     inf = math.inf
     ranges = [d if d > 0.0 else inf for d in iface.distances]
     return msgs.LaserScan(
-        header=_header(msgs, iface.timestamp(), _frame(frame, iface, "base_laser")),
+        header=_header(msgs, iface.timestamp(), _frame(frame, iface, "laser")),
         angle_min=0.0,
         angle_max=step * (n - 1),
         angle_increment=step,
