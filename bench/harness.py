@@ -148,6 +148,8 @@ class Result:
     extra: dict[str, float | int | str] = field(default_factory=dict)
     quick: bool = False
     measured_at: str = ""
+    #: True for throughput figures (a ``min_value`` target): a larger value/ratio is better.
+    higher_is_better: bool = False
 
     @classmethod
     def of(cls, bench: Benchmark, m: Measurement, quick: bool) -> Result:
@@ -170,6 +172,7 @@ class Result:
             extra=dict(m.extra),
             quick=quick,
             measured_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            higher_is_better=bench.target.min_value is not None and bench.target.max_value is None,
         )
 
     def to_json(self) -> dict[str, Any]:

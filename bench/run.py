@@ -2,12 +2,17 @@
 
 Usage::
 
-    python bench/run.py [--only P1,P2] [--quick] [--out PATH] [--list]
+    python bench/run.py [--only P1,P2] [--quick] [--out PATH] [--compare FILE] [--list]
 
 Every module ``bench/<name>.py`` (not ``run.py``, not starting with ``_``) that assigns a
 top-level ``BENCHMARKS`` list is a benchmark module (see :mod:`bench.harness`); modules without
 one (helpers) are not imported. Results are merged into the JSON file: rows of the ids measured
 in this run replace the old ones, rows of other ids are kept.
+
+Before writing, each new figure is printed beside the previous one of the same id from
+``--compare FILE`` (default: the results file about to be overwritten, if it exists), and a
+figure whose ratio (or value, if either run has no ratio) got more than
+:data:`REGRESSION_LIMIT` worse is flagged ``WORSE``.
 """
 
 from __future__ import annotations
@@ -32,6 +37,9 @@ if str(REPO) not in sys.path:
 from bench.harness import Benchmark, Context, Result  # noqa: E402
 
 DEFAULT_OUT = REPO / ".bench" / "results.json"
+
+#: A figure whose ratio got worse by more than this fraction of the previous one is flagged.
+REGRESSION_LIMIT = 0.10
 
 
 # ====================================================================== discovery
@@ -97,8 +105,62 @@ def fmt(v: float | None) -> str:
     return f"{v:.3f}"
 
 
-def line(r: Result) -> str:
-    """The one-line report of a result."""
+def load_previous(path: Path) -> dict[str, dict[str, Any]]:
+    """The rows of an earlier results file by id (empty if absent or unreadable)."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    if not isinstance(data, list):
+        return {}
+    return {
+        row["id"]: row for row in data if isinstance(row, dict) and isinstance(row.get("id"), str)
+    }
+
+
+def _number(v: object) -> float | None:
+    return float(v) if isinstance(v, int | float) and not isinstance(v, bool) else None
+
+
+def worsening(r: Result, prev: dict[str, Any] | None) -> float | None:
+    """How much worse ``r`` is than the previous row, as a fraction (0.15 = 15 % worse).
+
+    The ratio (value / in-run baseline) is compared when both runs have one, because it
+    cancels most of the machine's load; otherwise the value. Negative means better; None
+    means there is nothing comparable (no previous row, or zero/missing numbers).
+    """
+    if prev is None:
+        return None
+    old_ratio = _number(prev.get("ratio"))
+    if r.ratio is not None and old_ratio is not None:
+        new, old = r.ratio, old_ratio
+    else:
+        old_value = _number(prev.get("value"))
+        if old_value is None:
+            return None
+        new, old = r.value, old_value
+    if new <= 0 or old <= 0:
+        return None
+    return old / new - 1.0 if r.higher_is_better else new / old - 1.0
+
+
+def change(r: Result, prev: dict[str, Any] | None) -> str:
+    """The comparison column: previous value (ratio), the change and a WORSE flag."""
+    if prev is None:
+        return "-"
+    old_value = _number(prev.get("value"))
+    old_ratio = _number(prev.get("ratio"))
+    text = f"was {fmt(old_value)}" + (f" ({fmt(old_ratio)}x)" if old_ratio is not None else "")
+    w = worsening(r, prev)
+    if w is not None:
+        text += f" {'worse' if w > 0 else 'better'} {abs(w) * 100:.0f}%"
+        if w > REGRESSION_LIMIT:
+            text += " WORSE"
+    return text
+
+
+def line(r: Result, prev: dict[str, Any] | None = None) -> str:
+    """The one-line report of a result (with the previous figure when there is one)."""
     extras = ", ".join(f"{k}={fmt(v) if isinstance(v, float) else v}" for k, v in r.extra.items())
     base = f"{fmt(r.baseline)} {r.unit}" if r.baseline is not None else "none"
     if r.baseline_name:
@@ -107,12 +169,16 @@ def line(r: Result) -> str:
     ratio = f"{fmt(r.ratio)}x" if r.ratio is not None else "-"
     return (
         f"{r.id:<8} {fmt(r.value)} {r.unit}{p99}  baseline {base}  ratio {ratio}  "
-        f"target {r.target}  -> {r.verdict}" + (f"  [{extras}]" if extras else "")
+        f"target {r.target}  -> {r.verdict}"
+        + (f"  {change(r, prev)}" if prev is not None else "")
+        + (f"  [{extras}]" if extras else "")
     )
 
 
-def table(results: list[Result], quick: bool) -> None:
-    """Print the results table (rich)."""
+def table(
+    results: list[Result], quick: bool, previous: dict[str, dict[str, Any]] | None = None
+) -> None:
+    """Print the results table (rich), with the previous figures if ``previous`` is given."""
     from rich.console import Console
     from rich.table import Table
 
@@ -127,10 +193,17 @@ def table(results: list[Result], quick: bool) -> None:
         ("ratio", "right"),
         ("target", "left"),
         ("verdict", "left"),
+        *((("previous", "left"),) if previous is not None else ()),
     ):
         t.add_column(col, justify=just)  # type: ignore[arg-type]
     for r in results:
         style = "green" if r.verdict == "meets" else "red"
+        cells: list[str] = []
+        if previous is not None:
+            prev = previous.get(r.id)
+            text = change(r, prev)
+            w = worsening(r, prev)
+            cells.append(f"[red]{text}[/red]" if w is not None and w > REGRESSION_LIMIT else text)
         t.add_row(
             r.id,
             r.figure,
@@ -140,6 +213,7 @@ def table(results: list[Result], quick: bool) -> None:
             fmt(r.ratio),
             r.target,
             f"[{style}]{r.verdict}[/{style}]",
+            *cells,
         )
     Console(width=max(160, Console().width)).print(t)
 
@@ -175,6 +249,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", help="comma-separated ids to run, e.g. P1,P2")
     ap.add_argument("--quick", action="store_true", help="few short rounds (smoke test)")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="results JSON path")
+    ap.add_argument(
+        "--compare",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="earlier results to print beside the new ones (default: the --out file)",
+    )
     ap.add_argument("--list", action="store_true", help="list the registered ids and exit")
     args = ap.parse_args(argv)
 
@@ -202,6 +283,13 @@ def main(argv: list[str] | None = None) -> int:
         f"({platform.python_implementation()}), {platform.machine()}",
         flush=True,
     )
+    compare_path: Path = args.compare if args.compare is not None else args.out
+    if args.compare is not None and not compare_path.exists():
+        print(f"--compare: no such file: {compare_path}", file=sys.stderr)
+        return 2
+    previous = load_previous(compare_path) if compare_path.exists() else None
+    if previous is not None:
+        print(f"comparing with {compare_path}", flush=True)
     ctx = Context(quick=args.quick)
     results: list[Result] = []
     failed: list[str] = []
@@ -217,14 +305,26 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             r = Result.of(b, m, args.quick)
             results.append(r)
-            print(line(r), flush=True)
+            print(line(r, previous.get(r.id) if previous is not None else None), flush=True)
     finally:
         ctx.close()
     print(f"({time.monotonic() - t_start:.1f} s)")
     if results:
-        table(results, args.quick)
+        table(results, args.quick, previous)
         merge(args.out, results)
         print(f"results written to {args.out}")
+        worse = [
+            r.id
+            for r in results
+            if previous is not None
+            and (w := worsening(r, previous.get(r.id))) is not None
+            and w > REGRESSION_LIMIT
+        ]
+        if worse:
+            print(
+                f"got more than {REGRESSION_LIMIT:.0%} worse than {compare_path}: "
+                + ", ".join(worse)
+            )
     if failed:
         print(f"failed: {', '.join(failed)}", file=sys.stderr)
         return 1

@@ -93,3 +93,53 @@ def test_list_names_the_registered_figures() -> None:
     assert proc.returncode == 0, proc.stderr
     listed = [line.split()[0] for line in proc.stdout.splitlines() if line.strip()]
     assert set(LOCAL_IDS) <= set(listed)
+
+
+def test_previous_figures_are_printed_and_a_worse_ratio_is_flagged(tmp_path: Path) -> None:
+    # The previous run claims P1 had ratio 1e-6 (impossibly good): the new ratio must be
+    # flagged as more than 10 % worse; P2's previous ratio 1e6 (impossibly bad) must not be.
+    previous = tmp_path / "previous.json"
+    old = [
+        {"id": "P1", "value": 123.0, "unit": "us", "baseline": 1.0, "ratio": 1e-6},
+        {"id": "P2", "value": 456.0, "unit": "us", "baseline": 1.0, "ratio": 1e6},
+    ]
+    previous.write_text(json.dumps(old), encoding="utf-8")
+    out = tmp_path / "results.json"
+    proc = _run("--quick", "--only", "P1,P2", "--out", str(out), "--compare", str(previous))
+    assert proc.returncode == 0, proc.stderr
+    p1 = next(ln for ln in proc.stdout.splitlines() if ln.startswith("P1 "))
+    p2 = next(ln for ln in proc.stdout.splitlines() if ln.startswith("P2 "))
+    assert "was 123.0" in p1 and "WORSE" in p1
+    assert "was 456.0" in p2 and "better" in p2 and "WORSE" not in p2
+    assert "more than 10% worse" in proc.stdout and ": P1" in proc.stdout
+    # The compare file is only read.
+    assert json.loads(previous.read_text(encoding="utf-8")) == old
+
+
+def test_the_results_file_is_the_default_comparison(tmp_path: Path) -> None:
+    out = tmp_path / "results.json"
+    first = _run("--quick", "--only", "P1", "--out", str(out))
+    assert first.returncode == 0, first.stderr
+    assert "was " not in first.stdout
+    value = _rows(out)["P1"]["value"]
+    second = _run("--quick", "--only", "P1", "--out", str(out))
+    assert second.returncode == 0, second.stderr
+    p1 = next(ln for ln in second.stdout.splitlines() if ln.startswith("P1 "))
+    assert f"comparing with {out}" in second.stdout
+    assert "was " in p1
+    # The file now holds the second run's figure, not the first's.
+    assert _rows(out)["P1"]["value"] != value
+
+
+def test_a_missing_compare_file_is_refused(tmp_path: Path) -> None:
+    proc = _run(
+        "--quick",
+        "--only",
+        "P1",
+        "--out",
+        str(tmp_path / "r.json"),
+        "--compare",
+        str(tmp_path / "nope.json"),
+    )
+    assert proc.returncode == 2
+    assert "nope.json" in proc.stderr
