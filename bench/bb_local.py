@@ -1,4 +1,4 @@
-"""Local blackboard figures P1, P2, P3, P10 and P10open (SPEC §23).
+"""Local blackboard figures P1, P2, P3, P10, P10big and P10open (SPEC §23).
 
 Interface classes are loaded from the Fawkes XML corpus beside the repository
 (``<repo>/../shared/fawkes-interfaces``) with :func:`fawkes.interface.load_xml`, so the
@@ -9,8 +9,9 @@ Baselines (measured in the same run, interleaved round by round with the subject
 - P1, P2, P3, P10open: the Python floor — one ``threading.Lock`` round trip plus a
   ``memoryview`` slice copy of the same byte count as the data block involved (400 B for
   Position3DInterface, 24 B for SetTestIntMessage, 64 B for TestInterface).
-- P10: building a list of 10 000 ``InterfaceInfo`` (the frozen dataclass ``list_all`` returns)
-  from precomputed field values — the cost of the result itself.
+- P10, P10big: building a list of 10 000 (100 000) ``InterfaceInfo`` (the named tuple
+  ``list_all`` returns) by keyword from precomputed field values — the cost of the result
+  itself, built the way a user would.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ __all__ = ["BENCHMARKS"]
 
 CORPUS = Path(__file__).resolve().parents[1] / ".." / "shared" / "fawkes-interfaces"
 N_INTERFACES = 10_000
+N_BIG = 100_000
 
 _classes: dict[str, type[Interface]] = {}
 
@@ -164,13 +166,11 @@ def _p3(ctx: Context) -> Measurement:
 # ====================================================================== P10 / P10open
 
 
-def _many() -> Iterator[tuple[LocalBlackBoard, list[Any]]]:
-    """A blackboard with 10 000 TestInterfaces ``t00000``.. open, one writer each."""
+def _many(n: int = N_INTERFACES) -> Iterator[tuple[LocalBlackBoard, list[Any]]]:
+    """A blackboard with ``n`` TestInterfaces ``t000000``.. open, one writer each."""
     cls = _cls("TestInterface")
     bb = LocalBlackBoard()
-    writers: list[Any] = [
-        bb.open_for_writing(cls, f"t{i:05d}", owner="bench") for i in range(N_INTERFACES)
-    ]
+    writers: list[Any] = [bb.open_for_writing(cls, f"t{i:06d}", owner="bench") for i in range(n)]
     yield bb, writers
     bb.close_all()
 
@@ -183,15 +183,35 @@ def _write_all(writers: list[Any], k: int) -> None:
 
 def _p10(ctx: Context) -> Measurement:
     bb, writers = ctx.fixture("many_interfaces", _many)
+    return _list_all_figure(ctx, bb, writers, "P10")
+
+
+def _p10big(ctx: Context) -> Measurement:
+    n = ctx.scale(N_BIG, N_INTERFACES // 2)
+    gen = _many(n)
+    bb, writers = next(gen)
+    try:
+        return _list_all_figure(ctx, bb, writers, "P10big")
+    finally:
+        writers.clear()
+        for _ in gen:  # closes every instance
+            pass
+
+
+def _list_all_figure(
+    ctx: Context, bb: LocalBlackBoard, writers: list[Any], ident: str
+) -> Measurement:
+    """``list_all()`` of the interfaces of ``writers``, each written since the last listing."""
+    count = len(writers)
     listed: list[list[InterfaceInfo]] = [bb.list_all()]
-    if len(listed[0]) != N_INTERFACES:
-        raise RuntimeError("P10: list_all() does not list the 10 000 interfaces")
+    if len(listed[0]) != count:
+        raise RuntimeError(f"{ident}: list_all() does not list the {count} interfaces")
     cls = _cls("TestInterface")
     hash_ = cls.hash()
     hp = cls.hash_printable()
     tname = cls.type_name()
     ts = Time(1, 2)
-    rows = [(f"t{i:05d}", f"{tname}::t{i:05d}", i + 1) for i in range(N_INTERFACES)]
+    rows = [(w.id(), w.uid(), w.mem_serial()) for w in writers]
 
     def subject(_n: int) -> None:
         listed.append(bb.list_all())
@@ -224,7 +244,7 @@ def _p10(ctx: Context) -> Measurement:
         base.append(b / 1e3)
         before, after = listed[-2:]
         if any(x is y or x.timestamp == y.timestamp for x, y in zip(before, after, strict=True)):
-            raise RuntimeError("P10: an interface was not re-written between two listings")
+            raise RuntimeError(f"{ident}: an interface was not re-written between two listings")
         del listed[:-1]
     # Warm: nothing changed since the previous listing.
     (warm,) = time_rounds([subject], 1, ctx.rounds, warmup=1)
@@ -232,11 +252,11 @@ def _p10(ctx: Context) -> Measurement:
     return Measurement(
         value=value,
         baseline=statistics.median(base),
-        baseline_name=f"{N_INTERFACES} InterfaceInfo constructions",
+        baseline_name=f"{count} InterfaceInfo constructions",
         extra={
             "best": min(cold),
             "warm": statistics.median(warm) / 1e3,
-            "interfaces": N_INTERFACES,
+            "interfaces": count,
         },
     )
 
@@ -290,6 +310,13 @@ BENCHMARKS = [
         unit="us",
         target=Target(max_value=10_000.0),
         run=_p10,
+    ),
+    Benchmark(
+        id="P10big",
+        figure="list_all() with 100 000 interfaces open (all written since last list)",
+        unit="us",
+        target=Target(max_value=100_000.0),
+        run=_p10big,
     ),
     Benchmark(
         id="P10open",

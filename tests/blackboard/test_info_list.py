@@ -90,6 +90,61 @@ def test_list_all_sorted_by_uid(bb, test_cls, pos_cls) -> None:
     }
 
 
+def test_list_order_is_kept_through_creation_and_destruction(bb, test_cls) -> None:
+    # The sorted order is maintained incrementally: create out of order, destroy some in
+    # the middle, create again; every listing must equal a fresh sort.
+    ids = [f"x{(i * 37) % 101:03d}" for i in range(101)]
+    opened = {ident: bb.open_for_reading(test_cls, ident) for ident in ids}
+    for ident in ids[::3]:
+        opened.pop(ident).close()
+    for ident in ("x000", "a", "zz", "x050"):
+        if ident not in opened:
+            opened[ident] = bb.open_for_reading(test_cls, ident)
+    expected = sorted(f"TestInterface::{ident}" for ident in opened)
+    assert _uids(bb.list_all()) == expected
+    assert _uids(bb.list("Test*", "*")) == expected
+    assert _uids(bb.list("TestInterface", "x05?")) == [u for u in expected if u[-4:-1] == "x05"]
+
+
+def test_list_patterns_agree_with_fnmatchcase(bb, test_cls, pos_cls) -> None:
+    from fnmatch import fnmatchcase
+
+    for ident in ("A", "a", "B1", "x_y", "x-y", "a.b", "Pose", "1/2", "x y"):
+        bb.open_for_reading(test_cls, ident)
+        bb.open_for_reading(pos_cls, ident)
+    infos = bb.list_all()
+    patterns = ("*", "A", "a", "x?y", "x[_-]y", "x*y", "?", "??", "[!A]", "*.*", "1/?", "[", "x y")
+    for tp in ("*", "TestInterface", "Pos*", "*Interface", "T?st*", "[PT]*", "Nope"):
+        for ip in patterns:
+            want = [i.uid for i in infos if fnmatchcase(i.type, tp) and fnmatchcase(i.id, ip)]
+            assert _uids(bb.list(tp, ip)) == want, (tp, ip)
+
+
+def test_interface_info_is_a_named_record(bb, test_cls) -> None:
+    # Built by keyword like the frozen record the SPEC names; equal by value.
+    w = bb.open_for_writing(test_cls, "A", owner="W")
+    [info] = bb.list_all()
+    again = type(info)(
+        type="TestInterface",
+        id="A",
+        uid="TestInterface::A",
+        hash=test_cls.hash(),
+        hash_printable=test_cls.hash_printable(),
+        mem_serial=w.mem_serial(),
+        has_writer=True,
+        num_readers=0,
+        writer="W",
+        readers=(),
+        timestamp=Time(0, 0),
+    )
+    assert again == info and hash(again) == hash(info)
+    assert bb.list_all()[0] is info  # nothing changed: the cached record is handed out
+    w.test_int = 3
+    w.write()
+    [after] = bb.list_all()
+    assert after is not info and after.timestamp == w.timestamp() and info.timestamp == Time(0, 0)
+
+
 def test_list_all_empty_blackboard(bb) -> None:
     assert bb.list_all() == []
 

@@ -18,6 +18,7 @@ from fawkes.clock.clock import Clock
 from fawkes.errors import NoWritingInstanceError
 
 if TYPE_CHECKING:
+    from fawkes.blackboard.interface_info import InterfaceInfo
     from fawkes.interface.interface import Interface
     from fawkes.interface.message import Message
 
@@ -37,8 +38,9 @@ class SharedInterface(ListenerEntries):
         "data",
         "hash",
         "id",
-        "info_cache",
+        "info",
         "info_static",
+        "info_ts",
         "lock",
         "mem_serial",
         "readers",
@@ -68,8 +70,12 @@ class SharedInterface(ListenerEntries):
         self.clock = clock
         self.writer: Interface | None = None
         self.readers: list[Interface] = []
-        self.info_cache: tuple[bytearray, object] | None = None
-        self.info_static: dict[str, object] | None = None
+        # list_all() bookkeeping: the InterfaceInfo of the last listing and the raw timestamp
+        # bytes it was built for, and the instance-dependent InterfaceInfo fields (all reset
+        # when an instance opens or closes).
+        self.info: InterfaceInfo | None = None
+        self.info_ts: bytes | bytearray = b""
+        self.info_static: tuple[object, ...] | None = None
 
     # ------------------------------------------------------------------ mediator protocol
 

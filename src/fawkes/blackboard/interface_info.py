@@ -3,15 +3,20 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from fawkes.clock.time import Time
 
 __all__ = ["BlackBoardStatistics", "InterfaceInfo"]
 
 
-@dataclass(frozen=True)
-class InterfaceInfo:
-    """A snapshot of one interface on a blackboard.
+class InterfaceInfo(NamedTuple):
+    """A snapshot of one interface on a blackboard (immutable).
+
+    A named tuple rather than a dataclass because listings build one per interface:
+    ``list_all()`` of 100 000 interfaces must stay near 100 ms, and a tuple is built in one
+    C call where a frozen dataclass needs one ``object.__setattr__`` per field. Read it by
+    attribute name; construct it by keyword.
 
     Attributes:
         type: The type name (``"TestInterface"``).

@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import itertools
 import logging
+import re
 import struct
 import threading
-from fnmatch import fnmatchcase
+from bisect import bisect_left
+from fnmatch import translate
 from typing import TYPE_CHECKING, Any, TypeVar, overload
 
 from fawkes._context import current_owner_name
@@ -40,7 +42,32 @@ I = TypeVar("I", bound=Interface)  # noqa: E741
 
 _log = logging.getLogger("fawkes.blackboard")
 _TS = struct.Struct("=qq")
+_unpack_ts = _TS.unpack
 _new = object.__new__
+_tuple_new = tuple.__new__
+# A Time built without its __init__ (two object.__setattr__ calls): the slot descriptors.
+_set_sec: Callable[[Time, int], None] = vars(Time)["_sec"].__set__
+_set_usec: Callable[[Time, int], None] = vars(Time)["_usec"].__set__
+_GLOB_CHARS = re.compile(r"[*?\[]")
+
+
+def _is_literal(pattern: str) -> bool:
+    """True if the glob ``pattern`` has no wildcard (it matches only itself)."""
+    return _GLOB_CHARS.search(pattern) is None
+
+
+def _matcher(pattern: str) -> Callable[[str], bool] | None:
+    """A predicate for the glob ``pattern`` (as ``fnmatchcase``), None for ``"*"``.
+
+    The pattern is compiled once per listing instead of once per name.
+    """
+    if pattern == "*":
+        return None
+    if _is_literal(pattern):
+        return pattern.__eq__
+    match = re.compile(translate(pattern)).match
+    return lambda name: match(name) is not None
+
 
 _Event = tuple[str, "Callable[..., object]", object, tuple[Any, ...]]
 _EventList = list[_Event]
@@ -59,7 +86,10 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
         self.clock = clock or Clock()
         self._lock = threading.RLock()
         self._ifaces: dict[str, SharedInterface] = {}
-        self._order: list[SharedInterface] | None = []
+        # Records sorted by uid, with their uids alongside for bisection: kept up to date on
+        # create and destroy, so a listing never sorts.
+        self._order: list[SharedInterface] = []
+        self._uids: list[str] = []
         self._init_registry()
         self._mem_serials = itertools.count(1)
 
@@ -81,7 +111,9 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
         if rec is None:
             rec = SharedInterface(cls, ident, next(self._mem_serials), self.clock, self.close)
             self._ifaces[uid] = rec
-            self._order = None
+            i = bisect_left(self._uids, uid)
+            self._uids.insert(i, uid)
+            self._order.insert(i, rec)
             for obs in self._observers:
                 if obs._bbio_matches(True, tname, ident):
                     events.append(
@@ -148,7 +180,7 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
             rec.readers.append(iface)
             kind = "bb_interface_reader_added"
             entries = rec.reader_listeners
-        rec.info_cache = rec.info_static = None
+        rec.info = rec.info_static = None
         for listener, own in entries:
             events.append((kind, getattr(listener, kind), listener, (own, serial)))
         return iface
@@ -195,11 +227,7 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
         """Open a reader for each existing interface matching both patterns (all or none)."""
         events: list[_Event] = []
         with self._lock:
-            targets = [
-                (r.cls, r.id)
-                for r in self._sorted()
-                if fnmatchcase(r.type_name, type_pattern) and fnmatchcase(r.id, id_pattern)
-            ]
+            targets = [(r.cls, r.id) for r in self._matching(type_pattern, id_pattern)]
             opened: list[Interface] = []
             try:
                 for cls, ident in targets:
@@ -250,12 +278,14 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
             entries = rec.reader_listeners
         iface._valid = False
         iface._msgq = None
-        rec.info_cache = rec.info_static = None
+        rec.info = rec.info_static = None
         for listener, own in entries:
             events.append((kind, getattr(listener, kind), listener, (own, serial)))
         if rec.writer is None and not rec.readers:
             del self._ifaces[rec.uid]
-            self._order = None
+            i = bisect_left(self._uids, rec.uid)
+            del self._uids[i]
+            del self._order[i]
             for obs in self._observers:
                 if obs._bbio_matches(False, rec.type_name, rec.id):
                     events.append(
@@ -276,64 +306,75 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
 
     # ================================================================== listing
 
-    def _sorted(self) -> list[SharedInterface]:
-        order = self._order
-        if order is None:
-            order = sorted(self._ifaces.values(), key=lambda r: r.uid)
-            self._order = order
-        return order
-
     @staticmethod
-    def _info(rec: SharedInterface) -> InterfaceInfo:
-        """The record's InterfaceInfo, rebuilt only when its timestamp or instances changed.
+    def _infos(recs: Iterable[SharedInterface]) -> list[InterfaceInfo]:
+        """The InterfaceInfo of each record, rebuilt only where something changed.
 
-        The instance-dependent part is cached as a dict (reset on open/close); a changed
-        timestamp only costs a new object filled from that dict, not the dataclass
-        ``__init__`` (this keeps ``list_all()`` of 10 000 interfaces within ~10 ms).
+        Each record caches its last InterfaceInfo with the raw timestamp it was built for,
+        and the instance-dependent fields as a tuple (reset on open/close). An unchanged
+        record costs a 16-byte slice and compare; a written one a Time and a tuple, both
+        built without Python-level ``__init__`` — two GC-tracked objects per interface,
+        which is what the collector sees of a listing.
         """
-        data = rec.data
-        ts = data[:16]
-        cached = rec.info_cache
-        if cached is not None and cached[0] == ts:
-            return cached[1]  # type: ignore[return-value]
-        static = rec.info_static
-        if static is None:
-            w = rec.writer
-            static = {
-                "type": rec.type_name,
-                "id": rec.id,
-                "uid": rec.uid,
-                "hash": rec.hash,
-                "hash_printable": rec.hash.hex().upper(),
-                "mem_serial": rec.mem_serial,
-                "has_writer": w is not None,
-                "num_readers": len(rec.readers),
-                "writer": w._owner if w is not None else "",
-                "readers": tuple(r._owner for r in rec.readers),
-            }
-            rec.info_static = static
-        info = _new(InterfaceInfo)
-        d = info.__dict__
-        d.update(static)
-        sec, usec = _TS.unpack(ts)
-        d["timestamp"] = Time(sec, usec)
-        rec.info_cache = (ts, info)
-        return info
+        out: list[InterfaceInfo] = []
+        append = out.append
+        for rec in recs:
+            ts = rec.data[:16]  # bytes: no GC-tracked object for the unchanged case
+            info = rec.info
+            if info is not None and rec.info_ts == ts:
+                append(info)
+                continue
+            static = rec.info_static
+            if static is None:
+                w = rec.writer
+                static = (
+                    rec.type_name,
+                    rec.id,
+                    rec.uid,
+                    rec.hash,
+                    rec.hash.hex().upper(),
+                    rec.mem_serial,
+                    w is not None,
+                    len(rec.readers),
+                    w._owner if w is not None else "",
+                    tuple(r._owner for r in rec.readers),
+                )
+                rec.info_static = static
+            sec, usec = _unpack_ts(ts)
+            t = _new(Time)
+            _set_sec(t, sec)
+            _set_usec(t, usec)
+            info = _tuple_new(InterfaceInfo, (*static, t))
+            rec.info = info
+            rec.info_ts = ts
+            append(info)
+        return out
 
     def list_all(self) -> list[InterfaceInfo]:
         """Every interface as an :class:`InterfaceInfo`, sorted by uid."""
-        info = self._info
         with self._lock:
-            return [info(r) for r in self._sorted()]
+            return self._infos(self._order)
+
+    def _matching(self, type_pattern: str, id_pattern: str) -> list[SharedInterface]:
+        """Records whose type and id match the glob patterns, sorted by uid (lock held).
+
+        Two patterns without wildcards look the uid up directly.
+        """
+        if _is_literal(type_pattern) and _is_literal(id_pattern):
+            rec = self._ifaces.get(f"{type_pattern}::{id_pattern}")
+            return [] if rec is None else [rec]
+        type_ok = _matcher(type_pattern)
+        id_ok = _matcher(id_pattern)
+        return [
+            r
+            for r in self._order
+            if (type_ok is None or type_ok(r.type_name)) and (id_ok is None or id_ok(r.id))
+        ]
 
     def list(self, type_pattern: str = "*", id_pattern: str = "*") -> list[InterfaceInfo]:
         """Interfaces whose type and id match the glob patterns, sorted by uid."""
         with self._lock:
-            return [
-                self._info(r)
-                for r in self._sorted()
-                if fnmatchcase(r.type_name, type_pattern) and fnmatchcase(r.id, id_pattern)
-            ]
+            return self._infos(self._matching(type_pattern, id_pattern))
 
     def statistics(self) -> BlackBoardStatistics:
         """Counts of interfaces, instances, listeners and observers."""
