@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test bench lint typecheck clean chromium
+.PHONY: run test bench bench-scaling lint typecheck clean chromium
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -40,6 +40,10 @@ test: $(STAMP) chromium
 
 bench: $(STAMP)
 	$(BIN)/python bench/run.py
+
+# How cost grows with readers, listeners, data size and interface count (bench/scaling.py).
+bench-scaling: $(STAMP)
+	$(BIN)/python bench/run.py --scaling --scaling-md .bench/scaling.md
 
 clean:
 	rm -rf $(VENV) .bench .pytest_cache .mypy_cache

@@ -243,6 +243,24 @@ def merge(out: Path, results: list[Result]) -> list[dict[str, Any]]:
 # ====================================================================== main
 
 
+def _scaling(quick: bool, md: Path | None) -> int:
+    """``--scaling``: every series of :mod:`bench.scaling`, as Markdown."""
+    from bench.scaling import markdown, run_scaling
+
+    ctx = Context(quick=quick)
+    try:
+        series = run_scaling(ctx, progress=lambda s: print(s, flush=True))
+    finally:
+        ctx.close()
+    text = markdown(series)
+    print(text)
+    if md is not None:
+        md.parent.mkdir(parents=True, exist_ok=True)
+        md.write_text(text, encoding="utf-8")
+        print(f"tables written to {md}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the selected benchmarks; 0 if all ran (whatever their verdicts), else 1 or 2."""
     ap = argparse.ArgumentParser(prog="bench/run.py", description=__doc__.split("\n")[0])
@@ -257,8 +275,18 @@ def main(argv: list[str] | None = None) -> int:
         help="earlier results to print beside the new ones (default: the --out file)",
     )
     ap.add_argument("--list", action="store_true", help="list the registered ids and exit")
+    ap.add_argument(
+        "--scaling",
+        action="store_true",
+        help="measure how cost grows (bench/scaling.py) and print Markdown tables instead",
+    )
+    ap.add_argument(
+        "--scaling-md", type=Path, default=None, metavar="FILE", help="also write them to FILE"
+    )
     args = ap.parse_args(argv)
 
+    if args.scaling:
+        return _scaling(args.quick, args.scaling_md)
     benches = sorted(discover(), key=lambda b: _id_key(b.id))
     if args.list:
         for b in benches:

@@ -143,3 +143,17 @@ def test_a_missing_compare_file_is_refused(tmp_path: Path) -> None:
     )
     assert proc.returncode == 2
     assert "nope.json" in proc.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(120)
+def test_scaling_prints_every_series_with_a_fit(tmp_path: Path) -> None:
+    md = tmp_path / "scaling.md"
+    proc = _run("--scaling", "--quick", "--scaling-md", str(md), timeout=110)
+    assert proc.returncode == 0, proc.stderr
+    text = md.read_text(encoding="utf-8")
+    for name in ("data listeners", "readers", "vs data size", "list_all()", "open_for_reading"):
+        assert name in text
+    assert text.count("— seen: ") == 7
+    # Each series has its points: 4 counts, 4 sizes, 3 interface counts in quick mode.
+    assert "| 65,536 |" in text and "| 10,000 |" in text and "| 100 |" in text
