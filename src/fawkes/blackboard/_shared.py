@@ -85,8 +85,9 @@ class SharedInterface(ListenerEntries):
 
     def transmit(self, iface: Interface, msg: Message) -> int:
         """Enqueue ``msg`` from the reader ``iface``: checks, id, listeners (veto), queue."""
-        self.cls._check_sendable(msg, self.uid)
         mcls = type(msg)
+        if getattr(mcls, "_interface_cls", None) is not self.cls or msg._enqueued:
+            self.cls._check_sendable(msg, self.uid)  # raises: wrong type or queued already
         writer = self.writer
         queue = writer._msgq if writer is not None else None
         if writer is None or queue is None:

@@ -307,6 +307,13 @@ class _ScalarNumberCodec(FieldCodec):
             self.encode_into(obj._data, value)
         obj._set_called = True
 
+    def encode_into(self, data: bytearray | memoryview, value: Any) -> None:
+        """As :meth:`FieldCodec.encode_into`, with the same fast path as ``__set__``."""
+        if type(value) is self._pytype and self._lo <= value <= self._hi:
+            self._pack(data, self.offset, value)
+        else:
+            super().encode_into(data, value)
+
 
 def make_codec(
     name: str,

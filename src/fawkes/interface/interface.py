@@ -560,7 +560,10 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
                 "(only readers send messages)",
                 uid=self._uid,
             )
-        return self._mediator().transmit(self, msg)
+        m = self._m
+        if m is None or not self._valid:
+            m = self._mediator()
+        return m.transmit(self, msg)
 
     def msgq_enqueue_copy(self, msg: Message) -> int:
         """Enqueue a clone of ``msg``; the id is written into ``msg``, which stays unqueued."""
@@ -604,7 +607,10 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
 
     def msgq_pop(self) -> Message | None:
         """Remove and return the first queued message, or None (writer only)."""
-        return self._queue("msgq_pop()").pop()
+        q = self._msgq
+        if q is None:
+            q = self._queue("msgq_pop()")
+        return q.pop()
 
     def msgq_remove(self, msg_or_id: Message | int) -> bool:
         """Remove a message (object or id); True if it was queued (writer only)."""
