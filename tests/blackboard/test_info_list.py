@@ -462,3 +462,16 @@ def test_open_multiple_for_reading_is_all_or_nothing(bb, test_cls, monkeypatch) 
         "TestInterface::B": 0,
         "TestInterface::C": 0,
     }
+
+
+def test_open_close_churn_without_listing_keeps_no_destroyed_record(bb, test_cls) -> None:
+    # Creations between listings are remembered for the next listing; churn without any
+    # listing must not keep the records of destroyed interfaces alive without bound.
+    keep = bb.open_for_reading(test_cls, "keep")
+    for i in range(500):
+        bb.open_for_reading(test_cls, f"tmp{i % 7}").close()
+    assert len(bb._added) <= 2 * 1 + 64 + 1
+    assert _uids(bb.list_all()) == ["TestInterface::keep"]
+    keep.close()
+    bb.open_for_reading(test_cls, "again")
+    assert _uids(bb.list_all()) == ["TestInterface::again"]

@@ -14,8 +14,8 @@ import logging
 import re
 import struct
 import threading
-from bisect import bisect_left
 from fnmatch import translate
+from operator import attrgetter
 from typing import TYPE_CHECKING, Any, TypeVar, overload
 
 from fawkes._context import current_owner_name
@@ -49,6 +49,7 @@ _tuple_new = tuple.__new__
 _set_sec: Callable[[Time, int], None] = vars(Time)["_sec"].__set__
 _set_usec: Callable[[Time, int], None] = vars(Time)["_usec"].__set__
 _GLOB_CHARS = re.compile(r"[*?\[]")
+_by_uid = attrgetter("uid")
 
 
 def _is_literal(pattern: str) -> bool:
@@ -86,10 +87,12 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
         self.clock = clock or Clock()
         self._lock = threading.RLock()
         self._ifaces: dict[str, SharedInterface] = {}
-        # Records sorted by uid, with their uids alongside for bisection: kept up to date on
-        # create and destroy, so a listing never sorts.
+        # Records sorted by uid as of the last listing, plus the records created since and a
+        # count of those destroyed since: open and close stay O(1), and the next listing
+        # merges (one sort of two sorted runs: linear) and drops the destroyed ones.
         self._order: list[SharedInterface] = []
-        self._uids: list[str] = []
+        self._added: list[SharedInterface] = []
+        self._removed = 0
         self._init_registry()
         self._mem_serials = itertools.count(1)
 
@@ -111,9 +114,11 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
         if rec is None:
             rec = SharedInterface(cls, ident, next(self._mem_serials), self.clock, self.close)
             self._ifaces[uid] = rec
-            i = bisect_left(self._uids, uid)
-            self._uids.insert(i, uid)
-            self._order.insert(i, rec)
+            added = self._added
+            added.append(rec)
+            if len(added) > 2 * len(self._ifaces) + 64:  # open/close churn, nobody lists
+                live = self._ifaces
+                self._added = [r for r in added if live.get(r.uid) is r]
             for obs in self._observers:
                 if obs._bbio_matches(True, tname, ident):
                     events.append(
@@ -283,9 +288,7 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
             events.append((kind, getattr(listener, kind), listener, (own, serial)))
         if rec.writer is None and not rec.readers:
             del self._ifaces[rec.uid]
-            i = bisect_left(self._uids, rec.uid)
-            del self._uids[i]
-            del self._order[i]
+            self._removed += 1
             for obs in self._observers:
                 if obs._bbio_matches(False, rec.type_name, rec.id):
                     events.append(
@@ -353,7 +356,22 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
     def list_all(self) -> list[InterfaceInfo]:
         """Every interface as an :class:`InterfaceInfo`, sorted by uid."""
         with self._lock:
-            return self._infos(self._order)
+            return self._infos(self._sorted())
+
+    def _sorted(self) -> list[SharedInterface]:
+        """Every record sorted by uid (lock held), brought up to date since the last call."""
+        order = self._order
+        if self._removed:
+            live = self._ifaces
+            order = [r for r in order if live.get(r.uid) is r]
+            self._removed = 0
+        if self._added:
+            live = self._ifaces
+            order = order + [r for r in self._added if live.get(r.uid) is r]
+            order.sort(key=_by_uid)
+            self._added = []
+        self._order = order
+        return order
 
     def _matching(self, type_pattern: str, id_pattern: str) -> list[SharedInterface]:
         """Records whose type and id match the glob patterns, sorted by uid (lock held).
@@ -367,7 +385,7 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
         id_ok = _matcher(id_pattern)
         return [
             r
-            for r in self._order
+            for r in self._sorted()
             if (type_ok is None or type_ok(r.type_name)) and (id_ok is None or id_ok(r.id))
         ]
 
