@@ -475,3 +475,16 @@ def test_open_close_churn_without_listing_keeps_no_destroyed_record(bb, test_cls
     keep.close()
     bb.open_for_reading(test_cls, "again")
     assert _uids(bb.list_all()) == ["TestInterface::again"]
+
+
+def test_interface_info_serialises_by_field_name(bb, test_cls) -> None:
+    # The generic JSON helpers of the control protocol and the web view give an object.
+    from fawkes.control.protocol import jsonable
+    from fawkes.webview._plain import plain
+
+    bb.open_for_writing(test_cls, "A", owner="W")
+    [info] = bb.list_all()
+    for as_json in (jsonable(info), plain(info)):
+        assert isinstance(as_json, dict)
+        assert as_json["uid"] == "TestInterface::A" and as_json["writer"] == "W"
+        assert as_json["readers"] == [] and as_json["timestamp"] == 0.0

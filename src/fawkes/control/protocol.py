@@ -83,6 +83,8 @@ def jsonable(obj: Any) -> Any:
         return {f.name: jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
     if isinstance(obj, Mapping):
         return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, tuple) and hasattr(obj, "_asdict"):  # a NamedTuple (InterfaceInfo)
+        return {str(k): jsonable(v) for k, v in obj._asdict().items()}
     if isinstance(obj, (list, tuple, set, frozenset)):
         return [jsonable(v) for v in obj]
     return str(obj)

@@ -34,6 +34,8 @@ def plain(value: Any) -> Any:
         return bytes(value).hex().upper()
     if isinstance(value, Mapping):
         return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, tuple) and hasattr(value, "_asdict"):  # a NamedTuple (InterfaceInfo)
+        return {str(k): plain(v) for k, v in value._asdict().items()}
     if isinstance(value, (list, tuple, set, frozenset)):
         return [plain(v) for v in value]
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
