@@ -9,15 +9,17 @@ Baselines (measured in the same run, interleaved round by round with the subject
 - P1, P2, P3, P10open: the Python floor — one ``threading.Lock`` round trip plus a
   ``memoryview`` slice copy of the same byte count as the data block involved (400 B for
   Position3DInterface, 24 B for SetTestIntMessage, 64 B for TestInterface).
-- P10, P10big: building a list of 10 000 (100 000) ``InterfaceInfo`` (the named tuple
-  ``list_all`` returns) by keyword from precomputed field values — the cost of the result
-  itself, built the way a user would.
+- P10, P10big: building a list of 10 000 (100 000) frozen dataclasses with the fields of
+  ``InterfaceInfo`` (the result type ``list_all`` had until issue 18) by keyword from
+  precomputed values. A fixed reference, independent of the current result type, so the
+  ratio stays comparable between runs and versions.
 """
 
 from __future__ import annotations
 
 import statistics
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -41,6 +43,23 @@ N_INTERFACES = 10_000
 N_BIG = 100_000
 
 _classes: dict[str, type[Interface]] = {}
+
+
+@dataclass(frozen=True)
+class _FrozenInfo:
+    """The former ``InterfaceInfo`` (a frozen dataclass): the fixed baseline of P10."""
+
+    type: str
+    id: str
+    uid: str
+    hash: bytes
+    hash_printable: str
+    mem_serial: int
+    has_writer: bool
+    num_readers: int
+    writer: str
+    readers: tuple[str, ...]
+    timestamp: Time
 
 
 def _cls(name: str) -> type[Interface]:
@@ -218,7 +237,7 @@ def _list_all_figure(
 
     def baseline(_n: int) -> None:
         [
-            InterfaceInfo(
+            _FrozenInfo(
                 type=tname,
                 id=ident,
                 uid=uid,
@@ -252,7 +271,7 @@ def _list_all_figure(
     return Measurement(
         value=value,
         baseline=statistics.median(base),
-        baseline_name=f"{count} InterfaceInfo constructions",
+        baseline_name=f"{count} frozen-dataclass constructions (the former InterfaceInfo)",
         extra={
             "best": min(cold),
             "warm": statistics.median(warm) / 1e3,
