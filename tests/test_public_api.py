@@ -21,7 +21,9 @@ PACKAGES = [
     "fawkes.testing",
     "fawkes.control",
     "fawkes.netcomm",
+    "fawkes.net",
     "fawkes.webview",
+    "fawkes.tf",
     "fawkes.plugins.ros2",
 ]
 
@@ -53,10 +55,10 @@ SPEC_NAMES = {
         "BBIL_FLAG_ALL",
     ],
     "fawkes.core": ["Thread", "OpMode", "SyncPointManager"],
-    "fawkes.mainloop": ["WakeupHook"],
+    "fawkes.mainloop": ["WakeupHook", "AbandonedThread"],
     "fawkes.clock": ["Time"],
     "fawkes.config": ["Configuration"],
-    "fawkes.plugin": ["Plugin", "PluginManager", "PluginInfo"],
+    "fawkes.plugin": ["Plugin", "PluginManager", "PluginInfo", "check_plugin_name"],
     "fawkes.aspect": [
         "BlackBoardAspect",
         "BlockedTimingAspect",
@@ -73,8 +75,25 @@ SPEC_NAMES = {
         "SyncPointManagerAspect",
         "SyncPointAspect",
         "WebviewAspect",
+        "TransformAspect",
+    ],
+    "fawkes.tf": [
+        "Transformer",
+        "TransformPublisher",
+        "TransformListener",
+        "StampedTransform",
+        "Transform",
+        "static_transforms_from_config",
     ],
     "fawkes.netcomm": ["FawkesNetworkClient", "FawkesRemoteBlackBoard"],
+    "fawkes.net": [
+        "RemoteBlackBoard",
+        "ZenohControlClient",
+        "NetworkHub",
+        "local_endpoint",
+        "parse_remote",
+        "list_instances",
+    ],
 }
 
 
@@ -111,8 +130,13 @@ def test_error_tree_is_rooted_and_complete() -> None:
         ],
         "SyncPointError": [],
         "PluginError": ["PluginNotFoundError", "PluginLoadError", "PluginUnloadError"],
-        "ConfigError": ["ConfigEntryNotFoundError", "ConfigTypeMismatchError"],
-        "NetworkError": [],
+        "ConfigError": [
+            "ConfigEntryNotFoundError",
+            "ConfigTypeMismatchError",
+            "ConfigValueError",
+        ],
+        "NetworkError": ["AccessDeniedError"],
+        "TransformError": ["UnknownFrameError", "ConnectivityError", "ExtrapolationError"],
     }
     root = fawkes.errors.FawkesError
     for branch, leaves in expected.items():
@@ -122,6 +146,7 @@ def test_error_tree_is_rooted_and_complete() -> None:
             assert issubclass(getattr(fawkes.errors, leaf), b), leaf
     assert issubclass(fawkes.errors.ConfigEntryNotFoundError, KeyError)
     assert issubclass(fawkes.errors.ConfigTypeMismatchError, TypeError)
+    assert issubclass(fawkes.errors.ConfigValueError, ValueError)
     assert issubclass(fawkes.errors.NetworkError, ConnectionError)
     assert issubclass(fawkes.errors.AspectNotInitializedError, AttributeError)
     for name in fawkes.errors.__all__:

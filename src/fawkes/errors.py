@@ -39,8 +39,15 @@ that a Python programmer would expect (``KeyError``, ``TypeError``, ``Connection
     │   └── PluginUnloadError
     ├── ConfigError                         (.path)
     │   ├── ConfigEntryNotFoundError        also KeyError
-    │   └── ConfigTypeMismatchError         also TypeError
+    │   ├── ConfigTypeMismatchError         also TypeError
+    │   └── ConfigValueError                also ValueError
     ├── NetworkError                        also ConnectionError
+    │   └── AccessDeniedError               a network peer may not do this (.what)
+    ├── TransformError                      (.target, .source)
+    │   ├── UnknownFrameError               a frame nobody published (.frame), also LookupError
+    │   ├── ConnectivityError               the frames are in disconnected trees
+    │   └── ExtrapolationError              time outside the buffered range (.time, .earliest,
+    │                                       .latest)
     └── ControlError                        a control request failed in the instance (.kind)
 
 Messages say what was wrong and with which value, e.g.
@@ -52,6 +59,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 __all__ = [
+    "AccessDeniedError",
     "AspectNotInitializedError",
     "BlackBoardError",
     "BlackBoardOutOfMemoryError",
@@ -60,8 +68,11 @@ __all__ = [
     "ConfigEntryNotFoundError",
     "ConfigError",
     "ConfigTypeMismatchError",
+    "ConfigValueError",
+    "ConnectivityError",
     "ControlError",
     "DependencyViolationError",
+    "ExtrapolationError",
     "FawkesError",
     "InterfaceDefinitionError",
     "InterfaceError",
@@ -87,6 +98,8 @@ __all__ = [
     "SyncPointReleasedByOwnerError",
     "SyncPointTimeoutError",
     "ThreadError",
+    "TransformError",
+    "UnknownFrameError",
     "UnknownTypeError",
 ]
 
@@ -232,7 +245,18 @@ class CannotInitializeThreadError(ThreadError):
 
 
 class CannotFinalizeThreadError(ThreadError):
-    """Finalising a thread failed or was refused."""
+    """Finalising a thread failed or was refused.
+
+    Attributes:
+        abandoned: Names of the threads that did not stop in time and were abandoned
+            (detached from the main loop, not finalised).
+    """
+
+    def __init__(
+        self, message: str, *, thread: str | None = None, abandoned: Sequence[str] = ()
+    ) -> None:
+        super().__init__(message, thread=thread)
+        self.abandoned = tuple(abandoned)
 
 
 class AspectNotInitializedError(ThreadError, AttributeError):
@@ -377,11 +401,91 @@ class ConfigTypeMismatchError(ConfigError, TypeError):
         ConfigError.__init__(self, message, path=path)
 
 
+class ConfigValueError(ConfigError, ValueError):
+    """A value has the right type but one the framework cannot use (``executor: bogus``)."""
+
+    def __init__(self, message: str, *, path: str | None = None) -> None:
+        ConfigError.__init__(self, message, path=path)
+
+
 # --------------------------------------------------------------------------- network
 
 
 class NetworkError(FawkesError, ConnectionError):
     """A network peer could not be reached, or the connection failed."""
+
+
+class AccessDeniedError(NetworkError):
+    """A network peer asked for something its endpoint does not allow.
+
+    An instance's TCP data plane can be read-only (``/fawkes/network/read_only``); opening a
+    writer or sending a message through it is refused with this error.
+
+    Attributes:
+        what: What was refused (``"open for writing"``, ``"plugin.load"``).
+    """
+
+    def __init__(self, message: str, *, what: str = "") -> None:
+        super().__init__(message)
+        self.what = what
+
+
+# --------------------------------------------------------------------------- transforms
+
+
+class TransformError(FawkesError):
+    """A transform between two coordinate frames could not be found (``fawkes.tf``).
+
+    Attributes:
+        target: The frame the result was asked in, if known.
+        source: The frame the data is given in, if known.
+    """
+
+    def __init__(self, message: str, *, target: str = "", source: str = "") -> None:
+        super().__init__(message)
+        self.target = target
+        self.source = source
+
+
+class UnknownFrameError(TransformError, LookupError):
+    """A frame that no transform names (not published, or expired from the buffer).
+
+    Attributes:
+        frame: The unknown frame.
+    """
+
+    def __init__(self, message: str, *, frame: str, target: str = "", source: str = "") -> None:
+        super().__init__(message, target=target, source=source)
+        self.frame = frame
+
+
+class ConnectivityError(TransformError):
+    """Both frames are known, but they lie in trees that no transform connects."""
+
+
+class ExtrapolationError(TransformError):
+    """The requested time lies outside the buffered range of a transform on the path.
+
+    Attributes:
+        time: The requested time, seconds (float).
+        earliest: The oldest buffered time of the offending link, seconds.
+        latest: The newest buffered time of the offending link, seconds.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        time: float,
+        earliest: float,
+        latest: float,
+        target: str = "",
+        source: str = "",
+    ) -> None:
+        super().__init__(message, target=target, source=source)
+        self.time = time
+        self.earliest = earliest
+        self.latest = latest
 
 
 # --------------------------------------------------------------------------- control

@@ -18,7 +18,7 @@ Operations (``args`` in parentheses, ``*`` marks streaming operations):
 ``bb.show``    (``uid``) → data, writer, readers, message types
 ``bb.send``    (``uid``, ``message``, ``fields``: name → text or value) → ``{"msgid"}``
 ``bb.watch`` * (``uid``, ``interval``, ``every_write``) → the data on each change
-``config.get`` (``path``) → entry; ``config.list`` (``prefix``) → entries
+``config.get`` (``path``) → entry; ``config.list`` (``prefix``, ``changed``) → entries
 ``config.set`` (``path``, ``text`` or ``value``, ``type``) → the new entry
 ``config.erase`` (``path``) → ``{"erased", "entry"}``
 ``config.watch`` * (``prefix``) → changes
@@ -48,6 +48,7 @@ from fawkes.control.protocol import (
 from fawkes.control.streams import BlackBoardWatch, ConfigWatch, LogFollow, Stream
 from fawkes.errors import ControlError, FawkesError, PluginNotFoundError
 from fawkes.logging.level import LogLevel
+from fawkes.plugin.loader import check_plugin_name
 
 if TYPE_CHECKING:
     from fawkes.app import Application
@@ -302,7 +303,7 @@ class ControlHandlers:
         return pm.is_loaded(name) or any(p.name == name for p in pm.available())
 
     def _plugin_unload(self, args: dict[str, Any]) -> Any:
-        name = _arg_str(args, "name")
+        name = check_plugin_name(_arg_str(args, "name"))
         pm = self.app.plugin_manager
         was_loaded = pm.is_loaded(name)
         if not was_loaded and not self._known(name):
@@ -311,7 +312,7 @@ class ControlHandlers:
         return {"name": name, "was_loaded": was_loaded}
 
     def _plugin_reload(self, args: dict[str, Any]) -> Any:
-        name = _arg_str(args, "name")
+        name = check_plugin_name(_arg_str(args, "name"))
         self.app.plugin_manager.reload(name)
         return {"name": name, "loaded": self.app.plugin_manager.is_loaded(name)}
 
@@ -353,7 +354,10 @@ class ControlHandlers:
         return config_ops.config_erase(self.app.config, _arg_str(args, "path"))
 
     def _config_list(self, args: dict[str, Any]) -> Any:
-        return config_ops.config_list(self.app.config, _arg_str(args, "prefix", ""))
+        changed = args.get("changed", False)
+        if not isinstance(changed, bool):
+            raise _bad_request(f"argument 'changed' must be true or false, got {changed!r}")
+        return config_ops.config_list(self.app.config, _arg_str(args, "prefix", ""), changed)
 
     def _cached(self, n: int, level: LogLevel) -> list[dict[str, Any]]:
         cache = self.app.logger.cache_target
