@@ -10,7 +10,7 @@ TEST_EXTRAS := dev,net,web,sim,record,reload,ros2,foxglove
 RUN_STAMP := $(VENV)/.installed-run
 STAMP := $(VENV)/.installed
 
-.PHONY: run test bench lint typecheck clean chromium
+.PHONY: run test bench bench-scaling lint typecheck clean chromium
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -52,6 +52,10 @@ test: $(STAMP) chromium
 
 bench: $(STAMP)
 	$(BIN)/python bench/run.py
+
+# How cost grows with readers, listeners, data size and interface count (bench/scaling.py).
+bench-scaling: $(STAMP)
+	$(BIN)/python bench/run.py --scaling --scaling-md .bench/scaling.md
 
 clean:
 	rm -rf $(VENV) .bench .pytest_cache .mypy_cache
