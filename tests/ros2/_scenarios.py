@@ -159,12 +159,18 @@ def demo() -> dict[str, Any]:
 
         # /cmd_vel turns the robot on the spot
         odom.read()
-        yaw0 = _yaw(odom.rotation)
-        seen: dict[str, float] = {"des_omega": 0.0}
+        seen: dict[str, float] = {"des_omega": 0.0, "yaw": _yaw(odom.rotation), "turned": 0.0}
 
         def watch_motor() -> None:
             motor.read()
             seen["des_omega"] = max(seen["des_omega"], float(motor.des_omega))
+            # The turn summed step by step (each step's change wrapped to (-pi, pi]), so a
+            # turn past +-pi is not read as a turn the other way.
+            odom.read()
+            yaw = _yaw(odom.rotation)
+            d = yaw - seen["yaw"]
+            seen["turned"] += math.atan2(math.sin(d), math.cos(d))
+            seen["yaw"] = yaw
 
         stepper = Stepper(app, watch_motor)
         twist = {"linear": {"x": 0.0}, "angular": {"z": 0.8}}
@@ -172,8 +178,7 @@ def demo() -> dict[str, Any]:
             peer.call(cmd="pub", topic="/cmd_vel", type="Twist", data=twist)
             time.sleep(0.02)
         stepper.stop()
-        odom.read()
-        out["cmd_vel"] = {"des_omega": seen["des_omega"], "turned": _yaw(odom.rotation) - yaw0}
+        out["cmd_vel"] = {"des_omega": seen["des_omega"], "turned": seen["turned"]}
 
         # /goal_pose makes it drive there
         for _ in range(60):  # let it stop turning (command timeout 1 s of sim time)

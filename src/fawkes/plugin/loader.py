@@ -22,6 +22,8 @@ import importlib.util
 import inspect
 import re
 import sys
+import threading
+import time
 import traceback
 from importlib import metadata
 from pathlib import Path
@@ -40,6 +42,34 @@ __all__ = [
 ]
 
 ENTRY_POINT_GROUP = "fawkes.plugins"
+
+#: How long one scan of the installed distributions' entry points is reused (seconds). A scan
+#: reads every distribution's metadata (~15 ms with the ros2 extra's 140 distributions), and a
+#: plugin listing asks once per plugin; a plugin installed while the instance runs is seen
+#: within this time.
+ENTRY_POINT_CACHE_S = 2.0
+
+_ep_lock = threading.Lock()
+_ep_cache: tuple[float, tuple[str, ...], tuple[metadata.EntryPoint, ...]] | None = None
+
+
+def _plugin_entry_points() -> tuple[metadata.EntryPoint, ...]:
+    """The entry points of :data:`ENTRY_POINT_GROUP`, from a scan at most
+    :data:`ENTRY_POINT_CACHE_S` old of the same ``sys.path`` (a changed path scans again)."""
+    global _ep_cache
+    now = time.monotonic()
+    path = tuple(sys.path)
+    with _ep_lock:
+        if (
+            _ep_cache is not None
+            and now - _ep_cache[0] < ENTRY_POINT_CACHE_S
+            and _ep_cache[1] == path
+        ):
+            return _ep_cache[2]
+    eps = tuple(metadata.entry_points(group=ENTRY_POINT_GROUP))
+    with _ep_lock:
+        _ep_cache = (now, path, eps)
+    return eps
 BUNDLED_PACKAGE = "fawkes.plugins"
 
 #: The longest plugin name (keeps every derived file name below the file systems' limits).
@@ -198,7 +228,7 @@ class PluginLoader:
                     elif p.is_dir() and (p / "__init__.py").exists():
                         found.add(p.name)
         try:
-            found.update(ep.name for ep in metadata.entry_points(group=ENTRY_POINT_GROUP))
+            found.update(ep.name for ep in _plugin_entry_points())
         except Exception:  # pragma: no cover - broken metadata must not break listing
             pass
         bundled = importlib.util.find_spec(BUNDLED_PACKAGE)
@@ -232,7 +262,7 @@ class PluginLoader:
             for candidate in (base.with_name(parts[-1] + ".py"), base / "__init__.py"):
                 if candidate.is_file():
                     return self._from_file(name, candidate)
-        for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
+        for ep in _plugin_entry_points():
             if ep.name == name:
                 return self._from_entry_point(name, ep)
         modname = f"{BUNDLED_PACKAGE}.{name}"
