@@ -162,7 +162,7 @@ def open_existing_reader(blackboard: Any, info: Any, owner: str | None = None) -
     return iface
 
 
-class _Observer(BlackBoardInterfaceObserver):
+class CreationObserver(BlackBoardInterfaceObserver):
     """Sets a flag when a matching interface is created (the loop then re-scans)."""
 
     def __init__(self, patterns: tuple[tuple[str, str], ...]) -> None:
@@ -226,7 +226,7 @@ class BBLoggerThread(
         self.start_ns = 0
         self._recorded: dict[str, _Recorded] = {}
         self._schemas: dict[str, int] = {}
-        self._observer = _Observer(settings.patterns)
+        self._observer = CreationObserver(settings.patterns)
         self._writer: Any = None
         self._fh: Any = None
         self._last_flush = 0.0

@@ -38,12 +38,15 @@ from fawkes.aspect import (
     TransformAspectMode,
     WakeupHook,
 )
-from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
 from fawkes.core.thread import Thread
 from fawkes.errors import ConfigError, InterfaceVersionMismatchError
 from fawkes.interface.interface import Interface
 from fawkes.plugins._mcap import json_schema, time_to_ns
-from fawkes.plugins.bblogger.thread import open_existing_reader, parse_patterns
+from fawkes.plugins.bblogger.thread import (
+    CreationObserver,
+    open_existing_reader,
+    parse_patterns,
+)
 from fawkes.plugins.foxglove.convert import (
     converter_for,
     frame_transforms,
@@ -151,18 +154,6 @@ def yaw_of_pose(doc: dict[str, Any]) -> tuple[float, float, float]:
     return x, y, yaw
 
 
-class _Observer(BlackBoardInterfaceObserver):
-    def __init__(self, patterns: tuple[tuple[str, str], ...]) -> None:
-        super().__init__()
-        for t, i in patterns:
-            self.bbio_add_observed_create(t, i)
-        self.dirty = threading.Event()
-        self.dirty.set()
-
-    def bb_interface_created(self, type: str, id: str) -> None:
-        self.dirty.set()
-
-
 class _Listener(ServerListener):
     """The server's callbacks (they run in the SDK's threads: only queue and flag here)."""
 
@@ -229,7 +220,7 @@ class FoxgloveThread(
         self.messages_received = 0
         self._served: dict[str, _Served] = {}
         self._refused: set[str] = set()
-        self._observer = _Observer(settings.patterns)
+        self._observer = CreationObserver(settings.patterns)
         self._incoming: queue.SimpleQueue[tuple[str, str, bytes]] = queue.SimpleQueue()
         self._resend = threading.Event()
         self._tf_dirty = threading.Event()
