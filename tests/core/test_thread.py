@@ -206,6 +206,31 @@ def test_continuous_loops_repeatedly_and_ignores_wakeup(threads: list[Thread]) -
     assert not t.busy()
 
 
+def test_continuous_thread_without_a_loop_sleeps_until_stopped(threads: list[Thread]) -> None:
+    """A CONTINUOUS thread that does not override loop() does not spin an empty loop.
+
+    (A test plugin of two such threads once held the interpreter lock so much that a web
+    request starved for a minute on a loaded machine.)"""
+
+    class Idle(Thread):
+        def __init__(self) -> None:
+            super().__init__("idle")
+            self.onces = 0
+
+        def once(self) -> None:
+            self.onces += 1
+
+    t = Idle()
+    threads.append(t)
+    t.start()
+    assert wait_until(lambda: t.onces == 1)
+    time.sleep(0.2)
+    assert t.statistics().loops == 0  # an empty loop() would have run ~10^5 times by now
+    assert t.busy()
+    t.stop()
+    assert t.join(WAIT)
+
+
 def test_exception_in_loop_is_logged_counted_and_thread_goes_on(
     threads: list[Thread], caplog: pytest.LogCaptureFixture
 ) -> None:

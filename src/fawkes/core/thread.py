@@ -217,7 +217,8 @@ class Thread:
         """Do one cycle of the thread's work; override it.
 
         Runs in the thread: for CONTINUOUS again and again until the thread is stopped (a
-        CONTINUOUS thread must block or sleep in ``loop()`` to not spin), for WAIT_FOR_WAKEUP
+        CONTINUOUS thread must block or sleep in ``loop()`` to not spin; one that does not override
+        ``loop()`` sleeps until it is stopped), for WAIT_FOR_WAKEUP
         once per wake-up (for BlockedTimingAspect once per main loop iteration at its hook).
         Read inputs, compute, write outputs here, and return quickly. An exception is logged
         with traceback and counted; the thread goes on with its next loop.
@@ -545,8 +546,22 @@ class Thread:
         if self.__stop_requested:
             return
         self.__run_once()
+        if type(self).loop is Thread.loop:
+            # No loop() of its own: nothing to repeat, so sleep until stopped instead of
+            # spinning an empty loop (which would hold a core and starve every other thread).
+            self.__sleep_until_stopped()
+            return
         while not self.__stop_requested:
             self.__run_loop()
+
+    def __sleep_until_stopped(self) -> None:
+        state = self.__state
+        while True:
+            with state:
+                if self.__stop_requested:
+                    return
+                self.__sleeping = True
+            self.__wake.acquire()
 
     def __run_wait_for_wakeup(self) -> None:
         state = self.__state
