@@ -55,7 +55,7 @@ SPEC_NAMES = {
         "BBIL_FLAG_WRITER",
         "BBIL_FLAG_ALL",
     ],
-    "fawkes.core": ["Thread", "OpMode", "SyncPointManager"],
+    "fawkes.core": ["Thread", "OpMode", "SyncPointManager", "Service", "ServiceStatistics"],
     "fawkes.mainloop": ["WakeupHook", "AbandonedThread"],
     "fawkes.clock": ["Time"],
     "fawkes.config": ["Configuration"],

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import socket
 import struct
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -135,6 +136,8 @@ def test_bad_limit_in_config_is_a_clear_error() -> None:
     with pytest.raises(Exception, match="max_interfaces_per_client must be a positive"):
         with _fawkesnet({"/fawkes/fawkesnet/max_interfaces_per_client": 0}):
             pass
+    # The failed init leaves no handler worker behind (it once leaked the plugin handler's).
+    assert not [t for t in threading.enumerate() if t.name == "fawkesnet-plugin-requests"]
 
 
 def test_disconnect_closes_a_clients_instances_in_one_pass(

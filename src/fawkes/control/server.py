@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import functools
 import logging
 import os
 import socket
@@ -29,6 +30,7 @@ from fawkes.control.protocol import (
     parse_request,
 )
 from fawkes.control.streams import StreamEnd
+from fawkes.core.service import Service
 from fawkes.errors import NetworkError
 
 __all__ = ["MAX_CONNECTIONS", "POLL_INTERVAL", "UnixControlServer"]
@@ -72,8 +74,8 @@ class UnixControlServer:
         self.path = Path(path)
         self._sock: socket.socket | None = None
         self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-        self._conns: dict[threading.Thread, socket.socket] = {}
+        self._thread: Service | None = None
+        self._conns: dict[Service, socket.socket] = {}
         self._lock = threading.Lock()
 
     # ------------------------------------------------------------------ life cycle
@@ -115,9 +117,7 @@ class UnixControlServer:
             return
         self.bind()
         self._stop.clear()
-        self._thread = threading.Thread(
-            target=self._accept_loop, name="fawkes-control", daemon=True
-        )
+        self._thread = Service("fawkes-control", self._accept_loop, join_timeout=JOIN_TIMEOUT)
         self._thread.start()
 
     def stop(self) -> None:
@@ -128,22 +128,20 @@ class UnixControlServer:
         self._stop.set()
         t, self._thread = self._thread, None
         if t is not None:
-            t.join(JOIN_TIMEOUT)
+            t.join()
         with self._lock:
             conns = list(self._conns.items())
         # Connections notice the flag within POLL_INTERVAL and end their streams politely;
         # one still busy after that (a long request, a client not reading) is cut off.
         grace_end = time.monotonic() + GRACE_TIMEOUT
         for thread, _conn in conns:
-            thread.join(max(0.0, grace_end - time.monotonic()))
+            thread.join(max(0.0, grace_end - time.monotonic()), warn=False)
         for thread, conn in conns:
             if thread.is_alive():
                 with contextlib.suppress(OSError):
                     conn.shutdown(socket.SHUT_RDWR)
         for thread, _conn in conns:
-            thread.join(JOIN_TIMEOUT)
-            if thread.is_alive():
-                _log.error("control connection thread %s did not stop", thread.name)
+            thread.join()
         sock, self._sock = self._sock, None
         if sock is not None:
             sock.close()
@@ -193,8 +191,10 @@ class UnixControlServer:
             if busy:
                 self._refuse(conn)
                 continue
-            t = threading.Thread(
-                target=self._serve, args=(conn,), name=f"fawkes-control-{n}", daemon=True
+            t = Service(
+                f"fawkes-control-{n}",
+                functools.partial(self._serve, conn),
+                join_timeout=JOIN_TIMEOUT,
             )
             with self._lock:
                 self._conns[t] = conn
@@ -242,7 +242,8 @@ class UnixControlServer:
             with contextlib.suppress(OSError):
                 conn.close()
             with self._lock:
-                self._conns.pop(threading.current_thread(), None)
+                for service in [s for s, c in self._conns.items() if c is conn]:
+                    del self._conns[service]
 
     def _answer(self, conn: socket.socket, line: bytes) -> bool:
         """Answer one request line; False if the connection is to be closed."""

@@ -3,9 +3,12 @@
 :class:`Thread` is the unit every plugin contributes; :class:`OpMode` says whether it loops on
 its own or waits for wake-ups. :class:`SyncPointManager` hands out hierarchical
 :class:`SyncPoint` objects that let threads wait for the threads producing their input.
+:class:`Service` is the one start/stop/join of every other background thread of the framework
+(network loops, workers, watchers).
 """
 
 from fawkes.core.opmode import OpMode
+from fawkes.core.service import JOIN_TIMEOUT, Service, ServiceState, ServiceStatistics
 from fawkes.core.syncpoint import (
     WAIT_FOR_ALL,
     WAIT_FOR_ONE,
@@ -17,10 +20,14 @@ from fawkes.core.syncpoint_manager import SyncPointManager
 from fawkes.core.thread import DoneCallback, Thread, ThreadStatistics
 
 __all__ = [
+    "JOIN_TIMEOUT",
     "WAIT_FOR_ALL",
     "WAIT_FOR_ONE",
     "DoneCallback",
     "OpMode",
+    "Service",
+    "ServiceState",
+    "ServiceStatistics",
     "SyncPoint",
     "SyncPointManager",
     "SyncPointStatistics",

@@ -26,6 +26,7 @@ from collections.abc import Callable
 from typing import Any, TypeVar
 
 from fawkes.aspect.blocked_timing import WakeupHook
+from fawkes.core.service import Service
 from fawkes.core.thread import Thread
 from fawkes.mainloop.executor import BlockedTimingExecutor, InlineExecutor, ThreadedExecutor
 from fawkes.mainloop.statistics import (
@@ -51,6 +52,15 @@ GRACE_ITERATIONS = 3
 MAX_DESIRED_LOOP_TIME_US = 10_000_000
 #: Largest ``/fawkes/mainapp/max_thread_time`` (µs): 60 s.
 MAX_THREAD_TIME_US = 60_000_000
+#: How long ``start()`` waits for the first iteration to begin (seconds); it begins at once
+#: unless the machine is badly overloaded, and ``start()`` returns anyway after this.
+FIRST_ITERATION_TIMEOUT = 5.0
+#: How often a caller waiting for a gap of the loop looks whether the loop is still alive
+#: (seconds): if it died, the caller runs its work itself instead of waiting forever.
+_ALIVE_POLL = 0.2
+#: How often the loop, waiting for its main-loop thread's iteration, looks whether it is asked
+#: to stop or the thread died (seconds).
+_MAINLOOP_THREAD_POLL = 0.5
 
 
 class _HookStats:
@@ -147,7 +157,7 @@ class MainLoop:
         self._iter_lock = threading.RLock()
         self._tasks: queue.SimpleQueue[_Task] = queue.SimpleQueue()
         self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._thread: Service | None = None
         self._first_iteration = threading.Event()
         self._mainloop_thread: Thread | None = None
         # statistics
@@ -255,7 +265,7 @@ class MainLoop:
             return
         done = threading.Event()
         if thread.wakeup_if_idle(lambda _t: done.set()):
-            while not done.wait(0.5):
+            while not done.wait(_MAINLOOP_THREAD_POLL):
                 if self._stop.is_set() or not thread.is_running():
                     break
 
@@ -341,13 +351,13 @@ class MainLoop:
         if (
             loop_thread is None
             or not loop_thread.is_alive()
-            or threading.current_thread() is loop_thread
+            or loop_thread.is_current()
         ):
             with self._iter_lock:
                 return fn()
         task = _Task(fn)
         self._tasks.put(task)
-        while not task.done.wait(0.2):
+        while not task.done.wait(_ALIVE_POLL):
             if not loop_thread.is_alive():
                 # the loop ended before our gap: run it here, once, if nobody took it
                 self._run_tasks()
@@ -363,10 +373,10 @@ class MainLoop:
             return
         self._stop.clear()
         self._first_iteration.clear()
-        t = threading.Thread(target=self._run, name="fawkes-mainloop", daemon=True)
+        t = Service("fawkes-mainloop", self._run)
         self._thread = t
         t.start()
-        self._first_iteration.wait(5.0)
+        self._first_iteration.wait(FIRST_ITERATION_TIMEOUT)
 
     def _run(self) -> None:
         stop = self._stop
@@ -407,10 +417,8 @@ class MainLoop:
         """Stop the background loop and join it (idempotent)."""
         self._stop.set()
         t = self._thread
-        if t is not None and t is not threading.current_thread():
+        if t is not None:
             t.join(timeout)
-            if t.is_alive():
-                _log.error("main loop thread did not stop within %.1f s", timeout)
         self._thread = None
 
     def is_running(self) -> bool:

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from typing import Any, TypeVar
 
 from fawkes.aspect.aspect import AspectManager
+from fawkes.core.service import Service
 from fawkes.core.thread import Thread
 from fawkes.errors import CannotFinalizeThreadError, CannotInitializeThreadError
 
@@ -262,10 +263,7 @@ class ThreadManager:
                     finally:
                         self._init_workers.discard(threading.get_ident())
 
-                worker = threading.Thread(
-                    target=work, name=f"fawkes-init-{owner or lst[0].name}", daemon=True
-                )
-                worker.start()
+                Service(f"fawkes-init-{owner or lst[0].name}", work).start()
                 if not run.finished.wait(timeout):
                     self._give_up(run, timeout, owner)
             if run.error is not None:

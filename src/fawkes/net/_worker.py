@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import logging
 import queue
-import threading
 from collections.abc import Callable
+
+from fawkes.core.service import JOIN_TIMEOUT, Service
 
 __all__ = ["Worker"]
 
@@ -27,8 +28,8 @@ class Worker:
     def __init__(self, name: str) -> None:
         self._jobs: queue.SimpleQueue[Callable[[], object] | None] = queue.SimpleQueue()
         self._stopped = False
-        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
-        self._thread.start()
+        self._service = Service(name, self._run, wake=lambda: self._jobs.put(None))
+        self._service.start()
 
     def submit(self, job: Callable[[], object]) -> bool:
         """Queue ``job``; False (and dropped) once the worker is stopping."""
@@ -37,14 +38,10 @@ class Worker:
         self._jobs.put(job)
         return True
 
-    def stop(self, timeout: float = 5.0) -> bool:
+    def stop(self, timeout: float = JOIN_TIMEOUT) -> bool:
         """Let queued jobs finish, then end the thread; True if it ended within ``timeout``."""
         self._stopped = True
-        self._jobs.put(None)
-        if self._thread is threading.current_thread():
-            return False
-        self._thread.join(timeout)
-        return not self._thread.is_alive()
+        return self._service.stop(timeout)
 
     def _run(self) -> None:
         while True:

@@ -17,6 +17,7 @@ answered by :class:`fawkes.control.ControlHandlers`); Zenoh only carries them:
 
 from __future__ import annotations
 
+import functools
 import logging
 import os
 import queue
@@ -31,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 
 import zenoh
 
+from fawkes.core.service import Service
 from fawkes.errors import ControlError, NetworkError
 from fawkes.net._worker import Worker
 from fawkes.net.frames import decode_json, encode_json
@@ -66,6 +68,10 @@ DEFAULT_PORT = 7447
 STREAM_GRACE = 3.0
 #: Most streams served at once.
 MAX_STREAMS = 32
+#: How long a stream's pump waits for the next event before it looks again at the client's
+#: token and the stop flag (seconds): short enough that a vanished client or a stopping
+#: instance ends the pump promptly, long enough not to spin.
+STREAM_POLL = 0.2
 
 
 def local_endpoints() -> dict[str, str]:
@@ -411,7 +417,7 @@ class ControlService:
         self.refused = 0
         self._worker = Worker(f"fawkes-net-ctl-{keys.instance}")
         self._lock = threading.Lock()
-        self._streams: dict[str, tuple[Stream, threading.Thread]] = {}
+        self._streams: dict[str, tuple[Stream, Service]] = {}
         self._tokens: set[str] = set()
         self._stopping = threading.Event()
         self._decls: list[Any] = []
@@ -433,8 +439,8 @@ class ControlService:
         self._worker.stop()
         with self._lock:
             streams = list(self._streams.values())
-        for _, thread in streams:
-            thread.join(5.0)
+        for _, service in streams:
+            service.join()
 
     def _on_token(self, sample: zenoh.Sample) -> None:
         sid = str(sample.key_expr).rsplit("/", 1)[-1]
@@ -487,15 +493,13 @@ class ControlService:
                 return error_response("ControlError", f"too many streams (at most {MAX_STREAMS})")
         resp, stream = self.handlers.open_stream(req)
         if stream is not None:
-            thread = threading.Thread(
-                target=self._pump,
-                args=(sid, stream, req.get("op") in _LOG_OPERATIONS),
-                name=f"fawkes-net-stream-{sid[:8]}",
-                daemon=True,
+            redact = req.get("op") in _LOG_OPERATIONS
+            service = Service(
+                f"fawkes-net-stream-{sid[:8]}", functools.partial(self._pump, sid, stream, redact)
             )
             with self._lock:
-                self._streams[sid] = (stream, thread)
-            thread.start()
+                self._streams[sid] = (stream, service)
+            service.start()
         return resp
 
     def _pump(self, sid: str, stream: Stream, redact: bool = False) -> None:
@@ -513,7 +517,7 @@ class ControlService:
                 late = time.monotonic() - opened > STREAM_GRACE
                 if (seen and not present) or (not seen and late):
                     return
-                event = stream.next_event(0.2)
+                event = stream.next_event(STREAM_POLL)
                 if event is None:
                     continue
                 if isinstance(event, StreamEnd):

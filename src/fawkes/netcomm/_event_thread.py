@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import logging
 import queue
-import threading
 from collections.abc import Callable
+
+from fawkes.core.service import Service
 
 __all__ = ["EventThread"]
 
@@ -26,8 +27,8 @@ class EventThread:
 
     def __init__(self, name: str) -> None:
         self._q: queue.SimpleQueue[Callable[[], object] | None] = queue.SimpleQueue()
-        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
-        self._thread.start()
+        self._service = Service(name, self._run, wake=lambda: self._q.put(None))
+        self._service.start()
 
     def put(self, fn: Callable[[], object]) -> None:
         """Run ``fn`` after everything queued before it."""
@@ -35,7 +36,7 @@ class EventThread:
 
     def is_current(self) -> bool:
         """True if called from this thread (from inside a callback)."""
-        return threading.current_thread() is self._thread
+        return self._service.is_current()
 
     def _run(self) -> None:
         while True:
@@ -49,6 +50,4 @@ class EventThread:
 
     def stop(self) -> None:
         """Run what is queued, then end the thread and join it (not from inside it)."""
-        self._q.put(None)
-        if not self.is_current():
-            self._thread.join()
+        self._service.stop()

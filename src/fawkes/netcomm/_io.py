@@ -18,6 +18,7 @@ import threading
 from collections import deque
 from collections.abc import Callable
 
+from fawkes.core.service import Service
 from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, FrameDecoder
 
 __all__ = ["DEFAULT_MAX_QUEUED", "Connection", "IOLoop", "InboundBudget", "configure_socket"]
@@ -26,6 +27,9 @@ _log = logging.getLogger("fawkes.netcomm")
 
 #: Default limit of bytes queued for one connection before it is closed (64 MiB).
 DEFAULT_MAX_QUEUED = 64 * 1024 * 1024
+#: Longest a network loop sleeps in one poll with no traffic (seconds). A stop wakes the loop
+#: at once through :meth:`IOLoop.wake`; this only bounds what a missed wake-up would cost.
+POLL_INTERVAL = 1.0
 _RECV_SIZE = 65536
 _FLUSH_SIZE = 256 * 1024
 
@@ -58,7 +62,7 @@ class IOLoop:
         self._calls_lock = threading.Lock()
         self._woken = False
         self._closed = False
-        self.thread: threading.Thread | None = None
+        self.thread: Service | None = None
         # While the loop handles a batch of events, frames it sends itself are queued and
         # written once per connection after the batch (one send for many replies).
         self.corked = False
@@ -66,7 +70,7 @@ class IOLoop:
 
     def in_loop_thread(self) -> bool:
         """True if called from the thread that runs the loop."""
-        return threading.current_thread() is self.thread
+        return self.thread is not None and self.thread.is_current()
 
     # ------------------------------------------------------------------ registrations
 

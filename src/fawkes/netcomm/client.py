@@ -19,8 +19,9 @@ import threading
 import time
 from collections.abc import Collection
 
+from fawkes.core.service import Service
 from fawkes.errors import NetworkError
-from fawkes.netcomm._io import DEFAULT_MAX_QUEUED, Connection, IOLoop
+from fawkes.netcomm._io import DEFAULT_MAX_QUEUED, POLL_INTERVAL, Connection, IOLoop
 from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, encode_frame
 from fawkes.netcomm.handler import FawkesNetworkClientHandler
 from fawkes.netcomm.ids import msg_name
@@ -29,6 +30,10 @@ from fawkes.netcomm.server import DEFAULT_PORT
 __all__ = ["FawkesNetworkClient"]
 
 _log = logging.getLogger("fawkes.netcomm")
+
+#: Bound of one reconnection attempt's TCP connect (seconds; shorter if the retry interval
+#: is): a server that does not answer must not keep the loop from its other work for long.
+_RETRY_TIMEOUT = 2.0
 
 
 class _Waiter:
@@ -74,7 +79,7 @@ class FawkesNetworkClient:
         self._lock = threading.RLock()
         self._conn: Connection | None = None
         self._loop: IOLoop | None = None
-        self._thread: threading.Thread | None = None
+        self._thread: Service | None = None
         self._stop = threading.Event()
         self._connected = threading.Event()
         self._next_retry = 0.0
@@ -110,7 +115,7 @@ class FawkesNetworkClient:
 
     def in_network_thread(self) -> bool:
         """True if called from the client's receiving thread (handlers run there)."""
-        return self._thread is not None and threading.current_thread() is self._thread
+        return self._thread is not None and self._thread.is_current()
 
     def connect(self, timeout: float = 5.0) -> None:
         """Connect (a no-op when connected) and start receiving.
@@ -131,8 +136,8 @@ class FawkesNetworkClient:
             self._stop.clear()
             self._loop = IOLoop()
             self._adopt(sock)
-            t = threading.Thread(
-                target=self._run, name=f"fawkesnet-client:{self.host}:{self.port}", daemon=True
+            t = Service(
+                f"fawkesnet-client:{self.host}:{self.port}", self._run, wake=self._loop.wake
             )
             self._loop.thread = t
             self._thread = t
@@ -178,7 +183,7 @@ class FawkesNetworkClient:
     def _join_finished_thread(self) -> None:
         t = self._thread
         if t is not None and not t.is_alive():
-            t.join()
+            t.join()  # ended already: returns at once
             self._thread = None
             if self._loop is not None:
                 self._loop.close()
@@ -189,16 +194,16 @@ class FawkesNetworkClient:
         assert loop is not None
         while not self._stop.is_set():
             if self._conn is not None or not self.auto_reconnect:
-                loop.poll(1.0)
+                loop.poll(POLL_INTERVAL)
                 continue
             now = time.monotonic()
             if now < self._next_retry:
-                loop.poll(min(self._next_retry - now, 1.0))
+                loop.poll(min(self._next_retry - now, POLL_INTERVAL))
                 continue
             self._next_retry = now + self.reconnect_interval
             try:
                 sock = socket.create_connection(
-                    (self.host, self.port), timeout=min(self.reconnect_interval, 2.0)
+                    (self.host, self.port), timeout=min(self.reconnect_interval, _RETRY_TIMEOUT)
                 )
             except OSError:
                 continue
@@ -214,13 +219,12 @@ class FawkesNetworkClient:
         loop = self._loop
         if t is None or loop is None:
             return
-        if t is threading.current_thread():
+        if t.is_current():
             conn = self._conn
             if conn is not None:
                 conn.close("client disconnected")
             return
-        loop.wake()
-        t.join()
+        t.stop()
         self._thread = None
         self._loop = None
         loop.close()

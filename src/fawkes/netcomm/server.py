@@ -21,8 +21,15 @@ import time
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+from fawkes.core.service import Service
 from fawkes.errors import NetworkError
-from fawkes.netcomm._io import DEFAULT_MAX_QUEUED, Connection, InboundBudget, IOLoop
+from fawkes.netcomm._io import (
+    DEFAULT_MAX_QUEUED,
+    POLL_INTERVAL,
+    Connection,
+    InboundBudget,
+    IOLoop,
+)
 from fawkes.netcomm.dialect import Dialect, parse_dialect
 from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, encode_frame
 from fawkes.netcomm.handler import FawkesNetworkHandler
@@ -180,7 +187,7 @@ class FawkesNetworkServer:
         self._loop: IOLoop | None = None
         self._listeners: list[tuple[socket.socket, Endpoint]] = []
         self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._thread: Service | None = None
 
     # ------------------------------------------------------------------ handlers
 
@@ -267,7 +274,7 @@ class FawkesNetworkServer:
         for sock, ep in bound:
             loop.register(sock, functools.partial(self._accept, sock, ep))
         self._stop.clear()
-        t = threading.Thread(target=self._run, name=f"fawkesnet-server:{self._port}", daemon=True)
+        t = Service(f"fawkesnet-server:{self._port}", self._run, wake=loop.wake)
         loop.thread = t
         self._thread = t
         t.start()
@@ -305,7 +312,7 @@ class FawkesNetworkServer:
         loop = self._loop
         assert loop is not None
         while not self._stop.is_set():
-            loop.poll(1.0)
+            loop.poll(POLL_INTERVAL)
         self._shutdown_in_loop()
 
     def _shutdown_in_loop(self) -> None:
@@ -326,10 +333,8 @@ class FawkesNetworkServer:
             return
         self._stop.set()
         loop = self._loop
-        if loop is not None:
-            loop.wake()
-        if t is not threading.current_thread():
-            t.join()
+        if not t.is_current():
+            t.stop()
         else:  # pragma: no cover - a handler stopping its own server
             self._shutdown_in_loop()
         for h in self.handlers():
@@ -337,7 +342,7 @@ class FawkesNetworkServer:
                 h.shutdown()
             except Exception:
                 _log.exception("fawkes network handler %r failed to shut down", h)
-        if loop is not None and t is not threading.current_thread():
+        if loop is not None and not t.is_current():
             loop.close()
         self._thread = None
         _log.info("fawkes network server on %s:%d stopped", self._host, self._port)

@@ -32,6 +32,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, TypeVar
 
+from fawkes.core.service import Service
 from fawkes.core.thread import Thread
 from fawkes.errors import (
     CannotFinalizeThreadError,
@@ -326,8 +327,7 @@ class PluginManager:
             finally:
                 self._op_workers.discard(threading.get_ident())
 
-        worker = threading.Thread(target=work, name=f"fawkes-load-{name}", daemon=True)
-        worker.start()
+        Service(f"fawkes-load-{name}", work).start()
         if not step.finished.wait(timeout):
             _log.error(
                 "plugin %s: %s did not return within %g s (%s); the load is abandoned",

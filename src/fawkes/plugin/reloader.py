@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from fawkes.core.service import JOIN_TIMEOUT, Service
 from fawkes.errors import PluginError
 
 if TYPE_CHECKING:
@@ -40,6 +41,12 @@ COMPONENT = "PluginReloader"
 
 #: How many reload results ``results()`` keeps.
 HISTORY = 100
+#: How long ``start()`` waits for the file watch to be set up by default (seconds); setting
+#: up a watch takes milliseconds, so reaching this bound is worth a warning.
+READY_TIMEOUT = 5.0
+#: How often a watch that failed, or that waits for a deleted directory to come back, is
+#: tried again (seconds): a plugin directory restored by hand is watched within a second.
+_RETRY_INTERVAL = 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,11 +122,11 @@ class PluginReloader:
         self._stop = threading.Event()
         self._interrupt = threading.Event()
         self._ready = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._thread: Service | None = None
 
     # ------------------------------------------------------------------ life cycle
 
-    def start(self, timeout: float = 5.0) -> None:
+    def start(self, timeout: float = READY_TIMEOUT) -> None:
         """Start watching; returns once the watch is set up (or after ``timeout`` seconds).
 
         Raises:
@@ -138,23 +145,19 @@ class PluginReloader:
             self._pm.add_listener(self)
             for name in self._pm.loaded():
                 self._refresh(name)
-            self._thread = threading.Thread(
-                target=self._run, name="fawkes-plugin-reloader", daemon=True
-            )
+            self._thread = Service("fawkes-plugin-reloader", self._run)
             self._thread.start()
         if not self._ready.wait(timeout):
             self._emit(logging.WARNING, f"file watch not set up after {timeout:.1f} s")
 
-    def stop(self, timeout: float = 5.0) -> None:
+    def stop(self, timeout: float = JOIN_TIMEOUT) -> None:
         """Stop watching and join the watcher thread (idempotent)."""
         self._pm.remove_listener(self)
         self._stop.set()
         self._interrupt.set()
         t = self._thread
-        if t is not None and t is not threading.current_thread():
-            t.join(timeout)
-            if t.is_alive():
-                _log.error("plugin reloader thread did not stop within %.1f s", timeout)
+        if t is not None:
+            t.stop(timeout)
 
     def __enter__(self) -> PluginReloader:
         self.start()
@@ -249,7 +252,7 @@ class PluginReloader:
                 with self._lock:
                     if not self._interrupt.is_set():
                         self._ready.set()
-                self._interrupt.wait(1.0 if missing else None)
+                self._interrupt.wait(_RETRY_INTERVAL if missing else None)
                 continue
             try:
                 for changes in watchfiles.watch(
@@ -276,7 +279,7 @@ class PluginReloader:
                 if text != last_error:  # once per distinct failure, not every second
                     self._emit(logging.ERROR, text)
                     last_error = text
-                self._stop.wait(1.0)
+                self._stop.wait(_RETRY_INTERVAL)
             else:
                 last_error = ""
 

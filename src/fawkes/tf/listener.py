@@ -25,6 +25,7 @@ from fawkes.blackboard import (
     LocalBlackBoard,
     OwnedBlackBoard,
 )
+from fawkes.core.service import Service
 from fawkes.interface import Interface
 from fawkes.interfaces import TransformInterface
 from fawkes.tf.publisher import TF_ID_PREFIX
@@ -102,9 +103,9 @@ class TransformListener:
             inner = inner.blackboard
         self._inline = isinstance(inner, LocalBlackBoard)
         self._queue: queue.SimpleQueue[str | None] = queue.SimpleQueue()
-        self._worker: threading.Thread | None = None
+        self._worker: Service | None = None
         if not self._inline:
-            self._worker = threading.Thread(target=self._work, name="tf-listener", daemon=True)
+            self._worker = Service("tf-listener", self._work, wake=lambda: self._queue.put(None))
             self._worker.start()
         self._observer = _Observer(self)
         blackboard.register_observer(self._observer)
@@ -179,8 +180,7 @@ class TransformListener:
             except Exception:
                 _log.debug("tf listener: closing %s failed", iface.uid(), exc_info=True)
         if self._worker is not None:
-            self._queue.put(None)
-            self._worker.join(timeout=5.0)
+            self._worker.stop()
             self._worker = None
 
     def __enter__(self) -> TransformListener:

@@ -14,6 +14,7 @@ import time
 from collections.abc import Callable
 from typing import Any, TypeVar
 
+from fawkes.core.service import JOIN_TIMEOUT, Service
 from fawkes.webview.rest import BadRequest
 
 __all__ = ["Workers"]
@@ -42,7 +43,7 @@ class Workers:
 
     def __init__(self, limit: int = 8) -> None:
         self._lock = threading.Lock()
-        self._threads: set[threading.Thread] = set()
+        self._threads: set[Service] = set()
         self._limit = limit
         self._closed = False
 
@@ -67,9 +68,9 @@ class Workers:
             except RuntimeError:
                 pass  # the loop is closed: nobody waits any more
             with self._lock:
-                self._threads.discard(threading.current_thread())
+                self._threads.discard(t)
 
-        t = threading.Thread(target=work, name="webview-worker", daemon=True)
+        t = Service("webview-worker", work)
         with self._lock:
             if self._closed:
                 raise BadRequest(503, "the web view is stopping")
@@ -84,7 +85,7 @@ class Workers:
         with self._lock:
             return len(self._threads)
 
-    def close(self, timeout: float = 5.0) -> bool:
+    def close(self, timeout: float = JOIN_TIMEOUT) -> bool:
         """Refuse new calls and join the running ones (at most ``timeout`` seconds in all).
 
         Returns:
@@ -95,7 +96,7 @@ class Workers:
             threads = list(self._threads)
         deadline = time.monotonic() + timeout
         for t in threads:
-            t.join(max(0.0, deadline - time.monotonic()))
+            t.join(max(0.0, deadline - time.monotonic()), warn=False)
         alive = [t for t in threads if t.is_alive()]
         if alive:
             _log.warning(

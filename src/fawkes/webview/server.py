@@ -8,14 +8,15 @@ to exit, joins the thread, and releases the hub's readers and the request thread
 
 from __future__ import annotations
 
+import functools
 import logging
 import socket
-import threading
 import time
 from typing import TYPE_CHECKING
 
 import uvicorn
 
+from fawkes.core.service import Service
 from fawkes.webview.asgi import create_app
 from fawkes.webview.hub import MAX_MESSAGE
 
@@ -31,6 +32,9 @@ _log = logging.getLogger("fawkes.webview")
 #: How long ``start()`` waits for the server to run, and ``stop()`` for it to end (seconds).
 START_TIMEOUT = 10.0
 STOP_TIMEOUT = 10.0
+#: How often ``start()`` looks whether the server runs (seconds): uvicorn starts in a few
+#: milliseconds and offers no event to wait on.
+_START_POLL = 0.01
 
 
 def _bind(host: str, port: int) -> socket.socket:
@@ -71,7 +75,7 @@ class WebviewServer:
         self.app: Starlette = create_app(services)
         self._sock: socket.socket | None = None
         self._server: uvicorn.Server | None = None
-        self._thread: threading.Thread | None = None
+        self._thread: Service | None = None
         self._port = 0
 
     @property
@@ -116,8 +120,10 @@ class WebviewServer:
         )
         server = uvicorn.Server(config)
         self._server = server
-        thread = threading.Thread(
-            target=self._serve, args=(server, sock), name="webview-server", daemon=True
+        thread = Service(
+            "webview-server",
+            functools.partial(self._serve, server, sock),
+            join_timeout=STOP_TIMEOUT,
         )
         self._thread = thread
         thread.start()
@@ -126,7 +132,7 @@ class WebviewServer:
             if not thread.is_alive() or time.monotonic() > deadline:
                 self.stop()
                 raise RuntimeError(f"web view server on {self.url} did not start")
-            time.sleep(0.01)
+            time.sleep(_START_POLL)
 
     @staticmethod
     def _serve(server: uvicorn.Server, sock: socket.socket) -> None:
@@ -145,13 +151,10 @@ class WebviewServer:
         ended = True
         if server is not None and thread is not None:
             server.should_exit = True
-            thread.join(STOP_TIMEOUT)
-            if thread.is_alive():
+            if not thread.join(warn=False):
                 server.force_exit = True
-                thread.join(STOP_TIMEOUT)
+                thread.join()
             ended = not thread.is_alive()
-            if not ended:
-                _log.error("web view server thread did not stop within %.0f s", 2 * STOP_TIMEOUT)
         if ended:
             self.app.state.hub.close()
         workers_ended = self.app.state.workers.close()

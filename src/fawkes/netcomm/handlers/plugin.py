@@ -20,6 +20,7 @@ import threading
 from collections.abc import Collection
 from typing import TYPE_CHECKING, Any
 
+from fawkes.core.service import Service
 from fawkes.errors import PluginError
 from fawkes.netcomm.frame import Frame
 from fawkes.netcomm.handler import FawkesNetworkHandler
@@ -40,6 +41,9 @@ _log = logging.getLogger("fawkes.netcomm")
 #: The component name of this handler's log messages (as in C++).
 LOG_COMPONENT = "PluginNetworkHandler"
 _CID = ComponentId.PLUGINMANAGER
+#: How long :meth:`PluginNetworkHandler.shutdown` waits for a request still running (seconds):
+#: a load or unload waits for a main-loop gap, which cannot come while the main loop itself
+#: stops the handler; the worker then ends on its own right after that request.
 _SHUTDOWN_JOIN = 2.0
 
 
@@ -94,8 +98,11 @@ class PluginNetworkHandler(FawkesNetworkHandler):
         self._watchers: frozenset[int] = frozenset()
         self._lock = threading.Lock()
         self._requests: queue.SimpleQueue[tuple[int, int, str] | None] = queue.SimpleQueue()
-        self._worker = threading.Thread(
-            target=self._work, name="fawkesnet-plugin-requests", daemon=True
+        self._worker = Service(
+            "fawkesnet-plugin-requests",
+            self._work,
+            wake=lambda: self._requests.put(None),
+            join_timeout=_SHUTDOWN_JOIN,
         )
         self._worker.start()
         plugin_manager.add_listener(self)
@@ -216,12 +223,4 @@ class PluginNetworkHandler(FawkesNetworkHandler):
             self._pm.remove_listener(self)
         except Exception:
             _log.exception("removing the plugin listener failed")
-        self._requests.put(None)
-        if threading.current_thread() is self._worker:
-            return
-        self._worker.join(_SHUTDOWN_JOIN)
-        if self._worker.is_alive():
-            _log.warning(
-                "a plugin request is still running while the plugin network handler stops; "
-                "its worker ends after it"
-            )
+        self._worker.stop()

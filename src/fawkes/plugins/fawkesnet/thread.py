@@ -11,6 +11,7 @@ from typing import Any
 
 from fawkes.aspect import BlackBoardAspect, ConfigurableAspect, LoggingAspect, PluginDirectorAspect
 from fawkes.core import OpMode, Thread
+from fawkes.netcomm.handler import FawkesNetworkHandler
 from fawkes.netcomm.handlers import (
     BlackBoardNetworkHandler,
     ConfigNetworkHandler,
@@ -114,26 +115,28 @@ class FawkesNetThread(
         )
         for ep in more:
             server.add_endpoint(ep.host, ep.port, ep.dialect)
+        # Every limit is read before the first handler exists: the plugin handler starts its
+        # worker thread at once, and a bad value read after it would leave that thread behind.
+        per_client = self._limit(MAX_INTERFACES_KEY, DEFAULT_MAX_INTERFACES_PER_CLIENT)
         logger: Any = self.logger
         root_logger = getattr(logger, "logger", logger)
-        handlers = [
-            PluginNetworkHandler(
-                self.plugin_manager, server, logger, protected=(self.plugin_name,)
-            ),
-            BlackBoardNetworkHandler(
-                self.blackboard,
-                server,
-                max_interfaces_per_client=self._limit(
-                    MAX_INTERFACES_KEY, DEFAULT_MAX_INTERFACES_PER_CLIENT
-                ),
-            ),
-            ConfigNetworkHandler(self.config, server),
-        ]
-        if hasattr(root_logger, "add_listener"):
-            handlers.append(NetworkLoggerHandler(root_logger, server))
-        for h in handlers:
-            server.add_handler(h)
+        handlers: list[FawkesNetworkHandler] = []
         try:
+            handlers.append(
+                PluginNetworkHandler(
+                    self.plugin_manager, server, logger, protected=(self.plugin_name,)
+                )
+            )
+            handlers.append(
+                BlackBoardNetworkHandler(
+                    self.blackboard, server, max_interfaces_per_client=per_client
+                )
+            )
+            handlers.append(ConfigNetworkHandler(self.config, server))
+            if hasattr(root_logger, "add_listener"):
+                handlers.append(NetworkLoggerHandler(root_logger, server))
+            for h in handlers:
+                server.add_handler(h)
             server.start()
         except BaseException:
             for h in handlers:

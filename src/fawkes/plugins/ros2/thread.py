@@ -37,6 +37,7 @@ from fawkes.aspect import (
 )
 from fawkes.blackboard.interface_listener import BlackBoardInterfaceListener
 from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
+from fawkes.core.service import Service
 from fawkes.core.thread import Thread
 from fawkes.errors import ConfigError, FawkesError, PluginLoadError
 from fawkes.plugins.ros2 import convert
@@ -153,7 +154,7 @@ class Ros2Thread(
         self._rclpy: Any = None
         self._context: Any = None
         self._executor: Any = None
-        self._spin_thread: threading.Thread | None = None
+        self._spin_thread: Service | None = None
         self._stop = threading.Event()
         self._life = threading.Lock()
         self._closing = True
@@ -235,9 +236,7 @@ class Ros2Thread(
             self._executor_kind = "events" if kind == "EventsExecutor" else "single_threaded"
             self._stop.clear()
             self._closing = False
-            self._spin_thread = threading.Thread(
-                target=self._spin, name="ros2-executor", daemon=True
-            )
+            self._spin_thread = Service("ros2-executor", self._spin)
             self._spin_thread.start()
         except BaseException:
             self._teardown()
@@ -284,7 +283,7 @@ class Ros2Thread(
         if self._executor is not None and hasattr(self._executor, "wake"):
             self._executor.wake()
         if self._spin_thread is not None:
-            self._spin_thread.join(5.0)
+            self._spin_thread.join()
             self._spin_thread = None
         if self._executor is not None:
             self._executor.shutdown()
