@@ -1,14 +1,15 @@
 """Main-loop timing (SPEC §9): max_thread_time overruns, padding, loop-time warnings, resync.
 
-Bounds are functional and generous (a loaded 2-core machine must pass them): a 20 ms budget
-against a 100 ms loop, a 50 ms period measured as "between 45 and 80 ms on average".
+No assertion here bounds wall-clock time from above (a loaded machine would break it): the
+overrun test orders events with a thread that blocks until released, and the pacing tests run
+the loop's clock and padding waits on a :class:`FakeClock`, so periods are exact. What remains
+are lower bounds (a thread that sleeps 30 ms took at least 30 ms).
 """
 
 from __future__ import annotations
 
 import itertools
 import logging
-import statistics
 import threading
 import time
 from collections.abc import Callable
@@ -19,11 +20,32 @@ from fawkes import Application
 from fawkes.aspect import WakeupHook
 from fawkes.mainloop import executor
 from fawkes.mainloop import mainloop as mainloop_module
-from fawkes.testing import wait_until
+from fawkes.testing import FakeClock, wait_until
 
-from ._support import HookThread, Journal
+from ._support import HookThread, Journal, Run
 
 MakeApp = Callable[..., Application]
+
+
+class _Gated(HookThread):
+    """A hook thread whose every ``loop()`` blocks until the test releases it (bounded)."""
+
+    def __init__(self, name: str, hook: WakeupHook, journal: Journal) -> None:
+        super().__init__(name, hook, journal)
+        self.hook = hook
+        self.gate = threading.Semaphore(0)
+
+    def loop(self) -> None:
+        start = time.perf_counter()
+        released = self.gate.acquire(timeout=GATE_TIMEOUT)
+        self.journal.add(Run(self.name, self.hook, start, time.perf_counter(), 0, None))
+        assert released, f"{self.name}: not released within {GATE_TIMEOUT} s"
+
+
+#: Bound of a gated loop's wait for the test (seconds): only reached if the test is broken.
+GATE_TIMEOUT = 30.0
+#: The loop budget of the overrun test (``max_thread_time``, seconds).
+BUDGET = 0.02
 
 
 def test_overrun_goes_on_without_the_slow_thread_and_it_rejoins_later(
@@ -32,42 +54,46 @@ def test_overrun_goes_on_without_the_slow_thread_and_it_rejoins_later(
     caplog: pytest.LogCaptureFixture,
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
+    # The slow thread blocks until released, so "the iteration went on without it" is an
+    # order of events, not a wall-clock bound (which a loaded machine can break).
     monkeypatch.setattr(executor, "GRACE_LOOPS", 0)  # warn about the very first loop too
     app = make_app(
-        {"/fawkes/mainapp/max_thread_time": 20_000, "/fawkes/mainapp/desired_loop_time": 0}
+        {
+            "/fawkes/mainapp/max_thread_time": int(BUDGET * 1e6),
+            "/fawkes/mainapp/desired_loop_time": 0,
+        }
     )
-    slow = HookThread("slow-think", WakeupHook.THINK, journal, sleep=0.1)
+    slow = _Gated("slow-think", WakeupHook.THINK, journal)
     skill = HookThread("skill", WakeupHook.SKILL, journal)
     app.thread_manager.add([slow, skill])
     caplog.set_level(logging.WARNING, logger="fawkes.mainloop")
 
-    t0 = time.perf_counter()
     app.step()
-    stepped = time.perf_counter() - t0
-    busy_after_step = slow.busy()
-    # Two more iterations while it is (very likely) still busy: they skip it.
+    stepped = time.perf_counter()
+    assert slow.busy()  # the step ended while THINK's thread was still in its loop
+    # Two more iterations while it is busy: they skip it.
     app.step(2)
-    skipped_while_busy = slow.busy()
-
+    assert slow.busy()
     assert wait_until(lambda: len(journal.runs("skill")) == 3)
     skill_run = journal.runs("skill")[0]
+    time.sleep(BUDGET)  # its loop surely takes longer than the budget
+    slow.gate.release()
     assert slow.wait_loop_done(5.0)
     slow_run = journal.runs("slow-think")[0]
-    # SKILL did not wait for the 100 ms THINK thread: it started about 20 ms after THINK.
-    assert skill_run.start - slow_run.start < 0.09
-    assert skill_run.start < slow_run.end
-    assert stepped < 0.09
-    assert busy_after_step
+    # SKILL did not wait for THINK: it ran, and the step returned, before THINK's loop ended.
+    assert slow_run.start < skill_run.start < slow_run.end
+    assert stepped < slow_run.end
     # The slow thread was not killed.
     assert slow.is_running()
     # Missed wake-ups are not queued: after its loop it does not run the skipped ones.
     time.sleep(0.05)
-    if skipped_while_busy:
-        assert slow.statistics().loops == 1
+    assert slow.statistics().loops == 1
     assert len(journal.runs("skill")) == 3
 
     # It takes part again in later iterations.
     app.step()
+    time.sleep(BUDGET)
+    slow.gate.release()
     assert wait_until(lambda: slow.statistics().loops == 2)
     st = app.statistics().mainloop
     # Once its loop was measured, a warning names it, with what the loop took.
@@ -82,7 +108,7 @@ def test_overrun_goes_on_without_the_slow_thread_and_it_rejoins_later(
     # iterations that skipped it while it was busy are the same overrun, not more).
     assert slow_stats.loops == 2
     assert slow_stats.overruns == 2
-    assert slow_stats.max_time > 0.02
+    assert slow_stats.max_time > BUDGET
 
 
 def test_late_warnings_are_rate_limited(
@@ -116,89 +142,117 @@ def test_no_limit_waits_for_every_thread(make_app: MakeApp, journal: Journal) ->
     assert app.mainloop.statistics().max_thread_time == 0.0
 
 
-def _record_starts(app: Application) -> list[float]:
-    """Make the loop record the start time of every iteration (in the loop's thread)."""
+class _FakePacing(threading.Event):
+    """The main loop's pacing on a :class:`FakeClock`: its monotonic clock and its stop event.
+
+    Installed as the loop's clock (``mainloop._perf``) and as its stop event (the padding
+    waits on it), a padding wait of ``t`` seconds moves the fake clock by ``t`` at once (plus
+    ``late`` for the wait numbered ``late_wait``), so every period is exact and the test
+    checks the schedule, not the machine's load.
+    """
+
+    def __init__(self, late_wait: int = 0, late: float = 0.0) -> None:
+        super().__init__()
+        self.clock = FakeClock(0.0)
+        self.waits = 0
+        self.late_wait = late_wait
+        self.late = late
+
+    def now(self) -> float:
+        return float(self.clock.now())
+
+    def wait(self, timeout: float | None = None) -> bool:
+        if self.is_set() or timeout is None:
+            return super().wait(timeout)
+        self.waits += 1
+        self.clock.advance(timeout + (self.late if self.waits == self.late_wait else 0.0))
+        return self.is_set()
+
+
+def _fake_pacing(
+    app: Application, monkeypatch: pytest.MonkeyPatch, late_wait: int = 0, late: float = 0.0
+) -> _FakePacing:
+    pacing = _FakePacing(late_wait, late)
+    monkeypatch.setattr(mainloop_module, "_perf", pacing.now)
+    app.mainloop._stop = pacing
+    return pacing
+
+
+def _record_starts(app: Application, pacing: _FakePacing, work: float = 0.0) -> list[float]:
+    """Make the loop record the (fake) start time of every iteration, which takes ``work``."""
     starts: list[float] = []
     iterate = app.mainloop.iterate
 
     def recording() -> None:
-        starts.append(time.perf_counter())
+        starts.append(pacing.now())
+        pacing.clock.advance(work)
         iterate()
 
     app.mainloop.iterate = recording  # type: ignore[method-assign]
     return starts
 
 
-def test_padding_keeps_the_desired_period(make_app: MakeApp, journal: Journal) -> None:
+def test_padding_keeps_the_desired_period(
+    make_app: MakeApp, journal: Journal, monkeypatch: pytest.MonkeyPatch
+) -> None:
     app = make_app({"/fawkes/mainapp/desired_loop_time": 50_000})
     app.thread_manager.add(HookThread("pre", WakeupHook.PRE_LOOP, journal))
-    starts = _record_starts(app)
+    pacing = _fake_pacing(app, monkeypatch)
+    starts = _record_starts(app, pacing, work=0.01)  # 10 ms of work, padded to 50 ms
     app.start()
     assert wait_until(lambda: len(journal.runs()) >= 9, 10.0)
     app.stop()
     assert len(journal.runs()) >= 9  # the hook threads took part
     periods = [b - a for a, b in itertools.pairwise(starts)]
-    assert 0.045 <= statistics.mean(periods) <= 0.080
-    # Never a burst: drift-free padding shortens a period by at most 10 % to catch up.
-    assert min(periods) >= 0.040
+    # Drift-free padding: every period is the desired one, never a burst.
+    assert periods == pytest.approx([0.05] * len(periods), abs=1e-5)
     st = app.statistics().mainloop
     assert st.desired_period == pytest.approx(0.05)
-    assert 0.045 <= st.mean_period <= 0.080
+    assert st.mean_period == pytest.approx(0.05, abs=1e-5)
+    assert st.resyncs == 0
 
 
 def test_a_late_iteration_resynchronises_instead_of_catching_up(
-    make_app: MakeApp, journal: Journal
+    make_app: MakeApp, journal: Journal, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     app = make_app(
         {"/fawkes/mainapp/desired_loop_time": 30_000, "/fawkes/mainapp/max_thread_time": 0}
     )
+    pacing = _fake_pacing(app, monkeypatch)
 
     class Hiccup(HookThread):
         def loop(self) -> None:
-            self.sleep = 0.12 if len(self.journal.runs()) == 2 else 0.0
+            if len(self.journal.runs()) == 2:
+                pacing.clock.advance(0.12)  # the third iteration takes four periods
             super().loop()
 
     app.thread_manager.add(Hiccup("hiccup", WakeupHook.PRE_LOOP, journal))
-    starts = _record_starts(app)
+    starts = _record_starts(app, pacing)
     app.start()
     assert wait_until(lambda: len(journal.runs()) >= 7, 10.0)
     app.stop()
+    assert starts[3] - starts[2] == pytest.approx(0.12, abs=1e-5)
     after = [b - a for a, b in itertools.pairwise(starts[3:])]
-    # Catching up would run the iterations after the hiccup back to back (~0 s apart).
-    assert min(after) >= 0.015
+    # Catching up would run the iterations after the hiccup back to back (0 s apart).
+    assert after == pytest.approx([0.03] * len(after), abs=1e-5)
     assert app.statistics().mainloop.resyncs >= 1
 
 
-class _LateWake(threading.Event):
-    """The loop's stop event, whose third padding wait returns 20 ms late."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.waits = 0
-
-    def wait(self, timeout: float | None = None) -> bool:
-        self.waits += 1
-        result = super().wait(timeout)
-        if self.waits == 3 and not result:
-            time.sleep(0.02)
-        return result
-
-
 def test_a_late_wake_up_resynchronises_instead_of_shortening_the_next_period(
-    make_app: MakeApp, journal: Journal
+    make_app: MakeApp, journal: Journal, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     app = make_app({"/fawkes/mainapp/desired_loop_time": 50_000})
     app.thread_manager.add(HookThread("pre", WakeupHook.PRE_LOOP, journal))
-    late = _LateWake()
-    app.mainloop._stop = late  # the padding waits on it
-    starts = _record_starts(app)
+    pacing = _fake_pacing(app, monkeypatch, late_wait=3, late=0.02)  # third wait 20 ms late
+    starts = _record_starts(app, pacing)
     app.start()
     assert wait_until(lambda: len(starts) >= 7, 10.0)
     app.stop()
-    assert late.waits >= 3
+    assert pacing.waits >= 3
     periods = [b - a for a, b in itertools.pairwise(starts)]
-    assert max(periods) >= 0.065  # the late one
-    assert min(periods) >= 0.040  # and no short one after it to catch up
+    expected = [0.05] * len(periods)
+    expected[2] = 0.07  # the late one; no short one after it to catch up
+    assert periods == pytest.approx(expected, abs=1e-5)
     assert app.statistics().mainloop.resyncs >= 1
 
 
