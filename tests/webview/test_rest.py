@@ -7,10 +7,12 @@ tests also speak real HTTP over loopback to the port the plugin bound.
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Iterator
 
 import httpx2 as httpx
 import pytest
+from starlette.routing import Route, WebSocketRoute
 from starlette.testclient import TestClient
 
 from fawkes import Application
@@ -18,6 +20,7 @@ from fawkes.config import Configuration
 from fawkes.errors import PluginLoadError
 from fawkes.interfaces import NavigatorInterface
 from fawkes.testing import wait_until
+from fawkes.webview import api_system
 
 from ._fakes import BROKEN_REASON
 from .conftest import Running, start_app
@@ -417,6 +420,46 @@ def test_openapi(client: TestClient) -> None:
         assert p in paths, p
     assert paths["/api/plugins/{name}"]["put"]["security"] == [{"bearerAuth": []}]
     json.dumps(spec)
+
+
+def _documented_form(path: str) -> str:
+    """A Starlette route path as OpenAPI writes it: ``{id:path}`` becomes ``{id}``."""
+    return re.sub(r"\{(\w+):\w+\}", r"{\1}", path)
+
+
+def test_every_api_route_is_in_the_openapi_document(client: TestClient, running: Running) -> None:
+    # Every route the web view serves under /api (the app's own, then the fallbacks), with
+    # each of its methods, is described; the pages (/, /docs, /static) are not API. The
+    # WebSocket is described by its handshake (a GET answered 101).
+    app = running.thread.server.app
+    served: dict[str, set[str]] = {}
+    for route in [*app.routes, *api_system.fallback_routes()]:
+        path = getattr(route, "path", "")
+        if not path.startswith("/api/") and path != "/api":
+            continue
+        if isinstance(route, WebSocketRoute):
+            methods = {"GET"}
+        else:
+            assert isinstance(route, Route), route
+            methods = set(route.methods or ()) - {"HEAD"}
+        served.setdefault(_documented_form(path), set()).update(methods)
+    assert len(served) >= 15  # the API is all there: this test would pass on an empty list
+    paths = client.get("/api/openapi.json").json()["paths"]
+    missing = sorted(
+        f"{method} {path}"
+        for path, methods in served.items()
+        for method in methods
+        if method.lower() not in paths.get(path, {})
+    )
+    assert not missing, f"routes missing from the OpenAPI document: {missing}"
+    # ...and the document describes nothing that is not served.
+    extra = sorted(
+        f"{method.upper()} {path}"
+        for path, ops in paths.items()
+        for method in ops
+        if method.upper() not in served.get(path, set())
+    )
+    assert not extra, f"the OpenAPI document describes routes nobody serves: {extra}"
 
 
 def test_demo_map_fallback(client: TestClient) -> None:

@@ -302,6 +302,20 @@ def openapi_spec(extra_paths: list[tuple[str, list[str]]] | None = None) -> dict
                 "responses": {"200": _json({"type": "object"})},
             }
         },
+        "/api/ws": {
+            "get": {
+                "summary": "The WebSocket of live data (interface data, log, statistics)",
+                "description": (
+                    "A WebSocket handshake: send JSON subscription requests and receive "
+                    "the subscribed streams. OpenAPI 3.0 cannot describe the frames; "
+                    "the web view's own page is the reference client."
+                ),
+                "responses": {
+                    "101": {"description": "Switching Protocols (the WebSocket is open)"},
+                    "403": {"description": "Refused: Host or Origin is not the web view's"},
+                },
+            }
+        },
     }
     for path, methods in extra_paths or []:
         entry = paths.setdefault(path, {})
