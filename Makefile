@@ -10,7 +10,7 @@ TEST_EXTRAS := dev,net,web,sim,record,reload,ros2,foxglove
 RUN_STAMP := $(VENV)/.installed-run
 STAMP := $(VENV)/.installed
 
-.PHONY: run test bench bench-scaling lint typecheck clean chromium
+.PHONY: run test test-quick bench bench-scaling lint typecheck clean chromium
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -49,6 +49,11 @@ test: $(STAMP) chromium
 	$(BIN)/ruff check src tests bench
 	$(BIN)/mypy
 	$(BIN)/python -m pytest -q
+
+# The inner loop: everything but the slow kinds (soak, browser, multiprocess, bench: each
+# implies the `slow` marker, see tests/_markers.py); `make test` runs them all.
+test-quick: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow"
 
 bench: $(STAMP)
 	$(BIN)/python bench/run.py

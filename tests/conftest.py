@@ -4,6 +4,8 @@
   process-wide table of types, and a test that registers a class or adds an XML path must
   not change what later tests resolve by name.
 - Property tests (hypothesis) are derandomized when ``CI`` is set.
+- A test of a slow kind (``soak``, ``browser``, ``multiprocess``, ``bench``) is also ``slow``:
+  ``pytest -m "not slow"`` (``make test-quick``) leaves them out.
 - ``make_app`` makes applications from host config values and stops them after the test;
   ``no_thread_left`` checks that every Python thread a test started has ended (the app,
   aspect and main-loop tests use it for all their tests).
@@ -17,6 +19,7 @@ from typing import Any
 import pytest
 from hypothesis import settings
 
+from _markers import mark_slow_kinds
 from fawkes import Application
 from fawkes.config import Configuration
 from fawkes.interface import registry
@@ -27,6 +30,13 @@ from fawkes.testing import wait_until
 settings.register_profile("ci", derandomize=True, database=None)
 if os.environ.get("CI"):
     settings.load_profile("ci")
+
+
+@pytest.hookimpl(tryfirst=True)  # before ``-m`` deselects by marker
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Mark every test of a slow kind ``slow`` as well (see ``tests/_markers.py``)."""
+    mark_slow_kinds(items)
+
 
 #: Host values every ``make_app`` application gets unless the test gives its own: on a
 #: loaded machine a hook may take longer than the default 66 ms, and the tests that count

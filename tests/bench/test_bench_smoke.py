@@ -16,6 +16,8 @@ from typing import Any
 
 import pytest
 
+pytestmark = pytest.mark.bench
+
 REPO = Path(__file__).resolve().parents[2]
 RUNNER = REPO / "bench" / "run.py"
 LOCAL_IDS = ("P1", "P2", "P3", "P10", "P10open")

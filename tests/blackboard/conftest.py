@@ -1,21 +1,23 @@
 """Shared fixtures of the local blackboard tests (SPEC §3 to §5).
 
-Interface classes come from the XML corpus beside the repository (``<repo>/../shared``) and
-from a small declarative class; helper listener/observer classes that record every callback
+Interface classes come from the XML corpus beside the repository (``<repo>/../shared``, see
+``tests/_shared.py``; a fixture that needs it skips the test when it is absent) and from a
+small declarative class; helper listener/observer classes that record every callback
 are handed out as fixtures so each test module stays self-contained.
 """
 
 from __future__ import annotations
 
+import functools
 import threading
 import uuid
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import pytest
 
+from _shared import INTERFACES, require_interfaces
 from fawkes.blackboard import (
     BlackBoardInterfaceListener,
     BlackBoardInterfaceObserver,
@@ -25,18 +27,19 @@ from fawkes.interface import Interface, Message, load_xml, registry
 from fawkes.interface import field as ifield
 from fawkes.interface import ref as iref
 
-CORPUS = Path(__file__).resolve().parents[2] / ".." / "shared" / "fawkes-interfaces"
+CORPUS = INTERFACES
 
 
-def _load(name: str) -> type[Interface]:
-    return load_xml(CORPUS / f"{name}.xml")
+@functools.cache
+def _load(name: str, suffix: bytes = b"") -> type[Interface]:
+    """The corpus class ``name`` (loaded once); skips the asking test without the corpus."""
+    require_interfaces()
+    return load_xml((CORPUS / f"{name}.xml").read_bytes() + suffix)
 
 
-_TEST_CLS = _load("TestInterface")
-_POS_CLS = _load("Position3DInterface")
-_SWITCH_CLS = _load("SwitchInterface")
-# Same type name as TestInterface, other bytes → other hash (another "version").
-_TEST_V2_CLS = load_xml((CORPUS / "TestInterface.xml").read_bytes() + b"\n<!-- version 2 -->\n")
+def _test_v2_cls() -> type[Interface]:
+    """Same type name as TestInterface, other bytes → other hash (another "version")."""
+    return _load("TestInterface", b"\n<!-- version 2 -->\n")
 
 
 class SmallInterface(Interface):
@@ -66,25 +69,25 @@ def bb() -> Iterator[LocalBlackBoard]:
 @pytest.fixture
 def test_cls() -> type[Interface]:
     """``TestInterface`` loaded from the corpus XML."""
-    return _TEST_CLS
+    return _load("TestInterface")
 
 
 @pytest.fixture
 def test_v2_cls() -> type[Interface]:
     """A second ``TestInterface`` class with the same name but another hash."""
-    return _TEST_V2_CLS
+    return _test_v2_cls()
 
 
 @pytest.fixture
 def pos_cls() -> type[Interface]:
     """``Position3DInterface`` loaded from the corpus XML."""
-    return _POS_CLS
+    return _load("Position3DInterface")
 
 
 @pytest.fixture
 def switch_cls() -> type[Interface]:
     """``SwitchInterface`` loaded from the corpus XML."""
-    return _SWITCH_CLS
+    return _load("SwitchInterface")
 
 
 @pytest.fixture
@@ -96,7 +99,12 @@ def small_cls() -> type[Interface]:
 @pytest.fixture
 def registered() -> Iterator[None]:
     """Register the test classes by type name; restore the registry afterwards."""
-    classes = [_TEST_CLS, _POS_CLS, _SWITCH_CLS, SmallInterface]
+    classes = [
+        _load("TestInterface"),
+        _load("Position3DInterface"),
+        _load("SwitchInterface"),
+        SmallInterface,
+    ]
     previous: dict[str, Any] = {
         c.type_name(): registry._registered.get(c.type_name()) for c in classes
     }

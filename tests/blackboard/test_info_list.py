@@ -4,10 +4,10 @@
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import pytest
 
+from _shared import INTERFACES, require_interfaces
 from fawkes.clock import Time
 from fawkes.errors import (
     InterfaceNotFoundError,
@@ -16,7 +16,7 @@ from fawkes.errors import (
 )
 from fawkes.interface import load_xml, registry
 
-CORPUS = Path(__file__).resolve().parents[2] / ".." / "shared" / "fawkes-interfaces"
+CORPUS = INTERFACES
 
 # --------------------------------------------------------------------------- InterfaceInfo
 
@@ -236,6 +236,7 @@ def test_list_both_patterns_must_match(populated) -> None:
 
 
 def _renamed_cls(name: str):
+    require_interfaces()
     xml = (CORPUS / "TestInterface.xml").read_bytes()
     return load_xml(xml.replace(b'name="TestInterface"', f'name="{name}"'.encode()))
 

@@ -15,6 +15,8 @@ from _cli_support import Env, one_error_line
 from fawkes.cli.main import main
 from fawkes.config import Configuration
 
+pytestmark = pytest.mark.multiprocess
+
 
 def _run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
     status = main(list(args))

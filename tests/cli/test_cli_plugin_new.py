@@ -22,6 +22,8 @@ from fawkes.config import Configuration
 from fawkes.interfaces import TestInterface as TI
 from fawkes.plugin import Plugin
 
+pytestmark = pytest.mark.multiprocess
+
 NAME = "skeleton_bot"
 
 

@@ -11,6 +11,8 @@ from _cli_support import Env, Instance, one_error_line
 
 from fawkes.plugins._mcap import read_flushed
 
+pytestmark = pytest.mark.multiprocess
+
 UID = "TestInterface::Example"
 
 

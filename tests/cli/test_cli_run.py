@@ -12,6 +12,8 @@ import time
 import pytest
 from _cli_support import Env, one_error_line, wait_until
 
+pytestmark = pytest.mark.multiprocess
+
 
 def _error_lines(text: str) -> list[str]:
     return [line for line in text.splitlines() if "error" in line.lower()]

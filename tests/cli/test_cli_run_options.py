@@ -11,10 +11,13 @@ import json
 import textwrap
 from pathlib import Path
 
+import pytest
 from _cli_support import Env, one_error_line, wait_until
 
 from fawkes.config import Configuration
 from fawkes.control import host_name
+
+pytestmark = pytest.mark.multiprocess
 
 COUNTER = textwrap.dedent(
     """\

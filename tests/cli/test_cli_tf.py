@@ -10,6 +10,8 @@ from typing import Any
 import pytest
 from _cli_support import Env, Instance, one_error_line
 
+pytestmark = pytest.mark.multiprocess
+
 TF_PLUGIN = textwrap.dedent(
     """
     from fawkes.aspect import BlockedTimingAspect, TransformAspect, TransformAspectMode

@@ -13,6 +13,8 @@ from typing import Any
 import pytest
 from _cli_support import Env, Instance, one_error_line, wait_until
 
+pytestmark = pytest.mark.multiprocess
+
 UID = "TestInterface::Example"
 
 

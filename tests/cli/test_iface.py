@@ -12,10 +12,11 @@ from pathlib import Path
 
 import pytest
 
+from _shared import INTERFACES, needs_interfaces
 from fawkes.cli.main import TOOLS, build_parser, main
 from fawkes.interface import Interface, load_xml, registry
 
-CORPUS = Path(__file__).resolve().parents[2] / ".." / "shared" / "fawkes-interfaces"
+CORPUS = INTERFACES
 TEST_XML = CORPUS / "TestInterface.xml"
 TEST_HASH = "E4E201A9C8878D3DA3ABC9CDF30F5A33"
 
@@ -76,6 +77,7 @@ def test_usage_errors_are_one_line_with_status_2(capsys: pytest.CaptureFixture[s
 # ------------------------------------------------------------------------------ check
 
 
+@needs_interfaces
 def test_check_prints_ok_with_type_hash_and_size(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["iface", "check", str(TEST_XML)]) == 0
     out = capsys.readouterr().out
@@ -85,6 +87,7 @@ def test_check_prints_ok_with_type_hash_and_size(capsys: pytest.CaptureFixture[s
     assert "3 message types" in out
 
 
+@needs_interfaces
 def test_check_the_whole_corpus(capsys: pytest.CaptureFixture[str]) -> None:
     files = sorted(str(p) for p in CORPUS.glob("*.xml"))
     assert main(["iface", "check", *files]) == 0
@@ -116,6 +119,7 @@ def test_check_malformed_and_missing_files(
     assert str(missing) in line and "cannot read" in line
 
 
+@needs_interfaces
 def test_check_goes_on_after_a_bad_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     bad = tmp_path / "Broken.xml"
     bad.write_bytes(BAD_TYPE_XML)
@@ -138,6 +142,7 @@ def _import(path: Path, type_name: str) -> type[Interface]:
     return cls
 
 
+@needs_interfaces
 def test_gen_prints_python_for_the_xml(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["iface", "gen", str(TEST_XML)]) == 0
     source = capsys.readouterr().out
@@ -153,6 +158,7 @@ def test_gen_prints_python_for_the_xml(tmp_path: Path, capsys: pytest.CaptureFix
     ]
 
 
+@needs_interfaces
 def test_gen_writes_a_file_with_comments(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -166,6 +172,7 @@ def test_gen_writes_a_file_with_comments(
     assert next(f for f in cls.fields() if f.name == "test_int").comment == "An integer."
 
 
+@needs_interfaces
 def test_gen_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     bad = tmp_path / "Broken.xml"
     bad.write_bytes(BAD_TYPE_XML)
@@ -192,6 +199,7 @@ def test_gen_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[s
 # ------------------------------------------------------------------------------ list / show
 
 
+@needs_interfaces
 def test_list_with_path_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["iface", "list", "--path", str(CORPUS), "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
@@ -203,6 +211,7 @@ def test_list_with_path_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert [r["type"] for r in rows] == sorted(by_type)
 
 
+@needs_interfaces
 def test_list_table(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["iface", "list", "--path", str(CORPUS)]) == 0
     out = capsys.readouterr().out
@@ -215,6 +224,7 @@ def test_list_with_a_bad_path(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert "missing" in _one_error_line(capsys.readouterr().err)
 
 
+@needs_interfaces
 def test_show_xml_file_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["iface", "show", str(TEST_XML), "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
@@ -242,6 +252,7 @@ def test_show_xml_file_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert calc["data_size"] == load_xml(TEST_XML).CalculateMessage.data_size()  # type: ignore[attr-defined]
 
 
+@needs_interfaces
 def test_show_registered_type_by_name_table(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["iface", "show", "KatanaInterface", "--path", str(CORPUS)]) == 0
     out = capsys.readouterr().out
@@ -258,6 +269,7 @@ def test_list_shows_the_standard_library(capsys: pytest.CaptureFixture[str]) -> 
         assert rows[name]["hash"] == registry.get(name).hash_printable()
 
 
+@needs_interfaces
 def test_show_standard_type(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["iface", "show", "Position3DInterface"]) == 0
     out = capsys.readouterr().out
@@ -282,6 +294,7 @@ def test_show_unknown_type(capsys: pytest.CaptureFixture[str]) -> None:
 # ------------------------------------------------------------------------------ subprocess
 
 
+@needs_interfaces
 def test_module_runs_as_a_program(tmp_path: Path) -> None:
     bad = tmp_path / "Broken.xml"
     bad.write_bytes(BAD_TYPE_XML)

@@ -91,6 +91,7 @@ def test_second_process_reads_value_and_first_reads_its_write(tmp_path: Path) ->
         assert not cfg.exists("/shared/from_first")
 
 
+@pytest.mark.multiprocess
 def test_two_processes_write_concurrently(tmp_path: Path) -> None:
     db = tmp_path / "busy.db"
     Configuration(db_path=db).close()

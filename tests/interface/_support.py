@@ -12,8 +12,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-CORPUS = (Path(__file__).resolve().parents[2] / ".." / "shared" / "fawkes-interfaces").resolve()
+from _shared import INTERFACES, corpus_params, require_interfaces
+
+CORPUS = INTERFACES.resolve()
 CORPUS_FILES = sorted(CORPUS.glob("*.xml"))
+#: ``CORPUS_FILES`` as parameters (one clear skip when the corpus is absent).
+CORPUS_PARAMS = corpus_params(CORPUS_FILES)
 
 INT_TYPES = {
     "int8": ctypes.c_int8,
@@ -36,7 +40,8 @@ BASIC = {*C_TYPES, "string"}
 
 
 def corpus_file(type_name: str) -> Path:
-    """The corpus file of ``type_name``."""
+    """The corpus file of ``type_name``; skips the caller (test or module) without the corpus."""
+    require_interfaces()
     return CORPUS / f"{type_name}.xml"
 
 

@@ -13,6 +13,7 @@ from typing import Any
 
 import pytest
 
+from _shared import INTERFACES, corpus_params, require_interfaces
 from fawkes.errors import InterfaceDefinitionError
 from fawkes.interface import Interface, load_xml
 from fawkes.interface.definition import PseudoMapDef, canonical_hash
@@ -20,8 +21,16 @@ from fawkes.interface.generator import LINE_LENGTH, comment_keys, generate_pytho
 from fawkes.interface.layout import compute_layout
 from fawkes.interface.xml_loader import parse_xml
 
-CORPUS = Path(__file__).resolve().parents[2] / ".." / "shared" / "fawkes-interfaces"
+CORPUS = INTERFACES
 XML_FILES = sorted(CORPUS.glob("*.xml"))
+
+
+def _test_xml() -> bytes:
+    """The corpus' TestInterface XML; skips the test without the corpus."""
+    require_interfaces()
+    return (CORPUS / "TestInterface.xml").read_bytes()
+
+
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -86,7 +95,7 @@ def structure(cls: type[Interface]) -> dict[str, Any]:
     }
 
 
-@pytest.mark.parametrize("xml", XML_FILES, ids=[p.stem for p in XML_FILES])
+@pytest.mark.parametrize("xml", corpus_params(XML_FILES))
 def test_generated_class_equals_xml_class(xml: Path, tmp_path: Path) -> None:
     defn = parse_xml(xml.read_bytes(), str(xml))
     source = generate_python(defn)
@@ -102,7 +111,9 @@ def test_generated_class_equals_xml_class(xml: Path, tmp_path: Path) -> None:
     assert all(len(line) <= LINE_LENGTH for line in source.splitlines())
 
 
+@pytest.mark.multiprocess
 def test_corpus_output_is_ruff_and_mypy_clean(tmp_path: Path) -> None:
+    require_interfaces()
     for xml in XML_FILES:
         defn = parse_xml(xml.read_bytes(), str(xml))
         (tmp_path / f"{defn.type_name.lower()}.py").write_text(generate_python(defn))
@@ -151,8 +162,9 @@ def _mypy(tmp_path: Path, *files: Path) -> subprocess.CompletedProcess[str]:
     )
 
 
+@pytest.mark.multiprocess
 def test_mypy_sees_the_python_types_of_generated_fields(tmp_path: Path) -> None:
-    defn = parse_xml((CORPUS / "TestInterface.xml").read_bytes())
+    defn = parse_xml(_test_xml())
     (tmp_path / "testiface.py").write_text(generate_python(defn))
     use = tmp_path / "use.py"
     use.write_text(
@@ -186,7 +198,7 @@ def _xml(name: str, body: str) -> bytes:
 
 
 def test_comments_mapping_replaces_every_text(tmp_path: Path) -> None:
-    defn = parse_xml((CORPUS / "TestInterface.xml").read_bytes())
+    defn = parse_xml(_test_xml())
     keys = comment_keys(defn)
     assert keys[:2] == ["@module", "@interface"]
     assert "TestEnum.TEST_ENUM_1" in keys and "CalculateMessage.summand" in keys
@@ -212,18 +224,19 @@ def test_comments_mapping_replaces_every_text(tmp_path: Path) -> None:
 
 
 def test_comments_mapping_with_unknown_key_is_rejected() -> None:
-    defn = parse_xml((CORPUS / "TestInterface.xml").read_bytes())
+    defn = parse_xml(_test_xml())
     with pytest.raises(ValueError, match="unknown keys: test_integer"):
         generate_python(defn, {"test_integer": "typo"})
 
 
 def test_partial_comments_keep_the_definition_text() -> None:
-    defn = parse_xml((CORPUS / "TestInterface.xml").read_bytes())
+    defn = parse_xml(_test_xml())
     source = generate_python(defn, {"test_int": "Replaced."})
     assert 'field("int32", "Replaced.")' in source
     assert 'field("uint32", "Test uint32")' in source
 
 
+@pytest.mark.multiprocess
 def test_names_that_shadow_helpers_are_aliased(tmp_path: Path) -> None:
     xml = _xml(
         "ShadowInterface",

@@ -19,7 +19,7 @@ from fawkes.interface import Interface, Message, load_xml
 from fawkes.interface.codec import FieldCodec
 
 from ._support import (
-    CORPUS_FILES,
+    CORPUS_PARAMS,
     XField,
     XInterface,
     c_struct,
@@ -87,7 +87,7 @@ def test_known_interface_layout(name: str) -> None:
     _check_interface(corpus_file(name))
 
 
-@pytest.mark.parametrize("path", CORPUS_FILES, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", CORPUS_PARAMS)
 def test_corpus_layout(path: Path) -> None:
     _check_interface(path)
 

@@ -8,16 +8,18 @@ from pathlib import Path
 
 import pytest
 
+from _shared import require_interfaces
 from fawkes.interface import FieldInfo, Interface, Message, load_xml
 
-from ._support import CORPUS_FILES, XField, XInterface, corpus_file, read_xml
+from ._support import CORPUS_FILES, CORPUS_PARAMS, XField, XInterface, corpus_file, read_xml
 
 
 def test_corpus_is_complete() -> None:
+    require_interfaces()
     assert len(CORPUS_FILES) == 69
 
 
-@pytest.fixture(scope="module", params=CORPUS_FILES, ids=lambda p: p.stem)
+@pytest.fixture(scope="module", params=CORPUS_PARAMS)
 def loaded(request: pytest.FixtureRequest) -> tuple[Path, type[Interface], XInterface]:
     path: Path = request.param
     return path, load_xml(path), read_xml(path)

@@ -11,12 +11,13 @@ from pathlib import Path
 import pytest
 
 import fawkes.interfaces
+from _shared import INTERFACES, needs_interfaces, require_interfaces
 from fawkes.interface import Interface, load_xml, registry
 from fawkes.interface.definition import canonical_hash
 from fawkes.interface.layout import compute_layout
 
 REPO = Path(__file__).resolve().parents[2]
-CORPUS = REPO / ".." / "shared" / "fawkes-interfaces"
+CORPUS = INTERFACES
 PACKAGE = REPO / "src" / "fawkes" / "interfaces"
 
 REQUIRED = [
@@ -41,6 +42,7 @@ def _clean_registry() -> Iterator[None]:
 def _pair(name: str) -> tuple[type[Interface], type[Interface]]:
     ours = getattr(fawkes.interfaces, name)
     assert isinstance(ours, type) and issubclass(ours, Interface)
+    require_interfaces()
     return ours, load_xml(CORPUS / f"{name}.xml")
 
 
@@ -48,6 +50,7 @@ def _fields(cls: type[Interface]) -> list[tuple[str, str, int]]:
     return [(f.name, f.type, f.length) for f in cls.fields()]
 
 
+@needs_interfaces
 def test_the_library_has_every_required_type() -> None:
     assert set(REQUIRED) <= set(STDLIB)
     assert STDLIB == sorted(set(STDLIB))
@@ -164,6 +167,7 @@ def test_registry_resolves_standard_types() -> None:
         assert registry.get(name) is getattr(fawkes.interfaces, name)
 
 
+@needs_interfaces
 def test_xml_paths_take_precedence_over_the_library() -> None:
     registry.add_path(CORPUS)
     from_path = registry.get("TestInterface")
@@ -187,6 +191,7 @@ def _tool(name: str) -> str:
     return str(exe)
 
 
+@pytest.mark.multiprocess
 def test_library_is_ruff_and_mypy_strict_clean(tmp_path: Path) -> None:
     ruff = subprocess.run(
         [_tool("ruff"), "check", str(PACKAGE)], capture_output=True, text=True, cwd=REPO

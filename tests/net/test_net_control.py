@@ -147,6 +147,7 @@ def _fawkes(*args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
+@pytest.mark.multiprocess
 def test_cli_tools_against_the_remote_instance(served: tuple[Application, int]) -> None:
     app = served[0]
     remote = ["-r", "local/ctlbot"]
@@ -175,6 +176,7 @@ def test_cli_tools_against_the_remote_instance(served: tuple[Application, int]) 
     assert r.returncode == 0 and "a line for the remote log view" in r.stdout, r.stderr
 
 
+@pytest.mark.multiprocess
 def test_fawkes_instances_lists_the_remote_instances(served: tuple[Application, int]) -> None:
     port = served[1]
     r = _fawkes("instances", "-r", f"127.0.0.1:{port}", "--json")

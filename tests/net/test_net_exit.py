@@ -22,6 +22,8 @@ from fawkes.net.hub import local_endpoint
 
 from ._support import REPO, endpoint, free_port, served_app
 
+pytestmark = pytest.mark.multiprocess
+
 #: Seconds a script may take to exit after its last line.
 EXIT_BOUND = 2.0
 

@@ -22,6 +22,8 @@ from fawkes.net import RemoteBlackBoard
 
 from ._support import REPO, Instance, endpoint, free_port, served_app, wait_until
 
+pytestmark = pytest.mark.multiprocess
+
 
 @pytest.fixture(scope="module")
 def srv() -> Iterator[Instance]:

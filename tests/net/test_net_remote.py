@@ -11,11 +11,11 @@ import threading
 import time
 import uuid
 from collections.abc import Iterator
-from pathlib import Path
 from typing import Any
 
 import pytest
 
+from _shared import INTERFACES, require_interfaces
 from fawkes.app import Application
 from fawkes.blackboard import (
     BBIL_FLAG_ALL,
@@ -448,9 +448,10 @@ def test_open_by_type_name_and_bad_names(rbb: RemoteBlackBoard) -> None:
         rbb.open_for_reading("NoSuchTypeAnywhere", "x")
 
 
-CORPUS = Path(__file__).resolve().parents[2] / ".." / "shared" / "fawkes-interfaces"
-#: Same type name as TI, another definition (another hash).
-TIV2 = load_xml((CORPUS / "TestInterface.xml").read_bytes() + b"<!-- v2 -->")
+def _tiv2() -> type[Interface]:
+    """Same type name as TI, another definition (another hash); skips without the corpus."""
+    require_interfaces()
+    return load_xml((INTERFACES / "TestInterface.xml").read_bytes() + b"<!-- v2 -->")
 
 
 class NetOnlyInterface(Interface):
@@ -465,13 +466,14 @@ class NetOnlyInterface(Interface):
 def test_hash_mismatch_and_unknown_type_on_the_serving_side(
     app: Application, rbb: RemoteBlackBoard
 ) -> None:
+    tiv2 = _tiv2()
     before = rbb.statistics()
     ident = uid_id()
     w = app.blackboard.open_for_writing(TI, ident)
     with pytest.raises(InterfaceVersionMismatchError):
-        rbb.open_for_reading(TIV2, ident)
+        rbb.open_for_reading(tiv2, ident)
     with pytest.raises(InterfaceVersionMismatchError):
-        rbb.open_for_reading(TIV2, uid_id())  # new uid: checked against the type
+        rbb.open_for_reading(tiv2, uid_id())  # new uid: checked against the type
     with pytest.raises(InterfaceNotFoundError):
         rbb.open_for_reading(NetOnlyInterface, uid_id())
     w.close()

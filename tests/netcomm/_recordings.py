@@ -5,27 +5,22 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from functools import cache
-from pathlib import Path
 
-import pytest
+import _shared
 
-SHARED = Path(__file__).resolve().parents[2] / ".." / "shared"
-WIRE = SHARED / "fawkes-wire"
-INTERFACES = SHARED / "fawkes-interfaces"
+SHARED = _shared.SHARED
+WIRE = _shared.WIRE
+INTERFACES = _shared.INTERFACES
 SCENARIOS = ("plugins", "config", "logger", "bb_list", "bb_rw", "bb_errors", "bb_events")
 #: The release 1.3.0 recordings (older blackboard dialect, PROTOCOL-NOTES §8).
 SCENARIOS_13 = ("bb_rw_1.3", "bb_errors_1.3")
 #: Why the tests of the recordings are skipped when the shared tree is absent.
-MISSING = (
-    "../shared/fawkes-wire and ../shared/fawkes-interfaces (the recorded C++ Fawkes "
-    "conversations and the C++ interface XML) are absent: they live next to the repository"
-)
+MISSING = _shared.MISSING_WIRE
 
 
 def require_recordings() -> None:
     """Skip the calling test module (at import) if the shared recordings are absent."""
-    if not (WIRE.is_dir() and INTERFACES.is_dir()):
-        pytest.skip(MISSING, allow_module_level=True)
+    _shared.require_wire()
 
 
 @dataclass(frozen=True)

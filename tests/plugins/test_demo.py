@@ -95,6 +95,7 @@ def step_until(app: Application, cond: Any, max_iterations: int) -> int:
 # ---------------------------------------------------------------------- the patrol
 
 
+@pytest.mark.slow
 def test_robot_patrols_three_waypoints_without_collision(run: Any) -> None:
     waypoints = ["kitchen", "9.0,9.8,1.5708", "lab"]
     app = run(

@@ -22,6 +22,7 @@ from fawkes.plugins.navigator import PlanningThread
 SIMULATED_SECONDS = 60.0
 
 
+@pytest.mark.slow
 def test_first_simulated_minute_of_the_demo_logs_no_warning(
     caplog: pytest.LogCaptureFixture,
 ) -> None:

@@ -12,6 +12,7 @@ from typing import Any
 
 import pytest
 
+from _shared import INTERFACES, require_interfaces
 from fawkes import Application
 from fawkes.clock import Time
 from fawkes.config import Configuration
@@ -163,10 +164,8 @@ def test_recorder_uses_the_interfaces_own_class(tmp_path: Path) -> None:
     one), the bundled TestInterface an instance writes is still recorded, by its own class."""
     from fawkes.interface import registry
 
-    corpus = Path(__file__).resolve().parents[2] / ".." / "shared" / "fawkes-interfaces"
-    if not (corpus / "TestInterface.xml").is_file():
-        pytest.skip(f"the interface corpus is missing: {corpus} (shared/ beside the repository)")
-    registry.add_path(corpus)  # the suite's conftest restores the registry afterwards
+    require_interfaces()
+    registry.add_path(INTERFACES)  # the suite's conftest restores the registry afterwards
     assert registry.get("TestInterface").hash() != TI.hash()
     path = tmp_path / "own.mcap"
     with Harness(config={"/fawkes/bblogger/file": str(path)}) as h:

@@ -61,6 +61,7 @@ CASES = {
 }
 
 
+@pytest.mark.multiprocess
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_fawkes_run_reports_a_bad_file_in_one_line(tmp_path: Path, case: str) -> None:
     text, key, problem = CASES[case]

@@ -58,6 +58,7 @@ def _fawkes(
     )
 
 
+@pytest.mark.multiprocess
 def test_control_over_tcp_without_credentials_is_refused(open_tcp: tuple[Application, str]) -> None:
     app, ep = open_tcp
     with ZenohControlClient(ep, "tcpbot", timeout=5.0) as c:
@@ -170,6 +171,7 @@ def test_a_read_only_data_plane_refuses_writers_and_messages() -> None:
         app.stop()
 
 
+@pytest.mark.multiprocess
 def test_user_password_authentication_allows_control(tmp_path: Path) -> None:
     users = tmp_path / "users.txt"
     users.write_text("operator:correct-horse\n")

@@ -26,6 +26,8 @@ from fawkes.net.control import local_endpoints, parse_remote
 from fawkes.net.hub import local_endpoint
 from fawkes.net.session import zenoh_message
 
+pytestmark = pytest.mark.multiprocess
+
 REPO = Path(__file__).resolve().parents[2]
 NOBODY = 65534
 

@@ -23,6 +23,8 @@ from fawkes.errors import NetworkError
 from fawkes.net import RemoteBlackBoard, ZenohControlClient
 from fawkes.plugin import Plugin
 
+pytestmark = pytest.mark.multiprocess
+
 REPO = Path(__file__).resolve().parents[2]
 DOC = REPO / "docs" / "security.md"
 

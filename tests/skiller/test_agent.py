@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import pytest
+
 from fawkes import Application
 from fawkes.config import Configuration
 from fawkes.interfaces import NavigatorInterface, SkillerInterface
@@ -152,6 +154,7 @@ def test_agent_steps_back_when_someone_steals_control() -> None:
         assert [t.dst for t in patrol.trace][-3:] == ["RESUME", "ACQUIRE", "GOTO"]
 
 
+@pytest.mark.slow
 def test_shipped_demo_runs_speech_skiller_and_agent() -> None:
     from fawkes.config import default_config_dir
 

@@ -14,6 +14,8 @@ from fawkes.testing import wait_until
 from webview.conftest import Running, start_app
 from webview.test_browser import CHROMIUM, CHROMIUM_ARGS
 
+pytestmark = pytest.mark.browser
+
 
 @pytest.fixture(scope="module")
 def robot() -> Iterator[Running]:

@@ -33,6 +33,8 @@ from fawkes.net import RemoteBlackBoard
 from fawkes.plugin import Plugin
 from fawkes.testing import wait_until
 
+pytestmark = pytest.mark.soak
+
 INSTANCE = "soak"
 STABLE_ID = "SoakStable"
 CHURN_HOOKS = (WakeupHook.SENSOR_ACQUIRE, WakeupHook.THINK, WakeupHook.ACT)

@@ -24,6 +24,8 @@ from fawkes.testing import wait_until
 from ._png import read_png
 from .conftest import Running, start_app
 
+pytestmark = pytest.mark.browser
+
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = [
     "--headless",

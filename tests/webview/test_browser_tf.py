@@ -22,6 +22,8 @@ from fawkes.tf import TransformListener
 
 from .conftest import TOKEN
 
+pytestmark = pytest.mark.browser
+
 CHROMIUM = "/usr/bin/chromium"
 ARGS = [
     "--headless",

@@ -54,6 +54,9 @@ INSTANCE_NAME_PATH = "/fawkes/instance_name"
 EXECUTOR_PATH = "/fawkes/mainapp/executor"
 
 _PROG = "fawkes run"
+#: How often the waiting main thread wakes (seconds): Python runs signal handlers only in the
+#: main thread between bytecodes, so an endless wait could delay Ctrl-C on some platforms.
+_SIGNAL_POLL = 0.5
 
 
 def add_parser(subparsers: Subparsers) -> None:
@@ -355,7 +358,7 @@ def _run_with(args: argparse.Namespace, config: Any, launch: Any = None) -> int:
         app.logger.log_info(
             "fawkes", f"instance {name} running (plugins: {loaded}; control socket {path})"
         )
-        while not signals.event.wait(0.5):
+        while not signals.event.wait(_SIGNAL_POLL):
             pass
         app.logger.log_info("fawkes", f"instance {name} stopping")
         return 0

@@ -47,11 +47,14 @@ JOIN_TIMEOUT = 10.0
 GRACE_TIMEOUT = 1.0
 #: How long (seconds) a reply may take to be written before the client counts as gone.
 SEND_TIMEOUT = 10.0
+#: How long (seconds) probing a socket file for a live server, or telling a client that
+#: the server is busy, may take: a local peer answers in microseconds, a dead one never.
+_LOCAL_TIMEOUT = 1.0
 
 
 def _socket_answers(path: Path) -> bool:
     s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    s.settimeout(1.0)
+    s.settimeout(_LOCAL_TIMEOUT)
     try:
         s.connect(str(path))
     except OSError:
@@ -203,7 +206,7 @@ class UnixControlServer:
     @staticmethod
     def _refuse(conn: socket.socket) -> None:
         with contextlib.suppress(OSError):
-            conn.settimeout(1.0)
+            conn.settimeout(_LOCAL_TIMEOUT)
             conn.sendall(
                 encode(error_response("Busy", f"too many connections (at most {MAX_CONNECTIONS})"))
             )

@@ -224,10 +224,11 @@ class FawkesNetworkClient:
             if conn is not None:
                 conn.close("client disconnected")
             return
-        t.stop()
+        stopped = t.stop()
         self._thread = None
         self._loop = None
-        loop.close()
+        if stopped:  # a thread still running (logged by stop()) keeps using its loop
+            loop.close()
 
     close = disconnect
 

@@ -342,7 +342,7 @@ class FawkesNetworkServer:
                 h.shutdown()
             except Exception:
                 _log.exception("fawkes network handler %r failed to shut down", h)
-        if loop is not None and not t.is_current():
+        if loop is not None and not t.is_alive():  # one still running keeps using it
             loop.close()
         self._thread = None
         _log.info("fawkes network server on %s:%d stopped", self._host, self._port)
