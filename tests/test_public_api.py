@@ -10,8 +10,11 @@ import fawkes.errors
 PACKAGES = [
     "fawkes.clock",
     "fawkes.interface",
+    "fawkes.interface.binding",
+    "fawkes.interface.state",
     "fawkes.interfaces",
     "fawkes.blackboard",
+    "fawkes.blackboard.core",
     "fawkes.core",
     "fawkes.config",
     "fawkes.logging",

@@ -257,7 +257,7 @@ class Application:
                 self.network.stop()
             except Exception:
                 _log.exception("stopping the network hub failed")
-        if self._own_blackboard and isinstance(self.blackboard, LocalBlackBoard):
+        if self._own_blackboard:
             self.blackboard.close_all()
         self.logger.close()
 

@@ -446,14 +446,16 @@ def test_open_multiple_for_reading_readers_see_data(bb, test_cls) -> None:
 def test_open_multiple_for_reading_is_all_or_nothing(bb, test_cls, monkeypatch) -> None:
     for ident in ("A", "B", "C"):
         bb.open_for_writing(test_cls, ident)
-    original = test_cls._bind
+    from fawkes.interface.binding import InstanceBinding
 
-    def failing_bind(self, mediator, ident, writer, owner):
+    original = InstanceBinding.open.__func__
+
+    def failing_open(cls, iface, mediator, ident, writer, owner, serial=None):
         if ident == "B" and not writer:
             raise RuntimeError("opening TestInterface::B fails on purpose")
-        return original(self, mediator, ident, writer, owner)
+        return original(cls, iface, mediator, ident, writer, owner, serial)
 
-    monkeypatch.setattr(test_cls, "_bind", failing_bind)
+    monkeypatch.setattr(InstanceBinding, "open", classmethod(failing_open))
     with pytest.raises(RuntimeError):
         bb.open_multiple_for_reading("TestInterface", "*")
     monkeypatch.undo()

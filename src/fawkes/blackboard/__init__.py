@@ -1,11 +1,13 @@
 """The blackboard (Fawkes' ``libs/blackboard``): typed interfaces, one writer, many readers.
 
-:class:`LocalBlackBoard` is the in-process blackboard; remote and shared-memory blackboards
-offer the same :class:`BlackBoard` API. Listeners get data, message and reader/writer events
-of chosen instances; observers get interface creation and destruction.
+:class:`LocalBlackBoard` is the in-process blackboard; the remote blackboards (``fawkes.net``,
+``fawkes.netcomm``) offer the same :class:`BlackBoard` API, all built on
+:class:`~fawkes.blackboard.core.BlackBoardCore`. Listeners get data, message and
+reader/writer events of chosen instances; observers get interface creation and destruction.
 """
 
 from fawkes.blackboard.blackboard import BlackBoard, OwnedBlackBoard
+from fawkes.blackboard.core import BlackBoardCore, BlockStorage, HeapStorage
 from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
 from fawkes.blackboard.interface_listener import (
     BBIL_FLAG_ALL,
@@ -25,9 +27,12 @@ __all__ = [
     "BBIL_FLAG_READER",
     "BBIL_FLAG_WRITER",
     "BlackBoard",
+    "BlackBoardCore",
     "BlackBoardInterfaceListener",
     "BlackBoardInterfaceObserver",
     "BlackBoardStatistics",
+    "BlockStorage",
+    "HeapStorage",
     "InterfaceInfo",
     "LocalBlackBoard",
     "OwnedBlackBoard",

@@ -1,7 +1,8 @@
-"""``BlackBoard``: the API every blackboard offers (local, remote, shared memory).
+"""``BlackBoard``: the API every blackboard offers (local and remote).
 
-The abstract base names the operations of SPEC §3-§5 once; :class:`LocalBlackBoard`,
-``RemoteBlackBoard`` and the shared-memory blackboard implement them, and
+The abstract base names the operations of SPEC §3-§5 once; the backends built on
+:class:`~fawkes.blackboard.core.BlackBoardCore` (:class:`LocalBlackBoard`, the Zenoh
+``RemoteBlackBoard``, the Fawkes-protocol ``FawkesRemoteBlackBoard``) implement them, and
 :class:`OwnedBlackBoard` is the view that ``BlackBoardAspect`` hands to a thread (the same
 API, with the thread's name as default owner).
 """
@@ -116,6 +117,19 @@ class BlackBoard(abc.ABC):
     def is_alive(self) -> bool:
         """True while the blackboard can be used (always, for a local blackboard)."""
         return True
+
+    def close_all(self) -> None:  # noqa: B027  # a real default (a view owns nothing), not a stub
+        """Close every instance opened through this blackboard (the application's shutdown).
+
+        The default closes nothing: a view (:class:`OwnedBlackBoard`) owns no instances.
+        """
+
+    def shutdown(self) -> None:  # noqa: B027  # a real default (nothing to release), not a stub
+        """End the blackboard's connection: its instances become invalid (remote blackboards).
+
+        The default does nothing: a local blackboard has no connection, and its instances
+        belong to their openers (:meth:`close_all` closes them).
+        """
 
     def with_owner(self, owner: str) -> OwnedBlackBoard:
         """A view of this blackboard that opens instances owned by ``owner`` by default."""

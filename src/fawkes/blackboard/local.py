@@ -9,20 +9,24 @@ interfaces itself.
 
 from __future__ import annotations
 
-import itertools
-import logging
+import builtins
 import re
 import struct
 import threading
 from fnmatch import translate
 from operator import attrgetter
-from typing import TYPE_CHECKING, Any, TypeVar, overload
+from typing import TYPE_CHECKING
 
-from fawkes._context import current_owner_name
 from fawkes.blackboard._shared import SharedInterface
-from fawkes.blackboard.blackboard import BlackBoard, check_names
+from fawkes.blackboard.blackboard import check_names
+from fawkes.blackboard.core import (
+    BlackBoardCore,
+    Block,
+    BlockStorage,
+    EventList,
+    InterfaceManager,
+)
 from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
-from fawkes.blackboard.notifier import ListenerRegistry, call_safely
 from fawkes.clock.clock import Clock
 from fawkes.clock.time import Time
 from fawkes.errors import (
@@ -31,16 +35,15 @@ from fawkes.errors import (
     WriterActiveError,
 )
 from fawkes.interface import registry
+from fawkes.interface.binding import InstanceBinding
 from fawkes.interface.interface import Interface
+from fawkes.interface.layout import HEADER_SIZE
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Iterable
 
 __all__ = ["LocalBlackBoard"]
 
-I = TypeVar("I", bound=Interface)  # noqa: E741
-
-_log = logging.getLogger("fawkes.blackboard")
 _TS = struct.Struct("=qq")
 _unpack_ts = _TS.unpack
 _new = object.__new__
@@ -70,49 +73,54 @@ def _matcher(pattern: str) -> Callable[[str], bool] | None:
     return lambda name: match(name) is not None
 
 
-_Event = tuple[str, "Callable[..., object]", object, tuple[Any, ...]]
-_EventList = list[_Event]
-
-
-class LocalBlackBoard(ListenerRegistry, BlackBoard):
+class LocalBlackBoard(BlackBoardCore):
     """The in-process blackboard.
 
     Args:
         clock: The clock that time-stamps writes and messages (default: system time). The
             Application passes its own clock, so a ``TimeSourceAspect`` changes interface
             timestamps too.
+        storage: Where the data blocks live (default: the Python heap, no limit; a
+            :class:`~fawkes.blackboard.core.HeapStorage` with a capacity raises
+            ``BlackBoardOutOfMemoryError`` when an interface would not fit).
     """
 
-    def __init__(self, clock: Clock | None = None) -> None:
-        self.clock = clock or Clock()
-        self._lock = threading.RLock()
+    def __init__(self, clock: Clock | None = None, *, storage: BlockStorage | None = None) -> None:
+        super().__init__(clock)
         self._ifaces: dict[str, SharedInterface] = {}
+        self._im = InterfaceManager(self._new_record, storage)
         # Records sorted by uid as of the last listing, plus the records created since and a
         # count of those destroyed since: open and close stay O(1), and the next listing
         # merges (one sort of two sorted runs: linear) and drops the destroyed ones.
         self._order: list[SharedInterface] = []
         self._added: list[SharedInterface] = []
         self._removed = 0
-        self._init_registry()
-        self._mem_serials = itertools.count(1)
 
     # ================================================================== opening
 
-    @staticmethod
-    def _resolve(type_: type[Interface] | str) -> type[Interface]:
-        if isinstance(type_, str):
-            return registry.get(type_)
-        if isinstance(type_, type) and issubclass(type_, Interface) and type_._hash:
-            return type_
-        raise TypeError(f"expected an interface class or type name, got {type_!r}")
+    def _new_record(
+        self, cls: type[Interface], ident: str, mem_serial: int, block: Block
+    ) -> SharedInterface:
+        return SharedInterface(cls, ident, mem_serial, block, self.messages, self.close)
 
-    def _record(self, cls: type[Interface], ident: str, events: list[_Event]) -> SharedInterface:
+    def _resolve(self, type_: type[Interface] | str, ident: str) -> type[Interface]:
+        if isinstance(type_, str):
+            check_names(type_, ident)
+            if registry.resolve(type_) is None:
+                # an existing interface of a type the registry does not know (a plugin's
+                # own class) can still be opened by name: with the class it was created with
+                rec = self._ifaces.get(f"{type_}::{ident}")
+                if rec is not None:
+                    return rec.cls
+        return super()._resolve(type_, ident)
+
+    def _record(self, cls: type[Interface], ident: str, events: EventList) -> SharedInterface:
         """The record of ``cls::ident``, created (with *created* events) if missing."""
         tname = cls.type_name()
         uid = f"{tname}::{ident}"
         rec = self._ifaces.get(uid)
         if rec is None:
-            rec = SharedInterface(cls, ident, next(self._mem_serials), self.clock, self.close)
+            rec = self._im.create(cls, ident)
             self._ifaces[uid] = rec
             added = self._added
             added.append(rec)
@@ -133,116 +141,47 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
         return rec
 
     def _open(
-        self, type_: type[Interface] | str, ident: str, owner: str | None, writer: bool
+        self, cls: type[Interface], ident: str, owner: str, writer: bool, events: EventList
     ) -> Interface:
-        events: list[_Event] = []
         with self._lock:
-            iface = self._open_locked(type_, ident, owner, writer, events)
-        self._fire(events)
-        return iface
-
-    def _open_locked(
-        self,
-        type_: type[Interface] | str,
-        ident: str,
-        owner: str | None,
-        writer: bool,
-        events: _EventList,
-    ) -> Interface:
-        if isinstance(type_, str):
-            check_names(type_, ident)
-            known = registry.resolve(type_)
-            existing_rec = self._ifaces.get(f"{type_}::{ident}")
-            if known is None and existing_rec is not None:
-                # an existing interface of a type the registry does not know (a plugin's
-                # own class) can still be opened by name: with the class it was created with
-                cls = existing_rec.cls
+            uid = f"{cls.type_name()}::{ident}"
+            existing = self._ifaces.get(uid)
+            if writer and existing is not None and existing.writer is not None:
+                if existing.hash != cls.hash():
+                    self._record(cls, ident, events)  # raises the version mismatch
+                w = existing.writer.owner()
+                raise WriterActiveError(
+                    f"interface {uid} already has a writer (owner '{w}')", uid=uid, writer=w
+                )
+            rec = self._record(cls, ident, events)
+            iface = cls()
+            InstanceBinding.open(iface, rec, ident, writer, owner)
+            serial = iface.serial()
+            if writer:
+                rec.writer = iface
+                kind = "bb_interface_writer_added"
+                entries = rec.writer_listeners
             else:
-                cls = known if known is not None else self._resolve(type_)
-        else:
-            cls = self._resolve(type_)
-        check_names(cls.type_name(), ident)
-        owner_name = owner if owner is not None else current_owner_name()
-        uid = f"{cls.type_name()}::{ident}"
-        existing = self._ifaces.get(uid)
-        if writer and existing is not None and existing.writer is not None:
-            if existing.hash != cls.hash():
-                self._record(cls, ident, events)  # raises the version mismatch
-            raise WriterActiveError(
-                f"interface {uid} already has a writer (owner '{existing.writer._owner}')",
-                uid=uid,
-                writer=existing.writer._owner,
-            )
-        rec = self._record(cls, ident, events)
-        iface = cls()
-        iface._bind(rec, ident, writer, owner_name)
-        serial = iface._serial
-        if writer:
-            rec.writer = iface
-            kind = "bb_interface_writer_added"
-            entries = rec.writer_listeners
-        else:
-            rec.readers.append(iface)
-            kind = "bb_interface_reader_added"
-            entries = rec.reader_listeners
-        rec.info = rec.info_static = None
-        for listener, own in entries:
-            events.append((kind, getattr(listener, kind), listener, (own, serial)))
-        return iface
+                rec.readers.append(iface)
+                kind = "bb_interface_reader_added"
+                entries = rec.reader_listeners
+            rec.info = rec.info_static = None
+            for listener, own in entries:
+                events.append((kind, getattr(listener, kind), listener, (own, serial)))
+            return iface
 
-    @overload
-    def open_for_writing(self, type: type[I], id: str, owner: str | None = None) -> I: ...
-    @overload
-    def open_for_writing(self, type: str, id: str, owner: str | None = None) -> Interface: ...
-    def open_for_writing(
-        self, type: type[Interface] | str, id: str, owner: str | None = None
-    ) -> Interface:
-        """Open the writing instance of ``type::id``.
-
-        Creates the interface (zeroed, observers get *created*) if it does not exist; else
-        the private copy starts as a copy of the shared data. Listeners get *writer added*.
-
-        Raises:
-            WriterActiveError: If the interface has a writer already.
-            InterfaceVersionMismatchError: If it exists with another definition hash.
-            InterfaceNotFoundError: If ``type`` is an unknown type name.
-            ValueError: If the type name or id breaks the naming rules.
-        """
-        return self._open(type, id, owner, True)
-
-    @overload
-    def open_for_reading(self, type: type[I], id: str, owner: str | None = None) -> I: ...
-    @overload
-    def open_for_reading(self, type: str, id: str, owner: str | None = None) -> Interface: ...
-    def open_for_reading(
-        self, type: type[Interface] | str, id: str, owner: str | None = None
-    ) -> Interface:
-        """Open a reading instance of ``type::id`` (created if missing, zeroed, no writer).
-
-        Raises:
-            InterfaceVersionMismatchError: If it exists with another definition hash.
-            InterfaceNotFoundError: If ``type`` is an unknown type name.
-            ValueError: If the type name or id breaks the naming rules.
-        """
-        return self._open(type, id, owner, False)
-
-    def open_multiple_for_reading(
-        self, type_pattern: str, id_pattern: str = "*", owner: str | None = None
-    ) -> list[Interface]:
-        """Open a reader for each existing interface matching both patterns (all or none)."""
-        events: list[_Event] = []
+    def _open_targets(
+        self, type_pattern: str, id_pattern: str
+    ) -> builtins.list[tuple[type[Interface], str]]:
         with self._lock:
-            targets = [(r.cls, r.id) for r in self._matching(type_pattern, id_pattern)]
-            opened: list[Interface] = []
-            try:
-                for cls, ident in targets:
-                    opened.append(self._open_locked(cls, ident, owner, False, events))
-            except BaseException:
-                for iface in opened:
-                    self._close_locked(iface, [])
-                raise
-        self._fire(events)
-        return opened
+            return [(r.cls, r.id) for r in self._matching(type_pattern, id_pattern)]
+
+    def _batch(self) -> threading.RLock:
+        return self._lock  # one open_multiple_for_reading is atomic for everyone else
+
+    def _discard(self, iface: Interface) -> None:
+        with self._lock:
+            self._close_locked(iface, [])  # listeners never heard of it: no events
 
     # ================================================================== closing
 
@@ -255,39 +194,39 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
         Raises:
             InterfaceInvalidError: If ``iface`` belongs to another blackboard.
         """
-        events: list[_Event] = []
+        events: EventList = []
         with self._lock:
             self._close_locked(iface, events)
         self._fire(events)
 
-    def _close_locked(self, iface: Interface, events: _EventList) -> None:
-        if not iface._valid:
+    def _close_locked(self, iface: Interface, events: EventList) -> None:
+        if not iface.is_valid():
             return
-        rec = self._ifaces.get(iface._uid)
+        rec = self._ifaces.get(iface.uid())
         if rec is None or iface._m is not rec:
             raise InterfaceInvalidError(
-                f"{iface._uid} is not an instance of this blackboard", uid=iface._uid
+                f"{iface.uid()} is not an instance of this blackboard", uid=iface.uid()
             )
-        serial = iface._serial
+        serial = iface.serial()
+        binding = InstanceBinding.of(iface)
         rec.drop_instance(iface)
-        if iface._writer:
+        if iface.is_writer():
             with rec.lock:
                 rec.writer = None
-                if iface._msgq is not None:
-                    iface._msgq.flush()
+                binding.close()
             kind = "bb_interface_writer_removed"
             entries = rec.writer_listeners
         else:
             rec.readers = [r for r in rec.readers if r is not iface]
+            binding.close()
             kind = "bb_interface_reader_removed"
             entries = rec.reader_listeners
-        iface._valid = False
-        iface._msgq = None
         rec.info = rec.info_static = None
         for listener, own in entries:
             events.append((kind, getattr(listener, kind), listener, (own, serial)))
         if rec.writer is None and not rec.readers:
             del self._ifaces[rec.uid]
+            self._im.destroy(rec.uid, rec.block)
             self._removed += 1
             for obs in self._observers:
                 if obs._bbio_matches(False, rec.type_name, rec.id):
@@ -322,7 +261,7 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
         out: list[InterfaceInfo] = []
         append = out.append
         for rec in recs:
-            ts = rec.data[:16]  # bytes: no GC-tracked object for the unchanged case
+            ts = rec.data[:HEADER_SIZE]  # bytes: no GC-tracked object for the unchanged case
             info = rec.info
             if info is not None and rec.info_ts == ts:
                 append(info)
@@ -339,8 +278,8 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
                     rec.mem_serial,
                     w is not None,
                     len(rec.readers),
-                    w._owner if w is not None else "",
-                    tuple(r._owner for r in rec.readers),
+                    w.owner() if w is not None else "",
+                    tuple(r.owner() for r in rec.readers),
                 )
                 rec.info_static = static
             sec, usec = _unpack_ts(ts)
@@ -409,18 +348,13 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
     # ================================================================== listeners
 
     def _entries_of(self, iface: Interface) -> SharedInterface | None:
-        rec = self._ifaces.get(iface._uid)
-        if rec is None or iface._m is not rec or not iface._valid:
+        rec = self._ifaces.get(iface.uid())
+        if rec is None or iface._m is not rec or not iface.is_valid():
             return None
         return rec
 
     def _all_entries(self) -> Iterable[SharedInterface]:
-        return list(self._ifaces.values())
-
-    @staticmethod
-    def _fire(events: _EventList) -> None:
-        for what, fn, who, args in events:
-            call_safely(what, who, fn, *args)
+        return builtins.list(self._ifaces.values())
 
     def __repr__(self) -> str:
         return f"<LocalBlackBoard {len(self._ifaces)} interfaces>"

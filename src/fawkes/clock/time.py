@@ -6,9 +6,14 @@ import math
 import time as _time
 from functools import total_ordering
 
-__all__ = ["Time"]
+__all__ = ["Time", "sec_usec"]
 
 _USEC = 1_000_000
+
+
+def sec_usec(ns: int) -> tuple[int, int]:
+    """Nanoseconds since the epoch as ``(sec, usec)`` (what interface timestamps hold)."""
+    return ns // 1_000_000_000, (ns // 1000) % _USEC
 
 
 @total_ordering
@@ -51,8 +56,7 @@ class Time:
     @classmethod
     def now_system(cls) -> Time:
         """The current system (wall-clock) time."""
-        ns = _time.time_ns()
-        return cls(ns // 1_000_000_000, (ns // 1000) % _USEC)
+        return cls(*sec_usec(_time.time_ns()))
 
     @property
     def sec(self) -> int:

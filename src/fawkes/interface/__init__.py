@@ -7,6 +7,7 @@ and find them by name through :mod:`fawkes.interface.registry`.
 """
 
 from fawkes.interface import registry
+from fawkes.interface.binding import InstanceBinding
 from fawkes.interface.declarative import constant, field, ref
 from fawkes.interface.definition import InterfaceDef
 from fawkes.interface.field_info import FieldInfo
@@ -14,13 +15,17 @@ from fawkes.interface.interface import Interface
 from fawkes.interface.mediator import InterfaceMediator
 from fawkes.interface.message import Message
 from fawkes.interface.message_queue import MessageQueue
+from fawkes.interface.state import CopyState, Lifecycle
 from fawkes.interface.xml_loader import load_xml
 
 __all__ = [
+    "CopyState",
     "FieldInfo",
+    "InstanceBinding",
     "Interface",
     "InterfaceDef",
     "InterfaceMediator",
+    "Lifecycle",
     "Message",
     "MessageQueue",
     "constant",

@@ -18,7 +18,7 @@ from enum import IntEnum
 from types import TracebackType
 from typing import TYPE_CHECKING, Any, ClassVar
 
-from fawkes.clock.time import Time
+from fawkes.clock.time import Time, sec_usec
 from fawkes.errors import (
     InterfaceError,
     InterfaceInvalidError,
@@ -32,10 +32,13 @@ from fawkes.interface._field_access import FieldAccess
 from fawkes.interface.codec import FieldCodec
 from fawkes.interface.declarative import DefinitionMeta
 from fawkes.interface.field_info import FieldInfo
+from fawkes.interface.layout import HEADER_SIZE
 from fawkes.interface.message import Message
 from fawkes.interface.message_queue import MessageQueue
+from fawkes.interface.state import CopyState, Lifecycle
 
 if TYPE_CHECKING:
+    from fawkes.interface.binding import InstanceBinding
     from fawkes.interface.definition import InterfaceDef
     from fawkes.interface.mediator import InterfaceMediator
 
@@ -43,6 +46,13 @@ __all__ = ["Interface"]
 
 _TS = struct.Struct("=qq")
 _time_ns = _time.time_ns
+_H = HEADER_SIZE  # the two int64 of the timestamp lead every data block
+_OPEN = Lifecycle.OPEN
+_CLOCK = CopyState.CLOCK
+_GIVEN = CopyState.GIVEN
+_BUFFER = CopyState.BUFFER
+_CURRENT = CopyState.CURRENT
+_NEW = CopyState.NEW
 
 
 class Interface(FieldAccess, metaclass=DefinitionMeta):
@@ -56,6 +66,11 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
     An instance made by calling the class directly (``TestInterface()``) is *unbound*: it has a
     private copy to fill and encode (``to_bytes``) but no blackboard, so ``read()``/``write()``
     raise :class:`~fawkes.errors.InterfaceInvalidError`.
+
+    Blackboard state (id, owner, serial, role, :class:`~fawkes.interface.state.Lifecycle`,
+    message queue) is changed only through the instance's
+    :class:`~fawkes.interface.binding.InstanceBinding`; the private copy's
+    :class:`~fawkes.interface.state.CopyState` only by the instance's own methods.
     """
 
     # Set per interface class when it is created (see fawkes.interface.builder).
@@ -64,7 +79,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
     _field_infos: ClassVar[tuple[FieldInfo, ...]] = ()
     _messages: ClassVar[dict[str, type[Message]]] = {}
     _enums: ClassVar[dict[str, type[IntEnum]]] = {}
-    _size: ClassVar[int] = 16
+    _size: ClassVar[int] = HEADER_SIZE
     _hash: ClassVar[bytes] = b""
 
     _data: bytearray
@@ -73,23 +88,21 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
     __slots__ = (
         "__weakref__",
         "_auto_ts",
+        "_binding",
         "_buffers",
+        "_copy",
         "_data",
         "_id",
         "_last",
+        "_life",
         "_m",
         "_mem_serial",
-        "_msgid",
         "_msgq",
         "_owner",
         "_prev",
-        "_r_new",
         "_serial",
         "_set_called",
-        "_ts_dirty",
-        "_ts_foreign",
         "_uid",
-        "_valid",
         "_writer",
     )
 
@@ -111,33 +124,16 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         self._mem_serial = 0
         self._owner = ""
         self._writer = False
-        self._valid = False
+        self._life = Lifecycle.UNBOUND
+        self._binding: InstanceBinding | None = None
         self._m: InterfaceMediator | None = None
         self._msgq: MessageQueue | None = None
-        self._msgid = 0
         self._set_called = False
-        self._ts_dirty = False
-        self._ts_foreign = False
+        self._copy = _CURRENT
         self._last: bytearray | None = None
         self._prev: bytearray | None = None
         self._auto_ts = True
-        self._r_new = False
         self._buffers: list[bytearray] = []
-
-    def _bind(self, mediator: InterfaceMediator, ident: str, writer: bool, owner: str) -> None:
-        """Attach this instance to a blackboard's shared state (called by blackboards)."""
-        self._m = mediator
-        self._id = ident
-        self._uid = f"{type(self).type_name()}::{ident}"
-        self._writer = writer
-        self._owner = owner
-        self._mem_serial = mediator.mem_serial
-        self._valid = True
-        self._msgq = MessageQueue() if writer else None
-        with mediator.lock:
-            self._data[:] = mediator.data
-        self._last = None if writer else bytearray(self._data)
-        self._prev = None if writer else bytearray(len(self._data))
 
     # ================================================================== class introspection
 
@@ -261,11 +257,11 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
 
     def is_valid(self) -> bool:
         """False once closed, or (remote) when the connection died."""
-        return self._valid
+        return self._life is _OPEN
 
     def _mediator(self) -> InterfaceMediator:
         m = self._m
-        if m is None or not self._valid:
+        if m is None or self._life is not _OPEN:
             raise InterfaceInvalidError(
                 f"interface {self._uid or type(self).type_name()} is not valid "
                 "(closed, unbound, or its connection died)",
@@ -297,25 +293,24 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         if not self._writer:
             self._check_writer("write()")
         m = self._m
-        if m is None or not self._valid:
+        if m is None or self._life is not _OPEN:
             m = self._mediator()
         data = self._data
         lock = m.lock
         lock.acquire()
         try:
             sh = m.data
-            if self._ts_dirty:
-                changed = data[16:] != sh[16:]
+            state = self._copy
+            if state is _GIVEN:
+                changed = data[_H:] != sh[_H:]
             else:
-                if self._ts_foreign:
-                    data[0:16] = sh[0:16]
-                    self._ts_foreign = False
+                if state is _BUFFER:
+                    data[0:_H] = sh[0:_H]
                 changed = data != sh
                 if self._set_called and self._auto_ts:
                     source = m.clock.source
                     if source is None:
-                        ns = _time_ns()
-                        _TS.pack_into(data, 0, ns // 1_000_000_000, (ns // 1000) % 1_000_000)
+                        _TS.pack_into(data, 0, *sec_usec(_time_ns()))
                     else:
                         t = source.get_time()
                         _TS.pack_into(data, 0, t.sec, t.usec)
@@ -323,7 +318,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         finally:
             lock.release()
         self._set_called = False
-        self._ts_dirty = False
+        self._copy = _CLOCK
         if m.notify_writes:
             m.notify_write(self, changed)
 
@@ -337,13 +332,14 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
             InterfaceInvalidError: If the instance is closed or its connection died.
         """
         m = self._m
-        if m is None or not self._valid:
+        if m is None or self._life is not _OPEN:
             m = self._mediator()
         last = self._last
         if last is None:  # a writer reading back the shared block
             with m.lock:
                 self._data[:] = m.data
-            self._ts_foreign = False
+            if self._copy is _BUFFER:
+                self._copy = _CLOCK
             self._set_called = False
             return
         lock = m.lock
@@ -351,7 +347,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         try:
             sh = m.data
             if last == sh:
-                self._r_new = False
+                self._copy = _CURRENT
                 if self._data != last:  # local edits: back to what was read
                     self._data[:] = last
                 self._set_called = False
@@ -366,7 +362,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         self._last = fresh
         self._data[:] = fresh
         self._set_called = False
-        self._r_new = True
+        self._copy = _NEW
 
     def changed(self) -> bool:
         """Writer: a setter stored a different value since the last ``write()``.
@@ -377,12 +373,12 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
             m = self._m
             if m is None:
                 return self._set_called
-            return self._data[16:] != m.data[16:]
-        if not self._r_new:
+            return self._data[_H:] != m.data[_H:]
+        if self._copy is not _NEW:
             return False
         last, prev = self._last, self._prev
         assert last is not None and prev is not None
-        return last[16:] != prev[16:]
+        return last[_H:] != prev[_H:]
 
     def refreshed(self) -> bool:
         """Writer: a setter was called since the last ``write()``.
@@ -391,7 +387,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         """
         if self._writer:
             return self._set_called
-        if not self._r_new:
+        if self._copy is not _NEW:
             return False
         last, prev = self._last, self._prev
         assert last is not None and prev is not None
@@ -431,7 +427,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         if not isinstance(t, Time):
             raise TypeError(f"set_timestamp() expects a fawkes.clock.Time, got {t!r}")
         _TS.pack_into(self._data, 0, t.sec, t.usec)
-        self._ts_dirty = True
+        self._copy = _GIVEN
 
     # ================================================================== values
 
@@ -449,7 +445,8 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
             )
         self._data[:] = b
         self._set_called = True
-        self._ts_dirty = True
+        if self._writer:
+            self._copy = _GIVEN
 
     # ================================================================== blackboard info
 
@@ -529,13 +526,14 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         """
         self._data[:] = self._buffer(i)
         if self._writer:
-            self._ts_foreign = True
+            if self._copy is not _GIVEN:  # a given timestamp stays given
+                self._copy = _BUFFER
             self._set_called = True
 
     def compare_buffers(self, i: int) -> int:
         """Compare the private copy's fields with buffer ``i``: 0 if equal, else -1 or 1."""
-        a = bytes(self._data[16:])
-        b = bytes(self._buffer(i)[16:])
+        a = bytes(self._data[_H:])
+        b = bytes(self._buffer(i)[_H:])
         return 0 if a == b else (-1 if a < b else 1)
 
     def buffer_timestamp(self, i: int) -> Time:
@@ -561,7 +559,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
                 uid=self._uid,
             )
         m = self._m
-        if m is None or not self._valid:
+        if m is None or self._life is not _OPEN:
             m = self._mediator()
         return m.transmit(self, msg)
 
@@ -576,10 +574,6 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         msgid = self._mediator().transmit(self, copy)
         msg._id = msgid
         return msgid
-
-    def _next_msgid(self) -> int:
-        self._msgid += 1
-        return self._msgid
 
     def _queue(self, what: str) -> MessageQueue:
         q = self._msgq
@@ -632,5 +626,5 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
 
     def __repr__(self) -> str:
         role = "writer" if self._writer else "reader"
-        state = "" if self._valid else ", invalid"
+        state = "" if self._life is _OPEN else ", invalid"
         return f"<{type(self).type_name()} {self._uid or '(unbound)'} {role}{state}>"

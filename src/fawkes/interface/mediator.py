@@ -3,8 +3,9 @@
 An :class:`~fawkes.interface.Interface` instance owns its private copy; everything shared by
 the instances of one uid — the shared block, its lock, the writer's message queue, the
 listeners — is kept by the blackboard in one object per uid that satisfies this protocol.
-The local blackboard, the remote blackboard and the shared-memory blackboard each provide
-their own, so an instance works the same whatever blackboard it came from.
+The local blackboard and the two remote blackboards each provide their own, so an instance
+works the same whatever blackboard it came from. Mediators change an instance's state only
+through its :class:`~fawkes.interface.binding.InstanceBinding`.
 """
 
 from __future__ import annotations

@@ -19,12 +19,13 @@ from typing import TYPE_CHECKING, Any
 
 import zenoh
 
+from fawkes.blackboard.core import MessageManager
 from fawkes.blackboard.notifier import ListenerEntries, call_safely
 from fawkes.clock.clock import Clock
 from fawkes.errors import (
     NetworkError,
-    NoWritingInstanceError,
 )
+from fawkes.interface.binding import InstanceBinding, mark_enqueued, mark_relayed
 from fawkes.net.frames import (
     DataFrame,
     DataMatcher,
@@ -59,6 +60,7 @@ class RemoteShared(ListenerEntries):
         "lock",
         "matcher",
         "mem_serial",
+        "messages",
         "msg_pub",
         "msg_source",
         "readers",
@@ -93,6 +95,7 @@ class RemoteShared(ListenerEntries):
         self.lock = threading.Lock()
         self.mem_serial = 0
         self.clock = clock
+        self.messages = MessageManager(clock)
         self.session = session
         self.closer = closer
         self.writer: Interface | None = None
@@ -115,7 +118,9 @@ class RemoteShared(ListenerEntries):
         pub = self.write_pub
         if pub is None or iface is not self.writer:
             return
-        frame = encode_data(self.type_name, self.id, self.hash, iface._serial, iface._data, changed)
+        frame = encode_data(
+            self.type_name, self.id, self.hash, iface.serial(), iface.to_bytes(), changed
+        )
         try:
             pub.put(frame, source_info=self.write_source)
         except zenoh.ZError as e:
@@ -123,37 +128,28 @@ class RemoteShared(ListenerEntries):
 
     def transmit(self, iface: Interface, msg: Message) -> int:
         """Send ``msg`` from the reader ``iface`` to the (served) writer; returns its id."""
-        self.cls._check_sendable(msg, self.uid)
+        mm = self.messages
+        mm.check(self.cls, self.uid, msg)
         mcls = type(msg)
         if not self.state.get("has_writer"):
-            raise NoWritingInstanceError(
-                f"cannot enqueue {mcls.__name__}: {self.uid} has no writer", uid=self.uid
-            )
+            raise mm.no_writer(self.uid, msg)
         pub = self.msg_pub
         if pub is None:
             raise NetworkError(f"{self.uid}: not connected")
-        iface._msgid += 1
-        msgid = iface._msgid
-        source = self.clock.source
-        if source is None:
-            ns = _time_ns()
-            sec, usec = ns // 1_000_000_000, (ns // 1000) % 1_000_000
-        else:
-            t = source.get_time()
-            sec, usec = t.sec, t.usec
-        msg._mark_enqueued(msgid, iface._serial, sec, usec)
+        msgid = mm.stamp(iface, msg)
+        serial = iface.serial()
         frame = encode_message(
             self.type_name,
             self.id,
             self.hash,
             mcls.__name__,
-            iface._serial,
-            iface._serial,
-            msg._source_id,
+            serial,
+            serial,
+            msg.source_id(),
             msgid,
-            msg._hops,
-            msg._sender_thread,
-            msg._data,
+            msg.hops(),
+            msg.sender_thread_name(),
+            msg.to_bytes(),
         )
         try:
             pub.put(frame, source_info=self.msg_source)
@@ -270,7 +266,7 @@ class RemoteShared(ListenerEntries):
     def on_message(self, frame: MessageFrame) -> None:
         """A message for this client's writer: listeners (veto), then its queue."""
         w = self.writer
-        if w is None or w._serial != frame.target:
+        if w is None or w.serial() != frame.target:
             raise NetworkError(f"message for {self.uid} writer {frame.target}, not open here")
         if frame.hash != self.hash:
             raise NetworkError(f"message frame for {self.uid} has a wrong hash")
@@ -284,10 +280,9 @@ class RemoteShared(ListenerEntries):
             )
         msg = mcls()
         msg.from_bytes(frame.block)
-        sec, usec = _TS.unpack_from(msg._data, 0)
-        msg._mark_enqueued(frame.msgid, frame.sender, sec, usec, frame.source)
-        msg._hops = min(255, frame.hops + 1)
-        msg._sender_thread = frame.sender_thread or "Unknown"
+        sec, usec = _TS.unpack_from(frame.block, 0)
+        mark_enqueued(msg, frame.msgid, frame.sender, sec, usec, frame.source)
+        mark_relayed(msg, min(255, frame.hops + 1), frame.sender_thread)
         for listener, own in self.msg_listeners:
             ok = call_safely(
                 "bb_interface_message_received",
@@ -299,6 +294,5 @@ class RemoteShared(ListenerEntries):
             if ok is False:
                 return
         with self.lock:
-            queue = w._msgq
-            if self.writer is w and queue is not None:
-                queue.append(msg)
+            if self.writer is w:
+                InstanceBinding.of(w).deliver(msg)

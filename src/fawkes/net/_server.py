@@ -54,6 +54,9 @@ from fawkes.errors import (
     WriterActiveError,
 )
 from fawkes.interface import registry
+from fawkes.interface.binding import forward_message, mark_relayed, mediator_of, shared_block
+from fawkes.interface.interface import Interface
+from fawkes.interface.layout import HEADER_SIZE
 from fawkes.net.frames import (
     ZERO_SERIAL,
     data_header,
@@ -67,7 +70,6 @@ from fawkes.net.keys import Keys
 from fawkes.net.session import source_of, undeclare
 
 if TYPE_CHECKING:
-    from fawkes.interface.interface import Interface
     from fawkes.interface.message import Message
 
 __all__ = ["BlackBoardServer", "error_reply", "info_to_json"]
@@ -110,12 +112,8 @@ def _state(iface: Interface) -> dict[str, Any]:
 
 def _shared_block(iface: Interface) -> tuple[bytes, uuid.UUID]:
     """The shared block of ``iface``'s uid and the serial of its writer (zeros if none)."""
-    m = iface._mediator()
-    with m.lock:
-        block = bytes(m.data)
-    w = getattr(m, "writer", None)
-    serial = getattr(w, "_serial", None)
-    return block, serial if isinstance(serial, uuid.UUID) else ZERO_SERIAL
+    block, serial = shared_block(iface)
+    return block, serial if serial is not None else ZERO_SERIAL
 
 
 class _Proxy:
@@ -195,7 +193,7 @@ class _Export(BlackBoardInterfaceListener):
         """The cached frame header for the current writer (its serial is in the header)."""
         heads = self.heads
         if heads[0] is not writer:
-            serial = getattr(writer, "_serial", None)
+            serial = writer.serial() if isinstance(writer, Interface) else None
             sb = serial.bytes if isinstance(serial, uuid.UUID) else ZERO_SERIAL.bytes
             size = self.cls.data_size()
             heads = self.heads = (
@@ -207,12 +205,12 @@ class _Export(BlackBoardInterfaceListener):
 
     def bb_interface_data_refreshed(self, iface: Interface) -> None:
         pub = self.data_pub
-        m = iface._m
+        m = mediator_of(iface)
         if pub is None or m is None:
             return
         with m.lock:
             block = bytes(m.data)
-        changed = block[16:] != self.last[16:]
+        changed = block[HEADER_SIZE:] != self.last[HEADER_SIZE:]
         self.last = block
         try:
             pub.put(
@@ -260,7 +258,7 @@ class _Forward(BlackBoardInterfaceListener):
             msg.id(),
             msg.hops(),
             msg.sender_thread_name(),
-            msg._data,
+            msg.to_bytes(),
         )
         self.server.session.put(
             self.key,
@@ -695,14 +693,12 @@ class BlackBoardServer:
             )
         msg = mcls()
         msg.from_bytes(frame.block)
-        msg._hops = min(255, frame.hops + 1)
-        msg._sender_thread = frame.sender_thread or "Unknown"
+        mark_relayed(msg, min(255, frame.hops + 1), frame.sender_thread)
         with proxy.lock:
             if not iface.is_valid():
                 return
-            iface._msgid = frame.msgid - 1
             try:
-                iface.msgq_enqueue(msg)
+                forward_message(iface, msg, frame.msgid)
             except FawkesError as e:
                 _log.warning(
                     "network: remote message %s not delivered: %s", frame.message_type, str(e)

@@ -56,6 +56,7 @@ from fawkes.errors import (
     WriterActiveError,
 )
 from fawkes.interface import registry
+from fawkes.interface.binding import InstanceBinding, mediator_of
 from fawkes.interface.interface import Interface
 from fawkes.net._errors import remote_error
 from fawkes.net._mirror import RemoteShared
@@ -294,7 +295,7 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
             with self._lock:
                 for m in self._mirrors.values():
                     for i in m.instances():
-                        i._valid = False
+                        InstanceBinding.of(i).lose()
             return
         self._present = True
         if self._seen and not self._alive.is_set():
@@ -313,7 +314,7 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
             for m in mirrors:
                 m.seq = 0
                 for iface in m.instances():
-                    if iface._valid or not self._present:
+                    if iface.is_valid() or not self._present:
                         continue
                     try:
                         self._reopen(m, iface)
@@ -327,21 +328,22 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
 
     def _reopen(self, m: RemoteShared, iface: Interface) -> None:
         data = None
-        if iface._writer:
+        writer = iface.is_writer()
+        if writer:
             with m.lock:
                 data = base64.b64encode(bytes(m.data)).decode("ascii")
-        reply = self._open_request(m, iface._id, iface._owner, iface._writer, data)
+        reply = self._open_request(m, iface.id(), iface.owner(), writer, data)
         with self._lock:
-            old = iface._serial
-            iface._serial = uuid.UUID(hex=reply["serial"])
+            old = iface.serial()
+            serial = uuid.UUID(hex=reply["serial"])
             if iface is m.writer:
-                m.writer_serial = iface._serial.bytes
-            iface._mem_serial = m.mem_serial = int(reply["mem_serial"])
-            if not iface._writer:  # the next read() reports what changed meanwhile
+                m.writer_serial = serial.bytes
+            m.mem_serial = int(reply["mem_serial"])
+            if not writer:  # the next read() reports what changed meanwhile
                 self._take_data(m, reply, force=True)
             m.set_state(int(reply["seq"]), reply["state"])
-            iface._valid = True
-        _log.debug("network: re-opened %s (serial %s -> %s)", iface.uid(), old, iface._serial)
+            InstanceBinding.of(iface).restore(serial, m.mem_serial)
+        _log.debug("network: re-opened %s (serial %s -> %s)", iface.uid(), old, serial)
 
     # ================================================================== requests
 
@@ -460,10 +462,11 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
             m, new = self._mirror(cls, ident)
             try:
                 if writer and m.writer is not None:
+                    w = m.writer.owner()
                     raise WriterActiveError(
-                        f"interface {m.uid} already has a writer (owner '{m.writer._owner}')",
+                        f"interface {m.uid} already has a writer (owner '{w}')",
                         uid=m.uid,
-                        writer=m.writer._owner,
+                        writer=w,
                     )
                 reply = self._open_request(m, ident, owner_name, writer)
             except BaseException:
@@ -475,11 +478,12 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
                 self._take_data(m, reply, force=new)
                 m.set_state(int(reply["seq"]), reply["state"])
                 iface = cls()
-                iface._serial = uuid.UUID(hex=reply["serial"])
-                iface._bind(m, ident, writer, owner_name)
+                InstanceBinding.open(
+                    iface, m, ident, writer, owner_name, uuid.UUID(hex=reply["serial"])
+                )
                 if writer:
                     m.writer = iface
-                    m.writer_serial = iface._serial.bytes
+                    m.writer_serial = iface.serial().bytes
                     m.write_pub = self._session.declare_publisher(
                         self.keys.iface("write", m.type_name, ident),
                         congestion_control=zenoh.CongestionControl.BLOCK,
@@ -541,18 +545,17 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
         """Forget ``iface`` locally (caller holds no lock)."""
         with self._lock:
             m.drop_instance(iface)
+            binding = InstanceBinding.of(iface)
             if iface is m.writer:
                 with m.lock:
                     m.writer = None
                     m.writer_serial = b""
-                    if iface._msgq is not None:
-                        iface._msgq.flush()
+                    binding.close()
                 undeclare(self._writer_tokens.pop(m.uid, None), m.write_pub)
                 m.write_pub = None
             else:
                 m.readers = [r for r in m.readers if r is not iface]
-            iface._valid = False
-            iface._msgq = None
+                binding.close()
 
     def _forget(self, m: RemoteShared) -> None:
         with self._lock:
@@ -561,18 +564,18 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
                 m.undeclare()
 
     def _close_instance(self, iface: Interface) -> None:
-        m = iface._m
+        m = mediator_of(iface)
         if not isinstance(m, RemoteShared) or self._mirrors.get(m.uid) is not m:
-            if iface._valid:
+            if iface.is_valid():
                 raise InterfaceInvalidError(
-                    f"{iface._uid} is not an instance of this remote blackboard", uid=iface._uid
+                    f"{iface.uid()} is not an instance of this remote blackboard", uid=iface.uid()
                 )
             return
         with self._ops:
             if all(i is not iface for i in m.instances()):
                 return
-            serial = iface._serial
-            was_valid = iface._valid
+            serial = iface.serial()
+            was_valid = iface.is_valid()
             self._drop(m, iface)
             if was_valid and self._alive.is_set():
                 try:
@@ -580,7 +583,7 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
                         "close", {"client": self.client_id, "serial": serial.hex, "zid": self.zid}
                     )
                 except FawkesError as e:
-                    _log.warning("network: closing %s remotely failed: %s", iface._uid, str(e))
+                    _log.warning("network: closing %s remotely failed: %s", iface.uid(), str(e))
             self._forget(m)
 
     # ================================================================== listing
@@ -670,8 +673,8 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
     # ================================================================== listeners
 
     def _entries_of(self, iface: Interface) -> RemoteShared | None:
-        m = self._mirrors.get(iface._uid)
-        if m is None or iface._m is not m or all(i is not iface for i in m.instances()):
+        m = self._mirrors.get(iface.uid())
+        if m is None or mediator_of(iface) is not m or all(i is not iface for i in m.instances()):
             return None
         return m
 

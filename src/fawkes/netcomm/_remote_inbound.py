@@ -22,9 +22,12 @@ import logging
 import threading
 import time as _time
 import uuid
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from fawkes.blackboard.core import MessageManager
 from fawkes.blackboard.interface_listener import BlackBoardInterfaceListener
+from fawkes.blackboard.notifier import call_safely
+from fawkes.clock.time import sec_usec
 from fawkes.errors import (
     BlackBoardError,
     FawkesError,
@@ -34,6 +37,7 @@ from fawkes.errors import (
     UnknownTypeError,
     WriterActiveError,
 )
+from fawkes.interface.binding import InstanceBinding, mark_enqueued, mark_relayed
 from fawkes.netcomm._remote_instance import RemoteInstance
 from fawkes.netcomm.bb_messages import (
     DataMessage,
@@ -126,15 +130,6 @@ def open_error(code: int, uid: str, writer: bool) -> FawkesError:
             type_name=uid.split("::", 1)[0],
         )
     return BlackBoardError(f"opening {uid} {what} failed on the server (code {code})", uid=uid)
-
-
-def _call(what: str, listener: object, fn: Any, *args: object) -> object:
-    try:
-        return fn(*args)
-    except Exception:
-        name = getattr(listener, "bbil_name", type(listener).__name__)
-        _log.exception("%s of %s raised an exception (ignored)", what, name)
-        return None
 
 
 class RemoteInbound(FawkesNetworkClientHandler):
@@ -310,12 +305,13 @@ class RemoteInbound(FawkesNetworkClientHandler):
             bb._dialect or Dialect.MASTER,
         )
         reused = pend.reuse
-        iface = reused if reused is not None else cls()
-        kept = bytes(iface._data) if reused is not None and pend.writer else None
-        iface._bind(m, pend.ident, pend.writer, pend.owner)
-        if kept is not None:  # a re-opened writer keeps what it holds: write() publishes it
-            iface._data[:] = kept
-        iface._serial = msg.serial
+        binding = InstanceBinding.find(reused) if reused is not None else None
+        if reused is not None and binding is not None:
+            iface = reused  # a re-opened writer keeps what it holds: write() publishes it
+            binding.rebind(m, msg.serial)
+        else:
+            iface = cls()
+            InstanceBinding.open(iface, m, pend.ident, pend.writer, pend.owner, msg.serial)
         m.iface = iface
         with bb._req_lock:
             abandoned = pend.abandoned
@@ -412,8 +408,8 @@ class RemoteInbound(FawkesNetworkClientHandler):
         args: tuple[object, ...],
     ) -> None:
         for listener, own in entries:
-            if own._valid:
-                _call(what, listener, getattr(listener, what), own, *args)
+            if own.is_valid():
+                call_safely(what, listener, getattr(listener, what), own, *args)
 
     def _rw_event(self, msgid: int, msg: EventSerialMessage) -> None:
         m = self._instance(msg.serial)
@@ -451,10 +447,9 @@ class RemoteInbound(FawkesNetworkClientHandler):
         sec = int.from_bytes(mm.data[0:8], "little", signed=True) if len(mm.data) >= 16 else 0
         usec = int.from_bytes(mm.data[8:16], "little", signed=True) if len(mm.data) >= 16 else 0
         if sec == 0 and usec == 0:  # C++ remote readers send no enqueue time: stamp arrival
-            ns = _time.time_ns()
-            sec, usec = ns // 1_000_000_000, (ns // 1000) % 1_000_000
-        msg._mark_enqueued(mm.msgid, mm.source, sec, usec, source=mm.source)
-        msg._hops = mm.hops + 1  # one more hop: through this proxy, as the C++ proxy counts
+            sec, usec = sec_usec(_time.time_ns())
+        mark_enqueued(msg, mm.msgid, mm.source, sec, usec, mm.source)
+        mark_relayed(msg, mm.hops + 1)  # one more hop: through this proxy, as C++ counts
         entries = m.msg_listeners
         if entries:
             self._bb._events.put(lambda: self._deliver(m, msg, entries))
@@ -464,9 +459,9 @@ class RemoteInbound(FawkesNetworkClientHandler):
     @staticmethod
     def _enqueue(m: RemoteInstance, msg: Message) -> None:
         iface = m.iface
-        q = iface._msgq if iface is not None and iface._valid else None
-        if q is not None:
-            q.append(msg)
+        binding = InstanceBinding.find(iface) if iface is not None else None
+        if binding is not None:
+            binding.deliver(msg)
 
     def _deliver(
         self,
@@ -474,17 +469,8 @@ class RemoteInbound(FawkesNetworkClientHandler):
         msg: Message,
         entries: tuple[tuple[BlackBoardInterfaceListener, Interface], ...],
     ) -> None:
-        for listener, own in entries:
-            ok = _call(
-                "bb_interface_message_received",
-                listener,
-                listener.bb_interface_message_received,
-                own,
-                msg,
-            )
-            if ok is False:
-                return
-        self._enqueue(m, msg)
+        if MessageManager.dispatch(entries, msg):
+            self._enqueue(m, msg)
 
     def _iface_event(self, created: bool, msg: InterfaceEventMessage) -> None:
         observers = self._bb._observers_of(created, msg.type, msg.id)
@@ -494,6 +480,6 @@ class RemoteInbound(FawkesNetworkClientHandler):
 
         def fire() -> None:
             for o in observers:
-                _call(what, o, getattr(o, what), msg.type, msg.id)
+                call_safely(what, o, getattr(o, what), msg.type, msg.id)
 
         self._bb._events.put(fire)

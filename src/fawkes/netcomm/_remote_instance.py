@@ -10,17 +10,17 @@ published, and :meth:`RemoteInstance.notify_write` sends it to the server.
 from __future__ import annotations
 
 import threading
-import time as _time
 import uuid
 from typing import TYPE_CHECKING, Any
 
+from fawkes.blackboard.core import MessageManager
 from fawkes.blackboard.notifier import ListenerEntries
 from fawkes.clock.clock import Clock
 from fawkes.errors import (
     InterfaceInvalidError,
     NetworkError,
-    NoWritingInstanceError,
 )
+from fawkes.interface.binding import mark_enqueued
 from fawkes.netcomm.bb_messages import data_frame_prefix
 from fawkes.netcomm.dialect import Dialect, serial_to_u32
 from fawkes.netcomm.ids import BBMsg
@@ -84,6 +84,7 @@ class RemoteInstance(ListenerEntries):
         self.mem_serial = mem_serial
         self.notify_writes = True
         self.clock = clock
+        self.messages = MessageManager(clock)
         self.iface: Any = None
         self.key = serial.bytes
         size = cls.data_size()
@@ -120,23 +121,15 @@ class RemoteInstance(ListenerEntries):
             NoWritingInstanceError: If the interface has no writer.
             InterfaceInvalidError: If the connection is gone.
         """
-        self.cls._check_sendable(msg, self.uid)
-        mcls = type(msg)
+        mm = self.messages
+        mm.check(self.cls, self.uid, msg)
         if not self.has_w:
-            raise NoWritingInstanceError(
-                f"cannot enqueue {mcls.__name__}: {self.uid} has no writer", uid=self.uid
-            )
-        iface._msgid += 1
-        msgid = iface._msgid
+            raise mm.no_writer(self.uid, msg)
+        msgid = mm.stamp(iface, msg)
         if self.dialect is Dialect.V1_3:  # as a 1.3.0 reader proxy numbers: serial << 16 | n
             msgid = (((serial_to_u32(self.serial) or 0) << 16) | (msgid & 0xFFFF)) & 0xFFFFFFFF
-        source = self.clock.source
-        if source is None:
-            ns = _time.time_ns()
-            msg._mark_enqueued(msgid, iface._serial, ns // 1_000_000_000, (ns // 1000) % 1_000_000)
-        else:
-            t = source.get_time()
-            msg._mark_enqueued(msgid, iface._serial, t.sec, t.usec)
+            t = msg.time_enqueued()
+            mark_enqueued(msg, msgid, iface.serial(), t.sec, t.usec)
         try:
             self.bb._send_message(self.serial, msg)
         except NetworkError as e:
@@ -158,7 +151,7 @@ class RemoteInstance(ListenerEntries):
     def writer_name(self) -> str:
         """This instance's owner if it is the writer, ``"remote"`` for another, else ``""``."""
         if self.writer:
-            return str(self.iface._owner) if self.iface is not None else ""
+            return str(self.iface.owner()) if self.iface is not None else ""
         return REMOTE_OWNER if self.has_w else ""
 
     def reader_names(self) -> list[str]:

@@ -51,6 +51,7 @@ from fawkes.errors import (
     NetworkError,
 )
 from fawkes.interface import registry
+from fawkes.interface.binding import InstanceBinding, mediator_of
 from fawkes.interface.interface import Interface
 from fawkes.netcomm._event_thread import EventThread
 from fawkes.netcomm._remote_inbound import PendingList, PendingOpen, RemoteInbound
@@ -197,7 +198,9 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
                 if self._closed:
                     return
                 try:
-                    self._open(type(iface), iface._id, iface._owner, iface._writer, reuse=iface)
+                    self._open(
+                        type(iface), iface.id(), iface.owner(), iface.is_writer(), reuse=iface
+                    )
                 except Exception as e:
                     _log.info("re-opening %s after reconnecting failed: %s", iface.uid(), e)
                     failed.append(iface)
@@ -364,8 +367,8 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
         if iface is None:
             self.shutdown()
             return
-        m = iface._m
-        if not iface._valid:
+        m = mediator_of(iface)
+        if not iface.is_valid():
             with self._lock:  # closed while lost: not re-opened either
                 self._lost = [i for i in self._lost if i is not iface]
             return
@@ -386,12 +389,9 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
     @staticmethod
     def _invalidate(m: RemoteInstance) -> None:
         iface = m.iface
-        if iface is None:
-            return
-        iface._valid = False
-        if iface._msgq is not None:
-            iface._msgq.flush()
-            iface._msgq = None
+        binding = InstanceBinding.find(iface) if iface is not None else None
+        if binding is not None:
+            binding.lose(drop_queue=True)
 
     # ================================================================== listing
 
@@ -420,8 +420,8 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
         uid = f"{e.type}::{e.id}"
         with self._lock:
             mine = [m for m in self._instances.values() if m.uid == uid and m.iface is not None]
-        my_writer = next((m.iface._owner for m in mine if m.writer), None)
-        my_readers = [m.iface._owner for m in mine if not m.writer]
+        my_writer = next((m.iface.owner() for m in mine if m.writer), None)
+        my_readers = [m.iface.owner() for m in mine if not m.writer]
         writer = my_writer if my_writer is not None else (REMOTE_OWNER if e.has_writer else "")
         others = max(0, e.num_readers - len(my_readers))
         return InterfaceInfo(
@@ -469,8 +469,8 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
     # ================================================================== listeners
 
     def _entries_of(self, iface: Interface) -> RemoteInstance | None:
-        m = iface._m
-        if isinstance(m, RemoteInstance) and m.bb is self and iface._valid:
+        m = mediator_of(iface)
+        if isinstance(m, RemoteInstance) and m.bb is self and iface.is_valid():
             return m
         return None
 

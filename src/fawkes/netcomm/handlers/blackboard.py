@@ -50,6 +50,7 @@ from fawkes.errors import (
     WriterActiveError,
 )
 from fawkes.interface import registry
+from fawkes.interface.binding import forward_message, mark_relayed, mediator_of
 from fawkes.netcomm.bb_messages import (
     DataMessage,
     EventSerialMessage,
@@ -182,7 +183,7 @@ class _Served:
             self.changed_prefix = None
         # The blackboard's shared block of the uid (the InterfaceMediator's ``data`` and
         # ``lock``): data frames carry a snapshot of it, taken once per frame.
-        self.shared: Any = iface._m
+        self.shared: Any = mediator_of(iface)
 
 
 class _ServedListener(BlackBoardInterfaceListener):
@@ -527,11 +528,12 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
         except (UnknownTypeError, ValueError) as e:
             _log.warning("message from client %d for %s ignored: %s", client_id, iface.uid(), e)
             return
-        msg._hops = mm.hops
-        if mm.msgid > 0:
-            iface._msgid = mm.msgid - 1  # the id the remote reader gave it is kept
+        mark_relayed(msg, mm.hops)
         try:
-            iface.msgq_enqueue(msg)
+            if mm.msgid > 0:  # the id the remote reader gave it is kept
+                forward_message(iface, msg, mm.msgid)
+            else:
+                iface.msgq_enqueue(msg)
         except NoWritingInstanceError:
             _log.info("message %s for %s dropped: no writer", mm.msg_type, iface.uid())
         except FawkesError as e:
