@@ -138,7 +138,7 @@ class Application:
         try:
             if not self.config.get_value("/fawkes/network/enable", False):
                 return None
-            from fawkes.net.hub import NetworkHub  # the network sits above the application
+            from fawkes.net.hub import NetworkHub  # lazy: Zenoh is an optional extra
 
             return NetworkHub(self)
         except Exception as e:  # unusable settings or Zenoh missing: run without the network

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterator
+from pathlib import Path
 
 import httpx2 as httpx
 import pytest
@@ -419,9 +420,54 @@ def test_openapi(client: TestClient) -> None:
     json.dumps(spec)
 
 
-def test_demo_map_fallback(client: TestClient) -> None:
-    m = client.get("/api/demo/map").json()
-    assert m["name"] == "office" and len(m["bounds"]) == 4 and m["polygons"]
+def test_demo_map_is_a_route_of_the_sim_plugin() -> None:
+    """The core web view serves no demo map; the sim adds ``/api/demo/map`` (WebviewAspect)."""
+    running = start_app("webview")
+    try:
+        _check_demo_map(running)
+    finally:
+        running.app.stop()
+
+
+def _check_demo_map(running: Running) -> None:
+    client = TestClient(running.thread.server.app, base_url=running.url)
+    r = client.get("/api/demo/map")
+    assert r.status_code == 404 and r.json()["error"] == "no API route /api/demo/map"
+    pm = running.app.plugin_manager
+    pm.load("sim")
+    try:
+        m = client.get("/api/demo/map").json()
+        assert m["name"] == "office" and len(m["bounds"]) == 4 and m["polygons"]
+        assert "/api/demo/map" in client.get("/api/openapi.json").json()["paths"]
+        running.app.config.set_string("/demo/map", "no-such-map-here")
+        r = client.get("/api/demo/map")
+        assert r.status_code == 404 and r.json()["error"].startswith("no demo map: ")
+        running.app.config.erase("/demo/map")
+        assert client.get("/api/demo/map").json()["name"] == "office"
+    finally:
+        pm.unload("sim")
+    assert client.get("/api/demo/map").status_code == 404
+
+
+def test_demo_map_cache_is_per_application(tmp_path: Path) -> None:
+    """Two applications in one process, two maps: each sim serves its own."""
+    from fawkes.plugins._demo.map import resolve_map_path
+    from fawkes.plugins.sim.web import SimMapWebThread
+
+    small = tmp_path / "small.yaml"
+    small.write_text(resolve_map_path("office").read_text().replace("name: office", "name: small"))
+    served = []
+    for spec in ("office", str(small)):
+        cfg = Configuration()
+        cfg.set_string("/demo/map", spec)
+        with Application(cfg) as app:
+            app.plugin_manager.load("sim")
+            (thread,) = [
+                t for t in app.plugin_manager.threads_of("sim") if isinstance(t, SimMapWebThread)
+            ]
+            served.append(thread.map_data()["name"])
+            assert thread.map_data() is thread.map_data()  # kept, not rebuilt per request
+    assert served == ["office", "small"]
 
 
 # ---------------------------------------------------------------------- WebviewAspect

@@ -21,7 +21,7 @@ from __future__ import annotations
 import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any
 
 from fawkes.aspect.aspect import Aspect, AspectIniFin, AspectResource
 
@@ -161,8 +161,8 @@ class WebviewAspect(Aspect):
         webview_registry: The registry (given when the aspect is initialised).
     """
 
-    webview_routes: ClassVar[Sequence[Any]] = ()
-    webview_nav: ClassVar[Sequence[WebviewNavEntry]] = ()
+    webview_routes: Sequence[Any] = ()
+    webview_nav: Sequence[WebviewNavEntry] = ()
     webview_registry = AspectResource[WebviewRegistry]("WebviewAspect")
 
 

@@ -263,15 +263,15 @@ def _free_name(name: str, directory: Path) -> str | None:
 
 
 def _run_with(args: argparse.Namespace, config: Any, launch: Any = None) -> int:
+    from fawkes._names import check_instance_name, host_name
     from fawkes.app import Application
     from fawkes.control import (
         ControlHandlers,
         UnixControlClient,
         UnixControlServer,
-        host_name,
         socket_path,
     )
-    from fawkes.control.paths import check_instance_name, runtime_dir
+    from fawkes.control.paths import runtime_dir
     from fawkes.errors import FawkesError, PluginError
 
     given = args.name or (launch.name if launch is not None else None)

@@ -53,8 +53,8 @@ def add_parser(subparsers: Subparsers) -> None:
 
 
 def _instance(args: argparse.Namespace) -> str:
+    from fawkes._names import check_instance_name, host_name
     from fawkes.control.client import running_instances
-    from fawkes.control.paths import check_instance_name, host_name
 
     if args.instance:
         return check_instance_name(args.instance)

@@ -1,7 +1,8 @@
 """The control endpoint: how ``fawkes`` tools talk to a running instance.
 
-:class:`ControlHandlers` answers JSON requests about an :class:`~fawkes.app.Application`
-(plugins, blackboard, configuration, log, statistics) independently of any transport;
+:class:`ControlHandlers` answers JSON requests about a :class:`ControlTarget` (the services
+of an :class:`~fawkes.app.Application`: plugins, blackboard, configuration, log, statistics)
+independently of any transport;
 :class:`UnixControlServer` serves them on a Unix socket in the runtime dir
 (``$XDG_RUNTIME_DIR/fawkes/<instance>.sock``, else ``/tmp/fawkes-<uid>/<instance>.sock``) and
 :class:`UnixControlClient` is its client. The protocol is in :mod:`fawkes.control.protocol`;
@@ -18,6 +19,7 @@ from fawkes.control.handlers import (
     OPERATIONS,
     STREAM_OPERATIONS,
     ControlHandlers,
+    ControlTarget,
     handle_request,
 )
 from fawkes.control.paths import (
@@ -40,6 +42,7 @@ __all__ = [
     "BlackBoardWatch",
     "ConfigWatch",
     "ControlHandlers",
+    "ControlTarget",
     "LogFollow",
     "Stream",
     "StreamEnd",

@@ -16,7 +16,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from fawkes.control.paths import check_instance_name, runtime_dir, socket_path, socket_paths
+from fawkes._names import check_instance_name
+from fawkes.control.paths import runtime_dir, socket_path, socket_paths
 from fawkes.control.protocol import MAX_RESPONSE_BYTES, LineReader, encode
 from fawkes.errors import ControlError, NetworkError
 

@@ -1,8 +1,10 @@
 """The control operations of a running instance, independent of the transport.
 
 :class:`ControlHandlers` answers requests (see :mod:`fawkes.control.protocol`) about one
-:class:`~fawkes.app.Application`; the Unix-socket server (:mod:`fawkes.control.unix`) and, later,
-the network layer only move requests and responses. ``handle`` never raises: a bad request or a
+:class:`ControlTarget`: the services of a running instance (an :class:`~fawkes.app.Application`
+is one; the control room does not import the application, which sits above it). The
+Unix-socket server (:mod:`fawkes.control.server`) and the network layer (:mod:`fawkes.net`)
+only move requests and responses. ``handle`` never raises: a bad request or a
 failing operation gives an error response naming the problem, and an unexpected exception is
 logged with its traceback and answered with kind ``InternalError``.
 
@@ -32,7 +34,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Mapping
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 from fawkes import __version__
 from fawkes.control import blackboard_ops, config_ops
@@ -51,9 +53,18 @@ from fawkes.logging.level import LogLevel
 from fawkes.plugin.loader import check_plugin_name
 
 if TYPE_CHECKING:
-    from fawkes.app import Application
+    from fawkes.blackboard.blackboard import BlackBoard
+    from fawkes.config.configuration import Configuration
+    from fawkes.logging.logger import Logger
+    from fawkes.plugin.manager import PluginManager
 
-__all__ = ["OPERATIONS", "STREAM_OPERATIONS", "ControlHandlers", "handle_request"]
+__all__ = [
+    "OPERATIONS",
+    "STREAM_OPERATIONS",
+    "ControlHandlers",
+    "ControlTarget",
+    "handle_request",
+]
 
 #: Streaming operations (answered with a stream of events).
 STREAM_OPERATIONS: frozenset[str] = frozenset({"bb.watch", "config.watch", "log.follow"})
@@ -131,15 +142,52 @@ def _message(e: BaseException) -> str:
     return str(e) or type(e).__name__
 
 
+class ControlTarget(Protocol):
+    """What the control operations act on: the services of one running instance.
+
+    :class:`~fawkes.app.Application` satisfies it; the handlers (and the network hub, which
+    serves them) take the services, not the application, so ``fawkes.control`` and
+    ``fawkes.net`` sit below ``fawkes.app`` without an import cycle.
+    """
+
+    @property
+    def config(self) -> Configuration:
+        """The configuration (``config.*`` operations read and change it)."""
+        ...
+
+    @property
+    def blackboard(self) -> BlackBoard:
+        """The blackboard (``bb.*`` operations)."""
+        ...
+
+    @property
+    def logger(self) -> Logger:
+        """The logger (``log``, ``log.follow``; unexpected failures are logged here)."""
+        ...
+
+    @property
+    def plugin_manager(self) -> PluginManager:
+        """The plugin manager (``plugin.*`` operations)."""
+        ...
+
+    def is_running(self) -> bool:
+        """True while the instance's main loop runs (``ping``)."""
+        ...
+
+    def statistics(self) -> object:
+        """A statistics snapshot (a dataclass, made JSON-ready by ``stats``)."""
+        ...
+
+
 class ControlHandlers:
     """Answers control requests about one application.
 
     Args:
-        app: The application.
+        app: The services to control (an Application).
         instance: The instance name (reported by ``ping`` and ``stats``).
     """
 
-    def __init__(self, app: Application, instance: str = "") -> None:
+    def __init__(self, app: ControlTarget, instance: str = "") -> None:
         self.app = app
         self.instance = instance
         self._ops: dict[str, Callable[[dict[str, Any]], Any]] = {
@@ -382,7 +430,7 @@ class ControlHandlers:
 
 
 def handle_request(
-    app: Application, request: bytes | str | Mapping[str, Any], instance: str = ""
+    app: ControlTarget, request: bytes | str | Mapping[str, Any], instance: str = ""
 ) -> dict[str, Any]:
     """Answer one non-streaming request about ``app`` (see :class:`ControlHandlers`)."""
     return ControlHandlers(app, instance).handle(request)

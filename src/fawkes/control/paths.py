@@ -3,17 +3,18 @@
 The directory is ``$XDG_RUNTIME_DIR/fawkes`` or, without ``XDG_RUNTIME_DIR``,
 ``/tmp/fawkes-<uid>``; it is created with mode 0700 and must belong to the current user (a
 directory of someone else, a symlink or one others can write to is refused). An instance
-named ``robot1`` listens on ``<dir>/robot1.sock``.
+named ``robot1`` listens on ``<dir>/robot1.sock``. The name rule itself
+(:func:`check_instance_name`, :func:`host_name`) lives in :mod:`fawkes._names` and is
+re-exported here.
 """
 
 from __future__ import annotations
 
 import os
-import re
-import socket
 import stat
 from pathlib import Path
 
+from fawkes._names import check_instance_name, host_name
 from fawkes.errors import NetworkError
 
 __all__ = [
@@ -31,25 +32,6 @@ SOCKET_SUFFIX = ".sock"
 
 #: Longest socket path the kernel accepts (``sun_path`` is 108 bytes with the final NUL).
 MAX_SOCKET_PATH = 107
-
-_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.@+-]{0,63}")
-
-
-def check_instance_name(name: str) -> str:
-    """Return ``name`` if it can name an instance (and so a socket file).
-
-    Letters, digits and ``_ . @ + -``, at most 64 characters, not starting with ``.`` or
-    ``-``.
-
-    Raises:
-        ValueError: If the name is not usable; the message names it.
-    """
-    if not isinstance(name, str) or not _NAME.fullmatch(name):
-        raise ValueError(
-            f"invalid instance name {name!r}: use at most 64 letters, digits and '_.@+-', "
-            "not starting with '.' or '-'"
-        )
-    return name
 
 
 def runtime_dir(create: bool = False) -> Path:
@@ -129,10 +111,3 @@ def socket_paths(directory: Path | None = None) -> dict[str, Path]:
             continue
         found[p.name[: -len(SOCKET_SUFFIX)]] = p
     return found
-
-
-def host_name() -> str:
-    """The host name as an instance name (characters a name may not hold become ``_``)."""
-    raw = socket.gethostname() or "fawkes"
-    name = re.sub(r"[^A-Za-z0-9_.@+-]", "_", raw)[:64].lstrip(".-") or "fawkes"
-    return name

@@ -57,6 +57,7 @@ from typing import TYPE_CHECKING, Any
 
 import zenoh
 
+from fawkes import _names
 from fawkes.errors import ConfigError, NetworkError
 from fawkes.net._server import BlackBoardServer
 from fawkes.net.frames import encode_json
@@ -71,7 +72,7 @@ from fawkes.net.session import (
 )
 
 if TYPE_CHECKING:
-    from fawkes.app import Application
+    from fawkes.control.handlers import ControlTarget
     from fawkes.logging.record import LogRecord
     from fawkes.net.control import ControlService
 
@@ -130,7 +131,7 @@ def local_endpoint(instance: str, directory: Path | None = None) -> str:
     """
     from fawkes.control import paths
 
-    paths.check_instance_name(instance)
+    _names.check_instance_name(instance)
     d = directory if directory is not None else paths.runtime_dir()
     path = d / f"{instance}{LOCAL_SUFFIX}"
     if len(os.fsencode(path)) > paths.MAX_SOCKET_PATH:
@@ -386,14 +387,16 @@ class NetworkHub:
     """The Zenoh presence of one :class:`~fawkes.app.Application`.
 
     Args:
-        app: The application whose blackboard, log and control it serves.
+        app: The services it serves: blackboard, log and control (an Application; the
+            network sits below the application and takes its services, see
+            :class:`~fawkes.control.ControlTarget`).
         settings: The settings (default: read from ``app.config``).
 
     Raises:
         ConfigError: If the network configuration is unusable.
     """
 
-    def __init__(self, app: Application, settings: NetworkSettings | None = None) -> None:
+    def __init__(self, app: ControlTarget, settings: NetworkSettings | None = None) -> None:
         self.app = app
         self.settings = settings or NetworkSettings(app.config)
         self.keys = Keys(self.settings.instance)

@@ -1,8 +1,8 @@
 """Key expressions of the fawkes network layer: everything lives below ``fawkes/<instance>``.
 
 An instance name is one Zenoh key chunk, with the rules of the control endpoint
-(:func:`fawkes.control.paths.check_instance_name`: at most 64 letters, digits and ``_.@+-``,
-not starting with ``.`` or ``-``). Interface ids may contain ``/`` and spaces, which a key
+(:func:`fawkes._names.check_instance_name`: at most 64 letters, digits and ``_.@+-``, not
+starting with ``.`` or ``-``). Interface ids may contain ``/`` and spaces, which a key
 chunk cannot, so an id is percent-encoded into one chunk (:func:`encode_id`): every byte outside
 ``[A-Za-z0-9_.-]`` becomes ``%XX``. Type names need no encoding (``[A-Za-z0-9]``).
 
@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import re
 
-from fawkes.control import paths as _paths
+from fawkes import _names
 
 __all__ = [
     "ROOT",
@@ -56,12 +56,12 @@ def check_instance_name(name: str) -> str:
     Raises:
         ValueError: Naming the bad name.
     """
-    return _paths.check_instance_name(name)
+    return _names.check_instance_name(name)
 
 
 def default_instance_name() -> str:
     """The host name made into a valid instance name (other characters become ``_``)."""
-    return _paths.host_name()
+    return _names.host_name()
 
 
 def encode_id(ident: str) -> str:

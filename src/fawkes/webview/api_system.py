@@ -36,7 +36,7 @@ if TYPE_CHECKING:
     from fawkes.webview._workers import Workers
     from fawkes.webview.services import WebviewServices
 
-__all__ = ["HIDDEN_CONFIG_PATHS", "fallback_routes", "routes"]
+__all__ = ["HIDDEN_CONFIG_PATHS", "routes"]
 
 
 class _ConfigPathConvertor(Convertor[str]):
@@ -417,39 +417,6 @@ async def get_webview(request: Request) -> Response:
     return ok({"pages": pages, "robot": robot_view(services)})
 
 
-_map_cache: dict[str, dict[str, Any]] = {}
-
-
-def demo_map(config: Any) -> dict[str, Any]:
-    """The demo map named by ``/demo/map`` as JSON-ready data (cached per map name).
-
-    Raises:
-        BadRequest: 404 if the demo support is missing or the map cannot be read.
-    """
-    try:
-        from fawkes.plugins._demo.map import MAP_CONFIG_KEY, map_from_config
-    except ImportError as e:
-        raise BadRequest(404, f"no demo map: the demo support is not importable ({e})") from None
-    try:
-        spec = str(config.get_value(MAP_CONFIG_KEY, ""))
-    except Exception:
-        spec = ""
-    cached = _map_cache.get(spec)
-    if cached is None:
-        try:
-            cached = map_from_config(config).to_dict()
-        except (OSError, ValueError) as e:
-            raise BadRequest(404, f"no demo map: {e}") from None
-        _map_cache.clear()
-        _map_cache[spec] = cached
-    return cached
-
-
-async def get_demo_map(request: Request) -> Response:
-    """``GET /api/demo/map``: the demo map named by ``/demo/map`` (unless a plugin serves it)."""
-    return ok(demo_map(services_of(request).config))
-
-
 def routes() -> list[Route]:
     """Plugin, config, log, stats and web view routes."""
     return [
@@ -466,8 +433,3 @@ def routes() -> list[Route]:
         Route("/api/stats", get_stats, methods=["GET"]),
         Route("/api/webview", get_webview, methods=["GET"]),
     ]
-
-
-def fallback_routes() -> list[Route]:
-    """Routes tried after the routes other plugins added (which may replace them)."""
-    return [Route("/api/demo/map", get_demo_map, methods=["GET"])]

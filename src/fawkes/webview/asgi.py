@@ -1,15 +1,15 @@
 """``create_app``: the web view's Starlette application (REST API, WebSocket, pages).
 
 Routing order: the built-in API and pages, then the routes other plugins added through
-``WebviewAspect`` (read from the registry, rebuilt when it changes), then fallbacks such as
-``/api/demo/map`` that a plugin may replace, then a 404 (JSON under ``/api/``).
+``WebviewAspect`` (read from the registry, rebuilt when it changes), then a 404 (JSON under
+``/api/``). The core web view serves no bundled plugin's data: the demo map of the robot view
+(``/api/demo/map``) is a route the ``sim`` plugin adds.
 """
 
 from __future__ import annotations
 
 import hashlib
 import logging
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -69,11 +69,10 @@ class _SecurityHeaders:
 
 
 class _Extensions:
-    """Router default: plugin routes from the registry, then fallbacks, then a 404."""
+    """Router default: plugin routes from the registry, then a 404."""
 
-    def __init__(self, services: WebviewServices, fallbacks: Sequence[BaseRoute]) -> None:
+    def __init__(self, services: WebviewServices) -> None:
         self._services = services
-        self._fallbacks = list(fallbacks)
         self._version = -1
         self._routes: list[BaseRoute] = []
 
@@ -87,7 +86,7 @@ class _Extensions:
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] in ("http", "websocket"):
             partial: tuple[BaseRoute, Scope] | None = None
-            for route in [*self.routes(), *self._fallbacks]:
+            for route in self.routes():
                 match, child = route.matches(scope)
                 if match is Match.FULL:
                     scope.update(child)
@@ -188,7 +187,7 @@ def create_app(services: WebviewServices) -> Starlette:
         stats=lambda: api_system.stats_dict(services),
         plugins=lambda: api_system.plugin_list(services),
     )
-    extensions = _Extensions(services, api_system.fallback_routes())
+    extensions = _Extensions(services)
 
     async def openapi(request: Request) -> Response:
         extra = [

@@ -290,12 +290,6 @@ def openapi_spec(extra_paths: list[tuple[str, list[str]]] | None = None) -> dict
                 "responses": {"200": _json({"type": "object"})},
             }
         },
-        "/api/demo/map": {
-            "get": {
-                "summary": "The demo map (polygons, bounds, places)",
-                "responses": {"200": _json({"type": "object"}), **_errors(404)},
-            }
-        },
         "/api/openapi.json": {
             "get": {
                 "summary": "This description",

@@ -171,8 +171,8 @@ class Ros2Thread(
         self._domain = 0
         self._executor_kind = ""
         # Per instance: the routes are bound to this thread (the aspect allows that).
-        self.webview_routes = self._routes()  # type: ignore[misc]
-        self.webview_nav = [WebviewNavEntry("ROS 2", "/ros2/")]  # type: ignore[misc]
+        self.webview_routes = self._routes()
+        self.webview_nav = [WebviewNavEntry("ROS 2", "/ros2/")]
 
     # ------------------------------------------------------------------ life cycle
 

@@ -5,11 +5,15 @@ default the bundled ``office`` map), commanded through ``MotorInterface::Motor``
 publishing odometry, laser scans, the ground-truth pose and a bumper, and providing the
 simulation clock (``TimeSourceAspect``). See ``docs/demo.md``.
 
-Threads: :class:`SimClockThread` (PRE_LOOP: the clock) and :class:`SimThread`
-(SENSOR_ACQUIRE: physics, motor messages, sensors).
+Threads: :class:`SimClockThread` (PRE_LOOP: the clock), :class:`SimThread`
+(SENSOR_ACQUIRE: physics, motor messages, sensors) and, with the ``web`` extra installed,
+:class:`~fawkes.plugins.sim.web.SimMapWebThread` (serves the map to the web view's robot view
+at ``GET /api/demo/map``).
 """
 
 from __future__ import annotations
+
+import importlib.util
 
 from fawkes.core import Thread
 from fawkes.plugin import Plugin
@@ -35,4 +39,9 @@ class SimPlugin(Plugin):
 
     def threads(self) -> list[Thread]:
         clock = SimClockThread()
-        return [clock, SimThread(clock.sim_clock)]
+        threads: list[Thread] = [clock, SimThread(clock.sim_clock)]
+        if importlib.util.find_spec("starlette") is not None:  # the web extra
+            from fawkes.plugins.sim.web import SimMapWebThread
+
+            threads.append(SimMapWebThread())
+        return threads
