@@ -7,6 +7,7 @@ bounded in iterations.
 
 from __future__ import annotations
 
+import importlib
 import math
 import time
 from collections.abc import Iterator
@@ -64,11 +65,18 @@ def settle_planning(app: Application) -> Application:
         for _ in range(n):
             step(1)
             for t in app.thread_manager.threads():
-                if isinstance(t, PlanningThread):
+                if isinstance(t, current(PlanningThread)):
                     assert t.wait_idle(10.0), "the planning thread did not finish in 10 s"
 
     app.step = stepping  # type: ignore[method-assign]
     return app
+
+
+def current(cls: type[Any]) -> type[Any]:
+    """The class as its module defines it now (a plugin reload in an earlier test re-imports
+    the module, and the threads of a newly loaded plugin are instances of the new class)."""
+    found: type[Any] = getattr(importlib.import_module(cls.__module__), cls.__qualname__)
+    return found
 
 
 def pose_of(iface: Any) -> tuple[float, float, float]:
@@ -79,7 +87,7 @@ def pose_of(iface: Any) -> tuple[float, float, float]:
 
 def agent_of(app: Application) -> AgentThread:
     for t in app.thread_manager.threads():
-        if isinstance(t, AgentThread):
+        if isinstance(t, current(AgentThread)):
             return t
     raise AssertionError("no AgentThread")
 
