@@ -25,7 +25,7 @@ from fawkes.clock.clock import Clock
 from fawkes.errors import (
     NetworkError,
 )
-from fawkes.interface.binding import InstanceBinding, mark_enqueued, mark_relayed
+from fawkes.interface.binding import InstanceBinding, mark_enqueued
 from fawkes.net.frames import (
     DataFrame,
     DataMatcher,
@@ -33,6 +33,7 @@ from fawkes.net.frames import (
     decode_data,
     encode_data,
     encode_message,
+    message_from_frame,
 )
 from fawkes.net.session import undeclare, zenoh_message
 
@@ -268,31 +269,11 @@ class RemoteShared(ListenerEntries):
         w = self.writer
         if w is None or w.serial() != frame.target:
             raise NetworkError(f"message for {self.uid} writer {frame.target}, not open here")
-        if frame.hash != self.hash:
-            raise NetworkError(f"message frame for {self.uid} has a wrong hash")
-        mcls = self.cls._messages.get(frame.message_type)
-        if mcls is None:
-            raise NetworkError(f"unknown message type {frame.message_type} for {self.uid}")
-        if len(frame.block) != mcls.data_size():
-            raise NetworkError(
-                f"{frame.message_type} frame has {len(frame.block)} bytes, "
-                f"expected {mcls.data_size()}"
-            )
-        msg = mcls()
-        msg.from_bytes(frame.block)
+        msg = message_from_frame(self.cls, self.uid, frame)
         sec, usec = _TS.unpack_from(frame.block, 0)
         mark_enqueued(msg, frame.msgid, frame.sender, sec, usec, frame.source)
-        mark_relayed(msg, min(255, frame.hops + 1), frame.sender_thread)
-        for listener, own in self.msg_listeners:
-            ok = call_safely(
-                "bb_interface_message_received",
-                listener,
-                listener.bb_interface_message_received,
-                own,
-                msg,
-            )
-            if ok is False:
-                return
+        if self.msg_listeners and not self.messages.dispatch(self.msg_listeners, msg):
+            return
         with self.lock:
             if self.writer is w:
                 InstanceBinding.of(w).deliver(msg)

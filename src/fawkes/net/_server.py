@@ -54,7 +54,7 @@ from fawkes.errors import (
     WriterActiveError,
 )
 from fawkes.interface import registry
-from fawkes.interface.binding import forward_message, mark_relayed, mediator_of, shared_block
+from fawkes.interface.binding import forward_message, mediator_of, shared_block
 from fawkes.interface.interface import Interface
 from fawkes.interface.layout import HEADER_SIZE
 from fawkes.net.frames import (
@@ -65,6 +65,7 @@ from fawkes.net.frames import (
     decode_message,
     encode_json,
     encode_message,
+    message_from_frame,
 )
 from fawkes.net.keys import Keys
 from fawkes.net.session import source_of, undeclare
@@ -681,19 +682,7 @@ class BlackBoardServer:
             raise NetworkError(
                 f"message frame names {frame.type_name}::{frame.id}, the reader is {iface.uid()}"
             )
-        if frame.hash != iface.hash():
-            raise NetworkError(f"message frame for {iface.uid()} has a wrong hash")
-        mcls = type(iface)._messages.get(frame.message_type)
-        if mcls is None:
-            raise NetworkError(f"unknown message type {frame.message_type} for {iface.uid()}")
-        if len(frame.block) != mcls.data_size():
-            raise NetworkError(
-                f"{frame.message_type} frame has {len(frame.block)} bytes, "
-                f"expected {mcls.data_size()}"
-            )
-        msg = mcls()
-        msg.from_bytes(frame.block)
-        mark_relayed(msg, min(255, frame.hops + 1), frame.sender_thread)
+        msg = message_from_frame(type(iface), iface.uid(), frame)
         with proxy.lock:
             if not iface.is_valid():
                 return

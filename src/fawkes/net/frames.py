@@ -52,10 +52,15 @@ import re
 import struct
 import uuid
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fawkes.errors import NetworkError
+from fawkes.interface.binding import mark_relayed
 from fawkes.interface.definition import MAX_DATA_SIZE
+
+if TYPE_CHECKING:
+    from fawkes.interface.interface import Interface
+    from fawkes.interface.message import Message
 
 __all__ = [
     "FLAG_CHANGED",
@@ -76,6 +81,7 @@ __all__ = [
     "encode_data",
     "encode_json",
     "encode_message",
+    "message_from_frame",
 ]
 
 MAGIC = b"FK"
@@ -368,3 +374,25 @@ def decode_json(buf: Buffer | None, what: str = "request") -> dict[str, Any]:
     if not isinstance(obj, dict):
         raise NetworkError(f"malformed {what}: expected a JSON object, got {type(obj).__name__}")
     return obj
+
+
+def message_from_frame(cls: type[Interface], uid: str, frame: MessageFrame) -> Message:
+    """The message a frame carries for ``uid`` (an interface of ``cls``), one hop further.
+
+    Raises:
+        NetworkError: If the frame's hash, message type or block size does not fit ``cls``.
+    """
+    if frame.hash != cls.hash():
+        raise NetworkError(f"message frame for {uid} has a wrong hash")
+    mcls = next((m for m in cls.message_types() if m.type_name() == frame.message_type), None)
+    if mcls is None:
+        raise NetworkError(f"unknown message type {frame.message_type} for {uid}")
+    if len(frame.block) != mcls.data_size():
+        raise NetworkError(
+            f"{frame.message_type} frame has {len(frame.block)} bytes, "
+            f"expected {mcls.data_size()}"
+        )
+    msg = mcls()
+    msg.from_bytes(frame.block)
+    mark_relayed(msg, min(255, frame.hops + 1), frame.sender_thread)
+    return msg

@@ -30,6 +30,7 @@ threads: it never keeps a script from ending).
 from __future__ import annotations
 
 import base64
+import builtins
 import logging
 import struct
 import threading
@@ -42,10 +43,9 @@ from typing import TYPE_CHECKING, Any
 
 import zenoh
 
-from fawkes._context import current_owner_name
-from fawkes.blackboard.blackboard import BlackBoard, check_names
+from fawkes.blackboard.core import BlackBoardCore, EventList, resolve_type
 from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
-from fawkes.blackboard.notifier import ListenerRegistry, call_safely
+from fawkes.blackboard.notifier import call_safely
 from fawkes.clock.clock import Clock
 from fawkes.clock.time import Time
 from fawkes.errors import (
@@ -55,7 +55,6 @@ from fawkes.errors import (
     NetworkError,
     WriterActiveError,
 )
-from fawkes.interface import registry
 from fawkes.interface.binding import InstanceBinding, mediator_of
 from fawkes.interface.interface import Interface
 from fawkes.net._errors import remote_error
@@ -86,7 +85,7 @@ _TS = struct.Struct("=qq")
 CLIENT_LEASE_MS = 1000
 
 
-class RemoteBlackBoard(ListenerRegistry, BlackBoard):
+class RemoteBlackBoard(BlackBoardCore):
     """The blackboard of the fawkes instance ``instance``, reached at ``endpoint``.
 
     Args:
@@ -118,11 +117,9 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
         self.timeout = float(timeout)
         self.keys = Keys(instance)
         self.client_id = uuid.uuid4().hex
-        self.clock = clock or Clock()
-        self._lock = threading.RLock()
+        super().__init__(clock)
         self._ops = threading.RLock()
         self._mirrors: dict[str, RemoteShared] = {}
-        self._init_registry()
         self._writer_tokens: dict[str, zenoh.LivelinessToken] = {}
         self._alive = threading.Event()
         self._seen = False
@@ -238,6 +235,13 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
     def shutdown(self) -> None:
         """Close every instance and disconnect (``close()`` with no argument)."""
         self.close()
+
+    def close_all(self) -> None:
+        """Close every instance opened here (the connection stays)."""
+        with self._lock:
+            instances = [i for m in self._mirrors.values() for i in m.instances()]
+        for iface in instances:
+            self._close_instance(iface)
 
     def __enter__(self) -> RemoteBlackBoard:
         return self
@@ -404,14 +408,6 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
 
     # ================================================================== opening
 
-    @staticmethod
-    def _resolve(type_: type[Interface] | str) -> type[Interface]:
-        if isinstance(type_, str):
-            return registry.get(type_)
-        if isinstance(type_, type) and issubclass(type_, Interface) and type_._hash:
-            return type_
-        raise TypeError(f"expected an interface class or type name, got {type_!r}")
-
     def _check_usable(self) -> None:
         if self._closed:
             raise NetworkError(f"remote blackboard of {self.instance!r} is closed")
@@ -450,13 +446,16 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
             return m, True
 
     def _open(
-        self, type_: type[Interface] | str, ident: str, owner: str | None, writer: bool
+        self, cls: type[Interface], ident: str, owner_name: str, writer: bool, events: EventList
     ) -> Interface:
-        if isinstance(type_, str):
-            check_names(type_, ident)
-        cls = self._resolve(type_)
-        check_names(cls.type_name(), ident)
-        owner_name = owner if owner is not None else current_owner_name()
+        """Open ``cls::ident`` on the serving instance (listeners hear of it from there).
+
+        Raises:
+            WriterActiveError: If the interface has a writer there (local or remote).
+            InterfaceVersionMismatchError: If the serving side has another definition.
+            InterfaceNotFoundError: If the type is unknown on the serving side.
+            NetworkError: If the serving instance is not reachable.
+        """
         with self._ops:
             self._check_usable()
             m, new = self._mirror(cls, ident)
@@ -497,47 +496,11 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
                     m.readers.append(iface)
             return iface
 
-    def open_for_writing(  # type: ignore[override]
-        self, type: type[Interface] | str, id: str, owner: str | None = None
-    ) -> Interface:
-        """Open the (remote) writing instance of ``type::id`` on the serving instance.
-
-        Raises:
-            WriterActiveError: If the interface has a writer there (local or remote).
-            InterfaceVersionMismatchError: If the serving side has another definition.
-            InterfaceNotFoundError: If ``type`` is unknown here or on the serving side.
-            NetworkError: If the serving instance is not reachable.
-        """
-        return self._open(type, id, owner, True)
-
-    def open_for_reading(  # type: ignore[override]
-        self, type: type[Interface] | str, id: str, owner: str | None = None
-    ) -> Interface:
-        """Open a reading instance of ``type::id`` on the serving instance (created if missing).
-
-        Raises:
-            InterfaceVersionMismatchError: If the serving side has another definition.
-            InterfaceNotFoundError: If ``type`` is unknown here or on the serving side.
-            NetworkError: If the serving instance is not reachable.
-        """
-        return self._open(type, id, owner, False)
-
-    def open_multiple_for_reading(
-        self, type_pattern: str, id_pattern: str = "*", owner: str | None = None
-    ) -> list[Interface]:
-        """Open a reader for each existing served interface matching both patterns (all or none).
-
-        Types unknown on this side raise ``InterfaceNotFoundError`` (nothing stays open).
-        """
-        opened: list[Interface] = []
-        try:
-            for info in self.list(type_pattern, id_pattern):
-                opened.append(self.open_for_reading(info.type, info.id, owner))
-        except BaseException:
-            for iface in opened:
-                self._close_instance(iface)
-            raise
-        return opened
+    def _open_targets(
+        self, type_pattern: str, id_pattern: str
+    ) -> builtins.list[tuple[type[Interface], str]]:
+        """Every served interface matching the patterns; types unknown here raise."""
+        return [(resolve_type(i.type), i.id) for i in self.list(type_pattern, id_pattern)]
 
     # ================================================================== closing
 

@@ -38,11 +38,9 @@ import uuid
 from collections import deque
 from typing import TYPE_CHECKING
 
-from fawkes._context import current_owner_name
-from fawkes.blackboard.blackboard import BlackBoard, check_names
+from fawkes.blackboard.core import BlackBoardCore, EventList
 from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
 from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
-from fawkes.blackboard.notifier import ListenerRegistry
 from fawkes.clock.clock import Clock
 from fawkes.clock.time import Time
 from fawkes.errors import (
@@ -79,7 +77,7 @@ _log = logging.getLogger("fawkes.netcomm")
 _CID = ComponentId.BLACKBOARD
 
 
-class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
+class FawkesRemoteBlackBoard(BlackBoardCore):
     """A remote blackboard over the Fawkes network protocol (C++ ``RemoteBlackBoard``).
 
     Args:
@@ -114,13 +112,11 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
         )
         #: The dialect in use; None while ``auto`` has not detected it yet.
         self._dialect: Dialect | None = self._fixed_dialect
-        self.clock = clock or Clock()
+        super().__init__(clock)
         self.timeout = timeout
-        self._lock = threading.RLock()
         self._req_lock = threading.Lock()
         self._instances: dict[bytes, RemoteInstance] = {}  # by the serial's 16 bytes
         self._mem_serials: dict[str, int] = {}
-        self._init_registry()
         self._pending_open: deque[PendingOpen] = deque()
         self._pending_list: deque[PendingList] = deque()
         # Instances invalid since the connection died, to be re-opened when it is back.
@@ -198,7 +194,7 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
                 if self._closed:
                     return
                 try:
-                    self._open(
+                    self._request_open(
                         type(iface), iface.id(), iface.owner(), iface.is_writer(), reuse=iface
                     )
                 except Exception as e:
@@ -255,14 +251,6 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
 
     # ================================================================== opening
 
-    @staticmethod
-    def _resolve(type_: type[Interface] | str) -> type[Interface]:
-        if isinstance(type_, str):
-            return registry.get(type_)
-        if isinstance(type_, type) and issubclass(type_, Interface) and type_._hash:
-            return type_
-        raise TypeError(f"expected an interface class or type name, got {type_!r}")
-
     def mem_serial_of(self, uid: str) -> int:
         """The local memory serial of ``uid`` (one number per uid, from 1)."""
         with self._lock:
@@ -273,19 +261,27 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
             return n
 
     def _open(
+        self, cls: type[Interface], ident: str, owner: str, writer: bool, events: EventList
+    ) -> Interface:
+        """Open ``cls::ident`` on the server (its events come back as frames).
+
+        Raises:
+            WriterActiveError: If the interface has a writer already.
+            InterfaceVersionMismatchError: If the server's definition has another hash.
+            InterfaceNotFoundError: If the type is unknown on the server.
+            NetworkError: If the connection fails or no reply comes in time.
+        """
+        return self._request_open(cls, ident, owner, writer)
+
+    def _request_open(
         self,
-        type_: type[Interface] | str,
+        cls: type[Interface],
         ident: str,
-        owner: str | None,
+        owner_name: str,
         writer: bool,
         reuse: Interface | None = None,
     ) -> Interface:
         self._check_call()
-        if isinstance(type_, str):
-            check_names(type_, ident)
-        cls = self._resolve(type_)
-        check_names(cls.type_name(), ident)
-        owner_name = owner if owner is not None else current_owner_name()
         payload = OpenMessage(cls.type_name(), ident, cls.hash()).encode()
         pend = PendingOpen(cls, ident, writer, owner_name, reuse)
         msgid = BBMsg.OPEN_FOR_WRITING if writer else BBMsg.OPEN_FOR_READING
@@ -308,51 +304,21 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
         assert pend.iface is not None
         return pend.iface
 
-    def open_for_writing(  # type: ignore[override]
-        self, type: type[Interface] | str, id: str, owner: str | None = None
-    ) -> Interface:
-        """Open the writing instance of ``type::id`` on the remote blackboard.
-
-        Raises:
-            WriterActiveError: If the interface has a writer already.
-            InterfaceVersionMismatchError: If the server's definition has another hash.
-            InterfaceNotFoundError: If the type is unknown here or on the server.
-            NetworkError: If the connection fails or no reply comes in time.
-        """
-        return self._open(type, id, owner, True)
-
-    def open_for_reading(  # type: ignore[override]
-        self, type: type[Interface] | str, id: str, owner: str | None = None
-    ) -> Interface:
-        """Open a reading instance of ``type::id`` (created remotely if missing).
-
-        Raises:
-            InterfaceVersionMismatchError: If the server's definition has another hash.
-            InterfaceNotFoundError: If the type is unknown here or on the server.
-            NetworkError: If the connection fails or no reply comes in time.
-        """
-        return self._open(type, id, owner, False)
-
-    def open_multiple_for_reading(
-        self, type_pattern: str, id_pattern: str = "*", owner: str | None = None
-    ) -> list[Interface]:
-        """Open a reader for each existing interface matching both patterns (all or none)."""
-        opened: list[Interface] = []
-        try:
-            for info in self.list(type_pattern, id_pattern):
-                cls = registry.get(info.type)
-                if cls.hash() != info.hash:
-                    raise InterfaceVersionMismatchError(
-                        f"{info.uid} has hash {info.hash_printable} on the server, "
-                        f"{cls.hash_printable()} here",
-                        uid=info.uid,
-                    )
-                opened.append(self.open_for_reading(cls, info.id, owner))
-        except BaseException:
-            for iface in opened:
-                self.close(iface)
-            raise
-        return opened
+    def _open_targets(
+        self, type_pattern: str, id_pattern: str
+    ) -> builtins.list[tuple[type[Interface], str]]:
+        """Every remote interface matching the patterns (its hash checked against ours)."""
+        targets: builtins.list[tuple[type[Interface], str]] = []
+        for info in self.list(type_pattern, id_pattern):
+            cls = registry.get(info.type)
+            if cls.hash() != info.hash:
+                raise InterfaceVersionMismatchError(
+                    f"{info.uid} has hash {info.hash_printable} on the server, "
+                    f"{cls.hash_printable()} here",
+                    uid=info.uid,
+                )
+            targets.append((cls, info.id))
+        return targets
 
     # ================================================================== closing
 
