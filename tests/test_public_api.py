@@ -58,7 +58,7 @@ SPEC_NAMES = {
     "fawkes.core": ["Thread", "OpMode", "SyncPointManager"],
     "fawkes.mainloop": ["WakeupHook", "AbandonedThread"],
     "fawkes.clock": ["Time"],
-    "fawkes.config": ["Configuration"],
+    "fawkes.config": ["Configuration", "ConfigReader"],
     "fawkes.plugin": ["Plugin", "PluginManager", "PluginInfo", "check_plugin_name"],
     "fawkes.aspect": [
         "BlackBoardAspect",
@@ -153,3 +153,27 @@ def test_error_tree_is_rooted_and_complete() -> None:
     assert issubclass(fawkes.errors.AspectNotInitializedError, AttributeError)
     for name in fawkes.errors.__all__:
         assert issubclass(getattr(fawkes.errors, name), root)
+
+
+def test_config_reader_is_the_read_side_of_configuration() -> None:
+    """ConfigReader is a Protocol every Configuration satisfies (checked method by method)."""
+    from typing import Protocol
+
+    from fawkes.config import Configuration, ConfigReader
+
+    assert issubclass(ConfigReader, Protocol)  # type: ignore[arg-type]
+    wanted = {n for n in vars(ConfigReader) if not n.startswith("_")}
+    assert {"get_value", "get_float", "get_strings", "search", "origin", "exists"} <= wanted
+    for name in wanted:
+        assert callable(getattr(Configuration, name)), name
+
+
+def test_layering_protocols_are_public() -> None:
+    """The protocols that keep lower rooms from importing higher ones are public API."""
+    import fawkes._names as names
+    import fawkes.control as control
+    from fawkes.aspect.network import NetworkPresence
+
+    assert "ControlTarget" in control.__all__ and NetworkPresence.__name__ == "NetworkPresence"
+    assert control.check_instance_name is names.check_instance_name
+    assert control.host_name is names.host_name

@@ -12,7 +12,7 @@ import logging
 import threading
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes.aspect.aspect import AspectManager
 from fawkes.aspect.aspect_provider import AspectProviderAspectIniFin
@@ -45,6 +45,7 @@ from fawkes.mainloop.thread_manager import ThreadManager
 from fawkes.plugin.manager import PluginManager, PluginManagerStatistics
 
 if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
     from fawkes.net.hub import NetworkHub
 
 __all__ = ["Application", "ApplicationStatistics"]
@@ -55,7 +56,7 @@ _EXECUTOR_PATH = "/fawkes/mainapp/executor"
 _EXECUTORS = ("threaded", "inline")
 
 
-def _origin(config: Any, path: str) -> str:
+def _origin(config: ConfigReader, path: str) -> str:
     """Where ``config`` got the value at ``path`` (file:line, database), for error messages."""
     origin = getattr(config, "origin", None)
     if callable(origin):
@@ -99,12 +100,12 @@ class Application:
 
     def __init__(
         self,
-        config: Any = None,
+        config: Configuration | None = None,
         blackboard: BlackBoard | None = None,
         *,
         capture_log: bool = False,
     ) -> None:
-        self.config: Any = config if config is not None else Configuration()
+        self.config: Configuration = config if config is not None else Configuration()
         # Values that would fail later with a raw exception are checked before anything
         # (log targets, threads, sockets) exists, so a bad file leaves nothing to clean up.
         self._check_executor()
@@ -176,7 +177,7 @@ class Application:
             ConfigTypeMismatchError: If the value is of another type; the message names
                 the file (or database) and the key.
         """
-        value = self.config.get_value(key, [])
+        value: object = self.config.get_value(key, [])
         if isinstance(value, str):
             value = [value]
         if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
@@ -185,7 +186,7 @@ class Application:
                 f"directories (strings), got {value!r}",
                 path=key,
             )
-        return [Path(v).expanduser() for v in value]
+        return [Path(v).expanduser() for v in value if isinstance(v, str)]
 
     def _check_executor(self) -> None:
         """Refuse an unknown ``/fawkes/mainapp/executor`` before anything starts.

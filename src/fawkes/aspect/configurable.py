@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes.aspect.aspect import Aspect, AspectIniFin, AspectResource
 
 if TYPE_CHECKING:
+    from fawkes.config.configuration import Configuration
     from fawkes.core.thread import Thread
 
 __all__ = ["ConfigurableAspect", "ConfigurableAspectIniFin"]
@@ -15,7 +16,7 @@ __all__ = ["ConfigurableAspect", "ConfigurableAspectIniFin"]
 class ConfigurableAspect(Aspect):
     """Thread aspect: the application's configuration as ``self.config``."""
 
-    config = AspectResource[Any]("ConfigurableAspect")
+    config = AspectResource["Configuration"]("ConfigurableAspect")
 
 
 class ConfigurableAspectIniFin(AspectIniFin):
@@ -23,7 +24,7 @@ class ConfigurableAspectIniFin(AspectIniFin):
 
     aspect = ConfigurableAspect
 
-    def __init__(self, config: Any) -> None:
+    def __init__(self, config: Configuration) -> None:
         self._config = config
 
     def init(self, thread: Thread) -> None:

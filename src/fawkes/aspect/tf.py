@@ -32,6 +32,8 @@ from typing import TYPE_CHECKING, Any, ClassVar
 from fawkes.aspect.aspect import Aspect, AspectIniFin, AspectResource
 
 if TYPE_CHECKING:
+    from fawkes.blackboard.blackboard import BlackBoard
+    from fawkes.config.reader import ConfigReader
     from fawkes.core.thread import Thread
     from fawkes.tf.listener import TransformListener
     from fawkes.tf.publisher import TransformPublisher
@@ -79,7 +81,7 @@ class TransformAspectIniFin(AspectIniFin):
 
     aspect = TransformAspect
 
-    def __init__(self, blackboard: Any, config: Any = None) -> None:
+    def __init__(self, blackboard: BlackBoard, config: ConfigReader | None = None) -> None:
         self._bb = blackboard
         self._config = config
         self._lock = threading.Lock()

@@ -8,12 +8,15 @@ values stored at once in a SQLite database. :class:`ConfigurationChangeHandler` 
 about changes below a path prefix. :func:`default_config_dir` is the directory of the
 framework's shipped defaults. :func:`load_launch_file` reads a launch file for
 ``fawkes run -f`` (instance name, plugins, plugin paths, config values for one run).
+:class:`ConfigReader` is the read side as a Protocol: what components that only read settings
+take (a ``Configuration`` is one).
 """
 
 from fawkes.config.change_handler import ChangeHandler, ConfigurationChangeHandler
 from fawkes.config.configuration import Configuration
 from fawkes.config.launch import LaunchFile, load_launch_file
 from fawkes.config.locations import default_config_dir, default_db_path
+from fawkes.config.reader import ConfigReader
 from fawkes.config.values import (
     LIST_TYPES,
     SCALAR_TYPES,
@@ -30,6 +33,7 @@ __all__ = [
     "VALUE_TYPES",
     "ChangeHandler",
     "ConfigEntry",
+    "ConfigReader",
     "ConfigValue",
     "Configuration",
     "ConfigurationChangeHandler",

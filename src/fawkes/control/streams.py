@@ -20,6 +20,7 @@ from fawkes.logging.level import LogLevel
 
 if TYPE_CHECKING:
     from fawkes.blackboard.blackboard import BlackBoard
+    from fawkes.config.configuration import Configuration
     from fawkes.config.values import ConfigValue
     from fawkes.logging.logger import Logger
     from fawkes.logging.record import LogRecord
@@ -176,7 +177,7 @@ class ConfigWatch(_QueueStream):
         ValueError: For a prefix that is neither empty nor starts with ``/``.
     """
 
-    def __init__(self, config: Any, prefix: str = "") -> None:
+    def __init__(self, config: Configuration, prefix: str = "") -> None:
         super().__init__()
         self._config = config
         self._handler = _Handler(prefix, self)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import logging as _stdlog
-from typing import Any
+from typing import TYPE_CHECKING
 
 from fawkes.errors import ConfigError, ConfigTypeMismatchError
 from fawkes.logging.level import LogLevel
@@ -16,6 +16,9 @@ from fawkes.logging.targets import (
     FileLogTarget,
     NetworkLogTarget,
 )
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = [
     "DEFAULT_FILE_PATH",
@@ -33,13 +36,13 @@ DEFAULT_LEVEL = "info"
 DEFAULT_FILE_PATH = "~/.local/state/fawkes/fawkes.log"
 
 
-def _get(config: Any | None, path: str, default: Any) -> Any:
+def _get(config: ConfigReader | None, path: str, default: object) -> object:
     if config is None:
         return default
     return config.get_value(path, default)
 
 
-def _level(config: Any | None, path: str, default: Any) -> LogLevel | None:
+def _level(config: ConfigReader | None, path: str, default: object) -> LogLevel | None:
     value = _get(config, path, default)
     if value is None:
         return None
@@ -51,7 +54,7 @@ def _level(config: Any | None, path: str, default: Any) -> LogLevel | None:
         raise ConfigError(f"{path}: {exc}", path=path) from None
 
 
-def _count(config: Any | None, path: str, default: int, minimum: int) -> int:
+def _count(config: ConfigReader | None, path: str, default: int, minimum: int) -> int:
     value = _get(config, path, default)
     if isinstance(value, bool) or not isinstance(value, int):
         raise ConfigTypeMismatchError(f"{path} must be an integer, got {value!r}", path=path)
@@ -60,7 +63,7 @@ def _count(config: Any | None, path: str, default: int, minimum: int) -> int:
     return value
 
 
-def _target_names(config: Any | None) -> list[str]:
+def _target_names(config: ConfigReader | None) -> list[str]:
     path = f"{PREFIX}/targets"
     value = _get(config, path, list(DEFAULT_TARGETS))
     if isinstance(value, str):
@@ -86,7 +89,7 @@ def _target_names(config: Any | None) -> list[str]:
     return names
 
 
-def _make_target(config: Any | None, name: str) -> _stdlog.Handler:
+def _make_target(config: ConfigReader | None, name: str) -> _stdlog.Handler:
     if name == "console":
         return ConsoleLogTarget()
     if name == "cache":
@@ -109,7 +112,7 @@ def _make_target(config: Any | None, name: str) -> _stdlog.Handler:
         ) from exc
 
 
-def read_logging_config(config: Any | None) -> tuple[LogLevel, list[_stdlog.Handler]]:
+def read_logging_config(config: ConfigReader | None) -> tuple[LogLevel, list[_stdlog.Handler]]:
     """The level and the new targets that ``config`` asks for.
 
     Keys (all optional): ``/fawkes/logging/level`` (default info), ``/fawkes/logging/targets``

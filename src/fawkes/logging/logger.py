@@ -23,7 +23,7 @@ import threading
 import weakref
 from collections.abc import Iterable
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fawkes._context import current_fawkes_thread_name
 from fawkes.clock import Clock, Time
@@ -32,6 +32,9 @@ from fawkes.logging._methods import ExcInfo, _exc_info_tuple, _LogMethods
 from fawkes.logging.level import LogLevel
 from fawkes.logging.record import _CACHE_ATTR, COMPONENT_ATTR, TIME_ATTR
 from fawkes.logging.targets import CacheLogTarget, LogListener, NetworkLogTarget
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = ["DEFAULT_COMPONENT", "ComponentLogger", "ExcInfo", "Logger"]
 
@@ -109,7 +112,7 @@ class Logger(_LogMethods):
     @classmethod
     def from_config(
         cls,
-        config: Any | None,
+        config: ConfigReader | None,
         *,
         clock: Clock | None = None,
         capture_root: bool = False,
@@ -128,10 +131,10 @@ class Logger(_LogMethods):
             raise
         return logger
 
-    def configure(self, config: Any | None) -> None:
+    def configure(self, config: ConfigReader | None) -> None:
         """Set the level and add the targets from ``config`` (``/fawkes/logging/...``).
 
-        ``config`` is anything with ``get_value(path, default)``; None uses the defaults
+        ``config`` is a :class:`~fawkes.config.ConfigReader`; None uses the defaults
         (targets console and cache, level info). See ``docs/logging.md`` for the keys.
 
         Raises:

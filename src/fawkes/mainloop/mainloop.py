@@ -23,7 +23,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from fawkes.aspect.blocked_timing import WakeupHook
 from fawkes.core.thread import Thread
@@ -33,6 +33,9 @@ from fawkes.mainloop.statistics import (
     MainLoopStatistics,
     ThreadTimingStatistics,
 )
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = ["MainLoop"]
 
@@ -87,7 +90,12 @@ def _num(x: float) -> str:
 
 
 def config_time(
-    config: Any, path: str, default: float, maximum: float, unit: str, minimum: float = 0.0
+    config: ConfigReader | None,
+    path: str,
+    default: float,
+    maximum: float,
+    unit: str,
+    minimum: float = 0.0,
 ) -> float:
     """Read a time value of the configuration, range-checked (SPEC §24).
 
@@ -96,7 +104,7 @@ def config_time(
     with ``OverflowError``).
 
     Args:
-        config: Anything with ``get_value(path, default)``, or None (gives ``default``).
+        config: The configuration, or None (gives ``default``).
         path: The config path.
         default: Used when the value is missing or unusable.
         maximum: The largest accepted value.
@@ -134,10 +142,10 @@ class MainLoop:
     """The main loop: hooks in order, gaps for plugin changes, padding, statistics.
 
     Args:
-        config: Anything with ``get_value(path, default)`` (a ``Configuration``), or None.
+        config: The configuration (a ``Configuration``), or None.
     """
 
-    def __init__(self, config: Any = None) -> None:
+    def __init__(self, config: ConfigReader | None = None) -> None:
         self._config = config
         self._executor: BlockedTimingExecutor = ThreadedExecutor()
         self._executor_name = "threaded"

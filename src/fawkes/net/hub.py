@@ -72,6 +72,7 @@ from fawkes.net.session import (
 )
 
 if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
     from fawkes.control.handlers import ControlTarget
     from fawkes.logging.record import LogRecord
     from fawkes.net.control import ControlService
@@ -142,16 +143,16 @@ def local_endpoint(instance: str, directory: Path | None = None) -> str:
     return f"unixsock-stream/{path}"
 
 
-def _strings(config: Any, path: str, default: tuple[str, ...]) -> list[str]:
-    value = config.get_value(path, list(default))
+def _strings(config: ConfigReader, path: str, default: tuple[str, ...]) -> list[str]:
+    value: object = config.get_value(path, list(default))
     if isinstance(value, str):
         value = [v.strip() for v in value.split(",") if v.strip()]
     if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
         raise ConfigError(f"{path} must be a list of endpoint strings, got {value!r}", path=path)
-    return list(value)
+    return [str(v) for v in value]
 
 
-def _string(config: Any, path: str) -> str | None:
+def _string(config: ConfigReader, path: str) -> str | None:
     value = config.get_value(path, None)
     if value is None or value == "":
         return None
@@ -160,7 +161,7 @@ def _string(config: Any, path: str) -> str | None:
     return value
 
 
-def _bool(config: Any, path: str, default: bool) -> bool:
+def _bool(config: ConfigReader, path: str, default: bool) -> bool:
     value = config.get_value(path, default)
     if not isinstance(value, bool):
         raise ConfigError(f"{path} must be true or false, got {value!r}", path=path)
@@ -174,7 +175,7 @@ class NetworkSettings:
         ConfigError: If a value is unusable.
     """
 
-    def __init__(self, config: Any) -> None:
+    def __init__(self, config: ConfigReader) -> None:
         name = config.get_value("/fawkes/instance_name", "") or default_instance_name()
         try:
             self.instance = Keys(str(name)).instance
@@ -207,10 +208,8 @@ class NetworkSettings:
         file = config.get_value(f"{_PREFIX}/zenoh_config_file", "")
         self.config_file: str | None = str(file) if file else None
         self.extra: dict[str, Any] = {}
-        search = getattr(config, "search", None)
-        if callable(search):
-            for entry in search(_ZENOH_PREFIX):
-                self.extra[entry.path[len(_ZENOH_PREFIX) :]] = entry.value
+        for entry in config.search(_ZENOH_PREFIX):
+            self.extra[entry.path[len(_ZENOH_PREFIX) :]] = entry.value
         self.auth_user = _string(config, f"{_AUTH}/user")
         self.auth_password = _string(config, f"{_AUTH}/password")
         if (self.auth_user is None) != (self.auth_password is None):

@@ -30,7 +30,7 @@ import logging
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
 from fawkes.core.thread import Thread
 from fawkes.errors import (
@@ -45,6 +45,9 @@ from fawkes.mainloop.mainloop import config_time
 from fawkes.mainloop.thread_manager import AbandonedThread, ThreadManager
 from fawkes.plugin.loader import PluginLoader, check_plugin_name
 from fawkes.plugin.plugin import Plugin, PluginInfo
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = ["PluginListener", "PluginManager", "PluginManagerStatistics", "PluginStatus"]
 
@@ -143,14 +146,14 @@ class PluginManager:
 
     Args:
         thread_manager: Initialises and finalises the plugins' threads.
-        config: The configuration (``get_value``; meta plugins and plugin paths).
+        config: What it reads meta plugins from (a ``Configuration``), or None.
         gap: Runs a function between main-loop iterations.
     """
 
     def __init__(
         self,
         thread_manager: ThreadManager,
-        config: Any = None,
+        config: ConfigReader | None = None,
         gap: Callable[[Callable[[], Any]], Any] | None = None,
     ) -> None:
         self._tm = thread_manager
@@ -196,7 +199,7 @@ class PluginManager:
         return members
 
     def _meta_names(self) -> list[str]:
-        if self._config is None or not hasattr(self._config, "search"):
+        if self._config is None:
             return []
         try:
             entries = self._config.search(META_PREFIX)

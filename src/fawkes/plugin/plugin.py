@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
 if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
     from fawkes.core.thread import Thread
 
 __all__ = ["Plugin", "PluginInfo"]
@@ -37,7 +38,7 @@ class Plugin:
 
     def __init__(self) -> None:
         self.name = ""
-        self.config: Any = None
+        self.config: ConfigReader | None = None
 
     def threads(self) -> list[Thread]:
         """The plugin's threads, in the order they are initialised (called once at load)."""

@@ -17,11 +17,15 @@ The ``static_transforms`` plugin publishes them (as static ``TransformInterface`
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 from fawkes.clock import Time
 from fawkes.errors import ConfigError
 from fawkes.tf.types import StampedTransform, Transform, quaternion_from_rpy
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
+    from fawkes.config.values import ConfigValue
 
 __all__ = ["STATIC_PREFIX", "static_transforms_from_config"]
 
@@ -30,7 +34,7 @@ STATIC_PREFIX = "/fawkes/tf/static/"
 _KEYS = {"frame", "child_frame", "translation", "rotation", "yaw", "pitch", "roll"}
 
 
-def _floats(value: Any, n: int, path: str) -> list[float]:
+def _floats(value: object, n: int, path: str) -> list[float]:
     if not isinstance(value, (list, tuple)) or len(value) != n:
         raise ConfigError(f"{path}: expected a list of {n} numbers, got {value!r}", path=path)
     try:
@@ -39,14 +43,14 @@ def _floats(value: Any, n: int, path: str) -> list[float]:
         raise ConfigError(f"{path}: expected numbers, got {value!r}", path=path) from None
 
 
-def static_transforms_from_config(config: Any) -> list[StampedTransform]:
+def static_transforms_from_config(config: ConfigReader) -> list[StampedTransform]:
     """Every static transform configured below ``/fawkes/tf/static/``, by entry name.
 
     Raises:
         ConfigError: For an entry without ``frame``/``child_frame``, an unknown key, a
             translation that is not 3 numbers, a rotation that is not a usable quaternion.
     """
-    entries: dict[str, dict[str, Any]] = {}
+    entries: dict[str, dict[str, ConfigValue]] = {}
     for e in config.search(STATIC_PREFIX):
         rest = e.path[len(STATIC_PREFIX) :]
         name, sep, key = rest.partition("/")
@@ -79,8 +83,11 @@ def static_transforms_from_config(config: Any) -> list[StampedTransform]:
         else:
             angles = []
             for k in ("roll", "pitch", "yaw"):
+                angle = d.get(k, 0.0)
                 try:
-                    angles.append(float(d.get(k, 0.0)))
+                    if isinstance(angle, list):
+                        raise TypeError(f"{k} is a list")
+                    angles.append(float(angle))
                 except (TypeError, ValueError):
                     raise ConfigError(
                         f"{base}/{k}: expected radians, got {d.get(k)!r}", path=f"{base}/{k}"

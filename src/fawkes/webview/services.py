@@ -8,11 +8,16 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fawkes.aspect.webview import WebviewRegistry
 from fawkes.blackboard.blackboard import BlackBoard
 from fawkes.webview.token import new_token
+
+if TYPE_CHECKING:
+    from fawkes.config.configuration import Configuration
+    from fawkes.logging.logger import Logger
+    from fawkes.plugin.manager import PluginManager
 
 __all__ = ["ROBOT_VIEW_DEFAULTS", "WebviewServices", "new_token"]
 
@@ -49,18 +54,18 @@ class WebviewServices:
     """
 
     blackboard: BlackBoard
-    config: Any
-    logger: Any
-    plugin_manager: Any
+    config: Configuration
+    logger: Logger
+    plugin_manager: PluginManager
     registry: WebviewRegistry = field(default_factory=WebviewRegistry)
     token: str = field(default_factory=new_token)
     owner: str = "webview"
     protected_plugins: Callable[[], set[str]] = field(default=lambda: set())
-    statistics: Callable[[], Any] | None = None
+    statistics: Callable[[], object] | None = None
     allowed_hosts: tuple[str, ...] = ()
     token_source: Callable[[], str] | None = None
 
-    def app_statistics(self) -> Any:
+    def app_statistics(self) -> object:
         """The Application's statistics, or None if nobody provides them."""
         fn = self.statistics or self.registry.statistics
         return fn() if fn is not None else None

@@ -37,6 +37,7 @@ from fawkes.netcomm.handler import FawkesNetworkHandler
 from fawkes.netcomm.ids import ComponentId, ConfigMsg
 
 if TYPE_CHECKING:
+    from fawkes.config.configuration import Configuration
     from fawkes.config.values import ConfigEntry
     from fawkes.netcomm.server import FawkesNetworkServer
 
@@ -87,7 +88,7 @@ class ConfigNetworkHandler(FawkesNetworkHandler):
     component_id = _CID
     prefix = ""
 
-    def __init__(self, config: Any, server: FawkesNetworkServer) -> None:
+    def __init__(self, config: Configuration, server: FawkesNetworkServer) -> None:
         self._config = config
         self._server = server
         self._subscribers: frozenset[int] = frozenset()

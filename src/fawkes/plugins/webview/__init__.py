@@ -74,12 +74,12 @@ class WebviewThread(
         return value
 
     def _allowed_hosts(self) -> tuple[str, ...]:
-        value = self.config.get_value("/webview/allowed_hosts", [])
+        value: object = self.config.get_value("/webview/allowed_hosts", [])
         if isinstance(value, str):
             value = [v for v in value.replace(",", " ").split() if v]
         if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
             raise ValueError(f"/webview/allowed_hosts must be a list of host names, got {value!r}")
-        return tuple(v.strip() for v in value if v.strip())
+        return tuple(v.strip() for v in value if isinstance(v, str) and v.strip())
 
     def instance_name(self) -> str:
         """The instance's name: ``/fawkes/instance_name``, else the host name."""
