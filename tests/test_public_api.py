@@ -159,7 +159,7 @@ def test_config_reader_is_the_read_side_of_configuration() -> None:
     """ConfigReader is a Protocol every Configuration satisfies (checked method by method)."""
     from typing import Protocol
 
-    from fawkes.config import Configuration, ConfigReader
+    from fawkes.config import ConfigReader, Configuration
 
     assert issubclass(ConfigReader, Protocol)  # type: ignore[arg-type]
     wanted = {n for n in vars(ConfigReader) if not n.startswith("_")}

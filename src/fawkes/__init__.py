@@ -8,7 +8,7 @@ The :class:`Application` wires it all together; everything else lives in the sub
 named after Fawkes' libraries (``fawkes.blackboard``, ``fawkes.core``, ``fawkes.aspect``…).
 """
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 __version__ = "0.1.0"
 
@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     from fawkes.app import Application
 
 
-def __getattr__(name: str) -> Any:
+def __getattr__(name: str) -> object:
     # Lazy, so `import fawkes.interface` does not pull in the whole application stack.
     if name == "Application":
         from fawkes.app import Application

@@ -7,7 +7,7 @@ timestamps then give simulated time. At most one time source exists at a time.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes.aspect.aspect import Aspect, AspectIniFin, AspectResource
 from fawkes.clock.clock import Clock, TimeSource
@@ -51,7 +51,7 @@ class TimeSourceAspect(Aspect):
             ``get_time() -> Time``; the thread itself is used if it has ``get_time``.
     """
 
-    time_source: Any = None
+    time_source: TimeSource | None = None
 
 
 class TimeSourceAspectIniFin(AspectIniFin):
@@ -66,7 +66,7 @@ class TimeSourceAspectIniFin(AspectIniFin):
     def init(self, thread: Thread) -> None:
         """Register the source; refuse a second one."""
         assert isinstance(thread, TimeSourceAspect)
-        source = thread.time_source
+        source: object = thread.time_source
         if source is None and callable(getattr(thread, "get_time", None)):
             source = thread
         if not isinstance(source, TimeSource):

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes.aspect.aspect import Aspect, AspectIniFin, AspectResource
 
 if TYPE_CHECKING:
     from fawkes.core.thread import Thread
+    from fawkes.logging.logger import ComponentLogger
 
 __all__ = ["LoggingAspect", "LoggingAspectIniFin"]
 
@@ -20,7 +21,7 @@ class LoggingAspect(Aspect):
     (stdlib style, component = the thread's name) both work.
     """
 
-    logger = AspectResource[Any]("LoggingAspect")
+    logger = AspectResource["ComponentLogger"]("LoggingAspect")
 
 
 class LoggingAspectIniFin(AspectIniFin):
@@ -32,7 +33,7 @@ class LoggingAspectIniFin(AspectIniFin):
 
     aspect = LoggingAspect
 
-    def __init__(self, factory: Callable[[str], Any]) -> None:
+    def __init__(self, factory: Callable[[str], ComponentLogger]) -> None:
         self._factory = factory
 
     def init(self, thread: Thread) -> None:

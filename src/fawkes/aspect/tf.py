@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import threading
 from enum import Enum
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 from fawkes.aspect.aspect import Aspect, AspectIniFin, AspectResource
 

@@ -14,7 +14,7 @@ import json
 import os
 import sys
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, NoReturn, TypeAlias
+from typing import TYPE_CHECKING, NoReturn, TypeAlias
 
 from rich.console import Console
 
@@ -79,6 +79,6 @@ def console() -> Console:
     return Console(file=out, highlight=False, soft_wrap=False, width=width)
 
 
-def print_json(obj: Any) -> None:
+def print_json(obj: object) -> None:
     """Print ``obj`` as indented JSON on stdout."""
     print(json.dumps(obj, indent=2, ensure_ascii=False))

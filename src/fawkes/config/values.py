@@ -224,7 +224,7 @@ def type_of_list(types: Sequence[str]) -> str | None:
 
     ``int`` and ``uint`` elements give ``int[]`` if any is an ``int`` (negative), else
     ``uint[]``; integers together with floats give ``float[]``; an empty list is
-    ``string[]``. Any other mix (e.g. bool with int, string with float) gives None.
+    ``string[]``. object other mix (e.g. bool with int, string with float) gives None.
     """
     kinds = set(types)
     if not kinds:

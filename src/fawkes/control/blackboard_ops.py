@@ -15,7 +15,7 @@ from __future__ import annotations
 import threading
 import weakref
 from collections.abc import Callable, Mapping
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes.errors import InterfaceNotFoundError, NoWritingInstanceError, UnknownTypeError
 from fawkes.interface.field_types import basic_type
@@ -63,7 +63,7 @@ def parse_uid(uid: object) -> tuple[str, str]:
     return type_name, ident
 
 
-def info_dict(info: InterfaceInfo) -> dict[str, Any]:
+def info_dict(info: InterfaceInfo) -> dict[str, object]:
     """An ``InterfaceInfo`` as JSON-ready data (the control endpoint's own readers hidden)."""
     readers = [r for r in info.readers if r != READER_OWNER]
     return {
@@ -81,7 +81,7 @@ def info_dict(info: InterfaceInfo) -> dict[str, Any]:
 
 def list_interfaces(
     bb: BlackBoard, type_pattern: str = "*", id_pattern: str = "*"
-) -> list[dict[str, Any]]:
+) -> list[dict[str, object]]:
     """Every interface whose type and id match the glob patterns, sorted by uid.
 
     Readers the control endpoint keeps for messages to interfaces that lost their writer are
@@ -114,7 +114,7 @@ def open_existing(bb: BlackBoard, uid: str) -> Interface:
     return bb.open_for_reading(info.type, info.id, owner=READER_OWNER)
 
 
-def snapshot(iface: Interface) -> dict[str, Any]:
+def snapshot(iface: Interface) -> dict[str, object]:
     """What a reader sees: the interface's data and who uses it, as JSON-ready data."""
     cls = type(iface)
     values = iface.to_dict()
@@ -136,7 +136,7 @@ def snapshot(iface: Interface) -> dict[str, Any]:
     }
 
 
-def show_interface(bb: BlackBoard, uid: str) -> dict[str, Any]:
+def show_interface(bb: BlackBoard, uid: str) -> dict[str, object]:
     """The current data of the interface ``uid`` (see :func:`snapshot`).
 
     Raises:
@@ -180,7 +180,7 @@ def _enum_items(iface: Interface, enum_name: str) -> dict[str, int] | None:
     return None
 
 
-def _parse_scalar(fd: FieldDef, text: str, enum: dict[str, int] | None) -> Any:
+def _parse_scalar(fd: FieldDef, text: str, enum: dict[str, int] | None) -> object:
     where = f"field '{fd.name}' ({fd.type})"
     s = text.strip()
     if enum is not None:
@@ -214,7 +214,7 @@ def _parse_scalar(fd: FieldDef, text: str, enum: dict[str, int] | None) -> Any:
             raise ValueError(f"{where}: {text!r} is not an integer") from None
 
 
-def parse_field_value(fd: FieldDef, text: str, enum: dict[str, int] | None = None) -> Any:
+def parse_field_value(fd: FieldDef, text: str, enum: dict[str, int] | None = None) -> object:
     """Parse the text of a value for the field ``fd`` (a message field).
 
     ``bool``: ``true/false/yes/no/on/off/1/0``; integers in decimal or with ``0x``/``0o``/``0b``;
@@ -237,7 +237,7 @@ def parse_field_value(fd: FieldDef, text: str, enum: dict[str, int] | None = Non
     return _parse_scalar(fd, text, enum)
 
 
-def _set_fields(iface: Interface, msg: Message, values: Mapping[str, Any]) -> None:
+def _set_fields(iface: Interface, msg: Message, values: Mapping[str, object]) -> None:
     mcls = type(msg)
     defs = _field_defs(iface, mcls)
     names = [f.name for f in mcls.fields()]
@@ -369,8 +369,8 @@ def close_message_sender(bb: BlackBoard, owner: str = READER_OWNER) -> None:
 
 
 def send_message(
-    bb: BlackBoard, uid: str, message: str, fields: Mapping[str, Any] | None = None
-) -> dict[str, Any]:
+    bb: BlackBoard, uid: str, message: str, fields: Mapping[str, object] | None = None
+) -> dict[str, object]:
     """Send a message to the writer of ``uid`` through the control endpoint's kept reader.
 
     Args:

@@ -34,7 +34,7 @@ __all__ = [
 ]
 
 
-def entry_dict(entry: ConfigEntry, cfg: Configuration | None = None) -> dict[str, Any]:
+def entry_dict(entry: ConfigEntry, cfg: Configuration | None = None) -> dict[str, object]:
     """A ``ConfigEntry`` as JSON-ready data.
 
     With ``cfg`` it also says whether the value differs from the default layer:
@@ -42,7 +42,7 @@ def entry_dict(entry: ConfigEntry, cfg: Configuration | None = None) -> dict[str
     ``"default"`` (the default value, also when a host value hides it; None if there is
     none) -- what ``fawkes config list --changed`` filters on and a config editor marks.
     """
-    out: dict[str, Any] = {
+    out: dict[str, object] = {
         "path": entry.path,
         "type": entry.type,
         "value": entry.value,
@@ -62,7 +62,7 @@ def _path(path: object) -> str:
         raise ConfigError(str(e), path=path if isinstance(path, str) else None) from None
 
 
-def config_get(cfg: Configuration, path: str) -> dict[str, Any]:
+def config_get(cfg: Configuration, path: str) -> dict[str, object]:
     """The entry at ``path``.
 
     Raises:
@@ -74,7 +74,7 @@ def config_get(cfg: Configuration, path: str) -> dict[str, Any]:
 
 def config_list(
     cfg: Configuration, prefix: str = "", changed: bool = False
-) -> list[dict[str, Any]]:
+) -> list[dict[str, object]]:
     """Every entry whose path starts with ``prefix``, sorted by path.
 
     Args:
@@ -118,7 +118,7 @@ def value_for(
     path: str,
     *,
     text: str | None = None,
-    value: Any = None,
+    value: object = None,
     value_type: str | None = None,
 ) -> tuple[Any, str]:
     """The value and type ``config_set`` stores (checked, nothing stored).
@@ -143,7 +143,7 @@ def value_for(
             path=path,
         )
     if text is not None:
-        parsed: Any = text if value_type == "string" else parse_value(text)
+        parsed: object = text if value_type == "string" else parse_value(text)
         shown = repr(text)
     else:
         parsed = value
@@ -173,9 +173,9 @@ def config_set(
     path: str,
     *,
     text: str | None = None,
-    value: Any = None,
+    value: object = None,
     value_type: str | None = None,
-) -> dict[str, Any]:
+) -> dict[str, object]:
     """Store a host value (see :func:`value_for`); returns the new entry.
 
     Raises:
@@ -187,7 +187,7 @@ def config_set(
     return entry_dict(cfg.get_entry(path), cfg)
 
 
-def config_erase(cfg: Configuration, path: str) -> dict[str, Any]:
+def config_erase(cfg: Configuration, path: str) -> dict[str, object]:
     """Remove the host value at ``path``.
 
     Returns:
@@ -200,7 +200,7 @@ def config_erase(cfg: Configuration, path: str) -> dict[str, Any]:
     path = _path(path)
     erased = cfg.erase(path)
     try:
-        entry: dict[str, Any] | None = entry_dict(cfg.get_entry(path), cfg)
+        entry: dict[str, object] | None = entry_dict(cfg.get_entry(path), cfg)
     except KeyError:
         entry = None
     return {"path": path, "erased": erased, "entry": entry}

@@ -101,7 +101,7 @@ def _bad_request(message: str) -> ControlError:
     return ControlError(message, kind=BAD_REQUEST)
 
 
-def _arg_str(args: Mapping[str, Any], name: str, default: str | None = None) -> str:
+def _arg_str(args: Mapping[str, object], name: str, default: str | None = None) -> str:
     value = args.get(name, default)
     if value is None:
         raise _bad_request(f"argument {name!r} is missing")
@@ -110,14 +110,14 @@ def _arg_str(args: Mapping[str, Any], name: str, default: str | None = None) -> 
     return value
 
 
-def _arg_num(args: Mapping[str, Any], name: str, default: float) -> float:
+def _arg_num(args: Mapping[str, object], name: str, default: float) -> float:
     value = args.get(name, default)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise _bad_request(f"argument {name!r} must be a number, got {value!r}")
     return float(value)
 
 
-def _arg_int(args: Mapping[str, Any], name: str, default: int) -> int:
+def _arg_int(args: Mapping[str, object], name: str, default: int) -> int:
     value = args.get(name, default)
     if isinstance(value, bool) or not isinstance(value, int):
         raise _bad_request(f"argument {name!r} must be an integer, got {value!r}")
@@ -190,7 +190,7 @@ class ControlHandlers:
     def __init__(self, app: ControlTarget, instance: str = "") -> None:
         self.app = app
         self.instance = instance
-        self._ops: dict[str, Callable[[dict[str, Any]], Any]] = {
+        self._ops: dict[str, Callable[[dict[str, object]], object]] = {
             "ping": self._ping,
             "plugin.list": self._plugin_list,
             "plugin.load": self._plugin_load,
@@ -213,7 +213,7 @@ class ControlHandlers:
         """Every operation name (streaming ones included)."""
         return list(OPERATIONS)
 
-    def handle(self, request: bytes | str | Mapping[str, Any]) -> dict[str, Any]:
+    def handle(self, request: bytes | str | Mapping[str, object]) -> dict[str, object]:
         """Answer a non-streaming request; never raises.
 
         A streaming operation asked for here gets an error response (use
@@ -233,8 +233,8 @@ class ControlHandlers:
         return self._run(req, lambda: ok_response(jsonable(fn(req.args)), req.id))
 
     def open_stream(
-        self, request: bytes | str | Mapping[str, Any]
-    ) -> tuple[dict[str, Any], Stream | None]:
+        self, request: bytes | str | Mapping[str, object]
+    ) -> tuple[dict[str, object], Stream | None]:
         """Open a streaming request: the first response and the stream (None on error).
 
         The caller pulls events with ``stream.next_event(timeout)`` and must ``close()`` the
@@ -249,7 +249,7 @@ class ControlHandlers:
             return self.handle(request), None
         opened: list[Stream] = []
 
-        def run() -> dict[str, Any]:
+        def run() -> dict[str, object]:
             result, stream = self._open(req)
             opened.append(stream)
             return ok_response(jsonable(result), req.id, stream=True)
@@ -258,20 +258,20 @@ class ControlHandlers:
         return response, (opened[0] if opened and response.get("ok") else None)
 
     @staticmethod
-    def is_stream(request: Mapping[str, Any]) -> bool:
+    def is_stream(request: Mapping[str, object]) -> bool:
         """True if the (decoded) request asks for a streaming operation."""
         return request.get("op") in STREAM_OPERATIONS
 
     # ------------------------------------------------------------------ plumbing
 
-    def _unknown(self, req: Request) -> dict[str, Any]:
+    def _unknown(self, req: Request) -> dict[str, object]:
         return error_response(
             BAD_REQUEST,
             f"unknown operation {req.op!r} (known: {', '.join(self.operations())})",
             req.id,
         )
 
-    def _run(self, req: Request, fn: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+    def _run(self, req: Request, fn: Callable[[], dict[str, object]]) -> dict[str, object]:
         try:
             return fn()
         except ControlError as e:
@@ -289,7 +289,7 @@ class ControlHandlers:
                 pass
             return error_response("InternalError", f"{req.op}: {type(e).__name__}: {e}", req.id)
 
-    def _open(self, req: Request) -> tuple[Any, Stream]:
+    def _open(self, req: Request) -> tuple[object, Stream]:
         args = req.args
         app = self.app
         if req.op == "bb.watch":
@@ -310,7 +310,7 @@ class ControlHandlers:
 
     # ------------------------------------------------------------------ operations
 
-    def _ping(self, args: dict[str, Any]) -> Any:
+    def _ping(self, args: dict[str, object]) -> object:
         return {
             "instance": self.instance,
             "pid": os.getpid(),
@@ -320,7 +320,7 @@ class ControlHandlers:
             "operations": self.operations(),
         }
 
-    def _plugin_list(self, args: dict[str, Any]) -> Any:
+    def _plugin_list(self, args: dict[str, object]) -> object:
         pm = self.app.plugin_manager
         threads = {s.name: list(s.threads) for s in pm.statistics().loaded}
         return [
@@ -335,7 +335,7 @@ class ControlHandlers:
             for p in pm.available()
         ]
 
-    def _plugin_load(self, args: dict[str, Any]) -> Any:
+    def _plugin_load(self, args: dict[str, object]) -> object:
         names = args.get("names")
         if isinstance(names, list) and all(isinstance(n, str) for n in names):
             wanted: str | list[str] = names
@@ -350,7 +350,7 @@ class ControlHandlers:
         pm = self.app.plugin_manager
         return pm.is_loaded(name) or any(p.name == name for p in pm.available())
 
-    def _plugin_unload(self, args: dict[str, Any]) -> Any:
+    def _plugin_unload(self, args: dict[str, object]) -> object:
         name = check_plugin_name(_arg_str(args, "name"))
         pm = self.app.plugin_manager
         was_loaded = pm.is_loaded(name)
@@ -359,20 +359,20 @@ class ControlHandlers:
         pm.unload(name)
         return {"name": name, "was_loaded": was_loaded}
 
-    def _plugin_reload(self, args: dict[str, Any]) -> Any:
+    def _plugin_reload(self, args: dict[str, object]) -> object:
         name = check_plugin_name(_arg_str(args, "name"))
         self.app.plugin_manager.reload(name)
         return {"name": name, "loaded": self.app.plugin_manager.is_loaded(name)}
 
-    def _bb_list(self, args: dict[str, Any]) -> Any:
+    def _bb_list(self, args: dict[str, object]) -> object:
         return blackboard_ops.list_interfaces(
             self.app.blackboard, _arg_str(args, "type", "*"), _arg_str(args, "id", "*")
         )
 
-    def _bb_show(self, args: dict[str, Any]) -> Any:
+    def _bb_show(self, args: dict[str, object]) -> object:
         return blackboard_ops.show_interface(self.app.blackboard, _arg_str(args, "uid"))
 
-    def _bb_send(self, args: dict[str, Any]) -> Any:
+    def _bb_send(self, args: dict[str, object]) -> object:
         fields = args.get("fields", {})
         if not isinstance(fields, Mapping):
             raise _bad_request("argument 'fields' must be an object of field values")
@@ -380,10 +380,10 @@ class ControlHandlers:
             self.app.blackboard, _arg_str(args, "uid"), _arg_str(args, "message"), fields
         )
 
-    def _config_get(self, args: dict[str, Any]) -> Any:
+    def _config_get(self, args: dict[str, object]) -> object:
         return config_ops.config_get(self.app.config, _arg_str(args, "path"))
 
-    def _config_set(self, args: dict[str, Any]) -> Any:
+    def _config_set(self, args: dict[str, object]) -> object:
         path = _arg_str(args, "path")
         type_name = args.get("type")
         if type_name is not None and not isinstance(type_name, str):
@@ -398,16 +398,16 @@ class ControlHandlers:
             self.app.config, path, value=args["value"], value_type=type_name
         )
 
-    def _config_erase(self, args: dict[str, Any]) -> Any:
+    def _config_erase(self, args: dict[str, object]) -> object:
         return config_ops.config_erase(self.app.config, _arg_str(args, "path"))
 
-    def _config_list(self, args: dict[str, Any]) -> Any:
+    def _config_list(self, args: dict[str, object]) -> object:
         changed = args.get("changed", False)
         if not isinstance(changed, bool):
             raise _bad_request(f"argument 'changed' must be true or false, got {changed!r}")
         return config_ops.config_list(self.app.config, _arg_str(args, "prefix", ""), changed)
 
-    def _cached(self, n: int, level: LogLevel) -> list[dict[str, Any]]:
+    def _cached(self, n: int, level: LogLevel) -> list[dict[str, object]]:
         cache = self.app.logger.cache_target
         if cache is None or n <= 0:
             return []
@@ -415,7 +415,7 @@ class ControlHandlers:
         records.reverse()
         return [r.to_dict() for r in records]
 
-    def _log(self, args: dict[str, Any]) -> Any:
+    def _log(self, args: dict[str, object]) -> object:
         level = _arg_level(args)
         n = _arg_int(args, "n", DEFAULT_LOG_RECORDS)
         return {
@@ -423,20 +423,20 @@ class ControlHandlers:
             "cache": self.app.logger.cache_target is not None,
         }
 
-    def _stats(self, args: dict[str, Any]) -> Any:
+    def _stats(self, args: dict[str, object]) -> object:
         stats = jsonable(self.app.statistics())
         stats["instance"] = self.instance
         return stats
 
 
 def handle_request(
-    app: ControlTarget, request: bytes | str | Mapping[str, Any], instance: str = ""
-) -> dict[str, Any]:
+    app: ControlTarget, request: bytes | str | Mapping[str, object], instance: str = ""
+) -> dict[str, object]:
     """Answer one non-streaming request about ``app`` (see :class:`ControlHandlers`)."""
     return ControlHandlers(app, instance).handle(request)
 
 
-def _plugin_status(pm: Any, name: str) -> list[Any]:
+def _plugin_status(pm: PluginManager, name: str) -> list[object]:
     """What the plugin's threads report about themselves (``plugin_status()``, if they have it).
 
     A thread may offer ``plugin_status() -> dict`` (the ros2 bridge lists its topics with

@@ -17,7 +17,6 @@ import socket
 import threading
 import time
 from pathlib import Path
-from typing import Any
 
 from fawkes.control.handlers import ControlHandlers
 from fawkes.control.protocol import (
@@ -28,7 +27,7 @@ from fawkes.control.protocol import (
     error_response,
     parse_request,
 )
-from fawkes.control.streams import StreamEnd
+from fawkes.control.streams import Stream, StreamEnd
 from fawkes.errors import NetworkError
 
 __all__ = ["MAX_CONNECTIONS", "POLL_INTERVAL", "UnixControlServer"]
@@ -209,7 +208,7 @@ class UnixControlServer:
             )
         conn.close()
 
-    def _send(self, conn: socket.socket, obj: dict[str, Any]) -> None:
+    def _send(self, conn: socket.socket, obj: dict[str, object]) -> None:
         conn.settimeout(SEND_TIMEOUT)
         try:
             conn.sendall(encode(obj))
@@ -264,7 +263,7 @@ class UnixControlServer:
             stream.close()
         return False
 
-    def _pump(self, conn: socket.socket, stream: Any) -> None:
+    def _pump(self, conn: socket.socket, stream: Stream) -> None:
         """Send a stream's events until it ends, the client closes, or the server stops."""
         while not self._stop.is_set():
             event = stream.next_event(POLL_INTERVAL)

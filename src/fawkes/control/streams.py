@@ -12,7 +12,7 @@ import abc
 import queue
 import threading
 import time
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes.control.blackboard_ops import open_existing, snapshot
 from fawkes.errors import InterfaceInvalidError
@@ -51,7 +51,7 @@ class Stream(abc.ABC):
     """Base class: ``next_event(timeout)`` → an event, None (nothing yet) or a StreamEnd."""
 
     @abc.abstractmethod
-    def next_event(self, timeout: float) -> dict[str, Any] | StreamEnd | None:
+    def next_event(self, timeout: float) -> dict[str, object] | StreamEnd | None:
         """The next event, waiting at most ``timeout`` seconds."""
 
     def close(self) -> None:  # noqa: B027 - streams without resources need no close
@@ -62,18 +62,18 @@ class _QueueStream(Stream):
     """A stream fed by a listener through a bounded queue."""
 
     def __init__(self) -> None:
-        self._queue: queue.Queue[dict[str, Any]] = queue.Queue(QUEUE_LIMIT)
+        self._queue: queue.Queue[dict[str, object]] = queue.Queue(QUEUE_LIMIT)
         self._dropped = 0
         self._dropped_lock = threading.Lock()
 
-    def _put(self, event: dict[str, Any]) -> None:
+    def _put(self, event: dict[str, object]) -> None:
         try:
             self._queue.put_nowait(event)
         except queue.Full:
             with self._dropped_lock:
                 self._dropped += 1
 
-    def next_event(self, timeout: float) -> dict[str, Any] | StreamEnd | None:
+    def next_event(self, timeout: float) -> dict[str, object] | StreamEnd | None:
         try:
             event = self._queue.get(timeout=max(timeout, 0.0))
         except queue.Empty:
@@ -115,7 +115,7 @@ class BlackBoardWatch(Stream):
         self._next = 0.0
         self._closed = False
 
-    def next_event(self, timeout: float) -> dict[str, Any] | StreamEnd | None:
+    def next_event(self, timeout: float) -> dict[str, object] | StreamEnd | None:
         deadline = time.monotonic() + max(timeout, 0.0)
         while True:
             now = time.monotonic()
@@ -132,7 +132,7 @@ class BlackBoardWatch(Stream):
                 return None
             time.sleep(max(0.0, min(self._next, deadline) - now))
 
-    def _poll(self) -> dict[str, Any] | None:
+    def _poll(self) -> dict[str, object] | None:
         iface = self._iface
         iface.read()
         writer = iface.has_writer()
@@ -184,7 +184,7 @@ class ConfigWatch(_QueueStream):
         config.add_change_handler(self._handler)
 
     def _changed(self, path: str, value: ConfigValue) -> None:
-        event: dict[str, Any] = {"path": path, "change": "set", "value": value}
+        event: dict[str, object] = {"path": path, "change": "set", "value": value}
         try:
             entry = self._config.get_entry(path)
             event["type"] = entry.type
@@ -215,7 +215,7 @@ class LogFollow(_QueueStream):
         self._seen_lock = threading.Lock()
         logger.add_listener(self._record)
 
-    def backlog(self, n: int) -> list[dict[str, Any]]:
+    def backlog(self, n: int) -> list[dict[str, object]]:
         """The last ``n`` cached records of at least the level, oldest first."""
         cache = self._logger.cache_target
         if cache is None or n <= 0:
@@ -226,7 +226,7 @@ class LogFollow(_QueueStream):
             self._seen = set(records)
             backlog = [r.to_dict() for r in records]
             # drop what the listener queued meanwhile and the backlog already has
-            kept: list[dict[str, Any]] = []
+            kept: list[dict[str, object]] = []
             while True:
                 try:
                     kept.append(self._queue.get_nowait())

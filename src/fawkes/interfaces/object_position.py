@@ -16,7 +16,7 @@ class ObjectPositionInterface(Interface):
     flags says which groups of fields hold valid data.
     """
 
-    TYPE_OTHER: ClassVar[int] = constant("uint32", 0, "Any object without a more specific type.")
+    TYPE_OTHER: ClassVar[int] = constant("uint32", 0, "object object without a more specific type.")
     TYPE_BALL: ClassVar[int] = constant("uint32", 1, "The ball.")
     TYPE_OPPONENT: ClassVar[int] = constant("uint32", 2, "A robot of the other team.")
     TYPE_TEAMMEMBER: ClassVar[int] = constant("uint32", 3, "A robot of our team.")

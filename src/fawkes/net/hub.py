@@ -53,7 +53,7 @@ import re
 import threading
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import zenoh
 
@@ -207,7 +207,7 @@ class NetworkSettings:
         self.read_only = _bool(config, f"{_PREFIX}/read_only", False)
         file = config.get_value(f"{_PREFIX}/zenoh_config_file", "")
         self.config_file: str | None = str(file) if file else None
-        self.extra: dict[str, Any] = {}
+        self.extra: dict[str, object] = {}
         for entry in config.search(_ZENOH_PREFIX):
             self.extra[entry.path[len(_ZENOH_PREFIX) :]] = entry.value
         self.auth_user = _string(config, f"{_AUTH}/user")
@@ -258,8 +258,8 @@ class NetworkSettings:
         """The local socket's endpoint (``unixsock-stream/<runtime dir>/<instance>.zenoh``)."""
         return local_endpoint(self.instance)
 
-    def _auth_extra(self) -> dict[str, Any]:
-        extra: dict[str, Any] = {}
+    def _auth_extra(self) -> dict[str, object]:
+        extra: dict[str, object] = {}
         if self.auth_user is not None:
             extra["transport/auth/usrpwd/user"] = self.auth_user
             extra["transport/auth/usrpwd/password"] = self.auth_password
@@ -271,7 +271,7 @@ class NetworkSettings:
             extra["transport/link/tls/enable_mtls"] = self.mtls
         return extra
 
-    def access_control(self) -> dict[str, Any]:
+    def access_control(self) -> dict[str, object]:
         """The Zenoh access-control list of the network session (ingress from remote peers).
 
         Remote sessions may not publish on the keys only the hub publishes (data frames,

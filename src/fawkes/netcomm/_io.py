@@ -3,7 +3,7 @@
 :class:`IOLoop` multiplexes sockets with :mod:`selectors`; other threads hand it work with
 :meth:`IOLoop.call_soon` (a socket pair wakes it). :class:`Connection` is one TCP stream:
 a :class:`~fawkes.netcomm.frame.FrameDecoder` for what comes in and a send queue for what goes
-out. Any thread may send: when nothing is queued the frame is written at once (non-blocking,
+out. object thread may send: when nothing is queued the frame is written at once (non-blocking,
 ``TCP_NODELAY``, header and payload in one ``send``), otherwise it is queued and the loop
 writes it when the socket becomes writable. A connection whose queue grows beyond its limit
 (a peer that does not read) is closed.

@@ -14,7 +14,7 @@ once at load with ``self.config`` set::
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 if TYPE_CHECKING:
     from fawkes.config.reader import ConfigReader

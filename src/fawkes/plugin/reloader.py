@@ -24,11 +24,12 @@ from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes.errors import PluginError
 
 if TYPE_CHECKING:
+    from fawkes.logging.logger import ComponentLogger, Logger
     from fawkes.plugin.manager import PluginManager
 
 __all__ = ["PluginReloader", "ReloadResult"]
@@ -94,7 +95,7 @@ class PluginReloader:
     def __init__(
         self,
         plugin_manager: PluginManager,
-        logger: Any = None,
+        logger: Logger | ComponentLogger | None = None,
         debounce: float = 0.3,
         *,
         force_polling: bool | None = None,
@@ -280,7 +281,7 @@ class PluginReloader:
             else:
                 last_error = ""
 
-    def _accept(self, change: Any, path: str) -> bool:
+    def _accept(self, change: object, path: str) -> bool:
         return Path(path) in self._accepted
 
     def _due(self, reported: set[Path]) -> list[Path]:

@@ -8,7 +8,7 @@ once and stay open until :meth:`SkillContext.close`, across skill runs and reloa
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes.errors import SkillStringError
 from fawkes.skiller.hsm import Skill, SkillStatus, check_arguments
@@ -16,7 +16,10 @@ from fawkes.skiller.parser import SkillCall, parse_skill_string
 from fawkes.skiller.registry import SkillRegistry
 
 if TYPE_CHECKING:
+    from fawkes.blackboard.blackboard import BlackBoard
+    from fawkes.clock.clock import Clock
     from fawkes.interface.interface import Interface
+    from fawkes.logging.logger import ComponentLogger, Logger
 
 __all__ = ["SkillContext", "SkillExecution"]
 
@@ -35,10 +38,10 @@ class SkillContext:
 
     def __init__(
         self,
-        blackboard: Any,
-        clock: Any,
+        blackboard: BlackBoard,
+        clock: Clock,
         registry: SkillRegistry | None = None,
-        logger: Any = None,
+        logger: Logger | ComponentLogger | None = None,
         component: str = "skiller",
     ) -> None:
         self.blackboard = blackboard
@@ -52,7 +55,7 @@ class SkillContext:
         """The clock's time in seconds."""
         return float(self.clock.now().to_float())
 
-    def interface(self, type: Any, id: str, writer: bool) -> Interface:
+    def interface(self, type: str | type[Interface], id: str, writer: bool) -> Interface:
         """The cached reader (or writer) of ``type::id``, opened on first use."""
         type_name = type if isinstance(type, str) else type.type_name()
         key = (type_name, id, writer)
@@ -69,7 +72,7 @@ class SkillContext:
         """Uids of the interfaces skills opened (readers and writers)."""
         return [f"{t}::{i}" for (t, i, _w) in self._interfaces]
 
-    def create(self, name: str, args: dict[str, Any]) -> Skill:
+    def create(self, name: str, args: dict[str, object]) -> Skill:
         """A new running instance of skill ``name`` with ``args``.
 
         Raises:
@@ -179,7 +182,7 @@ class SkillExecution:
         if self.status is SkillStatus.S_RUNNING:
             self.status = SkillStatus.S_INACTIVE
 
-    def snapshot(self) -> dict[str, Any]:
+    def snapshot(self) -> dict[str, object]:
         """What tools show: per call the skill, active state, status, error, trace, graph."""
         out = []
         for s in self.skills:
@@ -201,7 +204,7 @@ class SkillExecution:
         return {"text": self.text, "status": self.status.name, "error": self.error, "calls": out}
 
 
-def _sub_snapshot(s: Skill | None) -> dict[str, Any] | None:
+def _sub_snapshot(s: Skill | None) -> dict[str, object] | None:
     if s is None:
         return None
     return {

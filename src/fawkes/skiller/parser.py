@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import ast
 from dataclasses import dataclass, field
-from typing import Any
 
 from fawkes.errors import SkillStringError
 
@@ -32,7 +31,7 @@ class SkillCall:
     """
 
     name: str
-    args: dict[str, Any] = field(default_factory=dict)
+    args: dict[str, object] = field(default_factory=dict)
 
     def __str__(self) -> str:
         return f"{self.name}({', '.join(f'{k}={v!r}' for k, v in self.args.items())})"
@@ -86,7 +85,7 @@ def parse_skill_string(text: str) -> list[SkillCall]:
                 text=text,
                 skill=name,
             )
-        args: dict[str, Any] = {}
+        args: dict[str, object] = {}
         for kw in call.keywords:
             if kw.arg is None:
                 raise SkillStringError(
@@ -103,7 +102,7 @@ def parse_skill_string(text: str) -> list[SkillCall]:
     return calls
 
 
-def _literal(text: str, skill: str, key: str, node: ast.expr) -> Any:
+def _literal(text: str, skill: str, key: str, node: ast.expr) -> object:
     try:
         return ast.literal_eval(node)
     except (ValueError, TypeError, SyntaxError, MemoryError, RecursionError):

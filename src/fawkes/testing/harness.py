@@ -17,7 +17,7 @@ test's own thread, in hook and registration order, deterministically), no paddin
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any, TypeVar, overload
+from typing import TypeVar, overload
 
 from fawkes.app import Application, ApplicationStatistics
 from fawkes.aspect.blocked_timing import WakeupHook
@@ -86,7 +86,7 @@ class Harness:
         self,
         threads: ThreadsOrPlugin | None = None,
         *,
-        config: Configuration | Mapping[str, Any] | None = None,
+        config: Configuration | Mapping[str, object] | None = None,
         blackboard: BlackBoard | None = None,
         clock: FakeClock | None = None,
         install_clock: bool = True,
@@ -117,7 +117,7 @@ class Harness:
                 raise
 
     @staticmethod
-    def _make_config(config: Configuration | Mapping[str, Any] | None) -> Configuration:
+    def _make_config(config: Configuration | Mapping[str, object] | None) -> Configuration:
         if config is None:
             return Configuration()
         if isinstance(config, Mapping):
@@ -130,7 +130,7 @@ class Harness:
     # ------------------------------------------------------------------ the application
 
     @property
-    def config(self) -> Any:
+    def config(self) -> object:
         """The application's configuration."""
         return self.app.config
 
@@ -254,7 +254,7 @@ class Harness:
         iface.read()
         return iface
 
-    def send(self, target: str | Interface, message: Message | str, **fields: Any) -> int:
+    def send(self, target: str | Interface, message: Message | str, **fields: object) -> int:
         """Enqueue a message to the writer of ``target`` and return the message id.
 
         Args:

@@ -10,11 +10,14 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING
 
 from fawkes.clock import Time
 from fawkes.interfaces import TransformInterface
 from fawkes.tf.types import StampedTransform, Transform
+
+if TYPE_CHECKING:
+    from fawkes.blackboard.blackboard import BlackBoard
 
 __all__ = ["TF_ID_PREFIX", "TransformPublisher", "tf_interface_id"]
 
@@ -56,7 +59,7 @@ class TransformPublisher:
 
     def __init__(
         self,
-        blackboard: Any,
+        blackboard: BlackBoard,
         owner: str | None = None,
         *,
         static: bool = False,

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import asyncio
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from fawkes.interface.interface import Interface
@@ -58,22 +58,22 @@ class Client:
         self.stats = False
         self.interfaces = False
         self.plugins = False
-        self.pending: dict[str, dict[str, Any]] = {}
-        self.logs: list[dict[str, Any]] = []
+        self.pending: dict[str, dict[str, object]] = {}
+        self.logs: list[dict[str, object]] = []
         self.log_skip: set[int] = set()
         self.wake = asyncio.Event()
 
-    def push(self, key: str, message: dict[str, Any]) -> None:
+    def push(self, key: str, message: dict[str, object]) -> None:
         self.pending[key] = message
         self.wake.set()
 
-    def push_logs(self, records: list[dict[str, Any]]) -> None:
+    def push_logs(self, records: list[dict[str, object]]) -> None:
         self.logs.extend(records)
         if len(self.logs) > MAX_LOG_BACKLOG:
             del self.logs[: len(self.logs) - MAX_LOG_BACKLOG]
         self.wake.set()
 
-    def take(self) -> list[dict[str, Any]]:
+    def take(self) -> list[dict[str, object]]:
         out = list(self.pending.values())
         self.pending.clear()
         if self.logs:
@@ -89,6 +89,6 @@ class Subscription:
 
     def __init__(self) -> None:
         self.reader: Interface | None = None
-        self.last: dict[str, Any] | None = None
+        self.last: dict[str, object] | None = None
         self.retry_at = 0.0
         self.missing_sent = False

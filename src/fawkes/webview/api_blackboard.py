@@ -10,7 +10,7 @@ import re
 from collections.abc import Iterator
 from contextlib import contextmanager
 from enum import IntEnum
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from starlette.requests import Request
 from starlette.responses import Response
@@ -41,7 +41,7 @@ _TYPE_RE = re.compile(r"[A-Za-z0-9]{1,48}")
 _ID_RE = re.compile(r"[A-Za-z0-9 _/.\-]{1,64}")
 
 
-def info_dict(info: InterfaceInfo, hide_owner: str | None = None) -> dict[str, Any]:
+def info_dict(info: InterfaceInfo, hide_owner: str | None = None) -> dict[str, object]:
     """An ``InterfaceInfo`` as the JSON object the API returns.
 
     Readers owned by ``hide_owner`` (the web view's own: its WebSocket hub and the reader of
@@ -71,7 +71,7 @@ def _enum_of(iface_cls: type[Interface], type_name: str) -> type[IntEnum] | None
     return None
 
 
-def field_schema(iface_cls: type[Interface], f: FieldInfo) -> dict[str, Any]:
+def field_schema(iface_cls: type[Interface], f: FieldInfo) -> dict[str, object]:
     """One field as JSON: name, type, length, kind, array flag, enum items, comment."""
     enum = _enum_of(iface_cls, f.type)
     basic = basic_type(f.type)
@@ -87,7 +87,7 @@ def field_schema(iface_cls: type[Interface], f: FieldInfo) -> dict[str, Any]:
     }
 
 
-def interface_schema(iface_cls: type[Interface]) -> dict[str, Any]:
+def interface_schema(iface_cls: type[Interface]) -> dict[str, object]:
     """The fields and message types of an interface type as JSON."""
     return {
         "fields": [field_schema(iface_cls, f) for f in iface_cls.fields()],
@@ -136,7 +136,7 @@ def open_existing(services: WebviewServices, type_name: str, ident: str) -> Iter
         bb.close(reader)
 
 
-def to_field_value(iface_cls: type[Interface], f: FieldInfo, value: Any) -> Any:
+def to_field_value(iface_cls: type[Interface], f: FieldInfo, value: object) -> object:
     """A JSON value prepared for a field's setter: enum item names become members.
 
     Other values are passed on unchanged; the setter checks them.
@@ -148,7 +148,7 @@ def to_field_value(iface_cls: type[Interface], f: FieldInfo, value: Any) -> Any:
     if enum is None:
         return value
 
-    def one(v: Any) -> Any:
+    def one(v: object) -> object:
         if isinstance(v, str):
             try:
                 return enum[v]
@@ -179,7 +179,7 @@ def _message_class(iface: Interface, name: str) -> type[Message]:
     )
 
 
-def build_message(iface: Interface, message_type: str, values: dict[str, Any]) -> Message:
+def build_message(iface: Interface, message_type: str, values: dict[str, object]) -> Message:
     """A message of ``message_type`` for ``iface`` with the given field values.
 
     Raises:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from starlette.convertors import Convertor, register_url_convertor
 from starlette.requests import Request
@@ -32,7 +32,9 @@ from fawkes.webview.rest import (
 from fawkes.webview.services import ROBOT_VIEW_DEFAULTS
 
 if TYPE_CHECKING:
+    from fawkes.config.configuration import Configuration
     from fawkes.config.values import ConfigEntry
+    from fawkes.plugin.plugin import PluginInfo
     from fawkes.webview._workers import Workers
     from fawkes.webview.services import WebviewServices
 
@@ -86,7 +88,7 @@ def meta_members(services: WebviewServices, name: str) -> list[str] | None:
     return None
 
 
-def plugin_state(services: WebviewServices, name: str) -> dict[str, Any]:
+def plugin_state(services: WebviewServices, name: str) -> dict[str, object]:
     """``loaded`` and ``state`` of a plugin; a meta plugin's are derived from its members.
 
     A meta plugin is ``loaded`` when all its members are (however they came to be loaded:
@@ -105,7 +107,7 @@ def plugin_state(services: WebviewServices, name: str) -> dict[str, Any]:
     return {"loaded": loaded, "state": state, "members": flags}
 
 
-def protected_plugins(services: WebviewServices, infos: list[Any] | None = None) -> set[str]:
+def protected_plugins(services: WebviewServices, infos: list[PluginInfo] | None = None) -> set[str]:
     """Plugins the web view refuses to unload or reload: its own, and meta plugins of them.
 
     ``infos`` is ``plugin_manager.available()`` if the caller has it already.
@@ -118,7 +120,7 @@ def protected_plugins(services: WebviewServices, infos: list[Any] | None = None)
     return protected
 
 
-def plugin_list(services: WebviewServices) -> list[dict[str, Any]]:
+def plugin_list(services: WebviewServices) -> list[dict[str, object]]:
     """Every available plugin with its state, threads and last load failure."""
     pm = services.plugin_manager
     infos = pm.available()
@@ -233,12 +235,14 @@ async def reload_plugin(request: Request) -> Response:
 # ---------------------------------------------------------------------- config
 
 
-def _entry(entry: ConfigEntry, show_hidden: bool, config: Any = None) -> dict[str, Any]:
+def _entry(
+    entry: ConfigEntry, show_hidden: bool, config: Configuration | None = None
+) -> dict[str, object]:
     """An entry as JSON; with ``config`` also ``changed`` (a host value that differs from the
     default, or has none) and ``default`` (the default value, None if there is none), for
     the config page's marks of changed values."""
     hidden = entry.path in HIDDEN_CONFIG_PATHS and not show_hidden
-    out: dict[str, Any] = {
+    out: dict[str, object] = {
         "path": entry.path,
         "type": entry.type,
         "value": "(hidden)" if hidden else entry.value,
@@ -284,7 +288,9 @@ async def get_config(request: Request) -> Response:
     return ok({"path": path, "entries": [_entry(e, show, config) for e in below]})
 
 
-def _parse_new_value(config: Any, path: str, body: dict[str, Any]) -> tuple[Any, str | None]:
+def _parse_new_value(
+    config: Configuration, path: str, body: dict[str, object]
+) -> tuple[object, str | None]:
     from fawkes.config.yaml_loader import parse_value
 
     want = body.get("type")
@@ -345,13 +351,13 @@ async def delete_config(request: Request) -> Response:
 
 
 def log_records(
-    services: WebviewServices, level: Any, n: int | None, reveal: bool = False
-) -> list[dict[str, Any]]:
+    services: WebviewServices, level: LogLevel, n: int | None, reveal: bool = False
+) -> list[dict[str, object]]:
     """The cached log records, newest first, of at least ``level``.
 
     The token is redacted from the messages unless ``reveal``.
     """
-    logger = getattr(services.logger, "logger", services.logger)
+    logger = services.root_logger()
     cache = getattr(logger, "cache_target", None)
     if cache is None:
         return []
@@ -376,7 +382,7 @@ async def get_log(request: Request) -> Response:
     return ok(log_records(services_of(request), level, n, authorized(request)))
 
 
-def stats_dict(services: WebviewServices) -> dict[str, Any] | None:
+def stats_dict(services: WebviewServices) -> dict[str, object] | None:
     """The Application's statistics as a dict, or None if there are none."""
     stats = services.app_statistics()
     if stats is None:

@@ -341,7 +341,7 @@ class Hub:
         want = any(c.log_level is not None for c in self._clients)
         if want == self._log_on:
             return
-        logger = getattr(self._services.logger, "logger", self._services.logger)
+        logger = self._services.root_logger()
         self._log_on = want
         try:
             if want:
@@ -358,7 +358,7 @@ class Hub:
         The listener is registered before the cache is read, so a record logged meanwhile
         is in both; the cache target and the listener get the same ``LogRecord`` object.
         """
-        logger = getattr(self._services.logger, "logger", self._services.logger)
+        logger = self._services.root_logger()
         cache = getattr(logger, "cache_target", None)
         records = cache.records(n, min_level=client.log_level) if cache is not None else []
         client.logs = []

@@ -8,15 +8,15 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes.aspect.webview import WebviewRegistry
 from fawkes.blackboard.blackboard import BlackBoard
+from fawkes.logging.logger import ComponentLogger, Logger
 from fawkes.webview.token import new_token
 
 if TYPE_CHECKING:
     from fawkes.config.configuration import Configuration
-    from fawkes.logging.logger import Logger
     from fawkes.plugin.manager import PluginManager
 
 __all__ = ["ROBOT_VIEW_DEFAULTS", "WebviewServices", "new_token"]
@@ -55,7 +55,7 @@ class WebviewServices:
 
     blackboard: BlackBoard
     config: Configuration
-    logger: Logger
+    logger: Logger | ComponentLogger
     plugin_manager: PluginManager
     registry: WebviewRegistry = field(default_factory=WebviewRegistry)
     token: str = field(default_factory=new_token)
@@ -70,6 +70,11 @@ class WebviewServices:
         fn = self.statistics or self.registry.statistics
         return fn() if fn is not None else None
 
+    def root_logger(self) -> Logger:
+        """The application's Logger (``logger`` itself, or the Logger a component view is of)."""
+        logger = self.logger
+        return logger.logger if isinstance(logger, ComponentLogger) else logger
+
     def current_token(self) -> str:
         """The token mutating requests must carry now."""
         return self.token_source() if self.token_source is not None else self.token
@@ -79,7 +84,7 @@ class WebviewServices:
         token = self.current_token()
         return text.replace(token, "(token)") if token and token in text else text
 
-    def redact_record(self, record: dict[str, Any]) -> dict[str, Any]:
+    def redact_record(self, record: dict[str, object]) -> dict[str, object]:
         """A log record dict (``LogRecord.to_dict()``) with the token redacted."""
         message = record.get("message")
         token = self.current_token()

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import logging
 import threading
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes.netcomm.frame import Frame, encode_frame
 from fawkes.netcomm.handler import FawkesNetworkHandler
@@ -19,6 +19,7 @@ from fawkes.netcomm.ids import ComponentId, LoggerMsg
 from fawkes.netcomm.log_messages import LogMessage, level_to_wire
 
 if TYPE_CHECKING:
+    from fawkes.logging.logger import Logger
     from fawkes.logging.record import LogRecord
     from fawkes.netcomm.server import FawkesNetworkServer
 
@@ -38,7 +39,7 @@ class NetworkLoggerHandler(FawkesNetworkHandler):
 
     component_id = ComponentId.NETWORKLOGGER
 
-    def __init__(self, logger: Any, server: FawkesNetworkServer) -> None:
+    def __init__(self, logger: Logger, server: FawkesNetworkServer) -> None:
         self._logger = logger
         self._server = server
         self._subscribers: frozenset[int] = frozenset()

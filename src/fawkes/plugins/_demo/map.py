@@ -28,13 +28,16 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import yaml
 
 from fawkes.plugins._demo.geometry import FloatArray, points_in_polygons, points_segments_distance
 from fawkes.plugins._demo.grid import Grid
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = [
     "BUNDLED_MAPS_DIR",
@@ -128,7 +131,7 @@ class MapData:
         self._grids[key] = grid
         return grid
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, object]:
         """The map as plain JSON-ready data (for the web view).
 
         Keys: ``name``, ``frame``, ``bounds`` (4 floats), ``polygons`` and
@@ -150,7 +153,7 @@ class MapData:
 # ---------------------------------------------------------------------- loading
 
 
-def _floats(value: Any, n: int | None, what: str, where: str) -> list[float]:
+def _floats(value: object, n: int | None, what: str, where: str) -> list[float]:
     if not isinstance(value, (list, tuple)) or (n is not None and len(value) != n):
         count = f"{n} numbers" if n is not None else "a list of numbers"
         raise ValueError(f"map {where}: {what} must be {count}, got {value!r}")
@@ -162,7 +165,7 @@ def _floats(value: Any, n: int | None, what: str, where: str) -> list[float]:
     return out
 
 
-def _pose(value: Any, what: str, where: str) -> Pose2D:
+def _pose(value: object, what: str, where: str) -> Pose2D:
     if isinstance(value, (list, tuple)) and len(value) == 2:
         x, y = _floats(value, 2, what, where)
         return (x, y, 0.0)
@@ -170,7 +173,7 @@ def _pose(value: Any, what: str, where: str) -> Pose2D:
     return (x, y, ori)
 
 
-def _polygon(value: Any, what: str, where: str) -> FloatArray:
+def _polygon(value: object, what: str, where: str) -> FloatArray:
     if not isinstance(value, (list, tuple)) or len(value) < 3:
         raise ValueError(f"map {where}: {what} must be a list of at least 3 [x, y], got {value!r}")
     pts = [_floats(p, 2, what, where) for p in value]
@@ -202,7 +205,7 @@ def _edges(polygons: tuple[FloatArray, ...]) -> FloatArray:
     return np.vstack(parts)
 
 
-def parse_map(data: Any, source: str = "<data>") -> MapData:
+def parse_map(data: object, source: str = "<data>") -> MapData:
     """Build a :class:`MapData` from the parsed YAML mapping (see the module docstring).
 
     Raises:
@@ -294,7 +297,7 @@ _cache: dict[tuple[str, int, int], MapData] = {}
 _CACHE_SIZE = 4
 
 
-def map_from_config(config: Any) -> MapData:
+def map_from_config(config: ConfigReader | None) -> MapData:
     """The map named by ``/demo/map`` (default: the bundled ``office`` map).
 
     Maps are immutable, so the last few loaded are kept (keyed by file, modification time

@@ -7,9 +7,12 @@ also run on an empty ``Configuration()``.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fawkes.plugins._demo.map import Pose2D
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = [
     "AGENT_ID",
@@ -54,7 +57,7 @@ LOCALIZATION_ID = "Localization"
 """``LocalizationInterface::Localization``: takes SetInitialPoseMessage (writer: localization)."""
 
 
-def cfg_float(config: Any, path: str, default: float) -> float:
+def cfg_float(config: ConfigReader | None, path: str, default: float) -> float:
     """``config.get_float(path, default)``, refusing non-finite values."""
     value = float(config.get_float(path, default)) if config is not None else default
     if not math.isfinite(value):
@@ -62,17 +65,17 @@ def cfg_float(config: Any, path: str, default: float) -> float:
     return value
 
 
-def cfg_int(config: Any, path: str, default: int) -> int:
+def cfg_int(config: ConfigReader | None, path: str, default: int) -> int:
     """``config.get_int(path, default)``."""
     return int(config.get_int(path, default)) if config is not None else default
 
 
-def cfg_bool(config: Any, path: str, default: bool) -> bool:
+def cfg_bool(config: ConfigReader | None, path: str, default: bool) -> bool:
     """``config.get_bool(path, default)``."""
     return bool(config.get_bool(path, default)) if config is not None else default
 
 
-def cfg_str(config: Any, path: str, default: str) -> str:
+def cfg_str(config: ConfigReader | None, path: str, default: str) -> str:
     """``config.get_string(path, default)``."""
     return str(config.get_string(path, default)) if config is not None else default
 
@@ -95,7 +98,7 @@ def parse_pose(text: str) -> Pose2D:
     return (values[0], values[1], values[2] if len(values) == 3 else 0.0)
 
 
-def cfg_pose(config: Any, path: str) -> Pose2D | None:
+def cfg_pose(config: ConfigReader | None, path: str) -> Pose2D | None:
     """A pose from config: an ``"x,y[,ori]"`` string or a list of 2 or 3 numbers.
 
     Returns None if the key is missing or empty.

@@ -23,7 +23,6 @@ import json
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from fawkes.clock import Time
 from fawkes.interface.interface import Interface
@@ -79,7 +78,7 @@ def ns_to_time(ns: int) -> Time:
     return Time(ns // 1_000_000_000, (ns // 1000) % 1_000_000)
 
 
-def _scalar_schema(ftype: str, enums: dict[str, list[str]], comment: str) -> dict[str, Any]:
+def _scalar_schema(ftype: str, enums: dict[str, list[str]], comment: str) -> dict[str, object]:
     if ftype in enums:
         return {"type": "string", "enum": enums[ftype], "description": comment}
     if ftype == "bool":
@@ -89,14 +88,14 @@ def _scalar_schema(ftype: str, enums: dict[str, list[str]], comment: str) -> dic
     if ftype == "string":
         return {"type": "string", "description": comment}
     lo, hi = _INT_RANGES.get(ftype, (None, None))
-    out: dict[str, Any] = {"type": "integer", "description": comment}
+    out: dict[str, object] = {"type": "integer", "description": comment}
     if lo is not None:
         out["minimum"] = lo
         out["maximum"] = hi
     return out
 
 
-def json_schema(cls: type[Interface]) -> dict[str, Any]:
+def json_schema(cls: type[Interface]) -> dict[str, object]:
     """The JSON Schema of ``cls``'s data as :meth:`~Interface.to_dict` gives it.
 
     Numbers are ``integer`` (with the C range) or ``number``, strings ``string`` (with
@@ -104,7 +103,7 @@ def json_schema(cls: type[Interface]) -> dict[str, Any]:
     length, enums ``string`` restricted to their item names.
     """
     enums = {e.name: [i.name for i in e.items] for e in cls.definition().enums}
-    props: dict[str, Any] = {}
+    props: dict[str, object] = {}
     for f in cls.fields():
         if f.type == "string":
             s = _scalar_schema(f.type, enums, f.comment)
@@ -133,7 +132,7 @@ def json_schema(cls: type[Interface]) -> dict[str, Any]:
     }
 
 
-def raw_schema(cls: type[Interface]) -> dict[str, Any]:
+def raw_schema(cls: type[Interface]) -> dict[str, object]:
     """The schema document of the ``fawkes-raw`` encoding: type name, hash, data size."""
     return {
         "type": cls.type_name(),
@@ -167,7 +166,7 @@ class RecordedMessage:
     publish_time: int
     data: bytes
 
-    def values(self) -> dict[str, Any]:
+    def values(self) -> dict[str, object]:
         """The field values of a ``json`` message (decoded payload)."""
         out = json.loads(self.data)
         if not isinstance(out, dict):

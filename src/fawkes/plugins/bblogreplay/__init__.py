@@ -29,6 +29,7 @@ class BBLogReplayPlugin(Plugin):
         Raises:
             ConfigError: If a ``/fawkes/bblogreplay`` value is unusable.
         """
+        assert self.config is not None  # the plugin manager sets it before threads()
         return [BBLogReplayThread(parse_settings(self.config))]
 
 

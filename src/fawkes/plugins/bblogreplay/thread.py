@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from fawkes.aspect import (
     BlackBoardAspect,
@@ -26,6 +26,9 @@ from fawkes.plugins._mcap import (
     read_flushed,
     time_to_ns,
 )
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = ["PREFIX", "BBLogReplayThread", "ReplaySettings", "parse_settings"]
 
@@ -52,7 +55,7 @@ class ReplaySettings:
     rate: float = 1.0
 
 
-def parse_settings(config: Any) -> ReplaySettings:
+def parse_settings(config: ConfigReader) -> ReplaySettings:
     """Read ``/fawkes/bblogreplay/...`` from a configuration.
 
     Raises:

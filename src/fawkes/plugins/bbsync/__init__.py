@@ -12,11 +12,16 @@ or, for C++ Fawkes peers, the Fawkes protocol (``transport: fawkes``).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from fawkes.core.thread import Thread
 from fawkes.errors import ConfigError
 from fawkes.plugin import Plugin
 from fawkes.plugins.bbsync.config import PeerConfig, SyncSpec, interval, parse_peers, parse_spec
 from fawkes.plugins.bbsync.sync_thread import BBSyncThread, connect_peer
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = [
     "BBSyncPlugin",
@@ -29,11 +34,10 @@ __all__ = [
 ]
 
 
-def _instance_name(config: object) -> str:
+def _instance_name(config: ConfigReader) -> str:
     from fawkes.net.keys import default_instance_name
 
-    get = getattr(config, "get_value", None)
-    name = get("/fawkes/instance_name", "") if callable(get) else ""
+    name = config.get_value("/fawkes/instance_name", "")
     return str(name or default_instance_name())
 
 
@@ -48,6 +52,7 @@ class BBSyncPlugin(Plugin):
         Raises:
             ConfigError: If the bbsync configuration is unusable or names no peer.
         """
+        assert self.config is not None  # the plugin manager sets it before threads()
         peers = parse_peers(self.config)
         if not peers:
             raise ConfigError(

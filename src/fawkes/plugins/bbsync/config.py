@@ -23,10 +23,13 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 from fawkes.blackboard.blackboard import check_names
 from fawkes.errors import ConfigError
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = ["PREFIX", "TRANSPORTS", "PeerConfig", "SyncSpec", "parse_peers", "parse_spec"]
 
@@ -101,11 +104,11 @@ def parse_spec(text: str, where: str) -> SyncSpec:
     return SyncSpec(type_name, source, target)
 
 
-def _get(config: Any, path: str, default: Any) -> Any:
+def _get(config: ConfigReader, path: str, default: object) -> object:
     return config.get_value(path, default)
 
 
-def _specs(config: Any, path: str) -> tuple[SyncSpec, ...]:
+def _specs(config: ConfigReader, path: str) -> tuple[SyncSpec, ...]:
     value = _get(config, path, [])
     if isinstance(value, str):
         value = [v for v in value.split(",") if v.strip()]
@@ -121,19 +124,19 @@ def _specs(config: Any, path: str) -> tuple[SyncSpec, ...]:
     return specs
 
 
-def _float(config: Any, path: str, default: float) -> float:
+def _float(config: ConfigReader, path: str, default: float) -> float:
     value = _get(config, path, default)
     if isinstance(value, bool) or not isinstance(value, (int, float)) or value <= 0:
         raise ConfigError(f"{path} must be a positive number of seconds, got {value!r}", path=path)
     return float(value)
 
 
-def interval(config: Any) -> float:
+def interval(config: ConfigReader) -> float:
     """``/fawkes/bbsync/interval`` (seconds, default 0.5)."""
     return _float(config, f"{PREFIX}/interval", 0.5)
 
 
-def parse_peers(config: Any) -> list[PeerConfig]:
+def parse_peers(config: ConfigReader) -> list[PeerConfig]:
     """Every active peer of ``/fawkes/bbsync/peers``, sorted by name.
 
     Raises:

@@ -7,8 +7,6 @@ clients had open). It never runs in a main-loop hook.
 
 from __future__ import annotations
 
-from typing import Any
-
 from fawkes.aspect import BlackBoardAspect, ConfigurableAspect, LoggingAspect, PluginDirectorAspect
 from fawkes.core import OpMode, Thread
 from fawkes.netcomm.handlers import (
@@ -114,8 +112,8 @@ class FawkesNetThread(
         )
         for ep in more:
             server.add_endpoint(ep.host, ep.port, ep.dialect)
-        logger: Any = self.logger
-        root_logger = getattr(logger, "logger", logger)
+        logger = self.logger
+        root_logger = logger.logger
         handlers = [
             PluginNetworkHandler(
                 self.plugin_manager, server, logger, protected=(self.plugin_name,)

@@ -10,7 +10,7 @@ loop iteration, so a test can run the world deterministically and faster than re
 from __future__ import annotations
 
 import time as _time
-from typing import Any
+from typing import TYPE_CHECKING
 
 from fawkes.aspect import (
     BlockedTimingAspect,
@@ -23,6 +23,9 @@ from fawkes.clock import Time
 from fawkes.config import ConfigurationChangeHandler, ConfigValue
 from fawkes.core import Thread
 from fawkes.plugins._demo.settings import cfg_float, cfg_int, cfg_str
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = ["SimClock", "SimClockThread", "stepped_mode"]
 
@@ -94,7 +97,7 @@ class SimClock:
             self._state = (False, base + round(seconds * 1e6), anchor, factor)
 
 
-def stepped_mode(config: Any) -> bool:
+def stepped_mode(config: ConfigReader | None) -> bool:
     """Whether the sim runs in fixed steps per iteration (``/demo/sim/time_mode``).
 
     ``step``: always; ``real``: never; ``auto`` (default): when the main loop uses the

@@ -14,7 +14,6 @@ Starlette is installed.
 from __future__ import annotations
 
 import threading
-from typing import Any
 
 from starlette.requests import Request
 from starlette.responses import JSONResponse
@@ -38,10 +37,10 @@ class SimMapWebThread(Thread, ConfigurableAspect, WebviewAspect):
     def __init__(self) -> None:
         super().__init__("SimMapWebThread", OpMode.WAIT_FOR_WAKEUP)
         self._lock = threading.Lock()
-        self._cached: tuple[str, dict[str, Any]] | None = None
+        self._cached: tuple[str, dict[str, object]] | None = None
         self.webview_routes = [Route(MAP_ROUTE, self._serve_map, methods=["GET"])]
 
-    def map_data(self) -> dict[str, Any]:
+    def map_data(self) -> dict[str, object]:
         """The map named by ``/demo/map`` as JSON-ready data (kept for that name).
 
         Raises:
