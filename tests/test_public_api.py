@@ -151,5 +151,6 @@ def test_error_tree_is_rooted_and_complete() -> None:
     assert issubclass(fawkes.errors.ConfigValueError, ValueError)
     assert issubclass(fawkes.errors.NetworkError, ConnectionError)
     assert issubclass(fawkes.errors.AspectNotInitializedError, AttributeError)
+    assert issubclass(fawkes.errors.ApplicationStateError, RuntimeError)
     for name in fawkes.errors.__all__:
         assert issubclass(getattr(fawkes.errors, name), root)

@@ -8,6 +8,7 @@ one process have their own clock, log, blackboard, threads and loop.
 
 from __future__ import annotations
 
+import enum
 import logging
 import threading
 from dataclasses import dataclass
@@ -36,7 +37,12 @@ from fawkes.clock.clock import Clock
 from fawkes.config.configuration import Configuration
 from fawkes.core.syncpoint_manager import SyncPointManager
 from fawkes.core.thread import ThreadStatistics
-from fawkes.errors import ConfigTypeMismatchError, ConfigValueError
+from fawkes.errors import (
+    ApplicationStateError,
+    ConfigTypeMismatchError,
+    ConfigValueError,
+    FawkesError,
+)
 from fawkes.interface import registry
 from fawkes.logging.logger import Logger
 from fawkes.mainloop.mainloop import MainLoop
@@ -47,7 +53,7 @@ from fawkes.plugin.manager import PluginManager, PluginManagerStatistics
 if TYPE_CHECKING:
     from fawkes.net.hub import NetworkHub
 
-__all__ = ["Application", "ApplicationStatistics"]
+__all__ = ["Application", "ApplicationState", "ApplicationStatistics"]
 
 _log = logging.getLogger("fawkes.app")
 
@@ -61,9 +67,28 @@ def _origin(config: Any, path: str) -> str:
     if callable(origin):
         try:
             return str(origin(path))
-        except Exception:  # a config object of another kind: name the key only
-            pass
+        except (FawkesError, LookupError, TypeError, ValueError, OSError):
+            return "configuration"  # a config object of another kind: name the key only
     return "configuration"
+
+
+class ApplicationState(enum.Enum):
+    """Where an :class:`Application` is in its life cycle; exactly one state at a time.
+
+    ``NEW`` --step()--> ``STEPPING`` --start()--> ``RUNNING`` --stop()--> ``STOPPED``; ``start()``
+    and ``stop()`` may also come straight from ``NEW``. ``STOPPED`` is final (applications
+    are not restartable), and ``step()`` is refused while ``RUNNING`` (the loop runs in the
+    background then) and once ``STOPPED``.
+    """
+
+    NEW = "new"
+    """Created; neither started nor stepped."""
+    STEPPING = "stepping"
+    """``step()`` ran the loop in the caller at least once; not started."""
+    RUNNING = "running"
+    """``start()`` runs the main loop in the background."""
+    STOPPED = "stopped"
+    """``stop()`` ran: plugins unloaded, threads removed, loop stopped. Final."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -124,9 +149,7 @@ class Application:
         self.thread_manager = ThreadManager(self.aspect_manager, gap)
         self.plugin_manager = PluginManager(self.thread_manager, self.config, gap)
         self._lock = threading.Lock()
-        self._started = False
-        self._stopped = False
-        self._stepped = False
+        self._state = ApplicationState.NEW
         self.network: NetworkHub | None = self._make_network()
         self._register_aspects()
         self._read_paths(interface_paths, plugin_paths)
@@ -216,14 +239,17 @@ class Application:
         """Run the main loop in the background; returns once it is running.
 
         Raises:
-            RuntimeError: If the application was stopped (applications are not restartable).
+            ApplicationStateError: If the application was stopped (applications are not
+                restartable); also a ``RuntimeError``.
         """
         with self._lock:
-            if self._stopped:
-                raise RuntimeError("this Application was stopped; create a new one")
-            if self._started:
+            if self._state is ApplicationState.STOPPED:
+                raise ApplicationStateError(
+                    "this Application was stopped; create a new one", state=self._state.value
+                )
+            if self._state is ApplicationState.RUNNING:
                 return
-            self._started = True
+            self._state = ApplicationState.RUNNING
         if self.network is not None:
             try:
                 self.network.start()
@@ -240,9 +266,9 @@ class Application:
         keep plugins loaded here; every thread is stopped and joined before it is finalised.
         """
         with self._lock:
-            if self._stopped:
+            if self._state is ApplicationState.STOPPED:
                 return
-            self._stopped = True
+            self._state = ApplicationState.STOPPED
         try:
             self.plugin_manager.unload_all()
         except Exception:
@@ -265,18 +291,32 @@ class Application:
         """Run ``n`` main-loop iterations back to back in the caller (for tests).
 
         Raises:
-            RuntimeError: If the application is started (its loop runs in the background).
+            ApplicationStateError: If the application is started (its loop runs in the
+                background) or stopped; also a ``RuntimeError``.
         """
-        if self._started and not self._stopped:
-            raise RuntimeError("step() is only for an application that is not started")
-        if not self._stepped:  # read the config once (not a statistics snapshot per step)
-            self._stepped = True
+        with self._lock:
+            state = self._state
+            if state is ApplicationState.RUNNING:
+                raise ApplicationStateError(
+                    "step() is only for an application that is not started", state=state.value
+                )
+            if state is ApplicationState.STOPPED:
+                raise ApplicationStateError(
+                    "step() on a stopped Application; create a new one", state=state.value
+                )
+            self._state = ApplicationState.STEPPING
+        if state is ApplicationState.NEW:  # read the config once (not a snapshot per step)
             self.mainloop.configure()
         self.mainloop.step(n)
 
+    @property
+    def state(self) -> ApplicationState:
+        """The life-cycle state (see :class:`ApplicationState`)."""
+        return self._state
+
     def is_running(self) -> bool:
         """True between ``start()`` and ``stop()``."""
-        return self._started and not self._stopped
+        return self._state is ApplicationState.RUNNING
 
     def __enter__(self) -> Application:
         return self

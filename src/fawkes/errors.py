@@ -49,6 +49,8 @@ that a Python programmer would expect (``KeyError``, ``TypeError``, ``Connection
     │   └── ExtrapolationError              time outside the buffered range (.time, .earliest,
     │                                       .latest)
     ├── ControlError                        a control request failed in the instance (.kind)
+    ├── ApplicationStateError               not possible in the app's state (.state), also
+    │                                       RuntimeError
     └── SkillError                          behaviour engine (.skill)
         ├── SkillDefinitionError            a skill class is malformed (unknown state ...)
         └── SkillStringError                bad skill string: syntax, unknown skill, bad argument
@@ -63,6 +65,7 @@ from collections.abc import Sequence
 
 __all__ = [
     "AccessDeniedError",
+    "ApplicationStateError",
     "AspectNotInitializedError",
     "BlackBoardError",
     "BlackBoardOutOfMemoryError",
@@ -513,6 +516,24 @@ class ControlError(FawkesError):
         super().__init__(message)
         self.kind = kind
         self.detail = detail
+
+
+# --------------------------------------------------------------------------- application
+
+
+class ApplicationStateError(FawkesError, RuntimeError):
+    """An ``Application`` call that its life-cycle state does not allow.
+
+    For example ``start()`` after ``stop()`` (applications are not restartable) or ``step()``
+    while the main loop runs in the background. Also a ``RuntimeError``, as before.
+
+    Attributes:
+        state: The name of the state the application was in (``"running"``, ``"stopped"``).
+    """
+
+    def __init__(self, message: str, *, state: str) -> None:
+        super().__init__(message)
+        self.state = state
 
 
 # --------------------------------------------------------------------------- skiller
