@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from fawkes._logroute import routed_to
 from fawkes.aspect.aspect import AspectManager
 from fawkes.aspect.aspect_provider import AspectProviderAspectIniFin
 from fawkes.aspect.blackboard import BlackBoardAspectIniFin
@@ -118,8 +119,10 @@ class Application:
     Args:
         config: The configuration; None gives an empty in-memory ``Configuration()``.
         blackboard: The blackboard; None gives a new ``LocalBlackBoard`` on the app's clock.
-        capture_log: Also take records of stdlib loggers (``fawkes.*`` internals and
-            third-party libraries) into this application's log; ``fawkes run`` turns it on.
+        capture_log: Also take the records of third-party libraries (stdlib loggers) into
+            this application's log; ``fawkes run`` turns it on. Framework records
+            (``fawkes.*``) of this application's threads reach its log either way, and the
+            records of another application's threads never do.
     """
 
     def __init__(
@@ -144,6 +147,7 @@ class Application:
         self.blackboard: BlackBoard = blackboard or LocalBlackBoard(self.clock)
         self.mainloop = MainLoop(self.config)
         self.aspect_manager = AspectManager()
+        self.aspect_manager.log_route = self.logger  # framework records of its threads
         self.syncpoint_manager = SyncPointManager()
         gap = self.mainloop.run_between_iterations
         self.thread_manager = ThreadManager(self.aspect_manager, gap)
@@ -238,6 +242,9 @@ class Application:
     def start(self) -> None:
         """Run the main loop in the background; returns once it is running.
 
+        The main-loop thread (and every thread of this application) logs framework records
+        (``fawkes.*`` stdlib loggers) into :attr:`logger`.
+
         Raises:
             ApplicationStateError: If the application was stopped (applications are not
                 restartable); also a ``RuntimeError``.
@@ -250,6 +257,10 @@ class Application:
             if self._state is ApplicationState.RUNNING:
                 return
             self._state = ApplicationState.RUNNING
+        with routed_to(self.logger):
+            self._start()
+
+    def _start(self) -> None:
         if self.network is not None:
             try:
                 self.network.start()
@@ -269,6 +280,10 @@ class Application:
             if self._state is ApplicationState.STOPPED:
                 return
             self._state = ApplicationState.STOPPED
+        with routed_to(self.logger):
+            self._stop()
+
+    def _stop(self) -> None:
         try:
             self.plugin_manager.unload_all()
         except Exception:
@@ -305,9 +320,10 @@ class Application:
                     "step() on a stopped Application; create a new one", state=state.value
                 )
             self._state = ApplicationState.STEPPING
-        if state is ApplicationState.NEW:  # read the config once (not a snapshot per step)
-            self.mainloop.configure()
-        self.mainloop.step(n)
+        with routed_to(self.logger):
+            if state is ApplicationState.NEW:  # read the config once (not per step)
+                self.mainloop.configure()
+            self.mainloop.step(n)
 
     @property
     def state(self) -> ApplicationState:

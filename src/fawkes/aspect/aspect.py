@@ -18,6 +18,7 @@ import logging
 import threading
 from typing import TYPE_CHECKING, Any, Generic, TypeVar, overload
 
+from fawkes._logroute import LogRoute, assign
 from fawkes.errors import (
     AspectNotInitializedError,
     CannotFinalizeThreadError,
@@ -131,9 +132,15 @@ class AspectIniFin:
 
 
 class AspectManager:
-    """Registry of aspect initialisers; initialises and finalises threads' aspects."""
+    """Registry of aspect initialisers; initialises and finalises threads' aspects.
+
+    Attributes:
+        log_route: The Logger the framework records of every thread initialised here go
+            to (:mod:`fawkes._logroute`; the Application sets its own), or None.
+    """
 
     def __init__(self) -> None:
+        self.log_route: LogRoute | None = None
         self._lock = threading.RLock()
         self._inifins: dict[type[Aspect], AspectIniFin] = {}
         self._threads: dict[type[Aspect], list[Thread]] = {}
@@ -189,6 +196,7 @@ class AspectManager:
             CannotInitializeThreadError: Naming the thread and aspect, with the cause chained.
         """
         done: list[AspectIniFin] = []
+        assign(thread, self.log_route)  # its Python thread logs for this application
         with self._lock:
             for aspect in aspects_of(thread):
                 inifin = self._inifins.get(aspect)

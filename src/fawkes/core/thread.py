@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 from fawkes._context import _local as _context_local
 from fawkes._context import acting_as
+from fawkes._logroute import hand_down
 from fawkes.core.opmode import OpMode
 from fawkes.errors import ThreadError
 
@@ -333,6 +334,7 @@ class Thread:
         py = threading.Thread(target=self.__run, name=self.name, daemon=True)
         py.fawkes_thread_name = self.name  # type: ignore[attr-defined]
         self.__py_thread = py
+        hand_down(py, self)  # logs for the application that added this thread
         py.start()
 
     def wakeup(self, done: DoneCallback | None = None) -> bool:

@@ -9,10 +9,17 @@ and line included, so any stdlib handler can be a target) with the fawkes compon
 clock time as the record attributes ``fawkes_component``/``fawkes_time``, and hands them to
 its targets.
 
+Framework records (the stdlib loggers ``fawkes.*``: a thread's loop exception, a failing
+listener, a main-loop failure) reach a Logger whenever they are emitted in a Python thread
+that routes to it (:mod:`fawkes._logroute`: the Application's fawkes threads, its main loop,
+its ``start()/stop()/step()``), with or without ``capture_root``.
+
 Third-party libraries log to the stdlib root logger. With ``capture_root`` the Logger adds one
-handler to the root logger that copies every record reaching it (at or above the Logger's
-level; records also pass the root logger's own level, WARNING by default) into the Logger's
-targets, with the stdlib logger name as component. ``close()`` removes that handler again.
+handler to the root logger that copies records reaching it (at or above the Logger's level;
+records also pass the root logger's own level, WARNING by default) into the Logger's targets,
+with the stdlib logger name as component: the records of Python threads routed to this
+Logger, and those of threads routed to no Logger at all, never those of another Logger's
+threads. ``close()`` removes that handler again.
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ from types import TracebackType
 from typing import Any
 
 from fawkes._context import current_fawkes_thread_name
+from fawkes._logroute import current_route, is_framework_record
 from fawkes.clock import Clock, Time
 from fawkes.logging._configure import read_logging_config
 from fawkes.logging._methods import ExcInfo, _exc_info_tuple, _LogMethods
@@ -51,6 +59,10 @@ class _RootCapture(_stdlog.Handler):
     def handle(self, record: _stdlog.LogRecord) -> bool:
         # No handler lock: emit keeps no state, and the Logger's targets lock themselves.
         if record.levelno < self.level or not self.filter(record):
+            return False
+        route = current_route()
+        if route is not None and (route is not self._owner() or is_framework_record(record)):
+            # Another application's thread, or a framework record its route delivers.
             return False
         self.emit(record)
         return True
@@ -333,6 +345,11 @@ class Logger(_LogMethods):
             sinfo,
         )
         self._dispatch(record)
+
+    def _route_record(self, record: _stdlog.LogRecord) -> None:
+        """Take in a framework record of a Python thread routed here (``fawkes._logroute``)."""
+        if record.levelno >= self._level:
+            self._capture(record)
 
     def _capture(self, record: _stdlog.LogRecord) -> None:
         """Take in a record from the root logger (a copy: other handlers see it unchanged)."""

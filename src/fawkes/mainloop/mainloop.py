@@ -25,6 +25,7 @@ from collections import deque
 from collections.abc import Callable
 from typing import Any, TypeVar
 
+from fawkes._logroute import hand_down
 from fawkes.aspect.blocked_timing import WakeupHook
 from fawkes.core.thread import Thread
 from fawkes.mainloop.executor import BlockedTimingExecutor, InlineExecutor, ThreadedExecutor
@@ -364,6 +365,7 @@ class MainLoop:
         self._stop.clear()
         self._first_iteration.clear()
         t = threading.Thread(target=self._run, name="fawkes-mainloop", daemon=True)
+        hand_down(t)  # logs for the application that starts it
         self._thread = t
         t.start()
         self._first_iteration.wait(5.0)

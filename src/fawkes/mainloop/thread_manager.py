@@ -30,6 +30,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
+from fawkes._logroute import hand_down
 from fawkes.aspect.aspect import AspectManager
 from fawkes.core.thread import Thread
 from fawkes.errors import CannotFinalizeThreadError, CannotInitializeThreadError
@@ -265,6 +266,7 @@ class ThreadManager:
                 worker = threading.Thread(
                     target=work, name=f"fawkes-init-{owner or lst[0].name}", daemon=True
                 )
+                hand_down(worker)
                 worker.start()
                 if not run.finished.wait(timeout):
                     self._give_up(run, timeout, owner)

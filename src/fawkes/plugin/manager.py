@@ -32,6 +32,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, TypeVar
 
+from fawkes._logroute import hand_down
 from fawkes.core.thread import Thread
 from fawkes.errors import (
     CannotFinalizeThreadError,
@@ -327,6 +328,7 @@ class PluginManager:
                 self._op_workers.discard(threading.get_ident())
 
         worker = threading.Thread(target=work, name=f"fawkes-load-{name}", daemon=True)
+        hand_down(worker)
         worker.start()
         if not step.finished.wait(timeout):
             _log.error(
