@@ -8,12 +8,14 @@ one process have their own clock, log, blackboard, threads and loop.
 
 from __future__ import annotations
 
+import enum
 import logging
 import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from fawkes._logroute import routed_to
 from fawkes.aspect.aspect import AspectManager
 from fawkes.aspect.aspect_provider import AspectProviderAspectIniFin
 from fawkes.aspect.blackboard import BlackBoardAspectIniFin
@@ -36,7 +38,12 @@ from fawkes.clock.clock import Clock
 from fawkes.config.configuration import Configuration
 from fawkes.core.syncpoint_manager import SyncPointManager
 from fawkes.core.thread import ThreadStatistics
-from fawkes.errors import ConfigTypeMismatchError, ConfigValueError
+from fawkes.errors import (
+    ApplicationStateError,
+    ConfigTypeMismatchError,
+    ConfigValueError,
+    FawkesError,
+)
 from fawkes.interface import registry
 from fawkes.logging.logger import Logger
 from fawkes.mainloop.mainloop import MainLoop
@@ -48,7 +55,7 @@ if TYPE_CHECKING:
     from fawkes.config.reader import ConfigReader
     from fawkes.net.hub import NetworkHub
 
-__all__ = ["Application", "ApplicationStatistics"]
+__all__ = ["Application", "ApplicationState", "ApplicationStatistics"]
 
 _log = logging.getLogger("fawkes.app")
 
@@ -62,9 +69,28 @@ def _origin(config: ConfigReader, path: str) -> str:
     if callable(origin):
         try:
             return str(origin(path))
-        except Exception:  # a config object of another kind: name the key only
-            pass
+        except (FawkesError, LookupError, TypeError, ValueError, OSError):
+            return "configuration"  # a config object of another kind: name the key only
     return "configuration"
+
+
+class ApplicationState(enum.Enum):
+    """Where an :class:`Application` is in its life cycle; exactly one state at a time.
+
+    ``NEW`` --step()--> ``STEPPING`` --start()--> ``RUNNING`` --stop()--> ``STOPPED``; ``start()``
+    and ``stop()`` may also come straight from ``NEW``. ``STOPPED`` is final (applications
+    are not restartable), and ``step()`` is refused while ``RUNNING`` (the loop runs in the
+    background then) and once ``STOPPED``.
+    """
+
+    NEW = "new"
+    """Created; neither started nor stepped."""
+    STEPPING = "stepping"
+    """``step()`` ran the loop in the caller at least once; not started."""
+    RUNNING = "running"
+    """``start()`` runs the main loop in the background."""
+    STOPPED = "stopped"
+    """``stop()`` ran: plugins unloaded, threads removed, loop stopped. Final."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,8 +120,10 @@ class Application:
     Args:
         config: The configuration; None gives an empty in-memory ``Configuration()``.
         blackboard: The blackboard; None gives a new ``LocalBlackBoard`` on the app's clock.
-        capture_log: Also take records of stdlib loggers (``fawkes.*`` internals and
-            third-party libraries) into this application's log; ``fawkes run`` turns it on.
+        capture_log: Also take the records of third-party libraries (stdlib loggers) into
+            this application's log; ``fawkes run`` turns it on. Framework records
+            (``fawkes.*``) of this application's threads reach its log either way, and the
+            records of another application's threads never do.
     """
 
     def __init__(
@@ -120,14 +148,13 @@ class Application:
         self.blackboard: BlackBoard = blackboard or LocalBlackBoard(self.clock)
         self.mainloop = MainLoop(self.config)
         self.aspect_manager = AspectManager()
+        self.aspect_manager.log_route = self.logger  # framework records of its threads
         self.syncpoint_manager = SyncPointManager()
         gap = self.mainloop.run_between_iterations
         self.thread_manager = ThreadManager(self.aspect_manager, gap)
         self.plugin_manager = PluginManager(self.thread_manager, self.config, gap)
         self._lock = threading.Lock()
-        self._started = False
-        self._stopped = False
-        self._stepped = False
+        self._state = ApplicationState.NEW
         self.network: NetworkHub | None = self._make_network()
         self._register_aspects()
         self._read_paths(interface_paths, plugin_paths)
@@ -216,15 +243,25 @@ class Application:
     def start(self) -> None:
         """Run the main loop in the background; returns once it is running.
 
+        The main-loop thread (and every thread of this application) logs framework records
+        (``fawkes.*`` stdlib loggers) into :attr:`logger`.
+
         Raises:
-            RuntimeError: If the application was stopped (applications are not restartable).
+            ApplicationStateError: If the application was stopped (applications are not
+                restartable); also a ``RuntimeError``.
         """
         with self._lock:
-            if self._stopped:
-                raise RuntimeError("this Application was stopped; create a new one")
-            if self._started:
+            if self._state is ApplicationState.STOPPED:
+                raise ApplicationStateError(
+                    "this Application was stopped; create a new one", state=self._state.value
+                )
+            if self._state is ApplicationState.RUNNING:
                 return
-            self._started = True
+            self._state = ApplicationState.RUNNING
+        with routed_to(self.logger):
+            self._start()
+
+    def _start(self) -> None:
         if self.network is not None:
             try:
                 self.network.start()
@@ -241,9 +278,13 @@ class Application:
         keep plugins loaded here; every thread is stopped and joined before it is finalised.
         """
         with self._lock:
-            if self._stopped:
+            if self._state is ApplicationState.STOPPED:
                 return
-            self._stopped = True
+            self._state = ApplicationState.STOPPED
+        with routed_to(self.logger):
+            self._stop()
+
+    def _stop(self) -> None:
         try:
             self.plugin_manager.unload_all()
         except Exception:
@@ -266,18 +307,33 @@ class Application:
         """Run ``n`` main-loop iterations back to back in the caller (for tests).
 
         Raises:
-            RuntimeError: If the application is started (its loop runs in the background).
+            ApplicationStateError: If the application is started (its loop runs in the
+                background) or stopped; also a ``RuntimeError``.
         """
-        if self._started and not self._stopped:
-            raise RuntimeError("step() is only for an application that is not started")
-        if not self._stepped:  # read the config once (not a statistics snapshot per step)
-            self._stepped = True
-            self.mainloop.configure()
-        self.mainloop.step(n)
+        with self._lock:
+            state = self._state
+            if state is ApplicationState.RUNNING:
+                raise ApplicationStateError(
+                    "step() is only for an application that is not started", state=state.value
+                )
+            if state is ApplicationState.STOPPED:
+                raise ApplicationStateError(
+                    "step() on a stopped Application; create a new one", state=state.value
+                )
+            self._state = ApplicationState.STEPPING
+        with routed_to(self.logger):
+            if state is ApplicationState.NEW:  # read the config once (not per step)
+                self.mainloop.configure()
+            self.mainloop.step(n)
+
+    @property
+    def state(self) -> ApplicationState:
+        """The life-cycle state (see :class:`ApplicationState`)."""
+        return self._state
 
     def is_running(self) -> bool:
         """True between ``start()`` and ``stop()``."""
-        return self._started and not self._stopped
+        return self._state is ApplicationState.RUNNING
 
     def __enter__(self) -> Application:
         return self
