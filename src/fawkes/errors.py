@@ -19,7 +19,8 @@ that a Python programmer would expect (``KeyError``, ``TypeError``, ``Connection
     ├── BlackBoardError
     │   ├── WriterActiveError               second writer for a uid (.uid, .writer)
     │   ├── NoWritingInstanceError          enqueue without a writer (.uid)
-    │   └── BlackBoardOutOfMemoryError      shared memory exhausted
+    │   ├── BlackBoardOutOfMemoryError      shared memory exhausted
+    │   └── SharedMemoryError               a shared-memory block or channel failed (.segment)
     ├── ThreadError                         (.thread)
     │   ├── CannotInitializeThreadError     (.aspect, .__cause__)
     │   ├── CannotFinalizeThreadError
@@ -92,6 +93,7 @@ __all__ = [
     "PluginLoadError",
     "PluginNotFoundError",
     "PluginUnloadError",
+    "SharedMemoryError",
     "SkillDefinitionError",
     "SkillError",
     "SkillStringError",
@@ -219,6 +221,21 @@ class NoWritingInstanceError(BlackBoardError):
 
 class BlackBoardOutOfMemoryError(BlackBoardError):
     """The (shared-memory) blackboard has no room for another interface."""
+
+
+class SharedMemoryError(BlackBoardError):
+    """A shared-memory data block or the channel to its owner could not be used.
+
+    Raised, e.g., when attaching to a block whose creating process is gone, to a segment
+    that does not exist or is not a fawkes block, or when the main process refuses a request.
+
+    Attributes:
+        segment: The segment name or channel address concerned ("" if none).
+    """
+
+    def __init__(self, message: str, *, uid: str | None = None, segment: str = "") -> None:
+        super().__init__(message, uid=uid)
+        self.segment = segment
 
 
 # --------------------------------------------------------------------------- threads
