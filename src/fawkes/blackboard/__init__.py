@@ -1,7 +1,9 @@
 """The blackboard (Fawkes' ``libs/blackboard``): typed interfaces, one writer, many readers.
 
 :class:`LocalBlackBoard` is the in-process blackboard; the remote blackboards (``fawkes.net``,
-``fawkes.netcomm``) offer the same :class:`BlackBoard` API, all built on
+``fawkes.netcomm``) and the shared-memory blackboard of worker processes
+(:class:`SharedMemoryBlackBoard`, served by :class:`SharedMemoryHost`) offer the same
+:class:`BlackBoard` API, all built on
 :class:`~fawkes.blackboard.core.BlackBoardCore`. Listeners get data, message and
 reader/writer events of chosen instances; observers get interface creation and destruction.
 """
@@ -19,6 +21,7 @@ from fawkes.blackboard.interface_listener import (
 )
 from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
 from fawkes.blackboard.local import LocalBlackBoard
+from fawkes.blackboard.shm import SharedMemoryBlackBoard, SharedMemoryHost
 
 __all__ = [
     "BBIL_FLAG_ALL",
@@ -36,4 +39,6 @@ __all__ = [
     "InterfaceInfo",
     "LocalBlackBoard",
     "OwnedBlackBoard",
+    "SharedMemoryBlackBoard",
+    "SharedMemoryHost",
 ]

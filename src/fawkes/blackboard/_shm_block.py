@@ -251,6 +251,27 @@ class ShmBlock:
         self.data[:] = src
         seq.value = v + 2
 
+    def begin_write(self) -> int:
+        """Open a write section (counter odd); return the token for :meth:`end_write`.
+
+        For a writer that stores into :attr:`data` itself (the worker's blackboard record,
+        whose ``write()`` copies straight into the segment) instead of calling :meth:`write`.
+        """
+        seq = self._seq
+        if seq is None:
+            seq = self._seqword()
+        v = seq.value
+        if v & 1:
+            v += 1
+        seq.value = v + 1
+        return v + 2
+
+    def end_write(self, token: int) -> None:
+        """Close the write section :meth:`begin_write` opened (counter even again)."""
+        seq = self._seq
+        if seq is not None:
+            seq.value = token
+
     def read_into(self, dst: bytearray | memoryview) -> None:
         """Copy a consistent (never torn) block into ``dst`` (exactly the data size).
 

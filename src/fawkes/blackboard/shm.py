@@ -1,0 +1,635 @@
+"""``SharedMemoryBlackBoard``: the blackboard of a worker process (SPEC §16).
+
+A worker process (an isolated plugin) gets this blackboard instead of the main process's
+``LocalBlackBoard``. It has the full blackboard API and is built on the same core
+(:class:`~fawkes.blackboard.core.BlackBoardCore`); what differs is where a uid's shared block
+lives — in a shared-memory segment owned by the main process
+(:mod:`fawkes.blackboard._shm_block`) — and that opening, closing, listing, messages to or from
+instances in other processes, and events caused there go through a channel to the main
+process (:mod:`fawkes.blackboard._shm_channel`, served by
+:class:`~fawkes.blackboard._shm_host.SharedMemoryHost`).
+
+``write()`` and ``read()`` make **no round trip**: a ``write()`` stores into the segment
+under its seqlock and posts a non-blocking data event (the main process then publishes the
+block to its own listeners and readers); a ``read()`` of an interface written elsewhere takes
+a consistent copy of the segment. Each instance opened here has an instance of the same
+role, owner and serial in the main blackboard, so the main process (and its network servers
+and web view) sees it as a local one; ``has_writer()`` reads a flag the main process keeps in
+the segment's header; ``num_readers()``, ``writer()`` and ``readers()`` ask the main process.
+
+Listeners here are told of events caused here synchronously (as on a local blackboard) and of
+events caused in other processes (their writes, their readers and writers coming and going,
+messages for a writer here, interfaces created or destroyed) from a dispatcher thread, in the
+order the main process saw them. If the main process goes away, every instance becomes
+invalid and :meth:`SharedMemoryBlackBoard.is_alive` turns False.
+
+Entry point (what the code that spawns worker processes uses)::
+
+    # main process, once:
+    host = SharedMemoryHost(app_blackboard, runtime_dir)     # runtime_dir: owner-only dir
+    # per worker, before spawning it:
+    address = host.accept_worker("navigator")                # a str; pass it to the worker
+    # in the worker process (spawned, not forked):
+    bb = SharedMemoryBlackBoard.connect(address)             # the plugin's BlackBoardAspect
+    pos = bb.open_for_writing(Position3DInterface, "Pose")   # ... unchanged plugin code
+    bb.shutdown()                                            # on unload: close all, disconnect
+    # main process, after the worker exited (or was killed):
+    host.worker_gone("navigator")   # idempotent; runs by itself on the channel's end of file
+    host.worker_pid("navigator"), host.workers(), host.segments("navigator")  # for reports
+    host.close()                    # application stop
+
+Interface types travel by name and definition hash; a type the main process's registry does
+not have (e.g. a plugin's own XML) is rebuilt there from the definition the worker sends
+(plain data, validated like any definition — never code).
+"""
+
+from __future__ import annotations
+
+import builtins
+import logging
+import os
+import queue
+import socket
+import struct
+import threading
+import uuid
+from typing import TYPE_CHECKING, Any, cast
+
+from fawkes.blackboard._shared import SharedInterface
+from fawkes.blackboard._shm_block import FLAG_HAS_WRITER, ShmBlock, seqlock_supported
+from fawkes.blackboard._shm_channel import K_DATA, K_EVT, K_MSG, K_REQ, Channel, unpack_data
+from fawkes.blackboard._shm_host import SharedMemoryHost
+from fawkes.blackboard._shm_wire import definition_to_json, error_from_reply, info_from_json
+from fawkes.blackboard.core import BlackBoardCore, EventList, resolve_type
+from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
+from fawkes.blackboard.notifier import call_safely
+from fawkes.clock.clock import Clock
+from fawkes.errors import InterfaceInvalidError, NetworkError, SharedMemoryError
+from fawkes.interface import registry
+from fawkes.interface.binding import InstanceBinding, mark_enqueued, mark_relayed
+from fawkes.interface.interface import Interface
+from fawkes.net.frames import decode_json, decode_message, encode_message
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable
+
+    from fawkes.blackboard.core import Block
+    from fawkes.interface.message import Message
+
+__all__ = ["SharedMemoryBlackBoard", "SharedMemoryHost"]
+
+_log = logging.getLogger("fawkes.blackboard.shm")
+_TS = struct.Struct("=qq")
+_HANDLE = 4
+_STOP = object()
+
+
+class _Guard:
+    """The lock of a worker-side record: a thread lock plus the segment's seqlock.
+
+    While the writer of the uid is in this process, the record's ``data`` is the segment
+    itself: ``acquire`` makes the generation counter odd and ``release`` even again (readers
+    in other processes retry meanwhile). Otherwise ``data`` is a private mirror that
+    ``acquire`` fills with a consistent copy of the segment, so ``read()`` never sees a block
+    torn by the writing process.
+    """
+
+    __slots__ = ("_block", "_gen", "_lock", "_mirror", "writing")
+
+    def __init__(self, block: ShmBlock, mirror: bytearray) -> None:
+        self._lock = threading.Lock()
+        self._block = block
+        self._mirror = mirror
+        self._gen = 0
+        self.writing = False
+
+    def acquire(self, blocking: bool = True, timeout: float = -1) -> bool:
+        """Take the lock and open the seqlock section (or refresh the mirror)."""
+        if not self._lock.acquire(blocking, timeout):
+            return False
+        try:
+            if self.writing:
+                self._gen = self._block.begin_write()
+            else:
+                self._block.read_into(self._mirror)
+        except BaseException:
+            self._lock.release()
+            raise
+        return True
+
+    def release(self) -> None:
+        """Close the seqlock section and release the lock."""
+        if self.writing:
+            self._block.end_write(self._gen)
+        self._lock.release()
+
+    def locked(self) -> bool:
+        """True while held."""
+        return self._lock.locked()
+
+    def __enter__(self) -> bool:
+        return self.acquire()
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+
+class _Store:
+    """The :class:`~fawkes.blackboard.core.Block` of a worker-side record."""
+
+    __slots__ = ("block", "data", "guard", "lock", "mirror")
+
+    def __init__(self, block: ShmBlock) -> None:
+        self.block = block
+        self.mirror = bytearray(block.size)
+        block.read_into(self.mirror)
+        self.guard = _Guard(block, self.mirror)
+        self.data: bytearray = self.mirror
+        self.lock = cast("threading.Lock", self.guard)
+
+
+class _ShmRecord(SharedInterface):
+    """A uid as seen from the worker: the local instances, the segment, the main's slot."""
+
+    __slots__ = ("bb", "handles", "slot", "store")
+
+    def __init__(
+        self,
+        bb: SharedMemoryBlackBoard,
+        cls: type[Interface],
+        ident: str,
+        mem_serial: int,
+        store: _Store,
+        slot: int,
+    ) -> None:
+        super().__init__(cls, ident, mem_serial, cast("Block", store), bb.messages, bb.close)
+        self.bb = bb
+        self.store = store
+        self.slot = slot
+        self.handles: dict[int, int] = {}  # id(instance) -> its handle in the main process
+        self.notify_writes = True
+
+    def refresh_flags(self) -> None:
+        """Every write is posted to the main process, listeners here or not."""
+        self.notify_writes = True
+
+    def set_writing(self, writing: bool) -> None:
+        """Switch ``data`` between the segment (writer here) and the mirror (writer elsewhere)."""
+        guard = self.store.guard
+        with guard._lock:
+            guard.writing = writing
+            self.data = cast("bytearray", self.store.block.data) if writing else self.store.mirror
+
+    # ------------------------------------------------------------------ mediator protocol
+
+    def notify_write(self, iface: Interface, changed: bool) -> None:
+        """Tell the main process (non-blocking), then the data listeners here."""
+        self.bb._channel.post_data(self.slot, changed)
+        if self.data_listeners:
+            self.fire_data(changed)
+
+    def transmit(self, iface: Interface, msg: Message) -> int:
+        """A writer here: as locally. Elsewhere: stamp here, send through the main process."""
+        if self.writer is not None:
+            return super().transmit(iface, msg)
+        mm = self.messages
+        mm.check(self.cls, self.uid, msg)
+        if not self.store.block.flags & FLAG_HAS_WRITER:
+            raise mm.no_writer(self.uid, msg)
+        handle = self.handles.get(id(iface))
+        if handle is None:
+            raise InterfaceInvalidError(f"{self.uid}: the instance is not open", uid=self.uid)
+        msgid = mm.stamp(iface, msg)
+        frame = encode_message(
+            self.type_name,
+            self.id,
+            self.hash,
+            msg.type_name(),
+            iface.serial(),
+            msg.sender_id(),
+            msg.source_id(),
+            msgid,
+            msg.hops(),
+            msg.sender_thread_name(),
+            msg.to_bytes(),
+        )
+        self.bb._channel.post(K_MSG, handle.to_bytes(_HANDLE, "little") + frame)
+        return msgid
+
+    def has_writer(self) -> bool:
+        """True if a writer is open here or anywhere else (the segment's header flag)."""
+        return self.writer is not None or bool(self.store.block.flags & FLAG_HAS_WRITER)
+
+    def _info(self) -> InterfaceInfo | None:
+        reply = self.bb._request({"op": "info", "slot": self.slot}, "info")
+        items = reply.get("items")
+        if not isinstance(items, builtins.list) or not items:
+            return None
+        return info_from_json(items[0])
+
+    def num_readers(self) -> int:
+        """Readers in every process (asks the main process)."""
+        info = self._info()
+        return info.num_readers if info is not None else len(self.readers)
+
+    def writer_name(self) -> str:
+        """The writer's owner wherever it is (asks the main process if not here)."""
+        if self.writer is not None:
+            return self.writer.owner()
+        info = self._info()
+        return info.writer if info is not None else ""
+
+    def reader_names(self) -> list[str]:
+        """The readers' owners in every process (asks the main process)."""
+        info = self._info()
+        return builtins.list(info.readers) if info is not None else super().reader_names()
+
+
+class SharedMemoryBlackBoard(BlackBoardCore):
+    """The blackboard of a worker process; build it with :meth:`connect`.
+
+    Args:
+        sock: A connected socket to the main process's host (see :meth:`connect`).
+        token: The one-time token of the address.
+        clock: The clock that time-stamps writes and messages here.
+
+    Raises:
+        SharedMemoryError: If the host refuses the connection or does not answer.
+    """
+
+    def __init__(self, sock: socket.socket, token: str, clock: Clock | None = None) -> None:
+        super().__init__(clock)
+        self._recs: dict[str, _ShmRecord] = {}
+        self._by_slot: dict[int, _ShmRecord] = {}
+        self._alive = True
+        self._events: queue.SimpleQueue[tuple[int, bytes] | object] = queue.SimpleQueue()
+        self._observing = False
+        self._sent: set[tuple[str, bytes]] = set()  # definitions the host has
+        self._channel = Channel(sock, self._on_frame, self._on_close, f"shm-worker-{os.getpid()}")
+        self._dispatcher = threading.Thread(
+            target=self._dispatch_loop, name="shm-worker-events", daemon=True
+        )
+        self._dispatcher.start()
+        self._channel.start()
+        try:
+            reply = self._channel.request({"op": "hello", "token": token, "pid": os.getpid()})
+        except SharedMemoryError:
+            self.disconnect()
+            raise SharedMemoryError(
+                "the main process refused the worker's connection (or closed it)"
+            ) from None
+        if not reply.get("ok"):
+            self.disconnect()
+            raise SharedMemoryError("the main process refused the worker's connection")
+        self.host_pid = int(reply.get("pid") or 0)
+
+    @classmethod
+    def connect(
+        cls, address: str, clock: Clock | None = None, timeout: float = 10.0
+    ) -> SharedMemoryBlackBoard:
+        """Connect to the host at ``address`` (what ``SharedMemoryHost.accept_worker`` gave).
+
+        Raises:
+            SharedMemoryError: If the address is malformed, nobody listens there, or the host
+                refuses the connection.
+        """
+        if not seqlock_supported():
+            raise SharedMemoryError("the shared-memory blackboard needs an x86-64 CPU")
+        path, sep, token = address.rpartition("#")
+        if not sep or not path or not token:
+            raise SharedMemoryError(
+                f"malformed shared-memory blackboard address {address!r} (expected PATH#TOKEN)",
+                segment=address,
+            )
+        sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        sock.settimeout(timeout)
+        try:
+            sock.connect(path)
+        except OSError as exc:
+            sock.close()
+            raise SharedMemoryError(
+                f"cannot connect to the main process at {path}: {exc.strerror or exc}",
+                segment=path,
+            ) from None
+        sock.settimeout(None)
+        return cls(sock, token, clock)
+
+    # ================================================================== requests
+
+    def _request(self, req: dict[str, Any], what: str) -> dict[str, Any]:
+        if not self._alive:
+            raise SharedMemoryError(
+                f"{what}: the connection to the main process is closed", segment="channel"
+            )
+        reply = self._channel.request(req)
+        if not reply.get("ok"):
+            raise error_from_reply(reply, what)
+        return reply
+
+    # ================================================================== opening
+
+    def _resolve(self, type_: type[Interface] | str, ident: str) -> type[Interface]:
+        if isinstance(type_, str) and registry.resolve(type_) is None:
+            rec = self._recs.get(f"{type_}::{ident}")
+            if rec is not None:
+                return rec.cls
+        return super()._resolve(type_, ident)
+
+    def _open(
+        self, cls: type[Interface], ident: str, owner: str, writer: bool, events: EventList
+    ) -> Interface:
+        tname = cls.type_name()
+        req: dict[str, Any] = {
+            "op": "open",
+            "type": tname,
+            "id": ident,
+            "owner": owner,
+            "writer": writer,
+            "hash": cls.hash().hex(),
+        }
+        with self._lock:
+            key = (tname, cls.hash())
+            if key not in self._sent:
+                req["definition"] = definition_to_json(cls.definition())
+            reply = self._request(req, f"open {tname}::{ident}")
+            self._sent.add(key)
+            try:
+                return self._bind(cls, ident, owner, writer, reply, events)
+            except BaseException:
+                self._channel.post_json(K_REQ, {"op": "close", "inst": reply.get("inst"), "rid": 0})
+                raise
+
+    def _bind(
+        self,
+        cls: type[Interface],
+        ident: str,
+        owner: str,
+        writer: bool,
+        reply: dict[str, Any],
+        events: EventList,
+    ) -> Interface:
+        uid = f"{cls.type_name()}::{ident}"
+        rec = self._recs.get(uid)
+        if rec is None:
+            block = ShmBlock.attach(str(reply["block"]), cls.data_size(), cls.hash())
+            rec = _ShmRecord(
+                self, cls, ident, int(reply["mem_serial"]), _Store(block), int(reply["slot"])
+            )
+            self._recs[uid] = rec
+            self._by_slot[rec.slot] = rec
+        if reply.get("created"):
+            for obs in self._observers:
+                if obs._bbio_matches(True, rec.type_name, ident):
+                    events.append(
+                        (
+                            "bb_interface_created",
+                            obs.bb_interface_created,
+                            obs,
+                            (rec.type_name, ident),
+                        )
+                    )
+        if writer:
+            rec.set_writing(True)
+        iface = cls()
+        InstanceBinding.open(iface, rec, ident, writer, owner, serial=uuid.UUID(reply["serial"]))
+        rec.handles[id(iface)] = int(reply["inst"])
+        if writer:
+            rec.writer = iface
+            kind = "bb_interface_writer_added"
+            entries = rec.writer_listeners
+        else:
+            rec.readers.append(iface)
+            kind = "bb_interface_reader_added"
+            entries = rec.reader_listeners
+        serial = iface.serial()
+        for listener, own in entries:
+            events.append((kind, getattr(listener, kind), listener, (own, serial)))
+        return iface
+
+    def _open_targets(
+        self, type_pattern: str, id_pattern: str
+    ) -> builtins.list[tuple[type[Interface], str]]:
+        out = []
+        for info in self.list(type_pattern, id_pattern):
+            rec = self._recs.get(info.uid)
+            cls = rec.cls if rec is not None else resolve_type(info.type)
+            out.append((cls, info.id))
+        return out
+
+    # ================================================================== closing
+
+    def close(self, iface: Interface) -> None:
+        """Close ``iface`` here and its counterpart in the main process.
+
+        Raises:
+            InterfaceInvalidError: If ``iface`` belongs to another blackboard.
+        """
+        events: EventList = []
+        destroyed: tuple[str, str] | None = None
+        with self._lock:
+            b = iface._binding
+            if b is None:
+                return
+            rec = self._recs.get(iface.uid())
+            if rec is None or iface._m is not rec:
+                raise InterfaceInvalidError(
+                    f"{iface.uid()} is not an instance of this blackboard", uid=iface.uid()
+                )
+            serial = iface.serial()
+            handle = rec.handles.pop(id(iface), None)
+            rec.drop_instance(iface)
+            if rec.writer is iface:
+                with rec.store.guard:
+                    rec.writer = None
+                    b.close()
+                rec.set_writing(False)
+                kind = "bb_interface_writer_removed"
+                entries = rec.writer_listeners
+            else:
+                rec.readers = [r for r in rec.readers if r is not iface]
+                b.close()
+                kind = "bb_interface_reader_removed"
+                entries = rec.reader_listeners
+            for listener, own in entries:
+                events.append((kind, getattr(listener, kind), listener, (own, serial)))
+            if handle is not None and self._alive:
+                try:
+                    reply = self._request({"op": "close", "inst": handle}, f"close {rec.uid}")
+                    if reply.get("destroyed"):
+                        destroyed = (rec.type_name, rec.id)
+                except SharedMemoryError:
+                    pass  # the main process is gone: it closed everything itself
+            if rec.writer is None and not rec.readers:
+                del self._recs[rec.uid]
+                self._by_slot.pop(rec.slot, None)
+                rec.store.block.close()
+        if destroyed is not None:
+            for obs in self._observers_matching(False, *destroyed):
+                events.append(
+                    ("bb_interface_destroyed", obs.bb_interface_destroyed, obs, destroyed)
+                )
+        self._fire(events)
+
+    def close_all(self) -> None:
+        """Close every open instance here."""
+        with self._lock:
+            instances = [i for r in builtins.list(self._recs.values()) for i in r.instances()]
+        for iface in instances:
+            self.close(iface)
+
+    def shutdown(self) -> None:
+        """Close every instance and the channel to the main process."""
+        self.close_all()
+        self.disconnect()
+
+    def disconnect(self) -> None:
+        """Close the channel (the main process closes what is still open) and join threads."""
+        self._channel.close()
+        self._events.put(_STOP)
+        if self._dispatcher is not threading.current_thread():
+            self._dispatcher.join(2.0)
+
+    def is_alive(self) -> bool:
+        """False once the main process is gone or the channel was closed."""
+        return self._alive
+
+    # ================================================================== listing
+
+    def list_all(self) -> builtins.list[InterfaceInfo]:
+        """Every interface of the main blackboard, sorted by uid."""
+        return self.list("*", "*")
+
+    def list(self, type_pattern: str = "*", id_pattern: str = "*") -> builtins.list[InterfaceInfo]:
+        """The main blackboard's interfaces matching both glob patterns, sorted by uid."""
+        reply = self._request({"op": "list", "type": type_pattern, "id": id_pattern}, "list")
+        items = reply.get("items")
+        if not isinstance(items, builtins.list):
+            raise SharedMemoryError("malformed listing from the main process")
+        return [info_from_json(i) for i in items]
+
+    def statistics(self) -> BlackBoardStatistics:
+        """Counts of this process's interfaces, instances, listeners and observers."""
+        with self._lock:
+            recs = builtins.list(self._recs.values())
+            return BlackBoardStatistics(
+                interfaces=len(recs),
+                writers=sum(1 for r in recs if r.writer is not None),
+                readers=sum(len(r.readers) for r in recs),
+                listeners=len(self._listeners),
+                observers=len(self._observers),
+            )
+
+    # ================================================================== listeners
+
+    def _entries_of(self, iface: Interface) -> _ShmRecord | None:
+        rec = self._recs.get(iface.uid())
+        if rec is None or iface._m is not rec or iface._binding is None:
+            return None
+        return rec
+
+    def _all_entries(self) -> Iterable[_ShmRecord]:
+        return builtins.list(self._recs.values())
+
+    def register_observer(self, observer: Any) -> None:
+        """Register an observer; the main process then forwards creations/destructions."""
+        super().register_observer(observer)
+        with self._lock:
+            if not self._observing:
+                self._request({"op": "observe", "on": True}, "register_observer")
+                self._observing = True
+
+    # ================================================================== events
+
+    def _on_frame(self, kind: int, payload: memoryview) -> None:
+        self._events.put((kind, bytes(payload)))
+
+    def _on_close(self) -> None:
+        self._alive = False
+        with self._lock:
+            recs = builtins.list(self._recs.values())
+        for rec in recs:
+            for iface in rec.instances():
+                b = iface._binding
+                if b is not None:
+                    b.lose(drop_queue=False)
+        self._events.put(_STOP)
+
+    def _dispatch_loop(self) -> None:
+        while True:
+            item = self._events.get()
+            if item is _STOP:
+                return
+            kind, payload = cast("tuple[int, bytes]", item)
+            try:
+                if kind == K_DATA:
+                    self._on_data(*unpack_data(payload))
+                elif kind == K_EVT:
+                    self._on_event(decode_json(payload, "event"))
+                elif kind == K_MSG:
+                    self._on_message(payload)
+            except NetworkError as exc:
+                _log.error("shared-memory blackboard: bad frame from the main process: %s", exc)
+            except Exception:
+                _log.exception("shared-memory blackboard: handling an event failed")
+
+    def _on_data(self, slot: int, changed: bool) -> None:
+        rec = self._by_slot.get(slot)
+        if rec is not None and rec.writer is None:
+            rec.fire_data(changed)
+
+    def _on_event(self, ev: dict[str, Any]) -> None:
+        name = ev.get("ev")
+        if name in ("created", "destroyed"):
+            t, i = ev.get("type"), ev.get("id")
+            if not isinstance(t, str) or not isinstance(i, str):
+                raise NetworkError("malformed observer event")
+            created = name == "created"
+            what = "bb_interface_created" if created else "bb_interface_destroyed"
+            for obs in self._observers_matching(created, t, i):
+                call_safely(what, obs, getattr(obs, what), t, i)
+            return
+        rec = self._by_slot.get(ev.get("slot"))  # type: ignore[arg-type]
+        if rec is None:
+            return
+        try:
+            serial = uuid.UUID(hex=str(ev.get("serial")))
+        except ValueError:
+            raise NetworkError("malformed member event serial") from None
+        if name in ("reader_added", "reader_removed"):
+            entries = rec.reader_listeners
+        elif name in ("writer_added", "writer_removed"):
+            entries = rec.writer_listeners
+        else:
+            raise NetworkError(f"unknown event {name!r}")
+        what = f"bb_interface_{name}"
+        for listener, own in entries:
+            call_safely(what, listener, getattr(listener, what), own, serial)
+
+    def _on_message(self, payload: bytes) -> None:
+        if len(payload) < _HANDLE:
+            raise NetworkError("truncated message frame")
+        rec = self._by_slot.get(int.from_bytes(payload[:_HANDLE], "little"))
+        frame = decode_message(payload[_HANDLE:])
+        if rec is None:
+            return
+        writer = rec.writer
+        if writer is None:
+            return
+        if frame.type_name != rec.type_name or frame.id != rec.id or frame.hash != rec.hash:
+            raise NetworkError(f"message frame for another interface than {rec.uid}")
+        mcls = rec.cls._messages.get(frame.message_type)
+        if mcls is None or len(frame.block) != mcls.data_size():
+            raise NetworkError(f"bad message {frame.message_type} for {rec.uid}")
+        msg = mcls()
+        msg.from_bytes(frame.block)
+        sec, usec = _TS.unpack_from(frame.block, 0)
+        mark_enqueued(msg, frame.msgid, frame.sender, sec, usec, frame.source)
+        mark_relayed(msg, frame.hops, frame.sender_thread)
+        if rec.msg_listeners and not rec.messages.dispatch(rec.msg_listeners, msg):
+            return
+        b = writer._binding
+        if b is not None:
+            b.deliver(msg)
+
+    def __repr__(self) -> str:
+        return f"<SharedMemoryBlackBoard {len(self._recs)} interfaces, alive={self._alive}>"
