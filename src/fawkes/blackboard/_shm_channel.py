@@ -34,8 +34,8 @@ import time
 from collections.abc import Callable
 from typing import Any, Final
 
+from fawkes._wire import MAX_FRAME_SIZE, decode_json, encode_json
 from fawkes.errors import NetworkError, SharedMemoryError
-from fawkes.net.frames import MAX_FRAME_SIZE, decode_json, encode_json
 
 __all__ = [
     "K_DATA",

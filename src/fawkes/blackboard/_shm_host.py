@@ -573,7 +573,7 @@ class SharedMemoryHost:
                 "order in which that CPU makes stores visible)"
             )
         if runtime_dir is None:
-            from fawkes.control.paths import runtime_dir as default_dir
+            from fawkes._runtime import runtime_dir as default_dir
 
             runtime_dir = default_dir(create=True)
         self.blackboard = blackboard

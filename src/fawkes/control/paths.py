@@ -15,6 +15,7 @@ import stat
 from pathlib import Path
 
 from fawkes._names import check_instance_name, host_name
+from fawkes._runtime import runtime_dir
 from fawkes.errors import NetworkError
 
 __all__ = [
@@ -32,43 +33,6 @@ SOCKET_SUFFIX = ".sock"
 
 #: Longest socket path the kernel accepts (``sun_path`` is 108 bytes with the final NUL).
 MAX_SOCKET_PATH = 107
-
-
-def runtime_dir(create: bool = False) -> Path:
-    """The directory of the control sockets.
-
-    Args:
-        create: Create it (mode 0700) if it does not exist.
-
-    Raises:
-        NetworkError: If the directory is unsafe (not a directory, a symlink, not owned by
-            this user, writable by others) or cannot be created.
-    """
-    xdg = os.environ.get("XDG_RUNTIME_DIR", "")
-    d = Path(xdg) / "fawkes" if xdg else Path("/tmp") / f"fawkes-{os.getuid()}"
-    if create:
-        try:
-            d.mkdir(mode=0o700, parents=bool(xdg), exist_ok=True)
-        except OSError as e:
-            raise NetworkError(f"cannot create the control directory {d}: {e.strerror}") from e
-    try:
-        st = os.lstat(d)
-    except FileNotFoundError:
-        return d
-    except OSError as e:
-        raise NetworkError(f"cannot use the control directory {d}: {e.strerror}") from e
-    if not stat.S_ISDIR(st.st_mode):
-        raise NetworkError(f"control directory {d} is not a directory (or is a symlink)")
-    if st.st_uid != os.getuid():
-        raise NetworkError(f"control directory {d} belongs to uid {st.st_uid}, not to you")
-    if st.st_mode & 0o077:
-        if not create:
-            raise NetworkError(
-                f"control directory {d} is accessible to others (mode "
-                f"{stat.S_IMODE(st.st_mode):o}); expected 700"
-            )
-        os.chmod(d, 0o700)
-    return d
 
 
 def socket_path(instance: str, directory: Path | None = None) -> Path:

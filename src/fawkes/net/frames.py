@@ -47,13 +47,13 @@ callers log it and drop the frame.
 
 from __future__ import annotations
 
-import json
 import re
 import struct
 import uuid
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from fawkes._wire import MAX_FRAME_SIZE, MAX_JSON_SIZE, decode_json, encode_json
 from fawkes.errors import NetworkError
 from fawkes.interface.binding import mark_relayed
 from fawkes.interface.definition import MAX_DATA_SIZE
@@ -89,10 +89,6 @@ VERSION = 1
 KIND_DATA = 1
 KIND_MESSAGE = 2
 FLAG_CHANGED = 1
-#: Largest binary frame accepted: the largest block plus room for the header and names.
-MAX_FRAME_SIZE = MAX_DATA_SIZE + 1024
-#: Largest JSON document accepted (requests, replies, events, log records).
-MAX_JSON_SIZE = 4 << 20
 #: The serial sent when there is none (no writer).
 ZERO_SERIAL = uuid.UUID(int=0)
 
@@ -352,30 +348,6 @@ def decode_message(buf: Buffer) -> MessageFrame:
 # ====================================================================== JSON
 
 
-def encode_json(obj: Any) -> bytes:
-    """``obj`` as compact UTF-8 JSON."""
-    return json.dumps(obj, separators=(",", ":"), ensure_ascii=False).encode("utf-8")
-
-
-def decode_json(buf: Buffer | None, what: str = "request") -> dict[str, Any]:
-    """Decode a JSON object (requests, replies, events, log records).
-
-    Raises:
-        NetworkError: If ``buf`` is missing, oversized, not UTF-8 JSON, or not an object.
-    """
-    if buf is None:
-        raise NetworkError(f"malformed {what}: no payload")
-    if len(buf) > MAX_JSON_SIZE:
-        raise NetworkError(f"oversized {what}: {len(buf)} bytes (at most {MAX_JSON_SIZE})")
-    try:
-        obj = json.loads(bytes(buf).decode("utf-8"))
-    except (UnicodeDecodeError, ValueError, RecursionError) as e:
-        raise NetworkError(f"malformed {what}: {e}") from None
-    if not isinstance(obj, dict):
-        raise NetworkError(f"malformed {what}: expected a JSON object, got {type(obj).__name__}")
-    return obj
-
-
 def message_from_frame(cls: type[Interface], uid: str, frame: MessageFrame) -> Message:
     """The message a frame carries for ``uid`` (an interface of ``cls``), one hop further.
 
@@ -389,8 +361,7 @@ def message_from_frame(cls: type[Interface], uid: str, frame: MessageFrame) -> M
         raise NetworkError(f"unknown message type {frame.message_type} for {uid}")
     if len(frame.block) != mcls.data_size():
         raise NetworkError(
-            f"{frame.message_type} frame has {len(frame.block)} bytes, "
-            f"expected {mcls.data_size()}"
+            f"{frame.message_type} frame has {len(frame.block)} bytes, expected {mcls.data_size()}"
         )
     msg = mcls()
     msg.from_bytes(frame.block)
