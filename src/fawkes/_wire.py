@@ -1,33 +1,364 @@
-"""Framing facts every local and network transport shares: frame caps and JSON documents.
+"""The wire format of blackboard transports: binary data and message frames, JSON control.
 
-The Zenoh frames (:mod:`fawkes.net.frames`) and the shared-memory blackboard's local channel
-(:mod:`fawkes.blackboard`) both carry JSON control documents next to binary interface blocks;
-the caps and the one strict JSON decoder live here, below both, so neither imports the other.
+Shared by the Zenoh network layer (:mod:`fawkes.net`, which re-exports it as
+:mod:`fawkes.net.frames`) and the shared-memory blackboard's local channel, so it sits below
+both (a codec only: no transport, no Zenoh).
+
+Interface data and messages travel as their **C-layout block** (``Interface.to_bytes()``,
+``Message.to_bytes()``: byte-compatible with C++ Fawkes, timestamps in the first 16 bytes)
+behind a small little-endian header. Everything else (open/close/list requests and replies,
+reader/writer events, observer events, log records, control requests) is UTF-8 JSON.
+
+Data frame (``kind`` 1), 44 bytes of header::
+
+    offset size  field
+    0      2     magic  b"FK"
+    2      1     version (1)
+    3      1     kind (1 = data)
+    4      1     flags (bit 0: the values changed with this write)
+    5      1     length of the type name in bytes (1-48)
+    6      1     length of the id in bytes (1-64)
+    7      1     reserved (0)
+    8      16    definition hash of the type
+    24     16    serial of the writing instance (UUID bytes; zeros if unknown)
+    40     4     block size in bytes (uint32)
+    44     ...   type name, id, then the block (timestamp sec, usec as the first two int64)
+
+Message frame (``kind`` 2), 84 bytes of header::
+
+    0      2     magic  b"FK"
+    2      1     version (1)
+    3      1     kind (2 = message)
+    4      1     hops so far (0 when sent by the enqueuing reader)
+    5      1     length of the interface type name
+    6      1     length of the interface id
+    7      1     length of the message type name (with the Message suffix, 1-64)
+    8      16    definition hash of the interface type
+    24     16    target serial: the reader it is sent through, or the writer it is for
+    40     16    sender serial (the enqueuing reader)
+    56     16    source serial (the original sender)
+    72     4     message id (uint32, per reader from 1)
+    76     2     length of the sender thread name in bytes (0-255)
+    78     2     reserved (0)
+    80     4     block size (uint32)
+    84     ...   type name, id, message type name, sender thread name, block
+
+Decoders never trust the input: a frame with a bad magic, version or kind, lengths that do not
+add up to the payload size, names outside their character sets, or a size over
+:data:`MAX_FRAME_SIZE` raises :class:`~fawkes.errors.NetworkError` naming the problem; the
+callers log it and drop the frame.
 """
 
 from __future__ import annotations
 
 import json
-from typing import Any
+import re
+import struct
+import uuid
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 from fawkes.errors import NetworkError
+from fawkes.interface.binding import mark_relayed
 from fawkes.interface.definition import MAX_DATA_SIZE
 
-__all__ = ["MAX_FRAME_SIZE", "MAX_JSON_SIZE", "decode_json", "encode_json"]
+if TYPE_CHECKING:
+    from fawkes.interface.interface import Interface
+    from fawkes.interface.message import Message
 
+__all__ = [
+    "FLAG_CHANGED",
+    "KIND_DATA",
+    "KIND_MESSAGE",
+    "MAGIC",
+    "MAX_FRAME_SIZE",
+    "MAX_JSON_SIZE",
+    "VERSION",
+    "ZERO_SERIAL",
+    "DataFrame",
+    "DataMatcher",
+    "MessageFrame",
+    "data_header",
+    "decode_data",
+    "decode_json",
+    "decode_message",
+    "encode_data",
+    "encode_json",
+    "encode_message",
+    "message_from_frame",
+]
+
+MAGIC = b"FK"
+VERSION = 1
+KIND_DATA = 1
+KIND_MESSAGE = 2
+FLAG_CHANGED = 1
 #: Largest binary frame accepted: the largest block plus room for the header and names.
 MAX_FRAME_SIZE = MAX_DATA_SIZE + 1024
 #: Largest JSON document accepted (requests, replies, events, log records).
 MAX_JSON_SIZE = 4 << 20
+#: The serial sent when there is none (no writer).
+ZERO_SERIAL = uuid.UUID(int=0)
+
+_DATA = struct.Struct("<2sBBBBBx16s16sI")
+_DATA_PREFIX = MAGIC + bytes((VERSION, KIND_DATA))
+_MSG = struct.Struct("<2sBBBBBB16s16s16s16sIHxxI")
+_TYPE_RE = re.compile(rb"[A-Za-z0-9]{1,48}")
+_ID_RE = re.compile(rb"[A-Za-z0-9 _/.\-]{1,64}")
+_MSG_TYPE_RE = re.compile(rb"[A-Za-z][A-Za-z0-9_]{0,63}")
+_U32_MAX = 0xFFFFFFFF
+
+Buffer = bytes | bytearray | memoryview
+
+
+@dataclass(frozen=True, slots=True)
+class DataFrame:
+    """A decoded data frame.
+
+    Attributes:
+        type_name: The interface type name.
+        id: The interface id.
+        hash: The 16-byte definition hash.
+        serial: The serial of the writing instance (:data:`ZERO_SERIAL` if unknown).
+        changed: True if the write changed values.
+        block: The C-layout data block (a view into the payload).
+    """
+
+    type_name: str
+    id: str
+    hash: bytes
+    serial: uuid.UUID
+    changed: bool
+    block: memoryview
+
+
+@dataclass(frozen=True, slots=True)
+class MessageFrame:
+    """A decoded message frame.
+
+    Attributes:
+        type_name: The interface type name.
+        id: The interface id.
+        hash: The interface's 16-byte definition hash.
+        message_type: The message type name (``"SetTestIntMessage"``).
+        target: The serial of the instance the frame is sent through or delivered to.
+        sender: The serial of the enqueuing reader.
+        source: The serial of the original sender.
+        msgid: The message id.
+        hops: Network hops so far.
+        sender_thread: The name of the thread that made the message.
+        block: The message's C-layout block (time enqueued in the first 16 bytes).
+    """
+
+    type_name: str
+    id: str
+    hash: bytes
+    message_type: str
+    target: uuid.UUID
+    sender: uuid.UUID
+    source: uuid.UUID
+    msgid: int
+    hops: int
+    sender_thread: str
+    block: memoryview
+
+
+def _name(raw: Buffer, pattern: re.Pattern[bytes], what: str) -> str:
+    b = bytes(raw)
+    if not pattern.fullmatch(b):
+        raise NetworkError(f"malformed frame: bad {what} {b[:80]!r}")
+    return b.decode("ascii")
+
+
+def _check_frame(buf: Buffer, header: int, kind: int) -> memoryview:
+    size = len(buf)
+    if size > MAX_FRAME_SIZE:
+        raise NetworkError(f"oversized frame: {size} bytes (at most {MAX_FRAME_SIZE})")
+    if size < header:
+        raise NetworkError(f"truncated frame: {size} bytes, the header alone has {header}")
+    view = memoryview(buf).cast("B") if isinstance(buf, memoryview) else memoryview(buf)
+    if view[0:2] != MAGIC:
+        raise NetworkError(f"malformed frame: bad magic {bytes(view[0:2])!r}")
+    if view[2] != VERSION:
+        raise NetworkError(f"unsupported frame version {view[2]} (this side speaks {VERSION})")
+    if view[3] != kind:
+        raise NetworkError(f"unexpected frame kind {view[3]} (expected {kind})")
+    return view
+
+
+# ====================================================================== data frames
+
+
+def data_header(
+    type_name: str, ident: str, hash_: bytes, serial: bytes, size: int, changed: bool = True
+) -> bytes:
+    """Everything of a data frame before the block (senders cache it per writer serial)."""
+    t = type_name.encode("ascii")
+    i = ident.encode("ascii")
+    flags = FLAG_CHANGED if changed else 0
+    return _DATA.pack(MAGIC, VERSION, KIND_DATA, flags, len(t), len(i), hash_, serial, size) + t + i
+
+
+def encode_data(
+    type_name: str,
+    ident: str,
+    hash_: bytes,
+    serial: uuid.UUID,
+    block: Buffer,
+    changed: bool = True,
+) -> bytes:
+    """A data frame for the block of ``type_name::ident``."""
+    head = data_header(type_name, ident, hash_, serial.bytes, len(block), changed)
+    return b"".join((head, block))
+
+
+class DataMatcher:
+    """Recognises the data frames of one interface fast (the receivers' hot path).
+
+    :meth:`match` checks a payload against the known type, id, hash and size with a few
+    slice comparisons and returns ``(changed, writer serial bytes, block)``; anything else
+    (including every malformed frame) returns None, and the caller decodes it with
+    :func:`decode_data` for a precise error.
+    """
+
+    __slots__ = ("end", "mid", "off", "tail")
+
+    def __init__(self, type_name: str, ident: str, hash_: bytes, size: int) -> None:
+        head = data_header(type_name, ident, hash_, bytes(16), size)
+        self.mid = head[5:24]  # lengths, reserved, hash
+        self.tail = head[40:]  # size, type, id
+        self.off = len(head)
+        self.end = self.off + size
+
+    def match(self, buf: bytes) -> tuple[bool, bytes, memoryview] | None:
+        """``(changed, serial, block)`` if ``buf`` is a well-formed frame of this interface."""
+        if (
+            len(buf) != self.end
+            or buf[0:4] != _DATA_PREFIX
+            or buf[5:24] != self.mid
+            or buf[40 : self.off] != self.tail
+            or buf[4] & ~FLAG_CHANGED
+        ):
+            return None
+        return bool(buf[4] & FLAG_CHANGED), buf[24:40], memoryview(buf)[self.off :]
+
+
+def decode_data(buf: Buffer) -> DataFrame:
+    """Decode a data frame.
+
+    Raises:
+        NetworkError: If the frame is malformed, truncated or oversized.
+    """
+    view = _check_frame(buf, _DATA.size, KIND_DATA)
+    _, _, _, flags, tlen, ilen, hash_, serial, size = _DATA.unpack_from(view, 0)
+    if size > MAX_DATA_SIZE:
+        raise NetworkError(f"oversized data block: {size} bytes (at most {MAX_DATA_SIZE})")
+    end = _DATA.size + tlen + ilen + size
+    if end != len(view):
+        raise NetworkError(
+            f"malformed data frame: header announces {end} bytes, payload has {len(view)}"
+        )
+    if size < 16:
+        raise NetworkError(f"malformed data frame: block of {size} bytes has no timestamp")
+    off = _DATA.size
+    type_name = _name(view[off : off + tlen], _TYPE_RE, "type name")
+    off += tlen
+    ident = _name(view[off : off + ilen], _ID_RE, "interface id")
+    off += ilen
+    return DataFrame(
+        type_name, ident, hash_, uuid.UUID(bytes=serial), bool(flags & FLAG_CHANGED), view[off:]
+    )
+
+
+# ====================================================================== message frames
+
+
+def encode_message(
+    type_name: str,
+    ident: str,
+    hash_: bytes,
+    message_type: str,
+    target: uuid.UUID,
+    sender: uuid.UUID | None,
+    source: uuid.UUID | None,
+    msgid: int,
+    hops: int,
+    sender_thread: str,
+    block: Buffer,
+) -> bytes:
+    """A message frame (see the module documentation for the layout)."""
+    t = type_name.encode("ascii")
+    i = ident.encode("ascii")
+    m = message_type.encode("ascii")
+    th = sender_thread.encode("utf-8")[:255]
+    head = _MSG.pack(
+        MAGIC,
+        VERSION,
+        KIND_MESSAGE,
+        max(0, min(255, hops)),
+        len(t),
+        len(i),
+        len(m),
+        hash_,
+        target.bytes,
+        (sender or ZERO_SERIAL).bytes,
+        (source or sender or ZERO_SERIAL).bytes,
+        msgid & _U32_MAX,
+        len(th),
+        len(block),
+    )
+    return b"".join((head, t, i, m, th, block))
+
+
+def decode_message(buf: Buffer) -> MessageFrame:
+    """Decode a message frame.
+
+    Raises:
+        NetworkError: If the frame is malformed, truncated or oversized.
+    """
+    view = _check_frame(buf, _MSG.size, KIND_MESSAGE)
+    (_, _, _, hops, tlen, ilen, mlen, hash_, target, sender, source, msgid, thlen, size) = (
+        _MSG.unpack_from(view, 0)
+    )
+    if size > MAX_DATA_SIZE:
+        raise NetworkError(f"oversized message block: {size} bytes (at most {MAX_DATA_SIZE})")
+    end = _MSG.size + tlen + ilen + mlen + thlen + size
+    if end != len(view):
+        raise NetworkError(
+            f"malformed message frame: header announces {end} bytes, payload has {len(view)}"
+        )
+    if size < 16 or thlen > 255:
+        raise NetworkError("malformed message frame: bad block or thread name size")
+    off = _MSG.size
+    type_name = _name(view[off : off + tlen], _TYPE_RE, "type name")
+    off += tlen
+    ident = _name(view[off : off + ilen], _ID_RE, "interface id")
+    off += ilen
+    message_type = _name(view[off : off + mlen], _MSG_TYPE_RE, "message type name")
+    off += mlen
+    thread = bytes(view[off : off + thlen]).decode("utf-8", errors="replace")
+    off += thlen
+    return MessageFrame(
+        type_name,
+        ident,
+        hash_,
+        message_type,
+        uuid.UUID(bytes=target),
+        uuid.UUID(bytes=sender),
+        uuid.UUID(bytes=source),
+        msgid,
+        hops,
+        thread,
+        view[off:],
+    )
+
+
+# ====================================================================== JSON
 
 
 def encode_json(obj: Any) -> bytes:
     """``obj`` as compact UTF-8 JSON."""
     return json.dumps(obj, separators=(",", ":"), ensure_ascii=False).encode("utf-8")
-
-
-#: What a frame arrives as.
-Buffer = bytes | bytearray | memoryview
 
 
 def decode_json(buf: Buffer | None, what: str = "request") -> dict[str, Any]:
@@ -47,3 +378,24 @@ def decode_json(buf: Buffer | None, what: str = "request") -> dict[str, Any]:
     if not isinstance(obj, dict):
         raise NetworkError(f"malformed {what}: expected a JSON object, got {type(obj).__name__}")
     return obj
+
+
+def message_from_frame(cls: type[Interface], uid: str, frame: MessageFrame) -> Message:
+    """The message a frame carries for ``uid`` (an interface of ``cls``), one hop further.
+
+    Raises:
+        NetworkError: If the frame's hash, message type or block size does not fit ``cls``.
+    """
+    if frame.hash != cls.hash():
+        raise NetworkError(f"message frame for {uid} has a wrong hash")
+    mcls = next((m for m in cls.message_types() if m.type_name() == frame.message_type), None)
+    if mcls is None:
+        raise NetworkError(f"unknown message type {frame.message_type} for {uid}")
+    if len(frame.block) != mcls.data_size():
+        raise NetworkError(
+            f"{frame.message_type} frame has {len(frame.block)} bytes, expected {mcls.data_size()}"
+        )
+    msg = mcls()
+    msg.from_bytes(frame.block)
+    mark_relayed(msg, min(255, frame.hops + 1), frame.sender_thread)
+    return msg

@@ -50,6 +50,7 @@ import uuid
 from pathlib import Path
 from typing import Any, Final
 
+from fawkes._wire import decode_json, decode_message, encode_message
 from fawkes.blackboard._shm_block import FLAG_HAS_WRITER, ShmBlock, seqlock_supported
 from fawkes.blackboard._shm_channel import (
     K_DATA,
@@ -81,7 +82,6 @@ from fawkes.interface.binding import forward_message, mark_relayed
 from fawkes.interface.builder import build_interface_class
 from fawkes.interface.interface import Interface
 from fawkes.interface.message import Message
-from fawkes.net.frames import decode_json, decode_message, encode_message
 
 __all__ = ["SharedMemoryHost"]
 

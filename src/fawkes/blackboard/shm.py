@@ -55,6 +55,7 @@ import threading
 import uuid
 from typing import TYPE_CHECKING, Any, cast
 
+from fawkes._wire import decode_json, decode_message, encode_message
 from fawkes.blackboard._shared import SharedInterface
 from fawkes.blackboard._shm_block import FLAG_HAS_WRITER, ShmBlock, seqlock_supported
 from fawkes.blackboard._shm_channel import K_DATA, K_EVT, K_MSG, K_REQ, Channel, unpack_data
@@ -68,7 +69,6 @@ from fawkes.errors import InterfaceInvalidError, NetworkError, SharedMemoryError
 from fawkes.interface import registry
 from fawkes.interface.binding import InstanceBinding, mark_enqueued, mark_relayed
 from fawkes.interface.interface import Interface
-from fawkes.net.frames import decode_json, decode_message, encode_message
 
 if TYPE_CHECKING:
     from collections.abc import Iterable
