@@ -45,16 +45,17 @@ class SharedInterface(ListenerEntries):
         "type_name",
         "uid",
         "writer",
+        "writer_binding",
     )
 
     def __init__(
         self,
+        messages: MessageManager,
+        closer: Callable[[Interface], None],
         cls: type[Interface],
         ident: str,
         mem_serial: int,
         block: Block,
-        messages: MessageManager,
-        closer: Callable[[Interface], None],
     ) -> None:
         super().__init__()
         self.closer = closer
@@ -70,6 +71,7 @@ class SharedInterface(ListenerEntries):
         self.messages = messages
         self.clock: Clock = messages.clock
         self.writer: Interface | None = None
+        self.writer_binding: InstanceBinding | None = None  # the writer's, for transmit()
         self.readers: list[Interface] = []
         # list_all() bookkeeping: the InterfaceInfo of the last listing and the raw timestamp
         # bytes it was built for, and the instance-dependent InterfaceInfo fields (all reset
@@ -87,15 +89,16 @@ class SharedInterface(ListenerEntries):
     def transmit(self, iface: Interface, msg: Message) -> int:
         """Enqueue ``msg`` from the reader ``iface``: checks, id, listeners (veto), queue."""
         mm = self.messages
-        mm.check(self.cls, self.uid, msg)
-        writer = self.writer
-        if writer is None:
+        if type(msg)._interface_cls is not self.cls or msg._enqueued:
+            mm.check(self.cls, self.uid, msg)  # raises: wrong type or queued already
+        wb = self.writer_binding
+        if wb is None:
             raise mm.no_writer(self.uid, msg)
         msgid = mm.stamp(iface, msg)
         if self.msg_listeners and not mm.dispatch(self.msg_listeners, msg):
             return msgid
         with self.lock:  # close() clears the writer under this lock: no message is lost
-            if self.writer is not writer or not InstanceBinding.of(writer).deliver(msg):
+            if self.writer_binding is not wb or not wb.deliver(msg):
                 raise mm.no_writer(self.uid, msg, closed=True)
         return msgid
 

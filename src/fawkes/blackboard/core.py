@@ -49,7 +49,6 @@ from fawkes._context import current_owner_name
 from fawkes.blackboard.blackboard import BlackBoard, check_names
 from fawkes.blackboard.notifier import Entry, ListenerRegistry, call_safely
 from fawkes.clock.clock import Clock
-from fawkes.clock.time import sec_usec
 from fawkes.errors import BlackBoardOutOfMemoryError, NoWritingInstanceError
 from fawkes.interface import registry
 from fawkes.interface.binding import InstanceBinding, mark_enqueued
@@ -89,7 +88,7 @@ def resolve_type(type_: type[Interface] | str) -> type[Interface]:
     """
     if isinstance(type_, str):
         return registry.get(type_)
-    if isinstance(type_, type) and issubclass(type_, Interface) and type_.hash():
+    if isinstance(type_, type) and issubclass(type_, Interface) and type_._hash:
         return type_
     raise TypeError(f"expected an interface class or type name, got {type_!r}")
 
@@ -141,7 +140,8 @@ class HeapStorage:
     """Blocks on the Python heap, optionally capped (as C++ ``LocalBlackBoard(memsize)``).
 
     Args:
-        capacity: Bytes all blocks together may take; None: no limit.
+        capacity: Bytes all blocks together may take; None: no limit (then ``used`` stays 0:
+            nothing is counted).
     """
 
     def __init__(self, capacity: int | None = None) -> None:
@@ -152,10 +152,12 @@ class HeapStorage:
         self._lock = threading.Lock()
 
     def allocate(self, uid: str, size: int) -> Block:
-        """A zeroed heap block (counted against the capacity)."""
+        """A zeroed heap block (counted in ``used`` against the capacity, if there is one)."""
+        cap = self.capacity
+        if cap is None:
+            return HeapBlock(size)
         with self._lock:
-            cap = self.capacity
-            if cap is not None and self.used + size > cap:
+            if self.used + size > cap:
                 raise BlackBoardOutOfMemoryError(
                     f"no room for {uid} ({size} bytes): {self.used} of {cap} bytes are in use",
                     uid=uid,
@@ -165,6 +167,8 @@ class HeapStorage:
 
     def free(self, uid: str, block: Block) -> None:
         """Forget the block (its bytes no longer count)."""
+        if self.capacity is None:
+            return
         with self._lock:
             self.used = max(0, self.used - len(block.data))
 
@@ -192,13 +196,14 @@ class InterfaceManager(Generic[R]):
         self._factory = factory
         self._mem_serials = itertools.count(1)
 
-    def create(self, cls: type[Interface], ident: str) -> R:
-        """A new record for ``cls::ident`` with a zeroed block.
+    def create(self, cls: type[Interface], ident: str, uid: str | None = None) -> R:
+        """A new record for ``cls::ident`` (whose uid the caller may know) with a zeroed block.
 
         Raises:
             BlackBoardOutOfMemoryError: If the storage has no room.
         """
-        uid = f"{cls.type_name()}::{ident}"
+        if uid is None:
+            uid = f"{cls.type_name()}::{ident}"
         block = self.storage.allocate(uid, cls.data_size())
         return self._factory(cls, ident, next(self._mem_serials), block)
 
@@ -235,14 +240,14 @@ class MessageManager:
         b = iface._binding
         if b is None:
             b = InstanceBinding.of(iface)  # raises: not open
-        msgid = b.next_msgid()
+        msgid = b.msgid = b.msgid + 1  # next_msgid(), inlined: the hot path of msgq_enqueue
         source = self.clock.source
         if source is None:
-            sec, usec = sec_usec(_time_ns())
+            ns = _time_ns()  # sec_usec(), inlined
+            mark_enqueued(msg, msgid, iface._serial, ns // 1_000_000_000, (ns // 1000) % 1_000_000)
         else:
             t = source.get_time()
-            sec, usec = t.sec, t.usec
-        mark_enqueued(msg, msgid, iface._serial, sec, usec)
+            mark_enqueued(msg, msgid, iface._serial, t.sec, t.usec)
         return msgid
 
     @staticmethod

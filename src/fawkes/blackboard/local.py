@@ -14,6 +14,7 @@ import re
 import struct
 import threading
 from fnmatch import translate
+from functools import partial
 from operator import attrgetter
 from typing import TYPE_CHECKING
 
@@ -21,7 +22,6 @@ from fawkes.blackboard._shared import SharedInterface
 from fawkes.blackboard.blackboard import check_names
 from fawkes.blackboard.core import (
     BlackBoardCore,
-    Block,
     BlockStorage,
     EventList,
     InterfaceManager,
@@ -38,6 +38,7 @@ from fawkes.interface import registry
 from fawkes.interface.binding import InstanceBinding
 from fawkes.interface.interface import Interface
 from fawkes.interface.layout import HEADER_SIZE
+from fawkes.interface.state import Lifecycle
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Iterable
@@ -53,6 +54,7 @@ _set_sec: Callable[[Time, int], None] = vars(Time)["_sec"].__set__
 _set_usec: Callable[[Time, int], None] = vars(Time)["_usec"].__set__
 _GLOB_CHARS = re.compile(r"[*?\[]")
 _by_uid = attrgetter("uid")
+_OPEN = Lifecycle.OPEN
 
 
 def _is_literal(pattern: str) -> bool:
@@ -88,7 +90,7 @@ class LocalBlackBoard(BlackBoardCore):
     def __init__(self, clock: Clock | None = None, *, storage: BlockStorage | None = None) -> None:
         super().__init__(clock)
         self._ifaces: dict[str, SharedInterface] = {}
-        self._im = InterfaceManager(self._new_record, storage)
+        self._im = InterfaceManager(partial(SharedInterface, self.messages, self.close), storage)
         # Records sorted by uid as of the last listing, plus the records created since and a
         # count of those destroyed since: open and close stay O(1), and the next listing
         # merges (one sort of two sorted runs: linear) and drops the destroyed ones.
@@ -97,11 +99,6 @@ class LocalBlackBoard(BlackBoardCore):
         self._removed = 0
 
     # ================================================================== opening
-
-    def _new_record(
-        self, cls: type[Interface], ident: str, mem_serial: int, block: Block
-    ) -> SharedInterface:
-        return SharedInterface(cls, ident, mem_serial, block, self.messages, self.close)
 
     def _resolve(self, type_: type[Interface] | str, ident: str) -> type[Interface]:
         if isinstance(type_, str):
@@ -120,7 +117,7 @@ class LocalBlackBoard(BlackBoardCore):
         uid = f"{tname}::{ident}"
         rec = self._ifaces.get(uid)
         if rec is None:
-            rec = self._im.create(cls, ident)
+            rec = self._im.create(cls, ident, uid)
             self._ifaces[uid] = rec
             added = self._added
             added.append(rec)
@@ -155,10 +152,11 @@ class LocalBlackBoard(BlackBoardCore):
                 )
             rec = self._record(cls, ident, events)
             iface = cls()
-            InstanceBinding.open(iface, rec, ident, writer, owner)
-            serial = iface.serial()
+            binding = InstanceBinding.open(iface, rec, ident, writer, owner)
+            serial = iface._serial
             if writer:
                 rec.writer = iface
+                rec.writer_binding = binding
                 kind = "bb_interface_writer_added"
                 entries = rec.writer_listeners
             else:
@@ -197,22 +195,24 @@ class LocalBlackBoard(BlackBoardCore):
         events: EventList = []
         with self._lock:
             self._close_locked(iface, events)
-        self._fire(events)
+        if events:
+            self._fire(events)
 
     def _close_locked(self, iface: Interface, events: EventList) -> None:
-        if not iface.is_valid():
+        # Reads the instance's slots directly (fawkes.blackboard may): open/close is P10open.
+        binding = iface._binding
+        if binding is None or iface._life is not _OPEN:
             return
-        rec = self._ifaces.get(iface.uid())
+        uid = iface._uid
+        rec = self._ifaces.get(uid)
         if rec is None or iface._m is not rec:
-            raise InterfaceInvalidError(
-                f"{iface.uid()} is not an instance of this blackboard", uid=iface.uid()
-            )
-        serial = iface.serial()
-        binding = InstanceBinding.of(iface)
+            raise InterfaceInvalidError(f"{uid} is not an instance of this blackboard", uid=uid)
+        serial = iface._serial
         rec.drop_instance(iface)
-        if iface.is_writer():
+        if iface._writer:
             with rec.lock:
                 rec.writer = None
+                rec.writer_binding = None
                 binding.close()
             kind = "bb_interface_writer_removed"
             entries = rec.writer_listeners

@@ -48,9 +48,13 @@ __all__ = [
     "shared_block",
 ]
 
+# Enum members as module constants: a class attribute lookup of a 3.11 Enum is slow.
+_UNBOUND = Lifecycle.UNBOUND
 _OPEN = Lifecycle.OPEN
 _INVALID = Lifecycle.INVALID
 _CLOSED = Lifecycle.CLOSED
+_CLOCK = CopyState.CLOCK
+_CURRENT = CopyState.CURRENT
 
 
 class InstanceBinding:
@@ -78,7 +82,7 @@ class InstanceBinding:
         serial: uuid.UUID | None = None,
     ) -> InstanceBinding:
         """Bind the unbound ``iface`` to ``mediator`` (rule 1) and return its binding."""
-        if iface._life is not Lifecycle.UNBOUND:
+        if iface._life is not _UNBOUND:
             raise InterfaceInvalidError(f"{iface.uid()} is bound already", uid=iface.uid())
         b = cls(iface)
         iface._binding = b
@@ -112,7 +116,9 @@ class InstanceBinding:
         return iface._binding
 
     def _attach(self, mediator: InterfaceMediator, keep_data: bool) -> None:
-        iface = self._live()
+        iface = self.iface
+        if iface is None:
+            iface = self._live()  # raises: closed
         iface._m = mediator
         iface._mem_serial = mediator.mem_serial
         writer = iface._writer
@@ -122,7 +128,7 @@ class InstanceBinding:
                 iface._data[:] = mediator.data
         iface._last = None if writer else bytearray(iface._data)
         iface._prev = None if writer else bytearray(len(iface._data))
-        iface._copy = CopyState.CLOCK if writer else CopyState.CURRENT
+        iface._copy = _CLOCK if writer else _CURRENT
         iface._life = _OPEN
 
     def _live(self) -> Interface:

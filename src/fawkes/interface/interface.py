@@ -18,7 +18,7 @@ from enum import IntEnum
 from types import TracebackType
 from typing import TYPE_CHECKING, Any, ClassVar
 
-from fawkes.clock.time import Time, sec_usec
+from fawkes.clock.time import Time
 from fawkes.errors import (
     InterfaceError,
     InterfaceInvalidError,
@@ -47,6 +47,8 @@ __all__ = ["Interface"]
 _TS = struct.Struct("=qq")
 _time_ns = _time.time_ns
 _H = HEADER_SIZE  # the two int64 of the timestamp lead every data block
+# Enum members as module constants: a class attribute lookup of a 3.11 Enum is slow.
+_UNBOUND = Lifecycle.UNBOUND
 _OPEN = Lifecycle.OPEN
 _CLOCK = CopyState.CLOCK
 _GIVEN = CopyState.GIVEN
@@ -124,7 +126,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         self._mem_serial = 0
         self._owner = ""
         self._writer = False
-        self._life = Lifecycle.UNBOUND
+        self._life = _UNBOUND
         self._binding: InstanceBinding | None = None
         self._m: InterfaceMediator | None = None
         self._msgq: MessageQueue | None = None
@@ -309,8 +311,9 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
                 changed = data != sh
                 if self._set_called and self._auto_ts:
                     source = m.clock.source
-                    if source is None:
-                        _TS.pack_into(data, 0, *sec_usec(_time_ns()))
+                    if source is None:  # sec_usec() inlined: this is the hot path of write()
+                        ns = _time_ns()
+                        _TS.pack_into(data, 0, ns // 1_000_000_000, (ns // 1000) % 1_000_000)
                     else:
                         t = source.get_time()
                         _TS.pack_into(data, 0, t.sec, t.usec)

@@ -22,7 +22,9 @@ import logging
 import threading
 import time as _time
 import uuid
-from typing import TYPE_CHECKING
+from collections import deque
+from collections.abc import Callable
+from typing import TYPE_CHECKING, TypeVar
 
 from fawkes.blackboard.core import MessageManager
 from fawkes.blackboard.interface_listener import BlackBoardInterfaceListener
@@ -38,7 +40,7 @@ from fawkes.errors import (
     WriterActiveError,
 )
 from fawkes.interface.binding import InstanceBinding, mark_enqueued, mark_relayed
-from fawkes.netcomm._remote_instance import RemoteInstance
+from fawkes.netcomm._remote_instance import InstanceTable, RemoteInstance
 from fawkes.netcomm.bb_messages import (
     DataMessage,
     EventSerialMessage,
@@ -61,26 +63,27 @@ if TYPE_CHECKING:
     from fawkes.interface.message import Message
     from fawkes.netcomm.remote_blackboard import FawkesRemoteBlackBoard
 
-__all__ = ["PendingList", "PendingOpen", "RemoteInbound", "open_error"]
+__all__ = ["PendingCalls", "PendingList", "PendingOpen", "RemoteInbound", "open_error"]
 
 _log = logging.getLogger("fawkes.netcomm")
 _CID = ComponentId.BLACKBOARD
 
 
-class PendingOpen:
+class _Pending:
+    """A request waiting for its reply: set ``done`` once answered (or failed: ``error``)."""
+
+    __slots__ = ("abandoned", "done", "error")
+
+    def __init__(self) -> None:
+        self.done = threading.Event()
+        self.error: BaseException | None = None
+        self.abandoned = False  # the caller gave up waiting: a late reply is undone
+
+
+class PendingOpen(_Pending):
     """An open request waiting for its reply."""
 
-    __slots__ = (
-        "abandoned",
-        "cls",
-        "done",
-        "error",
-        "ident",
-        "iface",
-        "owner",
-        "reuse",
-        "writer",
-    )
+    __slots__ = ("cls", "ident", "iface", "owner", "reuse", "writer")
 
     def __init__(
         self,
@@ -90,27 +93,105 @@ class PendingOpen:
         owner: str,
         reuse: Interface | None = None,
     ) -> None:
+        super().__init__()
         self.cls = cls
         self.reuse = reuse  # re-opening this (invalid) instance after a reconnection
         self.ident = ident
         self.writer = writer
         self.owner = owner
-        self.done = threading.Event()
         self.iface: Interface | None = None
-        self.error: BaseException | None = None
-        self.abandoned = False
 
 
-class PendingList:
+class PendingList(_Pending):
     """A list request waiting for its ``INTERFACE_LIST``."""
 
-    __slots__ = ("abandoned", "done", "entries", "error")
+    __slots__ = ("entries",)
 
     def __init__(self) -> None:
-        self.done = threading.Event()
+        super().__init__()
         self.entries: tuple[InterfaceInfoEntry, ...] = ()
-        self.error: BaseException | None = None
-        self.abandoned = False
+
+
+P_ = TypeVar("P_", bound=_Pending)
+
+
+class PendingCalls:
+    """The requests of one remote blackboard waiting for the server's replies, in order.
+
+    The server answers one connection's requests in order, so the oldest pending open gets
+    the next ``OPEN_SUCCESS``/``OPEN_FAILURE`` and the oldest pending list the next
+    ``INTERFACE_LIST``. The blackboard's calls wait in :meth:`call`; the network thread
+    takes the replies with :meth:`next_open` / :meth:`next_list`.
+    """
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.opens: deque[PendingOpen] = deque()
+        self.lists: deque[PendingList] = deque()
+
+    def call(
+        self,
+        queue: deque[P_],
+        pend: P_,
+        send: Callable[[], None],
+        timeout: float,
+        late: str,
+    ) -> P_:
+        """Queue ``pend``, ``send()`` the request, wait for the reply (``late``: the timeout text).
+
+        Raises:
+            NetworkError: If sending fails or no reply comes within ``timeout``.
+            Exception: The error the reply carried (``pend.error``).
+        """
+        with self.lock:
+            queue.append(pend)
+            try:
+                send()
+            except NetworkError:
+                queue.remove(pend)
+                raise
+        if not pend.done.wait(timeout):
+            with self.lock:
+                if not pend.done.is_set():
+                    pend.abandoned = True
+                    raise NetworkError(late)
+        if pend.error is not None:
+            raise pend.error
+        return pend
+
+    def first_open(self) -> PendingOpen | None:
+        """The oldest pending open (kept queued), or None."""
+        with self.lock:
+            return self.opens[0] if self.opens else None
+
+    def next_open(self) -> PendingOpen | None:
+        """The oldest pending open (taken off the queue), or None."""
+        with self.lock:
+            return self.opens.popleft() if self.opens else None
+
+    def next_list(self) -> PendingList | None:
+        """The oldest pending list (taken off the queue), or None."""
+        with self.lock:
+            return self.lists.popleft() if self.lists else None
+
+    def finish_open(self, pend: PendingOpen, iface: Interface, keep: Callable[[], None]) -> bool:
+        """Hand ``iface`` to a waiting open and ``keep()`` it; False if the caller gave up."""
+        with self.lock:
+            if pend.abandoned:
+                return False
+            keep()
+            pend.iface = iface
+            return True
+
+    def fail_all(self, error: str) -> None:
+        """Fail every waiting call with a ``NetworkError(error)`` (the connection died)."""
+        with self.lock:
+            pending: list[_Pending] = [*self.opens, *self.lists]
+            self.opens.clear()
+            self.lists.clear()
+        for p in pending:
+            p.error = NetworkError(error)
+            p.done.set()
 
 
 def open_error(code: int, uid: str, writer: bool) -> FawkesError:
@@ -141,8 +222,12 @@ class RemoteInbound(FawkesNetworkClientHandler):
     #: The type pattern of the probe's newer ``LIST``: no type name matches it.
     NO_TYPE = "!dialect-probe!"
 
-    def __init__(self, bb: FawkesRemoteBlackBoard) -> None:
+    def __init__(
+        self, bb: FawkesRemoteBlackBoard, pending: PendingCalls, table: InstanceTable
+    ) -> None:
         self._bb = bb
+        self._pending = pending
+        self._table = table
         self._undecided: list[Frame] = []
         self._probe: list[InterfaceListMessage] | None = None
 
@@ -159,7 +244,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
                 bb.client.enqueue(_CID, BBMsg.LIST_ALL)
             except NetworkError:
                 self._probe = None
-        if bb._lost and bb.client.auto_reconnect and not bb._closed:
+        if self._table.lost and bb.client.auto_reconnect and not bb._closed:
             bb._events.put(bb._reopen)
 
     def _probed(self, msg: InterfaceListMessage) -> bool:
@@ -185,25 +270,13 @@ class RemoteInbound(FawkesNetworkClientHandler):
     def connection_died(self) -> None:
         """Invalidate every instance (kept for re-opening) and fail every waiting call."""
         bb = self._bb
-        with bb._lock:
-            instances = list(bb._instances.values())
-            bb._instances.clear()
-            for m in instances:
-                m.drop_all()
-                bb._invalidate(m)
-                if m.iface is not None:
-                    bb._lost.append(m.iface)
+        with self._table.lock:
+            instances = self._table.lose_all()
             if bb._fixed_dialect is None:
                 bb._dialect = None  # the server may come back as another version
             self._undecided.clear()
             self._probe = None
-        with bb._req_lock:
-            pending: list[PendingOpen | PendingList] = [*bb._pending_open, *bb._pending_list]
-            bb._pending_open.clear()
-            bb._pending_list.clear()
-        for p in pending:
-            p.error = NetworkError("the connection to the Fawkes server died")
-            p.done.set()
+        self._pending.fail_all("the connection to the Fawkes server died")
         if instances and not bb._closed:
             _log.warning(
                 "connection to %s:%d lost: %d remote instances are invalid now",
@@ -218,9 +291,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
         """The dialect ``frame`` proves, or None (auto detection, PROTOCOL-NOTES §8)."""
         m, size = frame.msgid, len(frame.payload)
         if m == BBMsg.OPEN_SUCCESS:
-            bb = self._bb
-            with bb._req_lock:
-                pend = bb._pending_open[0] if bb._pending_open else None
+            pend = self._pending.first_open()
             if pend is not None:
                 ds = pend.cls.data_size()
                 if size == 12 + ds:
@@ -274,8 +345,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
 
     def _open_success(self, msg: OpenSuccessMessage) -> None:
         bb = self._bb
-        with bb._req_lock:
-            pend = bb._pending_open.popleft() if bb._pending_open else None
+        pend = self._pending.next_open()
         if pend is None:
             _log.warning("unrequested OPEN_SUCCESS for %s: closing it", msg.serial)
             self._close_serial(msg.serial)
@@ -313,13 +383,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
             iface = cls()
             InstanceBinding.open(iface, m, pend.ident, pend.writer, pend.owner, msg.serial)
         m.iface = iface
-        with bb._req_lock:
-            abandoned = pend.abandoned
-            if not abandoned:
-                with bb._lock:
-                    bb._instances[m.key] = m
-                pend.iface = iface
-        if abandoned:
+        if not self._pending.finish_open(pend, iface, lambda: self._table.add(m)):
             self._close_serial(msg.serial)
         pend.done.set()
 
@@ -332,9 +396,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
             pass
 
     def _open_failure(self, msg: OpenFailureMessage) -> None:
-        bb = self._bb
-        with bb._req_lock:
-            pend = bb._pending_open.popleft() if bb._pending_open else None
+        pend = self._pending.next_open()
         if pend is None:
             _log.warning("unrequested OPEN_FAILURE (code %d) ignored", msg.error)
             return
@@ -345,9 +407,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
     def _list(self, msg: InterfaceListMessage) -> None:
         if self._probed(msg):
             return
-        bb = self._bb
-        with bb._req_lock:
-            pend = bb._pending_list.popleft() if bb._pending_list else None
+        pend = self._pending.next_list()
         if pend is None:
             _log.debug("unrequested INTERFACE_LIST ignored")
             return
@@ -355,7 +415,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
         pend.done.set()
 
     def _instance(self, serial: uuid.UUID) -> RemoteInstance | None:
-        return self._bb._instances.get(serial.bytes)
+        return self._table.get(serial.bytes)
 
     def _data(self, payload: bytes, changed: bool, d: Dialect = Dialect.MASTER) -> None:
         # The hot path of a remote reader: decoded in place (DataMessage's layout).
@@ -369,7 +429,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
             if len(payload) < hs or int.from_bytes(payload[4:8], "big") != len(payload) - hs:
                 DataMessage.decode(payload, d)
             key = serial_from_u32(int.from_bytes(payload[:4], "big")).bytes
-        m = self._bb._instances.get(key)
+        m = self._table.get(key)
         if m is None:
             return
         data = payload[hs:]

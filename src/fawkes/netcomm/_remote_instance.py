@@ -20,7 +20,7 @@ from fawkes.errors import (
     InterfaceInvalidError,
     NetworkError,
 )
-from fawkes.interface.binding import mark_enqueued
+from fawkes.interface.binding import InstanceBinding, mark_enqueued
 from fawkes.netcomm.bb_messages import data_frame_prefix
 from fawkes.netcomm.dialect import Dialect, serial_to_u32
 from fawkes.netcomm.ids import BBMsg
@@ -30,7 +30,7 @@ if TYPE_CHECKING:
     from fawkes.interface.message import Message
     from fawkes.netcomm.remote_blackboard import FawkesRemoteBlackBoard
 
-__all__ = ["REMOTE_OWNER", "RemoteInstance"]
+__all__ = ["REMOTE_OWNER", "InstanceTable", "RemoteInstance"]
 
 #: What a proxy reports as owner name of instances held elsewhere (the protocol has no names).
 REMOTE_OWNER = "remote"
@@ -163,3 +163,67 @@ class RemoteInstance(ListenerEntries):
     def refresh_flags(self) -> None:
         """Every write goes to the server, listeners or not: ``notify_writes`` stays True."""
         self.notify_writes = True
+
+
+class InstanceTable:
+    """The open proxies of one remote blackboard by serial, and the instances lost with the
+    connection (invalid, to be re-opened when it is back).
+
+    Lookups by serial (the network thread's hot path) take no lock; changes take ``lock``
+    (the blackboard's).
+    """
+
+    def __init__(self, lock: threading.RLock) -> None:
+        self.lock = lock
+        self.by_serial: dict[bytes, RemoteInstance] = {}  # by the serial's 16 bytes
+        self.lost: list[Interface] = []
+
+    def get(self, key: bytes) -> RemoteInstance | None:
+        """The proxy of the serial ``key``, or None."""
+        return self.by_serial.get(key)
+
+    def add(self, m: RemoteInstance) -> None:
+        """Keep an opened proxy."""
+        with self.lock:
+            self.by_serial[m.key] = m
+
+    def remove(self, key: bytes) -> RemoteInstance | None:
+        """Forget the proxy of the serial ``key`` (closed)."""
+        with self.lock:
+            return self.by_serial.pop(key, None)
+
+    def all(self) -> list[RemoteInstance]:
+        """Every open proxy."""
+        with self.lock:
+            return list(self.by_serial.values())
+
+    def lose_all(self) -> list[RemoteInstance]:
+        """The connection died: every proxy is dropped, its instance invalid and kept as lost."""
+        with self.lock:
+            instances = list(self.by_serial.values())
+            self.by_serial.clear()
+            for m in instances:
+                m.drop_all()
+                iface = m.iface
+                binding = InstanceBinding.find(iface) if iface is not None else None
+                if binding is not None:
+                    binding.lose(drop_queue=True)
+                if iface is not None:
+                    self.lost.append(iface)
+            return instances
+
+    def forget_lost(self, iface: Interface) -> None:
+        """Do not re-open ``iface`` (it was closed while lost)."""
+        with self.lock:
+            self.lost = [i for i in self.lost if i is not iface]
+
+    def take_lost(self) -> list[Interface]:
+        """The lost instances (the list is emptied: :meth:`put_back` what failed)."""
+        with self.lock:
+            lost, self.lost = self.lost, []
+            return lost
+
+    def put_back(self, failed: list[Interface]) -> None:
+        """Keep instances that could not be re-opened for the next try."""
+        with self.lock:
+            self.lost[:0] = failed

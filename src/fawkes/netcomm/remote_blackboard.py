@@ -35,7 +35,6 @@ import fnmatch
 import logging
 import threading
 import uuid
-from collections import deque
 from typing import TYPE_CHECKING
 
 from fawkes.blackboard.core import BlackBoardCore, EventList
@@ -52,8 +51,8 @@ from fawkes.interface import registry
 from fawkes.interface.binding import InstanceBinding, mediator_of
 from fawkes.interface.interface import Interface
 from fawkes.netcomm._event_thread import EventThread
-from fawkes.netcomm._remote_inbound import PendingList, PendingOpen, RemoteInbound
-from fawkes.netcomm._remote_instance import REMOTE_OWNER, RemoteInstance
+from fawkes.netcomm._remote_inbound import PendingCalls, PendingList, PendingOpen, RemoteInbound
+from fawkes.netcomm._remote_instance import REMOTE_OWNER, InstanceTable, RemoteInstance
 from fawkes.netcomm.bb_messages import (
     InterfaceInfoEntry,
     InterfaceMessageMessage,
@@ -114,20 +113,17 @@ class FawkesRemoteBlackBoard(BlackBoardCore):
         self._dialect: Dialect | None = self._fixed_dialect
         super().__init__(clock)
         self.timeout = timeout
-        self._req_lock = threading.Lock()
-        self._instances: dict[bytes, RemoteInstance] = {}  # by the serial's 16 bytes
         self._mem_serials: dict[str, int] = {}
-        self._pending_open: deque[PendingOpen] = deque()
-        self._pending_list: deque[PendingList] = deque()
-        # Instances invalid since the connection died, to be re-opened when it is back.
-        self._lost: list[Interface] = []
+        self._pending = PendingCalls()
+        # The open proxies by serial, and the instances lost with the connection.
+        self._table = InstanceTable(self._lock)
         self._restore_lock = threading.Lock()
         self._closed = False
         self._events = EventThread(f"fawkesnet-rbb-events:{host}:{port}")
         self._client = FawkesNetworkClient(
             host, port, auto_reconnect=auto_reconnect, reconnect_interval=reconnect_interval
         )
-        self._inbound = RemoteInbound(self)
+        self._inbound = RemoteInbound(self, self._pending, self._table)
         self._client.register_handler(_CID, self._inbound)
         try:
             self._client.connect(timeout)
@@ -153,7 +149,7 @@ class FawkesRemoteBlackBoard(BlackBoardCore):
         state = "alive" if self.is_alive() else "disconnected"
         return (
             f"<FawkesRemoteBlackBoard {self._client.host}:{self._client.port} {state}, "
-            f"{len(self._instances)} instances>"
+            f"{len(self._table.by_serial)} instances>"
         )
 
     # ================================================================== life cycle
@@ -182,13 +178,12 @@ class FawkesRemoteBlackBoard(BlackBoardCore):
     def invalid_instances(self) -> builtins.list[Interface]:
         """Instances that became invalid with the connection and are not re-opened yet."""
         with self._lock:
-            return list(self._lost)
+            return list(self._table.lost)
 
     def _reopen(self) -> None:
         """Open every lost instance again (any thread but the network thread)."""
         with self._restore_lock:
-            with self._lock:
-                lost, self._lost = self._lost, []
+            lost = self._table.take_lost()
             failed: list[Interface] = []
             for iface in lost:
                 if self._closed:
@@ -200,8 +195,7 @@ class FawkesRemoteBlackBoard(BlackBoardCore):
                 except Exception as e:
                     _log.info("re-opening %s after reconnecting failed: %s", iface.uid(), e)
                     failed.append(iface)
-            with self._lock:
-                self._lost[:0] = failed
+            self._table.put_back(failed)
             if len(failed) < len(lost):
                 with self._lock:
                     listeners = list(self._listeners.values())
@@ -211,8 +205,8 @@ class FawkesRemoteBlackBoard(BlackBoardCore):
     def close_all(self) -> None:
         """Close every open instance (and forget the invalid ones)."""
         with self._lock:
-            instances = [m.iface for m in self._instances.values()]
-            self._lost.clear()
+            instances = [m.iface for m in self._table.all()]
+            self._table.take_lost()
         for iface in instances:
             self.close(iface)
 
@@ -283,24 +277,14 @@ class FawkesRemoteBlackBoard(BlackBoardCore):
     ) -> Interface:
         self._check_call()
         payload = OpenMessage(cls.type_name(), ident, cls.hash()).encode()
-        pend = PendingOpen(cls, ident, writer, owner_name, reuse)
         msgid = BBMsg.OPEN_FOR_WRITING if writer else BBMsg.OPEN_FOR_READING
-        with self._req_lock:
-            self._pending_open.append(pend)
-            try:
-                self._client.enqueue(_CID, msgid, payload)
-            except NetworkError:
-                self._pending_open.remove(pend)
-                raise
-        if not pend.done.wait(self.timeout):
-            with self._req_lock:
-                if not pend.done.is_set():
-                    pend.abandoned = True
-                    raise NetworkError(
-                        f"no reply to opening {cls.type_name()}::{ident} within {self.timeout} s"
-                    )
-        if pend.error is not None:
-            raise pend.error
+        pend = self._pending.call(
+            self._pending.opens,
+            PendingOpen(cls, ident, writer, owner_name, reuse),
+            lambda: self._client.enqueue(_CID, msgid, payload),
+            self.timeout,
+            f"no reply to opening {cls.type_name()}::{ident} within {self.timeout} s",
+        )
         assert pend.iface is not None
         return pend.iface
 
@@ -336,48 +320,35 @@ class FawkesRemoteBlackBoard(BlackBoardCore):
         m = mediator_of(iface)
         if not iface.is_valid():
             with self._lock:  # closed while lost: not re-opened either
-                self._lost = [i for i in self._lost if i is not iface]
+                self._table.forget_lost(iface)
             return
         if not isinstance(m, RemoteInstance) or m.bb is not self:
             raise InterfaceInvalidError(
                 f"{iface.uid()} is not an instance of this blackboard", uid=iface.uid()
             )
         with self._lock:
-            self._instances.pop(m.key, None)
+            self._table.remove(m.key)
             m.drop_all()
-            self._invalidate(m)
+            binding = InstanceBinding.find(iface)
+            if binding is not None:
+                binding.close()
         try:
             payload = SerialMessage(m.serial).encode(self._dialect or Dialect.MASTER)
             self._client.enqueue(_CID, self._wire(BBMsg.CLOSE), payload)
         except NetworkError:
             pass  # the server closes it when it notices the connection is gone
 
-    @staticmethod
-    def _invalidate(m: RemoteInstance) -> None:
-        iface = m.iface
-        binding = InstanceBinding.find(iface) if iface is not None else None
-        if binding is not None:
-            binding.lose(drop_queue=True)
-
     # ================================================================== listing
 
     def _list(self, msgid: int, payload: bytes) -> list[InterfaceInfo]:
         self._check_call()
-        pend = PendingList()
-        with self._req_lock:
-            self._pending_list.append(pend)
-            try:
-                self._client.enqueue(_CID, msgid, payload)
-            except NetworkError:
-                self._pending_list.remove(pend)
-                raise
-        if not pend.done.wait(self.timeout):
-            with self._req_lock:
-                if not pend.done.is_set():
-                    pend.abandoned = True
-                    raise NetworkError(f"no interface list within {self.timeout} s")
-        if pend.error is not None:
-            raise pend.error
+        pend = self._pending.call(
+            self._pending.lists,
+            PendingList(),
+            lambda: self._client.enqueue(_CID, msgid, payload),
+            self.timeout,
+            f"no interface list within {self.timeout} s",
+        )
         infos = [self._info(e) for e in pend.entries]
         infos.sort(key=lambda i: i.uid)
         return infos
@@ -385,7 +356,7 @@ class FawkesRemoteBlackBoard(BlackBoardCore):
     def _info(self, e: InterfaceInfoEntry) -> InterfaceInfo:
         uid = f"{e.type}::{e.id}"
         with self._lock:
-            mine = [m for m in self._instances.values() if m.uid == uid and m.iface is not None]
+            mine = [m for m in self._table.all() if m.uid == uid and m.iface is not None]
         my_writer = next((m.iface.owner() for m in mine if m.writer), None)
         my_readers = [m.iface.owner() for m in mine if not m.writer]
         writer = my_writer if my_writer is not None else (REMOTE_OWNER if e.has_writer else "")
@@ -423,7 +394,7 @@ class FawkesRemoteBlackBoard(BlackBoardCore):
     def statistics(self) -> BlackBoardStatistics:
         """Counts of this blackboard's open instances, listeners and observers."""
         with self._lock:
-            ms = list(self._instances.values())
+            ms = self._table.all()
             return BlackBoardStatistics(
                 interfaces=len({m.uid for m in ms}),
                 writers=sum(1 for m in ms if m.writer),
@@ -441,7 +412,7 @@ class FawkesRemoteBlackBoard(BlackBoardCore):
         return None
 
     def _all_entries(self) -> Iterable[RemoteInstance]:
-        return list(self._instances.values())
+        return self._table.all()
 
     def _observers_of(
         self, created: bool, type_name: str, ident: str
