@@ -77,7 +77,7 @@ class SharedInterface(ListenerEntries):
         # bytes it was built for, and the instance-dependent InterfaceInfo fields (all reset
         # when an instance opens or closes).
         self.info: InterfaceInfo | None = None
-        self.info_ts: bytes | bytearray = b""
+        self.info_ts: tuple[int, int] | None = None
         self.info_static: tuple[object, ...] | None = None
 
     # ------------------------------------------------------------------ mediator protocol

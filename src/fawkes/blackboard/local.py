@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import builtins
 import re
-import struct
 import threading
 from fnmatch import translate
 from functools import partial
@@ -37,7 +36,7 @@ from fawkes.errors import (
 from fawkes.interface import registry
 from fawkes.interface.binding import InstanceBinding
 from fawkes.interface.interface import Interface
-from fawkes.interface.layout import HEADER_SIZE
+from fawkes.interface.layout import TIMESTAMP
 from fawkes.interface.state import Lifecycle
 
 if TYPE_CHECKING:
@@ -45,8 +44,8 @@ if TYPE_CHECKING:
 
 __all__ = ["LocalBlackBoard"]
 
-_TS = struct.Struct("=qq")
-_unpack_ts = _TS.unpack
+_TS = TIMESTAMP
+_unpack_ts = _TS.unpack_from
 _new = object.__new__
 _tuple_new = tuple.__new__
 # A Time built without its __init__ (two object.__setattr__ calls): the slot descriptors.
@@ -252,16 +251,15 @@ class LocalBlackBoard(BlackBoardCore):
     def _infos(recs: Iterable[SharedInterface]) -> list[InterfaceInfo]:
         """The InterfaceInfo of each record, rebuilt only where something changed.
 
-        Each record caches its last InterfaceInfo with the raw timestamp it was built for,
-        and the instance-dependent fields as a tuple (reset on open/close). An unchanged
-        record costs a 16-byte slice and compare; a written one a Time and a tuple, both
-        built without Python-level ``__init__`` — two GC-tracked objects per interface,
-        which is what the collector sees of a listing.
+        Each record caches its last InterfaceInfo with the timestamp it was built for, and
+        the instance-dependent fields as a tuple (reset on open/close). An unchanged record
+        costs one unpack of the timestamp and a compare; a written one a Time and a tuple,
+        both built without Python-level ``__init__``.
         """
         out: list[InterfaceInfo] = []
         append = out.append
         for rec in recs:
-            ts = rec.data[:HEADER_SIZE]  # bytes: no GC-tracked object for the unchanged case
+            ts = _unpack_ts(rec.data)  # (sec, usec), also what the new Time is made of
             info = rec.info
             if info is not None and rec.info_ts == ts:
                 append(info)
@@ -282,7 +280,7 @@ class LocalBlackBoard(BlackBoardCore):
                     tuple(r.owner() for r in rec.readers),
                 )
                 rec.info_static = static
-            sec, usec = _unpack_ts(ts)
+            sec, usec = ts
             t = _new(Time)
             _set_sec(t, sec)
             _set_usec(t, usec)

@@ -10,7 +10,6 @@ block, :meth:`Interface.read` copies the shared block in; both are one lock and 
 
 from __future__ import annotations
 
-import struct
 import time as _time
 import uuid
 from collections.abc import Iterator
@@ -32,7 +31,7 @@ from fawkes.interface._field_access import FieldAccess
 from fawkes.interface.codec import FieldCodec
 from fawkes.interface.declarative import DefinitionMeta
 from fawkes.interface.field_info import FieldInfo
-from fawkes.interface.layout import HEADER_SIZE
+from fawkes.interface.layout import HEADER_SIZE, TIMESTAMP
 from fawkes.interface.message import Message
 from fawkes.interface.message_queue import MessageQueue
 from fawkes.interface.state import CopyState, Lifecycle
@@ -44,7 +43,7 @@ if TYPE_CHECKING:
 
 __all__ = ["Interface"]
 
-_TS = struct.Struct("=qq")
+_TS = TIMESTAMP
 _time_ns = _time.time_ns
 _H = HEADER_SIZE  # the two int64 of the timestamp lead every data block
 # Enum members as module constants: a class attribute lookup of a 3.11 Enum is slow.

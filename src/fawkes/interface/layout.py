@@ -9,16 +9,19 @@ C++ Fawkes.
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 from fawkes.interface.definition import EnumDef, FieldDef
 from fawkes.interface.field_types import BASIC_TYPES, ENUM_TYPE, FieldType
 
-__all__ = ["HEADER_SIZE", "FieldLayout", "compute_layout", "layout_type"]
+__all__ = ["HEADER_SIZE", "TIMESTAMP", "FieldLayout", "compute_layout", "layout_type"]
 
+#: The two leading int64 time fields (seconds, microseconds) of every block, native order.
+TIMESTAMP = struct.Struct("=qq")
 #: Size of the two leading int64 time fields.
-HEADER_SIZE = 16
+HEADER_SIZE = TIMESTAMP.size
 
 
 @dataclass(frozen=True, slots=True)

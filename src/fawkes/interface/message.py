@@ -17,7 +17,6 @@ declarative Python form::
 
 from __future__ import annotations
 
-import struct
 import uuid
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -27,6 +26,7 @@ from fawkes.interface._field_access import FieldAccess
 from fawkes.interface.codec import FieldCodec
 from fawkes.interface.declarative import DefinitionMeta
 from fawkes.interface.field_info import FieldInfo
+from fawkes.interface.layout import TIMESTAMP
 
 if TYPE_CHECKING:
     from fawkes.interface.definition import MessageDef
@@ -34,7 +34,7 @@ if TYPE_CHECKING:
 
 __all__ = ["Message"]
 
-_TS = struct.Struct("=qq")
+_TS = TIMESTAMP
 
 
 class Message(FieldAccess, metaclass=DefinitionMeta):

@@ -10,7 +10,6 @@ publishes the block to the serving hub; ``msgq_enqueue`` publishes a message fra
 from __future__ import annotations
 
 import logging
-import struct
 import threading
 import time as _time
 import uuid
@@ -26,6 +25,7 @@ from fawkes.errors import (
     NetworkError,
 )
 from fawkes.interface.binding import InstanceBinding, mark_enqueued
+from fawkes.interface.layout import TIMESTAMP
 from fawkes.net.frames import (
     DataFrame,
     DataMatcher,
@@ -44,7 +44,7 @@ if TYPE_CHECKING:
 __all__ = ["RemoteShared"]
 
 _log = logging.getLogger("fawkes.net")
-_TS = struct.Struct("=qq")
+_TS = TIMESTAMP
 _time_ns = _time.time_ns
 
 

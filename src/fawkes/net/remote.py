@@ -32,7 +32,6 @@ from __future__ import annotations
 import base64
 import builtins
 import logging
-import struct
 import threading
 import time
 import uuid
@@ -57,6 +56,7 @@ from fawkes.errors import (
 )
 from fawkes.interface.binding import InstanceBinding, mediator_of
 from fawkes.interface.interface import Interface
+from fawkes.interface.layout import TIMESTAMP
 from fawkes.net._errors import remote_error
 from fawkes.net._mirror import RemoteShared
 from fawkes.net._worker import Worker
@@ -79,7 +79,7 @@ if TYPE_CHECKING:
 __all__ = ["CLIENT_LEASE_MS", "RemoteBlackBoard"]
 
 _log = logging.getLogger("fawkes.net")
-_TS = struct.Struct("=qq")
+_TS = TIMESTAMP
 
 #: Lease of a remote blackboard's link: a silent connection is given up after this long.
 CLIENT_LEASE_MS = 1000
