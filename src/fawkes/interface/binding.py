@@ -14,9 +14,9 @@ only through the instance's binding, and nothing else changes it at all. The rul
    ``InterfaceInvalidError`` on ``read()``/``write()``/``msgq_enqueue()``.
 3. ``OPEN``/``INVALID`` → ``CLOSED`` (:meth:`close`) once, final: the writer's pending
    messages are dropped, the queue goes away, the binding lets go of the instance.
-4. Message ids: :meth:`next_msgid` numbers the messages an instance sends, from 1, and only
-   the blackboard's message manager calls it; a relay that must keep another sender's id
-   uses :func:`forward_message`.
+4. Message ids: the binding's counter numbers the messages an instance sends, from 1; only
+   the blackboard's message manager advances it (:meth:`next_msgid`, inlined on its hot
+   path), and a relay that must keep another sender's id uses :func:`forward_message`.
 5. Messages reach a writer only through :meth:`deliver` (which drops them unless the writer
    is ``OPEN``).
 
