@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import builtins
 import re
-import struct
 import threading
 from fnmatch import translate
+from functools import partial
 from operator import attrgetter
 from typing import TYPE_CHECKING
 
@@ -21,7 +21,6 @@ from fawkes.blackboard._shared import SharedInterface
 from fawkes.blackboard.blackboard import check_names
 from fawkes.blackboard.core import (
     BlackBoardCore,
-    Block,
     BlockStorage,
     EventList,
     InterfaceManager,
@@ -37,15 +36,16 @@ from fawkes.errors import (
 from fawkes.interface import registry
 from fawkes.interface.binding import InstanceBinding
 from fawkes.interface.interface import Interface
-from fawkes.interface.layout import HEADER_SIZE
+from fawkes.interface.layout import TIMESTAMP
+from fawkes.interface.state import Lifecycle
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Iterable
 
 __all__ = ["LocalBlackBoard"]
 
-_TS = struct.Struct("=qq")
-_unpack_ts = _TS.unpack
+_TS = TIMESTAMP
+_unpack_ts = _TS.unpack_from
 _new = object.__new__
 _tuple_new = tuple.__new__
 # A Time built without its __init__ (two object.__setattr__ calls): the slot descriptors.
@@ -53,6 +53,7 @@ _set_sec: Callable[[Time, int], None] = vars(Time)["_sec"].__set__
 _set_usec: Callable[[Time, int], None] = vars(Time)["_usec"].__set__
 _GLOB_CHARS = re.compile(r"[*?\[]")
 _by_uid = attrgetter("uid")
+_OPEN = Lifecycle.OPEN
 
 
 def _is_literal(pattern: str) -> bool:
@@ -88,7 +89,7 @@ class LocalBlackBoard(BlackBoardCore):
     def __init__(self, clock: Clock | None = None, *, storage: BlockStorage | None = None) -> None:
         super().__init__(clock)
         self._ifaces: dict[str, SharedInterface] = {}
-        self._im = InterfaceManager(self._new_record, storage)
+        self._im = InterfaceManager(partial(SharedInterface, self.messages, self.close), storage)
         # Records sorted by uid as of the last listing, plus the records created since and a
         # count of those destroyed since: open and close stay O(1), and the next listing
         # merges (one sort of two sorted runs: linear) and drops the destroyed ones.
@@ -97,11 +98,6 @@ class LocalBlackBoard(BlackBoardCore):
         self._removed = 0
 
     # ================================================================== opening
-
-    def _new_record(
-        self, cls: type[Interface], ident: str, mem_serial: int, block: Block
-    ) -> SharedInterface:
-        return SharedInterface(cls, ident, mem_serial, block, self.messages, self.close)
 
     def _resolve(self, type_: type[Interface] | str, ident: str) -> type[Interface]:
         if isinstance(type_, str):
@@ -120,7 +116,7 @@ class LocalBlackBoard(BlackBoardCore):
         uid = f"{tname}::{ident}"
         rec = self._ifaces.get(uid)
         if rec is None:
-            rec = self._im.create(cls, ident)
+            rec = self._im.create(cls, ident, uid)
             self._ifaces[uid] = rec
             added = self._added
             added.append(rec)
@@ -155,10 +151,11 @@ class LocalBlackBoard(BlackBoardCore):
                 )
             rec = self._record(cls, ident, events)
             iface = cls()
-            InstanceBinding.open(iface, rec, ident, writer, owner)
-            serial = iface.serial()
+            binding = InstanceBinding.open(iface, rec, ident, writer, owner)
+            serial = iface._serial
             if writer:
                 rec.writer = iface
+                rec.writer_binding = binding
                 kind = "bb_interface_writer_added"
                 entries = rec.writer_listeners
             else:
@@ -197,22 +194,24 @@ class LocalBlackBoard(BlackBoardCore):
         events: EventList = []
         with self._lock:
             self._close_locked(iface, events)
-        self._fire(events)
+        if events:
+            self._fire(events)
 
     def _close_locked(self, iface: Interface, events: EventList) -> None:
-        if not iface.is_valid():
+        # Reads the instance's slots directly (fawkes.blackboard may): open/close is P10open.
+        binding = iface._binding
+        if binding is None or iface._life is not _OPEN:
             return
-        rec = self._ifaces.get(iface.uid())
+        uid = iface._uid
+        rec = self._ifaces.get(uid)
         if rec is None or iface._m is not rec:
-            raise InterfaceInvalidError(
-                f"{iface.uid()} is not an instance of this blackboard", uid=iface.uid()
-            )
-        serial = iface.serial()
-        binding = InstanceBinding.of(iface)
+            raise InterfaceInvalidError(f"{uid} is not an instance of this blackboard", uid=uid)
+        serial = iface._serial
         rec.drop_instance(iface)
-        if iface.is_writer():
+        if iface._writer:
             with rec.lock:
                 rec.writer = None
+                rec.writer_binding = None
                 binding.close()
             kind = "bb_interface_writer_removed"
             entries = rec.writer_listeners
@@ -252,16 +251,15 @@ class LocalBlackBoard(BlackBoardCore):
     def _infos(recs: Iterable[SharedInterface]) -> list[InterfaceInfo]:
         """The InterfaceInfo of each record, rebuilt only where something changed.
 
-        Each record caches its last InterfaceInfo with the raw timestamp it was built for,
-        and the instance-dependent fields as a tuple (reset on open/close). An unchanged
-        record costs a 16-byte slice and compare; a written one a Time and a tuple, both
-        built without Python-level ``__init__`` — two GC-tracked objects per interface,
-        which is what the collector sees of a listing.
+        Each record caches its last InterfaceInfo with the timestamp it was built for, and
+        the instance-dependent fields as a tuple (reset on open/close). An unchanged record
+        costs one unpack of the timestamp and a compare; a written one a Time and a tuple,
+        both built without Python-level ``__init__``.
         """
         out: list[InterfaceInfo] = []
         append = out.append
         for rec in recs:
-            ts = rec.data[:HEADER_SIZE]  # bytes: no GC-tracked object for the unchanged case
+            ts = _unpack_ts(rec.data)  # (sec, usec), also what the new Time is made of
             info = rec.info
             if info is not None and rec.info_ts == ts:
                 append(info)
@@ -282,7 +280,7 @@ class LocalBlackBoard(BlackBoardCore):
                     tuple(r.owner() for r in rec.readers),
                 )
                 rec.info_static = static
-            sec, usec = _unpack_ts(ts)
+            sec, usec = ts
             t = _new(Time)
             _set_sec(t, sec)
             _set_usec(t, usec)

@@ -14,9 +14,9 @@ only through the instance's binding, and nothing else changes it at all. The rul
    ``InterfaceInvalidError`` on ``read()``/``write()``/``msgq_enqueue()``.
 3. ``OPEN``/``INVALID`` → ``CLOSED`` (:meth:`close`) once, final: the writer's pending
    messages are dropped, the queue goes away, the binding lets go of the instance.
-4. Message ids: :meth:`next_msgid` numbers the messages an instance sends, from 1, and only
-   the blackboard's message manager calls it; a relay that must keep another sender's id
-   uses :func:`forward_message`.
+4. Message ids: the binding's counter numbers the messages an instance sends, from 1; only
+   the blackboard's message manager advances it (:meth:`next_msgid`, inlined on its hot
+   path), and a relay that must keep another sender's id uses :func:`forward_message`.
 5. Messages reach a writer only through :meth:`deliver` (which drops them unless the writer
    is ``OPEN``).
 
@@ -48,9 +48,13 @@ __all__ = [
     "shared_block",
 ]
 
+# Enum members as module constants: a class attribute lookup of a 3.11 Enum is slow.
+_UNBOUND = Lifecycle.UNBOUND
 _OPEN = Lifecycle.OPEN
 _INVALID = Lifecycle.INVALID
 _CLOSED = Lifecycle.CLOSED
+_CLOCK = CopyState.CLOCK
+_CURRENT = CopyState.CURRENT
 
 
 class InstanceBinding:
@@ -78,7 +82,7 @@ class InstanceBinding:
         serial: uuid.UUID | None = None,
     ) -> InstanceBinding:
         """Bind the unbound ``iface`` to ``mediator`` (rule 1) and return its binding."""
-        if iface._life is not Lifecycle.UNBOUND:
+        if iface._life is not _UNBOUND:
             raise InterfaceInvalidError(f"{iface.uid()} is bound already", uid=iface.uid())
         b = cls(iface)
         iface._binding = b
@@ -112,7 +116,9 @@ class InstanceBinding:
         return iface._binding
 
     def _attach(self, mediator: InterfaceMediator, keep_data: bool) -> None:
-        iface = self._live()
+        iface = self.iface
+        if iface is None:
+            iface = self._live()  # raises: closed
         iface._m = mediator
         iface._mem_serial = mediator.mem_serial
         writer = iface._writer
@@ -122,7 +128,7 @@ class InstanceBinding:
                 iface._data[:] = mediator.data
         iface._last = None if writer else bytearray(iface._data)
         iface._prev = None if writer else bytearray(len(iface._data))
-        iface._copy = CopyState.CLOCK if writer else CopyState.CURRENT
+        iface._copy = _CLOCK if writer else _CURRENT
         iface._life = _OPEN
 
     def _live(self) -> Interface:

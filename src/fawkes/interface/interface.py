@@ -10,7 +10,6 @@ block, :meth:`Interface.read` copies the shared block in; both are one lock and 
 
 from __future__ import annotations
 
-import struct
 import time as _time
 import uuid
 from collections.abc import Iterator
@@ -18,7 +17,7 @@ from enum import IntEnum
 from types import TracebackType
 from typing import TYPE_CHECKING, Any, ClassVar
 
-from fawkes.clock.time import Time, sec_usec
+from fawkes.clock.time import Time
 from fawkes.errors import (
     InterfaceError,
     InterfaceInvalidError,
@@ -32,7 +31,7 @@ from fawkes.interface._field_access import FieldAccess
 from fawkes.interface.codec import FieldCodec
 from fawkes.interface.declarative import DefinitionMeta
 from fawkes.interface.field_info import FieldInfo
-from fawkes.interface.layout import HEADER_SIZE
+from fawkes.interface.layout import HEADER_SIZE, TIMESTAMP
 from fawkes.interface.message import Message
 from fawkes.interface.message_queue import MessageQueue
 from fawkes.interface.state import CopyState, Lifecycle
@@ -44,9 +43,11 @@ if TYPE_CHECKING:
 
 __all__ = ["Interface"]
 
-_TS = struct.Struct("=qq")
+_TS = TIMESTAMP
 _time_ns = _time.time_ns
 _H = HEADER_SIZE  # the two int64 of the timestamp lead every data block
+# Enum members as module constants: a class attribute lookup of a 3.11 Enum is slow.
+_UNBOUND = Lifecycle.UNBOUND
 _OPEN = Lifecycle.OPEN
 _CLOCK = CopyState.CLOCK
 _GIVEN = CopyState.GIVEN
@@ -124,7 +125,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         self._mem_serial = 0
         self._owner = ""
         self._writer = False
-        self._life = Lifecycle.UNBOUND
+        self._life = _UNBOUND
         self._binding: InstanceBinding | None = None
         self._m: InterfaceMediator | None = None
         self._msgq: MessageQueue | None = None
@@ -309,8 +310,9 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
                 changed = data != sh
                 if self._set_called and self._auto_ts:
                     source = m.clock.source
-                    if source is None:
-                        _TS.pack_into(data, 0, *sec_usec(_time_ns()))
+                    if source is None:  # sec_usec() inlined: this is the hot path of write()
+                        ns = _time_ns()
+                        _TS.pack_into(data, 0, ns // 1_000_000_000, (ns // 1000) % 1_000_000)
                     else:
                         t = source.get_time()
                         _TS.pack_into(data, 0, t.sec, t.usec)
