@@ -192,6 +192,8 @@ def test_events_from_main_reach_worker_listeners(
     mw: Any = main_bb.open_for_writing(test_cls, "A", owner="main-writer")
     mw.test_int = 1
     mw.write()
+    # writes while an event is pending coalesce into it: wait for it before the next one
+    assert _until(lambda: "changed" in rec.kinds())
     mw.write()  # refreshed only
     mr = main_bb.open_for_reading(test_cls, "A")
     mr.close()
@@ -341,3 +343,44 @@ def test_worker_name_and_address_checks(host: SharedMemoryHost) -> None:
     with pytest.raises(SharedMemoryError, match="refused"):
         SharedMemoryBlackBoard.connect(f"{path}#wrong-token")
     host.worker_gone("dup")
+
+
+def test_writes_while_an_event_is_pending_coalesce_but_the_last_one_arrives(
+    worker: SharedMemoryBlackBoard, main_bb: LocalBlackBoard, test_cls: type[Interface]
+) -> None:
+    """Each side posts at most one data event per block in flight; none is lost."""
+    w: Any = worker.open_for_writing(test_cls, "A")
+    r: Any = main_bb.open_for_reading(test_cls, "A")
+    seen: list[int] = []
+
+    class L(BlackBoardInterfaceListener):
+        def bb_interface_data_refreshed(self, iface: Any) -> None:
+            r.read()
+            seen.append(r.test_int)
+
+    lst = L("main")
+    lst.bbil_add_data_interface(r)
+    main_bb.register_listener(lst)
+    for i in range(1, 2001):
+        w.test_int = i
+        w.write()
+    assert _until(lambda: seen and seen[-1] == 2000)
+    assert seen == sorted(seen)  # in order, possibly fewer than 2000
+    mw: Any = main_bb.open_for_writing(test_cls, "B")
+    wr: Any = worker.open_for_reading(test_cls, "B")
+    got: list[int] = []
+
+    class W(BlackBoardInterfaceListener):
+        def bb_interface_data_changed(self, iface: Any) -> None:
+            wr.read()
+            got.append(wr.test_int)
+
+    wl = W("worker")
+    wl.bbil_add_data_interface(wr)
+    worker.register_listener(wl)
+    for i in range(1, 501):
+        mw.test_int = i
+        mw.write()
+    assert _until(lambda: got and got[-1] == 500)
+    assert got == sorted(got)
+    main_bb.unregister_listener(lst)

@@ -12,8 +12,16 @@ A block is a shared-memory segment (``/dev/shm/fawkes-<pid>-<n>-<random>`` on Li
     24     8     pid of the creating process (the owner: it alone unlinks the segment)
     32     8     pid of the process whose instance writes the block (0: none)
     40     16    definition hash of the interface type
-    56     8     reserved
+    56     4     "worker wrote, main not told yet" flag (set by the worker, cleared by main)
+    60     4     "main wrote, worker not told yet" flag (set by main, cleared by the worker)
     64     ...   the data block
+
+The two flags keep at most one data event per direction and block in flight: a writer posts
+an event only when it finds the flag clear (and sets it); the receiver clears it *before* it
+reads the block. Each side has a full fence (a lock operation) between its store and its
+load, so either the writer sees the flag cleared (and posts again) or the receiver's read
+sees the new block — a write is never left unannounced, and a writer costs one flag load
+instead of a system call per ``write()`` while the receiver is busy.
 
 **Why a seqlock** (measured in ``bench/isolation.py``): a reader never blocks the writer and a
 consistent copy costs two 8-byte loads around one slice copy; a lock that works across
@@ -54,6 +62,8 @@ __all__ = [
     "FLAG_HAS_WRITER",
     "HEADER_SIZE",
     "SEGMENT_PREFIX",
+    "TO_MAIN",
+    "TO_WORKER",
     "ShmBlock",
     "list_segments",
     "seqlock_supported",
@@ -63,9 +73,13 @@ __all__ = [
 HEADER_SIZE: Final = 64
 SEGMENT_PREFIX: Final = "fawkes-"
 FLAG_HAS_WRITER: Final = 1
+#: Index of the pending flag a worker's write sets (main clears it) — see the module doc.
+TO_MAIN: Final = 0
+#: Index of the pending flag a main-process write sets (the worker clears it).
+TO_WORKER: Final = 1
 _MAGIC: Final = b"FKSM"
 _VERSION: Final = 1
-_HDR = struct.Struct("=Q4sIIIqq16sQ")
+_HDR = struct.Struct("=Q4sIIIqq16sII")
 _FLAGS = struct.Struct("=I")
 _PID = struct.Struct("=q")
 _OFF_FLAGS: Final = 20
@@ -105,7 +119,7 @@ class ShmBlock:
     from any thread of any process.
     """
 
-    __slots__ = ("_map", "_seq", "data", "hash", "name", "owner", "size")
+    __slots__ = ("_map", "_pending", "_seq", "data", "hash", "name", "owner", "size")
 
     def __init__(self, name: str, mem: mmap.mmap, size: int, hash_: bytes, owner: bool) -> None:
         self.name = name
@@ -114,6 +128,9 @@ class ShmBlock:
         self.owner = owner
         self._map: mmap.mmap | None = mem
         self._seq: ctypes.c_uint64 | None = ctypes.c_uint64.from_buffer(mem)
+        self._pending: ctypes.Array[ctypes.c_uint32] | None = (ctypes.c_uint32 * 2).from_buffer(
+            mem, 56
+        )
         #: The data bytes (a view into the segment; read it only through :meth:`read_into`).
         self.data: memoryview = memoryview(mem)[HEADER_SIZE : HEADER_SIZE + size]
 
@@ -149,7 +166,7 @@ class ShmBlock:
                 segment=name,
             ) from None
         os.close(fd)
-        _HDR.pack_into(mem, 0, 0, _MAGIC, _VERSION, size, 0, os.getpid(), 0, hash_, 0)
+        _HDR.pack_into(mem, 0, 0, _MAGIC, _VERSION, size, 0, os.getpid(), 0, hash_, 0, 0)
         return cls(name, mem, size, hash_, True)
 
     @classmethod
@@ -188,7 +205,7 @@ class ShmBlock:
             mem = mmap.mmap(fd, total)
         finally:
             os.close(fd)
-        _, magic, version, dsize, _, creator, _, h, _ = _HDR.unpack_from(mem, 0)
+        _, magic, version, dsize, _, creator, _, h, _, _ = _HDR.unpack_from(mem, 0)
         problem = ""
         if magic != _MAGIC or version != _VERSION:
             problem = "is not a fawkes data block (bad magic or version)"
@@ -213,6 +230,7 @@ class ShmBlock:
         self._map = None
         self.data.release()
         self._seq = None
+        self._pending = None
         mem.close()
 
     def unlink(self) -> None:
@@ -306,6 +324,23 @@ class ShmBlock:
         buf = bytearray(self.size)
         self.read_into(buf)
         return bytes(buf)
+
+    def announce(self, direction: int) -> bool:
+        """Set the pending flag ``direction``; True if it was clear (post a data event then).
+
+        Call it after the write, behind a fence (a lock operation), as the blackboard does.
+        """
+        p = self._pending
+        if p is None or p[direction]:
+            return False
+        p[direction] = 1
+        return True
+
+    def clear_pending(self, direction: int) -> None:
+        """Clear the pending flag ``direction`` (the receiver, before it reads the block)."""
+        p = self._pending
+        if p is not None:
+            p[direction] = 0
 
     def generation(self) -> int:
         """The seqlock counter (even when idle; grows by 2 per write)."""

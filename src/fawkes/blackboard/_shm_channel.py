@@ -160,10 +160,21 @@ class Channel:
         """Send a JSON frame without blocking."""
         self.post(kind, encode_json(obj))
 
-    def post_data(self, handle: int, changed: bool) -> None:
-        """Send a data event without blocking, coalesced with a queued one of ``handle``."""
+    def post_data(self, handle: int, changed: bool, defer: bool = False) -> None:
+        """Send a data event without blocking, coalesced with a queued one of ``handle``.
+
+        With ``defer`` the sending thread sends it, not the caller: a ``write()`` then
+        costs a condition notify instead of a system call that wakes the peer process (on a
+        busy machine the kernel may run the woken peer before the ``send`` returns, which
+        measured at hundreds of microseconds). While the writing thread keeps the
+        interpreter lock, the sender runs at the latest after the switch interval (5 ms).
+        """
         with self._lock:
             if self._closed:
+                return
+            if defer:
+                self._pending_data[handle] = self._pending_data.get(handle, False) or changed
+                self._kick()
                 return
             if not self._backlog and not self._flushing and not self._pending_data:
                 frame = _HEAD.pack(_DATA.size + 1, K_DATA) + pack_data(handle, changed)

@@ -50,7 +50,13 @@ import uuid
 from pathlib import Path
 from typing import Any, Final
 
-from fawkes.blackboard._shm_block import FLAG_HAS_WRITER, ShmBlock, seqlock_supported
+from fawkes.blackboard._shm_block import (
+    FLAG_HAS_WRITER,
+    TO_MAIN,
+    TO_WORKER,
+    ShmBlock,
+    seqlock_supported,
+)
 from fawkes.blackboard._shm_channel import (
     K_DATA,
     K_EVT,
@@ -134,7 +140,9 @@ class _Watch(BlackBoardInterfaceListener):
             changed = data[16:] != buf[16:]
             buf[:] = data
             slot.block.write(buf)
-        self.session.channel.post_data(slot.handle, changed)
+        # the lock release above is the fence the pending-flag protocol needs
+        if slot.block.announce(TO_WORKER):
+            self.session.channel.post_data(slot.handle, changed, defer=True)
 
     def bb_interface_message_received(self, iface: Interface, msg: Message) -> bool:
         slot = self.slot
@@ -459,7 +467,8 @@ class _Session:
         slot = self.slots.get(handle)
         if slot is None:
             return  # closed meanwhile
-        with slot.lock:
+        slot.block.clear_pending(TO_MAIN)
+        with slot.lock:  # a fence: the flag is clear before the block is read
             w = slot.writer
             if w is None or not w.is_valid():
                 return

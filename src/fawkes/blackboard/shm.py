@@ -56,7 +56,13 @@ import uuid
 from typing import TYPE_CHECKING, Any, cast
 
 from fawkes.blackboard._shared import SharedInterface
-from fawkes.blackboard._shm_block import FLAG_HAS_WRITER, ShmBlock, seqlock_supported
+from fawkes.blackboard._shm_block import (
+    FLAG_HAS_WRITER,
+    TO_MAIN,
+    TO_WORKER,
+    ShmBlock,
+    seqlock_supported,
+)
 from fawkes.blackboard._shm_channel import K_DATA, K_EVT, K_MSG, K_REQ, Channel, unpack_data
 from fawkes.blackboard._shm_host import SharedMemoryHost
 from fawkes.blackboard._shm_wire import definition_to_json, error_from_reply, info_from_json
@@ -82,6 +88,7 @@ _log = logging.getLogger("fawkes.blackboard.shm")
 _TS = struct.Struct("=qq")
 _HANDLE = 4
 _STOP = object()
+_FENCE = threading.Lock()  # acquiring a lock is a full memory fence
 
 
 class _Guard:
@@ -94,12 +101,14 @@ class _Guard:
     torn by the writing process.
     """
 
-    __slots__ = ("_block", "_gen", "_lock", "_mirror", "writing")
+    __slots__ = ("_block", "_data", "_gen", "_lock", "_mirror", "_seq", "writing")
 
     def __init__(self, block: ShmBlock, mirror: bytearray) -> None:
         self._lock = threading.Lock()
         self._block = block
         self._mirror = mirror
+        self._seq = block._seq
+        self._data = block.data
         self._gen = 0
         self.writing = False
 
@@ -110,8 +119,15 @@ class _Guard:
         try:
             if self.writing:
                 self._gen = self._block.begin_write()
-            else:
-                self._block.read_into(self._mirror)
+                return True
+            seq = self._seq
+            if seq is not None:  # the common case inline: no write in progress
+                v = seq.value
+                if not v & 1:
+                    self._mirror[:] = self._data
+                    if seq.value == v:
+                        return True
+            self._block.read_into(self._mirror)
         except BaseException:
             self._lock.release()
             raise
@@ -147,11 +163,19 @@ class _Store:
         self.data: bytearray = self.mirror
         self.lock = cast("threading.Lock", self.guard)
 
+    def close(self) -> None:
+        """Drop the guard's views of the segment, then unmap it."""
+        with self.guard._lock:
+            self.guard._seq = None
+            self.guard._data = memoryview(self.mirror)
+            self.guard.writing = False
+        self.block.close()
+
 
 class _ShmRecord(SharedInterface):
     """A uid as seen from the worker: the local instances, the segment, the main's slot."""
 
-    __slots__ = ("bb", "handles", "slot", "store")
+    __slots__ = ("bb", "handles", "notified", "scratch", "slot", "store")
 
     def __init__(
         self,
@@ -168,6 +192,9 @@ class _ShmRecord(SharedInterface):
         self.slot = slot
         self.handles: dict[int, int] = {}  # id(instance) -> its handle in the main process
         self.notify_writes = True
+        # what the data listeners were last told of a write elsewhere (for *data changed*)
+        self.notified = bytearray(store.mirror)
+        self.scratch = bytearray(len(store.mirror))
 
     def refresh_flags(self) -> None:
         """Every write is posted to the main process, listeners here or not."""
@@ -183,8 +210,13 @@ class _ShmRecord(SharedInterface):
     # ------------------------------------------------------------------ mediator protocol
 
     def notify_write(self, iface: Interface, changed: bool) -> None:
-        """Tell the main process (non-blocking), then the data listeners here."""
-        self.bb._channel.post_data(self.slot, changed)
+        """Tell the main process (non-blocking, once per pending event), then listeners here.
+
+        ``write()`` released the guard (a fence) before this runs, as the flag protocol of
+        :mod:`fawkes.blackboard._shm_block` requires.
+        """
+        if self.store.block.announce(TO_MAIN):
+            self.bb._channel.post_data(self.slot, changed, defer=True)
         if self.data_listeners:
             self.fire_data(changed)
 
@@ -462,7 +494,7 @@ class SharedMemoryBlackBoard(BlackBoardCore):
             if rec.writer is None and not rec.readers:
                 del self._recs[rec.uid]
                 self._by_slot.pop(rec.slot, None)
-                rec.store.block.close()
+                rec.store.close()
         if destroyed is not None:
             for obs in self._observers_matching(False, *destroyed):
                 events.append(
@@ -573,9 +605,25 @@ class SharedMemoryBlackBoard(BlackBoardCore):
                 _log.exception("shared-memory blackboard: handling an event failed")
 
     def _on_data(self, slot: int, changed: bool) -> None:
+        """A write elsewhere (one event may stand for several): tell the data listeners.
+
+        *Data changed* compares the block with what the listeners were last told of, so it
+        is exact however many writes one event stands for.
+        """
         rec = self._by_slot.get(slot)
-        if rec is not None and rec.writer is None:
-            rec.fire_data(changed)
+        if rec is None:
+            return
+        block = rec.store.block
+        block.clear_pending(TO_WORKER)
+        with _FENCE:  # the flag store above is visible before the block load below
+            pass
+        if rec.writer is not None or not rec.data_listeners:
+            return
+        seen = rec.scratch
+        block.read_into(seen)
+        changed = seen[16:] != rec.notified[16:]
+        rec.scratch, rec.notified = rec.notified, seen
+        rec.fire_data(changed)
 
     def _on_event(self, ev: dict[str, Any]) -> None:
         name = ev.get("ev")
