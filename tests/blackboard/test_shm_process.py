@@ -184,7 +184,7 @@ def test_messages_both_ways_and_worker_data_reaches_main(
     finally:
         _finish(proc, kill=True)
     assert _until(lambda: not r.has_writer())
-    assert host.workers() == []
+    assert _until(lambda: host.workers() == [])
 
 
 def test_kill_9_of_a_worker_drops_its_writer_and_readers_and_segments(

@@ -254,6 +254,8 @@ class _Session:
                 return
             try:
                 with self.lock:
+                    if self.gone:
+                        raise SharedMemoryError(f"worker {self.name} is being disconnected")
                     reply = self._request(req)
             except (FawkesError, ValueError, TypeError) as exc:
                 reply = error_reply(exc)
@@ -445,8 +447,8 @@ class _Session:
             if last:
                 del self.slots[slot.handle]
                 del self.by_uid[uid]
-                slot.block.close()
                 slot.block.unlink()
+                slot.block.close()
             elif slot.writer is None and not slot.proxies[0].has_writer():
                 slot.block.set_flags(0)
         return self.own_event
@@ -523,8 +525,8 @@ class _Session:
                 except Exception:
                     _log.exception("worker %s: closing an instance failed", self.name)
             for slot in list(self.slots.values()):  # none left normally
-                slot.block.close()
                 slot.block.unlink()
+                slot.block.close()
             self.slots.clear()
             self.by_uid.clear()
             if self.observer is not None:

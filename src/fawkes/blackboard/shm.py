@@ -186,7 +186,7 @@ class _ShmRecord(SharedInterface):
         store: _Store,
         slot: int,
     ) -> None:
-        super().__init__(cls, ident, mem_serial, cast("Block", store), bb.messages, bb.close)
+        super().__init__(bb.messages, bb.close, cls, ident, mem_serial, cast("Block", store))
         self.bb = bb
         self.store = store
         self.slot = slot
@@ -423,10 +423,13 @@ class SharedMemoryBlackBoard(BlackBoardCore):
         if writer:
             rec.set_writing(True)
         iface = cls()
-        InstanceBinding.open(iface, rec, ident, writer, owner, serial=uuid.UUID(reply["serial"]))
+        binding = InstanceBinding.open(
+            iface, rec, ident, writer, owner, serial=uuid.UUID(reply["serial"])
+        )
         rec.handles[id(iface)] = int(reply["inst"])
         if writer:
             rec.writer = iface
+            rec.writer_binding = binding
             kind = "bb_interface_writer_added"
             entries = rec.writer_listeners
         else:
@@ -473,6 +476,7 @@ class SharedMemoryBlackBoard(BlackBoardCore):
             if rec.writer is iface:
                 with rec.store.guard:
                     rec.writer = None
+                    rec.writer_binding = None
                     b.close()
                 rec.set_writing(False)
                 kind = "bb_interface_writer_removed"

@@ -9,6 +9,7 @@ blackboard's test functions, so the same assertions run unchanged.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -37,13 +38,13 @@ def host(main_bb: LocalBlackBoard, tmp_path: Path) -> Iterator[SharedMemoryHost]
 @pytest.fixture
 def bb(host: SharedMemoryHost, main_bb: LocalBlackBoard) -> Iterator[SharedMemoryBlackBoard]:
     """A worker-side blackboard (in this process) on a fresh host; leaks are checked after."""
-    before = set(list_segments())
+    before = set(list_segments(os.getpid()))
     board = SharedMemoryBlackBoard.connect(host.accept_worker("conformance"))
     yield board
     board.shutdown()
     host.worker_gone("conformance")
     assert main_bb.list_all() == []
-    assert set(list_segments()) <= before
+    assert set(list_segments(os.getpid())) <= before
 
 
 #: Local-blackboard tests that check that backend's internals or rely on patching code the
