@@ -11,7 +11,7 @@ length-prefixed frames::
 
 Payloads are compact UTF-8 JSON (requests, replies, events), a 5-byte data event
 (:data:`K_DATA`: uint32 slot handle, uint8 flags) or a slot handle followed by a message frame
-of :mod:`fawkes.net.frames` (:data:`K_MSG`). Nothing a peer sends is unpickled; every frame is
+of :mod:`fawkes._wire` (:data:`K_MSG`). Nothing a peer sends is unpickled; every frame is
 size-checked before it is read (:data:`MAX_FRAME`), and a peer that stops reading costs at most
 :data:`MAX_BACKLOG` bytes before the channel is declared broken.
 
@@ -34,8 +34,8 @@ import time
 from collections.abc import Callable
 from typing import Any, Final
 
+from fawkes._wire import MAX_FRAME_SIZE, decode_json, encode_json
 from fawkes.errors import NetworkError, SharedMemoryError
-from fawkes.net.frames import MAX_FRAME_SIZE, decode_json, encode_json
 
 __all__ = [
     "K_DATA",

@@ -50,6 +50,7 @@ import uuid
 from pathlib import Path
 from typing import Any, Final
 
+from fawkes._wire import decode_json, decode_message, encode_message
 from fawkes.blackboard._shm_block import (
     FLAG_HAS_WRITER,
     TO_MAIN,
@@ -87,7 +88,6 @@ from fawkes.interface.binding import forward_message, mark_relayed
 from fawkes.interface.builder import build_interface_class
 from fawkes.interface.interface import Interface
 from fawkes.interface.message import Message
-from fawkes.net.frames import decode_json, decode_message, encode_message
 
 __all__ = ["SharedMemoryHost"]
 
@@ -564,7 +564,7 @@ class SharedMemoryHost:
     Args:
         blackboard: The main process's blackboard (the owner of every interface).
         runtime_dir: Where the per-worker sockets are made (owner-only); default
-            :func:`fawkes.control.paths.runtime_dir`.
+            :func:`fawkes._runtime.runtime_dir`.
         max_instances: The most instances one worker may have open at a time.
 
     Raises:
@@ -584,7 +584,7 @@ class SharedMemoryHost:
                 "order in which that CPU makes stores visible)"
             )
         if runtime_dir is None:
-            from fawkes.control.paths import runtime_dir as default_dir
+            from fawkes._runtime import runtime_dir as default_dir
 
             runtime_dir = default_dir(create=True)
         self.blackboard = blackboard
