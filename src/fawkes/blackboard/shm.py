@@ -117,10 +117,17 @@ class _Guard:
         if not self._lock.acquire(blocking, timeout):
             return False
         try:
-            if self.writing:
-                self._gen = self._block.begin_write()
-                return True
             seq = self._seq
+            if self.writing:
+                if seq is None:
+                    self._gen = self._block.begin_write()  # raises: the block is closed
+                    return True
+                v = seq.value  # ShmBlock.begin_write, inline (the write path's cost)
+                if v & 1:
+                    v += 1
+                seq.value = v + 1
+                self._gen = v + 2
+                return True
             if seq is not None:  # the common case inline: no write in progress
                 v = seq.value
                 if not v & 1:
@@ -136,7 +143,9 @@ class _Guard:
     def release(self) -> None:
         """Close the seqlock section and release the lock."""
         if self.writing:
-            self._block.end_write(self._gen)
+            seq = self._seq
+            if seq is not None:
+                seq.value = self._gen  # ShmBlock.end_write, inline
         self._lock.release()
 
     def locked(self) -> bool:
