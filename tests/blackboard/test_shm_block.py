@@ -82,7 +82,9 @@ def test_attach_checks_size_hash_and_name(block: ShmBlock) -> None:
         ShmBlock.attach("fawkes-1-1-00000000")
 
 
-def test_repair_after_writer_died_mid_write(block: ShmBlock) -> None:
+def test_a_block_left_mid_write_is_a_bounded_error_and_the_next_write_heals_it(
+    block: ShmBlock,
+) -> None:
     seq = block._seq
     assert seq is not None
     seq.value = 7  # as if a writer died between its two counter stores
@@ -95,9 +97,9 @@ def test_repair_after_writer_died_mid_write(block: ShmBlock) -> None:
             block.snapshot()
     finally:
         _shm_block._TRIES = old
-    block.repair()
-    assert block.generation() == 8
-    block.snapshot()
+    block.write(bytes(WORDS * 8))  # a new writer continues from the next even value
+    assert block.generation() == 10
+    assert block.snapshot() == bytes(WORDS * 8)
 
 
 @pytest.mark.slow

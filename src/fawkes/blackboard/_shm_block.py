@@ -263,7 +263,7 @@ class ShmBlock:
         if seq is None:
             seq = self._seqword()
         v = seq.value
-        if v & 1:  # a writer died mid-write (repaired by the owner); continue from even
+        if v & 1:  # a writer died mid-write: continue from the next even value
             v += 1
         seq.value = v + 1
         self.data[:] = src
@@ -295,7 +295,7 @@ class ShmBlock:
 
         Raises:
             SharedMemoryError: If no consistent copy could be taken in a bounded number of
-                tries (a writer died mid-write and nobody repaired the block).
+                tries (a writer died mid-write; its segment goes away with its worker).
         """
         seq = self._seq
         if seq is None:
@@ -345,12 +345,6 @@ class ShmBlock:
     def generation(self) -> int:
         """The seqlock counter (even when idle; grows by 2 per write)."""
         return int(self._seqword().value)
-
-    def repair(self) -> None:
-        """Make an odd counter even (owner, after the writing process died mid-write)."""
-        seq = self._seqword()
-        if seq.value & 1:
-            seq.value = seq.value + 1
 
     # ------------------------------------------------------------------ header fields
 

@@ -19,7 +19,7 @@ The other way round, a listener on the proxies copies every write made in the ma
 shared memory itself: every interface of the main blackboard would need a segment (one file
 descriptor and at least a page each, 10 000 interfaces in P10) and every local ``read()`` and
 ``write()`` the costlier seqlock path, to save one copy of a few hundred bytes per worker
-write (measured in ``bench/isolation.py``: ``P12lat``).
+write (the latency it costs: the ``ping_pong_us`` extra of P12 in ``bench/isolation.py``).
 
 Entry point for the code that spawns workers::
 
