@@ -11,6 +11,7 @@ from typing import Any
 
 import pytest
 
+from fawkes._wire import decode_json
 from fawkes.blackboard import _shm_channel
 from fawkes.blackboard._shm_channel import (
     K_DATA,
@@ -20,7 +21,6 @@ from fawkes.blackboard._shm_channel import (
     unpack_data,
 )
 from fawkes.errors import NetworkError, SharedMemoryError
-from fawkes.net.frames import decode_json
 
 
 class Side:

@@ -19,7 +19,7 @@ The other way round, a listener on the proxies copies every write made in the ma
 shared memory itself: every interface of the main blackboard would need a segment (one file
 descriptor and at least a page each, 10 000 interfaces in P10) and every local ``read()`` and
 ``write()`` the costlier seqlock path, to save one copy of a few hundred bytes per worker
-write (measured in ``bench/isolation.py``: ``P12lat``).
+write (the latency it costs: the ``ping_pong_us`` extra of P12 in ``bench/isolation.py``).
 
 Entry point for the code that spawns workers::
 
@@ -51,7 +51,13 @@ from pathlib import Path
 from typing import Any, Final
 
 from fawkes._wire import decode_json, decode_message, encode_message
-from fawkes.blackboard._shm_block import FLAG_HAS_WRITER, ShmBlock, seqlock_supported
+from fawkes.blackboard._shm_block import (
+    FLAG_HAS_WRITER,
+    TO_MAIN,
+    TO_WORKER,
+    ShmBlock,
+    seqlock_supported,
+)
 from fawkes.blackboard._shm_channel import (
     K_DATA,
     K_EVT,
@@ -134,7 +140,9 @@ class _Watch(BlackBoardInterfaceListener):
             changed = data[16:] != buf[16:]
             buf[:] = data
             slot.block.write(buf)
-        self.session.channel.post_data(slot.handle, changed)
+        # the lock release above is the fence the pending-flag protocol needs
+        if slot.block.announce(TO_WORKER):
+            self.session.channel.post_data(slot.handle, changed, defer=True)
 
     def bb_interface_message_received(self, iface: Interface, msg: Message) -> bool:
         slot = self.slot
@@ -246,6 +254,8 @@ class _Session:
                 return
             try:
                 with self.lock:
+                    if self.gone:
+                        raise SharedMemoryError(f"worker {self.name} is being disconnected")
                     reply = self._request(req)
             except (FawkesError, ValueError, TypeError) as exc:
                 reply = error_reply(exc)
@@ -437,8 +447,8 @@ class _Session:
             if last:
                 del self.slots[slot.handle]
                 del self.by_uid[uid]
-                slot.block.close()
                 slot.block.unlink()
+                slot.block.close()
             elif slot.writer is None and not slot.proxies[0].has_writer():
                 slot.block.set_flags(0)
         return self.own_event
@@ -459,7 +469,8 @@ class _Session:
         slot = self.slots.get(handle)
         if slot is None:
             return  # closed meanwhile
-        with slot.lock:
+        slot.block.clear_pending(TO_MAIN)
+        with slot.lock:  # a fence: the flag is clear before the block is read
             w = slot.writer
             if w is None or not w.is_valid():
                 return
@@ -514,8 +525,8 @@ class _Session:
                 except Exception:
                     _log.exception("worker %s: closing an instance failed", self.name)
             for slot in list(self.slots.values()):  # none left normally
-                slot.block.close()
                 slot.block.unlink()
+                slot.block.close()
             self.slots.clear()
             self.by_uid.clear()
             if self.observer is not None:
@@ -553,7 +564,7 @@ class SharedMemoryHost:
     Args:
         blackboard: The main process's blackboard (the owner of every interface).
         runtime_dir: Where the per-worker sockets are made (owner-only); default
-            :func:`fawkes.control.paths.runtime_dir`.
+            :func:`fawkes._runtime.runtime_dir`.
         max_instances: The most instances one worker may have open at a time.
 
     Raises:
