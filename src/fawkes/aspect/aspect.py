@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import logging
 import threading
-from typing import TYPE_CHECKING, Any, Generic, TypeVar, overload
+from typing import TYPE_CHECKING, Generic, TypeVar, overload
 
 from fawkes.errors import (
     AspectNotInitializedError,
@@ -59,7 +59,7 @@ class AspectResource(Generic[T]):
     def __get__(self, obj: None, objtype: type | None = None) -> AspectResource[T]: ...
     @overload
     def __get__(self, obj: object, objtype: type | None = None) -> T: ...
-    def __get__(self, obj: object | None, objtype: type | None = None) -> Any:
+    def __get__(self, obj: object | None, objtype: type | None = None) -> object:
         if obj is None:
             return self
         try:

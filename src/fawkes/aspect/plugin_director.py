@@ -28,7 +28,7 @@ class PluginDirectorAspectIniFin(AspectIniFin):
 
     aspect = PluginDirectorAspect
 
-    def __init__(self, plugin_manager: Any) -> None:
+    def __init__(self, plugin_manager: object) -> None:
         self._pm = plugin_manager
 
     def init(self, thread: Thread) -> None:

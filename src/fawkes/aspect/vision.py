@@ -9,7 +9,7 @@ A ``CYCLIC`` vision thread runs ``WAIT_FOR_WAKEUP`` (the master wakes it per fra
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 from fawkes.aspect.aspect import Aspect, AspectIniFin
 from fawkes.core.opmode import OpMode
@@ -33,7 +33,7 @@ class VisionMasterAspect(Aspect):
         vision_master: The provider object handed to vision threads (default: the thread).
     """
 
-    vision_master: Any = None
+    vision_master: object = None
 
 
 class VisionAspect(Aspect):
@@ -65,7 +65,7 @@ class VisionMasterAspectIniFin(AspectIniFin):
         self.master: Thread | None = None
         self.vision_threads: list[Thread] = []
 
-    def provider(self) -> Any:
+    def provider(self) -> object:
         """The master's provider object (None without a master)."""
         if self.master is None:
             return None

@@ -62,7 +62,7 @@ class WebviewContribution:
     """
 
     owner: str
-    routes: tuple[Any, ...]
+    routes: tuple[object, ...]
     nav: tuple[WebviewNavEntry, ...]
 
 
@@ -76,7 +76,7 @@ class WebviewRegistry:
         statistics: Returns the Application's statistics (``app.statistics``), or None.
     """
 
-    def __init__(self, statistics: Callable[[], Any] | None = None) -> None:
+    def __init__(self, statistics: Callable[[], object] | None = None) -> None:
         self._lock = threading.Lock()
         self._contributions: dict[str, WebviewContribution] = {}
         self._version = 0
@@ -88,7 +88,7 @@ class WebviewRegistry:
         return self._version
 
     def add(
-        self, owner: str, routes: Sequence[Any] = (), nav: Sequence[WebviewNavEntry] = ()
+        self, owner: str, routes: Sequence[object] = (), nav: Sequence[WebviewNavEntry] = ()
     ) -> None:
         """Register the routes and navigation entries of ``owner``.
 
@@ -123,7 +123,7 @@ class WebviewRegistry:
         return [(c.owner, n) for c in self.contributions() for n in c.nav]
 
 
-def _check_route(owner: str, route: Any) -> Any:
+def _check_route(owner: str, route: object) -> object:
     if not (callable(getattr(route, "matches", None)) and callable(getattr(route, "handle", None))):
         raise ValueError(
             f"web view route of {owner!r} is not a Starlette route (needs matches() and "
@@ -132,7 +132,7 @@ def _check_route(owner: str, route: Any) -> Any:
     return route
 
 
-def _check_nav(owner: str, entry: Any) -> WebviewNavEntry:
+def _check_nav(owner: str, entry: object) -> WebviewNavEntry:
     if isinstance(entry, tuple) and len(entry) == 2:
         entry = WebviewNavEntry(*entry)
     if (
@@ -161,7 +161,7 @@ class WebviewAspect(Aspect):
         webview_registry: The registry (given when the aspect is initialised).
     """
 
-    webview_routes: Sequence[Any] = ()
+    webview_routes: Sequence[object] = ()
     webview_nav: Sequence[WebviewNavEntry] = ()
     webview_registry = AspectResource[WebviewRegistry]("WebviewAspect")
 
@@ -175,7 +175,7 @@ class WebviewAspectIniFin(AspectIniFin):
 
     aspect = WebviewAspect
 
-    def __init__(self, statistics: Callable[[], Any] | None = None) -> None:
+    def __init__(self, statistics: Callable[[], object] | None = None) -> None:
         self.registry = WebviewRegistry(statistics)
         self._users: list[Thread] = []
         self._lock = threading.Lock()

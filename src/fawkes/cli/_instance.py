@@ -95,7 +95,7 @@ def client(args: argparse.Namespace, timeout: float | None = None) -> Any:
     return UnixControlClient(path, t)
 
 
-def _close(c: Any) -> None:
+def _close(c: object) -> None:
     close = getattr(c, "close", None)
     if close is not None:
         close()
@@ -141,7 +141,7 @@ def format_time(seconds: float | None) -> str:
         return f"{seconds:.6f}"
 
 
-def format_value(value: Any) -> str:
+def format_value(value: object) -> str:
     """A field or config value for a table: strings quoted, lists as ``[a, b]``."""
     if isinstance(value, str):
         return json.dumps(value, ensure_ascii=False)
@@ -152,7 +152,7 @@ def format_value(value: Any) -> str:
     return str(value)
 
 
-def print_json_line(obj: Any) -> None:
+def print_json_line(obj: object) -> None:
     """Print ``obj`` as one line of JSON and flush (for streams)."""
     print(json.dumps(obj, ensure_ascii=False), flush=True)
     sys.stdout.flush()

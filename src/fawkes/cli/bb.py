@@ -186,7 +186,7 @@ def _float32_text(value: float) -> str:
     return repr(value)
 
 
-def format_number(value: Any, type_name: str, precision: int | None = None) -> str:
+def format_number(value: object, type_name: str, precision: int | None = None) -> str:
     """A field value as text fit for its type.
 
     ``float`` fields hold float32, so their values are shown with the digits a float32 has

@@ -154,7 +154,7 @@ def _call(args: argparse.Namespace, op: str, **kw: Any) -> Any:
     return call(args, op, **kw)
 
 
-def _describe(entry: dict[str, Any]) -> str:
+def _describe(entry: dict[str, object]) -> str:
     layer = "default" if entry["is_default"] else "host value"
     return f"{entry['path']} = {format_value(entry['value'])}  ({entry['type']}, {layer})"
 
@@ -169,7 +169,7 @@ def _get(args: argparse.Namespace) -> int:
 
 
 def _set(args: argparse.Namespace) -> int:
-    kw: dict[str, Any] = {"path": args.path, "text": args.value}
+    kw: dict[str, object] = {"path": args.path, "text": args.value}
     if args.type:
         kw["type"] = args.type
     entry = _call(args, "config.set", **kw)
@@ -196,7 +196,7 @@ def _erase(args: argparse.Namespace) -> int:
 
 
 def _list(args: argparse.Namespace) -> int:
-    kw: dict[str, Any] = {"prefix": args.prefix}
+    kw: dict[str, object] = {"prefix": args.prefix}
     if args.changed:
         kw["changed"] = True
     rows: list[dict[str, Any]] = _call(args, "config.list", **kw)

@@ -103,7 +103,7 @@ def origin(cls: type[Interface]) -> str:
     return cls.__module__ if source.startswith("<") else source
 
 
-def _fields_json(fields: tuple[FieldDef, ...], cls: type[Interface]) -> list[dict[str, Any]]:
+def _fields_json(fields: tuple[FieldDef, ...], cls: type[Interface]) -> list[dict[str, object]]:
     from fawkes.interface.layout import compute_layout
 
     layout, _size = compute_layout(fields, cls.definition().enums)

@@ -52,7 +52,7 @@ def _found(args: argparse.Namespace) -> list[dict[str, Any]]:
             f"-r needs the network layer: pip install 'fawkes-py[net]' ({e})"
         ) from None
     if args.remote.strip() == "local":
-        out: list[dict[str, Any]] = []
+        out: list[dict[str, object]] = []
         for sock_name, ep in local_endpoints().items():
             try:
                 names = list_instances(ep, max(0.1, args.timeout))

@@ -54,7 +54,7 @@ def _printer(as_json: bool) -> Any:
 
     colour = hasattr(sys.stdout, "isatty") and sys.stdout.isatty()
 
-    def show(d: dict[str, Any]) -> None:
+    def show(d: dict[str, object]) -> None:
         if as_json:
             print_json_line(d)
             return

@@ -96,9 +96,9 @@ def add_parser(subparsers: Subparsers) -> None:
 
 
 @contextmanager
-def _temporary_config(args: argparse.Namespace, values: dict[str, Any]) -> Iterator[None]:
+def _temporary_config(args: argparse.Namespace, values: dict[str, object]) -> Iterator[None]:
     """Set host values in the instance; afterwards restore (or erase) what was there."""
-    before: dict[str, dict[str, Any] | None] = {}
+    before: dict[str, dict[str, object] | None] = {}
     try:
         for path, value in values.items():
             try:
@@ -181,7 +181,7 @@ def _record(args: argparse.Namespace) -> int:
         out.resolve().parent.mkdir(parents=True, exist_ok=True)
     if _loaded(args, "bblogger"):
         return fail("the instance records already (plugin bblogger is loaded)")
-    values: dict[str, Any] = {
+    values: dict[str, object] = {
         "/fawkes/bblogger/file": target,
         "/fawkes/bblogger/interfaces": list(args.interface or ["*::*"]),
         "/fawkes/bblogger/encoding": args.encoding,
@@ -218,7 +218,7 @@ def _replay(args: argparse.Namespace) -> int:
     path = Path(args.file).expanduser()
     if not args.remote and not path.is_file():
         return fail(f"{args.file}: no such file")
-    values: dict[str, Any] = {
+    values: dict[str, object] = {
         "/fawkes/bblogreplay/file": str(path if args.remote else path.resolve()),
         "/fawkes/bblogreplay/realtime": not args.fast,
         "/fawkes/bblogreplay/loop": bool(args.loop),
@@ -257,7 +257,7 @@ def _replay(args: argparse.Namespace) -> int:
     return 0
 
 
-def _replay_standalone(args: argparse.Namespace, path: Path, values: dict[str, Any]) -> int:
+def _replay_standalone(args: argparse.Namespace, path: Path, values: dict[str, object]) -> int:
     from fawkes.app import Application
     from fawkes.config import Configuration, default_config_dir
 

@@ -43,6 +43,8 @@ from fawkes.errors import ConfigTypeMismatchError
 
 if TYPE_CHECKING:
     from fawkes.cli._common import Subparsers
+    from fawkes.config.configuration import Configuration
+    from fawkes.config.reader import ConfigReader
 
 __all__ = ["add_parser", "apply_run_values", "plugins_to_load"]
 
@@ -115,7 +117,7 @@ def add_parser(subparsers: Subparsers) -> None:
     p.set_defaults(handler=_run)
 
 
-def _split(value: Any) -> list[str]:
+def _split(value: object) -> list[str]:
     if value is None:
         return []
     if isinstance(value, str):
@@ -130,7 +132,9 @@ def _split(value: Any) -> list[str]:
     return [i.strip() for i in items if i.strip()]
 
 
-def plugins_to_load(config: Any, requested: list[str], launched: Sequence[str] = ()) -> list[str]:
+def plugins_to_load(
+    config: ConfigReader, requested: list[str], launched: Sequence[str] = ()
+) -> list[str]:
     """The plugins ``fawkes run`` loads: ``/fawkes/mainapp/plugins``, then those of the
     launch file (``launched``), then ``-p``; no repeats.
 
@@ -177,7 +181,7 @@ def _first_line(e: BaseException) -> str:
     return lines[0] if lines else type(e).__name__
 
 
-def apply_run_values(config: Any, values: Sequence[tuple[str, Any, str]]) -> None:
+def apply_run_values(config: Configuration, values: Sequence[tuple[str, Any, str]]) -> None:
     """Make ``(path, value, where)`` defaults of this run (``--set``, launch files).
 
     A value given as text is read with the YAML rules (``fawkes config set``); a value
@@ -213,11 +217,11 @@ class _Text(str):
     """A value given as YAML text (``--set``), as opposed to a string value of a file."""
 
 
-def _set_option_values(items: list[str]) -> list[tuple[str, Any, str]]:
+def _set_option_values(items: list[str]) -> list[tuple[str, object, str]]:
     """``--set /PATH=VALUE`` options as values for :func:`apply_run_values`."""
     from fawkes.errors import ConfigError
 
-    out: list[tuple[str, Any, str]] = []
+    out: list[tuple[str, object, str]] = []
     for item in items:
         path, sep, text = item.partition("=")
         if not sep or not path.startswith("/"):
@@ -239,7 +243,7 @@ def _run(args: argparse.Namespace) -> int:
     db = Path(args.config_db).expanduser() if args.config_db else default_db_path()
     config = Configuration(defaults_dir=defaults, db_path=db)
     try:
-        run_values: list[tuple[str, Any, str]] = []
+        run_values: list[tuple[str, object, str]] = []
         if launch is not None:
             run_values += [
                 (p, v.public(), launch.sources.get(p, str(launch.path)))
@@ -262,7 +266,7 @@ def _free_name(name: str, directory: Path) -> str | None:
     return None
 
 
-def _run_with(args: argparse.Namespace, config: Any, launch: Any = None) -> int:
+def _run_with(args: argparse.Namespace, config: Configuration, launch: Any = None) -> int:
     from fawkes._names import check_instance_name, host_name
     from fawkes.app import Application
     from fawkes.control import (

@@ -85,7 +85,7 @@ def _fields(args: argparse.Namespace, uid: str) -> dict[str, Any]:
     return values
 
 
-def _skiller(args: argparse.Namespace) -> dict[str, Any]:
+def _skiller(args: argparse.Namespace) -> dict[str, object]:
     try:
         values = _fields(args, SKILLER_UID)
     except (ControlError, InterfaceNotFoundError) as e:
@@ -162,7 +162,7 @@ def _state(args: argparse.Namespace) -> dict[str, Any]:
     except ControlError:
         return {}
     try:
-        state: dict[str, Any] = json.loads(raw["state"] or "{}")
+        state: dict[str, object] = json.loads(raw["state"] or "{}")
     except ValueError:
         return {}
     return state

@@ -36,7 +36,7 @@ def add_parser(subparsers: Subparsers) -> None:
     p.set_defaults(handler=_stats)
 
 
-def _ms(value: Any) -> str:
+def _ms(value: object) -> str:
     if isinstance(value, (int, float)):
         return f"{value * 1000:.3f}"
     return str(value)

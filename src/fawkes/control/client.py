@@ -14,7 +14,6 @@ import json
 import socket
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
 
 from fawkes._names import check_instance_name
 from fawkes.control.paths import runtime_dir, socket_path, socket_paths
@@ -58,7 +57,7 @@ class UnixControlClient:
         return s
 
     @staticmethod
-    def _read(reader: LineReader, what: str) -> dict[str, Any]:
+    def _read(reader: LineReader, what: str) -> dict[str, object]:
         try:
             line = reader.readline()
         except TimeoutError:
@@ -78,7 +77,7 @@ class UnixControlClient:
         return obj
 
     @staticmethod
-    def _check(resp: dict[str, Any]) -> Any:
+    def _check(resp: dict[str, object]) -> object:
         if resp.get("ok") is True:
             return resp.get("result")
         err = resp.get("error")
@@ -90,7 +89,7 @@ class UnixControlClient:
             detail=str(err.get("detail", "") or ""),
         )
 
-    def call(self, op: str, **args: Any) -> Any:
+    def call(self, op: str, **args: object) -> object:
         """Run one operation and return its result.
 
         Raises:
@@ -107,7 +106,7 @@ class UnixControlClient:
         finally:
             s.close()
 
-    def stream(self, op: str, **args: Any) -> Iterator[dict[str, Any]]:
+    def stream(self, op: str, **args: object) -> Iterator[dict[str, object]]:
         """Open a streaming operation; yields ``{"result": ...}`` first, then each event.
 
         Events come as ``{"event": ...}``; the generator returns after ``{"end": true,
@@ -153,7 +152,7 @@ class UnixControlClient:
             with contextlib.suppress(OSError):
                 s.close()
 
-    def ping(self, timeout: float = 2.0) -> dict[str, Any] | None:
+    def ping(self, timeout: float = 2.0) -> dict[str, object] | None:
         """The ``ping`` result, or None if the instance does not answer within ``timeout``."""
         client = UnixControlClient(self.path, timeout)
         try:

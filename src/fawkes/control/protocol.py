@@ -90,7 +90,7 @@ def jsonable(obj: Any) -> Any:
     return str(obj)
 
 
-def encode(obj: Mapping[str, Any]) -> bytes:
+def encode(obj: Mapping[str, object]) -> bytes:
     """One protocol line: ``obj`` as compact JSON plus ``\\n``."""
     text = json.dumps(jsonable(obj), separators=(",", ":"), ensure_ascii=False, allow_nan=False)
     return text.encode("utf-8") + b"\n"
@@ -101,18 +101,18 @@ class Request:
     """A parsed request: operation, arguments and the id to echo."""
 
     op: str
-    args: dict[str, Any]
-    id: Any = None
+    args: dict[str, object]
+    id: object = None
 
 
-def parse_request(data: bytes | str | Mapping[str, Any]) -> Request:
+def parse_request(data: bytes | str | Mapping[str, object]) -> Request:
     """Check a request (a line or an already decoded object).
 
     Raises:
         ValueError: If it is not valid JSON, not an object, has no string ``op`` or ``args``
             is not an object; the message says which.
     """
-    obj: Any
+    obj: object
     if isinstance(data, (bytes, str)):
         try:
             obj = json.loads(data)
@@ -135,9 +135,11 @@ def parse_request(data: bytes | str | Mapping[str, Any]) -> Request:
     return Request(op, dict(args), obj.get("id"))
 
 
-def ok_response(result: Any, request_id: Any = None, *, stream: bool = False) -> dict[str, Any]:
+def ok_response(
+    result: object, request_id: object = None, *, stream: bool = False
+) -> dict[str, object]:
     """A success response."""
-    resp: dict[str, Any] = {"ok": True, "result": result}
+    resp: dict[str, object] = {"ok": True, "result": result}
     if stream:
         resp["stream"] = True
     if request_id is not None:
@@ -145,7 +147,7 @@ def ok_response(result: Any, request_id: Any = None, *, stream: bool = False) ->
     return resp
 
 
-def error_response(kind: str, message: str, request_id: Any = None) -> dict[str, Any]:
+def error_response(kind: str, message: str, request_id: object = None) -> dict[str, object]:
     """An error response: ``kind`` (an error class name) and a message.
 
     ``message`` in the response is its first line; the whole text is ``detail`` when it has
@@ -153,7 +155,7 @@ def error_response(kind: str, message: str, request_id: Any = None) -> dict[str,
     """
     lines = str(message).strip().splitlines() or [kind]
     err = {"kind": kind, "message": lines[0], "detail": str(message) if len(lines) > 1 else ""}
-    resp: dict[str, Any] = {"ok": False, "error": err}
+    resp: dict[str, object] = {"ok": False, "error": err}
     if request_id is not None:
         resp["id"] = request_id
     return resp

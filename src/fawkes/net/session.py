@@ -61,7 +61,7 @@ def zenoh_config(
     connect_timeout_ms: int | None = None,
     retry_ms: tuple[int, int] | None = None,
     config_file: str | Path | None = None,
-    extra: Mapping[str, Any] | None = None,
+    extra: Mapping[str, object] | None = None,
 ) -> zenoh.Config:
     """A Zenoh configuration from fawkes settings.
 
@@ -120,7 +120,7 @@ def zenoh_message(error: BaseException) -> str:
     return text.rstrip(".") or type(error).__name__
 
 
-def source_of(sample: Any) -> str | None:
+def source_of(sample: object) -> str | None:
     """The Zenoh id (hex) of the session that declared itself the source of ``sample``.
 
     Frames of the fawkes network layer carry their publisher's ``SourceInfo``; a sample
@@ -174,7 +174,7 @@ def undeclare(*objs: Any) -> None:
             pass
 
 
-def close_at_exit(client: Any) -> None:
+def close_at_exit(client: object) -> None:
     """Have ``client.close()`` called at interpreter exit unless it is gone by then.
 
     For the network clients (``RemoteBlackBoard``, ``ZenohControlClient``): a script that

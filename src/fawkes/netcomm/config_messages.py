@@ -119,7 +119,7 @@ def check_representable(type_name: str, value: Any) -> str | None:
     return None
 
 
-def _encode_values(base: str, values: list[Any], nul: bool) -> bytes:
+def _encode_values(base: str, values: list[object], nul: bool) -> bytes:
     if base == "string":
         parts = []
         for v in values:
@@ -134,10 +134,10 @@ def _encode_values(base: str, values: list[Any], nul: bool) -> bytes:
 
 def _decode_values(
     base: str, body: bytes, count: int, is_list: bool, what: str
-) -> tuple[list[Any], int]:
+) -> tuple[list[object], int]:
     """Values of ``base`` from ``body``; returns them and the number of bytes used."""
     if base == "string":
-        out: list[Any] = []
+        out: list[object] = []
         pos = 0
         for i in range(count):
             if pos + 4 > len(body):
@@ -206,7 +206,7 @@ class ConfigValueMessage:
         """The fawkes-py config type name (``"uint"``, ``"string[]"``, ...)."""
         return f"{self.type}[]" if self.is_list else self.type
 
-    def _values(self) -> list[Any]:
+    def _values(self) -> list[object]:
         return list(self.value) if self.is_list else [self.value]
 
     def encode(self, string_nul: bool = True) -> bytes:

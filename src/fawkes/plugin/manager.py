@@ -126,7 +126,7 @@ def _split(names: str | Sequence[str]) -> list[str]:
 class _Bounded:
     """Runs one step of a load in a worker thread; the caller waits at most a time limit."""
 
-    def __init__(self, fn: Callable[[], Any]) -> None:
+    def __init__(self, fn: Callable[[], object]) -> None:
         self.fn = fn
         self.result: Any = None
         self.error: BaseException | None = None
@@ -154,14 +154,14 @@ class PluginManager:
         self,
         thread_manager: ThreadManager,
         config: ConfigReader | None = None,
-        gap: Callable[[Callable[[], Any]], Any] | None = None,
+        gap: Callable[[Callable[[], object]], object] | None = None,
     ) -> None:
         self._tm = thread_manager
         self._config = config
         self._gap = gap or (lambda fn: fn())
         self._lock = threading.RLock()
         self._loaded: dict[str, _Loaded] = {}
-        self._listeners: list[Any] = []
+        self._listeners: list[object] = []
         self._failures: dict[str, str] = {}
         self._op_lock = threading.RLock()
         self._op_workers: set[int] = set()
@@ -268,12 +268,12 @@ class PluginManager:
 
     # ------------------------------------------------------------------ listeners
 
-    def add_listener(self, listener: Any) -> None:
+    def add_listener(self, listener: object) -> None:
         """Tell ``listener`` (``plugin_loaded(name)``/``plugin_unloaded(name)``) of changes."""
         with self._lock:
             self._listeners.append(listener)
 
-    def remove_listener(self, listener: Any) -> None:
+    def remove_listener(self, listener: object) -> None:
         """Stop telling ``listener``."""
         with self._lock:
             self._listeners = [li for li in self._listeners if li is not listener]

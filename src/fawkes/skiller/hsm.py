@@ -84,6 +84,9 @@ TRACE_LENGTH = 40
 
 IfaceT = TypeVar("IfaceT", bound="Interface")
 Condition = Callable[[Any], Any]
+
+#: A state hook: a method of a Skill subclass, returned unchanged by the decorators.
+_Hook = TypeVar("_Hook", bound=Callable[..., None])
 """A condition: called with the skill, true-ish means "take the transition"."""
 
 _HOOK_ATTR = "_fawkes_skill_hook"
@@ -151,7 +154,9 @@ class SubSkill:
 
     name: str
     skill: str
-    args: Mapping[str, Any] | Callable[[Any], Mapping[str, Any]] = field(default_factory=dict)
+    args: Mapping[str, object] | Callable[[object], Mapping[str, object]] = field(
+        default_factory=dict
+    )
     final_to: str = FINAL
     failed_to: str = FAILED
 
@@ -173,8 +178,8 @@ class TraceEntry:
     time: float
 
 
-def _hook(kind: str, state: str) -> Callable[[Callable[[Any], None]], Callable[[Any], None]]:
-    def mark(fn: Callable[[Any], None]) -> Callable[[Any], None]:
+def _hook(kind: str, state: str) -> Callable[[_Hook], _Hook]:
+    def mark(fn: _Hook) -> _Hook:
         hooks: list[tuple[str, str]] = list(getattr(fn, _HOOK_ATTR, []))
         hooks.append((kind, state))
         setattr(fn, _HOOK_ATTR, hooks)
@@ -183,17 +188,17 @@ def _hook(kind: str, state: str) -> Callable[[Callable[[Any], None]], Callable[[
     return mark
 
 
-def on_init(state: str) -> Callable[[Callable[[Any], None]], Callable[[Any], None]]:
+def on_init(state: str) -> Callable[[_Hook], _Hook]:
     """Decorator: run the method when ``state`` is entered."""
     return _hook("init", state)
 
 
-def on_loop(state: str) -> Callable[[Callable[[Any], None]], Callable[[Any], None]]:
+def on_loop(state: str) -> Callable[[_Hook], _Hook]:
     """Decorator: run the method in each cycle while ``state`` is active."""
     return _hook("loop", state)
 
 
-def on_exit(state: str) -> Callable[[Callable[[Any], None]], Callable[[Any], None]]:
+def on_exit(state: str) -> Callable[[_Hook], _Hook]:
     """Decorator: run the method when ``state`` is left (or the skill is reset in it)."""
     return _hook("exit", state)
 
@@ -224,13 +229,13 @@ class Skill:
     transitions: ClassVar[Sequence[T]] = ()
     start: ClassVar[str] = ""
 
-    _hooks: ClassVar[dict[tuple[str, str], list[Callable[[Any], None]]]] = {}
+    _hooks: ClassVar[dict[tuple[str, str], list[Callable[[object], None]]]] = {}
     _subskills: ClassVar[dict[str, SubSkill]] = {}
     _state_names: ClassVar[tuple[str, ...]] = ()
     _by_src: ClassVar[dict[str, tuple[T, ...]]] = {}
     _params: ClassVar[tuple[inspect.Parameter, ...] | None] = None
 
-    def __init_subclass__(cls, **kwargs: Any) -> None:
+    def __init_subclass__(cls, **kwargs: object) -> None:
         super().__init_subclass__(**kwargs)
         cls._compile()
 
@@ -290,7 +295,7 @@ class Skill:
                     skill=cls.name,
                 )
             by_src[t.src].append(t)
-        hooks: dict[tuple[str, str], list[Callable[[Any], None]]] = {}
+        hooks: dict[tuple[str, str], list[Callable[[object], None]]] = {}
         for klass in reversed(cls.__mro__):
             for attr in vars(klass).values():
                 for kind, state in getattr(attr, _HOOK_ATTR, ()):
@@ -322,7 +327,7 @@ class Skill:
         return list(cached)
 
     @classmethod
-    def describe(cls) -> dict[str, Any]:
+    def describe(cls) -> dict[str, object]:
         """The skill for tools: name, doc, parameters, states and transitions (JSON-ready)."""
         params = []
         for p in cls.parameters():
@@ -344,7 +349,7 @@ class Skill:
         }
 
     @classmethod
-    def graph(cls) -> dict[str, Any]:
+    def graph(cls) -> dict[str, object]:
         """States (with kind and sub-skill) and transitions (src, dst, kind, label)."""
         states = [
             {
@@ -388,7 +393,7 @@ class Skill:
 
     # ------------------------------------------------------------------ running
 
-    def __init__(self, ctx: SkillContext, **args: Any) -> None:
+    def __init__(self, ctx: SkillContext, **args: object) -> None:
         """Bind the arguments and enter the start state (runs its init hooks and checks).
 
         Raises:
@@ -597,7 +602,7 @@ class Skill:
         self._check(entering=True)
 
 
-def check_arguments(cls: type[Skill], args: Mapping[str, Any]) -> dict[str, Any]:
+def check_arguments(cls: type[Skill], args: Mapping[str, object]) -> dict[str, object]:
     """``args`` checked against the parameters of ``cls.setup``.
 
     Ints are accepted for ``float`` parameters (and converted). Annotations other than
@@ -616,7 +621,7 @@ def check_arguments(cls: type[Skill], args: Mapping[str, Any]) -> dict[str, Any]
                 text=text,
                 skill=cls.name,
             )
-    out: dict[str, Any] = {}
+    out: dict[str, object] = {}
     for name, p in params.items():
         if name not in args:
             if p.default is p.empty:
@@ -628,14 +633,14 @@ def check_arguments(cls: type[Skill], args: Mapping[str, Any]) -> dict[str, Any]
     return out
 
 
-def _annotation(cls: type[Skill], p: inspect.Parameter) -> Any:
+def _annotation(cls: type[Skill], p: inspect.Parameter) -> object:
     ann = p.annotation
     if isinstance(ann, str):
         return {"float": float, "int": int, "str": str, "bool": bool}.get(ann.strip(), None)
     return ann if ann is not p.empty else None
 
 
-def _check_type(cls: type[Skill], name: str, ann: Any, value: Any, text: str) -> Any:
+def _check_type(cls: type[Skill], name: str, ann: object, value: object, text: str) -> object:
     if ann is float:
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             return float(value)

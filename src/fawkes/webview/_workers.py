@@ -56,7 +56,7 @@ class Workers:
         fut: asyncio.Future[R] = loop.create_future()
 
         def work() -> None:
-            result: Any = None
+            result: object = None
             exc: BaseException | None = None
             try:
                 result = fn()

@@ -309,7 +309,7 @@ class Hub:
             bb.close(extra)
         return opened[0] if opened else None
 
-    def _fan_out(self, uid: str, message: dict[str, Any]) -> None:
+    def _fan_out(self, uid: str, message: dict[str, object]) -> None:
         for c in self._clients:
             if uid in c.uids:
                 c.push("data:" + uid, message)
@@ -393,7 +393,7 @@ class Hub:
         for c in clients:
             c.push("stats", message)
 
-    def _interfaces_message(self) -> tuple[bool, dict[str, Any]]:
+    def _interfaces_message(self) -> tuple[bool, dict[str, object]]:
         from fawkes.webview.api_blackboard import info_dict
 
         owner = self._services.owner

@@ -14,7 +14,7 @@ def _json(schema: dict[str, Any], description: str = "OK") -> dict[str, Any]:
     return {"description": description, "content": {"application/json": {"schema": schema}}}
 
 
-def _errors(*codes: int) -> dict[str, Any]:
+def _errors(*codes: int) -> dict[str, object]:
     text = {
         400: "Bad input (the error names the field or value)",
         401: "No bearer token",
@@ -25,7 +25,7 @@ def _errors(*codes: int) -> dict[str, Any]:
     return {str(c): _json(_ERROR, text[c]) for c in codes}
 
 
-def _param(name: str, where: str = "path", description: str = "") -> dict[str, Any]:
+def _param(name: str, where: str = "path", description: str = "") -> dict[str, object]:
     return {
         "name": name,
         "in": where,
@@ -40,7 +40,7 @@ _IFACE_PARAMS = [
     _param("id", description="Interface id, e.g. Pose (may contain '/')"),
 ]
 
-_SCHEMAS: dict[str, Any] = {
+_SCHEMAS: dict[str, object] = {
     "Error": {
         "type": "object",
         "required": ["error", "status"],
@@ -119,7 +119,7 @@ _SCHEMAS: dict[str, Any] = {
 }
 
 
-def openapi_spec(extra_paths: list[tuple[str, list[str]]] | None = None) -> dict[str, Any]:
+def openapi_spec(extra_paths: list[tuple[str, list[str]]] | None = None) -> dict[str, object]:
     """The OpenAPI 3.0 document; ``extra_paths`` lists routes other plugins added."""
     ref = {name: {"$ref": f"#/components/schemas/{name}"} for name in _SCHEMAS}
     base = "/api/blackboard/interfaces/{type}/{id}"

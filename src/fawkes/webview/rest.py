@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import secrets
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from starlette.requests import Request
 from starlette.responses import JSONResponse
@@ -46,21 +46,21 @@ class BadRequest(Exception):
         extra: More keys for the JSON body.
     """
 
-    def __init__(self, status: int, message: str, **extra: Any) -> None:
+    def __init__(self, status: int, message: str, **extra: object) -> None:
         super().__init__(message)
         self.status = status
         self.message = message
         self.extra = extra
 
 
-def error(status: int, message: str, **extra: Any) -> JSONResponse:
+def error(status: int, message: str, **extra: object) -> JSONResponse:
     """A JSON error response ``{"error": message, "status": status, ...}``."""
     body = {"error": message, "status": status, **plain(extra)}
     headers = {"WWW-Authenticate": "Bearer"} if status == 401 else None
     return JSONResponse(body, status_code=status, headers=headers)
 
 
-def ok(data: Any, status: int = 200, headers: dict[str, str] | None = None) -> JSONResponse:
+def ok(data: object, status: int = 200, headers: dict[str, str] | None = None) -> JSONResponse:
     """A JSON response with ``data`` made JSON-ready."""
     return JSONResponse(plain(data), status_code=status, headers=headers)
 
@@ -105,7 +105,7 @@ def check_token(request: Request) -> None:
         raise BadRequest(403, WRONG_TOKEN)
 
 
-async def json_body(request: Request) -> Any:
+async def json_body(request: Request) -> object:
     """The request body parsed as JSON (an empty body is ``{}``).
 
     Raises:
@@ -122,7 +122,7 @@ async def json_body(request: Request) -> Any:
         raise BadRequest(400, f"request body is not valid JSON: {e}") from None
 
 
-async def json_object(request: Request) -> dict[str, Any]:
+async def json_object(request: Request) -> dict[str, object]:
     """The request body as a JSON object.
 
     Raises:

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import logging
 import threading
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes.netcomm.config_messages import (
     SET_TYPE,
@@ -149,7 +149,7 @@ class ConfigNetworkHandler(FawkesNetworkHandler):
         type_name, default = SET_TYPE[msgid]
         msg = ConfigValueMessage.decode_typed(payload, type_name, "config set")
         method = f"set_{'default_' if default else ''}{type_name}{'s' if msg.is_list else ''}"
-        value: Any = list(msg.value) if msg.is_list else msg.value
+        value: object = list(msg.value) if msg.is_list else msg.value
         try:
             getattr(self._config, method)(msg.path, value)
         except Exception as e:

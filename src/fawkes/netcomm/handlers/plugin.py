@@ -84,7 +84,7 @@ class PluginNetworkHandler(FawkesNetworkHandler):
         self,
         plugin_manager: Any,
         server: FawkesNetworkServer,
-        logger: Any = None,
+        logger: object = None,
         protected: Collection[str] = (),
     ) -> None:
         self._pm = plugin_manager

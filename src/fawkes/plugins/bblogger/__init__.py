@@ -31,6 +31,7 @@ class BBLoggerPlugin(Plugin):
         Raises:
             ConfigError: If a ``/fawkes/bblogger`` value is unusable.
         """
+        assert self.config is not None  # the plugin manager sets it before threads()
         return [BBLoggerThread(parse_settings(self.config))]
 
 

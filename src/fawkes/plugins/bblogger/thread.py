@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from fnmatch import fnmatchcase
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fawkes.aspect import (
     BlackBoardAspect,
@@ -37,6 +37,9 @@ from fawkes.plugins._mcap import (
     raw_schema,
     time_to_ns,
 )
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = [
     "PREFIX",
@@ -99,7 +102,7 @@ def parse_patterns(specs: list[str], path: str) -> tuple[tuple[str, str], ...]:
     return tuple(out)
 
 
-def parse_settings(config: Any) -> LoggerSettings:
+def parse_settings(config: ConfigReader) -> LoggerSettings:
     """Read ``/fawkes/bblogger/...`` from a configuration.
 
     Raises:
@@ -284,7 +287,7 @@ class BBLoggerThread(
             self._schemas[schema.name] = sid
         return sid
 
-    def _typed(self, type_name: str) -> tuple[int, Any] | None:
+    def _typed(self, type_name: str) -> tuple[int, object] | None:
         """(schema id, converter) of a type with a Foxglove mapping, else None."""
         from fawkes.plugins.foxglove.convert import converter_for
 

@@ -34,6 +34,7 @@ class FoxglovePlugin(Plugin):
         Raises:
             ConfigError: If a ``/foxglove`` value is unusable.
         """
+        assert self.config is not None  # the plugin manager sets it before threads()
         return [FoxgloveThread(parse_settings(self.config))]
 
 

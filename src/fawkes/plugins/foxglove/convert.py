@@ -22,10 +22,28 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable, Iterable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fawkes.clock import Time
 from fawkes.tf import StampedTransform
+
+if TYPE_CHECKING:
+    from foxglove.messages import (
+        Color,
+        FrameTransforms,
+        LaserScan,
+        LinePrimitive,
+        Log,
+        Pose,
+        PoseInFrame,
+        PosesInFrame,
+        SceneUpdate,
+        Timestamp,
+    )
+
+    from fawkes.logging.record import LogRecord
+    from fawkes.plugins._demo.geometry import FloatArray
+    from fawkes.plugins._demo.map import MapData
 
 __all__ = [
     "CONVERTERS",
@@ -39,14 +57,14 @@ __all__ = [
 _NUM = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 
-def timestamp(t: Time) -> Any:
+def timestamp(t: Time) -> Timestamp:
     """A fawkes :class:`~fawkes.clock.Time` as ``foxglove.Timestamp``."""
     from foxglove.messages import Timestamp
 
     return Timestamp(t.sec, t.usec * 1000)
 
 
-def _pose(translation: Iterable[float], rotation: Iterable[float]) -> Any:
+def _pose(translation: Iterable[float], rotation: Iterable[float]) -> Pose:
     from foxglove.messages import Pose, Quaternion, Vector3
 
     tx, ty, tz = (float(v) for v in translation)
@@ -56,7 +74,7 @@ def _pose(translation: Iterable[float], rotation: Iterable[float]) -> Any:
     return Pose(position=Vector3(x=tx, y=ty, z=tz), orientation=Quaternion(x=qx, y=qy, z=qz, w=qw))
 
 
-def laser_scan(iface: Any) -> Any:
+def laser_scan(iface: Any) -> LaserScan:
     """A ``Laser*Interface`` as ``foxglove.LaserScan`` (0.0 = no return: an infinite range)."""
     from foxglove.messages import LaserScan
 
@@ -75,7 +93,7 @@ def laser_scan(iface: Any) -> Any:
     )
 
 
-def pose_in_frame(iface: Any) -> Any:
+def pose_in_frame(iface: Any) -> PoseInFrame:
     """A ``Position3DInterface`` as ``foxglove.PoseInFrame``."""
     from foxglove.messages import PoseInFrame
 
@@ -97,7 +115,7 @@ def path_nodes(iface: Any) -> list[tuple[float, float]]:
     return out
 
 
-def poses_in_frame(iface: Any, frame: str = "map") -> Any:
+def poses_in_frame(iface: Any, frame: str = "map") -> PosesInFrame:
     """A ``NavPathInterface`` as ``foxglove.PosesInFrame`` (nodes in ``frame``)."""
     from foxglove.messages import PosesInFrame
 
@@ -110,7 +128,9 @@ def poses_in_frame(iface: Any, frame: str = "map") -> Any:
     return PosesInFrame(timestamp=timestamp(iface.timestamp()), frame_id=frame, poses=poses)
 
 
-def frame_transforms(transforms: Iterable[StampedTransform], stamp: Time | None = None) -> Any:
+def frame_transforms(
+    transforms: Iterable[StampedTransform], stamp: Time | None = None
+) -> FrameTransforms:
     """The tf tree (``Transformer.transforms()``) as ``foxglove.FrameTransforms``."""
     from foxglove.messages import FrameTransform, FrameTransforms, Quaternion, Vector3
 
@@ -129,7 +149,7 @@ def frame_transforms(transforms: Iterable[StampedTransform], stamp: Time | None 
     return FrameTransforms(transforms=out)
 
 
-def map_scene(world: Any, stamp: Time) -> Any:
+def map_scene(world: MapData, stamp: Time) -> SceneUpdate:
     """The demo map (``MapData``) as ``foxglove.SceneUpdate``: walls as line loops."""
     from foxglove.messages import (
         Color,
@@ -140,7 +160,7 @@ def map_scene(world: Any, stamp: Time) -> Any:
         SceneUpdate,
     )
 
-    def lines(polys: Iterable[Any], color: Any) -> list[Any]:
+    def lines(polys: Iterable[FloatArray], color: Color) -> list[LinePrimitive]:
         return [
             LinePrimitive(
                 type=LinePrimitiveLineType.LineLoop,
@@ -169,7 +189,7 @@ def map_scene(world: Any, stamp: Time) -> Any:
 _LEVELS = {"DEBUG": "Debug", "INFO": "Info", "WARN": "Warning", "ERROR": "Error"}
 
 
-def log_message(record: Any) -> Any:
+def log_message(record: LogRecord) -> Log:
     """A fawkes ``LogRecord`` as ``foxglove.Log``."""
     from foxglove.messages import Log, LogLevel
 
@@ -183,7 +203,7 @@ def log_message(record: Any) -> Any:
     )
 
 
-CONVERTERS: dict[str, tuple[str, Callable[[Any], Any]]] = {
+CONVERTERS: dict[str, tuple[str, Callable[[object], object]]] = {
     "Laser360Interface": ("foxglove.LaserScan", laser_scan),
     "Laser720Interface": ("foxglove.LaserScan", laser_scan),
     "Laser1080Interface": ("foxglove.LaserScan", laser_scan),
@@ -193,7 +213,7 @@ CONVERTERS: dict[str, tuple[str, Callable[[Any], Any]]] = {
 """Interface type -> (Foxglove schema name, converter)."""
 
 
-def converter_for(type_name: str) -> tuple[Any, Callable[[Any], Any]] | None:
+def converter_for(type_name: str) -> tuple[object, Callable[[object], object]] | None:
     """The Foxglove message class and converter of an interface type, None for JSON."""
     entry = CONVERTERS.get(type_name)
     if entry is None:

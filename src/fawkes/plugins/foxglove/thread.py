@@ -24,7 +24,7 @@ import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from fnmatch import fnmatchcase
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from foxglove.websocket import ServerListener
 
@@ -54,6 +54,11 @@ from fawkes.plugins.foxglove.convert import (
     map_scene,
 )
 
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
+    from fawkes.logging.record import LogRecord
+    from fawkes.plugins._demo.map import MapData
+
 __all__ = ["PREFIX", "FoxgloveSettings", "FoxgloveThread", "parse_settings"]
 
 PREFIX = "/foxglove"
@@ -82,7 +87,7 @@ class FoxgloveSettings:
     hook: WakeupHook = WakeupHook.POST_LOOP
 
 
-def parse_settings(config: Any) -> FoxgloveSettings:
+def parse_settings(config: ConfigReader) -> FoxgloveSettings:
     """Read ``/foxglove/...``.
 
     Raises:
@@ -130,7 +135,7 @@ def parse_settings(config: Any) -> FoxgloveSettings:
     )
 
 
-def yaw_of_pose(doc: dict[str, Any]) -> tuple[float, float, float]:
+def yaw_of_pose(doc: dict[str, object]) -> tuple[float, float, float]:
     """``(x, y, yaw)`` of a pose message in ``PoseInFrame`` or ``PoseStamped`` JSON shape.
 
     Raises:
@@ -162,10 +167,10 @@ class _Listener(ServerListener):
         self.topics: dict[tuple[int, int], tuple[str, str]] = {}
         self.lock = threading.Lock()
 
-    def on_subscribe(self, client: Any, channel: Any) -> None:
+    def on_subscribe(self, client: object, channel: object) -> None:
         self._owner._resend.set()
 
-    def on_unsubscribe(self, client: Any, channel: Any) -> None:
+    def on_unsubscribe(self, client: object, channel: object) -> None:
         return None
 
     def on_client_advertise(self, client: Any, channel: Any) -> None:
@@ -231,7 +236,7 @@ class FoxgloveThread(
         self._tf_channel: Any = None
         self._map_channel: Any = None
         self._log_channel: Any = None
-        self._world: Any = None
+        self._world: MapData | None = None
         self._log_sink: Any = None
 
     # ------------------------------------------------------------------ set-up
@@ -287,10 +292,10 @@ class FoxgloveThread(
         self.blackboard.register_observer(self._observer)
         self.logger.log_info(self.name, f"Foxglove server on ws://{self.settings.host}:{self.port}")
 
-    def _on_tf(self, _tf: Any) -> None:
+    def _on_tf(self, _tf: object) -> None:
         self._tf_dirty.set()
 
-    def _on_log(self, record: Any) -> None:
+    def _on_log(self, record: LogRecord) -> None:
         ch = self._log_channel
         if ch is not None and ch.has_sinks():
             try:
@@ -361,8 +366,14 @@ class FoxgloveThread(
             if tree:
                 self._tf_channel.log(frame_transforms(tree).encode(), log_time=time_to_ns(now))
                 self.messages_sent += 1
-        if resend and self._map_channel is not None and self._map_channel.has_sinks():
-            scene = map_scene(self._world, now)
+        world = self._world
+        if (
+            resend
+            and world is not None
+            and self._map_channel is not None
+            and self._map_channel.has_sinks()
+        ):
+            scene = map_scene(world, now)
             self._map_channel.log(scene.encode(), log_time=time_to_ns(now))
             self.messages_sent += 1
         self._server.broadcast_time(time_to_ns(now))

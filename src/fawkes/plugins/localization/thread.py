@@ -256,5 +256,5 @@ class _WriterWatch(BlackBoardInterfaceListener):
         super().__init__("LocalizationOdometryWatch")
         self.writers_added = 0
 
-    def bb_interface_writer_added(self, iface: Any, serial: uuid.UUID) -> None:
+    def bb_interface_writer_added(self, iface: object, serial: uuid.UUID) -> None:
         self.writers_added += 1

@@ -59,6 +59,7 @@ class Ros2Plugin(Plugin):
         Raises:
             ConfigError: If a ``/fawkes/ros2`` value is unusable.
         """
+        assert self.config is not None  # the plugin manager sets it before threads()
         return [Ros2Thread(parse_settings(self.config))]
 
 

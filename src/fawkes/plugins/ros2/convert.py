@@ -53,21 +53,21 @@ class RosMsgs:
     PoseWithCovarianceStamped: Any
     PoseStamped: Any
     Path: Any
-    Twist: Any
+    Twist: object
     OccupancyGrid: Any
     Clock: Any
 
 
-def stamp_of(msgs: RosMsgs, t: Time) -> Any:
+def stamp_of(msgs: RosMsgs, t: Time) -> object:
     """A ``builtin_interfaces/Time`` of a fawkes time."""
     return msgs.Time(sec=int(t.sec), nanosec=int(t.usec) * 1000)
 
 
-def _header(msgs: RosMsgs, t: Time, frame: str) -> Any:
+def _header(msgs: RosMsgs, t: Time, frame: str) -> object:
     return msgs.Header(stamp=stamp_of(msgs, t), frame_id=frame)
 
 
-def _frame(configured: str, iface: Any, fallback: str) -> str:
+def _frame(configured: str, iface: object, fallback: str) -> str:
     if configured:
         return configured
     own = str(getattr(iface, "frame", "") or "")
@@ -106,7 +106,7 @@ def _pose(msgs: RosMsgs, target: Any, iface: Any) -> None:
 
 def odometry_to_ros(
     msgs: RosMsgs, iface: Any, frame: str, child_frame: str, motor: Any | None
-) -> Any:
+) -> object:
     """A ``nav_msgs/Odometry`` of a ``Position3DInterface`` (twist from ``motor`` if given)."""
     msg = msgs.Odometry(
         header=_header(msgs, iface.timestamp(), _frame(frame, iface, "odom")),
@@ -208,7 +208,7 @@ def interface_to_json(iface: Any) -> str:
     )
 
 
-def _enum_value(iface_cls: Any, ftype: str, value: Any) -> Any:
+def _enum_value(iface_cls: object, ftype: str, value: object) -> object:
     enum = getattr(iface_cls, ftype, None)
     if isinstance(value, str) and isinstance(enum, type):
         try:

@@ -23,9 +23,12 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING
 
 from fawkes.errors import ConfigError
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = [
     "DEFAULT_MAPPINGS",
@@ -184,7 +187,7 @@ def _check_topic(topic: str, path: str) -> str:
     return topic
 
 
-def _choice(value: Any, allowed: tuple[str, ...], path: str, upper: bool = False) -> str:
+def _choice(value: object, allowed: tuple[str, ...], path: str, upper: bool = False) -> str:
     text = str(value).strip()
     text = text.upper() if upper else text.lower()
     if text not in allowed:
@@ -192,7 +195,7 @@ def _choice(value: Any, allowed: tuple[str, ...], path: str, upper: bool = False
     return text
 
 
-def _number(config: Any, path: str, default: float, low: float, high: float) -> float:
+def _number(config: ConfigReader, path: str, default: float, low: float, high: float) -> float:
     value = config.get_value(path, default)
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ConfigError(f"{path}: {value!r} is not a number", path=path)
@@ -201,14 +204,14 @@ def _number(config: Any, path: str, default: float, low: float, high: float) -> 
     return float(value)
 
 
-def _interface(value: Any, path: str) -> str:
+def _interface(value: object, path: str) -> str:
     t, sep, i = str(value).strip().partition("::")
     if not sep or not t or not i:
         raise ConfigError(f"{path}: {value!r} is not a 'Type::id' interface", path=path)
     return f"{t}::{i}"
 
 
-def _mapping(config: Any, base: Mapping | None, name: str) -> Mapping:
+def _mapping(config: ConfigReader, base: Mapping | None, name: str) -> Mapping:
     p = f"{PREFIX}/topics/{name}"
     kind = str(config.get_value(f"{p}/kind", base.kind if base else "")).strip()
     if kind not in KINDS:
@@ -246,7 +249,7 @@ def _mapping(config: Any, base: Mapping | None, name: str) -> Mapping:
     )
 
 
-def _configured_names(config: Any) -> list[str]:
+def _configured_names(config: ConfigReader) -> list[str]:
     names: list[str] = []
     head = f"{PREFIX}/topics/"
     for entry in config.search(head):
@@ -257,7 +260,7 @@ def _configured_names(config: Any) -> list[str]:
     return names
 
 
-def parse_settings(config: Any) -> Ros2Settings:
+def parse_settings(config: ConfigReader) -> Ros2Settings:
     """Read ``/fawkes/ros2/...`` (defaults for what is missing).
 
     Raises:
@@ -315,7 +318,10 @@ def parse_settings(config: Any) -> Ros2Settings:
             )
     gpath = f"{PREFIX}/generic/interfaces"
     patterns = []
-    for spec in config.get_value(gpath, []) or []:
+    specs = config.get_value(gpath, []) or []
+    if isinstance(specs, (int, float)):
+        raise ConfigError(f"{gpath}: expected a list of 'Type::id' patterns", path=gpath)
+    for spec in specs:
         t, sep, i = str(spec).strip().partition("::")
         if not sep or not t or not i:
             raise ConfigError(f"{gpath}: {spec!r} is not a 'Type::id' pattern", path=gpath)

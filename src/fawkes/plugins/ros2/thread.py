@@ -86,7 +86,7 @@ class TopicStats:
         span = times[-1] - times[0]
         return (len(times) - 1) / span if span > 0 else 0.0
 
-    def as_dict(self) -> dict[str, Any]:
+    def as_dict(self) -> dict[str, object]:
         """JSON-ready counters (``rate_hz`` rounded to 0.1)."""
         return {
             "topic": self.topic,
@@ -108,7 +108,7 @@ class _DataListener(BlackBoardInterfaceListener):
         self._fn = fn
         self.bbil_add_data_interface(iface)
 
-    def bb_interface_data_refreshed(self, iface: Any) -> None:
+    def bb_interface_data_refreshed(self, iface: object) -> None:
         self._fn(iface)
 
 
@@ -151,7 +151,7 @@ class Ros2Thread(
         self.settings = settings
         self.node: Any = None
         self._rclpy: Any = None
-        self._context: Any = None
+        self._context: object = None
         self._executor: Any = None
         self._spin_thread: threading.Thread | None = None
         self._stop = threading.Event()
@@ -318,7 +318,7 @@ class Ros2Thread(
         ns = self.settings.namespace.rstrip("/")
         return f"{ns}/{self.settings.node_name}"
 
-    def plugin_status(self) -> dict[str, Any]:
+    def plugin_status(self) -> dict[str, object]:
         """The bridge's node and topics with counts and rates (for ``fawkes plugin list``)."""
         return {
             "node": self.node_fqn(),
@@ -328,17 +328,17 @@ class Ros2Thread(
             "topics": [st.as_dict() for st in self._stats.values()],
         }
 
-    def _routes(self) -> list[Any]:
+    def _routes(self) -> list[object]:
         try:
             from starlette.responses import HTMLResponse, JSONResponse
             from starlette.routing import Route
         except ImportError:  # no web extra: no page
             return []
 
-        async def topics(request: Any) -> Any:
+        async def topics(request: object) -> object:
             return JSONResponse(self.plugin_status())
 
-        async def page(request: Any) -> Any:
+        async def page(request: object) -> object:
             return HTMLResponse(_PAGE)
 
         return [Route("/api/ros2/topics", topics), Route("/ros2/", page)]
@@ -350,7 +350,7 @@ class Ros2Thread(
         self._stats[f"{direction} {topic}"] = st
         return st
 
-    def _qos(self, m: Mapping) -> Any:
+    def _qos(self, m: Mapping) -> object:
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
         return QoSProfile(
@@ -370,7 +370,7 @@ class Ros2Thread(
         self._readers.append(r)
         return r
 
-    def _msg_class(self, m: Mapping) -> Any:
+    def _msg_class(self, m: Mapping) -> object:
         msgs = self._msgs
         assert msgs is not None
         return getattr(msgs, m.ros_type.rsplit("/", 1)[1])
@@ -397,7 +397,7 @@ class Ros2Thread(
             publish(reader, force=True)
         self._listen(m.name, reader, publish)
 
-    def _converter(self, m: Mapping) -> Any:
+    def _converter(self, m: Mapping) -> object:
         msgs = self._msgs
         assert msgs is not None
         if m.kind == "laser_scan":
@@ -406,7 +406,7 @@ class Ros2Thread(
             motor = self._reader("MotorInterface::Motor")
             lock = threading.Lock()
 
-            def odom(i: Any) -> Any:
+            def odom(i: object) -> object:
                 with lock:
                     motor.read()
                     return convert.odometry_to_ros(
@@ -441,12 +441,12 @@ class Ros2Thread(
 
         return publish
 
-    def _listen(self, name: str, reader: Any, fn: Any) -> None:
+    def _listen(self, name: str, reader: object, fn: object) -> None:
         li = _DataListener(f"ros2-{name}", reader, fn)
         self.blackboard.register_listener(li)
         self._listeners.append(li)
 
-    def _setup_in(self, m: Mapping, cls: Any, qos: Any) -> None:
+    def _setup_in(self, m: Mapping, cls: object, qos: object) -> None:
         reader = self._reader(m.interface)
         iface_cls = type(reader)
         if m.kind == "cmd_vel":
@@ -462,7 +462,7 @@ class Ros2Thread(
         self._stats[f"in {st.topic}"] = st
 
     def _deliver_fn(self, reader: Any, build: Any, st: TopicStats) -> Any:
-        def deliver(msg: Any) -> None:
+        def deliver(msg: object) -> None:
             st.tick()
             try:
                 reader.msgq_enqueue(build(msg))

@@ -116,7 +116,7 @@ class SkillerThread(
         self._watch = _ReaderWatch()
         self._next_reload = 0.0
         self._catalog_gen = -1
-        self._state_key: Any = None
+        self._state_key: object = None
         self._exec_count = 0
         self.web_reader: Any = None
         self.messages_ignored = 0
@@ -201,7 +201,7 @@ class SkillerThread(
             self.logger.log_info(self.name, "the exclusive controller closed its reader: released")
             sk.exclusive_controller = ""
             changed = True
-        pending: Any = None
+        pending: object = None
         while True:
             msg: Any = sk.msgq_pop()
             if msg is None:
@@ -342,7 +342,7 @@ class SkillerThread(
                 text = json.dumps([{**s, "graph": None} for s in skills], separators=(",", ":"))
             cat.catalog = fit(text, 65536)
             cat.generation = self.registry.generation
-        state: dict[str, Any] = {}
+        state: dict[str, object] = {}
         if ex is not None:
             state = {
                 "text": ex.text,
@@ -403,7 +403,7 @@ class SkillerThread(
         dbg.graph = fit(dot, 8192)
         dbg.write()
 
-    def snapshot(self) -> dict[str, Any]:
+    def snapshot(self) -> dict[str, object]:
         """The skiller's state for the web view: interface fields and the execution's graphs."""
         with self.lock:
             sk = self.skiller
@@ -422,7 +422,7 @@ class SkillerThread(
         with self.lock:
             return self.registry.describe()
 
-    def send(self, message: str, **fields: Any) -> int:
+    def send(self, message: str, **fields: object) -> int:
         """Enqueue a ``message`` (type name) through the web view's reader (its source)."""
         reader = self.web_reader
         if reader is None:

@@ -21,7 +21,7 @@ NAVIGATOR_ID = "Navigator"
 """The id of the navigator's interface."""
 
 
-def error_names(code: int, cls: Any) -> str:
+def error_names(code: int, cls: object) -> str:
     """The ``ERROR_*`` constants of ``cls`` or-ed into ``code``: ``"ERROR_OBSTRUCTION"``."""
     names = [
         n
