@@ -19,7 +19,8 @@ that a Python programmer would expect (``KeyError``, ``TypeError``, ``Connection
     ├── BlackBoardError
     │   ├── WriterActiveError               second writer for a uid (.uid, .writer)
     │   ├── NoWritingInstanceError          enqueue without a writer (.uid)
-    │   └── BlackBoardOutOfMemoryError      shared memory exhausted
+    │   ├── BlackBoardOutOfMemoryError      shared memory exhausted
+    │   └── SharedMemoryError               a shared-memory block or channel failed (.segment)
     ├── ThreadError                         (.thread)
     │   ├── CannotInitializeThreadError     (.aspect, .__cause__)
     │   ├── CannotFinalizeThreadError
@@ -49,6 +50,8 @@ that a Python programmer would expect (``KeyError``, ``TypeError``, ``Connection
     │   └── ExtrapolationError              time outside the buffered range (.time, .earliest,
     │                                       .latest)
     ├── ControlError                        a control request failed in the instance (.kind)
+    ├── ApplicationStateError               not possible in the app's state (.state), also
+    │                                       RuntimeError
     └── SkillError                          behaviour engine (.skill)
         ├── SkillDefinitionError            a skill class is malformed (unknown state ...)
         └── SkillStringError                bad skill string: syntax, unknown skill, bad argument
@@ -63,6 +66,7 @@ from collections.abc import Sequence
 
 __all__ = [
     "AccessDeniedError",
+    "ApplicationStateError",
     "AspectNotInitializedError",
     "BlackBoardError",
     "BlackBoardOutOfMemoryError",
@@ -92,6 +96,7 @@ __all__ = [
     "PluginLoadError",
     "PluginNotFoundError",
     "PluginUnloadError",
+    "SharedMemoryError",
     "SkillDefinitionError",
     "SkillError",
     "SkillStringError",
@@ -219,6 +224,21 @@ class NoWritingInstanceError(BlackBoardError):
 
 class BlackBoardOutOfMemoryError(BlackBoardError):
     """The (shared-memory) blackboard has no room for another interface."""
+
+
+class SharedMemoryError(BlackBoardError):
+    """A shared-memory data block or the channel to its owner could not be used.
+
+    Raised, e.g., when attaching to a block whose creating process is gone, to a segment
+    that does not exist or is not a fawkes block, or when the main process refuses a request.
+
+    Attributes:
+        segment: The segment name or channel address concerned ("" if none).
+    """
+
+    def __init__(self, message: str, *, uid: str | None = None, segment: str = "") -> None:
+        super().__init__(message, uid=uid)
+        self.segment = segment
 
 
 # --------------------------------------------------------------------------- threads
@@ -513,6 +533,24 @@ class ControlError(FawkesError):
         super().__init__(message)
         self.kind = kind
         self.detail = detail
+
+
+# --------------------------------------------------------------------------- application
+
+
+class ApplicationStateError(FawkesError, RuntimeError):
+    """An ``Application`` call that its life-cycle state does not allow.
+
+    For example ``start()`` after ``stop()`` (applications are not restartable) or ``step()``
+    while the main loop runs in the background. Also a ``RuntimeError``, as before.
+
+    Attributes:
+        state: The name of the state the application was in (``"running"``, ``"stopped"``).
+    """
+
+    def __init__(self, message: str, *, state: str) -> None:
+        super().__init__(message)
+        self.state = state
 
 
 # --------------------------------------------------------------------------- skiller

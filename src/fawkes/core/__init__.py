@@ -7,8 +7,8 @@ its own or waits for wake-ups. :class:`SyncPointManager` hands out hierarchical
 (network loops, workers, watchers).
 """
 
+from fawkes._service import JOIN_TIMEOUT, Service, ServiceState, ServiceStatistics
 from fawkes.core.opmode import OpMode
-from fawkes.core.service import JOIN_TIMEOUT, Service, ServiceState, ServiceStatistics
 from fawkes.core.syncpoint import (
     WAIT_FOR_ALL,
     WAIT_FOR_ONE,

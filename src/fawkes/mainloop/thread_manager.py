@@ -30,8 +30,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
+from fawkes._service import Service
 from fawkes.aspect.aspect import AspectManager
-from fawkes.core.service import Service
 from fawkes.core.thread import Thread
 from fawkes.errors import CannotFinalizeThreadError, CannotInitializeThreadError
 

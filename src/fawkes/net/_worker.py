@@ -11,7 +11,7 @@ import logging
 import queue
 from collections.abc import Callable
 
-from fawkes.core.service import JOIN_TIMEOUT, Service
+from fawkes._service import JOIN_TIMEOUT, Service
 
 __all__ = ["Worker"]
 

@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING, Any
 
 import zenoh
 
-from fawkes.core.service import Service
+from fawkes._service import Service
 from fawkes.errors import ControlError, NetworkError
 from fawkes.net._worker import Worker
 from fawkes.net.frames import decode_json, encode_json

@@ -11,7 +11,7 @@ import logging
 import queue
 from collections.abc import Callable
 
-from fawkes.core.service import Service
+from fawkes._service import Service
 
 __all__ = ["EventThread"]
 

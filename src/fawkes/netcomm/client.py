@@ -19,7 +19,7 @@ import threading
 import time
 from collections.abc import Collection
 
-from fawkes.core.service import Service
+from fawkes._service import Service
 from fawkes.errors import NetworkError
 from fawkes.netcomm._io import DEFAULT_MAX_QUEUED, POLL_INTERVAL, Connection, IOLoop
 from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, encode_frame

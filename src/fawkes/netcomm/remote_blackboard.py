@@ -35,14 +35,11 @@ import fnmatch
 import logging
 import threading
 import uuid
-from collections import deque
 from typing import TYPE_CHECKING
 
-from fawkes._context import current_owner_name
-from fawkes.blackboard.blackboard import BlackBoard, check_names
+from fawkes.blackboard.core import BlackBoardCore, EventList
 from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
 from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
-from fawkes.blackboard.notifier import ListenerRegistry
 from fawkes.clock.clock import Clock
 from fawkes.clock.time import Time
 from fawkes.errors import (
@@ -51,10 +48,11 @@ from fawkes.errors import (
     NetworkError,
 )
 from fawkes.interface import registry
+from fawkes.interface.binding import InstanceBinding, mediator_of
 from fawkes.interface.interface import Interface
 from fawkes.netcomm._event_thread import EventThread
-from fawkes.netcomm._remote_inbound import PendingList, PendingOpen, RemoteInbound
-from fawkes.netcomm._remote_instance import REMOTE_OWNER, RemoteInstance
+from fawkes.netcomm._remote_inbound import PendingCalls, PendingList, PendingOpen, RemoteInbound
+from fawkes.netcomm._remote_instance import REMOTE_OWNER, InstanceTable, RemoteInstance
 from fawkes.netcomm.bb_messages import (
     InterfaceInfoEntry,
     InterfaceMessageMessage,
@@ -78,7 +76,7 @@ _log = logging.getLogger("fawkes.netcomm")
 _CID = ComponentId.BLACKBOARD
 
 
-class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
+class FawkesRemoteBlackBoard(BlackBoardCore):
     """A remote blackboard over the Fawkes network protocol (C++ ``RemoteBlackBoard``).
 
     Args:
@@ -113,24 +111,19 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
         )
         #: The dialect in use; None while ``auto`` has not detected it yet.
         self._dialect: Dialect | None = self._fixed_dialect
-        self.clock = clock or Clock()
+        super().__init__(clock)
         self.timeout = timeout
-        self._lock = threading.RLock()
-        self._req_lock = threading.Lock()
-        self._instances: dict[bytes, RemoteInstance] = {}  # by the serial's 16 bytes
         self._mem_serials: dict[str, int] = {}
-        self._init_registry()
-        self._pending_open: deque[PendingOpen] = deque()
-        self._pending_list: deque[PendingList] = deque()
-        # Instances invalid since the connection died, to be re-opened when it is back.
-        self._lost: list[Interface] = []
+        self._pending = PendingCalls()
+        # The open proxies by serial, and the instances lost with the connection.
+        self._table = InstanceTable(self._lock)
         self._restore_lock = threading.Lock()
         self._closed = False
         self._events = EventThread(f"fawkesnet-rbb-events:{host}:{port}")
         self._client = FawkesNetworkClient(
             host, port, auto_reconnect=auto_reconnect, reconnect_interval=reconnect_interval
         )
-        self._inbound = RemoteInbound(self)
+        self._inbound = RemoteInbound(self, self._pending, self._table)
         self._client.register_handler(_CID, self._inbound)
         try:
             self._client.connect(timeout)
@@ -156,7 +149,7 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
         state = "alive" if self.is_alive() else "disconnected"
         return (
             f"<FawkesRemoteBlackBoard {self._client.host}:{self._client.port} {state}, "
-            f"{len(self._instances)} instances>"
+            f"{len(self._table.by_serial)} instances>"
         )
 
     # ================================================================== life cycle
@@ -185,24 +178,24 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
     def invalid_instances(self) -> builtins.list[Interface]:
         """Instances that became invalid with the connection and are not re-opened yet."""
         with self._lock:
-            return list(self._lost)
+            return list(self._table.lost)
 
     def _reopen(self) -> None:
         """Open every lost instance again (any thread but the network thread)."""
         with self._restore_lock:
-            with self._lock:
-                lost, self._lost = self._lost, []
+            lost = self._table.take_lost()
             failed: list[Interface] = []
             for iface in lost:
                 if self._closed:
                     return
                 try:
-                    self._open(type(iface), iface._id, iface._owner, iface._writer, reuse=iface)
+                    self._request_open(
+                        type(iface), iface.id(), iface.owner(), iface.is_writer(), reuse=iface
+                    )
                 except Exception as e:
                     _log.info("re-opening %s after reconnecting failed: %s", iface.uid(), e)
                     failed.append(iface)
-            with self._lock:
-                self._lost[:0] = failed
+            self._table.put_back(failed)
             if len(failed) < len(lost):
                 with self._lock:
                     listeners = list(self._listeners.values())
@@ -212,8 +205,8 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
     def close_all(self) -> None:
         """Close every open instance (and forget the invalid ones)."""
         with self._lock:
-            instances = [m.iface for m in self._instances.values()]
-            self._lost.clear()
+            instances = [m.iface for m in self._table.all()]
+            self._table.take_lost()
         for iface in instances:
             self.close(iface)
 
@@ -252,14 +245,6 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
 
     # ================================================================== opening
 
-    @staticmethod
-    def _resolve(type_: type[Interface] | str) -> type[Interface]:
-        if isinstance(type_, str):
-            return registry.get(type_)
-        if isinstance(type_, type) and issubclass(type_, Interface) and type_._hash:
-            return type_
-        raise TypeError(f"expected an interface class or type name, got {type_!r}")
-
     def mem_serial_of(self, uid: str) -> int:
         """The local memory serial of ``uid`` (one number per uid, from 1)."""
         with self._lock:
@@ -270,86 +255,54 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
             return n
 
     def _open(
-        self,
-        type_: type[Interface] | str,
-        ident: str,
-        owner: str | None,
-        writer: bool,
-        reuse: Interface | None = None,
+        self, cls: type[Interface], ident: str, owner: str, writer: bool, events: EventList
     ) -> Interface:
-        self._check_call()
-        if isinstance(type_, str):
-            check_names(type_, ident)
-        cls = self._resolve(type_)
-        check_names(cls.type_name(), ident)
-        owner_name = owner if owner is not None else current_owner_name()
-        payload = OpenMessage(cls.type_name(), ident, cls.hash()).encode()
-        pend = PendingOpen(cls, ident, writer, owner_name, reuse)
-        msgid = BBMsg.OPEN_FOR_WRITING if writer else BBMsg.OPEN_FOR_READING
-        with self._req_lock:
-            self._pending_open.append(pend)
-            try:
-                self._client.enqueue(_CID, msgid, payload)
-            except NetworkError:
-                self._pending_open.remove(pend)
-                raise
-        if not pend.done.wait(self.timeout):
-            with self._req_lock:
-                if not pend.done.is_set():
-                    pend.abandoned = True
-                    raise NetworkError(
-                        f"no reply to opening {cls.type_name()}::{ident} within {self.timeout} s"
-                    )
-        if pend.error is not None:
-            raise pend.error
-        assert pend.iface is not None
-        return pend.iface
-
-    def open_for_writing(  # type: ignore[override]
-        self, type: type[Interface] | str, id: str, owner: str | None = None
-    ) -> Interface:
-        """Open the writing instance of ``type::id`` on the remote blackboard.
+        """Open ``cls::ident`` on the server (its events come back as frames).
 
         Raises:
             WriterActiveError: If the interface has a writer already.
             InterfaceVersionMismatchError: If the server's definition has another hash.
-            InterfaceNotFoundError: If the type is unknown here or on the server.
+            InterfaceNotFoundError: If the type is unknown on the server.
             NetworkError: If the connection fails or no reply comes in time.
         """
-        return self._open(type, id, owner, True)
+        return self._request_open(cls, ident, owner, writer)
 
-    def open_for_reading(  # type: ignore[override]
-        self, type: type[Interface] | str, id: str, owner: str | None = None
+    def _request_open(
+        self,
+        cls: type[Interface],
+        ident: str,
+        owner_name: str,
+        writer: bool,
+        reuse: Interface | None = None,
     ) -> Interface:
-        """Open a reading instance of ``type::id`` (created remotely if missing).
+        self._check_call()
+        payload = OpenMessage(cls.type_name(), ident, cls.hash()).encode()
+        msgid = BBMsg.OPEN_FOR_WRITING if writer else BBMsg.OPEN_FOR_READING
+        pend = self._pending.call(
+            self._pending.opens,
+            PendingOpen(cls, ident, writer, owner_name, reuse),
+            lambda: self._client.enqueue(_CID, msgid, payload),
+            self.timeout,
+            f"no reply to opening {cls.type_name()}::{ident} within {self.timeout} s",
+        )
+        assert pend.iface is not None
+        return pend.iface
 
-        Raises:
-            InterfaceVersionMismatchError: If the server's definition has another hash.
-            InterfaceNotFoundError: If the type is unknown here or on the server.
-            NetworkError: If the connection fails or no reply comes in time.
-        """
-        return self._open(type, id, owner, False)
-
-    def open_multiple_for_reading(
-        self, type_pattern: str, id_pattern: str = "*", owner: str | None = None
-    ) -> list[Interface]:
-        """Open a reader for each existing interface matching both patterns (all or none)."""
-        opened: list[Interface] = []
-        try:
-            for info in self.list(type_pattern, id_pattern):
-                cls = registry.get(info.type)
-                if cls.hash() != info.hash:
-                    raise InterfaceVersionMismatchError(
-                        f"{info.uid} has hash {info.hash_printable} on the server, "
-                        f"{cls.hash_printable()} here",
-                        uid=info.uid,
-                    )
-                opened.append(self.open_for_reading(cls, info.id, owner))
-        except BaseException:
-            for iface in opened:
-                self.close(iface)
-            raise
-        return opened
+    def _open_targets(
+        self, type_pattern: str, id_pattern: str
+    ) -> builtins.list[tuple[type[Interface], str]]:
+        """Every remote interface matching the patterns (its hash checked against ours)."""
+        targets: builtins.list[tuple[type[Interface], str]] = []
+        for info in self.list(type_pattern, id_pattern):
+            cls = registry.get(info.type)
+            if cls.hash() != info.hash:
+                raise InterfaceVersionMismatchError(
+                    f"{info.uid} has hash {info.hash_printable} on the server, "
+                    f"{cls.hash_printable()} here",
+                    uid=info.uid,
+                )
+            targets.append((cls, info.id))
+        return targets
 
     # ================================================================== closing
 
@@ -364,54 +317,38 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
         if iface is None:
             self.shutdown()
             return
-        m = iface._m
-        if not iface._valid:
+        m = mediator_of(iface)
+        if not iface.is_valid():
             with self._lock:  # closed while lost: not re-opened either
-                self._lost = [i for i in self._lost if i is not iface]
+                self._table.forget_lost(iface)
             return
         if not isinstance(m, RemoteInstance) or m.bb is not self:
             raise InterfaceInvalidError(
                 f"{iface.uid()} is not an instance of this blackboard", uid=iface.uid()
             )
         with self._lock:
-            self._instances.pop(m.key, None)
+            self._table.remove(m.key)
             m.drop_all()
-            self._invalidate(m)
+            binding = InstanceBinding.find(iface)
+            if binding is not None:
+                binding.close()
         try:
             payload = SerialMessage(m.serial).encode(self._dialect or Dialect.MASTER)
             self._client.enqueue(_CID, self._wire(BBMsg.CLOSE), payload)
         except NetworkError:
             pass  # the server closes it when it notices the connection is gone
 
-    @staticmethod
-    def _invalidate(m: RemoteInstance) -> None:
-        iface = m.iface
-        if iface is None:
-            return
-        iface._valid = False
-        if iface._msgq is not None:
-            iface._msgq.flush()
-            iface._msgq = None
-
     # ================================================================== listing
 
     def _list(self, msgid: int, payload: bytes) -> list[InterfaceInfo]:
         self._check_call()
-        pend = PendingList()
-        with self._req_lock:
-            self._pending_list.append(pend)
-            try:
-                self._client.enqueue(_CID, msgid, payload)
-            except NetworkError:
-                self._pending_list.remove(pend)
-                raise
-        if not pend.done.wait(self.timeout):
-            with self._req_lock:
-                if not pend.done.is_set():
-                    pend.abandoned = True
-                    raise NetworkError(f"no interface list within {self.timeout} s")
-        if pend.error is not None:
-            raise pend.error
+        pend = self._pending.call(
+            self._pending.lists,
+            PendingList(),
+            lambda: self._client.enqueue(_CID, msgid, payload),
+            self.timeout,
+            f"no interface list within {self.timeout} s",
+        )
         infos = [self._info(e) for e in pend.entries]
         infos.sort(key=lambda i: i.uid)
         return infos
@@ -419,9 +356,9 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
     def _info(self, e: InterfaceInfoEntry) -> InterfaceInfo:
         uid = f"{e.type}::{e.id}"
         with self._lock:
-            mine = [m for m in self._instances.values() if m.uid == uid and m.iface is not None]
-        my_writer = next((m.iface._owner for m in mine if m.writer), None)
-        my_readers = [m.iface._owner for m in mine if not m.writer]
+            mine = [m for m in self._table.all() if m.uid == uid and m.iface is not None]
+        my_writer = next((m.iface.owner() for m in mine if m.writer), None)
+        my_readers = [m.iface.owner() for m in mine if not m.writer]
         writer = my_writer if my_writer is not None else (REMOTE_OWNER if e.has_writer else "")
         others = max(0, e.num_readers - len(my_readers))
         return InterfaceInfo(
@@ -457,7 +394,7 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
     def statistics(self) -> BlackBoardStatistics:
         """Counts of this blackboard's open instances, listeners and observers."""
         with self._lock:
-            ms = list(self._instances.values())
+            ms = self._table.all()
             return BlackBoardStatistics(
                 interfaces=len({m.uid for m in ms}),
                 writers=sum(1 for m in ms if m.writer),
@@ -469,13 +406,13 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
     # ================================================================== listeners
 
     def _entries_of(self, iface: Interface) -> RemoteInstance | None:
-        m = iface._m
-        if isinstance(m, RemoteInstance) and m.bb is self and iface._valid:
+        m = mediator_of(iface)
+        if isinstance(m, RemoteInstance) and m.bb is self and iface.is_valid():
             return m
         return None
 
     def _all_entries(self) -> Iterable[RemoteInstance]:
-        return list(self._instances.values())
+        return self._table.all()
 
     def _observers_of(
         self, created: bool, type_name: str, ident: str

@@ -21,7 +21,7 @@ import time
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from fawkes.core.service import Service
+from fawkes._service import Service
 from fawkes.errors import NetworkError
 from fawkes.netcomm._io import (
     DEFAULT_MAX_QUEUED,

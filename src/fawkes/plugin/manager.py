@@ -30,9 +30,9 @@ import logging
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
-from fawkes.core.service import Service
+from fawkes._service import Service
 from fawkes.core.thread import Thread
 from fawkes.errors import (
     CannotFinalizeThreadError,
@@ -46,6 +46,9 @@ from fawkes.mainloop.mainloop import config_time
 from fawkes.mainloop.thread_manager import AbandonedThread, ThreadManager
 from fawkes.plugin.loader import PluginLoader, check_plugin_name
 from fawkes.plugin.plugin import Plugin, PluginInfo
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = ["PluginListener", "PluginManager", "PluginManagerStatistics", "PluginStatus"]
 
@@ -124,7 +127,7 @@ def _split(names: str | Sequence[str]) -> list[str]:
 class _Bounded:
     """Runs one step of a load in a worker thread; the caller waits at most a time limit."""
 
-    def __init__(self, fn: Callable[[], Any]) -> None:
+    def __init__(self, fn: Callable[[], object]) -> None:
         self.fn = fn
         self.result: Any = None
         self.error: BaseException | None = None
@@ -144,22 +147,22 @@ class PluginManager:
 
     Args:
         thread_manager: Initialises and finalises the plugins' threads.
-        config: The configuration (``get_value``; meta plugins and plugin paths).
+        config: What it reads meta plugins from (a ``Configuration``), or None.
         gap: Runs a function between main-loop iterations.
     """
 
     def __init__(
         self,
         thread_manager: ThreadManager,
-        config: Any = None,
-        gap: Callable[[Callable[[], Any]], Any] | None = None,
+        config: ConfigReader | None = None,
+        gap: Callable[[Callable[[], object]], object] | None = None,
     ) -> None:
         self._tm = thread_manager
         self._config = config
         self._gap = gap or (lambda fn: fn())
         self._lock = threading.RLock()
         self._loaded: dict[str, _Loaded] = {}
-        self._listeners: list[Any] = []
+        self._listeners: list[object] = []
         self._failures: dict[str, str] = {}
         self._op_lock = threading.RLock()
         self._op_workers: set[int] = set()
@@ -197,7 +200,7 @@ class PluginManager:
         return members
 
     def _meta_names(self) -> list[str]:
-        if self._config is None or not hasattr(self._config, "search"):
+        if self._config is None:
             return []
         try:
             entries = self._config.search(META_PREFIX)
@@ -266,12 +269,12 @@ class PluginManager:
 
     # ------------------------------------------------------------------ listeners
 
-    def add_listener(self, listener: Any) -> None:
+    def add_listener(self, listener: object) -> None:
         """Tell ``listener`` (``plugin_loaded(name)``/``plugin_unloaded(name)``) of changes."""
         with self._lock:
             self._listeners.append(listener)
 
-    def remove_listener(self, listener: Any) -> None:
+    def remove_listener(self, listener: object) -> None:
         """Stop telling ``listener``."""
         with self._lock:
             self._listeners = [li for li in self._listeners if li is not listener]

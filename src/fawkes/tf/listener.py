@@ -18,6 +18,7 @@ import queue
 import threading
 from typing import Any
 
+from fawkes._service import Service
 from fawkes.blackboard import (
     BBIL_FLAG_DATA,
     BlackBoardInterfaceListener,
@@ -25,7 +26,6 @@ from fawkes.blackboard import (
     LocalBlackBoard,
     OwnedBlackBoard,
 )
-from fawkes.core.service import Service
 from fawkes.interface import Interface
 from fawkes.interfaces import TransformInterface
 from fawkes.tf.publisher import TF_ID_PREFIX

@@ -14,7 +14,7 @@ import time
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-from fawkes.core.service import JOIN_TIMEOUT, Service
+from fawkes._service import JOIN_TIMEOUT, Service
 from fawkes.webview.rest import BadRequest
 
 __all__ = ["Workers"]
@@ -57,7 +57,7 @@ class Workers:
         fut: asyncio.Future[R] = loop.create_future()
 
         def work() -> None:
-            result: Any = None
+            result: object = None
             exc: BaseException | None = None
             try:
                 result = fn()

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 import uvicorn
 
-from fawkes.core.service import Service
+from fawkes._service import Service
 from fawkes.webview.asgi import create_app
 from fawkes.webview.hub import MAX_MESSAGE
 

@@ -20,7 +20,7 @@ import threading
 from collections.abc import Collection
 from typing import TYPE_CHECKING, Any
 
-from fawkes.core.service import Service
+from fawkes._service import Service
 from fawkes.errors import PluginError
 from fawkes.netcomm.frame import Frame
 from fawkes.netcomm.handler import FawkesNetworkHandler
@@ -88,7 +88,7 @@ class PluginNetworkHandler(FawkesNetworkHandler):
         self,
         plugin_manager: Any,
         server: FawkesNetworkServer,
-        logger: Any = None,
+        logger: object = None,
         protected: Collection[str] = (),
     ) -> None:
         self._pm = plugin_manager

@@ -7,8 +7,6 @@ clients had open). It never runs in a main-loop hook.
 
 from __future__ import annotations
 
-from typing import Any
-
 from fawkes.aspect import BlackBoardAspect, ConfigurableAspect, LoggingAspect, PluginDirectorAspect
 from fawkes.core import OpMode, Thread
 from fawkes.netcomm.handler import FawkesNetworkHandler
@@ -118,8 +116,8 @@ class FawkesNetThread(
         # Every limit is read before the first handler exists: the plugin handler starts its
         # worker thread at once, and a bad value read after it would leave that thread behind.
         per_client = self._limit(MAX_INTERFACES_KEY, DEFAULT_MAX_INTERFACES_PER_CLIENT)
-        logger: Any = self.logger
-        root_logger = getattr(logger, "logger", logger)
+        logger = self.logger
+        root_logger = logger.logger
         handlers: list[FawkesNetworkHandler] = []
         try:
             handlers.append(

@@ -21,6 +21,11 @@ A service is used either by composition (``Service(name, target)``, like
   cannot join itself).
 - An exception escaping the target is logged with its traceback and counted; the service is
   then stopped.
+- The thread logs for the application that starts it (:func:`fawkes._logroute.hand_down`):
+  framework records of a network loop reach that application's ``Logger``.
+
+It is a private top-level module (floor ``_service`` of the import contract: above
+``logging``, below every room that starts a thread); :mod:`fawkes.core` re-exports it.
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from fawkes._logroute import hand_down
 from fawkes.errors import ThreadError
 
 __all__ = ["JOIN_TIMEOUT", "Service", "ServiceState", "ServiceStatistics"]
@@ -160,6 +166,7 @@ class Service:
                     thread=self._name,
                 )
             self._state = ServiceState.RUNNING
+        hand_down(self._thread)
         self._thread.start()
 
     def wait(self, timeout: float | None) -> bool:
