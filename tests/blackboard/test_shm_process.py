@@ -25,7 +25,7 @@ TIface = interfaces.TestInterface
 
 ROOT = Path(__file__).resolve().parents[2]
 
-pytestmark = pytest.mark.slow
+pytestmark = pytest.mark.multiprocess
 
 
 def _spawn(call: str) -> subprocess.Popen[str]:
