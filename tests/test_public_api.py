@@ -10,8 +10,12 @@ import fawkes.errors
 PACKAGES = [
     "fawkes.clock",
     "fawkes.interface",
+    "fawkes.interface.binding",
+    "fawkes.interface.state",
     "fawkes.interfaces",
     "fawkes.blackboard",
+    "fawkes.blackboard.core",
+    "fawkes.blackboard.shm",
     "fawkes.core",
     "fawkes.config",
     "fawkes.logging",
@@ -54,6 +58,8 @@ SPEC_NAMES = {
         "BBIL_FLAG_READER",
         "BBIL_FLAG_WRITER",
         "BBIL_FLAG_ALL",
+        "SharedMemoryBlackBoard",
+        "SharedMemoryHost",
     ],
     "fawkes.core": ["Thread", "OpMode", "SyncPointManager"],
     "fawkes.mainloop": ["WakeupHook", "AbandonedThread"],
@@ -151,6 +157,7 @@ def test_error_tree_is_rooted_and_complete() -> None:
     assert issubclass(fawkes.errors.ConfigValueError, ValueError)
     assert issubclass(fawkes.errors.NetworkError, ConnectionError)
     assert issubclass(fawkes.errors.AspectNotInitializedError, AttributeError)
+    assert issubclass(fawkes.errors.ApplicationStateError, RuntimeError)
     for name in fawkes.errors.__all__:
         assert issubclass(getattr(fawkes.errors, name), root)
 

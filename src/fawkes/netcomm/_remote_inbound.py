@@ -22,9 +22,14 @@ import logging
 import threading
 import time as _time
 import uuid
-from typing import TYPE_CHECKING, Any
+from collections import deque
+from collections.abc import Callable
+from typing import TYPE_CHECKING, TypeVar
 
+from fawkes.blackboard.core import MessageManager
 from fawkes.blackboard.interface_listener import BlackBoardInterfaceListener
+from fawkes.blackboard.notifier import call_safely
+from fawkes.clock.time import sec_usec
 from fawkes.errors import (
     BlackBoardError,
     FawkesError,
@@ -34,7 +39,8 @@ from fawkes.errors import (
     UnknownTypeError,
     WriterActiveError,
 )
-from fawkes.netcomm._remote_instance import RemoteInstance
+from fawkes.interface.binding import InstanceBinding, mark_enqueued, mark_relayed
+from fawkes.netcomm._remote_instance import InstanceTable, RemoteInstance
 from fawkes.netcomm.bb_messages import (
     DataMessage,
     EventSerialMessage,
@@ -57,26 +63,27 @@ if TYPE_CHECKING:
     from fawkes.interface.message import Message
     from fawkes.netcomm.remote_blackboard import FawkesRemoteBlackBoard
 
-__all__ = ["PendingList", "PendingOpen", "RemoteInbound", "open_error"]
+__all__ = ["PendingCalls", "PendingList", "PendingOpen", "RemoteInbound", "open_error"]
 
 _log = logging.getLogger("fawkes.netcomm")
 _CID = ComponentId.BLACKBOARD
 
 
-class PendingOpen:
+class _Pending:
+    """A request waiting for its reply: set ``done`` once answered (or failed: ``error``)."""
+
+    __slots__ = ("abandoned", "done", "error")
+
+    def __init__(self) -> None:
+        self.done = threading.Event()
+        self.error: BaseException | None = None
+        self.abandoned = False  # the caller gave up waiting: a late reply is undone
+
+
+class PendingOpen(_Pending):
     """An open request waiting for its reply."""
 
-    __slots__ = (
-        "abandoned",
-        "cls",
-        "done",
-        "error",
-        "ident",
-        "iface",
-        "owner",
-        "reuse",
-        "writer",
-    )
+    __slots__ = ("cls", "ident", "iface", "owner", "reuse", "writer")
 
     def __init__(
         self,
@@ -86,27 +93,105 @@ class PendingOpen:
         owner: str,
         reuse: Interface | None = None,
     ) -> None:
+        super().__init__()
         self.cls = cls
         self.reuse = reuse  # re-opening this (invalid) instance after a reconnection
         self.ident = ident
         self.writer = writer
         self.owner = owner
-        self.done = threading.Event()
         self.iface: Interface | None = None
-        self.error: BaseException | None = None
-        self.abandoned = False
 
 
-class PendingList:
+class PendingList(_Pending):
     """A list request waiting for its ``INTERFACE_LIST``."""
 
-    __slots__ = ("abandoned", "done", "entries", "error")
+    __slots__ = ("entries",)
 
     def __init__(self) -> None:
-        self.done = threading.Event()
+        super().__init__()
         self.entries: tuple[InterfaceInfoEntry, ...] = ()
-        self.error: BaseException | None = None
-        self.abandoned = False
+
+
+P_ = TypeVar("P_", bound=_Pending)
+
+
+class PendingCalls:
+    """The requests of one remote blackboard waiting for the server's replies, in order.
+
+    The server answers one connection's requests in order, so the oldest pending open gets
+    the next ``OPEN_SUCCESS``/``OPEN_FAILURE`` and the oldest pending list the next
+    ``INTERFACE_LIST``. The blackboard's calls wait in :meth:`call`; the network thread
+    takes the replies with :meth:`next_open` / :meth:`next_list`.
+    """
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.opens: deque[PendingOpen] = deque()
+        self.lists: deque[PendingList] = deque()
+
+    def call(
+        self,
+        queue: deque[P_],
+        pend: P_,
+        send: Callable[[], None],
+        timeout: float,
+        late: str,
+    ) -> P_:
+        """Queue ``pend``, ``send()`` the request, wait for the reply (``late``: the timeout text).
+
+        Raises:
+            NetworkError: If sending fails or no reply comes within ``timeout``.
+            Exception: The error the reply carried (``pend.error``).
+        """
+        with self.lock:
+            queue.append(pend)
+            try:
+                send()
+            except NetworkError:
+                queue.remove(pend)
+                raise
+        if not pend.done.wait(timeout):
+            with self.lock:
+                if not pend.done.is_set():
+                    pend.abandoned = True
+                    raise NetworkError(late)
+        if pend.error is not None:
+            raise pend.error
+        return pend
+
+    def first_open(self) -> PendingOpen | None:
+        """The oldest pending open (kept queued), or None."""
+        with self.lock:
+            return self.opens[0] if self.opens else None
+
+    def next_open(self) -> PendingOpen | None:
+        """The oldest pending open (taken off the queue), or None."""
+        with self.lock:
+            return self.opens.popleft() if self.opens else None
+
+    def next_list(self) -> PendingList | None:
+        """The oldest pending list (taken off the queue), or None."""
+        with self.lock:
+            return self.lists.popleft() if self.lists else None
+
+    def finish_open(self, pend: PendingOpen, iface: Interface, keep: Callable[[], None]) -> bool:
+        """Hand ``iface`` to a waiting open and ``keep()`` it; False if the caller gave up."""
+        with self.lock:
+            if pend.abandoned:
+                return False
+            keep()
+            pend.iface = iface
+            return True
+
+    def fail_all(self, error: str) -> None:
+        """Fail every waiting call with a ``NetworkError(error)`` (the connection died)."""
+        with self.lock:
+            pending: list[_Pending] = [*self.opens, *self.lists]
+            self.opens.clear()
+            self.lists.clear()
+        for p in pending:
+            p.error = NetworkError(error)
+            p.done.set()
 
 
 def open_error(code: int, uid: str, writer: bool) -> FawkesError:
@@ -128,15 +213,6 @@ def open_error(code: int, uid: str, writer: bool) -> FawkesError:
     return BlackBoardError(f"opening {uid} {what} failed on the server (code {code})", uid=uid)
 
 
-def _call(what: str, listener: object, fn: Any, *args: object) -> object:
-    try:
-        return fn(*args)
-    except Exception:
-        name = getattr(listener, "bbil_name", type(listener).__name__)
-        _log.exception("%s of %s raised an exception (ignored)", what, name)
-        return None
-
-
 class RemoteInbound(FawkesNetworkClientHandler):
     """The blackboard component handler of a :class:`FawkesRemoteBlackBoard`."""
 
@@ -146,8 +222,12 @@ class RemoteInbound(FawkesNetworkClientHandler):
     #: The type pattern of the probe's newer ``LIST``: no type name matches it.
     NO_TYPE = "!dialect-probe!"
 
-    def __init__(self, bb: FawkesRemoteBlackBoard) -> None:
+    def __init__(
+        self, bb: FawkesRemoteBlackBoard, pending: PendingCalls, table: InstanceTable
+    ) -> None:
         self._bb = bb
+        self._pending = pending
+        self._table = table
         self._undecided: list[Frame] = []
         self._probe: list[InterfaceListMessage] | None = None
 
@@ -164,7 +244,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
                 bb.client.enqueue(_CID, BBMsg.LIST_ALL)
             except NetworkError:
                 self._probe = None
-        if bb._lost and bb.client.auto_reconnect and not bb._closed:
+        if self._table.lost and bb.client.auto_reconnect and not bb._closed:
             bb._events.put(bb._reopen)
 
     def _probed(self, msg: InterfaceListMessage) -> bool:
@@ -190,25 +270,13 @@ class RemoteInbound(FawkesNetworkClientHandler):
     def connection_died(self) -> None:
         """Invalidate every instance (kept for re-opening) and fail every waiting call."""
         bb = self._bb
-        with bb._lock:
-            instances = list(bb._instances.values())
-            bb._instances.clear()
-            for m in instances:
-                m.drop_all()
-                bb._invalidate(m)
-                if m.iface is not None:
-                    bb._lost.append(m.iface)
+        with self._table.lock:
+            instances = self._table.lose_all()
             if bb._fixed_dialect is None:
                 bb._dialect = None  # the server may come back as another version
             self._undecided.clear()
             self._probe = None
-        with bb._req_lock:
-            pending: list[PendingOpen | PendingList] = [*bb._pending_open, *bb._pending_list]
-            bb._pending_open.clear()
-            bb._pending_list.clear()
-        for p in pending:
-            p.error = NetworkError("the connection to the Fawkes server died")
-            p.done.set()
+        self._pending.fail_all("the connection to the Fawkes server died")
         if instances and not bb._closed:
             _log.warning(
                 "connection to %s:%d lost: %d remote instances are invalid now",
@@ -223,9 +291,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
         """The dialect ``frame`` proves, or None (auto detection, PROTOCOL-NOTES §8)."""
         m, size = frame.msgid, len(frame.payload)
         if m == BBMsg.OPEN_SUCCESS:
-            bb = self._bb
-            with bb._req_lock:
-                pend = bb._pending_open[0] if bb._pending_open else None
+            pend = self._pending.first_open()
             if pend is not None:
                 ds = pend.cls.data_size()
                 if size == 12 + ds:
@@ -279,8 +345,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
 
     def _open_success(self, msg: OpenSuccessMessage) -> None:
         bb = self._bb
-        with bb._req_lock:
-            pend = bb._pending_open.popleft() if bb._pending_open else None
+        pend = self._pending.next_open()
         if pend is None:
             _log.warning("unrequested OPEN_SUCCESS for %s: closing it", msg.serial)
             self._close_serial(msg.serial)
@@ -310,20 +375,15 @@ class RemoteInbound(FawkesNetworkClientHandler):
             bb._dialect or Dialect.MASTER,
         )
         reused = pend.reuse
-        iface = reused if reused is not None else cls()
-        kept = bytes(iface._data) if reused is not None and pend.writer else None
-        iface._bind(m, pend.ident, pend.writer, pend.owner)
-        if kept is not None:  # a re-opened writer keeps what it holds: write() publishes it
-            iface._data[:] = kept
-        iface._serial = msg.serial
+        binding = InstanceBinding.find(reused) if reused is not None else None
+        if reused is not None and binding is not None:
+            iface = reused  # a re-opened writer keeps what it holds: write() publishes it
+            binding.rebind(m, msg.serial)
+        else:
+            iface = cls()
+            InstanceBinding.open(iface, m, pend.ident, pend.writer, pend.owner, msg.serial)
         m.iface = iface
-        with bb._req_lock:
-            abandoned = pend.abandoned
-            if not abandoned:
-                with bb._lock:
-                    bb._instances[m.key] = m
-                pend.iface = iface
-        if abandoned:
+        if not self._pending.finish_open(pend, iface, lambda: self._table.add(m)):
             self._close_serial(msg.serial)
         pend.done.set()
 
@@ -336,9 +396,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
             pass
 
     def _open_failure(self, msg: OpenFailureMessage) -> None:
-        bb = self._bb
-        with bb._req_lock:
-            pend = bb._pending_open.popleft() if bb._pending_open else None
+        pend = self._pending.next_open()
         if pend is None:
             _log.warning("unrequested OPEN_FAILURE (code %d) ignored", msg.error)
             return
@@ -349,9 +407,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
     def _list(self, msg: InterfaceListMessage) -> None:
         if self._probed(msg):
             return
-        bb = self._bb
-        with bb._req_lock:
-            pend = bb._pending_list.popleft() if bb._pending_list else None
+        pend = self._pending.next_list()
         if pend is None:
             _log.debug("unrequested INTERFACE_LIST ignored")
             return
@@ -359,7 +415,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
         pend.done.set()
 
     def _instance(self, serial: uuid.UUID) -> RemoteInstance | None:
-        return self._bb._instances.get(serial.bytes)
+        return self._table.get(serial.bytes)
 
     def _data(self, payload: bytes, changed: bool, d: Dialect = Dialect.MASTER) -> None:
         # The hot path of a remote reader: decoded in place (DataMessage's layout).
@@ -373,7 +429,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
             if len(payload) < hs or int.from_bytes(payload[4:8], "big") != len(payload) - hs:
                 DataMessage.decode(payload, d)
             key = serial_from_u32(int.from_bytes(payload[:4], "big")).bytes
-        m = self._bb._instances.get(key)
+        m = self._table.get(key)
         if m is None:
             return
         data = payload[hs:]
@@ -412,8 +468,8 @@ class RemoteInbound(FawkesNetworkClientHandler):
         args: tuple[object, ...],
     ) -> None:
         for listener, own in entries:
-            if own._valid:
-                _call(what, listener, getattr(listener, what), own, *args)
+            if own.is_valid():
+                call_safely(what, listener, getattr(listener, what), own, *args)
 
     def _rw_event(self, msgid: int, msg: EventSerialMessage) -> None:
         m = self._instance(msg.serial)
@@ -451,10 +507,9 @@ class RemoteInbound(FawkesNetworkClientHandler):
         sec = int.from_bytes(mm.data[0:8], "little", signed=True) if len(mm.data) >= 16 else 0
         usec = int.from_bytes(mm.data[8:16], "little", signed=True) if len(mm.data) >= 16 else 0
         if sec == 0 and usec == 0:  # C++ remote readers send no enqueue time: stamp arrival
-            ns = _time.time_ns()
-            sec, usec = ns // 1_000_000_000, (ns // 1000) % 1_000_000
-        msg._mark_enqueued(mm.msgid, mm.source, sec, usec, source=mm.source)
-        msg._hops = mm.hops + 1  # one more hop: through this proxy, as the C++ proxy counts
+            sec, usec = sec_usec(_time.time_ns())
+        mark_enqueued(msg, mm.msgid, mm.source, sec, usec, mm.source)
+        mark_relayed(msg, mm.hops + 1)  # one more hop: through this proxy, as C++ counts
         entries = m.msg_listeners
         if entries:
             self._bb._events.put(lambda: self._deliver(m, msg, entries))
@@ -464,9 +519,9 @@ class RemoteInbound(FawkesNetworkClientHandler):
     @staticmethod
     def _enqueue(m: RemoteInstance, msg: Message) -> None:
         iface = m.iface
-        q = iface._msgq if iface is not None and iface._valid else None
-        if q is not None:
-            q.append(msg)
+        binding = InstanceBinding.find(iface) if iface is not None else None
+        if binding is not None:
+            binding.deliver(msg)
 
     def _deliver(
         self,
@@ -474,17 +529,8 @@ class RemoteInbound(FawkesNetworkClientHandler):
         msg: Message,
         entries: tuple[tuple[BlackBoardInterfaceListener, Interface], ...],
     ) -> None:
-        for listener, own in entries:
-            ok = _call(
-                "bb_interface_message_received",
-                listener,
-                listener.bb_interface_message_received,
-                own,
-                msg,
-            )
-            if ok is False:
-                return
-        self._enqueue(m, msg)
+        if MessageManager.dispatch(entries, msg):
+            self._enqueue(m, msg)
 
     def _iface_event(self, created: bool, msg: InterfaceEventMessage) -> None:
         observers = self._bb._observers_of(created, msg.type, msg.id)
@@ -494,6 +540,6 @@ class RemoteInbound(FawkesNetworkClientHandler):
 
         def fire() -> None:
             for o in observers:
-                _call(what, o, getattr(o, what), msg.type, msg.id)
+                call_safely(what, o, getattr(o, what), msg.type, msg.id)
 
         self._bb._events.put(fire)
