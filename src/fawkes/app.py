@@ -45,6 +45,7 @@ from fawkes.errors import (
     FawkesError,
 )
 from fawkes.interface import registry
+from fawkes.interface.registry import InterfaceRegistry
 from fawkes.logging.logger import Logger
 from fawkes.mainloop.mainloop import MainLoop
 from fawkes.mainloop.statistics import MainLoopStatistics
@@ -123,6 +124,12 @@ class Application:
             this application's log; ``fawkes run`` turns it on. Framework records
             (``fawkes.*``) of this application's threads reach its log either way, and the
             records of another application's threads never do.
+
+    Attributes:
+        interface_types: This application's interface types: the XML directories of
+            ``/fawkes/interfaces/paths``, layered over the process-wide registry. Its
+            blackboard resolves type names there (a given blackboard too, unless it has a
+            registry of its own), so another application's directories never change them.
     """
 
     def __init__(
@@ -145,6 +152,10 @@ class Application:
         self.logger = Logger.from_config(self.config, clock=self.clock, capture_root=capture_log)
         self._own_blackboard = blackboard is None
         self.blackboard: BlackBoard = blackboard or LocalBlackBoard(self.clock)
+        # This application's interface types: its XML directories over the process-wide ones.
+        self.interface_types = InterfaceRegistry(parent=registry.default())
+        if self.blackboard.interface_types is registry.default():
+            self.blackboard.interface_types = self.interface_types
         self.mainloop = MainLoop(self.config)
         self.aspect_manager = AspectManager()
         self.aspect_manager.log_route = self.logger  # framework records of its threads
@@ -232,7 +243,7 @@ class Application:
     def _read_paths(self, interface_paths: list[Path], plugin_paths: list[Path]) -> None:
         for d in interface_paths:
             try:
-                registry.add_path(d)
+                self.interface_types.add_path(d)
             except Exception as e:
                 self.logger.log_error("fawkes", f"interface path {d}: {e}")
         self.plugin_manager.loader.paths.extend(plugin_paths)

@@ -13,6 +13,7 @@ import re
 from typing import TYPE_CHECKING, TypeVar, overload
 
 from fawkes.blackboard.interface_listener import BBIL_FLAG_ALL
+from fawkes.interface.registry import InterfaceRegistry, default
 
 if TYPE_CHECKING:
     from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
@@ -46,8 +47,15 @@ class BlackBoard(abc.ABC):
     """The blackboard API: open, close, list, listeners and observers.
 
     Type arguments accept an interface class or a type name (looked up in
-    :mod:`fawkes.interface.registry`; unknown names raise ``InterfaceNotFoundError``).
+    :attr:`interface_types`; unknown names raise ``InterfaceNotFoundError``).
+
+    Attributes:
+        interface_types: The interface types that type names are resolved with: the
+            process-wide registry unless set (an Application sets its own layer, with the
+            XML directories of its configuration).
     """
+
+    interface_types: InterfaceRegistry = default()
 
     @overload
     def open_for_writing(self, type: type[I], id: str, owner: str | None = None) -> I: ...
@@ -138,6 +146,15 @@ class OwnedBlackBoard(BlackBoard):
     def blackboard(self) -> BlackBoard:
         """The blackboard behind this view."""
         return self._bb
+
+    @property
+    def interface_types(self) -> InterfaceRegistry:
+        """The interface types of the blackboard behind this view."""
+        return self._bb.interface_types
+
+    @interface_types.setter
+    def interface_types(self, value: InterfaceRegistry) -> None:
+        self._bb.interface_types = value
 
     @overload
     def open_for_writing(self, type: type[I], id: str, owner: str | None = None) -> I: ...

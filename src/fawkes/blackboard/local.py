@@ -30,7 +30,6 @@ from fawkes.errors import (
     InterfaceVersionMismatchError,
     WriterActiveError,
 )
-from fawkes.interface import registry
 from fawkes.interface.interface import Interface
 
 if TYPE_CHECKING:
@@ -98,10 +97,9 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
 
     # ================================================================== opening
 
-    @staticmethod
-    def _resolve(type_: type[Interface] | str) -> type[Interface]:
+    def _resolve(self, type_: type[Interface] | str) -> type[Interface]:
         if isinstance(type_, str):
-            return registry.get(type_)
+            return self.interface_types.get(type_)
         if isinstance(type_, type) and issubclass(type_, Interface) and type_._hash:
             return type_
         raise TypeError(f"expected an interface class or type name, got {type_!r}")
@@ -151,7 +149,7 @@ class LocalBlackBoard(ListenerRegistry, BlackBoard):
     ) -> Interface:
         if isinstance(type_, str):
             check_names(type_, ident)
-            known = registry.resolve(type_)
+            known = self.interface_types.resolve(type_)
             existing_rec = self._ifaces.get(f"{type_}::{ident}")
             if known is None and existing_rec is not None:
                 # an existing interface of a type the registry does not know (a plugin's

@@ -53,7 +53,6 @@ from fawkes.errors import (
     NetworkError,
     WriterActiveError,
 )
-from fawkes.interface import registry
 from fawkes.net.frames import (
     ZERO_SERIAL,
     data_header,
@@ -458,7 +457,7 @@ class BlackBoardServer:
             if known is not None:
                 return known
             try:
-                cls = registry.get(type_name)
+                cls = self.bb.interface_types.get(type_name)
             except InterfaceNotFoundError:
                 cls = None
             if cls is not None and cls.hash() == hash_:
@@ -471,7 +470,7 @@ class BlackBoardServer:
                     self.bb.close(i)
         if known is not None:
             return known
-        cls = registry.get(type_name)
+        cls = self.bb.interface_types.get(type_name)
         if cls.hash() != hash_:
             raise InterfaceVersionMismatchError(
                 f"{type_name} here has hash {cls.hash_printable()}, the remote definition "

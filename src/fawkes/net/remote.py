@@ -55,7 +55,6 @@ from fawkes.errors import (
     NetworkError,
     WriterActiveError,
 )
-from fawkes.interface import registry
 from fawkes.interface.interface import Interface
 from fawkes.net._errors import remote_error
 from fawkes.net._mirror import RemoteShared
@@ -402,10 +401,9 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
 
     # ================================================================== opening
 
-    @staticmethod
-    def _resolve(type_: type[Interface] | str) -> type[Interface]:
+    def _resolve(self, type_: type[Interface] | str) -> type[Interface]:
         if isinstance(type_, str):
-            return registry.get(type_)
+            return self.interface_types.get(type_)
         if isinstance(type_, type) and issubclass(type_, Interface) and type_._hash:
             return type_
         raise TypeError(f"expected an interface class or type name, got {type_!r}")

@@ -50,7 +50,6 @@ from fawkes.errors import (
     InterfaceVersionMismatchError,
     NetworkError,
 )
-from fawkes.interface import registry
 from fawkes.interface.interface import Interface
 from fawkes.netcomm._event_thread import EventThread
 from fawkes.netcomm._remote_inbound import PendingList, PendingOpen, RemoteInbound
@@ -252,10 +251,9 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
 
     # ================================================================== opening
 
-    @staticmethod
-    def _resolve(type_: type[Interface] | str) -> type[Interface]:
+    def _resolve(self, type_: type[Interface] | str) -> type[Interface]:
         if isinstance(type_, str):
-            return registry.get(type_)
+            return self.interface_types.get(type_)
         if isinstance(type_, type) and issubclass(type_, Interface) and type_._hash:
             return type_
         raise TypeError(f"expected an interface class or type name, got {type_!r}")
@@ -337,7 +335,7 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
         opened: list[Interface] = []
         try:
             for info in self.list(type_pattern, id_pattern):
-                cls = registry.get(info.type)
+                cls = self.interface_types.get(info.type)
                 if cls.hash() != info.hash:
                     raise InterfaceVersionMismatchError(
                         f"{info.uid} has hash {info.hash_printable} on the server, "

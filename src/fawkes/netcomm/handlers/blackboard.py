@@ -49,7 +49,6 @@ from fawkes.errors import (
     UnknownTypeError,
     WriterActiveError,
 )
-from fawkes.interface import registry
 from fawkes.netcomm.bb_messages import (
     DataMessage,
     EventSerialMessage,
@@ -396,7 +395,7 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
                 )
             self._fail(client_id, BBError.UNKNOWN_ERR)
             return
-        cls = registry.resolve(req.type) if req.type.isalnum() else None
+        cls = self._bb.interface_types.resolve(req.type) if req.type.isalnum() else None
         if cls is None:
             _log.warning("remote open of %s failed: interface type unknown", uid)
             self._fail(client_id, BBError.UNKNOWN_TYPE)

@@ -149,9 +149,7 @@ def open_existing_reader(blackboard: Any, info: Any, owner: str | None = None) -
     """
     import importlib
 
-    from fawkes.interface import registry
-
-    cls = registry.resolve(info.type)
+    cls = blackboard.interface_types.resolve(info.type)
     if cls is not None and cls.hash() != info.hash:
         bundled = getattr(importlib.import_module("fawkes.interfaces"), info.type, None)
         if bundled is not None and bundled.hash() == info.hash:

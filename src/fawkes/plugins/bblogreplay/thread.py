@@ -16,8 +16,8 @@ from fawkes.aspect import (
 )
 from fawkes.core.thread import Thread
 from fawkes.errors import ConfigError, InterfaceVersionMismatchError, UnknownTypeError
-from fawkes.interface import registry
 from fawkes.interface.interface import Interface
+from fawkes.interface.registry import InterfaceRegistry
 from fawkes.plugins._mcap import (
     JSON_MESSAGE_ENCODING,
     RAW_MESSAGE_ENCODING,
@@ -81,8 +81,8 @@ def parse_settings(config: Any) -> ReplaySettings:
     )
 
 
-def _resolve(msg: RecordedMessage) -> type[Interface]:
-    cls = registry.resolve(msg.type_name)
+def _resolve(msg: RecordedMessage, types: InterfaceRegistry) -> type[Interface]:
+    cls = types.resolve(msg.type_name)
     if cls is None:
         raise UnknownTypeError(
             f"bblogreplay: recorded interface {msg.topic}: type {msg.type_name!r} unknown "
@@ -158,7 +158,7 @@ class BBLogReplayThread(Thread, BlockedTimingAspect, BlackBoardAspect, ClockAspe
                         f"{m.encoding!r} (not json or fawkes-raw)",
                         path=f"{PREFIX}/file",
                     )
-                classes[m.topic] = _resolve(m)
+                classes[m.topic] = _resolve(m, self.blackboard.interface_types)
         try:
             for topic, cls in classes.items():
                 ident = next(m.ident for m in msgs if m.topic == topic)

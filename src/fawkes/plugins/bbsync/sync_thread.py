@@ -37,7 +37,6 @@ from fawkes.blackboard.interface_listener import (
 from fawkes.core.opmode import OpMode
 from fawkes.core.thread import Thread
 from fawkes.errors import FawkesError
-from fawkes.interface import registry
 from fawkes.plugins.bbsync.config import PeerConfig, SyncSpec
 
 if TYPE_CHECKING:
@@ -97,10 +96,10 @@ def _disconnect(bb: BlackBoard) -> None:
 class _Pair:
     """One mirrored interface: ``source`` (reader of the writer's side) → ``mirror`` (writer)."""
 
-    def __init__(self, spec: SyncSpec, reading: bool) -> None:
+    def __init__(self, spec: SyncSpec, cls: type[Interface], reading: bool) -> None:
         self.spec = spec
         self.reading = reading  # True: the peer writes, we mirror locally
-        self.cls: type[Interface] = registry.get(spec.type_name)
+        self.cls = cls
         self.local: Interface | None = None
         self.remote: Interface | None = None
         self.lock = threading.Lock()
@@ -185,9 +184,7 @@ class BBSyncThread(Thread, BlackBoardAspect, LoggingAspect):
         self.local_instance = local_instance
         self.interval = interval
         self.connector = connector
-        self.pairs = [_Pair(s, True) for s in peer.reading] + [
-            _Pair(s, False) for s in peer.writing
-        ]
+        self.pairs: list[_Pair] = []
         self.remote_bb: BlackBoard | None = None
         self.connected_since: float | None = None
         self.connects = 0
@@ -207,6 +204,10 @@ class BBSyncThread(Thread, BlackBoardAspect, LoggingAspect):
     def init(self) -> None:
         """Open the local side of every pair and the local heartbeat."""
         bb = self.blackboard
+        types = bb.interface_types  # the application's types (its XML directories first)
+        self.pairs = [_Pair(s, types.get(s.type_name), True) for s in self.peer.reading] + [
+            _Pair(s, types.get(s.type_name), False) for s in self.peer.writing
+        ]
         for pair in self.pairs:
             if pair.reading:
                 pair.local = bb.open_for_writing(pair.cls, pair.spec.target_id)
@@ -219,7 +220,7 @@ class BBSyncThread(Thread, BlackBoardAspect, LoggingAspect):
                 self._local_listener.bbil_add_data_interface(pair.local)
         bb.register_listener(self._local_listener, BBIL_FLAG_DATA | BBIL_FLAG_MESSAGES)
         if self.peer.heartbeat:
-            self._hb_cls = registry.get("HeartbeatInterface")
+            self._hb_cls = bb.interface_types.get("HeartbeatInterface")
             self._heartbeat = bb.open_for_writing(self._hb_cls, f"bbsync/{self.peer.name}")
             self._beat(False)
 

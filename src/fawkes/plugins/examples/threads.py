@@ -12,7 +12,6 @@ from typing import Any, cast
 from fawkes.aspect import BlackBoardAspect, BlockedTimingAspect, LoggingAspect, WakeupHook
 from fawkes.core import Thread
 from fawkes.errors import NoWritingInstanceError
-from fawkes.interface import registry
 
 __all__ = [
     "INTERFACE_ID",
@@ -42,7 +41,8 @@ class ExampleWriterThread(Thread, BlockedTimingAspect, BlackBoardAspect, Logging
 
     def init(self) -> None:
         """Open the interface for writing and publish its first state."""
-        iface: Any = self.blackboard.open_for_writing(registry.get("TestInterface"), INTERFACE_ID)
+        types = self.blackboard.interface_types
+        iface: Any = self.blackboard.open_for_writing(types.get("TestInterface"), INTERFACE_ID)
         self.iface: Any = iface
         iface.test_string = "hello from examples"
         iface.write()
@@ -96,7 +96,7 @@ class ExampleReaderThread(Thread, BlockedTimingAspect, BlackBoardAspect, Logging
     def init(self) -> None:
         """Open the interface for reading."""
         self.iface: Any = self.blackboard.open_for_reading(
-            registry.get("TestInterface"), INTERFACE_ID
+            self.blackboard.interface_types.get("TestInterface"), INTERFACE_ID
         )
 
     def loop(self) -> None:
