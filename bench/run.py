@@ -326,7 +326,7 @@ def main(argv: list[str] | None = None) -> int:
         for b in benches:
             try:
                 m = b.run(ctx)
-            except Exception:
+            except Exception:  # noqa: BLE001 - one failing benchmark is reported, the others still run
                 failed.append(b.id)
                 print(f"{b.id:<8} FAILED", file=sys.stderr)
                 traceback.print_exc()

@@ -163,6 +163,7 @@ class Application:
         gap = self.mainloop.run_between_iterations
         self.thread_manager = ThreadManager(self.aspect_manager, gap)
         self.plugin_manager = PluginManager(self.thread_manager, self.config, gap)
+        self.plugin_manager.log_route = self.logger  # loads asked for from any thread
         self._lock = threading.Lock()
         self._state = ApplicationState.NEW
         self.network: NetworkHub | None = self._make_network()
@@ -179,7 +180,7 @@ class Application:
             from fawkes.net.hub import NetworkHub  # the network sits above the application
 
             return NetworkHub(self)
-        except Exception as e:  # unusable settings or Zenoh missing: run without the network
+        except Exception as e:  # noqa: BLE001 - the network is optional: any failure to build it is logged, the app runs without
             self.logger.log_error("fawkes", f"network disabled: {e}")
             return None
 
@@ -244,7 +245,7 @@ class Application:
         for d in interface_paths:
             try:
                 self.interface_types.add_path(d)
-            except Exception as e:
+            except (FawkesError, OSError) as e:  # not a directory, an invalid XML file
                 self.logger.log_error("fawkes", f"interface path {d}: {e}")
         self.plugin_manager.loader.paths.extend(plugin_paths)
 
@@ -275,7 +276,7 @@ class Application:
         if self.network is not None:
             try:
                 self.network.start()
-            except Exception as e:  # e.g. the port is taken: run on, without the network
+            except Exception as e:  # noqa: BLE001 - e.g. the port is taken: logged, the app runs on without the network
                 self.logger.log_error("fawkes", f"network hub not started: {e}")
         self.mainloop.configure()
         self.mainloop.start()
@@ -297,17 +298,17 @@ class Application:
     def _stop(self) -> None:
         try:
             self.plugin_manager.unload_all()
-        except Exception:
+        except Exception:  # noqa: BLE001 - stop() takes everything apart: logged, the rest still stops
             _log.exception("unloading plugins failed")
         try:
             self.thread_manager.remove_all()
-        except Exception:
+        except Exception:  # noqa: BLE001 - stop() takes everything apart: logged, the rest still stops
             _log.exception("removing threads failed")
         self.mainloop.stop()
         if self.network is not None:
             try:
                 self.network.stop()
-            except Exception:
+            except Exception:  # noqa: BLE001 - stop() takes everything apart: logged, the rest still stops
                 _log.exception("stopping the network hub failed")
         if self._own_blackboard and isinstance(self.blackboard, LocalBlackBoard):
             self.blackboard.close_all()
@@ -358,7 +359,7 @@ class Application:
         bb_stats: BlackBoardStatistics | None
         try:
             bb_stats = self.blackboard.statistics()
-        except Exception:
+        except (FawkesError, OSError):  # a remote blackboard that is not reachable now
             bb_stats = None
         return ApplicationStatistics(
             mainloop=self.mainloop.statistics(),

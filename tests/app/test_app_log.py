@@ -17,6 +17,7 @@ from fawkes.aspect import BlockedTimingAspect, WakeupHook
 from fawkes.config import Configuration
 from fawkes.core import Thread
 from fawkes.logging import CacheLogTarget, LogLevel
+from fawkes.plugin import Plugin
 
 THIRD_PARTY = logging.getLogger("some.library")
 
@@ -142,3 +143,28 @@ def test_records_of_no_application_still_reach_every_capturing_app() -> None:
     finally:
         a.stop()
         b.stop()
+
+
+class _QuietPlugin(Plugin):
+    def threads(self) -> list[Thread]:
+        return [Quiet("quiet-plugin-thread")]
+
+
+class _BrokenListener:
+    def plugin_loaded(self, name: str) -> None:
+        raise RuntimeError(f"listener bug on {name}")
+
+
+def test_a_failing_plugin_listener_reaches_the_app_log_whoever_loads() -> None:
+    app = _app(capture_log=False)
+    cache = _cache(app)
+    try:
+        app.plugin_manager.register("quietplugin", _QuietPlugin)
+        app.plugin_manager.add_listener(_BrokenListener())
+        app.plugin_manager.load("quietplugin")  # from the test's thread, routed to no app
+        assert app.plugin_manager.is_loaded("quietplugin")
+        (record,) = [r for r in cache.records(min_level=LogLevel.ERROR)]
+        assert "plugin listener" in record.message and "plugin_loaded" in record.message
+        assert record.exception is not None and "listener bug on quietplugin" in record.exception
+    finally:
+        app.stop()

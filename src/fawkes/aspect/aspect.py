@@ -227,7 +227,7 @@ class AspectManager:
             ]
             try:
                 inifin.finalize(thread)
-            except Exception:
+            except Exception:  # noqa: BLE001 - aspect (plugin) code in a rollback: logged, the rollback goes on
                 _log.exception(
                     "finalising aspect %s of %r during rollback failed", inifin.name, thread.name
                 )
@@ -253,7 +253,7 @@ class AspectManager:
                     continue
                 try:
                     inifin.detach(thread)
-                except Exception:
+                except Exception:  # noqa: BLE001 - aspect (plugin) code: logged, the other aspects still detach
                     _log.exception("detaching %r from aspect %s failed", thread.name, inifin.name)
 
     def finalize_thread(self, thread: Thread) -> None:
@@ -275,7 +275,7 @@ class AspectManager:
                 self._threads[aspect] = [t for t in users if t is not thread]
                 try:
                     inifin.finalize(thread)
-                except Exception as e:
+                except Exception as e:  # noqa: BLE001 - aspect (plugin) code: logged and reported, the others still finalise
                     _log.exception("finalising aspect %s of %r failed", inifin.name, thread.name)
                     if first is None:
                         first, failed = e, inifin.name

@@ -53,7 +53,7 @@ def call_safely(what: str, listener: object, fn: Callable[..., object], *args: o
     """Run a listener callback ``fn(*args)``; log (with traceback) and swallow what it raises."""
     try:
         return fn(*args)
-    except Exception:
+    except Exception:  # noqa: BLE001 - listener dispatch: a listener's bug is logged, the others still run
         name = getattr(listener, "bbil_name", type(listener).__name__)
         _log.exception("%s of %s raised an exception (ignored)", what, name)
         return None

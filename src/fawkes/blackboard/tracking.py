@@ -122,7 +122,7 @@ class TrackingBlackBoard(OwnedBlackBoard):
             was_open = iface.is_valid()
             try:
                 self.blackboard.close(iface)  # invalid remote ones too: no re-open later
-            except Exception:
+            except Exception:  # noqa: BLE001 - cleanup of a thread's instances: logged, the rest still close
                 _log.exception("closing %s for %s failed", iface.uid(), self.owner)
                 continue
             closed += was_open

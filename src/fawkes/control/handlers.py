@@ -30,6 +30,7 @@ Operations (``args`` in parentheses, ``*`` marks streaming operations):
 
 from __future__ import annotations
 
+import logging
 import os
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
@@ -54,6 +55,8 @@ if TYPE_CHECKING:
     from fawkes.app import Application
 
 __all__ = ["OPERATIONS", "STREAM_OPERATIONS", "ControlHandlers", "handle_request"]
+
+_log = logging.getLogger("fawkes.control")
 
 #: Streaming operations (answered with a stream of events).
 STREAM_OPERATIONS: frozenset[str] = frozenset({"bb.watch", "config.watch", "log.follow"})
@@ -232,13 +235,11 @@ class ControlHandlers:
             return error_response(_kind(e), _message(e), req.id)
         except _USER_ERRORS as e:
             return error_response(_kind(e), _message(e), req.id)
-        except Exception as e:
-            try:
-                self.app.logger.log_exception(
-                    "control", e, f"control request {req.op!r} failed unexpectedly"
-                )
-            except Exception:  # a closed logger must not turn this into a crash
-                pass
+        except Exception as e:  # noqa: BLE001 - request boundary: logged, answered as InternalError
+            # A closed logger ignores the call (Logger.close), so this cannot crash.
+            self.app.logger.log_exception(
+                "control", e, f"control request {req.op!r} failed unexpectedly"
+            )
             return error_response("InternalError", f"{req.op}: {type(e).__name__}: {e}", req.id)
 
     def _open(self, req: Request) -> tuple[Any, Stream]:
@@ -400,6 +401,6 @@ def _plugin_status(pm: Any, name: str) -> list[Any]:
         if callable(fn):
             try:
                 out.append(jsonable(fn()))
-            except Exception:
-                continue
+            except Exception:  # noqa: BLE001 - plugin code: a failing plugin_status() is skipped
+                _log.debug("plugin_status() of thread %r raised", t.name, exc_info=True)
     return out

@@ -236,7 +236,7 @@ class UnixControlServer:
                     break
         except OSError:
             pass  # the client went away
-        except Exception:
+        except Exception:  # noqa: BLE001 - connection boundary: logged, the server goes on
             _log.exception("control connection failed")
         finally:
             with contextlib.suppress(OSError):

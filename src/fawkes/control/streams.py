@@ -15,7 +15,7 @@ import time
 from typing import TYPE_CHECKING, Any
 
 from fawkes.control.blackboard_ops import open_existing, snapshot
-from fawkes.errors import InterfaceInvalidError
+from fawkes.errors import ConfigError, FawkesError, InterfaceInvalidError
 from fawkes.logging.level import LogLevel
 
 if TYPE_CHECKING:
@@ -147,7 +147,7 @@ class BlackBoardWatch(Stream):
             self._closed = True
             try:
                 self._bb.close(self._iface)
-            except Exception:  # the blackboard may be gone when the instance stops
+            except (FawkesError, OSError):  # the blackboard may be gone when the instance stops
                 pass
 
 
@@ -188,7 +188,7 @@ class ConfigWatch(_QueueStream):
             entry = self._config.get_entry(path)
             event["type"] = entry.type
             event["is_default"] = entry.is_default
-        except Exception:  # erased again meanwhile: report what the handler heard
+        except ConfigError:  # erased again meanwhile: report what the handler heard
             pass
         self._put(event)
 

@@ -594,7 +594,7 @@ class Thread:
     def __run_once(self) -> None:
         try:
             self.once()
-        except Exception as e:
+        except Exception as e:  # noqa: BLE001 - thread loop boundary: logged (rate-limited) and counted
             with self.__state:
                 self.__exceptions += 1
             self.__failure_log.failed(self.name, "once()", e)
@@ -646,7 +646,7 @@ class Thread:
         start = _perf_counter()
         try:
             self.loop()
-        except Exception as e:
+        except Exception as e:  # noqa: BLE001 - thread loop boundary: logged (rate-limited) and counted
             failed = True
             self.__failure_log.failed(self.name, "loop()", e)
         except (SystemExit, KeyboardInterrupt) as e:
@@ -679,7 +679,7 @@ class Thread:
             for cb in callbacks:
                 try:
                     cb(self)
-                except Exception:
+                except Exception:  # noqa: BLE001 - callback boundary: logged, the thread goes on
                     _log.exception("exception in a wake-up done callback of thread %r", self.name)
 
     def __call_done(self, dropped: list[list[DoneCallback]]) -> None:
@@ -687,5 +687,5 @@ class Thread:
             for cb in callbacks:
                 try:
                     cb(self)
-                except Exception:
+                except Exception:  # noqa: BLE001 - callback boundary: logged, the thread goes on
                     _log.exception("exception in a wake-up done callback of thread %r", self.name)

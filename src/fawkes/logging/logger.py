@@ -283,7 +283,7 @@ class Logger(_LogMethods):
             self._std.removeHandler(target)
             try:
                 target.close()
-            except Exception:
+            except Exception:  # noqa: BLE001 - a target's close: reported by its handleError, the rest still close
                 target.handleError(_stdlog.makeLogRecord({"msg": "closing a log target"}))
 
     def __enter__(self) -> Logger:
@@ -308,8 +308,8 @@ class Logger(_LogMethods):
         if clock is not None:
             try:
                 return clock.now()
-            except Exception:
-                pass  # a broken time source must not stop logging
+            except Exception:  # noqa: BLE001 - a broken time source (plugin code) must not stop logging
+                return Time.now_system()
         return Time.now_system()
 
     def _emit(

@@ -83,7 +83,7 @@ class LogRecord:
 def _message_of(record: _stdlog.LogRecord) -> str:
     try:
         return record.getMessage()
-    except Exception:
+    except (TypeError, ValueError, KeyError):
         # Mismatched %-arguments: show what was given rather than lose the entry.
         return f"{record.msg!s} (bad log arguments {record.args!r})"
 

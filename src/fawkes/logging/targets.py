@@ -110,7 +110,7 @@ class ConsoleLogTarget(_stdlog.Handler):
             stream.flush()
         except RecursionError:
             raise
-        except Exception:
+        except Exception:  # noqa: BLE001 - stdlib Handler contract: handleError reports it
             self.handleError(record)
 
 
@@ -181,7 +181,7 @@ class CacheLogTarget(_stdlog.Handler):
             entry = to_log_record(record)
         except RecursionError:
             raise
-        except Exception:
+        except Exception:  # noqa: BLE001 - stdlib Handler contract: handleError reports it
             self.handleError(record)
             return
         with self._records_lock:
@@ -260,5 +260,5 @@ class NetworkLogTarget(_stdlog.Handler):
         for callback in listeners:
             try:
                 callback(entry)
-            except Exception:
+            except Exception:  # noqa: BLE001 - listener boundary: counted in listener_errors, the log goes on
                 self.listener_errors += 1

@@ -448,7 +448,7 @@ class _Chain:
             with self.lock:
                 self.index = _N_HOOKS
             self.done.release()
-        except Exception:
+        except Exception:  # noqa: BLE001 - main-loop boundary: logged, the iteration ends cleanly
             _log.exception("main loop: starting the next hook failed; ending the iteration")
             with self.lock:
                 self.index = _N_HOOKS

@@ -77,7 +77,7 @@ class _Task:
     def run(self) -> None:
         try:
             self.result = self.fn()
-        except BaseException as e:
+        except BaseException as e:  # noqa: BLE001 - handed to the caller, who re-raises it
             self.error = e
         finally:
             self.done.set()
@@ -108,7 +108,7 @@ def config_time(
         return default
     try:
         value = config.get_value(path, default)
-    except Exception:
+    except Exception:  # noqa: BLE001 - config boundary: logged, the default is used
         _log.exception("reading %s failed; using %s %s", path, default, unit)
         return default
     if (
@@ -395,7 +395,7 @@ class MainLoop:
             last_start = now
             try:
                 self.iterate()
-            except Exception:
+            except Exception:  # noqa: BLE001 - main-loop boundary: logged, the loop goes on
                 _log.exception("main loop iteration failed")
             if period <= 0:
                 continue

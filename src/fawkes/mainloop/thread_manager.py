@@ -116,7 +116,7 @@ class _InitRun:
                 )
                 self.tm._finalize_quietly(t)
                 return
-        except BaseException as e:  # SystemExit in init() too: a failed initialisation
+        except BaseException as e:  # noqa: BLE001 - SystemExit in init() too: handed to the caller as a failed init
             self.error = e
         finally:
             self.finished.set()
@@ -353,7 +353,7 @@ class ThreadManager:
         for t in threads:
             try:
                 ok = t._run_prepare_finalize()
-            except (Exception, SystemExit) as e:
+            except (Exception, SystemExit) as e:  # noqa: BLE001 - plugin code: logged and reported as a veto
                 _log.exception("prepare_finalize_user() of %r raised", t.name)
                 return f"thread {t.name!r} raised in prepare_finalize_user(): {e}"
             if not ok:
@@ -439,7 +439,7 @@ class ThreadManager:
         error: str | None = None
         try:
             t._run_finalize()
-        except (Exception, SystemExit) as e:
+        except (Exception, SystemExit) as e:  # noqa: BLE001 - plugin code: logged and reported
             _log.exception("finalize() of thread %r raised", t.name)
             error = f"thread {t.name!r}: finalize() failed: {type(e).__name__}: {e}"
         try:
@@ -452,7 +452,7 @@ class ThreadManager:
         """Run ``finalize()`` of a thread whose aspects are gone already (late init)."""
         try:
             t._run_finalize()
-        except BaseException as e:
+        except BaseException as e:  # noqa: BLE001 - plugin code of an abandoned thread: logged
             _log.warning("finalize() of abandoned thread %r raised: %s", t.name, e)
 
     def _aspects_finalize(self, t: Thread) -> None:

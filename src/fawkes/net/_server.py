@@ -403,7 +403,7 @@ class BlackBoardServer:
                 fn(sample)
             except NetworkError as e:
                 self._bad(f"frame on {sample.key_expr}", e)
-            except Exception:
+            except Exception:  # noqa: BLE001 - network callback boundary: logged and counted
                 self.errors += 1
                 _log.exception("network: handling a sample on %s failed", sample.key_expr)
 
@@ -420,7 +420,7 @@ class BlackBoardServer:
                         self._bad(f"request on {query.key_expr}", e)
                     reply = error_reply(e)
                 query.reply(query.key_expr, encode_json(reply))
-            except Exception:
+            except Exception:  # noqa: BLE001 - network callback boundary: logged and counted
                 self.errors += 1
                 _log.exception("network: answering a query on %s failed", query.key_expr)
             finally:

@@ -53,5 +53,5 @@ class Worker:
                 return
             try:
                 job()
-            except Exception:
+            except Exception:  # noqa: BLE001 - job boundary: logged, the worker goes on
                 _log.exception("network: background job failed")

@@ -522,12 +522,12 @@ class ControlService:
                 doc = jsonable({"event": event})
                 self.session.put(key, encode_json(_redacted(doc) if redact else doc))
             self.session.put(key, encode_json({"end": True, "reason": "the instance stops"}))
-        except Exception:
+        except Exception:  # noqa: BLE001 - stream boundary: logged, the stream ends
             _log.exception("network: control stream %s failed", sid)
         finally:
             try:
                 stream.close()
-            except Exception:
+            except Exception:  # noqa: BLE001 - cleanup: logged, the stream is still forgotten
                 _log.exception("network: closing control stream %s failed", sid)
             with self._lock:
                 self._streams.pop(sid, None)

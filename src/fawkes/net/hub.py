@@ -591,7 +591,7 @@ class NetworkHub:
             if not targets:
                 try:
                     self.app.logger.remove_listener(self._on_log)
-                except Exception:
+                except Exception:  # noqa: BLE001 - cleanup: logged, the hub still stops
                     _log.exception("network: removing the log listener failed")
         control, sv.control = sv.control, None
         if control is not None:

@@ -250,7 +250,7 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
             except NetworkError as e:
                 self.errors += 1
                 _log.error("network: rejected frame on %s: %s", sample.key_expr, str(e))
-            except Exception:
+            except Exception:  # noqa: BLE001 - network callback boundary: logged and counted
                 self.errors += 1
                 _log.exception("network: handling a sample on %s failed", sample.key_expr)
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import atexit
 import json
+import logging
 import re
 import threading
 import weakref
@@ -39,6 +40,8 @@ __all__ = [
     "zenoh_config",
     "zenoh_message",
 ]
+
+_log = logging.getLogger("fawkes.net")
 
 #: The Zenoh session modes a fawkes hub can run in.
 MODES = ("peer", "client", "router")
@@ -191,8 +194,8 @@ def _close_all() -> None:
     for c in clients:
         try:
             c.close()
-        except Exception:  # exiting: a failing close must not stop the rest
-            pass
+        except Exception:  # noqa: BLE001 - exiting: a failing close must not stop the rest
+            _log.debug("network: closing %r at exit failed", c, exc_info=True)
     with _open_lock:
         sessions = list(_open)
     for s in sessions:

@@ -44,7 +44,7 @@ class EventThread:
                 return
             try:
                 fn()
-            except Exception:
+            except Exception:  # noqa: BLE001 - callback boundary: logged, the event thread goes on
                 _log.exception("remote blackboard event callback failed")
 
     def stop(self) -> None:

@@ -120,7 +120,7 @@ class IOLoop:
         for fn in calls:
             try:
                 fn()
-            except Exception:
+            except Exception:  # noqa: BLE001 - network loop boundary: logged, the loop goes on
                 _log.exception("fawkes network loop: a scheduled call failed")
 
     # ------------------------------------------------------------------ running
@@ -165,7 +165,7 @@ class IOLoop:
                     on_write()
                 if mask & selectors.EVENT_READ:
                     on_read()
-            except Exception:
+            except Exception:  # noqa: BLE001 - network loop boundary: logged, the loop goes on
                 _log.exception("fawkes network loop: a socket callback failed")
 
     def close(self) -> None:

@@ -131,7 +131,7 @@ def open_error(code: int, uid: str, writer: bool) -> FawkesError:
 def _call(what: str, listener: object, fn: Any, *args: object) -> object:
     try:
         return fn(*args)
-    except Exception:
+    except Exception:  # noqa: BLE001 - listener dispatch: logged, the others still run
         name = getattr(listener, "bbil_name", type(listener).__name__)
         _log.exception("%s of %s raised an exception (ignored)", what, name)
         return None

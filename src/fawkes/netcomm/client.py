@@ -172,7 +172,7 @@ class FawkesNetworkClient:
         for h in self._all_handlers():
             try:
                 h.connection_established()
-            except Exception:
+            except Exception:  # noqa: BLE001 - handler boundary: logged, the other handlers still run
                 _log.exception("connection_established of %r failed", h)
 
     def _join_finished_thread(self) -> None:
@@ -248,7 +248,7 @@ class FawkesNetworkClient:
         for h in self._all_handlers():
             try:
                 h.connection_died()
-            except Exception:
+            except Exception:  # noqa: BLE001 - handler boundary: logged, the other handlers still run
                 _log.exception("connection_died of %r failed", h)
 
     # ------------------------------------------------------------------ frames
@@ -273,7 +273,7 @@ class FawkesNetworkClient:
             except ValueError as e:
                 conn.close(f"malformed {msg_name(frame.cid, frame.msgid)} frame: {e}")
                 return
-            except Exception:
+            except Exception:  # noqa: BLE001 - handler boundary: logged, the connection goes on
                 _log.exception("handler %r failed on %s", h, msg_name(frame.cid, frame.msgid))
 
     def enqueue(self, cid: int, msgid: int, payload: bytes = b"") -> None:

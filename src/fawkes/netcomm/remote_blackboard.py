@@ -197,7 +197,7 @@ class FawkesRemoteBlackBoard(ListenerRegistry, BlackBoard):
                     return
                 try:
                     self._open(type(iface), iface._id, iface._owner, iface._writer, reuse=iface)
-                except Exception as e:
+                except Exception as e:  # noqa: BLE001 - re-open after a reconnect: logged, retried later
                     _log.info("re-opening %s after reconnecting failed: %s", iface.uid(), e)
                     failed.append(iface)
             with self._lock:

@@ -335,7 +335,7 @@ class FawkesNetworkServer:
         for h in self.handlers():
             try:
                 h.shutdown()
-            except Exception:
+            except Exception:  # noqa: BLE001 - handler shutdown: logged, the others still shut down
                 _log.exception("fawkes network handler %r failed to shut down", h)
         if loop is not None and t is not threading.current_thread():
             loop.close()
@@ -405,7 +405,7 @@ class FawkesNetworkServer:
             for h in handlers:
                 try:
                     h.client_connected(ident)
-                except Exception:
+                except Exception:  # noqa: BLE001 - handler boundary: logged, the others still run
                     _log.exception("client_connected of %r failed", h)
 
     def _closed(self, conn: Connection, reason: str) -> None:
@@ -421,7 +421,7 @@ class FawkesNetworkServer:
         for h in handlers:
             try:
                 h.client_disconnected(conn.ident)
-            except Exception:
+            except Exception:  # noqa: BLE001 - handler boundary: logged, the others still run
                 _log.exception("client_disconnected of %r failed", h)
         with self._lock:
             self._dialects.pop(conn.ident, None)
@@ -439,7 +439,7 @@ class FawkesNetworkServer:
             handler.handle_frame(conn.ident, frame)
         except ValueError as e:
             conn.close(f"malformed {msg_name(frame.cid, frame.msgid)} frame: {e}")
-        except Exception:
+        except Exception:  # noqa: BLE001 - handler boundary: logged, the connection goes on
             _log.exception(
                 "fawkes network handler %r failed on %s from client %d",
                 handler,

@@ -20,6 +20,7 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import inspect
+import logging
 import re
 import sys
 import threading
@@ -40,6 +41,8 @@ __all__ = [
     "is_plugin_name",
     "plugin_class_of",
 ]
+
+_log = logging.getLogger("fawkes.plugin")
 
 ENTRY_POINT_GROUP = "fawkes.plugins"
 
@@ -229,8 +232,8 @@ class PluginLoader:
                         found.add(p.name)
         try:
             found.update(ep.name for ep in _plugin_entry_points())
-        except Exception:  # pragma: no cover - broken metadata must not break listing
-            pass
+        except Exception:  # noqa: BLE001 - broken metadata must not break listing  # pragma: no cover
+            _log.warning("plugin entry points unreadable (listing the others)", exc_info=True)
         bundled = importlib.util.find_spec(BUNDLED_PACKAGE)
         if bundled is not None and bundled.submodule_search_locations:
             for loc in bundled.submodule_search_locations:

@@ -32,11 +32,12 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, TypeVar
 
-from fawkes._logroute import hand_down
+from fawkes._logroute import LogRoute, current_route, hand_down, routed_to
 from fawkes.core.thread import Thread
 from fawkes.errors import (
     CannotFinalizeThreadError,
     CannotInitializeThreadError,
+    FawkesError,
     PluginError,
     PluginLoadError,
     PluginNotFoundError,
@@ -133,7 +134,7 @@ class _Bounded:
     def run(self) -> None:
         try:
             self.result = self.fn()
-        except BaseException as e:  # reported to the caller
+        except BaseException as e:  # noqa: BLE001 - reported to the caller, who raises it
             self.error = e
         finally:
             self.finished.set()
@@ -146,6 +147,11 @@ class PluginManager:
         thread_manager: Initialises and finalises the plugins' threads.
         config: The configuration (``get_value``; meta plugins and plugin paths).
         gap: Runs a function between main-loop iterations.
+
+    Attributes:
+        log_route: The Logger that the framework records of every load, unload and reload
+            go to, whichever thread asks for it (:mod:`fawkes._logroute`; the Application
+            sets its own), or None.
     """
 
     def __init__(
@@ -156,6 +162,7 @@ class PluginManager:
     ) -> None:
         self._tm = thread_manager
         self._config = config
+        self.log_route: LogRoute | None = None
         self._gap = gap or (lambda fn: fn())
         self._lock = threading.RLock()
         self._loaded: dict[str, _Loaded] = {}
@@ -176,7 +183,7 @@ class PluginManager:
             return None
         try:
             value = self._config.get_value(META_PREFIX + name, None)
-        except Exception:
+        except (FawkesError, TypeError, ValueError):  # an unreadable key: no meta plugin
             return None
         if value is None:
             return None
@@ -201,7 +208,7 @@ class PluginManager:
             return []
         try:
             entries = self._config.search(META_PREFIX)
-        except Exception:
+        except (FawkesError, TypeError, ValueError):  # an unreadable config: no meta plugins
             return []
         return [
             e.path[len(META_PREFIX) :] for e in entries if "/" not in e.path[len(META_PREFIX) :]
@@ -283,7 +290,7 @@ class PluginManager:
                 continue
             try:
                 fn(name)
-            except Exception:
+            except Exception:  # noqa: BLE001 - listener boundary: logged, the others still hear it
                 _log.exception("plugin listener %r raised in %s(%r)", li, what, name)
 
     # ------------------------------------------------------------------ operations
@@ -293,12 +300,15 @@ class PluginManager:
         """One load/unload/reload at a time (the workers of the running one pass through).
 
         A worker of the running operation (an ``init()`` that loads another plugin) passes.
+        The operation logs for :attr:`log_route` (and the threads it starts inherit that).
         """
-        if threading.get_ident() in self._op_workers or self._tm.in_init_worker():
-            yield
-            return
-        with self._op_lock:
-            yield
+        route = self.log_route if self.log_route is not None else current_route()
+        with routed_to(route):
+            if threading.get_ident() in self._op_workers or self._tm.in_init_worker():
+                yield
+                return
+            with self._op_lock:
+                yield
 
     def init_timeout(self) -> float:
         """``/fawkes/plugins/init_timeout`` in seconds (range-checked, default 10)."""

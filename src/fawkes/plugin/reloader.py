@@ -271,7 +271,7 @@ class PluginReloader:
                         self.handle_changes(due)
                     if any(d.is_dir() for d in missing):
                         break  # watch it again
-            except Exception as e:  # e.g. a watched directory was deleted
+            except Exception as e:  # noqa: BLE001 - e.g. a watched directory was deleted: logged, retried
                 text = f"watching {', '.join(map(str, dirs))} failed: {e}; retrying every second"
                 if text != last_error:  # once per distinct failure, not every second
                     self._emit(logging.ERROR, text)
@@ -339,7 +339,7 @@ class PluginReloader:
             )
             self._emit(logging.ERROR, f"reloading plugin {name!r} ({shown}) failed, {what}: {e}")
             result = ReloadResult(name, False, loaded, str(e).splitlines()[0], files, time.time())
-        except Exception as e:
+        except Exception as e:  # noqa: BLE001 - plugin code: logged and reported in the result
             loaded = self._pm.is_loaded(name)
             self._emit(
                 logging.ERROR,
@@ -374,5 +374,5 @@ class PluginReloader:
                 logger.log_warn(COMPONENT, message)
             else:
                 logger.log_info(COMPONENT, message)
-        except Exception:  # a closed or broken logger must not stop the watcher
+        except Exception:  # noqa: BLE001 - a closed or broken logger: the stdlib logger gets it
             _log.log(level, "%s", message, exc_info=exc)

@@ -119,7 +119,7 @@ class SkillContext:
         for iface in self._interfaces.values():
             try:
                 self.blackboard.close(iface)
-            except Exception as e:
+            except Exception as e:  # noqa: BLE001 - cleanup: logged, the rest still close
                 self.log_warn(f"closing {iface.uid()} failed: {e}")
         self._interfaces.clear()
 

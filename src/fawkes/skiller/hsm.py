@@ -473,7 +473,7 @@ class Skill:
                 return
             try:
                 self._hooks_of("exit", self.current)
-            except Exception as e:
+            except Exception as e:  # noqa: BLE001 - skill code: logged, the reset goes on
                 self.ctx.log_warn(f"skill {self.name}: exit of {self.current} failed on reset: {e}")
 
     def active_path(self) -> list[str]:
@@ -492,7 +492,7 @@ class Skill:
             self._fail(str(f))
         except SkillStringError as e:
             self._fail(str(e))
-        except Exception as e:
+        except Exception as e:  # noqa: BLE001 - skill code: the skill fails with the error
             self._fail(f"state {self.current}: {type(e).__name__}: {e}")
 
     def _fail(self, error: str) -> None:
@@ -507,7 +507,7 @@ class Skill:
                 self._in_state = False
                 try:
                     self._hooks_of("exit", src)
-                except Exception as e:
+                except Exception as e:  # noqa: BLE001 - skill code: logged, the skill still fails cleanly
                     self.ctx.log_warn(f"skill {self.name}: exit of {src} failed: {e}")
             self.current = FAILED
             self.trace.append(TraceEntry(src, FAILED, f"error: {self.error}", self.ctx.now()))

@@ -157,7 +157,7 @@ class SkillRegistry:
                 classes = skills_of(obj) if isinstance(obj, ModuleType) else [obj]
                 for c in classes:
                     self.add(c, SkillSource("entry_point", origin))
-            except Exception as e:
+            except Exception as e:  # noqa: BLE001 - a skill module's import (user code): kept in errors
                 self.errors[origin] = f"{type(e).__name__}: {e}"
         self._paths = [Path(p).expanduser() for p in paths]
         for d in self._paths:
@@ -200,7 +200,7 @@ class SkillRegistry:
             finally:
                 sys.modules.pop(name, None)
             classes = skills_of(module)
-        except Exception as e:
+        except Exception as e:  # noqa: BLE001 - a skill module's import (user code): kept in errors
             self.errors[str(path)] = f"{type(e).__name__}: {e}"
             return []
         self.errors.pop(str(path), None)

@@ -25,6 +25,7 @@ from fawkes.blackboard import (
     LocalBlackBoard,
     OwnedBlackBoard,
 )
+from fawkes.errors import FawkesError
 from fawkes.interface import Interface
 from fawkes.interfaces import TransformInterface
 from fawkes.tf.publisher import TF_ID_PREFIX
@@ -132,7 +133,7 @@ class TransformListener:
                 return
             try:
                 iface = self._bb.open_for_reading(TransformInterface, ident, self._owner)
-            except Exception as e:  # a peer that went away, another definition: skip it
+            except FawkesError as e:  # a peer that went away, another definition: skip it
                 _log.debug("tf listener: cannot open %s: %s", ident, e)
                 return
             listener = _DataListener(self, iface)
@@ -143,7 +144,7 @@ class TransformListener:
     def _take(self, iface: Interface) -> None:
         try:
             iface.read()
-        except Exception:  # invalid (peer gone): nothing to take
+        except FawkesError:  # invalid (peer gone): nothing to take
             return
         tf = stamped_from_interface(iface)
         if tf is not None:
@@ -169,14 +170,14 @@ class TransformListener:
             self._readers.clear()
         try:
             self._bb.unregister_observer(self._observer)
-        except Exception:
+        except Exception:  # noqa: BLE001 - cleanup: logged, the rest is still released
             _log.debug("tf listener: unregistering the observer failed", exc_info=True)
         for iface, listener in readers:
             try:
                 self._bb.unregister_listener(listener)
                 if iface.is_valid():
                     self._bb.close(iface)
-            except Exception:
+            except Exception:  # noqa: BLE001 - cleanup: logged, the rest is still released
                 _log.debug("tf listener: closing %s failed", iface.uid(), exc_info=True)
         if self._worker is not None:
             self._queue.put(None)

@@ -60,7 +60,7 @@ class Workers:
             exc: BaseException | None = None
             try:
                 result = fn()
-            except BaseException as e:
+            except BaseException as e:  # noqa: BLE001 - handed back to the awaiting request
                 exc = e
             try:
                 loop.call_soon_threadsafe(_complete, fut, result, exc)

@@ -15,6 +15,7 @@ from fawkes.config.values import check_path
 from fawkes.errors import (
     ConfigError,
     ConfigTypeMismatchError,
+    FawkesError,
     PluginError,
     PluginNotFoundError,
 )
@@ -77,7 +78,7 @@ def meta_members(services: WebviewServices, name: str) -> list[str] | None:
     """The members of meta plugin ``name`` (``/fawkes/meta_plugins/<name>``), or None."""
     try:
         value = services.config.get_value(META_PREFIX + name, None)
-    except Exception:
+    except (FawkesError, TypeError, ValueError):  # an unreadable key: no meta plugin
         return None
     if isinstance(value, str):
         return [p.strip() for p in value.split(",") if p.strip()]
@@ -432,7 +433,7 @@ def demo_map(config: Any) -> dict[str, Any]:
         raise BadRequest(404, f"no demo map: the demo support is not importable ({e})") from None
     try:
         spec = str(config.get_value(MAP_CONFIG_KEY, ""))
-    except Exception:
+    except (FawkesError, TypeError, ValueError):  # an unreadable key: the default map
         spec = ""
     cached = _map_cache.get(spec)
     if cached is None:

@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
+from fawkes.errors import FawkesError
 from fawkes.logging.level import LogLevel
 from fawkes.webview._hub_state import (
     LIST_EVERY,
@@ -115,8 +116,10 @@ class Hub:
             sender.cancel()
             try:
                 await sender
-            except (asyncio.CancelledError, Exception):
+            except asyncio.CancelledError:
                 pass
+            except Exception:  # noqa: BLE001 - the sender ends with its connection: logged
+                _log.debug("web view: a WebSocket sender ended with an error", exc_info=True)
             self._clients.discard(client)
             self._drop_unused()
             if not self._clients:
@@ -132,7 +135,7 @@ class Hub:
                 self._handle(client, text)
             except ValueError as e:
                 client.push("error", {"type": "error", "error": str(e)})
-            except Exception as e:  # bad input must never take the server down
+            except Exception as e:  # noqa: BLE001 - bad input must never take the server down: logged
                 _log.exception("web view: handling a WebSocket request failed")
                 client.push("error", {"type": "error", "error": f"internal error: {e}"})
 
@@ -219,8 +222,10 @@ class Hub:
             task.cancel()
             try:
                 await task
-            except (asyncio.CancelledError, Exception):
+            except asyncio.CancelledError:
                 pass
+            except Exception:  # noqa: BLE001 - the tick loop's own bug: logged, the hub stops
+                _log.exception("web view: the hub's tick loop failed")
         self.release()
 
     async def _tick_loop(self) -> None:
@@ -228,7 +233,7 @@ class Hub:
             await asyncio.sleep(TICK)
             try:
                 self._tick()
-            except Exception:
+            except Exception:  # noqa: BLE001 - hub tick boundary: logged, the hub goes on
                 _log.exception("web view: hub tick failed")
 
     def _tick(self) -> None:
@@ -281,7 +286,7 @@ class Hub:
                 sub.retry_at = now + RETRY_OPEN
                 return
             reader.read()
-        except Exception:
+        except (FawkesError, OSError):  # the writer's side went away: opened again later
             _log.debug("web view: reading %s failed", uid, exc_info=True)
             sub.reader = None
             return
@@ -303,7 +308,8 @@ class Hub:
             if not infos or not (infos[0].has_writer or infos[0].num_readers > 0):
                 return None
             opened = bb.open_multiple_for_reading(type_name, ident, self._services.owner)
-        except Exception:
+        except (FawkesError, ValueError, OSError):  # a bad uid, gone or another definition
+            _log.debug("web view: opening %s failed", uid, exc_info=True)
             return None
         for extra in opened[1:]:
             bb.close(extra)
@@ -327,7 +333,7 @@ class Hub:
     def _close_reader(self, reader: Interface) -> None:
         try:
             self._services.blackboard.close(reader)
-        except Exception:
+        except (FawkesError, OSError):  # the blackboard went away meanwhile
             _log.debug("web view: closing %s failed", reader.uid(), exc_info=True)
 
     # ------------------------------------------------------------------ log, stats, lists
@@ -349,7 +355,7 @@ class Hub:
             else:
                 logger.remove_listener(self._on_log)
                 self._log_queue.clear()
-        except Exception:
+        except Exception:  # noqa: BLE001 - logged, the hub goes on
             _log.exception("web view: (un)registering the log listener failed")
 
     def _send_backlog(self, client: Client, n: int) -> None:
@@ -440,7 +446,7 @@ class Hub:
             self._plugin_listening = False
             try:
                 self._services.plugin_manager.remove_listener(self)
-            except Exception:
+            except Exception:  # noqa: BLE001 - cleanup: logged, the hub still stops
                 _log.debug("web view: removing the plugin listener failed", exc_info=True)
 
     def close(self) -> None:

@@ -132,7 +132,7 @@ class WebviewServer:
     def _serve(server: uvicorn.Server, sock: socket.socket) -> None:
         try:
             server.run(sockets=[sock])
-        except BaseException:
+        except BaseException:  # noqa: BLE001 - server thread boundary: logged
             _log.exception("web view server failed")
 
     def stop(self) -> bool:

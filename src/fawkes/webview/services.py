@@ -12,6 +12,7 @@ from typing import Any
 
 from fawkes.aspect.webview import WebviewRegistry
 from fawkes.blackboard.blackboard import BlackBoard
+from fawkes.errors import FawkesError
 from fawkes.webview.token import new_token
 
 __all__ = ["ROBOT_VIEW_DEFAULTS", "WebviewServices", "new_token"]
@@ -86,6 +87,6 @@ class WebviewServices:
         """A string from the configuration, or ``default`` if missing or not a string."""
         try:
             value = self.config.get_value(path, default)
-        except Exception:
+        except (FawkesError, TypeError, ValueError):  # an unreadable key: the default
             return default
         return value if isinstance(value, str) else default

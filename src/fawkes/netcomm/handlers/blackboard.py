@@ -478,7 +478,7 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
             self._bb.unregister_listener(served.listener)
         try:
             self._bb.close(served.iface)
-        except Exception:
+        except Exception:  # noqa: BLE001 - cleanup for a client: logged, the rest still closes
             _log.exception("closing %s for a remote client failed", served.iface.uid())
         if served.dialect is not Dialect.MASTER:
             self._numbers.release(served.serial)

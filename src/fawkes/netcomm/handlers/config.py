@@ -151,7 +151,7 @@ class ConfigNetworkHandler(FawkesNetworkHandler):
         value: Any = list(msg.value) if msg.is_list else msg.value
         try:
             getattr(self._config, method)(msg.path, value)
-        except Exception as e:
+        except Exception as e:  # noqa: BLE001 - a client's request: logged, answered as invalid
             _log.warning("config set of %s from client %d failed: %s", msg.path, client_id, e)
             self._send_inv(client_id, msg.path)
             return
@@ -164,7 +164,7 @@ class ConfigNetworkHandler(FawkesNetworkHandler):
                 self._config.erase_default(desc.path)
             else:
                 self._config.erase(desc.path)
-        except Exception as e:
+        except Exception as e:  # noqa: BLE001 - a client's request: logged, answered as invalid
             _log.warning("config erase of %s from client %d failed: %s", desc.path, client_id, e)
             self._send_inv(client_id, desc.path)
             return

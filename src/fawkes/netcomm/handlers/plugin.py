@@ -153,7 +153,7 @@ class PluginNetworkHandler(FawkesNetworkHandler):
                 return
             try:
                 self._serve(*req)
-            except Exception:
+            except Exception:  # noqa: BLE001 - request boundary: logged, the handler goes on
                 _log.exception("plugin request %r failed", req)
 
     def _reply(self, client_id: int, msgid: int, payload: bytes = b"") -> None:
@@ -165,7 +165,7 @@ class PluginNetworkHandler(FawkesNetworkHandler):
             log.log_info(LOG_COMPONENT, "Loading plugin %s", name)
             try:
                 self._pm.load(name)
-            except Exception as e:
+            except Exception as e:  # noqa: BLE001 - plugin load (plugin code): logged, answered LOAD_FAILED
                 log.log_exception(LOG_COMPONENT, _quiet(e), f"Failed to load plugin {name}")
                 self._reply(client_id, PluginMsg.LOAD_FAILED, PluginNameMessage(name).encode())
             else:
@@ -182,7 +182,7 @@ class PluginNetworkHandler(FawkesNetworkHandler):
             log.log_info(LOG_COMPONENT, "UNloading plugin %s", name)
             try:
                 self._pm.unload(name)
-            except Exception as e:
+            except Exception as e:  # noqa: BLE001 - plugin unload (plugin code): logged, answered UNLOAD_FAILED
                 log.log_exception(LOG_COMPONENT, _quiet(e), f"Failed to unload plugin {name}")
                 self._reply(client_id, PluginMsg.UNLOAD_FAILED, PluginNameMessage(name).encode())
             else:
@@ -191,7 +191,7 @@ class PluginNetworkHandler(FawkesNetworkHandler):
             try:
                 entries = tuple((p.name, p.description) for p in self._pm.available())
                 payload = PluginAvailListMessage(entries).encode()
-            except Exception:
+            except Exception:  # noqa: BLE001 - request boundary: logged, answered as failed
                 _log.exception("listing the available plugins failed")
                 self._reply(client_id, PluginMsg.AVAIL_LIST_FAILED)
             else:
@@ -199,7 +199,7 @@ class PluginNetworkHandler(FawkesNetworkHandler):
         elif msgid == PluginMsg.LIST_LOADED:
             try:
                 payload = PluginListMessage(tuple(self._pm.loaded())).encode()
-            except Exception:
+            except Exception:  # noqa: BLE001 - request boundary: logged, answered as failed
                 _log.exception("listing the loaded plugins failed")
                 self._reply(client_id, PluginMsg.LOADED_LIST_FAILED)
             else:
@@ -214,7 +214,7 @@ class PluginNetworkHandler(FawkesNetworkHandler):
         """
         try:
             self._pm.remove_listener(self)
-        except Exception:
+        except Exception:  # noqa: BLE001 - cleanup: logged, the handler still shuts down
             _log.exception("removing the plugin listener failed")
         self._requests.put(None)
         if threading.current_thread() is self._worker:

@@ -306,7 +306,7 @@ class BBLoggerThread(
                 from fawkes.plugins._demo.map import map_from_config
 
                 scene = map_scene(map_from_config(self.config), self.clock.now())
-            except Exception as e:  # no usable map: record the rest
+            except Exception as e:  # noqa: BLE001 - no usable map: logged, the rest is recorded
                 self.logger.log_warn(self.name, f"no /map channel: {e}")
                 return
             ch = self._writer.register_channel(

@@ -279,7 +279,7 @@ class FoxgloveThread(
 
                 self._world = map_from_config(self.config)
                 self._map_channel = self._typed_channel("/map", SceneUpdate)
-            except Exception as e:  # a broken map file: serve the rest
+            except Exception as e:  # noqa: BLE001 - a broken map file: logged, the rest is served
                 self.logger.log_warn(self.name, f"no /map channel: {e}")
         self.tf_listener.add_listener(self._on_tf)
         self._log_sink = self.logger.logger
@@ -295,7 +295,7 @@ class FoxgloveThread(
         if ch is not None and ch.has_sinks():
             try:
                 ch.log(log_message(record).encode(), log_time=time_to_ns(record.time))
-            except Exception:  # never let the log path raise into the logger
+            except Exception:  # noqa: BLE001 - the log path must never raise into the logger
                 return
 
     def _matches(self, type_name: str, ident: str) -> bool:
@@ -385,7 +385,7 @@ class FoxgloveThread(
             try:
                 self._deliver(topic, encoding, data)
                 self.messages_received += 1
-            except Exception as e:  # a client's bad message must not stop the loop
+            except Exception as e:  # noqa: BLE001 - a client's bad message: logged, the loop goes on
                 self.logger.log_warn(self.name, f"client message on {topic!r} dropped: {e}")
 
     def _deliver(self, topic: str, encoding: str, data: bytes) -> None:

@@ -143,7 +143,7 @@ class PlanningThread(Thread, LoggingAspect):
             used = planner.add_obstacles(req.obstacles)
         try:
             result = planner.plan(req.start, req.goal)
-        except Exception as e:  # a bug in the planner must not end the thread
+        except Exception as e:  # noqa: BLE001 - a planner bug: logged, answered as a failed plan
             self.logger.log_error(self.name, f"planning failed: {type(e).__name__}: {e}")
             result = PlanResult(False, reason=f"planning failed: {type(e).__name__}")
         with self._cond:

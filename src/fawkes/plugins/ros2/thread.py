@@ -305,7 +305,7 @@ class Ros2Thread(
         while not self._stop.is_set():
             try:
                 executor.spin_once(timeout_sec=SPIN_TIMEOUT)
-            except Exception as e:  # the context went down under us, or a callback bug
+            except Exception as e:  # noqa: BLE001 - the context went down, or a callback bug: logged
                 if self._stop.is_set():
                     break
                 self.logger.log_error(self.name, "ROS 2 executor: %s", e)
