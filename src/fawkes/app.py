@@ -13,7 +13,7 @@ import logging
 import threading
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes._logroute import routed_to
 from fawkes.aspect.aspect import AspectManager
@@ -53,6 +53,7 @@ from fawkes.mainloop.thread_manager import ThreadManager
 from fawkes.plugin.manager import PluginManager, PluginManagerStatistics
 
 if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
     from fawkes.net.hub import NetworkHub
 
 __all__ = ["Application", "ApplicationState", "ApplicationStatistics"]
@@ -63,7 +64,7 @@ _EXECUTOR_PATH = "/fawkes/mainapp/executor"
 _EXECUTORS = ("threaded", "inline")
 
 
-def _origin(config: Any, path: str) -> str:
+def _origin(config: ConfigReader, path: str) -> str:
     """Where ``config`` got the value at ``path`` (file:line, database), for error messages."""
     origin = getattr(config, "origin", None)
     if callable(origin):
@@ -134,12 +135,12 @@ class Application:
 
     def __init__(
         self,
-        config: Any = None,
+        config: Configuration | None = None,
         blackboard: BlackBoard | None = None,
         *,
         capture_log: bool = False,
     ) -> None:
-        self.config: Any = config if config is not None else Configuration()
+        self.config: Configuration = config if config is not None else Configuration()
         # Values that would fail later with a raw exception are checked before anything
         # (log targets, threads, sockets) exists, so a bad file leaves nothing to clean up.
         self._check_executor()
@@ -177,7 +178,7 @@ class Application:
         try:
             if not self.config.get_value("/fawkes/network/enable", False):
                 return None
-            from fawkes.net.hub import NetworkHub  # the network sits above the application
+            from fawkes.net.hub import NetworkHub  # lazy: Zenoh is an optional extra
 
             return NetworkHub(self)
         except Exception as e:  # noqa: BLE001 - the network is optional: any failure to build it is logged, the app runs without
@@ -215,7 +216,7 @@ class Application:
             ConfigTypeMismatchError: If the value is of another type; the message names
                 the file (or database) and the key.
         """
-        value = self.config.get_value(key, [])
+        value: object = self.config.get_value(key, [])
         if isinstance(value, str):
             value = [value]
         if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
@@ -224,7 +225,7 @@ class Application:
                 f"directories (strings), got {value!r}",
                 path=key,
             )
-        return [Path(v).expanduser() for v in value]
+        return [Path(v).expanduser() for v in value if isinstance(v, str)]
 
     def _check_executor(self) -> None:
         """Refuse an unknown ``/fawkes/mainapp/executor`` before anything starts.
@@ -310,7 +311,7 @@ class Application:
                 self.network.stop()
             except Exception:  # noqa: BLE001 - stop() takes everything apart: logged, the rest still stops
                 _log.exception("stopping the network hub failed")
-        if self._own_blackboard and isinstance(self.blackboard, LocalBlackBoard):
+        if self._own_blackboard:
             self.blackboard.close_all()
         self.logger.close()
 

@@ -53,10 +53,11 @@ import re
 import threading
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import zenoh
 
+from fawkes import _names
 from fawkes.errors import ConfigError, NetworkError
 from fawkes.net._server import BlackBoardServer
 from fawkes.net.frames import encode_json
@@ -71,7 +72,8 @@ from fawkes.net.session import (
 )
 
 if TYPE_CHECKING:
-    from fawkes.app import Application
+    from fawkes.config.reader import ConfigReader
+    from fawkes.control.handlers import ControlTarget
     from fawkes.logging.record import LogRecord
     from fawkes.net.control import ControlService
 
@@ -130,7 +132,7 @@ def local_endpoint(instance: str, directory: Path | None = None) -> str:
     """
     from fawkes.control import paths
 
-    paths.check_instance_name(instance)
+    _names.check_instance_name(instance)
     d = directory if directory is not None else paths.runtime_dir()
     path = d / f"{instance}{LOCAL_SUFFIX}"
     if len(os.fsencode(path)) > paths.MAX_SOCKET_PATH:
@@ -141,16 +143,16 @@ def local_endpoint(instance: str, directory: Path | None = None) -> str:
     return f"unixsock-stream/{path}"
 
 
-def _strings(config: Any, path: str, default: tuple[str, ...]) -> list[str]:
-    value = config.get_value(path, list(default))
+def _strings(config: ConfigReader, path: str, default: tuple[str, ...]) -> list[str]:
+    value: object = config.get_value(path, list(default))
     if isinstance(value, str):
         value = [v.strip() for v in value.split(",") if v.strip()]
     if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
         raise ConfigError(f"{path} must be a list of endpoint strings, got {value!r}", path=path)
-    return list(value)
+    return [str(v) for v in value]
 
 
-def _string(config: Any, path: str) -> str | None:
+def _string(config: ConfigReader, path: str) -> str | None:
     value = config.get_value(path, None)
     if value is None or value == "":
         return None
@@ -159,7 +161,7 @@ def _string(config: Any, path: str) -> str | None:
     return value
 
 
-def _bool(config: Any, path: str, default: bool) -> bool:
+def _bool(config: ConfigReader, path: str, default: bool) -> bool:
     value = config.get_value(path, default)
     if not isinstance(value, bool):
         raise ConfigError(f"{path} must be true or false, got {value!r}", path=path)
@@ -173,7 +175,7 @@ class NetworkSettings:
         ConfigError: If a value is unusable.
     """
 
-    def __init__(self, config: Any) -> None:
+    def __init__(self, config: ConfigReader) -> None:
         name = config.get_value("/fawkes/instance_name", "") or default_instance_name()
         try:
             self.instance = Keys(str(name)).instance
@@ -205,11 +207,9 @@ class NetworkSettings:
         self.read_only = _bool(config, f"{_PREFIX}/read_only", False)
         file = config.get_value(f"{_PREFIX}/zenoh_config_file", "")
         self.config_file: str | None = str(file) if file else None
-        self.extra: dict[str, Any] = {}
-        search = getattr(config, "search", None)
-        if callable(search):
-            for entry in search(_ZENOH_PREFIX):
-                self.extra[entry.path[len(_ZENOH_PREFIX) :]] = entry.value
+        self.extra: dict[str, object] = {}
+        for entry in config.search(_ZENOH_PREFIX):
+            self.extra[entry.path[len(_ZENOH_PREFIX) :]] = entry.value
         self.auth_user = _string(config, f"{_AUTH}/user")
         self.auth_password = _string(config, f"{_AUTH}/password")
         if (self.auth_user is None) != (self.auth_password is None):
@@ -258,8 +258,8 @@ class NetworkSettings:
         """The local socket's endpoint (``unixsock-stream/<runtime dir>/<instance>.zenoh``)."""
         return local_endpoint(self.instance)
 
-    def _auth_extra(self) -> dict[str, Any]:
-        extra: dict[str, Any] = {}
+    def _auth_extra(self) -> dict[str, object]:
+        extra: dict[str, object] = {}
         if self.auth_user is not None:
             extra["transport/auth/usrpwd/user"] = self.auth_user
             extra["transport/auth/usrpwd/password"] = self.auth_password
@@ -271,7 +271,7 @@ class NetworkSettings:
             extra["transport/link/tls/enable_mtls"] = self.mtls
         return extra
 
-    def access_control(self) -> dict[str, Any]:
+    def access_control(self) -> dict[str, object]:
         """The Zenoh access-control list of the network session (ingress from remote peers).
 
         Remote sessions may not publish on the keys only the hub publishes (data frames,
@@ -386,14 +386,16 @@ class NetworkHub:
     """The Zenoh presence of one :class:`~fawkes.app.Application`.
 
     Args:
-        app: The application whose blackboard, log and control it serves.
+        app: The services it serves: blackboard, log and control (an Application; the
+            network sits below the application and takes its services, see
+            :class:`~fawkes.control.ControlTarget`).
         settings: The settings (default: read from ``app.config``).
 
     Raises:
         ConfigError: If the network configuration is unusable.
     """
 
-    def __init__(self, app: Application, settings: NetworkSettings | None = None) -> None:
+    def __init__(self, app: ControlTarget, settings: NetworkSettings | None = None) -> None:
         self.app = app
         self.settings = settings or NetworkSettings(app.config)
         self.keys = Keys(self.settings.instance)

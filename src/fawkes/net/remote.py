@@ -30,8 +30,8 @@ threads: it never keeps a script from ending).
 from __future__ import annotations
 
 import base64
+import builtins
 import logging
-import struct
 import threading
 import time
 import uuid
@@ -42,10 +42,9 @@ from typing import TYPE_CHECKING, Any
 
 import zenoh
 
-from fawkes._context import current_owner_name
-from fawkes.blackboard.blackboard import BlackBoard, check_names
+from fawkes.blackboard.core import BlackBoardCore, EventList, resolve_type
 from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
-from fawkes.blackboard.notifier import ListenerRegistry, call_safely
+from fawkes.blackboard.notifier import call_safely
 from fawkes.clock.clock import Clock
 from fawkes.clock.time import Time
 from fawkes.errors import (
@@ -55,7 +54,9 @@ from fawkes.errors import (
     NetworkError,
     WriterActiveError,
 )
+from fawkes.interface.binding import InstanceBinding, mediator_of
 from fawkes.interface.interface import Interface
+from fawkes.interface.layout import TIMESTAMP
 from fawkes.net._errors import remote_error
 from fawkes.net._mirror import RemoteShared
 from fawkes.net._worker import Worker
@@ -78,13 +79,13 @@ if TYPE_CHECKING:
 __all__ = ["CLIENT_LEASE_MS", "RemoteBlackBoard"]
 
 _log = logging.getLogger("fawkes.net")
-_TS = struct.Struct("=qq")
+_TS = TIMESTAMP
 
 #: Lease of a remote blackboard's link: a silent connection is given up after this long.
 CLIENT_LEASE_MS = 1000
 
 
-class RemoteBlackBoard(ListenerRegistry, BlackBoard):
+class RemoteBlackBoard(BlackBoardCore):
     """The blackboard of the fawkes instance ``instance``, reached at ``endpoint``.
 
     Args:
@@ -116,11 +117,9 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
         self.timeout = float(timeout)
         self.keys = Keys(instance)
         self.client_id = uuid.uuid4().hex
-        self.clock = clock or Clock()
-        self._lock = threading.RLock()
+        super().__init__(clock)
         self._ops = threading.RLock()
         self._mirrors: dict[str, RemoteShared] = {}
-        self._init_registry()
         self._writer_tokens: dict[str, zenoh.LivelinessToken] = {}
         self._alive = threading.Event()
         self._seen = False
@@ -237,6 +236,13 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
         """Close every instance and disconnect (``close()`` with no argument)."""
         self.close()
 
+    def close_all(self) -> None:
+        """Close every instance opened here (the connection stays)."""
+        with self._lock:
+            instances = [i for m in self._mirrors.values() for i in m.instances()]
+        for iface in instances:
+            self._close_instance(iface)
+
     def __enter__(self) -> RemoteBlackBoard:
         return self
 
@@ -293,7 +299,7 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
             with self._lock:
                 for m in self._mirrors.values():
                     for i in m.instances():
-                        i._valid = False
+                        InstanceBinding.of(i).lose()
             return
         self._present = True
         if self._seen and not self._alive.is_set():
@@ -312,7 +318,7 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
             for m in mirrors:
                 m.seq = 0
                 for iface in m.instances():
-                    if iface._valid or not self._present:
+                    if iface.is_valid() or not self._present:
                         continue
                     try:
                         self._reopen(m, iface)
@@ -326,21 +332,22 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
 
     def _reopen(self, m: RemoteShared, iface: Interface) -> None:
         data = None
-        if iface._writer:
+        writer = iface.is_writer()
+        if writer:
             with m.lock:
                 data = base64.b64encode(bytes(m.data)).decode("ascii")
-        reply = self._open_request(m, iface._id, iface._owner, iface._writer, data)
+        reply = self._open_request(m, iface.id(), iface.owner(), writer, data)
         with self._lock:
-            old = iface._serial
-            iface._serial = uuid.UUID(hex=reply["serial"])
+            old = iface.serial()
+            serial = uuid.UUID(hex=reply["serial"])
             if iface is m.writer:
-                m.writer_serial = iface._serial.bytes
-            iface._mem_serial = m.mem_serial = int(reply["mem_serial"])
-            if not iface._writer:  # the next read() reports what changed meanwhile
+                m.writer_serial = serial.bytes
+            m.mem_serial = int(reply["mem_serial"])
+            if not writer:  # the next read() reports what changed meanwhile
                 self._take_data(m, reply, force=True)
             m.set_state(int(reply["seq"]), reply["state"])
-            iface._valid = True
-        _log.debug("network: re-opened %s (serial %s -> %s)", iface.uid(), old, iface._serial)
+            InstanceBinding.of(iface).restore(serial, m.mem_serial)
+        _log.debug("network: re-opened %s (serial %s -> %s)", iface.uid(), old, serial)
 
     # ================================================================== requests
 
@@ -401,13 +408,6 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
 
     # ================================================================== opening
 
-    def _resolve(self, type_: type[Interface] | str) -> type[Interface]:
-        if isinstance(type_, str):
-            return self.interface_types.get(type_)
-        if isinstance(type_, type) and issubclass(type_, Interface) and type_._hash:
-            return type_
-        raise TypeError(f"expected an interface class or type name, got {type_!r}")
-
     def _check_usable(self) -> None:
         if self._closed:
             raise NetworkError(f"remote blackboard of {self.instance!r} is closed")
@@ -446,22 +446,26 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
             return m, True
 
     def _open(
-        self, type_: type[Interface] | str, ident: str, owner: str | None, writer: bool
+        self, cls: type[Interface], ident: str, owner_name: str, writer: bool, events: EventList
     ) -> Interface:
-        if isinstance(type_, str):
-            check_names(type_, ident)
-        cls = self._resolve(type_)
-        check_names(cls.type_name(), ident)
-        owner_name = owner if owner is not None else current_owner_name()
+        """Open ``cls::ident`` on the serving instance (listeners hear of it from there).
+
+        Raises:
+            WriterActiveError: If the interface has a writer there (local or remote).
+            InterfaceVersionMismatchError: If the serving side has another definition.
+            InterfaceNotFoundError: If the type is unknown on the serving side.
+            NetworkError: If the serving instance is not reachable.
+        """
         with self._ops:
             self._check_usable()
             m, new = self._mirror(cls, ident)
             try:
                 if writer and m.writer is not None:
+                    w = m.writer.owner()
                     raise WriterActiveError(
-                        f"interface {m.uid} already has a writer (owner '{m.writer._owner}')",
+                        f"interface {m.uid} already has a writer (owner '{w}')",
                         uid=m.uid,
-                        writer=m.writer._owner,
+                        writer=w,
                     )
                 reply = self._open_request(m, ident, owner_name, writer)
             except BaseException:
@@ -473,11 +477,12 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
                 self._take_data(m, reply, force=new)
                 m.set_state(int(reply["seq"]), reply["state"])
                 iface = cls()
-                iface._serial = uuid.UUID(hex=reply["serial"])
-                iface._bind(m, ident, writer, owner_name)
+                InstanceBinding.open(
+                    iface, m, ident, writer, owner_name, uuid.UUID(hex=reply["serial"])
+                )
                 if writer:
                     m.writer = iface
-                    m.writer_serial = iface._serial.bytes
+                    m.writer_serial = iface.serial().bytes
                     m.write_pub = self._session.declare_publisher(
                         self.keys.iface("write", m.type_name, ident),
                         congestion_control=zenoh.CongestionControl.BLOCK,
@@ -491,47 +496,14 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
                     m.readers.append(iface)
             return iface
 
-    def open_for_writing(  # type: ignore[override]
-        self, type: type[Interface] | str, id: str, owner: str | None = None
-    ) -> Interface:
-        """Open the (remote) writing instance of ``type::id`` on the serving instance.
-
-        Raises:
-            WriterActiveError: If the interface has a writer there (local or remote).
-            InterfaceVersionMismatchError: If the serving side has another definition.
-            InterfaceNotFoundError: If ``type`` is unknown here or on the serving side.
-            NetworkError: If the serving instance is not reachable.
-        """
-        return self._open(type, id, owner, True)
-
-    def open_for_reading(  # type: ignore[override]
-        self, type: type[Interface] | str, id: str, owner: str | None = None
-    ) -> Interface:
-        """Open a reading instance of ``type::id`` on the serving instance (created if missing).
-
-        Raises:
-            InterfaceVersionMismatchError: If the serving side has another definition.
-            InterfaceNotFoundError: If ``type`` is unknown here or on the serving side.
-            NetworkError: If the serving instance is not reachable.
-        """
-        return self._open(type, id, owner, False)
-
-    def open_multiple_for_reading(
-        self, type_pattern: str, id_pattern: str = "*", owner: str | None = None
-    ) -> list[Interface]:
-        """Open a reader for each existing served interface matching both patterns (all or none).
-
-        Types unknown on this side raise ``InterfaceNotFoundError`` (nothing stays open).
-        """
-        opened: list[Interface] = []
-        try:
-            for info in self.list(type_pattern, id_pattern):
-                opened.append(self.open_for_reading(info.type, info.id, owner))
-        except BaseException:
-            for iface in opened:
-                self._close_instance(iface)
-            raise
-        return opened
+    def _open_targets(
+        self, type_pattern: str, id_pattern: str
+    ) -> builtins.list[tuple[type[Interface], str]]:
+        """Every served interface matching the patterns; types unknown here raise."""
+        return [
+            (resolve_type(i.type, self.interface_types), i.id)
+            for i in self.list(type_pattern, id_pattern)
+        ]
 
     # ================================================================== closing
 
@@ -539,18 +511,17 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
         """Forget ``iface`` locally (caller holds no lock)."""
         with self._lock:
             m.drop_instance(iface)
+            binding = InstanceBinding.of(iface)
             if iface is m.writer:
                 with m.lock:
                     m.writer = None
                     m.writer_serial = b""
-                    if iface._msgq is not None:
-                        iface._msgq.flush()
+                    binding.close()
                 undeclare(self._writer_tokens.pop(m.uid, None), m.write_pub)
                 m.write_pub = None
             else:
                 m.readers = [r for r in m.readers if r is not iface]
-            iface._valid = False
-            iface._msgq = None
+                binding.close()
 
     def _forget(self, m: RemoteShared) -> None:
         with self._lock:
@@ -559,18 +530,18 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
                 m.undeclare()
 
     def _close_instance(self, iface: Interface) -> None:
-        m = iface._m
+        m = mediator_of(iface)
         if not isinstance(m, RemoteShared) or self._mirrors.get(m.uid) is not m:
-            if iface._valid:
+            if iface.is_valid():
                 raise InterfaceInvalidError(
-                    f"{iface._uid} is not an instance of this remote blackboard", uid=iface._uid
+                    f"{iface.uid()} is not an instance of this remote blackboard", uid=iface.uid()
                 )
             return
         with self._ops:
             if all(i is not iface for i in m.instances()):
                 return
-            serial = iface._serial
-            was_valid = iface._valid
+            serial = iface.serial()
+            was_valid = iface.is_valid()
             self._drop(m, iface)
             if was_valid and self._alive.is_set():
                 try:
@@ -578,7 +549,7 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
                         "close", {"client": self.client_id, "serial": serial.hex, "zid": self.zid}
                     )
                 except FawkesError as e:
-                    _log.warning("network: closing %s remotely failed: %s", iface._uid, str(e))
+                    _log.warning("network: closing %s remotely failed: %s", iface.uid(), str(e))
             self._forget(m)
 
     # ================================================================== listing
@@ -668,8 +639,8 @@ class RemoteBlackBoard(ListenerRegistry, BlackBoard):
     # ================================================================== listeners
 
     def _entries_of(self, iface: Interface) -> RemoteShared | None:
-        m = self._mirrors.get(iface._uid)
-        if m is None or iface._m is not m or all(i is not iface for i in m.instances()):
+        m = self._mirrors.get(iface.uid())
+        if m is None or mediator_of(iface) is not m or all(i is not iface for i in m.instances()):
             return None
         return m
 

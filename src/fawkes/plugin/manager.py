@@ -30,7 +30,7 @@ import logging
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
 from fawkes._logroute import LogRoute, current_route, hand_down, routed_to
 from fawkes.core.thread import Thread
@@ -47,6 +47,9 @@ from fawkes.mainloop.mainloop import config_time
 from fawkes.mainloop.thread_manager import AbandonedThread, ThreadManager
 from fawkes.plugin.loader import PluginLoader, check_plugin_name
 from fawkes.plugin.plugin import Plugin, PluginInfo
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = ["PluginListener", "PluginManager", "PluginManagerStatistics", "PluginStatus"]
 
@@ -125,7 +128,7 @@ def _split(names: str | Sequence[str]) -> list[str]:
 class _Bounded:
     """Runs one step of a load in a worker thread; the caller waits at most a time limit."""
 
-    def __init__(self, fn: Callable[[], Any]) -> None:
+    def __init__(self, fn: Callable[[], object]) -> None:
         self.fn = fn
         self.result: Any = None
         self.error: BaseException | None = None
@@ -145,7 +148,7 @@ class PluginManager:
 
     Args:
         thread_manager: Initialises and finalises the plugins' threads.
-        config: The configuration (``get_value``; meta plugins and plugin paths).
+        config: What it reads meta plugins from (a ``Configuration``), or None.
         gap: Runs a function between main-loop iterations.
 
     Attributes:
@@ -157,8 +160,8 @@ class PluginManager:
     def __init__(
         self,
         thread_manager: ThreadManager,
-        config: Any = None,
-        gap: Callable[[Callable[[], Any]], Any] | None = None,
+        config: ConfigReader | None = None,
+        gap: Callable[[Callable[[], object]], object] | None = None,
     ) -> None:
         self._tm = thread_manager
         self._config = config
@@ -166,7 +169,7 @@ class PluginManager:
         self._gap = gap or (lambda fn: fn())
         self._lock = threading.RLock()
         self._loaded: dict[str, _Loaded] = {}
-        self._listeners: list[Any] = []
+        self._listeners: list[object] = []
         self._failures: dict[str, str] = {}
         self._op_lock = threading.RLock()
         self._op_workers: set[int] = set()
@@ -204,7 +207,7 @@ class PluginManager:
         return members
 
     def _meta_names(self) -> list[str]:
-        if self._config is None or not hasattr(self._config, "search"):
+        if self._config is None:
             return []
         try:
             entries = self._config.search(META_PREFIX)
@@ -273,12 +276,12 @@ class PluginManager:
 
     # ------------------------------------------------------------------ listeners
 
-    def add_listener(self, listener: Any) -> None:
+    def add_listener(self, listener: object) -> None:
         """Tell ``listener`` (``plugin_loaded(name)``/``plugin_unloaded(name)``) of changes."""
         with self._lock:
             self._listeners.append(listener)
 
-    def remove_listener(self, listener: Any) -> None:
+    def remove_listener(self, listener: object) -> None:
         """Stop telling ``listener``."""
         with self._lock:
             self._listeners = [li for li in self._listeners if li is not listener]

@@ -315,7 +315,7 @@ class Hub:
             bb.close(extra)
         return opened[0] if opened else None
 
-    def _fan_out(self, uid: str, message: dict[str, Any]) -> None:
+    def _fan_out(self, uid: str, message: dict[str, object]) -> None:
         for c in self._clients:
             if uid in c.uids:
                 c.push("data:" + uid, message)
@@ -347,7 +347,7 @@ class Hub:
         want = any(c.log_level is not None for c in self._clients)
         if want == self._log_on:
             return
-        logger = getattr(self._services.logger, "logger", self._services.logger)
+        logger = self._services.root_logger()
         self._log_on = want
         try:
             if want:
@@ -364,7 +364,7 @@ class Hub:
         The listener is registered before the cache is read, so a record logged meanwhile
         is in both; the cache target and the listener get the same ``LogRecord`` object.
         """
-        logger = getattr(self._services.logger, "logger", self._services.logger)
+        logger = self._services.root_logger()
         cache = getattr(logger, "cache_target", None)
         records = cache.records(n, min_level=client.log_level) if cache is not None else []
         client.logs = []
@@ -399,7 +399,7 @@ class Hub:
         for c in clients:
             c.push("stats", message)
 
-    def _interfaces_message(self) -> tuple[bool, dict[str, Any]]:
+    def _interfaces_message(self) -> tuple[bool, dict[str, object]]:
         from fawkes.webview.api_blackboard import info_dict
 
         owner = self._services.owner

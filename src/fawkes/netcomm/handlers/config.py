@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import logging
 import threading
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes.netcomm.config_messages import (
     SET_TYPE,
@@ -37,6 +37,7 @@ from fawkes.netcomm.handler import FawkesNetworkHandler
 from fawkes.netcomm.ids import ComponentId, ConfigMsg
 
 if TYPE_CHECKING:
+    from fawkes.config.configuration import Configuration
     from fawkes.config.values import ConfigEntry
     from fawkes.netcomm.server import FawkesNetworkServer
 
@@ -87,7 +88,7 @@ class ConfigNetworkHandler(FawkesNetworkHandler):
     component_id = _CID
     prefix = ""
 
-    def __init__(self, config: Any, server: FawkesNetworkServer) -> None:
+    def __init__(self, config: Configuration, server: FawkesNetworkServer) -> None:
         self._config = config
         self._server = server
         self._subscribers: frozenset[int] = frozenset()
@@ -148,7 +149,7 @@ class ConfigNetworkHandler(FawkesNetworkHandler):
         type_name, default = SET_TYPE[msgid]
         msg = ConfigValueMessage.decode_typed(payload, type_name, "config set")
         method = f"set_{'default_' if default else ''}{type_name}{'s' if msg.is_list else ''}"
-        value: Any = list(msg.value) if msg.is_list else msg.value
+        value: object = list(msg.value) if msg.is_list else msg.value
         try:
             getattr(self._config, method)(msg.path, value)
         except Exception as e:  # noqa: BLE001 - a client's request: logged, answered as invalid
