@@ -332,7 +332,7 @@ class Channel:
                 except NetworkError as exc:
                     _log.error("channel %s: %s; closing", self.name, exc)
                     return
-                except Exception:
+                except Exception:  # noqa: BLE001 - frame handler boundary: logged, the channel goes on
                     _log.exception("channel %s: handling a frame failed", self.name)
         finally:
             with self._lock:
@@ -345,7 +345,7 @@ class Channel:
                 self._sock.shutdown(socket.SHUT_RDWR)
             try:
                 self._on_close()
-            except Exception:
+            except Exception:  # noqa: BLE001 - close handler boundary: logged
                 _log.exception("channel %s: close handler failed", self.name)
 
     def _complete(self, payload: bytearray) -> None:

@@ -83,7 +83,6 @@ from fawkes.errors import (
     NetworkError,
     SharedMemoryError,
 )
-from fawkes.interface import registry
 from fawkes.interface.binding import forward_message, mark_relayed
 from fawkes.interface.builder import build_interface_class
 from fawkes.interface.interface import Interface
@@ -259,7 +258,7 @@ class _Session:
                     reply = self._request(req)
             except (FawkesError, ValueError, TypeError) as exc:
                 reply = error_reply(exc)
-            except Exception as exc:  # a bug or a listener's fault: answer, do not hang
+            except Exception as exc:  # noqa: BLE001 - a bug or a listener's fault: logged and answered, do not hang
                 _log.exception("worker %s: request %r failed", self.name, req.get("op"))
                 reply = error_reply(SharedMemoryError(f"{type(exc).__name__}: {exc}"))
             self.channel.reply(rid, reply)
@@ -522,7 +521,7 @@ class _Session:
             for h in handles:
                 try:
                     self._close_inst(h)
-                except Exception:
+                except Exception:  # noqa: BLE001 - cleanup of a worker: logged, the rest still close
                     _log.exception("worker %s: closing an instance failed", self.name)
             for slot in list(self.slots.values()):  # none left normally
                 slot.block.unlink()
@@ -610,7 +609,7 @@ class SharedMemoryHost:
             cls = self._classes.get(key)
         if cls is not None:
             return cls
-        known = registry.resolve(type_name)
+        known = self.blackboard.interface_types.resolve(type_name)
         if known is not None and known.hash() == hash_:
             return known
         if definition is None:

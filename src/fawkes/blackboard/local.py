@@ -33,7 +33,6 @@ from fawkes.errors import (
     InterfaceVersionMismatchError,
     WriterActiveError,
 )
-from fawkes.interface import registry
 from fawkes.interface.binding import InstanceBinding
 from fawkes.interface.interface import Interface
 from fawkes.interface.layout import TIMESTAMP
@@ -102,7 +101,7 @@ class LocalBlackBoard(BlackBoardCore):
     def _resolve(self, type_: type[Interface] | str, ident: str) -> type[Interface]:
         if isinstance(type_, str):
             check_names(type_, ident)
-            if registry.resolve(type_) is None:
+            if self.interface_types.resolve(type_) is None:
                 # an existing interface of a type the registry does not know (a plugin's
                 # own class) can still be opened by name: with the class it was created with
                 rec = self._ifaces.get(f"{type_}::{ident}")

@@ -72,7 +72,6 @@ from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
 from fawkes.blackboard.notifier import call_safely
 from fawkes.clock.clock import Clock
 from fawkes.errors import InterfaceInvalidError, NetworkError, SharedMemoryError
-from fawkes.interface import registry
 from fawkes.interface.binding import InstanceBinding, mark_enqueued, mark_relayed
 from fawkes.interface.interface import Interface
 
@@ -370,7 +369,7 @@ class SharedMemoryBlackBoard(BlackBoardCore):
     # ================================================================== opening
 
     def _resolve(self, type_: type[Interface] | str, ident: str) -> type[Interface]:
-        if isinstance(type_, str) and registry.resolve(type_) is None:
+        if isinstance(type_, str) and self.interface_types.resolve(type_) is None:
             rec = self._recs.get(f"{type_}::{ident}")
             if rec is not None:
                 return rec.cls
@@ -456,7 +455,7 @@ class SharedMemoryBlackBoard(BlackBoardCore):
         out = []
         for info in self.list(type_pattern, id_pattern):
             rec = self._recs.get(info.uid)
-            cls = rec.cls if rec is not None else resolve_type(info.type)
+            cls = rec.cls if rec is not None else resolve_type(info.type, self.interface_types)
             out.append((cls, info.id))
         return out
 
@@ -614,7 +613,7 @@ class SharedMemoryBlackBoard(BlackBoardCore):
                     self._on_message(payload)
             except NetworkError as exc:
                 _log.error("shared-memory blackboard: bad frame from the main process: %s", exc)
-            except Exception:
+            except Exception:  # noqa: BLE001 - event handler boundary: logged, the worker goes on
                 _log.exception("shared-memory blackboard: handling an event failed")
 
     def _on_data(self, slot: int, changed: bool) -> None:

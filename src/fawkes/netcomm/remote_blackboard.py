@@ -47,7 +47,6 @@ from fawkes.errors import (
     InterfaceVersionMismatchError,
     NetworkError,
 )
-from fawkes.interface import registry
 from fawkes.interface.binding import InstanceBinding, mediator_of
 from fawkes.interface.interface import Interface
 from fawkes.netcomm._event_thread import EventThread
@@ -192,7 +191,7 @@ class FawkesRemoteBlackBoard(BlackBoardCore):
                     self._request_open(
                         type(iface), iface.id(), iface.owner(), iface.is_writer(), reuse=iface
                     )
-                except Exception as e:
+                except Exception as e:  # noqa: BLE001 - re-open after a reconnect: logged, retried later
                     _log.info("re-opening %s after reconnecting failed: %s", iface.uid(), e)
                     failed.append(iface)
             self._table.put_back(failed)
@@ -294,7 +293,7 @@ class FawkesRemoteBlackBoard(BlackBoardCore):
         """Every remote interface matching the patterns (its hash checked against ours)."""
         targets: builtins.list[tuple[type[Interface], str]] = []
         for info in self.list(type_pattern, id_pattern):
-            cls = registry.get(info.type)
+            cls = self.interface_types.get(info.type)
             if cls.hash() != info.hash:
                 raise InterfaceVersionMismatchError(
                     f"{info.uid} has hash {info.hash_printable} on the server, "

@@ -152,9 +152,7 @@ def open_existing_reader(blackboard: Any, info: Any, owner: str | None = None) -
     """
     import importlib
 
-    from fawkes.interface import registry
-
-    cls = registry.resolve(info.type)
+    cls = blackboard.interface_types.resolve(info.type)
     if cls is not None and cls.hash() != info.hash:
         bundled = getattr(importlib.import_module("fawkes.interfaces"), info.type, None)
         if bundled is not None and bundled.hash() == info.hash:
@@ -311,7 +309,7 @@ class BBLoggerThread(
                 from fawkes.plugins._demo.map import map_from_config
 
                 scene = map_scene(map_from_config(self.config), self.clock.now())
-            except Exception as e:  # no usable map: record the rest
+            except Exception as e:  # noqa: BLE001 - no usable map: logged, the rest is recorded
                 self.logger.log_warn(self.name, f"no /map channel: {e}")
                 return
             ch = self._writer.register_channel(
