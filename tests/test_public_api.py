@@ -61,7 +61,7 @@ SPEC_NAMES = {
         "SharedMemoryBlackBoard",
         "SharedMemoryHost",
     ],
-    "fawkes.core": ["Thread", "OpMode", "SyncPointManager"],
+    "fawkes.core": ["Thread", "OpMode", "SyncPointManager", "Service", "ServiceStatistics"],
     "fawkes.mainloop": ["WakeupHook", "AbandonedThread"],
     "fawkes.clock": ["Time"],
     "fawkes.config": ["Configuration", "ConfigReader"],

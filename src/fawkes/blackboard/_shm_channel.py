@@ -34,6 +34,7 @@ import time
 from collections.abc import Callable
 from typing import Any, Final
 
+from fawkes._service import Service
 from fawkes._wire import MAX_FRAME_SIZE, decode_json, encode_json
 from fawkes.errors import NetworkError, SharedMemoryError
 
@@ -132,8 +133,8 @@ class Channel:
         self._closed = False
         self._rids = itertools.count(1)
         self._waiting: dict[int, _Pending] = {}
-        self._reader = threading.Thread(target=self._read_loop, name=f"{name}-rx", daemon=True)
-        self._flusher: threading.Thread | None = None
+        self._reader = Service(f"{name}-rx", self._read_loop)
+        self._flusher: Service | None = None
 
     def start(self) -> None:
         """Start the receiving thread."""
@@ -218,9 +219,7 @@ class Channel:
 
     def _kick(self) -> None:
         if self._flusher is None:
-            self._flusher = threading.Thread(
-                target=self._flush_loop, name=f"{self.name}-tx", daemon=True
-            )
+            self._flusher = Service(f"{self.name}-tx", self._flush_loop)
             self._flusher.start()
         self._wake.notify()
 
@@ -370,11 +369,9 @@ class Channel:
             self._wake.notify_all()
         with contextlib.suppress(OSError):
             self._sock.shutdown(socket.SHUT_RDWR)
-        me = threading.current_thread()
-        if self._reader.is_alive() and self._reader is not me:
-            self._reader.join(timeout)
+        self._reader.join(timeout)  # not from its own thread (Service.join returns then)
         flusher = self._flusher
-        if flusher is not None and flusher is not me:
+        if flusher is not None:
             flusher.join(timeout)
         self._sock.close()
 

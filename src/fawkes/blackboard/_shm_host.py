@@ -40,6 +40,7 @@ segments are unlinked.
 from __future__ import annotations
 
 import contextlib
+import functools
 import itertools
 import logging
 import os
@@ -50,6 +51,7 @@ import uuid
 from pathlib import Path
 from typing import Any, Final
 
+from fawkes._service import Service
 from fawkes._wire import decode_json, decode_message, encode_message
 from fawkes.blackboard._shm_block import (
     FLAG_HAS_WRITER,
@@ -591,7 +593,7 @@ class SharedMemoryHost:
         self.max_instances = max_instances
         self._lock = threading.Lock()
         self._sessions: dict[str, _Session] = {}
-        self._listening: dict[str, tuple[socket.socket, Path, threading.Thread]] = {}
+        self._listening: dict[str, tuple[socket.socket, Path, Service]] = {}
         self._counter = itertools.count(1)
         self._classes: dict[tuple[str, bytes], type[Interface]] = {}
         self._closed = False
@@ -659,11 +661,9 @@ class SharedMemoryHost:
                     f"cannot listen on {path} for worker {name}: {exc.strerror}",
                     segment=str(path),
                 ) from None
-            t = threading.Thread(
-                target=self._accept,
-                args=(name, srv, path, token, timeout),
-                name=f"shm-accept-{name}",
-                daemon=True,
+            t = Service(
+                f"shm-accept-{name}",
+                functools.partial(self._accept, name, srv, path, token, timeout),
             )
             self._listening[name] = (srv, path, t)
         t.start()
@@ -709,8 +709,7 @@ class SharedMemoryHost:
             with contextlib.suppress(OSError):
                 srv.shutdown(socket.SHUT_RDWR)
             srv.close()
-            if t is not threading.current_thread():
-                t.join(2.0)
+            t.join(2.0)  # not from its own thread (Service.join returns then)
         if session is not None:
             session.shutdown()
 

@@ -55,6 +55,7 @@ import threading
 import uuid
 from typing import TYPE_CHECKING, Any, cast
 
+from fawkes._service import Service
 from fawkes._wire import decode_json, decode_message, encode_message
 from fawkes.blackboard._shared import SharedInterface
 from fawkes.blackboard._shm_block import (
@@ -306,9 +307,7 @@ class SharedMemoryBlackBoard(BlackBoardCore):
         self._observing = False
         self._sent: set[tuple[str, bytes]] = set()  # definitions the host has
         self._channel = Channel(sock, self._on_frame, self._on_close, f"shm-worker-{os.getpid()}")
-        self._dispatcher = threading.Thread(
-            target=self._dispatch_loop, name="shm-worker-events", daemon=True
-        )
+        self._dispatcher = Service("shm-worker-events", self._dispatch_loop)
         self._dispatcher.start()
         self._channel.start()
         try:
@@ -530,8 +529,7 @@ class SharedMemoryBlackBoard(BlackBoardCore):
         """Close the channel (the main process closes what is still open) and join threads."""
         self._channel.close()
         self._events.put(_STOP)
-        if self._dispatcher is not threading.current_thread():
-            self._dispatcher.join(2.0)
+        self._dispatcher.join(2.0)  # not from its own thread (Service.join returns then)
 
     def is_alive(self) -> bool:
         """False once the main process is gone or the channel was closed."""

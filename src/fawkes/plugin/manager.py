@@ -32,7 +32,8 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
-from fawkes._logroute import LogRoute, current_route, hand_down, routed_to
+from fawkes._logroute import LogRoute, current_route, routed_to
+from fawkes._service import Service
 from fawkes.core.thread import Thread
 from fawkes.errors import (
     CannotFinalizeThreadError,
@@ -340,9 +341,7 @@ class PluginManager:
             finally:
                 self._op_workers.discard(threading.get_ident())
 
-        worker = threading.Thread(target=work, name=f"fawkes-load-{name}", daemon=True)
-        hand_down(worker)
-        worker.start()
+        Service(f"fawkes-load-{name}", work).start()
         if not step.finished.wait(timeout):
             _log.error(
                 "plugin %s: %s did not return within %g s (%s); the load is abandoned",
