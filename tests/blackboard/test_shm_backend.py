@@ -384,3 +384,51 @@ def test_writes_while_an_event_is_pending_coalesce_but_the_last_one_arrives(
     assert _until(lambda: got and got[-1] == 500)
     assert got == sorted(got)
     main_bb.unregister_listener(lst)
+
+
+def test_two_workers_sharing_an_interface_do_not_deadlock(
+    host: SharedMemoryHost, main_bb: LocalBlackBoard, test_cls: type[Interface]
+) -> None:
+    """One worker writes while another opens and closes readers of the same interface.
+
+    Publishing a write runs the other worker's watch listener, and closing a reader fires
+    events to the writer's; neither may hold its slot lock while the other runs.
+    """
+    a = SharedMemoryBlackBoard.connect(host.accept_worker("a"))
+    b = SharedMemoryBlackBoard.connect(host.accept_worker("b"))
+    try:
+        w: Any = a.open_for_writing(test_cls, "X", owner="a-writer")
+        ra = a.open_for_reading(test_cls, "Y", owner="a-reader")
+        wb: Any = b.open_for_writing(test_cls, "Y", owner="b-writer")
+        stop = time.monotonic() + 2.0
+        errors: list[BaseException] = []
+
+        def churn() -> None:
+            try:
+                k = 0
+                while time.monotonic() < stop and k < 100_000:
+                    k += 1
+                    r = b.open_for_reading(test_cls, "X", owner="b-reader")
+                    wb.test_int = k
+                    wb.write()
+                    r.close()
+            except BaseException as exc:  # reported below
+                errors.append(exc)
+
+        t = threading.Thread(target=churn, daemon=True)
+        t.start()
+        i = 0
+        while time.monotonic() < stop and i < 1_000_000:
+            i += 1
+            w.test_int = i
+            w.write()
+            ra.read()
+        t.join(20)
+        assert not t.is_alive(), "deadlock: the churning worker never finished"
+        assert errors == []
+        r = main_bb.open_for_reading(test_cls, "X")
+        assert _until(lambda: (r.read(), r.test_int)[1] == i)
+        r.close()
+    finally:
+        a.shutdown()
+        b.shutdown()

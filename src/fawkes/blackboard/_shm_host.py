@@ -79,6 +79,7 @@ from fawkes.blackboard.interface_observer import BlackBoardInterfaceObserver
 from fawkes.errors import (
     BlackBoardOutOfMemoryError,
     FawkesError,
+    InterfaceInvalidError,
     InterfaceVersionMismatchError,
     NetworkError,
     SharedMemoryError,
@@ -95,6 +96,8 @@ _log = logging.getLogger("fawkes.blackboard.shm")
 _HANDLE = 4  # bytes of the slot handle in front of a message frame
 #: How long an accepted endpoint waits for its worker to connect.
 ACCEPT_TIMEOUT: Final = 30.0
+_WATCH_FLAGS: Final = BBIL_FLAG_DATA | BBIL_FLAG_READER | BBIL_FLAG_WRITER | BBIL_FLAG_MESSAGES
+_FENCE = threading.Lock()  # acquiring a lock is a full memory fence
 #: The most interface definitions workers may send (each one becomes a class here).
 _MAX_CLASSES: Final = 1024
 _NAME_OK = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.-")
@@ -132,8 +135,8 @@ class _Watch(BlackBoardInterfaceListener):
     def bb_interface_data_refreshed(self, iface: Interface) -> None:
         slot = self.slot
         with slot.lock:
-            if iface is not slot.anchor() or slot.writer is not None:
-                return  # the worker wrote this itself
+            if iface is not slot.anchor() or slot.writer is not None or slot.block.closed:
+                return  # the worker wrote this itself (or the slot is going away)
             iface.read()
             data = iface._data
             buf = slot.buf
@@ -167,7 +170,7 @@ class _Watch(BlackBoardInterfaceListener):
     def _member(self, iface: Interface, serial: uuid.UUID, ev: str) -> None:
         slot = self.slot
         with slot.lock:
-            if iface is not slot.anchor():
+            if iface is not slot.anchor() or slot.block.closed:
                 return
             if ev.startswith("writer"):
                 slot.block.set_flags(FLAG_HAS_WRITER if ev == "writer_added" else 0)
@@ -379,7 +382,7 @@ class _Session:
             watch.bbil_add_writer_interface(iface)
             if iface.is_writer():
                 watch.bbil_add_message_interface(iface)
-            flags = BBIL_FLAG_DATA | BBIL_FLAG_READER | BBIL_FLAG_WRITER | BBIL_FLAG_MESSAGES
+            flags = _WATCH_FLAGS
             if fresh:
                 self.bb.register_listener(watch, flags)
                 # the current data (a write after the registration is copied by the watch)
@@ -421,6 +424,9 @@ class _Session:
             return False
         slot, iface = entry
         uid = iface.uid()
+        # Slot locks are never held while the main blackboard runs listeners (open/close
+        # and write fire them): a listener of another worker's slot takes that slot's lock,
+        # and two workers sharing an interface would otherwise wait for each other.
         with slot.lock:
             slot.proxies = [p for p in slot.proxies if p is not iface]
             if slot.writer is iface:
@@ -436,21 +442,29 @@ class _Session:
                 ):
                     remove(iface)
                 if last:
-                    self.bb.unregister_listener(watch)
                     slot.watch = None
-            self.own, self.own_event = uid, False
-            try:
-                self.bb.close(iface)
-            finally:
-                self.own = ""
-            self.serials.discard(iface.serial())
+        if watch is not None:
             if last:
-                del self.slots[slot.handle]
-                del self.by_uid[uid]
+                self.bb.unregister_listener(watch)
+            else:
+                self.bb.update_listener(watch, _WATCH_FLAGS)
+        self.own, self.own_event = uid, False
+        try:
+            self.bb.close(iface)
+        finally:
+            self.own = ""
+        self.serials.discard(iface.serial())
+        if last:
+            del self.slots[slot.handle]
+            del self.by_uid[uid]
+            with slot.lock:  # a watch callback in flight sees the block closed
                 slot.block.unlink()
                 slot.block.close()
-            elif slot.writer is None and not slot.proxies[0].has_writer():
-                slot.block.set_flags(0)
+        else:
+            with slot.lock:
+                anchor = slot.anchor()
+                if slot.writer is None and anchor is not None and not anchor.has_writer():
+                    slot.block.set_flags(0)
         return self.own_event
 
     def _observe(self, on: bool) -> dict[str, Any]:
@@ -470,13 +484,17 @@ class _Session:
         if slot is None:
             return  # closed meanwhile
         slot.block.clear_pending(TO_MAIN)
-        with slot.lock:  # a fence: the flag is clear before the block is read
-            w = slot.writer
-            if w is None or not w.is_valid():
-                return
+        with _FENCE:  # the flag is clear before the block is read
+            pass
+        w = slot.writer  # used by this thread only (closing it elsewhere: invalid below)
+        if w is None or slot.block.closed:
+            return
+        try:
             slot.block.read_into(slot.buf)
             w.from_bytes(slot.buf)
-            w.write()
+            w.write()  # main listeners run here, with no slot lock held
+        except (InterfaceInvalidError, SharedMemoryError):
+            return  # the worker closed it, or went away, meanwhile
 
     def _message(self, payload: memoryview) -> None:
         """A worker's reader sent a message: enqueue it through its main-side proxy."""
@@ -487,7 +505,7 @@ class _Session:
         entry = self.instances.get(handle)
         if entry is None:
             return
-        slot, iface = entry
+        _, iface = entry
         if iface.is_writer() or frame.type_name != iface.type_name() or frame.id != iface.id():
             raise NetworkError(f"worker {self.name}: message frame for the wrong instance")
         mcls = type(iface)._messages.get(frame.message_type)
@@ -498,9 +516,7 @@ class _Session:
         msg = mcls()
         msg.from_bytes(frame.block)
         mark_relayed(msg, frame.hops, frame.sender_thread)
-        with slot.lock:
-            if not iface.is_valid():
-                return
+        if iface.is_valid():  # no slot lock: message listeners run in here
             try:  # the writer sees the id the worker's reader saw
                 forward_message(iface, msg, frame.msgid)
             except FawkesError as exc:
