@@ -90,13 +90,15 @@ def test_a_block_left_mid_write_is_a_bounded_error_and_the_next_write_heals_it(
     seq.value = 7  # as if a writer died between its two counter stores
     from fawkes.blackboard import _shm_block
 
-    old = _shm_block._TRIES
-    _shm_block._TRIES = 100  # keep the bounded retry short
+    old = _shm_block._BUSY_SECONDS
+    _shm_block._BUSY_SECONDS = 0.05  # keep the bounded wait short
+    t0 = time.monotonic()
     try:
         with pytest.raises(SharedMemoryError, match="stayed busy"):
             block.snapshot()
     finally:
-        _shm_block._TRIES = old
+        _shm_block._BUSY_SECONDS = old
+    assert time.monotonic() - t0 < 5.0
     block.write(bytes(WORDS * 8))  # a new writer continues from the next even value
     assert block.generation() == 10
     assert block.snapshot() == bytes(WORDS * 8)

@@ -53,6 +53,7 @@ import re
 import secrets
 import struct
 import threading
+import time
 from pathlib import Path
 from typing import Final
 
@@ -84,10 +85,14 @@ _FLAGS = struct.Struct("=I")
 _PID = struct.Struct("=q")
 _OFF_FLAGS: Final = 20
 _OFF_WRITER_PID: Final = 32
-# A reader retries this often while a write is in progress; from the _SPIN-th try on it
-# yields its time slice first (the writer may be descheduled mid-copy on a busy machine).
-_TRIES: Final = 10_000
+# A reader retries while a write is in progress: _SPIN times at once, then yielding its time
+# slice up to the _YIELD-th try, then sleeping briefly — the writer may be descheduled
+# mid-copy on a busy machine — until _BUSY_SECONDS passed (or _TRIES tries) without a
+# consistent copy.
+_TRIES: Final = 100_000
 _SPIN: Final = 64
+_YIELD: Final = 1000
+_BUSY_SECONDS: Final = 2.0
 _SHM_DIR: Final = Path("/dev/shm")
 _NAME_RE = re.compile(r"fawkes-(\d+)-\d+-[0-9a-f]{8}")
 _counter = itertools.count(1)
@@ -228,10 +233,15 @@ class ShmBlock:
         if mem is None:
             return
         self._map = None
-        self.data.release()
         self._seq = None
         self._pending = None
-        mem.close()
+        try:
+            self.data.release()
+            mem.close()
+        except BufferError:
+            # a view is still referenced (e.g. by a traceback's frame): the mapping goes
+            # when that view does; the segment's name is the owner's to unlink either way
+            pass
 
     def unlink(self) -> None:
         """Remove the segment name (owner only; idempotent). Mappings stay valid."""
@@ -306,16 +316,27 @@ class ShmBlock:
             if seq.value == v:
                 return
         data = self.data
+        deadline = 0.0
         for i in range(_TRIES):
             v = seq.value
             if not v & 1:
                 dst[:] = data
                 if seq.value == v:
                     return
-            if i >= _SPIN:
+            if i < _SPIN:
+                continue
+            if i < _YIELD:
                 os.sched_yield()
+                continue
+            # the writer was descheduled mid-write (a busy machine): wait, bounded in time
+            now = time.monotonic()
+            if not deadline:
+                deadline = now + _BUSY_SECONDS
+            elif now > deadline:
+                break
+            time.sleep(0.0002)
         raise SharedMemoryError(
-            f"block {self.name} stayed busy for {_TRIES} tries (its writer died mid-write?)",
+            f"block {self.name} stayed busy for {_BUSY_SECONDS} s (its writer died mid-write?)",
             segment=self.name,
         )
 
