@@ -57,6 +57,8 @@ class Target:
         max_ratio: ``ratio`` (value / baseline) must be at most this.
         max_p99: The 99th percentile must be at most this (in the benchmark's unit).
         reference: A comparison shown with the target, e.g. ``"C++ Fawkes: 4.3 us"``.
+        or_max_ratio: With ``max_value``: that bound also holds when ``ratio`` is at most
+            this (P6: p99 <= 1000 us *or* <= 0.5x the plain-thread baseline of the run).
     """
 
     max_value: float | None = None
@@ -64,12 +66,14 @@ class Target:
     max_ratio: float | None = None
     max_p99: float | None = None
     reference: str = ""
+    or_max_ratio: float | None = None
 
     def describe(self, unit: str) -> str:
         """The target as text, e.g. ``"<= 1.0 us, <= 4x baseline"``."""
         parts: list[str] = []
         if self.max_value is not None:
-            parts.append(f"<= {self.max_value:g} {unit}")
+            alt = f" or ratio <= {self.or_max_ratio:g}" if self.or_max_ratio is not None else ""
+            parts.append(f"<= {self.max_value:g} {unit}{alt}")
         if self.min_value is not None:
             parts.append(f">= {self.min_value:g} {unit}")
         if self.max_ratio is not None:
@@ -83,7 +87,9 @@ class Target:
     def met_by(self, value: float, ratio: float | None, p99: float | None) -> bool:
         """True if every bound of this target holds for the measured figures."""
         if self.max_value is not None and not value <= self.max_value:
-            return False
+            alt = self.or_max_ratio
+            if alt is None or ratio is None or not ratio <= alt:
+                return False
         if self.min_value is not None and not value >= self.min_value:
             return False
         if self.max_ratio is not None and (ratio is None or not ratio <= self.max_ratio):

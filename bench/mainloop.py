@@ -242,7 +242,7 @@ BENCHMARKS = [
         id="P4",
         figure="threaded main loop, 10 hooks x 2 no-op threads, per iteration",
         unit="us",
-        target=Target(max_value=500.0, max_ratio=1.5, max_p99=2000.0, reference="C++: ~600 us"),
+        target=Target(max_value=500.0, max_ratio=0.5, max_p99=2000.0, reference="C++: ~600 us"),
         run=_p4,
     ),
     Benchmark(
@@ -256,7 +256,7 @@ BENCHMARKS = [
         id="P6",
         figure="100 Hz loop, 20 threads: period jitter p99",
         unit="us",
-        target=Target(max_value=1000.0),
+        target=Target(max_value=1000.0, or_max_ratio=0.5),
         run=_p6,
     ),
     Benchmark(

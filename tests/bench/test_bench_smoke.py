@@ -157,3 +157,16 @@ def test_scaling_prints_every_series_with_a_fit(tmp_path: Path) -> None:
     assert text.count("— seen: ") == 7
     # Each series has its points: 4 counts, 4 sizes, 3 interface counts in quick mode.
     assert "| 65,536 |" in text and "| 10,000 |" in text and "| 100 |" in text
+
+
+def test_a_value_bound_may_be_met_by_the_alternative_ratio() -> None:
+    sys.path.insert(0, str(REPO))
+    from bench.harness import Target
+
+    t = Target(max_value=1000.0, or_max_ratio=0.5)
+    assert t.met_by(900.0, 2.0, None)  # the value bound holds
+    assert t.met_by(3000.0, 0.4, None)  # above it, but at most half the baseline
+    assert not t.met_by(3000.0, 0.6, None)
+    assert not t.met_by(3000.0, None, None)
+    assert t.describe("us") == "<= 1000 us or ratio <= 0.5"
+    assert not Target(max_value=1000.0).met_by(3000.0, 0.1, None)

@@ -14,7 +14,7 @@ from fawkes.core.syncpoint import (
     WakeupType,
 )
 from fawkes.core.syncpoint_manager import SyncPointManager
-from fawkes.core.thread import DoneCallback, Thread, ThreadStatistics
+from fawkes.core.thread import DoneCallback, Thread, ThreadState, ThreadStatistics, WakeChannel
 
 __all__ = [
     "WAIT_FOR_ALL",
@@ -25,6 +25,8 @@ __all__ = [
     "SyncPointManager",
     "SyncPointStatistics",
     "Thread",
+    "ThreadState",
     "ThreadStatistics",
+    "WakeChannel",
     "WakeupType",
 ]

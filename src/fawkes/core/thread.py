@@ -6,9 +6,16 @@ and after ``stop()`` and ``join()`` the manager runs ``finalize()``. In ``CONTIN
 thread loops on its own; in ``WAIT_FOR_WAKEUP`` mode every loop waits for a ``wakeup()`` (the
 main loop wakes BlockedTimingAspect threads once per iteration at their hook).
 
+Where a thread is in that life cycle is one :class:`ThreadState` (new, sleeping, busy,
+stopping, stopped), never a set of flags that could contradict each other; the transitions
+are listed there.
+
 The wake-up hand-off is on the main loop's critical path, so it is built from the cheapest
 primitives CPython has: a ``threading.Lock`` used as a binary semaphore that the thread
-sleeps on, and a small lock guarding the queue of pending wake-ups.
+sleeps on, and a small lock guarding the state and the queue of pending wake-ups. Whoever
+takes a thread out of ``SLEEPING`` releases the semaphore, exactly once; the thread goes to
+sleep right after the done callbacks of its loop (which may wake the next hook), so a waker
+hands the interpreter lock over instead of competing for it.
 
 Failures (SPEC §6, §24): an exception escaping ``loop()`` is logged and counted and the thread
 goes on; the same failure again and again is logged once with its traceback and then as a
@@ -20,20 +27,32 @@ busy) and :meth:`Thread.failure` says why.
 
 from __future__ import annotations
 
+import enum
 import logging
 import math
+import os
+import select
+import sys
 import threading
 import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 from fawkes._context import _local as _context_local
 from fawkes._context import acting_as
 from fawkes.core.opmode import OpMode
 from fawkes.errors import ThreadError
 
-__all__ = ["FAILURE_LOG_INTERVAL", "DoneCallback", "Thread", "ThreadStatistics"]
+__all__ = [
+    "FAILURE_LOG_INTERVAL",
+    "DoneCallback",
+    "Thread",
+    "ThreadState",
+    "ThreadStatistics",
+    "WakeChannel",
+]
 
 _log = logging.getLogger("fawkes.thread")
 _perf_counter = time.perf_counter
@@ -43,6 +62,49 @@ FAILURE_LOG_INTERVAL = 5.0
 
 DoneCallback = Callable[["Thread"], None]
 """Called (in the fawkes thread) with the thread after the loop a wake-up triggered."""
+
+
+class ThreadState(enum.Enum):
+    """Where a :class:`Thread` is in its life cycle; exactly one state holds at any time.
+
+    The states replace the flags ``started``/``stop_requested``/``sleeping``/``in_loop`` of
+    earlier versions, whose combinations could contradict each other. Transitions (all under
+    the thread's state lock; "pending" is the queue of counted wake-ups):
+
+    ============  =====================================================  ============
+    from          event                                                  to
+    ============  =====================================================  ============
+    NEW           ``start()``, WAIT_FOR_WAKEUP, nothing pending          SLEEPING
+    NEW           ``start()``, CONTINUOUS, or wake-ups pending           BUSY
+    NEW           ``cancel()`` (pending wake-ups are called back)        STOPPED
+    SLEEPING      a wake-up (the waker releases the thread)              BUSY
+    SLEEPING      ``cancel()`` or a failure (the thread is released)     STOPPED
+    BUSY          its loop ended and nothing is pending                  SLEEPING
+    BUSY          ``cancel()`` or a failure                              STOPPING
+    STOPPING      its loop ended (the thread exits)                      STOPPED
+    any           the Python thread ends                                 STOPPED
+    ============  =====================================================  ============
+
+    ``NEW`` also covers a thread driven only by ``run_inline()``, which is never started.
+    """
+
+    #: Constructed, ``start()`` not called; wake-ups are queued and run after ``start()``.
+    NEW = "new"
+    #: Started and idle: no loop runs or is pending; blocked until the next wake-up.
+    SLEEPING = "sleeping"
+    #: A loop runs or is pending; a running CONTINUOUS thread is BUSY for its whole run.
+    BUSY = "busy"
+    #: Stop requested while busy: the running loop finishes, no other loop runs.
+    STOPPING = "stopping"
+    #: Stop requested while idle, or the thread ended: it never runs a loop again.
+    STOPPED = "stopped"
+
+
+_NEW = ThreadState.NEW
+_SLEEPING = ThreadState.SLEEPING
+_BUSY = ThreadState.BUSY
+_STOPPING = ThreadState.STOPPING
+_STOPPED = ThreadState.STOPPED
 
 
 @dataclass(frozen=True, slots=True)
@@ -125,6 +187,75 @@ class _FailureLog:
         self.last = _perf_counter()
 
 
+def _no_channel() -> None:
+    """The wake-up channel of a thread that has none (not started, or CONTINUOUS)."""
+    raise ThreadError("internal: this thread has no wake-up channel")
+
+
+def _no_close() -> None:
+    """Closing the channel of a thread that has none: nothing to do."""
+
+
+class WakeChannel:
+    """A binary semaphore for one sleeping thread, whose signal and wait release the GIL.
+
+    An ``eventfd`` (Linux) or a pipe: its write and read release the interpreter lock for the
+    system call, so the woken thread can take the GIL while its waker is still in the kernel.
+    Measured between two Python threads, a round trip costs half the time and CPU of a
+    ``threading.Lock`` hand-off (a Lock release wakes the other thread while holding the GIL,
+    so it mostly wakes only to wait for the GIL). If no file descriptor is left, a Lock is
+    used. Each :meth:`signal` must be consumed by exactly one :meth:`sleep` or :meth:`wait`
+    (the callers' protocol guarantees that); :meth:`close` releases the descriptors.
+
+    Attributes:
+        signal: Wake the sleeper (or let its next sleep return at once).
+        sleep: Block until signalled.
+    """
+
+    __slots__ = ("_close", "_fd", "_lock", "_poll", "signal", "sleep")
+
+    def __init__(self) -> None:
+        self._lock: threading.Lock | None = None
+        self._poll: select.poll | None = None
+        try:
+            if sys.platform == "linux":
+                fd = os.eventfd(0)  # close-on-exec
+                self.signal: Callable[[], object] = partial(os.eventfd_write, fd, 1)
+                self.sleep: Callable[[], object] = partial(os.eventfd_read, fd)
+                self._fd = fd
+                self._close: tuple[int, ...] = (fd,)
+                return
+            r, w = os.pipe()
+        except OSError:
+            lock = self._lock = threading.Lock()
+            lock.acquire()
+            self.signal, self.sleep = lock.release, lock.acquire
+            self._fd, self._close = -1, ()
+            return
+        self.signal = partial(os.write, w, b"\0")
+        self.sleep = partial(os.read, r, 1)
+        self._fd, self._close = r, (r, w)
+
+    def wait(self, timeout: float) -> bool:
+        """Block until signalled or ``timeout`` seconds passed; True if signalled."""
+        if self._lock is not None:
+            return self._lock.acquire(timeout=max(0.0, timeout))
+        poll = self._poll
+        if poll is None:
+            poll = self._poll = select.poll()
+            poll.register(self._fd, select.POLLIN)
+        if not poll.poll(max(0.0, timeout) * 1000.0):
+            return False
+        self.sleep()
+        return True
+
+    def close(self) -> None:
+        """Close the descriptors (idempotent); no signal may follow."""
+        fds, self._close = self._close, ()
+        for fd in fds:
+            os.close(fd)
+
+
 class Thread:
     """A named fawkes thread; subclass it (together with aspects) and override the life cycle.
 
@@ -168,15 +299,18 @@ class Thread:
         self.__state = threading.Lock()
         self.__idle = threading.Condition(self.__state)
         self.__idle_waiters = 0
-        self.__wake = threading.Lock()
-        self.__wake.acquire()  # locked: the thread blocks on it until released by wakeup()
-        self.__sleeping = False
+        # The wake-up channel of a started WAIT_FOR_WAKEUP thread (made by start()): the
+        # thread blocks in __sleep() once per SLEEPING it entered, and whoever takes it out
+        # of SLEEPING calls __signal() exactly once. __asleep (touched only by the running
+        # thread) is True from entering SLEEPING until that one __sleep() returned.
+        self.__signal: Callable[[], object] = _no_channel
+        self.__sleep: Callable[[], object] = _no_channel
+        self.__close_channel: Callable[[], None] = _no_close
+        self.__asleep = False
+        self.__st = _NEW
         self.__pending: deque[list[DoneCallback]] = deque()
-        self.__in_loop = False
-        self.__stop_requested = False
-        self.__started = False
-        self.__py_thread: threading.Thread | None = None
-        self.__inline_once_done = False
+        self.__py_thread: threading.Thread | None = None  # set by start(): started() is True
+        self.__inline_once_done = False  # run_inline() ran once() (not a life-cycle state)
         self.__failure: str | None = None
         self.__failure_log = _FailureLog()
         # Statistics.
@@ -190,7 +324,7 @@ class Thread:
 
     def __repr__(self) -> str:
         mode = self.__resolved or self.__opmode
-        state = "running" if self.is_running() else ("stopped" if self.__started else "new")
+        state = self.__st.value
         return f"<{type(self).__name__} {self.name!r} {mode.name if mode else 'auto'} {state}>"
 
     # ------------------------------------------------------------------ life cycle hooks
@@ -284,7 +418,7 @@ class Thread:
     def opmode(self, value: OpMode | None) -> None:
         if value is not None and not isinstance(value, OpMode):
             raise TypeError(f"opmode must be an OpMode or None, not {value!r}")
-        if self.__started:
+        if self.__py_thread is not None:
             raise ThreadError(
                 f"cannot change the opmode of thread {self.name!r} after start()",
                 thread=self.name,
@@ -324,16 +458,25 @@ class Thread:
                 thread=getattr(self, "name", None),
             )
         with self.__state:
-            if self.__started:
+            if self.__py_thread is not None:
                 raise ThreadError(f"thread {self.name!r} was started already", thread=self.name)
-            self.__started = True
+            py = threading.Thread(target=self.__run, name=self.name, daemon=True)
+            py.fawkes_thread_name = self.name  # type: ignore[attr-defined]
+            self.__py_thread = py
             self.__resolved = self.resolved_opmode()
-            if self.__resolved is OpMode.CONTINUOUS:
-                self.__in_loop = True  # a CONTINUOUS thread is busy for its whole run
-        py = threading.Thread(target=self.__run, name=self.name, daemon=True)
-        py.fawkes_thread_name = self.name  # type: ignore[attr-defined]
-        self.__py_thread = py
-        py.start()
+            continuous = self.__resolved is OpMode.CONTINUOUS
+            if not continuous:
+                channel = WakeChannel()
+                self.__signal, self.__sleep = channel.signal, channel.sleep
+                self.__close_channel = channel.close
+            if self.__st is _NEW:  # (a thread cancelled before start() ends at once)
+                self.__st = _BUSY if continuous or self.__pending else _SLEEPING
+                self.__asleep = self.__st is _SLEEPING
+        try:
+            py.start()
+        except BaseException:
+            self.__close_channel()
+            raise
 
     def wakeup(self, done: DoneCallback | None = None) -> bool:
         """Request one more loop of a WAIT_FOR_WAKEUP thread.
@@ -359,48 +502,51 @@ class Thread:
         if mode is OpMode.CONTINUOUS:
             return False
         with self.__state:
-            return self.__enqueue(done)
+            st = self.__st
+            if st is _STOPPING or st is _STOPPED:
+                return False
+            pending = self.__pending
+            if self.__coalesce and pending:
+                if done is not None:
+                    pending[-1].append(done)
+            else:
+                pending.append([done] if done is not None else [])
+            if st is _SLEEPING:
+                self.__st = _BUSY
+                self.__signal()  # we took it out of SLEEPING: the one signal it is owed
+            return True
 
     def wakeup_if_idle(self, done: DoneCallback | None = None) -> bool:
         """Like :meth:`wakeup`, but only if the thread is not :meth:`busy` (atomically).
 
         This is the main loop executor's call: a thread still busy from the last wake-up is
         skipped, not queued. Returns True if the thread was woken (``done`` will be called).
+        Only a ``SLEEPING`` thread is woken: not one that is not started yet (initialised
+        while the loop runs; it joins once started), a CONTINUOUS one (always ``BUSY``) or a
+        stopping one.
         """
-        mode = self.__resolved
-        if mode is None:
-            mode = self.resolved_opmode()
-        if mode is OpMode.CONTINUOUS:
-            return False
         state = self.__state
         state.acquire()  # explicit acquire/release: half the cost of ``with`` on this path
-        try:
-            if self.__in_loop or self.__pending or not self.__started:
-                # not started: initialised while the loop runs; it joins when started
-                return False
-            return self.__enqueue(done)
-        finally:
+        if self.__st is not _SLEEPING:
             state.release()
-
-    def __enqueue(self, done: DoneCallback | None) -> bool:
-        """Add a pending loop (caller holds __state) and release the sleeping thread."""
-        if self.__stop_requested:
             return False
-        pending = self.__pending
-        if self.__coalesce and pending:
-            if done is not None:
-                pending[-1].append(done)
-        else:
-            pending.append([done] if done is not None else [])
-        if self.__sleeping:
-            self.__sleeping = False
-            self.__wake.release()
+        self.__st = _BUSY
+        self.__pending.append([done] if done is not None else [])
+        state.release()
+        # Out of SLEEPING only through us, so we owe the thread exactly this one signal; last,
+        # so that the woken thread does not find the state lock held by us.
+        self.__signal()
         return True
+
+    @property
+    def thread_state(self) -> ThreadState:
+        """Where the thread is in its life cycle (a snapshot; see :class:`ThreadState`)."""
+        return self.__st
 
     def busy(self) -> bool:
         """True while a loop runs or is pending (a running CONTINUOUS thread is always busy)."""
         with self.__state:
-            return self.__in_loop or bool(self.__pending)
+            return not self.__idle_now()
 
     def wait_loop_done(self, timeout: float | None = None) -> bool:
         """Wait until the thread is not :meth:`busy`: no loop running or pending.
@@ -422,9 +568,14 @@ class Thread:
         with self.__idle:
             self.__idle_waiters += 1
             try:
-                return self.__idle.wait_for(lambda: not (self.__in_loop or self.__pending), timeout)
+                return self.__idle.wait_for(self.__idle_now, timeout)
             finally:
                 self.__idle_waiters -= 1
+
+    def __idle_now(self) -> bool:
+        """Not busy (the caller holds __state): the predicate of :meth:`wait_loop_done`."""
+        st = self.__st
+        return not (st is _BUSY or st is _STOPPING or (st is _NEW and self.__pending))
 
     def cancel(self) -> None:
         """Ask the thread to stop and wake it; does not wait (see :meth:`join`).
@@ -435,14 +586,24 @@ class Thread:
         """
         dropped: list[list[DoneCallback]] = []
         with self.__state:
-            self.__stop_requested = True
-            if self.__sleeping:
-                self.__sleeping = False
-                self.__wake.release()
-            if not self.__started:
+            if self.__py_thread is None:
                 dropped = list(self.__pending)
                 self.__pending.clear()
+            self.__request_stop()
         self.__call_done(dropped)
+
+    def __request_stop(self) -> None:
+        """Move to STOPPING/STOPPED (caller holds __state); release a sleeping thread."""
+        st = self.__st
+        if st is _BUSY:
+            self.__st = _STOPPING
+            if self.__idle_waiters:
+                self.__idle.notify_all()  # a CONTINUOUS thread without loop() waits there
+        elif st is _SLEEPING:
+            self.__st = _STOPPED
+            self.__signal()  # we took it out of SLEEPING: the one signal it is owed
+        elif st is _NEW:
+            self.__st = _STOPPED
 
     def stop(self) -> None:
         """Same as :meth:`cancel`: ask the thread to stop; :meth:`join` waits for it."""
@@ -463,7 +624,8 @@ class Thread:
 
     def stop_requested(self) -> bool:
         """True once :meth:`cancel`/:meth:`stop` was called; a long ``loop()`` may poll it."""
-        return self.__stop_requested
+        st = self.__st
+        return st is _STOPPING or st is _STOPPED
 
     def is_running(self) -> bool:
         """True while the thread's Python thread is alive."""
@@ -472,7 +634,7 @@ class Thread:
 
     def started(self) -> bool:
         """True once :meth:`start` was called (also after the thread ended)."""
-        return self.__started
+        return self.__py_thread is not None
 
     def run_inline(self) -> None:
         """Run one loop in the calling Python thread (what the inline executor does).
@@ -480,7 +642,8 @@ class Thread:
         The first call runs ``once()`` before ``loop()``. Exceptions are logged and counted
         as in the thread's own loop. A stopped thread does nothing.
         """
-        if self.__stop_requested:
+        st = self.__st
+        if st is _STOPPING or st is _STOPPED:
             return
         # What acting_as() does, without a generator context manager: this runs for every
         # thread in every inline iteration.
@@ -493,12 +656,40 @@ class Thread:
                 self.__run_once()
                 if self.__failure is not None:
                     return
-            self.__run_loop(None)
+            # __run_loop() written out: this runs for every thread in every inline iteration
+            failed = False
+            start = _perf_counter()
+            try:
+                self.loop()
+            except Exception as e:
+                failed = True
+                self.__failure_log.failed(self.name, "loop()", e)
+            except (SystemExit, KeyboardInterrupt) as e:
+                if self.__interrupts_caller(e):
+                    raise
+                elapsed = _perf_counter() - start
+                with self.__state:
+                    self.__record(elapsed, True)
+                self.__fail("loop()", e)
+                return
+            elapsed = _perf_counter() - start
+            state = self.__state
+            state.acquire()
+            self.__loops += 1
+            if failed:
+                self.__exceptions += 1
+            self.__last_time = elapsed
+            self.__total_time += elapsed
+            if elapsed > self.__max_time:
+                self.__max_time = elapsed
+            if elapsed > self.__budget:
+                self.__overruns += 1
+            state.release()
         finally:
-            if previous is None:
-                del local.name
-            else:
-                local.name = previous
+            # None means "not looked up yet" to fawkes._context, like a missing attribute;
+            # storing it (not deleting) keeps the next getattr() a hit (a miss costs more
+            # than the whole loop() call)
+            local.name = previous
 
     def statistics(self) -> ThreadStatistics:
         """A snapshot of the loop statistics."""
@@ -534,60 +725,116 @@ class Thread:
         finally:
             self.__failure_log.flush(self.name)
             with self.__state:
-                self.__in_loop = False
-                self.__sleeping = False
+                # Left early (an exception) after entering SLEEPING: if someone took us out,
+                # their signal is owed and must arrive before the channel closes.
+                owed = self.__asleep and self.__st is not _SLEEPING
+                self.__asleep = False
+                self.__st = _STOPPED
                 dropped = list(self.__pending)
                 self.__pending.clear()
                 if self.__idle_waiters:
                     self.__idle.notify_all()
+            if owed:
+                self.__sleep()
+            self.__close_channel()
             self.__call_done(dropped)
 
     def __run_continuous(self) -> None:
-        if self.__stop_requested:
-            return
+        if self.__st is not _BUSY:
+            return  # cancelled before it ran
         self.__run_once()
         if type(self).loop is Thread.loop:
             # No loop() of its own: nothing to repeat, so sleep until stopped instead of
             # spinning an empty loop (which would hold a core and starve every other thread).
             self.__sleep_until_stopped()
             return
-        while not self.__stop_requested:
+        while self.__st is _BUSY:
             self.__run_loop()
 
     def __sleep_until_stopped(self) -> None:
-        state = self.__state
-        while True:
-            with state:
-                if self.__stop_requested:
-                    return
-                self.__sleeping = True
-            self.__wake.acquire()
+        """Wait on the idle condition until a stop request notifies it (CONTINUOUS only)."""
+        idle = self.__idle
+        with idle:
+            self.__idle_waiters += 1
+            try:
+                while self.__st is _BUSY:
+                    idle.wait()
+            finally:
+                self.__idle_waiters -= 1
 
     def __run_wait_for_wakeup(self) -> None:
+        """The WAIT_FOR_WAKEUP thread: one loop per pending wake-up, asleep in between.
+
+        The hot path of the threaded main loop: one state-lock round trip before and one after
+        each loop, and the thread goes to sleep right after the done callbacks. It sleeps
+        exactly once per SLEEPING it entered (also if it was taken out of it before it got
+        there), so every signal is consumed by the sleep it was meant for.
+        """
         state = self.__state
-        wake = self.__wake
+        sleep = self.__sleep
         pending = self.__pending
         first = True
+        if self.__asleep:  # start() made us SLEEPING
+            sleep()
+            self.__asleep = False
+        state.acquire()
         while True:
-            state.acquire()
-            if self.__stop_requested:
+            st = self.__st
+            if st is not _BUSY or not pending:
                 state.release()
-                return
-            if not pending:
-                self.__sleeping = True
-                state.release()
-                wake.acquire()
-                continue
+                return  # STOPPING/STOPPED: pending wake-ups are answered as the thread ends
             callbacks = pending.popleft()
-            self.__in_loop = True
             state.release()
             if first:
                 first = False
                 self.__run_once()
                 if self.__failure is not None:
-                    self.__run_loop(callbacks, skip=True)
+                    self.__call_done([callbacks])
                     return
-            self.__run_loop(callbacks)
+            failed = False
+            fatal: BaseException | None = None
+            start = _perf_counter()
+            try:
+                self.loop()
+            except Exception as e:
+                failed = True
+                self.__failure_log.failed(self.name, "loop()", e)
+            except (SystemExit, KeyboardInterrupt) as e:
+                failed = True
+                fatal = e
+            elapsed = _perf_counter() - start
+            if fatal is not None:
+                self.__fail("loop()", fatal)
+            asleep = False
+            state.acquire()
+            self.__record(elapsed, failed)
+            if self.__st is _BUSY and not pending:
+                self.__st = _SLEEPING  # a waker signals once it takes us out of it
+                self.__asleep = asleep = True
+            if self.__idle_waiters:
+                self.__idle.notify_all()
+            state.release()
+            for cb in callbacks:
+                try:
+                    cb(self)
+                except Exception:
+                    _log.exception("exception in a wake-up done callback of thread %r", self.name)
+            if asleep:
+                sleep()
+                self.__asleep = False
+            state.acquire()
+
+    def __record(self, elapsed: float, failed: bool) -> None:
+        """Count one finished ``loop()`` of ``elapsed`` seconds (caller holds __state)."""
+        self.__loops += 1
+        if failed:
+            self.__exceptions += 1
+        self.__last_time = elapsed
+        self.__total_time += elapsed
+        if elapsed > self.__max_time:
+            self.__max_time = elapsed
+        if elapsed > self.__budget:
+            self.__overruns += 1
 
     def __run_once(self) -> None:
         try:
@@ -619,7 +866,7 @@ class Thread:
         with self.__state:
             if self.__failure is None:
                 self.__failure = reason
-            self.__stop_requested = True
+            self.__request_stop()
         _log.error(
             "thread %r failed: %s; the thread is stopped (marked failed)",
             self.name,
@@ -627,18 +874,8 @@ class Thread:
             exc_info=exc,
         )
 
-    def __run_loop(self, callbacks: list[DoneCallback] | None = None, skip: bool = False) -> None:
-        """Run ``loop()`` once, record it; for WAIT_FOR_WAKEUP end the loop and call back.
-
-        With ``skip`` (``once()`` failed the thread), only end the loop and call back.
-        """
-        if skip:
-            with self.__state:
-                self.__in_loop = False
-                if self.__idle_waiters:
-                    self.__idle.notify_all()
-            self.__call_done([callbacks] if callbacks else [])
-            return
+    def __run_loop(self) -> None:
+        """Run ``loop()`` once and record it (a CONTINUOUS thread's loop, and inline runs)."""
         failed = False
         fatal: BaseException | None = None
         start = _perf_counter()
@@ -657,28 +894,8 @@ class Thread:
             self.__fail("loop()", fatal)
         state = self.__state
         state.acquire()
-        try:
-            self.__loops += 1
-            if failed:
-                self.__exceptions += 1
-            self.__last_time = elapsed
-            self.__total_time += elapsed
-            if elapsed > self.__max_time:
-                self.__max_time = elapsed
-            if elapsed > self.__budget:
-                self.__overruns += 1
-            if callbacks is not None:
-                self.__in_loop = False
-                if self.__idle_waiters:
-                    self.__idle.notify_all()
-        finally:
-            state.release()
-        if callbacks:
-            for cb in callbacks:
-                try:
-                    cb(self)
-                except Exception:
-                    _log.exception("exception in a wake-up done callback of thread %r", self.name)
+        self.__record(elapsed, failed)
+        state.release()
 
     def __call_done(self, dropped: list[list[DoneCallback]]) -> None:
         for callbacks in dropped:

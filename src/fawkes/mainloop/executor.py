@@ -12,7 +12,10 @@ Both executors keep the same registry of blocked-timing threads per :class:`Wake
   a hook to finish wakes the next hook's threads from its done callback, so the loop's thread
   sleeps once per iteration instead of once per hook (half the thread hand-offs). It wakes
   only when the iteration is done or when the current hook used up ``max_thread_time``; then
-  it takes over, warns about the late threads and starts the next hook itself.
+  it takes over, warns about the late threads and starts the next hook itself. Threads
+  and the loop's thread sleep on :class:`~fawkes.core.WakeChannel` s (an eventfd), whose
+  signal releases the interpreter lock for the system call: a woken thread takes the GIL
+  instead of waking only to wait for it (half the CPU of a ``threading.Lock`` hand-off).
 * :class:`InlineExecutor` calls each thread's loop itself, in registration order, in the
   calling thread: deterministic, for simulation, tests and maximum rate.
 
@@ -35,11 +38,12 @@ import abc
 import logging
 import threading
 import time
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from fawkes.aspect.blocked_timing import WakeupHook
-from fawkes.core.thread import Thread, ThreadStatistics
+from fawkes.core.thread import Thread, ThreadStatistics, WakeChannel
 
 __all__ = ["BlockedTimingExecutor", "HookRun", "InlineExecutor", "ThreadedExecutor"]
 
@@ -288,6 +292,12 @@ class BlockedTimingExecutor(abc.ABC):
 class ThreadedExecutor(BlockedTimingExecutor):
     """Wakes a hook's threads to run concurrently and waits for all (Fawkes semantics)."""
 
+    def __init__(self) -> None:
+        super().__init__()
+        #: The loop's thread sleeps on it during a chained iteration (see run_iteration).
+        self._channel: WakeChannel | None = None
+        self._closer: weakref.finalize[[], ThreadedExecutor] | None = None
+
     def run_hook(self, hook: WakeupHook, timeout: float | None) -> bool:
         """Wake every idle thread of ``hook`` and wait until they finished or time is up.
 
@@ -330,17 +340,35 @@ class ThreadedExecutor(BlockedTimingExecutor):
         if self._suspects:
             self.check_suspects()
         hooks = self._hooks
-        chain = _Chain(self, [hooks[h] for h in _HOOKS], timeout)
+        channel = self._channel
+        if channel is None:
+            channel = self._channel = WakeChannel()
+            self._closer = weakref.finalize(self, channel.close)
+        chain = _Chain(self, [hooks[h] for h in _HOOKS], timeout, channel.signal)
         chain.advance(-1)
-        done = chain.done
-        if timeout is None:
-            done.acquire()
-        else:
-            wait = timeout
-            while not done.acquire(timeout=wait):
-                chain.take_over(timeout)
-                wait = chain.remaining(timeout)
+        # Finished by another thread, the chain signals exactly once, and we consume that
+        # signal before returning, so the channel is clean for the next iteration.
+        if not chain.finished_here:
+            if timeout is None:
+                channel.sleep()
+            else:
+                wait = timeout
+                while not channel.wait(wait):
+                    chain.take_over(timeout)
+                    if chain.finished_here:
+                        break
+                    wait = chain.remaining(timeout)
         return chain.times, chain.oks
+
+    def close(self) -> None:
+        """Release the wake-up channel of the loop's thread (made again when needed).
+
+        Only while no iteration runs (the main loop calls it when it stopped).
+        """
+        closer, self._closer = self._closer, None
+        self._channel = None
+        if closer is not None:
+            closer()
 
 
 class _Chain:
@@ -357,18 +385,24 @@ class _Chain:
     __slots__ = (
         "budget",
         "count",
-        "done",
         "ex",
+        "finished_here",
         "hook_start",
         "hooks",
         "index",
         "lock",
         "oks",
+        "owner",
+        "signal",
         "times",
     )
 
     def __init__(
-        self, ex: ThreadedExecutor, hooks: list[tuple[Thread, ...]], budget: float | None
+        self,
+        ex: ThreadedExecutor,
+        hooks: list[tuple[Thread, ...]],
+        budget: float | None,
+        signal: Callable[[], object],
     ) -> None:
         self.ex = ex
         self.budget = budget
@@ -379,8 +413,9 @@ class _Chain:
         self.hook_start = 0.0
         self.times = [0.0] * _N_HOOKS
         self.oks = [True] * _N_HOOKS
-        self.done = threading.Lock()
-        self.done.acquire()
+        self.signal = signal  # wakes the loop's thread; called once, by finish()
+        self.owner = threading.get_ident()  # the loop's thread
+        self.finished_here = False  # finished by the loop's thread itself: no signal
 
     def callback(self, index: int) -> Callable[[Thread], None]:
         """The done callback for the threads of hook ``index``."""
@@ -389,15 +424,15 @@ class _Chain:
 
         def finished(_thread: Thread) -> None:
             lock.acquire()  # explicit acquire/release: half the cost of ``with``
-            try:
-                if self.index != index:
-                    return  # the hook was taken over (its time was up): nothing to chain
-                self.count -= 1
-                if self.count:
-                    return
-                self.index = _ADVANCING
-            finally:
+            if self.index != index:
                 lock.release()
+                return  # the hook was taken over (its time was up): nothing to chain
+            self.count -= 1
+            if self.count:
+                lock.release()
+                return
+            self.index = _ADVANCING
+            lock.release()
             self.advance(index)
 
         return finished
@@ -405,7 +440,7 @@ class _Chain:
     def advance(self, finished: int) -> None:
         """Record hook ``finished`` (-1: none yet) and start the next non-empty hooks.
 
-        Only the advancer calls this. It returns as soon as a hook has threads running (their
+        Only the advancer calls this. It returns as soon as a hook has a thread running (the
         last done callback continues), or after the last hook (releasing the waiter).
         """
         try:
@@ -420,40 +455,62 @@ class _Chain:
                 if not threads:
                     index += 1
                     continue
-                cb = self.callback(index)
                 lock.acquire()
                 self.index = index
-                self.count = len(threads) + 1  # +1: our share until all are woken
+                self.count = len(threads)
                 self.hook_start = now
                 lock.release()
-                skipped = 0
-                for t in threads:
-                    if not t.wakeup_if_idle(cb):
-                        skipped += 1
-                        if t.busy():  # still busy from an earlier iteration: not woken
-                            self.ex._late(t, _HOOKS[index], self.budget)
-                lock.acquire()
-                try:
-                    if self.index != index:
-                        return  # taken over meanwhile (only if waking took max_thread_time)
-                    self.count -= skipped + 1
-                    if self.count:
-                        return  # the last done callback continues
-                    self.index = _ADVANCING
-                finally:
-                    lock.release()
+                if not self.wake(index, self.callback(index)):
+                    return  # a thread was woken: its done callback continues
                 now = _perf()
                 self.times[index] = now - self.hook_start
                 index += 1
-            with self.lock:
-                self.index = _N_HOOKS
-            self.done.release()
+            self.finish()
         except Exception:
             _log.exception("main loop: starting the next hook failed; ending the iteration")
-            with self.lock:
-                self.index = _N_HOOKS
-            if self.done.locked():
-                self.done.release()
+            self.finish()
+
+    def finish(self) -> None:
+        """End the iteration and wake the loop's thread, once."""
+        with self.lock:
+            if self.index == _N_HOOKS:
+                return
+            self.index = _N_HOOKS
+        if threading.get_ident() == self.owner:
+            self.finished_here = True  # (only the loop's thread reads it)
+        else:
+            self.signal()
+
+    def wake(self, index: int, cb: Callable[[Thread], None]) -> bool:
+        """Wake the idle threads of hook ``index``; a busy one counts as finished (and late).
+
+        The count starts at the number of threads, so a woken thread finishing early cannot
+        end the hook before every thread was tried; once the last one is woken this touches
+        the chain no more (the woken threads may be finishing it already).
+
+        Returns:
+            True if the skipped threads were the last to count and this finished the hook:
+            the caller is the advancer now. False if a woken thread (its done callback)
+            finishes the hook, or the hook was taken over.
+        """
+        lock = self.lock
+        for t in self.hooks[index]:
+            if t.wakeup_if_idle(cb):
+                continue
+            if t.busy():  # still busy from an earlier iteration: not woken
+                self.ex._late(t, _HOOKS[index], self.budget)
+            lock.acquire()
+            if self.index != index:
+                lock.release()
+                return False  # taken over meanwhile (its time was up)
+            self.count -= 1
+            if self.count:
+                lock.release()
+                continue
+            self.index = _ADVANCING
+            lock.release()
+            return True
+        return False
 
     def take_over(self, timeout: float) -> bool:
         """On the loop's thread after waiting ``timeout``: end an overdue hook and go on.

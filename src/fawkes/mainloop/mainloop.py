@@ -199,9 +199,12 @@ class MainLoop:
         if name not in ("threaded", "inline"):
             raise ValueError(f"/fawkes/mainapp/executor: unknown executor {name!r}")
         new: BlockedTimingExecutor = InlineExecutor() if name == "inline" else ThreadedExecutor()
-        for hook, t in self._executor.all_threads():
+        old = self._executor
+        for hook, t in old.all_threads():
             new.add_thread(hook, t)
         self._executor = new
+        if isinstance(old, ThreadedExecutor):
+            old.close()
         self._executor_name = name
 
     def executor(self) -> BlockedTimingExecutor:
@@ -412,6 +415,10 @@ class MainLoop:
             if t.is_alive():
                 _log.error("main loop thread did not stop within %.1f s", timeout)
         self._thread = None
+        ex = self._executor
+        if isinstance(ex, ThreadedExecutor) and (t is None or not t.is_alive()):
+            with self._iter_lock:  # not while a step() runs elsewhere
+                ex.close()
 
     def is_running(self) -> bool:
         """True while the background loop runs."""
