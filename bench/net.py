@@ -28,11 +28,13 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import socket
 import statistics
 import struct
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Iterator
@@ -87,7 +89,7 @@ def serve(port: int) -> None:
     cfg = Configuration()
     cfg.set_value("/fawkes/instance_name", INSTANCE)
     cfg.set_value("/fawkes/network/enable", True)
-    cfg.set_value("/fawkes/network/listen", [f"tcp/127.0.0.1:{port}"])
+    cfg.set_value("/fawkes/network/listen", ["local", f"tcp/127.0.0.1:{port}"])
     cfg.set_value("/fawkes/logging/targets", ["cache"])
     app = Application(cfg)
     app.start()
@@ -102,6 +104,9 @@ def serve(port: int) -> None:
     # The raw publishers have the options of the hub's data publications.
     drop = zenoh.CongestionControl.DROP
     p7_pub = session.declare_publisher(RAW_P7, congestion_control=drop, express=False)
+    # P7local: the same raw put on the hub's local session (its Unix socket; bench-only access)
+    local_session = hub._serving[0].session
+    p7l_pub = local_session.declare_publisher(RAW_P7, congestion_control=drop, express=False)
     p9_pub = session.declare_publisher(RAW_P9, congestion_control=drop, express=False)
     pong_pub = session.declare_publisher(RAW_PONG, express=True)
     echo = session.declare_subscriber(RAW_PING, lambda s: pong_pub.put(s.payload))
@@ -143,12 +148,13 @@ def serve(port: int) -> None:
         cmd, n = words[0], int(words[1]) if len(words) > 1 else 0
         if cmd == "p7":  # alternate: one update, one raw put, paced
             gap = float(words[2]) if len(words) > 2 else 0.0005
+            raw_pub = p7l_pub if len(words) > 3 and words[3] == "local" else p7_pub
             for _ in range(n):
                 pose.set_element("translation", 0, _perf())
                 pose.write()
                 time.sleep(gap)
                 _T0.pack_into(raw, 0, _perf())
-                p7_pub.put(bytes(raw))
+                raw_pub.put(bytes(raw))
                 time.sleep(gap)
         elif cmd == "p9":
             t0 = _perf()
@@ -167,7 +173,7 @@ def serve(port: int) -> None:
         print(json.dumps({"done": cmd}), flush=True)
     stop.set()
     wt.join(5)
-    undeclare(echo)
+    undeclare(echo, p7l_pub)
     app.stop()
 
 
@@ -177,13 +183,15 @@ def serve(port: int) -> None:
 class _Pair:
     """The child process and this side's remote blackboard and raw subscriptions."""
 
-    def __init__(self, quick: bool) -> None:
-        from fawkes.net import RemoteBlackBoard
+    def __init__(self, quick: bool, local: bool = False) -> None:
+        from fawkes.net import RemoteBlackBoard, local_endpoint
 
         with socket.socket() as s:
             s.bind(("127.0.0.1", 0))
             port = s.getsockname()[1]
-        env = dict(os.environ, PYTHONPATH=str(REPO / "src"))
+        # A private runtime directory for the child's local socket (P7local).
+        self.runtime = tempfile.mkdtemp(prefix="fawkes-bench-")
+        env = dict(os.environ, PYTHONPATH=str(REPO / "src"), XDG_RUNTIME_DIR=self.runtime)
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "bench.net", "--serve", str(port)],
             cwd=REPO,
@@ -197,7 +205,16 @@ class _Pair:
         threading.Thread(target=self._read, daemon=True).start()
         first = self.wait_answer(20.0)
         self.frame = int(first["frame"])
-        self.bb = RemoteBlackBoard(f"tcp/127.0.0.1:{port}", INSTANCE, timeout=10.0)
+        self.local = local
+        if local:  # the hub's owner-only Unix socket, Zenoh shared memory enabled
+            self.bb = RemoteBlackBoard(
+                local_endpoint(INSTANCE, Path(self.runtime) / "fawkes"),
+                INSTANCE,
+                timeout=10.0,
+                zenoh_options={"transport/shared_memory/enabled": True},
+            )
+        else:
+            self.bb = RemoteBlackBoard(f"tcp/127.0.0.1:{port}", INSTANCE, timeout=10.0)
 
     def _read(self) -> None:
         assert self.proc.stdout is not None
@@ -238,17 +255,18 @@ class _Pair:
                 self.proc.wait(10)
             if self.proc.stdout is not None:
                 self.proc.stdout.close()
+            shutil.rmtree(self.runtime, ignore_errors=True)
 
 
-def _pair(ctx: Context) -> _Pair:
+def _pair(ctx: Context, local: bool = False) -> _Pair:
     def factory() -> Iterator[_Pair]:
-        pair = _Pair(ctx.quick)
+        pair = _Pair(ctx.quick, local)
         try:
             yield pair
         finally:
             pair.close()
 
-    return ctx.fixture("net-pair", factory)
+    return ctx.fixture("net-pair-local" if local else "net-pair", factory)
 
 
 def _listener(on_refreshed: Any) -> Any:
@@ -269,9 +287,17 @@ def _ratio_note(value: float, reference: float, unit: str) -> str:
 
 
 def _p7(ctx: Context) -> Measurement:
+    return _one_way(ctx, _pair(ctx))
+
+
+def _p7local(ctx: Context) -> Measurement:
+    return _one_way(ctx, _pair(ctx, local=True), "same machine: Unix socket, Zenoh SHM on; ")
+
+
+def _one_way(ctx: Context, pair: _Pair, what: str = "") -> Measurement:
+    """P7 and P7local: a remote update's one-way latency against a raw Zenoh put."""
     from fawkes.interfaces import Position3DInterface
 
-    pair = _pair(ctx)
     bb = pair.bb
     n = ctx.scale(3000, 100)
     subject: list[float] = []
@@ -293,10 +319,11 @@ def _p7(ctx: Context) -> Measurement:
     sub = bb.session.declare_subscriber(RAW_P7, on_raw)
     try:
         time.sleep(0.2)  # the subscriptions reach the child
-        pair.command("p7", ctx.scale(200, 20))  # warm-up
+        which = "local" if pair.local else "net"
+        pair.command("p7", ctx.scale(200, 20), 0.0005, which)  # warm-up
         subject.clear()
         baseline.clear()
-        pair.command("p7", n)
+        pair.command("p7", n, 0.0005, which)
         time.sleep(0.05)
     finally:
         bb.unregister_listener(lst)
@@ -307,7 +334,7 @@ def _p7(ctx: Context) -> Measurement:
     return Measurement(
         value=value,
         baseline=base,
-        baseline_name=f"raw Zenoh one-way, {pair.frame} B",
+        baseline_name=f"{what}raw Zenoh one-way, {pair.frame} B",
         p99=percentile(subject, 99),
         extra={
             "n": len(subject),
@@ -451,14 +478,21 @@ BENCHMARKS = [
         "P7",
         "remote update: write -> remote listener (Zenoh, loopback)",
         "us",
-        Target(max_ratio=1.5),
+        Target(max_ratio=1.2),
         _p7,
+    ),
+    Benchmark(
+        "P7local",
+        "remote update between two processes on one machine (local socket)",
+        "us",
+        Target(max_value=60.0, max_p99=400.0),
+        _p7local,
     ),
     Benchmark(
         "P8",
         "remote message round trip: enqueue -> writer writes -> reader sees",
         "ms",
-        Target(max_value=1.0, reference="C++ Fawkes: ~91 ms"),
+        Target(max_value=0.5, max_ratio=1.5, reference="C++ Fawkes: ~91 ms"),
         _p8,
     ),
     Benchmark(
