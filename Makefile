@@ -55,7 +55,7 @@ bench: $(STAMP)
 
 # How cost grows with readers, listeners, data size and interface count (bench/scaling.py).
 bench-scaling: $(STAMP)
-	$(BIN)/python bench/run.py --scaling --scaling-md .bench/scaling.md
+	$(BIN)/python bench/run.py --scaling --scaling-md .bench/scaling.md --scaling-plots docs/images
 
 clean:
 	rm -rf $(VENV) .bench .pytest_cache .mypy_cache

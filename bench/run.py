@@ -243,9 +243,9 @@ def merge(out: Path, results: list[Result]) -> list[dict[str, Any]]:
 # ====================================================================== main
 
 
-def _scaling(quick: bool, md: Path | None) -> int:
-    """``--scaling``: every series of :mod:`bench.scaling`, as Markdown."""
-    from bench.scaling import markdown, run_scaling
+def _scaling(quick: bool, md: Path | None, plots: Path | None = None) -> int:
+    """``--scaling``: every series of :mod:`bench.scaling`, as Markdown (and PNG plots)."""
+    from bench.scaling import markdown, plot, run_scaling
 
     ctx = Context(quick=quick)
     try:
@@ -258,6 +258,9 @@ def _scaling(quick: bool, md: Path | None) -> int:
         md.parent.mkdir(parents=True, exist_ok=True)
         md.write_text(text, encoding="utf-8")
         print(f"tables written to {md}")
+    if plots is not None:
+        for f in plot(series, plots):
+            print(f"plot written to {f}")
     return 0
 
 
@@ -283,10 +286,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--scaling-md", type=Path, default=None, metavar="FILE", help="also write them to FILE"
     )
+    ap.add_argument(
+        "--scaling-plots",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="also draw each series as a PNG into DIR (needs matplotlib)",
+    )
     args = ap.parse_args(argv)
 
     if args.scaling:
-        return _scaling(args.quick, args.scaling_md)
+        return _scaling(args.quick, args.scaling_md, args.scaling_plots)
     benches = sorted(discover(), key=lambda b: _id_key(b.id))
     if args.list:
         for b in benches:

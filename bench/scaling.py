@@ -6,7 +6,12 @@ Python floor of the same data size measured in the same rounds):
 - write + notify with 0/1/10/100 readers and with 0/1/10/100 data listeners;
 - ``read()`` and ``write()`` of data blocks of 64 B, 1 KiB, 16 KiB and 64 KiB;
 - ``list_all()``, ``list("Test*", "*")`` and open+close of one reader with 100 … 100 000
-  interfaces.
+  interfaces;
+- one main-loop iteration with 1, 2, 5, 10, 20 no-op threads per hook (10 hooks), threaded
+  and inline executor.
+
+:func:`plot` draws each series as a PNG (``make bench-scaling`` writes them to
+``docs/images/``).
 
 Each series ends with a least-squares line ``a + b per unit`` (the complexity seen). This
 module has no ``BENCHMARKS`` list: its points are not SPEC figures with targets.
@@ -14,10 +19,12 @@ module has no ``BENCHMARKS`` list: its points are not SPEC figures with targets.
 
 from __future__ import annotations
 
+import re
 import statistics
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from bench.bb_local import _cls, _many
@@ -25,7 +32,7 @@ from bench.harness import Context, compare, floor_loop
 from fawkes.blackboard import BlackBoardInterfaceListener, LocalBlackBoard
 from fawkes.interface import Interface, load_xml
 
-__all__ = ["Point", "Series", "markdown", "run_scaling"]
+__all__ = ["Point", "Series", "markdown", "plot", "run_scaling"]
 
 
 @dataclass(frozen=True)
@@ -219,6 +226,61 @@ def _counts(ctx: Context) -> list[Series]:
     ]
 
 
+def _mainloop_series(ctx: Context) -> list[Series]:
+    """Main-loop iteration time vs threads per hook, threaded and inline (10 hooks)."""
+    from fawkes import Application
+    from fawkes.aspect import BlockedTimingAspect, WakeupHook
+    from fawkes.config import Configuration
+    from fawkes.core import Thread
+
+    class NoOp(Thread, BlockedTimingAspect):
+        def loop(self) -> None:
+            pass
+
+    out: list[Series] = []
+    for executor in ("threaded", "inline"):
+        points: list[Point] = []
+        for k in (1, 2, 5, 10, 20):
+            cfg = Configuration()
+            cfg.set_string("/fawkes/mainapp/executor", executor)
+            cfg.set_uint("/fawkes/mainapp/desired_loop_time", 0)
+            cfg.set_bool("/fawkes/mainapp/enable_looptime_warnings", False)
+            cfg.set_string("/fawkes/logging/level", "warn")
+            app = Application(cfg)
+            try:
+                threads: list[Thread] = []
+                for hook in WakeupHook:
+                    for i in range(k):
+                        t = NoOp(f"s-{hook.name.lower()}-{i}")
+                        t.wakeup_hook = hook
+                        threads.append(t)
+                app.thread_manager.add(threads)
+                iterate = app.mainloop.iterate
+
+                def loop(n: int, iterate: Callable[[], None] = iterate) -> None:
+                    for _ in range(n):
+                        iterate()
+
+                loop(ctx.scale(50, 5))  # warm-up
+                rounds = []
+                for _ in range(ctx.rounds):
+                    t0 = time.perf_counter_ns()
+                    loop(ctx.scale(50, 5))
+                    rounds.append((time.perf_counter_ns() - t0) / 1e3 / ctx.scale(50, 5))
+                points.append(Point(k * len(WakeupHook), statistics.median(rounds), None))
+            finally:
+                app.stop()
+        out.append(
+            Series(
+                f"main loop iteration ({executor}) vs threads (10 hooks)",
+                "threads",
+                "thread",
+                tuple(points),
+            )
+        )
+    return out
+
+
 def run_scaling(ctx: Context, progress: Callable[[str], None] = print) -> list[Series]:
     """Measure every series of this module."""
     out: list[Series] = []
@@ -227,12 +289,48 @@ def run_scaling(ctx: Context, progress: Callable[[str], None] = print) -> list[S
         lambda: [_fanout(ctx, True)],
         lambda: _sizes(ctx),
         lambda: _counts(ctx),
+        lambda: _mainloop_series(ctx),
     ]
     for part in parts:
         for s in part():
             progress(f"{s.name}: {s.complexity()}")
             out.append(s)
     return out
+
+
+def plot(series: list[Series], directory: Path) -> list[Path]:
+    """One PNG per series into ``directory`` (log-log where x spans decades); returns them.
+
+    Needs matplotlib (the ``dev`` extra); drawn off-screen (Agg).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    directory.mkdir(parents=True, exist_ok=True)
+    files: list[Path] = []
+    for s in series:
+        xs = [p.x for p in s.points]
+        fig, ax = plt.subplots(figsize=(5.5, 3.6), dpi=100)
+        ax.plot(xs, [p.value for p in s.points], "o-", label="measured")
+        if any(p.floor is not None for p in s.points):
+            ax.plot(xs, [p.floor or 0.0 for p in s.points], "s--", label="floor (same run)")
+        if xs and min(xs) > 0 and max(xs) / min(xs) >= 100:
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+        ax.set_xlabel(s.variable)
+        ax.set_ylabel("µs")
+        ax.set_title(s.name, fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, title=s.complexity(), title_fontsize=7)
+        fig.tight_layout()
+        slug = re.sub(r"[^a-z0-9]+", "-", s.name.lower()).strip("-")
+        path = directory / f"scaling-{slug}.png"
+        fig.savefig(path)
+        plt.close(fig)
+        files.append(path)
+    return files
 
 
 def markdown(series: list[Series]) -> str:

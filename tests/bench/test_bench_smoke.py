@@ -146,17 +146,25 @@ def test_a_missing_compare_file_is_refused(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(120)
+@pytest.mark.timeout(170)
 def test_scaling_prints_every_series_with_a_fit(tmp_path: Path) -> None:
     md = tmp_path / "scaling.md"
-    proc = _run("--scaling", "--quick", "--scaling-md", str(md), timeout=110)
+    plots = tmp_path / "images"
+    args = ("--scaling", "--quick", "--scaling-md", str(md), "--scaling-plots", str(plots))
+    proc = _run(*args, timeout=160)
     assert proc.returncode == 0, proc.stderr
     text = md.read_text(encoding="utf-8")
     for name in ("data listeners", "readers", "vs data size", "list_all()", "open_for_reading"):
         assert name in text
-    assert text.count("— seen: ") == 7
-    # Each series has its points: 4 counts, 4 sizes, 3 interface counts in quick mode.
+    assert "main loop iteration (threaded)" in text and "main loop iteration (inline)" in text
+    assert text.count("— seen: ") == 9
+    # Each series has its points: 4 counts, 4 sizes, 3 interface counts in quick mode, and
+    # 10 .. 200 main-loop threads.
     assert "| 65,536 |" in text and "| 10,000 |" in text and "| 100 |" in text
+    assert "| 200 |" in text
+    pngs = sorted(plots.glob("scaling-*.png"))
+    assert len(pngs) == 9
+    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
 
 
 def test_a_value_bound_may_be_met_by_the_alternative_ratio() -> None:
