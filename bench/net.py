@@ -140,6 +140,7 @@ def serve(port: int) -> None:
 
     wt = threading.Thread(target=writer_thread, daemon=True)
     wt.start()
+    multi: list[Any] = []
     print(json.dumps({"ready": True, "frame": size}), flush=True)
     for line in sys.stdin:
         words = line.split()
@@ -163,6 +164,21 @@ def serve(port: int) -> None:
                 pose.write()
             print(json.dumps({"sent": n, "seconds": _perf() - t0}), flush=True)
             continue
+        elif cmd == "open":  # open N writers Multi0.. (scaling: many interfaces)
+            for i in range(len(multi), n):
+                multi.append(bb.open_for_writing(Position3DInterface, f"Multi{i}", owner="bench"))
+        elif cmd == "multi":  # multi N SECONDS: the first N of them written at 100 Hz each
+            ws = multi[:n]
+            due = _perf()
+            end = due + float(words[2])
+            while due < end:
+                for w in ws:
+                    w.set_element("translation", 0, _perf())
+                    w.write()
+                due += 0.01
+                delay = due - _perf()
+                if delay > 0:
+                    time.sleep(delay)
         elif cmd == "p9raw":
             payload = bytes(raw)
             t0 = _perf()
@@ -191,6 +207,7 @@ class _Pair:
             port = s.getsockname()[1]
         # A private runtime directory for the child's local socket (P7local).
         self.runtime = tempfile.mkdtemp(prefix="fawkes-bench-")
+        self.port = port
         env = dict(os.environ, PYTHONPATH=str(REPO / "src"), XDG_RUNTIME_DIR=self.runtime)
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "bench.net", "--serve", str(port)],

@@ -8,7 +8,10 @@ Python floor of the same data size measured in the same rounds):
 - ``list_all()``, ``list("Test*", "*")`` and open+close of one reader with 100 … 100 000
   interfaces;
 - one main-loop iteration with 1, 2, 5, 10, 20 no-op threads per hook (10 hooks), threaded
-  and inline executor.
+  and inline executor;
+- remote (Zenoh, loopback, a child process writes): update latency p50/p99 and updates/s
+  per reader with 1, 4, 16 remote readers of one writer, and with 1, 10, 100 interfaces
+  written at 100 Hz each.
 
 :func:`plot` draws each series as a PNG (``make bench-scaling`` writes them to
 ``docs/images/``).
@@ -21,6 +24,7 @@ from __future__ import annotations
 
 import re
 import statistics
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -28,11 +32,13 @@ from pathlib import Path
 from typing import Any
 
 from bench.bb_local import _cls, _many
-from bench.harness import Context, compare, floor_loop
+from bench.harness import Context, compare, floor_loop, percentile
 from fawkes.blackboard import BlackBoardInterfaceListener, LocalBlackBoard
 from fawkes.interface import Interface, load_xml
 
 __all__ = ["Point", "Series", "markdown", "plot", "run_scaling"]
+
+_perf = time.perf_counter
 
 
 @dataclass(frozen=True)
@@ -52,6 +58,7 @@ class Series:
     variable: str
     unit: str
     points: tuple[Point, ...]
+    measure: str = "us"  # what a point's value is in ("us", "updates/s")
 
     def fit(self) -> tuple[float, float]:
         """Least-squares ``(a, b)`` of ``value = a + b * x``."""
@@ -65,7 +72,7 @@ class Series:
     def complexity(self) -> str:
         """The fitted line in words (``"0.8 us + 0.12 us per listener"``)."""
         a, b = self.fit()
-        return f"{a:.3g} us + {b:.3g} us per {self.unit}"
+        return f"{a:.3g} {self.measure} + {b:.3g} {self.measure} per {self.unit}"
 
 
 class _Sink(BlackBoardInterfaceListener):
@@ -281,6 +288,139 @@ def _mainloop_series(ctx: Context) -> list[Series]:
     return out
 
 
+def _remote_series(ctx: Context) -> list[Series]:
+    """Remote readers over Zenoh (loopback, a child process writes; bench.net's pair).
+
+    Latency: the child's writer stamps ``translation[0]`` with ``perf_counter()`` (one clock
+    for both processes) and writes at about 1 kHz; each remote reader's data listener takes
+    the time on entry. Throughput: the child writes as fast as it can; each reader counts.
+    With many interfaces, the child writes each of them at 100 Hz for a while.
+    """
+    from bench.net import INSTANCE, _listener, _Pair
+    from fawkes.interfaces import Position3DInterface
+    from fawkes.net import RemoteBlackBoard
+
+    pair = _Pair(ctx.quick)
+    bbs: list[Any] = [pair.bb]
+    lock = threading.Lock()
+    p50s: list[Point] = []
+    p99s: list[Point] = []
+    rates: list[Point] = []
+    m_rates: list[Point] = []
+    m_p50s: list[Point] = []
+    m_p99s: list[Point] = []
+
+    def attach(bb: Any, ids: list[str], on: Callable[[Any], None]) -> Callable[[], None]:
+        rs = [bb.open_for_reading(Position3DInterface, i, owner="bench-scaling") for i in ids]
+        lst = _listener(on)
+        for r in rs:
+            lst.bbil_add_data_interface(r)
+        bb.register_listener(lst)
+
+        def detach() -> None:
+            bb.unregister_listener(lst)
+            for r in rs:
+                bb.close(r)
+
+        return detach
+
+    try:
+        for k in (1, 4, 16):
+            while len(bbs) < k:
+                bbs.append(RemoteBlackBoard(f"tcp/127.0.0.1:{pair.port}", INSTANCE, timeout=10.0))
+            lat: list[float] = []
+            arrivals: list[list[float]] = [[] for _ in range(k)]
+            mode = ["latency"]
+
+            def on_update(
+                iface: Any,
+                i: int,
+                lat: list[float] = lat,
+                arrivals: list[list[float]] = arrivals,
+                mode: list[str] = mode,
+            ) -> None:
+                t1 = _perf()
+                if mode[0] == "latency":
+                    iface.read()
+                    with lock:
+                        lat.append((t1 - iface.get_element("translation", 0)) * 1e6)
+                else:
+                    arrivals[i].append(t1)
+
+            detach = [attach(bbs[i], ["Bench"], lambda f, i=i: on_update(f, i)) for i in range(k)]
+            try:
+                time.sleep(0.3)  # the subscriptions reach the child
+                pair.command("p7", ctx.scale(100, 10))
+                lat.clear()
+                pair.command("p7", ctx.scale(1000, 100))
+                time.sleep(0.05)
+                mode[0] = "rate"
+                pair.command("p9", ctx.scale(20_000, 2000))
+                time.sleep(0.3)
+            finally:
+                for d in detach:
+                    d()
+            per_reader = [
+                (len(a) - 1) / (a[-1] - a[0]) for a in arrivals if len(a) > 1 and a[-1] > a[0]
+            ]
+            p50s.append(Point(k, statistics.median(lat), None))
+            p99s.append(Point(k, percentile(lat, 99), None))
+            rates.append(Point(k, statistics.median(per_reader) if per_reader else 0.0, None))
+        seconds = 0.5 if ctx.quick else 2.0
+        for m in (1, 10, 100):
+            pair.command("open", m)
+            lat = []
+            got = [0]
+
+            def on_multi(iface: Any, lat: list[float] = lat, got: list[int] = got) -> None:
+                t1 = _perf()
+                iface.read()
+                with lock:
+                    got[0] += 1
+                    lat.append((t1 - iface.get_element("translation", 0)) * 1e6)
+
+            detach1 = attach(pair.bb, [f"Multi{i}" for i in range(m)], on_multi)
+            try:
+                time.sleep(0.3)
+                pair.command("multi", m, 0.2)  # warm-up
+                time.sleep(0.05)
+                with lock:
+                    lat.clear()
+                    got[0] = 0
+                pair.command("multi", m, seconds, timeout=seconds + 60)
+                time.sleep(0.1)
+            finally:
+                detach1()
+            m_rates.append(Point(m, got[0] / seconds, None))
+            m_p50s.append(Point(m, statistics.median(lat), None))
+            m_p99s.append(Point(m, percentile(lat, 99), None))
+    finally:
+        for bb in bbs[1:]:
+            bb.close()
+        pair.close()
+    v, vi = "remote readers", "interfaces"
+    return [
+        Series("remote update latency p50 vs remote readers (Zenoh)", v, "reader", tuple(p50s)),
+        Series("remote update latency p99 vs remote readers (Zenoh)", v, "reader", tuple(p99s)),
+        Series(
+            "remote updates/s per reader vs remote readers (writer at full speed)",
+            v,
+            "reader",
+            tuple(rates),
+            "updates/s",
+        ),
+        Series(
+            "remote updates/s received vs interfaces written at 100 Hz each",
+            vi,
+            "interface",
+            tuple(m_rates),
+            "updates/s",
+        ),
+        Series("remote latency p50 vs interfaces at 100 Hz each", vi, "interface", tuple(m_p50s)),
+        Series("remote latency p99 vs interfaces at 100 Hz each", vi, "interface", tuple(m_p99s)),
+    ]
+
+
 def run_scaling(ctx: Context, progress: Callable[[str], None] = print) -> list[Series]:
     """Measure every series of this module."""
     out: list[Series] = []
@@ -290,6 +430,7 @@ def run_scaling(ctx: Context, progress: Callable[[str], None] = print) -> list[S
         lambda: _sizes(ctx),
         lambda: _counts(ctx),
         lambda: _mainloop_series(ctx),
+        lambda: _remote_series(ctx),
     ]
     for part in parts:
         for s in part():
@@ -320,7 +461,7 @@ def plot(series: list[Series], directory: Path) -> list[Path]:
             ax.set_xscale("log")
             ax.set_yscale("log")
         ax.set_xlabel(s.variable)
-        ax.set_ylabel("µs")
+        ax.set_ylabel("µs" if s.measure == "us" else s.measure)
         ax.set_title(s.name, fontsize=9)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, title=s.complexity(), title_fontsize=7)
@@ -338,10 +479,12 @@ def markdown(series: list[Series]) -> str:
     lines: list[str] = []
     for s in series:
         lines += [f"**{s.name}** — seen: {s.complexity()}", ""]
-        lines += [f"| {s.variable} | µs | floor µs | ratio |", "|---:|---:|---:|---:|"]
+        m = "µs" if s.measure == "us" else s.measure
+        lines += [f"| {s.variable} | {m} | floor {m} | ratio |", "|---:|---:|---:|---:|"]
         for p in s.points:
             floor = f"{p.floor:.3g}" if p.floor is not None else "-"
             ratio = f"{p.value / p.floor:.2f}" if p.floor else "-"
-            lines.append(f"| {p.x:,} | {p.value:.3g} | {floor} | {ratio} |")
+            value = f"{p.value:.3g}" if p.value < 1000 else f"{p.value:,.0f}"
+            lines.append(f"| {p.x:,} | {value} | {floor} | {ratio} |")
         lines.append("")
     return "\n".join(lines)

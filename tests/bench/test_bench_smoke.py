@@ -157,13 +157,14 @@ def test_scaling_prints_every_series_with_a_fit(tmp_path: Path) -> None:
     for name in ("data listeners", "readers", "vs data size", "list_all()", "open_for_reading"):
         assert name in text
     assert "main loop iteration (threaded)" in text and "main loop iteration (inline)" in text
-    assert text.count("— seen: ") == 9
+    assert text.count("— seen: ") == 15
+    assert "remote readers" in text and "interfaces written at 100 Hz" in text
     # Each series has its points: 4 counts, 4 sizes, 3 interface counts in quick mode, and
     # 10 .. 200 main-loop threads.
     assert "| 65,536 |" in text and "| 10,000 |" in text and "| 100 |" in text
     assert "| 200 |" in text
     pngs = sorted(plots.glob("scaling-*.png"))
-    assert len(pngs) == 9
+    assert len(pngs) == 15
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
 
 
