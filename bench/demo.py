@@ -132,7 +132,7 @@ BENCHMARKS = [
         id="P11",
         figure="fawkes run -p demo: start to running with all plugins loaded",
         unit="s",
-        target=Target(max_value=2.0),
+        target=Target(max_value=1.0),
         run=_p11,
     ),
     Benchmark(

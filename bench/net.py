@@ -516,7 +516,7 @@ BENCHMARKS = [
         "P9",
         "remote update throughput, one writer -> one remote reader",
         "updates/s",
-        Target(min_value=20_000, reference="C++ Fawkes: ~2 500/s"),
+        Target(min_value=20_000, min_ratio=0.3, reference="C++ Fawkes: ~2 500/s"),
         _p9,
     ),
 ]

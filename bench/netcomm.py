@@ -323,7 +323,7 @@ BENCHMARKS = [
         id="P9fawkes",
         figure="Fawkes protocol: remote update throughput, remote writer -> remote reader",
         unit="updates/s",
-        target=Target(min_value=20_000.0, reference="C++ Fawkes: ~2 500/s"),
+        target=Target(min_value=60_000.0, reference="C++ Fawkes: ~2 500/s"),
         run=_p9,
     ),
 ]

@@ -179,3 +179,13 @@ def test_a_value_bound_may_be_met_by_the_alternative_ratio() -> None:
     assert not t.met_by(3000.0, None, None)
     assert t.describe("us") == "<= 1000 us or ratio <= 0.5"
     assert not Target(max_value=1000.0).met_by(3000.0, 0.1, None)
+
+
+def test_a_throughput_may_need_a_minimum_ratio() -> None:
+    sys.path.insert(0, str(REPO))
+    from bench.harness import Target
+
+    t = Target(min_value=20_000, min_ratio=0.3)
+    assert t.met_by(50_000, 0.31, None)
+    assert not t.met_by(50_000, 0.24, None)  # fast enough, but too far below raw Zenoh
+    assert "ratio >= 0.3" in t.describe("updates/s")
