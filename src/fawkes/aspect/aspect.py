@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import logging
 import threading
-from typing import TYPE_CHECKING, Any, Generic, TypeVar, overload
+from typing import TYPE_CHECKING, Generic, TypeVar, overload
 
+from fawkes._logroute import LogRoute, assign
 from fawkes.errors import (
     AspectNotInitializedError,
     CannotFinalizeThreadError,
@@ -59,7 +60,7 @@ class AspectResource(Generic[T]):
     def __get__(self, obj: None, objtype: type | None = None) -> AspectResource[T]: ...
     @overload
     def __get__(self, obj: object, objtype: type | None = None) -> T: ...
-    def __get__(self, obj: object | None, objtype: type | None = None) -> Any:
+    def __get__(self, obj: object | None, objtype: type | None = None) -> object:
         if obj is None:
             return self
         try:
@@ -131,9 +132,15 @@ class AspectIniFin:
 
 
 class AspectManager:
-    """Registry of aspect initialisers; initialises and finalises threads' aspects."""
+    """Registry of aspect initialisers; initialises and finalises threads' aspects.
+
+    Attributes:
+        log_route: The Logger the framework records of every thread initialised here go
+            to (:mod:`fawkes._logroute`; the Application sets its own), or None.
+    """
 
     def __init__(self) -> None:
+        self.log_route: LogRoute | None = None
         self._lock = threading.RLock()
         self._inifins: dict[type[Aspect], AspectIniFin] = {}
         self._threads: dict[type[Aspect], list[Thread]] = {}
@@ -189,6 +196,7 @@ class AspectManager:
             CannotInitializeThreadError: Naming the thread and aspect, with the cause chained.
         """
         done: list[AspectIniFin] = []
+        assign(thread, self.log_route)  # its Python thread logs for this application
         with self._lock:
             for aspect in aspects_of(thread):
                 inifin = self._inifins.get(aspect)

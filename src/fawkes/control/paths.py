@@ -3,17 +3,19 @@
 The directory is ``$XDG_RUNTIME_DIR/fawkes`` or, without ``XDG_RUNTIME_DIR``,
 ``/tmp/fawkes-<uid>``; it is created with mode 0700 and must belong to the current user (a
 directory of someone else, a symlink or one others can write to is refused). An instance
-named ``robot1`` listens on ``<dir>/robot1.sock``.
+named ``robot1`` listens on ``<dir>/robot1.sock``. The name rule itself
+(:func:`check_instance_name`, :func:`host_name`) lives in :mod:`fawkes._names` and is
+re-exported here.
 """
 
 from __future__ import annotations
 
 import os
-import re
-import socket
 import stat
 from pathlib import Path
 
+from fawkes._names import check_instance_name, host_name
+from fawkes._runtime import runtime_dir
 from fawkes.errors import NetworkError
 
 __all__ = [
@@ -31,62 +33,6 @@ SOCKET_SUFFIX = ".sock"
 
 #: Longest socket path the kernel accepts (``sun_path`` is 108 bytes with the final NUL).
 MAX_SOCKET_PATH = 107
-
-_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.@+-]{0,63}")
-
-
-def check_instance_name(name: str) -> str:
-    """Return ``name`` if it can name an instance (and so a socket file).
-
-    Letters, digits and ``_ . @ + -``, at most 64 characters, not starting with ``.`` or
-    ``-``.
-
-    Raises:
-        ValueError: If the name is not usable; the message names it.
-    """
-    if not isinstance(name, str) or not _NAME.fullmatch(name):
-        raise ValueError(
-            f"invalid instance name {name!r}: use at most 64 letters, digits and '_.@+-', "
-            "not starting with '.' or '-'"
-        )
-    return name
-
-
-def runtime_dir(create: bool = False) -> Path:
-    """The directory of the control sockets.
-
-    Args:
-        create: Create it (mode 0700) if it does not exist.
-
-    Raises:
-        NetworkError: If the directory is unsafe (not a directory, a symlink, not owned by
-            this user, writable by others) or cannot be created.
-    """
-    xdg = os.environ.get("XDG_RUNTIME_DIR", "")
-    d = Path(xdg) / "fawkes" if xdg else Path("/tmp") / f"fawkes-{os.getuid()}"
-    if create:
-        try:
-            d.mkdir(mode=0o700, parents=bool(xdg), exist_ok=True)
-        except OSError as e:
-            raise NetworkError(f"cannot create the control directory {d}: {e.strerror}") from e
-    try:
-        st = os.lstat(d)
-    except FileNotFoundError:
-        return d
-    except OSError as e:
-        raise NetworkError(f"cannot use the control directory {d}: {e.strerror}") from e
-    if not stat.S_ISDIR(st.st_mode):
-        raise NetworkError(f"control directory {d} is not a directory (or is a symlink)")
-    if st.st_uid != os.getuid():
-        raise NetworkError(f"control directory {d} belongs to uid {st.st_uid}, not to you")
-    if st.st_mode & 0o077:
-        if not create:
-            raise NetworkError(
-                f"control directory {d} is accessible to others (mode "
-                f"{stat.S_IMODE(st.st_mode):o}); expected 700"
-            )
-        os.chmod(d, 0o700)
-    return d
 
 
 def socket_path(instance: str, directory: Path | None = None) -> Path:
@@ -129,10 +75,3 @@ def socket_paths(directory: Path | None = None) -> dict[str, Path]:
             continue
         found[p.name[: -len(SOCKET_SUFFIX)]] = p
     return found
-
-
-def host_name() -> str:
-    """The host name as an instance name (characters a name may not hold become ``_``)."""
-    raw = socket.gethostname() or "fawkes"
-    name = re.sub(r"[^A-Za-z0-9_.@+-]", "_", raw)[:64].lstrip(".-") or "fawkes"
-    return name

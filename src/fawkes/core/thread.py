@@ -42,6 +42,7 @@ from functools import partial
 
 from fawkes._context import _local as _context_local
 from fawkes._context import acting_as
+from fawkes._logroute import hand_down
 from fawkes.core.opmode import OpMode
 from fawkes.errors import ThreadError
 
@@ -472,6 +473,7 @@ class Thread:
             if self.__st is _NEW:  # (a thread cancelled before start() ends at once)
                 self.__st = _BUSY if continuous or self.__pending else _SLEEPING
                 self.__asleep = self.__st is _SLEEPING
+        hand_down(py, self)  # logs for the application that added this thread
         try:
             py.start()
         except BaseException:

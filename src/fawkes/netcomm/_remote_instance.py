@@ -10,17 +10,17 @@ published, and :meth:`RemoteInstance.notify_write` sends it to the server.
 from __future__ import annotations
 
 import threading
-import time as _time
 import uuid
 from typing import TYPE_CHECKING, Any
 
+from fawkes.blackboard.core import MessageManager
 from fawkes.blackboard.notifier import ListenerEntries
 from fawkes.clock.clock import Clock
 from fawkes.errors import (
     InterfaceInvalidError,
     NetworkError,
-    NoWritingInstanceError,
 )
+from fawkes.interface.binding import InstanceBinding, mark_enqueued
 from fawkes.netcomm.bb_messages import data_frame_prefix
 from fawkes.netcomm.dialect import Dialect, serial_to_u32
 from fawkes.netcomm.ids import BBMsg
@@ -30,7 +30,7 @@ if TYPE_CHECKING:
     from fawkes.interface.message import Message
     from fawkes.netcomm.remote_blackboard import FawkesRemoteBlackBoard
 
-__all__ = ["REMOTE_OWNER", "RemoteInstance"]
+__all__ = ["REMOTE_OWNER", "InstanceTable", "RemoteInstance"]
 
 #: What a proxy reports as owner name of instances held elsewhere (the protocol has no names).
 REMOTE_OWNER = "remote"
@@ -84,6 +84,7 @@ class RemoteInstance(ListenerEntries):
         self.mem_serial = mem_serial
         self.notify_writes = True
         self.clock = clock
+        self.messages = MessageManager(clock)
         self.iface: Any = None
         self.key = serial.bytes
         size = cls.data_size()
@@ -120,23 +121,15 @@ class RemoteInstance(ListenerEntries):
             NoWritingInstanceError: If the interface has no writer.
             InterfaceInvalidError: If the connection is gone.
         """
-        self.cls._check_sendable(msg, self.uid)
-        mcls = type(msg)
+        mm = self.messages
+        mm.check(self.cls, self.uid, msg)
         if not self.has_w:
-            raise NoWritingInstanceError(
-                f"cannot enqueue {mcls.__name__}: {self.uid} has no writer", uid=self.uid
-            )
-        iface._msgid += 1
-        msgid = iface._msgid
+            raise mm.no_writer(self.uid, msg)
+        msgid = mm.stamp(iface, msg)
         if self.dialect is Dialect.V1_3:  # as a 1.3.0 reader proxy numbers: serial << 16 | n
             msgid = (((serial_to_u32(self.serial) or 0) << 16) | (msgid & 0xFFFF)) & 0xFFFFFFFF
-        source = self.clock.source
-        if source is None:
-            ns = _time.time_ns()
-            msg._mark_enqueued(msgid, iface._serial, ns // 1_000_000_000, (ns // 1000) % 1_000_000)
-        else:
-            t = source.get_time()
-            msg._mark_enqueued(msgid, iface._serial, t.sec, t.usec)
+            t = msg.time_enqueued()
+            mark_enqueued(msg, msgid, iface.serial(), t.sec, t.usec)
         try:
             self.bb._send_message(self.serial, msg)
         except NetworkError as e:
@@ -158,7 +151,7 @@ class RemoteInstance(ListenerEntries):
     def writer_name(self) -> str:
         """This instance's owner if it is the writer, ``"remote"`` for another, else ``""``."""
         if self.writer:
-            return str(self.iface._owner) if self.iface is not None else ""
+            return str(self.iface.owner()) if self.iface is not None else ""
         return REMOTE_OWNER if self.has_w else ""
 
     def reader_names(self) -> list[str]:
@@ -170,3 +163,67 @@ class RemoteInstance(ListenerEntries):
     def refresh_flags(self) -> None:
         """Every write goes to the server, listeners or not: ``notify_writes`` stays True."""
         self.notify_writes = True
+
+
+class InstanceTable:
+    """The open proxies of one remote blackboard by serial, and the instances lost with the
+    connection (invalid, to be re-opened when it is back).
+
+    Lookups by serial (the network thread's hot path) take no lock; changes take ``lock``
+    (the blackboard's).
+    """
+
+    def __init__(self, lock: threading.RLock) -> None:
+        self.lock = lock
+        self.by_serial: dict[bytes, RemoteInstance] = {}  # by the serial's 16 bytes
+        self.lost: list[Interface] = []
+
+    def get(self, key: bytes) -> RemoteInstance | None:
+        """The proxy of the serial ``key``, or None."""
+        return self.by_serial.get(key)
+
+    def add(self, m: RemoteInstance) -> None:
+        """Keep an opened proxy."""
+        with self.lock:
+            self.by_serial[m.key] = m
+
+    def remove(self, key: bytes) -> RemoteInstance | None:
+        """Forget the proxy of the serial ``key`` (closed)."""
+        with self.lock:
+            return self.by_serial.pop(key, None)
+
+    def all(self) -> list[RemoteInstance]:
+        """Every open proxy."""
+        with self.lock:
+            return list(self.by_serial.values())
+
+    def lose_all(self) -> list[RemoteInstance]:
+        """The connection died: every proxy is dropped, its instance invalid and kept as lost."""
+        with self.lock:
+            instances = list(self.by_serial.values())
+            self.by_serial.clear()
+            for m in instances:
+                m.drop_all()
+                iface = m.iface
+                binding = InstanceBinding.find(iface) if iface is not None else None
+                if binding is not None:
+                    binding.lose(drop_queue=True)
+                if iface is not None:
+                    self.lost.append(iface)
+            return instances
+
+    def forget_lost(self, iface: Interface) -> None:
+        """Do not re-open ``iface`` (it was closed while lost)."""
+        with self.lock:
+            self.lost = [i for i in self.lost if i is not iface]
+
+    def take_lost(self) -> list[Interface]:
+        """The lost instances (the list is emptied: :meth:`put_back` what failed)."""
+        with self.lock:
+            lost, self.lost = self.lost, []
+            return lost
+
+    def put_back(self, failed: list[Interface]) -> None:
+        """Keep instances that could not be re-opened for the next try."""
+        with self.lock:
+            self.lost[:0] = failed
