@@ -228,7 +228,7 @@ class Service:
     def _main(self) -> None:
         try:
             self.run()
-        except Exception:
+        except Exception:  # noqa: BLE001 - service boundary: logged and counted, the thread ends
             self._failures += 1
             self._log.exception("background thread %s failed", self._name)
         finally:

@@ -73,6 +73,8 @@ def _plugin_entry_points() -> tuple[metadata.EntryPoint, ...]:
     with _ep_lock:
         _ep_cache = (now, path, eps)
     return eps
+
+
 BUNDLED_PACKAGE = "fawkes.plugins"
 
 #: The longest plugin name (keeps every derived file name below the file systems' limits).
