@@ -17,7 +17,7 @@ from pathlib import Path
 
 from fawkes._names import check_instance_name
 from fawkes.control.paths import runtime_dir, socket_path, socket_paths
-from fawkes.control.protocol import MAX_RESPONSE_BYTES, LineReader, encode
+from fawkes.control.protocol import MAX_RESPONSE_BYTES, LineReader, encode, result_of
 from fawkes.errors import ControlError, NetworkError
 
 __all__ = ["DEFAULT_TIMEOUT", "UnixControlClient", "find_instance", "running_instances"]
@@ -76,19 +76,6 @@ class UnixControlClient:
             raise NetworkError(f"the instance sent a non-object response for {what}")
         return obj
 
-    @staticmethod
-    def _check(resp: dict[str, object]) -> object:
-        if resp.get("ok") is True:
-            return resp.get("result")
-        err = resp.get("error")
-        if not isinstance(err, dict):
-            raise NetworkError("the instance sent a response without 'ok' or 'error'")
-        raise ControlError(
-            str(err.get("message", "request failed")),
-            kind=str(err.get("kind", "ControlError")),
-            detail=str(err.get("detail", "") or ""),
-        )
-
     def call(self, op: str, **args: object) -> object:
         """Run one operation and return its result.
 
@@ -102,7 +89,7 @@ class UnixControlClient:
                 s.sendall(encode({"op": op, "args": args}))
             except OSError as e:
                 raise NetworkError(f"sending to the instance failed: {e.strerror or e}") from e
-            return self._check(self._read(LineReader(s, MAX_RESPONSE_BYTES), repr(op)))
+            return result_of(self._read(LineReader(s, MAX_RESPONSE_BYTES), repr(op)))
         finally:
             s.close()
 
@@ -124,7 +111,7 @@ class UnixControlClient:
             except OSError as e:
                 raise NetworkError(f"sending to the instance failed: {e.strerror or e}") from e
             reader = LineReader(s, MAX_RESPONSE_BYTES)
-            first = self._check(self._read(reader, repr(op)))
+            first = result_of(self._read(reader, repr(op)))
             yield {"result": first}
             s.settimeout(1.0)
             while True:

@@ -34,6 +34,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from fawkes.clock.time import Time
+from fawkes.errors import ControlError, NetworkError
 
 __all__ = [
     "BAD_REQUEST",
@@ -47,6 +48,7 @@ __all__ = [
     "jsonable",
     "ok_response",
     "parse_request",
+    "result_of",
 ]
 
 #: Version of this protocol (reported by the ``ping`` operation).
@@ -205,3 +207,24 @@ class LineReader:
                     return line
                 return None
             self._buf += chunk
+
+
+def result_of(resp: Mapping[str, Any]) -> Any:
+    """The result of a response (the ``ok_response`` / ``error_response`` pair's other end).
+
+    Every control client (the local socket's and the Zenoh one) reads responses this way.
+
+    Raises:
+        ControlError: If the operation failed in the instance (its message, kind, detail).
+        NetworkError: If the response carries neither ``ok`` nor ``error``.
+    """
+    if resp.get("ok") is True:
+        return resp.get("result")
+    err = resp.get("error")
+    if not isinstance(err, dict):
+        raise NetworkError("the instance sent a response without 'ok' or 'error'")
+    raise ControlError(
+        str(err.get("message", "request failed")),
+        kind=str(err.get("kind", "ControlError")),
+        detail=str(err.get("detail", "") or ""),
+    )

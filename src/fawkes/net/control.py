@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 import zenoh
 
 from fawkes._service import Service
+from fawkes.control.protocol import result_of
 from fawkes.errors import ControlError, NetworkError
 from fawkes.net._worker import Worker
 from fawkes.net.frames import decode_json, encode_json
@@ -298,19 +299,6 @@ class ZenohControlClient:
             ) from None
         raise NetworkError(f"the instance {self.instance!r} did not answer {what} in time")
 
-    @staticmethod
-    def _check(resp: dict[str, Any]) -> Any:
-        if resp.get("ok") is True:
-            return resp.get("result")
-        err = resp.get("error")
-        if not isinstance(err, dict):
-            raise NetworkError("the instance sent a response without 'ok' or 'error'")
-        raise ControlError(
-            str(err.get("message", "request failed")),
-            kind=str(err.get("kind", "ControlError")),
-            detail=str(err.get("detail", "") or ""),
-        )
-
     def call(self, op: str, **args: Any) -> Any:
         """Run one operation and return its result.
 
@@ -318,7 +306,7 @@ class ZenohControlClient:
             ControlError: If the operation failed in the instance.
             NetworkError: If the instance cannot be reached or answers garbage.
         """
-        return self._check(self._query({"op": op, "args": args}))
+        return result_of(self._query({"op": op, "args": args}))
 
     def stream(self, op: str, **args: Any) -> Iterator[dict[str, Any]]:
         """Open a streaming operation; yields ``{"result": ...}``, then each event.
@@ -348,7 +336,7 @@ class ZenohControlClient:
         token = self._session.liveliness().declare_token(key)
         watch = self._session.liveliness().declare_subscriber(self.keys.alive, on_alive)
         try:
-            first = self._check(self._query({"op": op, "args": args, "stream": sid}))
+            first = result_of(self._query({"op": op, "args": args, "stream": sid}))
             yield {"result": first}
             while True:
                 try:
@@ -364,7 +352,7 @@ class ZenohControlClient:
     def ping(self, timeout: float = 2.0) -> dict[str, Any] | None:
         """The ``ping`` result, or None if the instance does not answer within ``timeout``."""
         try:
-            result = self._check(self._query({"op": "ping", "args": {}}, timeout))
+            result = result_of(self._query({"op": "ping", "args": {}}, timeout))
         except (NetworkError, ControlError):
             return None
         return result if isinstance(result, dict) else None
