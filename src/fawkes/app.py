@@ -45,6 +45,7 @@ from fawkes.errors import (
     FawkesError,
 )
 from fawkes.interface import registry
+from fawkes.interface.registry import InterfaceRegistry
 from fawkes.logging.logger import Logger
 from fawkes.mainloop.mainloop import MainLoop
 from fawkes.mainloop.statistics import MainLoopStatistics
@@ -124,6 +125,12 @@ class Application:
             this application's log; ``fawkes run`` turns it on. Framework records
             (``fawkes.*``) of this application's threads reach its log either way, and the
             records of another application's threads never do.
+
+    Attributes:
+        interface_types: This application's interface types: the XML directories of
+            ``/fawkes/interfaces/paths``, layered over the process-wide registry. Its
+            blackboard resolves type names there (a given blackboard too, unless it has a
+            registry of its own), so another application's directories never change them.
     """
 
     def __init__(
@@ -146,6 +153,10 @@ class Application:
         self.logger = Logger.from_config(self.config, clock=self.clock, capture_root=capture_log)
         self._own_blackboard = blackboard is None
         self.blackboard: BlackBoard = blackboard or LocalBlackBoard(self.clock)
+        # This application's interface types: its XML directories over the process-wide ones.
+        self.interface_types = InterfaceRegistry(parent=registry.default())
+        if self.blackboard.interface_types is registry.default():
+            self.blackboard.interface_types = self.interface_types
         self.mainloop = MainLoop(self.config)
         self.aspect_manager = AspectManager()
         self.aspect_manager.log_route = self.logger  # framework records of its threads
@@ -153,6 +164,7 @@ class Application:
         gap = self.mainloop.run_between_iterations
         self.thread_manager = ThreadManager(self.aspect_manager, gap)
         self.plugin_manager = PluginManager(self.thread_manager, self.config, gap)
+        self.plugin_manager.log_route = self.logger  # loads asked for from any thread
         self._lock = threading.Lock()
         self._state = ApplicationState.NEW
         self.network: NetworkHub | None = self._make_network()
@@ -169,7 +181,7 @@ class Application:
             from fawkes.net.hub import NetworkHub  # lazy: Zenoh is an optional extra
 
             return NetworkHub(self)
-        except Exception as e:  # unusable settings or Zenoh missing: run without the network
+        except Exception as e:  # noqa: BLE001 - the network is optional: any failure to build it is logged, the app runs without
             self.logger.log_error("fawkes", f"network disabled: {e}")
             return None
 
@@ -233,8 +245,8 @@ class Application:
     def _read_paths(self, interface_paths: list[Path], plugin_paths: list[Path]) -> None:
         for d in interface_paths:
             try:
-                registry.add_path(d)
-            except Exception as e:
+                self.interface_types.add_path(d)
+            except (FawkesError, OSError) as e:  # not a directory, an invalid XML file
                 self.logger.log_error("fawkes", f"interface path {d}: {e}")
         self.plugin_manager.loader.paths.extend(plugin_paths)
 
@@ -265,7 +277,7 @@ class Application:
         if self.network is not None:
             try:
                 self.network.start()
-            except Exception as e:  # e.g. the port is taken: run on, without the network
+            except Exception as e:  # noqa: BLE001 - e.g. the port is taken: logged, the app runs on without the network
                 self.logger.log_error("fawkes", f"network hub not started: {e}")
         self.mainloop.configure()
         self.mainloop.start()
@@ -287,17 +299,17 @@ class Application:
     def _stop(self) -> None:
         try:
             self.plugin_manager.unload_all()
-        except Exception:
+        except Exception:  # noqa: BLE001 - stop() takes everything apart: logged, the rest still stops
             _log.exception("unloading plugins failed")
         try:
             self.thread_manager.remove_all()
-        except Exception:
+        except Exception:  # noqa: BLE001 - stop() takes everything apart: logged, the rest still stops
             _log.exception("removing threads failed")
         self.mainloop.stop()
         if self.network is not None:
             try:
                 self.network.stop()
-            except Exception:
+            except Exception:  # noqa: BLE001 - stop() takes everything apart: logged, the rest still stops
                 _log.exception("stopping the network hub failed")
         if self._own_blackboard:
             self.blackboard.close_all()
@@ -348,7 +360,7 @@ class Application:
         bb_stats: BlackBoardStatistics | None
         try:
             bb_stats = self.blackboard.statistics()
-        except Exception:
+        except (FawkesError, OSError):  # a remote blackboard that is not reachable now
             bb_stats = None
         return ApplicationStatistics(
             mainloop=self.mainloop.statistics(),

@@ -53,6 +53,7 @@ from fawkes.errors import BlackBoardOutOfMemoryError, NoWritingInstanceError
 from fawkes.interface import registry
 from fawkes.interface.binding import InstanceBinding, mark_enqueued
 from fawkes.interface.interface import Interface
+from fawkes.interface.registry import InterfaceRegistry
 
 if TYPE_CHECKING:
     from fawkes.interface.message import Message
@@ -79,15 +80,19 @@ Event = tuple[str, Callable[..., object], object, tuple[Any, ...]]
 EventList = list[Event]
 
 
-def resolve_type(type_: type[Interface] | str) -> type[Interface]:
-    """The interface class a type argument names (a class, or a name in the registry).
+def resolve_type(
+    type_: type[Interface] | str, types: InterfaceRegistry | None = None
+) -> type[Interface]:
+    """The interface class a type argument names (a class, or a name in ``types``).
+
+    ``types`` is the blackboard's ``interface_types`` (None: the process-wide registry).
 
     Raises:
         InterfaceNotFoundError: If ``type_`` is a type name the registry does not know.
         TypeError: If ``type_`` is neither a complete interface class nor a string.
     """
     if isinstance(type_, str):
-        return registry.get(type_)
+        return (types if types is not None else registry.default()).get(type_)
     if isinstance(type_, type) and issubclass(type_, Interface) and type_._hash:
         return type_
     raise TypeError(f"expected an interface class or type name, got {type_!r}")
@@ -319,7 +324,7 @@ class BlackBoardCore(ListenerRegistry, BlackBoard):
         """The class to open ``type_::ident`` with (names checked)."""
         if isinstance(type_, str):
             check_names(type_, ident)
-        cls = resolve_type(type_)
+        cls = resolve_type(type_, self.interface_types)
         check_names(cls.type_name(), ident)
         return cls
 

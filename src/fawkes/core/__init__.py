@@ -17,7 +17,7 @@ from fawkes.core.syncpoint import (
     WakeupType,
 )
 from fawkes.core.syncpoint_manager import SyncPointManager
-from fawkes.core.thread import DoneCallback, Thread, ThreadStatistics
+from fawkes.core.thread import DoneCallback, Thread, ThreadState, ThreadStatistics, WakeChannel
 
 __all__ = [
     "JOIN_TIMEOUT",
@@ -32,6 +32,8 @@ __all__ = [
     "SyncPointManager",
     "SyncPointStatistics",
     "Thread",
+    "ThreadState",
     "ThreadStatistics",
+    "WakeChannel",
     "WakeupType",
 ]

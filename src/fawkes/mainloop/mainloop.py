@@ -89,7 +89,7 @@ class _Task:
     def run(self) -> None:
         try:
             self.result = self.fn()
-        except BaseException as e:
+        except BaseException as e:  # noqa: BLE001 - handed to the caller, who re-raises it
             self.error = e
         finally:
             self.done.set()
@@ -125,7 +125,7 @@ def config_time(
         return default
     try:
         value = config.get_value(path, default)
-    except Exception:
+    except Exception:  # noqa: BLE001 - config boundary: logged, the default is used
         _log.exception("reading %s failed; using %s %s", path, default, unit)
         return default
     if (
@@ -217,9 +217,12 @@ class MainLoop:
         if name not in ("threaded", "inline"):
             raise ValueError(f"/fawkes/mainapp/executor: unknown executor {name!r}")
         new: BlockedTimingExecutor = InlineExecutor() if name == "inline" else ThreadedExecutor()
-        for hook, t in self._executor.all_threads():
+        old = self._executor
+        for hook, t in old.all_threads():
             new.add_thread(hook, t)
         self._executor = new
+        if isinstance(old, ThreadedExecutor):
+            old.close()
         self._executor_name = name
 
     def executor(self) -> BlockedTimingExecutor:
@@ -356,11 +359,7 @@ class MainLoop:
         ``desired_loop_time`` 0.
         """
         loop_thread = self._thread
-        if (
-            loop_thread is None
-            or not loop_thread.is_alive()
-            or loop_thread.is_current()
-        ):
+        if loop_thread is None or not loop_thread.is_alive() or loop_thread.is_current():
             with self._iter_lock:
                 return fn()
         task = _Task(fn)
@@ -411,7 +410,7 @@ class MainLoop:
             last_start = now
             try:
                 self.iterate()
-            except Exception:
+            except Exception:  # noqa: BLE001 - main-loop boundary: logged, the loop goes on
                 _log.exception("main loop iteration failed")
             if period <= 0:
                 continue
@@ -428,6 +427,10 @@ class MainLoop:
         if t is not None:
             t.join(timeout)
         self._thread = None
+        ex = self._executor
+        if isinstance(ex, ThreadedExecutor) and (t is None or not t.is_alive()):
+            with self._iter_lock:  # not while a step() runs elsewhere
+                ex.close()
 
     def is_running(self) -> bool:
         """True while the background loop runs."""

@@ -256,7 +256,7 @@ class RemoteBlackBoard(BlackBoardCore):
             except NetworkError as e:
                 self.errors += 1
                 _log.error("network: rejected frame on %s: %s", sample.key_expr, str(e))
-            except Exception:
+            except Exception:  # noqa: BLE001 - network callback boundary: logged and counted
                 self.errors += 1
                 _log.exception("network: handling a sample on %s failed", sample.key_expr)
 
@@ -500,7 +500,10 @@ class RemoteBlackBoard(BlackBoardCore):
         self, type_pattern: str, id_pattern: str
     ) -> builtins.list[tuple[type[Interface], str]]:
         """Every served interface matching the patterns; types unknown here raise."""
-        return [(resolve_type(i.type), i.id) for i in self.list(type_pattern, id_pattern)]
+        return [
+            (resolve_type(i.type, self.interface_types), i.id)
+            for i in self.list(type_pattern, id_pattern)
+        ]
 
     # ================================================================== closing
 

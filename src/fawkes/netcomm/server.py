@@ -340,7 +340,7 @@ class FawkesNetworkServer:
         for h in self.handlers():
             try:
                 h.shutdown()
-            except Exception:
+            except Exception:  # noqa: BLE001 - handler shutdown: logged, the others still shut down
                 _log.exception("fawkes network handler %r failed to shut down", h)
         if loop is not None and not t.is_alive():  # one still running keeps using it
             loop.close()
@@ -410,7 +410,7 @@ class FawkesNetworkServer:
             for h in handlers:
                 try:
                     h.client_connected(ident)
-                except Exception:
+                except Exception:  # noqa: BLE001 - handler boundary: logged, the others still run
                     _log.exception("client_connected of %r failed", h)
 
     def _closed(self, conn: Connection, reason: str) -> None:
@@ -426,7 +426,7 @@ class FawkesNetworkServer:
         for h in handlers:
             try:
                 h.client_disconnected(conn.ident)
-            except Exception:
+            except Exception:  # noqa: BLE001 - handler boundary: logged, the others still run
                 _log.exception("client_disconnected of %r failed", h)
         with self._lock:
             self._dialects.pop(conn.ident, None)
@@ -444,7 +444,7 @@ class FawkesNetworkServer:
             handler.handle_frame(conn.ident, frame)
         except ValueError as e:
             conn.close(f"malformed {msg_name(frame.cid, frame.msgid)} frame: {e}")
-        except Exception:
+        except Exception:  # noqa: BLE001 - handler boundary: logged, the connection goes on
             _log.exception(
                 "fawkes network handler %r failed on %s from client %d",
                 handler,

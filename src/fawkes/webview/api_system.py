@@ -15,6 +15,7 @@ from fawkes.config.values import check_path
 from fawkes.errors import (
     ConfigError,
     ConfigTypeMismatchError,
+    FawkesError,
     PluginError,
     PluginNotFoundError,
 )
@@ -79,7 +80,7 @@ def meta_members(services: WebviewServices, name: str) -> list[str] | None:
     """The members of meta plugin ``name`` (``/fawkes/meta_plugins/<name>``), or None."""
     try:
         value = services.config.get_value(META_PREFIX + name, None)
-    except Exception:
+    except (FawkesError, TypeError, ValueError):  # an unreadable key: no meta plugin
         return None
     if isinstance(value, str):
         return [p.strip() for p in value.split(",") if p.strip()]

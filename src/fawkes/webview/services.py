@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 
 from fawkes.aspect.webview import WebviewRegistry
 from fawkes.blackboard.blackboard import BlackBoard
+from fawkes.errors import FawkesError
 from fawkes.logging.logger import ComponentLogger, Logger
 from fawkes.webview.token import new_token
 
@@ -96,6 +97,6 @@ class WebviewServices:
         """A string from the configuration, or ``default`` if missing or not a string."""
         try:
             value = self.config.get_value(path, default)
-        except Exception:
+        except (FawkesError, TypeError, ValueError):  # an unreadable key: the default
             return default
         return value if isinstance(value, str) else default

@@ -49,7 +49,6 @@ from fawkes.errors import (
     UnknownTypeError,
     WriterActiveError,
 )
-from fawkes.interface import registry
 from fawkes.interface.binding import forward_message, mark_relayed, mediator_of
 from fawkes.netcomm.bb_messages import (
     DataMessage,
@@ -397,7 +396,7 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
                 )
             self._fail(client_id, BBError.UNKNOWN_ERR)
             return
-        cls = registry.resolve(req.type) if req.type.isalnum() else None
+        cls = self._bb.interface_types.resolve(req.type) if req.type.isalnum() else None
         if cls is None:
             _log.warning("remote open of %s failed: interface type unknown", uid)
             self._fail(client_id, BBError.UNKNOWN_TYPE)
@@ -480,7 +479,7 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
             self._bb.unregister_listener(served.listener)
         try:
             self._bb.close(served.iface)
-        except Exception:
+        except Exception:  # noqa: BLE001 - cleanup for a client: logged, the rest still closes
             _log.exception("closing %s for a remote client failed", served.iface.uid())
         if served.dialect is not Dialect.MASTER:
             self._numbers.release(served.serial)
