@@ -49,10 +49,10 @@ class Quiet(Thread, BlockedTimingAspect):
         self.loops += 1
 
 
-def _app(capture_log: bool = False) -> Application:
+def _app(capture_log: bool = False, loop_time_us: int = 1_000) -> Application:
     config = Configuration()
     config.set_value("/fawkes/logging/targets", ["cache"])
-    config.set_value("/fawkes/mainapp/desired_loop_time", 1_000)
+    config.set_value("/fawkes/mainapp/desired_loop_time", loop_time_us)
     return Application(config, capture_log=capture_log)
 
 
@@ -93,7 +93,8 @@ def test_a_loop_exception_reaches_the_app_log_without_capture_log() -> None:
 
 
 def test_a_normal_run_logs_no_warning_or_error() -> None:
-    app = _app()
+    # a 100 ms period: on a loaded machine a 1 ms one overruns and rightly warns about it
+    app = _app(loop_time_us=100_000)
     cache = _cache(app)
     try:
         thread = Quiet("quiet")
