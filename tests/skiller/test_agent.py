@@ -3,6 +3,7 @@ fake clock (Harness), and the full simulated robot."""
 
 from __future__ import annotations
 
+import importlib
 from typing import Any
 
 import pytest
@@ -168,7 +169,9 @@ def test_shipped_demo_runs_speech_skiller_and_agent() -> None:
     try:
         app.plugin_manager.load("sim,localization,navigator,speech,skiller,agent")
         skiller = app.blackboard.open_for_reading("SkillerInterface", "Skiller")
-        agent = next(t for t in app.thread_manager.threads() if isinstance(t, AgentThread))
+        # By the class its module defines now: a web view test may have reloaded the plugin.
+        current = importlib.import_module(AgentThread.__module__).AgentThread
+        agent = next(t for t in app.thread_manager.threads() if isinstance(t, current))
         for _ in range(3000):
             app.step()
             if agent.arrivals:
