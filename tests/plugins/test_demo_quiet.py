@@ -34,9 +34,11 @@ def test_first_simulated_minute_of_the_demo_logs_no_warning(
     app = Application(cfg)
     bad: list[str] = []
     app.logger.add_listener(
-        lambda r: bad.append(f"{r.level.name} {r.component}: {r.message}")
-        if r.level >= LogLevel.WARN
-        else None
+        lambda r: (
+            bad.append(f"{r.level.name} {r.component}: {r.message}")
+            if r.level >= LogLevel.WARN
+            else None
+        )
     )
     try:
         app.plugin_manager.load("sim,localization,navigator,agent")
