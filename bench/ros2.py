@@ -404,6 +404,10 @@ def _demo_rate(with_bridge: bool, seconds: float) -> float:
     return (c1 - c0) / (t1 - t0)
 
 
+#: Longest wait for the first sample of a path before it is measured anyway.
+WARMUP_TIMEOUT = 20.0
+
+
 def worker(quick: bool) -> None:
     """Every row, inside the namespace; prints one JSON object of the raw figures."""
     n = 100 if quick else 3000
@@ -417,8 +421,15 @@ def worker(quick: bool) -> None:
         time.sleep(0.5 if quick else 1.0)  # discovery and subscriptions
         m = 30 if quick else n
         for cmd in ("fk_small", "ros_small", "fk_scan", "ros_scan", "bridge"):
-            w.command(cmd, 10 if quick else 50)  # warm-up
-            time.sleep(0.1)
+            # warm-up until the path delivers (on a loaded machine DDS matching of the
+            # bridge's publisher can take seconds), bounded
+            deadline = time.monotonic() + WARMUP_TIMEOUT
+            for _ in range(100):
+                w.command(cmd, 10 if quick else 50)
+                time.sleep(0.1)
+                if w.samples.get(cmd) or time.monotonic() > deadline:
+                    break
+                time.sleep(0.4)
             w.samples.setdefault(cmd, []).clear()
             w.command(cmd, m)
             time.sleep(0.3)
