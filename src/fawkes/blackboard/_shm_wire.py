@@ -129,7 +129,7 @@ def info_from_json(obj: Any) -> InterfaceInfo:
 # ====================================================================== definitions
 
 
-def _field_json(f: FieldDef) -> list[Any]:
+def _field_json(f: FieldDef) -> list[object]:
     return [f.name, f.type, f.length, f.comment, f.is_array]
 
 

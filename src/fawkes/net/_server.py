@@ -80,9 +80,9 @@ _HASH_RE = re.compile(r"[0-9A-Fa-f]{32}")
 _ZID_RE = re.compile(r"[0-9a-f]{1,32}")
 
 
-def error_reply(e: BaseException) -> dict[str, Any]:
+def error_reply(e: BaseException) -> dict[str, object]:
     """The JSON reply for a failed request: error class name, message and details."""
-    reply: dict[str, Any] = {"ok": False, "error": type(e).__name__, "message": str(e)}
+    reply: dict[str, object] = {"ok": False, "error": type(e).__name__, "message": str(e)}
     for attr in ("uid", "writer", "type_name", "plugin", "path"):
         value = getattr(e, attr, None)
         if isinstance(value, str):
@@ -90,7 +90,7 @@ def error_reply(e: BaseException) -> dict[str, Any]:
     return reply
 
 
-def info_to_json(info: Any) -> dict[str, Any]:
+def info_to_json(info: Any) -> dict[str, object]:
     """An ``InterfaceInfo`` as JSON-ready data."""
     return {
         "type": info.type,
@@ -106,7 +106,7 @@ def info_to_json(info: Any) -> dict[str, Any]:
     }
 
 
-def _state(iface: Interface) -> dict[str, Any]:
+def _state(iface: Interface) -> dict[str, object]:
     return {"has_writer": iface.has_writer(), "writer": iface.writer(), "readers": iface.readers()}
 
 
@@ -322,7 +322,7 @@ class BlackBoardServer:
         self._exports: dict[str, _Export] = {}
         self._proxies: dict[uuid.UUID, _Proxy] = {}
         self._classes: dict[tuple[str, bytes], type[Interface]] = {}
-        self._decls: list[Any] = []
+        self._decls: list[object] = []
         self._observer = _Observer(self)
         # Identity of the hub's own frames (events, observer events, forwarded messages).
         self._ident_pub: zenoh.Publisher | None = session.declare_publisher(keys.bb("hub"))
@@ -432,7 +432,7 @@ class BlackBoardServer:
 
     # ================================================================== requests
 
-    def _on_list(self, req: dict[str, Any]) -> dict[str, Any]:
+    def _on_list(self, req: dict[str, object]) -> dict[str, object]:
         tp = req.get("type", "*")
         ip = req.get("id", "*")
         if not isinstance(tp, str) or not isinstance(ip, str):
@@ -478,7 +478,7 @@ class BlackBoardServer:
             )
         return cls
 
-    def _on_open(self, req: dict[str, Any]) -> dict[str, Any]:
+    def _on_open(self, req: dict[str, object]) -> dict[str, object]:
         client = req.get("client")
         type_name = req.get("type")
         ident = req.get("id")
@@ -563,7 +563,7 @@ class BlackBoardServer:
                 self._close_proxy(p)
             return self.bb.open_for_writing(cls, ident, owner)
 
-    def _on_close(self, req: dict[str, Any]) -> dict[str, Any]:
+    def _on_close(self, req: dict[str, object]) -> dict[str, object]:
         # Only the session that opened an instance closes it: the request names that
         # session's Zenoh id, which only the hub learns (client ids are visible to all).
         client = req.get("client")

@@ -285,7 +285,7 @@ class ZenohControlClient:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def _query(self, request: dict[str, Any], timeout: float | None = None) -> dict[str, Any]:
+    def _query(self, request: dict[str, object], timeout: float | None = None) -> dict[str, object]:
         t = self.timeout if timeout is None else timeout
         what = repr(request.get("op"))
         try:
@@ -299,7 +299,7 @@ class ZenohControlClient:
             ) from None
         raise NetworkError(f"the instance {self.instance!r} did not answer {what} in time")
 
-    def call(self, op: str, **args: Any) -> Any:
+    def call(self, op: str, **args: object) -> Any:
         """Run one operation and return its result.
 
         Raises:
@@ -308,7 +308,7 @@ class ZenohControlClient:
         """
         return result_of(self._query({"op": op, "args": args}))
 
-    def stream(self, op: str, **args: Any) -> Iterator[dict[str, Any]]:
+    def stream(self, op: str, **args: object) -> Iterator[dict[str, object]]:
         """Open a streaming operation; yields ``{"result": ...}``, then each event.
 
         Events come as ``{"event": ...}``; after ``{"end": true, "reason": ...}`` (yielded
@@ -316,7 +316,7 @@ class ZenohControlClient:
         """
         sid = uuid.uuid4().hex
         key = f"{self.keys.ctl}/stream/{sid}"
-        events: queue.SimpleQueue[dict[str, Any]] = queue.SimpleQueue()
+        events: queue.SimpleQueue[dict[str, object]] = queue.SimpleQueue()
 
         def on_event(sample: zenoh.Sample) -> None:
             try:
@@ -349,7 +349,7 @@ class ZenohControlClient:
         finally:
             undeclare(watch, token, sub)
 
-    def ping(self, timeout: float = 2.0) -> dict[str, Any] | None:
+    def ping(self, timeout: float = 2.0) -> dict[str, object] | None:
         """The ``ping`` result, or None if the instance does not answer within ``timeout``."""
         try:
             result = result_of(self._query({"op": "ping", "args": {}}, timeout))
@@ -408,7 +408,7 @@ class ControlService:
         self._streams: dict[str, tuple[Stream, Service]] = {}
         self._tokens: set[str] = set()
         self._stopping = threading.Event()
-        self._decls: list[Any] = []
+        self._decls: list[object] = []
 
     def start(self) -> None:
         """Declare the queryable and the stream token watch."""
@@ -473,7 +473,7 @@ class ControlService:
             q: Any = query  # the stubs leave drop() untyped
             q.drop()
 
-    def _open_stream(self, req: dict[str, Any], sid: str) -> dict[str, Any]:
+    def _open_stream(self, req: dict[str, object], sid: str) -> dict[str, object]:
         from fawkes.control.protocol import error_response
 
         with self._lock:

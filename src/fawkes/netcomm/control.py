@@ -89,7 +89,7 @@ class _Queue(FawkesNetworkClientHandler):
         self.frames.put(None)
 
 
-def _entry(msg: ConfigValueMessage) -> dict[str, Any]:
+def _entry(msg: ConfigValueMessage) -> dict[str, object]:
     value = list(msg.value) if msg.is_list else msg.value
     if msg.type == "float":  # float32 on the wire: show the value it stands for
         value = [float(f"{v:.7g}") for v in value] if msg.is_list else float(f"{value:.7g}")
@@ -126,7 +126,7 @@ class FawkesProtocolControlClient:
 
     # ------------------------------------------------------------------ dispatch
 
-    def call(self, op: str, **args: Any) -> Any:
+    def call(self, op: str, **args: object) -> Any:
         """Run one operation and return its result (as the control endpoint would).
 
         Raises:
@@ -140,14 +140,14 @@ class FawkesProtocolControlClient:
             )
         return fn(**args)
 
-    def stream(self, op: str, **args: Any) -> Iterator[dict[str, Any]]:
+    def stream(self, op: str, **args: object) -> Iterator[dict[str, object]]:
         """The items of a streaming operation (``{"result"}``, ``{"event"}``…, ``{"end"}``)."""
         fn = getattr(self, "_stream_" + op.replace(".", "_"), None)
         if fn is None:
             raise ControlError(
                 f"{op!r} is not available over the Fawkes protocol (fawkes://)", kind="BadRequest"
             )
-        it: Iterator[dict[str, Any]] = fn(**args)
+        it: Iterator[dict[str, object]] = fn(**args)
         return it
 
     def _request(self, cid: int, msgid: int, payload: bytes, replies: Collection[int]) -> Frame:
@@ -163,7 +163,7 @@ class FawkesProtocolControlClient:
             raise ControlError("the server could not list the loaded plugins")
         return list(PluginListMessage.decode(f.payload).names)
 
-    def _op_plugin_list(self) -> list[dict[str, Any]]:
+    def _op_plugin_list(self) -> list[dict[str, object]]:
         f = self._request(
             _P, PluginMsg.LIST_AVAIL, b"", {PluginMsg.AVAIL_LIST, PluginMsg.AVAIL_LIST_FAILED}
         )
@@ -186,7 +186,7 @@ class FawkesProtocolControlClient:
                 plugin=name,
             )
 
-    def _op_plugin_load(self, names: str | list[str]) -> dict[str, Any]:
+    def _op_plugin_load(self, names: str | list[str]) -> dict[str, object]:
         wanted = names.split(",") if isinstance(names, str) else list(names)
         for name in (n.strip() for n in wanted):
             if name:
@@ -203,14 +203,14 @@ class FawkesProtocolControlClient:
                 plugin=name,
             )
 
-    def _op_plugin_unload(self, name: str) -> dict[str, Any]:
+    def _op_plugin_unload(self, name: str) -> dict[str, object]:
         was_loaded = name in self._loaded()
         if not was_loaded and name not in {r["name"] for r in self._op_plugin_list()}:
             raise PluginNotFoundError(f"unknown plugin {name!r}", plugin=name)
         self._unload_one(name)
         return {"name": name, "was_loaded": was_loaded}
 
-    def _op_plugin_reload(self, name: str) -> dict[str, Any]:
+    def _op_plugin_reload(self, name: str) -> dict[str, object]:
         self._unload_one(name)
         self._load_one(name)
         return {"name": name, "loaded": name in self._loaded()}
@@ -226,7 +226,7 @@ class FawkesProtocolControlClient:
         assert isinstance(msg, ConfigValueMessage)
         return msg
 
-    def _op_config_get(self, path: str) -> dict[str, Any]:
+    def _op_config_get(self, path: str) -> dict[str, object]:
         msg = self._get(path)
         if msg is None:
             raise ConfigEntryNotFoundError(f"no config value at {path}", path=path)
@@ -238,7 +238,7 @@ class FawkesProtocolControlClient:
         text: str | None = None,
         value: Any = None,
         type: str | None = None,
-    ) -> dict[str, Any]:
+    ) -> dict[str, object]:
         from fawkes.config import Configuration
         from fawkes.control import config_ops
 
@@ -262,7 +262,7 @@ class FawkesProtocolControlClient:
         assert isinstance(reply, ConfigValueMessage)
         return _entry(reply)
 
-    def _op_config_erase(self, path: str) -> dict[str, Any]:
+    def _op_config_erase(self, path: str) -> dict[str, object]:
         payload = ConfigDescriptorMessage(path).encode()
         f = self._request(
             _C, ConfigMsg.ERASE_VALUE, payload, {ConfigMsg.VALUE_ERASED, ConfigMsg.INV_VALUE}
@@ -279,11 +279,11 @@ class FawkesProtocolControlClient:
         self._client.enqueue(_C, ConfigMsg.UNSUBSCRIBE)
         return list(ConfigListMessage.decode(f.payload).entries)
 
-    def _op_config_list(self, prefix: str = "") -> list[dict[str, Any]]:
+    def _op_config_list(self, prefix: str = "") -> list[dict[str, object]]:
         entries = [e for e in self._listing() if e.path.startswith(prefix)]
         return [_entry(e) for e in sorted(entries, key=lambda e: e.path)]
 
-    def _stream_config_watch(self, prefix: str = "") -> Iterator[dict[str, Any]]:
+    def _stream_config_watch(self, prefix: str = "") -> Iterator[dict[str, object]]:
         q = _Queue()
         self._client.register_handler(_C, q)
         try:
@@ -308,10 +308,10 @@ class FawkesProtocolControlClient:
 
     # ------------------------------------------------------------------ log
 
-    def _op_log(self, n: int = 0, level: str = "debug") -> dict[str, Any]:
+    def _op_log(self, n: int = 0, level: str = "debug") -> dict[str, object]:
         return {"records": [], "cache": False}  # the protocol keeps no history
 
-    def _stream_log_follow(self, n: int = 0, level: str = "debug") -> Iterator[dict[str, Any]]:
+    def _stream_log_follow(self, n: int = 0, level: str = "debug") -> Iterator[dict[str, object]]:
         least = _LEVEL_RANK.get(level.upper(), 0)
         q = _Queue()
         self._client.register_handler(_L, q)
@@ -352,20 +352,20 @@ class FawkesProtocolControlClient:
             self.host, self.port, timeout=self.timeout, auto_reconnect=False
         )
 
-    def _op_bb_list(self, type: str = "*", id: str = "*") -> list[dict[str, Any]]:
+    def _op_bb_list(self, type: str = "*", id: str = "*") -> list[dict[str, object]]:
         from fawkes.control import blackboard_ops
 
         with self._blackboard() as bb:
-            rows: list[dict[str, Any]] = blackboard_ops.list_interfaces(bb, type, id)
+            rows: list[dict[str, object]] = blackboard_ops.list_interfaces(bb, type, id)
             return rows
 
-    def _op_bb_show(self, uid: str) -> dict[str, Any]:
+    def _op_bb_show(self, uid: str) -> dict[str, object]:
         from fawkes.control import blackboard_ops
 
         with self._blackboard() as bb:
             return blackboard_ops.show_interface(bb, uid)
 
-    def _op_bb_send(self, uid: str, message: str, fields: dict[str, Any]) -> Any:
+    def _op_bb_send(self, uid: str, message: str, fields: dict[str, object]) -> Any:
         from fawkes.control import blackboard_ops
 
         with self._blackboard() as bb:
@@ -373,7 +373,7 @@ class FawkesProtocolControlClient:
 
     def _stream_bb_watch(
         self, uid: str, interval: float = 0.1, every_write: bool = False
-    ) -> Iterator[dict[str, Any]]:
+    ) -> Iterator[dict[str, object]]:
         from fawkes.blackboard.interface_listener import BlackBoardInterfaceListener
         from fawkes.control import blackboard_ops
 
