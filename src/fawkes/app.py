@@ -38,6 +38,7 @@ from fawkes.core.syncpoint_manager import SyncPointManager
 from fawkes.core.thread import ThreadStatistics
 from fawkes.errors import ConfigTypeMismatchError, ConfigValueError
 from fawkes.interface import registry
+from fawkes.isolation.manager import IsolationManager, WorkerStatistics
 from fawkes.logging.logger import Logger
 from fawkes.mainloop.mainloop import MainLoop
 from fawkes.mainloop.statistics import MainLoopStatistics
@@ -78,6 +79,7 @@ class ApplicationStatistics:
         network: The network hub's counts (``NetworkHub.statistics()``: served remote
             instances, dropped ``forged`` frames, ``refused`` requests, ``errors``), or None
             when the hub is not running.
+        workers: The worker processes of isolated plugins (pid, CPU time, memory).
     """
 
     mainloop: MainLoopStatistics
@@ -85,6 +87,7 @@ class ApplicationStatistics:
     plugins: PluginManagerStatistics
     threads: tuple[ThreadStatistics, ...]
     network: dict[str, int] | None = None
+    workers: tuple[WorkerStatistics, ...] = ()
 
 
 class Application:
@@ -123,6 +126,7 @@ class Application:
         gap = self.mainloop.run_between_iterations
         self.thread_manager = ThreadManager(self.aspect_manager, gap)
         self.plugin_manager = PluginManager(self.thread_manager, self.config, gap)
+        self.isolation = IsolationManager(self)
         self._lock = threading.Lock()
         self._started = False
         self._stopped = False
@@ -251,6 +255,7 @@ class Application:
             self.thread_manager.remove_all()
         except Exception:
             _log.exception("removing threads failed")
+        self.isolation.shutdown_all()
         self.mainloop.stop()
         if self.network is not None:
             try:
@@ -303,4 +308,5 @@ class Application:
                 if self.network is not None and self.network.is_running()
                 else None
             ),
+            workers=self.isolation.statistics(),
         )

@@ -194,6 +194,10 @@ class PluginLoader:
         """Forget a registered class."""
         self._registered.pop(name, None)
 
+    def registered(self, name: str) -> type[Plugin] | None:
+        """The class registered as ``name`` (None if ``name`` is found by other means)."""
+        return self._registered.get(name)
+
     def modules_of(self, name: str) -> list[str]:
         """The module names the plugin was imported from (for reloading and watching).
 

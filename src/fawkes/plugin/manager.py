@@ -18,6 +18,10 @@ within the thread manager's ``join_timeout`` fails with ``PluginUnloadError``: t
 unloaded all the same, the threads still running are detached from every hook and listed as
 abandoned in :meth:`PluginManager.statistics`.
 
+An isolated plugin (``/fawkes/plugins/<name>/isolated: true``) gets its threads from
+:attr:`PluginManager.isolation` (a :class:`fawkes.isolation.IsolationManager`): proxies of
+threads that run in a worker process; the rest of loading and unloading is the same.
+
 Plugin names are checked first (:func:`fawkes.plugin.loader.check_plugin_name`): a name that is
 not a dotted Python identifier is ``PluginNotFoundError`` on every channel.
 """
@@ -60,6 +64,22 @@ INIT_TIMEOUT_MIN = 0.01
 INIT_TIMEOUT_MAX = 3600.0
 
 R = TypeVar("R")
+
+
+class IsolationHook(Protocol):
+    """What the plugin manager asks about isolated plugins (``fawkes.isolation``)."""
+
+    def is_isolated(self, name: str) -> bool:
+        """True if ``name`` runs in a worker process."""
+        ...
+
+    def threads(self, name: str) -> list[Thread]:
+        """Start the worker of ``name``; the proxy threads that stand in for its threads."""
+        ...
+
+    def info(self, name: str) -> dict[str, Any] | None:
+        """Worker pid and resources of a loaded isolated plugin, else None."""
+        ...
 
 
 class PluginListener(Protocol):
@@ -163,6 +183,8 @@ class PluginManager:
         self._op_lock = threading.RLock()
         self._op_workers: set[int] = set()
         self.loader = PluginLoader()
+        #: Runs isolated plugins in worker processes (set by the Application).
+        self.isolation: IsolationHook | None = None
 
     # ------------------------------------------------------------------ discovery
 
@@ -246,6 +268,26 @@ class PluginManager:
     def last_failure(self, name: str) -> str | None:
         """Why the last load of ``name`` failed, or None."""
         return self._failures.get(name)
+
+    def isolation_info(self, name: str) -> dict[str, Any] | None:
+        """Worker pid, CPU time and memory of a loaded isolated plugin; None if not isolated."""
+        if self.isolation is None or name not in self._loaded:
+            return None
+        return self.isolation.info(name)
+
+    def mark_failed(self, name: str, reason: str) -> None:
+        """``name`` failed while loaded (its worker process died): unload it, record why.
+
+        Its dependents and meta plugins are unloaded too (as at an unload with force);
+        ``load(name)`` starts it again.
+        """
+        with self._operation():
+            if name in self._loaded:
+                try:
+                    self._unload(name, force=True)
+                except PluginError as e:
+                    _log.error("%s", e)
+            self._failures[name] = reason
 
     def statistics(self) -> PluginManagerStatistics:
         """Loaded plugins with their threads, and the last failures."""
@@ -408,11 +450,15 @@ class PluginManager:
                 plugin = cls()
                 plugin.name = name
                 plugin.config = self._config
+                if self.isolation is not None and self.isolation.is_isolated(name):
+                    return plugin, self.isolation.threads(name)
                 threads = list(plugin.threads())
                 for t in threads:
                     if not isinstance(t, Thread):
                         raise TypeError(f"threads() returned {t!r}, not a fawkes.core.Thread")
                 return plugin, threads
+            except PluginLoadError:
+                raise
             except (Exception, SystemExit) as e:
                 raise PluginLoadError(
                     f"plugin {name!r}: creating its threads failed: {type(e).__name__}: {e}",

@@ -1,0 +1,261 @@
+"""``IsolationManager``: runs chosen plugins in worker processes (SPEC §16).
+
+A plugin is isolated when its config says so (``/fawkes/plugins/<name>/isolated: true``;
+``fawkes run --isolate NAME`` sets it for one run; a meta plugin's members are asked one by
+one). The plugin manager asks :meth:`IsolationManager.is_isolated` at each load and, for an
+isolated plugin, takes its threads from :meth:`IsolationManager.threads`: proxy threads in
+this process that drive the plugin's real threads in a worker process (see
+:mod:`fawkes.isolation.proxy`). Everything else about loading (atomic initialisation, the
+init timeout, vetoes, dependencies, the gap between iterations) stays the plugin manager's.
+
+The manager also keeps the workers' configuration copies current (a change handler on the
+main configuration), re-emits their log records in the application's log, reports a dead
+worker (log line with the exit code or signal, the plugin unloaded and recorded as failed),
+and stops every worker at :meth:`shutdown_all`.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+import threading
+import weakref
+from dataclasses import dataclass
+from typing import Any
+
+from fawkes.core.thread import Thread
+from fawkes.isolation.plugin_worker import IsolatedPlugin
+from fawkes.logging.level import LogLevel
+from fawkes.mainloop.mainloop import config_time
+
+__all__ = ["ISOLATED_KEY", "IsolationManager", "WorkerStatistics", "isolated_key"]
+
+_log = logging.getLogger("fawkes.isolation")
+
+#: Config key pattern that isolates a plugin (``{name}`` is the plugin name).
+ISOLATED_KEY = "/fawkes/plugins/{name}/isolated"
+#: Seconds a worker has to finalise its threads and exit before it is killed.
+STOP_TIMEOUT_KEY = "/fawkes/plugins/isolation/stop_timeout"
+STOP_TIMEOUT_DEFAULT = 5.0
+
+
+def isolated_key(name: str) -> str:
+    """The config key that isolates plugin ``name``."""
+    return ISOLATED_KEY.format(name=name)
+
+
+@dataclass(frozen=True, slots=True)
+class WorkerStatistics:
+    """One worker process: its plugin, pid, liveness, CPU time (s), resident memory (bytes)."""
+
+    plugin: str
+    pid: int | None
+    alive: bool
+    cpu_time: float | None
+    rss_bytes: int | None
+    threads: tuple[str, ...]
+
+
+class _ConfigForwarder:
+    """Change handler on the main configuration: every change goes to every worker."""
+
+    prefix = ""
+
+    def __init__(self, manager: IsolationManager) -> None:
+        self._manager = weakref.ref(manager)
+
+    def config_value_changed(self, path: str, value: Any) -> None:
+        manager = self._manager()
+        if manager is None:
+            return
+        try:
+            type_name = manager.config.get_type(path)
+        except Exception:
+            return
+        manager.broadcast(("cfg", path, type_name, value))
+
+    def config_value_erased(self, path: str) -> None:
+        manager = self._manager()
+        if manager is not None:
+            manager.broadcast(("cfg_erase", path))
+
+
+class IsolationManager:
+    """Starts, watches and stops the worker processes of isolated plugins.
+
+    Args:
+        app: The application (config, clock, logger, blackboard, plugin manager). The
+            manager registers itself as ``app.plugin_manager.isolation``.
+    """
+
+    def __init__(self, app: Any) -> None:
+        self.app = app
+        self.config = app.config
+        self._lock = threading.Lock()
+        self._plugins: dict[str, IsolatedPlugin] = {}
+        self._forwarder: _ConfigForwarder | None = None
+        self._shut = False
+        app.plugin_manager.isolation = self
+
+    # ------------------------------------------------------------------ the plugin manager's calls
+
+    def is_isolated(self, name: str) -> bool:
+        """True if ``/fawkes/plugins/<name>/isolated`` is true."""
+        try:
+            return self.config.get_value(isolated_key(name), False) is True
+        except Exception:
+            return False
+
+    def threads(self, name: str) -> list[Thread]:
+        """Start the worker of plugin ``name``; its proxy threads for the plugin manager.
+
+        Raises:
+            PluginLoadError: If the worker cannot load the plugin (the reason from the worker:
+                an import error, an aspect that cannot be isolated, ...).
+        """
+        if self._shut:
+            raise RuntimeError("the application is stopping")
+        self._watch_config()
+        iso = IsolatedPlugin(self, name)
+        with self._lock:
+            old = self._plugins.get(name)
+            self._plugins[name] = iso
+        if old is not None:
+            old.stop()
+        try:
+            return iso.start()
+        except BaseException:
+            self.forget(iso)
+            raise
+
+    def info(self, name: str) -> dict[str, Any] | None:
+        """What listings show of a loaded isolated plugin (pid, CPU, memory), else None."""
+        iso = self._plugins.get(name)
+        return iso.info() if iso is not None else None
+
+    def statistics(self) -> tuple[WorkerStatistics, ...]:
+        """Every running worker, sorted by plugin name."""
+        with self._lock:
+            plugins = sorted(self._plugins.values(), key=lambda p: p.name)
+        out = []
+        for iso in plugins:
+            res = iso.worker.resources()
+            out.append(
+                WorkerStatistics(
+                    iso.name,
+                    iso.worker.pid,
+                    iso.worker.alive(),
+                    res.cpu_time if res is not None else None,
+                    res.rss_bytes if res is not None else None,
+                    tuple(p.name for p in iso.proxies),
+                )
+            )
+        return tuple(out)
+
+    # ------------------------------------------------------------------ services for workers
+
+    def init_timeout(self) -> float:
+        """The plugin manager's init timeout (a worker's load and each thread's init)."""
+        return float(self.app.plugin_manager.init_timeout())
+
+    def stop_timeout(self) -> float:
+        """``/fawkes/plugins/isolation/stop_timeout`` (s): a worker's time to exit cleanly."""
+        return config_time(
+            self.config, STOP_TIMEOUT_KEY, STOP_TIMEOUT_DEFAULT, 600.0, "s", minimum=0.1
+        )
+
+    def worker_setup(self, name: str) -> dict[str, Any]:
+        """The ``hello`` a new worker gets: paths, configuration snapshot, log level, clock."""
+        loader = self.app.plugin_manager.loader
+        registered = {}
+        cls = loader.registered(name)
+        if cls is not None:
+            registered[name] = (cls.__module__, cls.__qualname__)
+        entries = [(e.path, e.type, e.value) for e in self.config.search("")]
+        from fawkes.interface import registry
+
+        return {
+            "plugin": name,
+            "sys_path": list(sys.path),
+            "plugin_paths": [str(p) for p in loader.paths],
+            "interface_paths": [str(p) for p in registry.paths()],
+            "registered": registered,
+            "config": entries,
+            "log_level": int(getattr(self.app.logger, "_level", LogLevel.INFO)),
+            "follow_time": self.followed_time(),
+        }
+
+    def blackboard_host(self, name: str) -> Any:
+        """The shared-memory host serving the worker of ``name`` (None: no blackboard)."""
+        return None
+
+    def followed_time(self) -> float | None:
+        """The application clock's time if it follows a time source, else None."""
+        clock = self.app.clock
+        if clock.time_source() is None:
+            return None
+        return float(clock.now().to_float())
+
+    def log(self, level: int, component: str, text: str) -> None:
+        """Put a worker's record into the application's log."""
+        logger = self.app.logger
+        if level >= LogLevel.ERROR:
+            logger.log_error(component, "%s", text)
+        elif level >= LogLevel.WARN:
+            logger.log_warn(component, "%s", text)
+        elif level >= LogLevel.INFO:
+            logger.log_info(component, "%s", text)
+        else:
+            logger.log_debug(component, "%s", text)
+
+    def broadcast(self, msg: tuple[Any, ...]) -> None:
+        """Send a control message to every running worker."""
+        with self._lock:
+            plugins = list(self._plugins.values())
+        for iso in plugins:
+            iso.worker.send(msg)
+
+    def _watch_config(self) -> None:
+        if self._forwarder is not None or not hasattr(self.config, "add_change_handler"):
+            return
+        self._forwarder = _ConfigForwarder(self)
+        self.config.add_change_handler(self._forwarder)
+
+    # ------------------------------------------------------------------ worker events
+
+    def forget(self, iso: IsolatedPlugin) -> None:
+        """``iso`` stopped: no longer listed."""
+        with self._lock:
+            if self._plugins.get(iso.name) is iso:
+                del self._plugins[iso.name]
+
+    def worker_died(self, iso: IsolatedPlugin, description: str) -> None:
+        """A worker died unasked: log it, then unload its plugin and record it as failed."""
+        reason = f"worker process (pid {iso.worker.pid}) died: {description}"
+        self.log(LogLevel.ERROR, iso.name, f"plugin {iso.name!r} failed: {reason}")
+        self.forget(iso)
+        pm = self.app.plugin_manager
+
+        def unload() -> None:
+            try:
+                pm.mark_failed(iso.name, reason)
+            except Exception:
+                _log.exception("unloading the failed plugin %s failed", iso.name)
+
+        threading.Thread(target=unload, name=f"fawkes-failed-{iso.name}", daemon=True).start()
+
+    # ------------------------------------------------------------------ shutdown
+
+    def shutdown_all(self) -> None:
+        """Stop every worker still running (after the plugins were unloaded)."""
+        self._shut = True
+        with self._lock:
+            plugins = list(self._plugins.values())
+        for iso in plugins:
+            iso.stop()
+        if self._forwarder is not None and hasattr(self.config, "remove_change_handler"):
+            try:
+                self.config.remove_change_handler(self._forwarder)
+            except Exception:
+                pass
+            self._forwarder = None

@@ -1,0 +1,282 @@
+"""``WorkerProcess``: the main process's handle on one isolated plugin's worker process.
+
+It starts the worker as a subprocess of the same interpreter (``python -m
+fawkes.isolation.worker``; never a fork of the threaded main process), holds the control
+channel, forwards the worker's log records into the application's log, notices the worker's
+death at once (the control channel's end of file, then ``waitpid``), and stops it: politely
+with ``exit`` (its threads are finalised in the worker), then with SIGKILL after a timeout.
+The process is always reaped, so no zombie or orphan outlives an unload, a crash or the
+application.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from fawkes.isolation.channel import Channel, ChannelClosed
+
+__all__ = ["WorkerProcess", "WorkerResources", "describe_exit", "read_resources"]
+
+_log = logging.getLogger("fawkes.isolation")
+
+_CLK_TCK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+_PAGE = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096
+
+
+@dataclass(frozen=True, slots=True)
+class WorkerResources:
+    """CPU time (user + system, seconds) and resident memory (bytes) of one process."""
+
+    cpu_time: float
+    rss_bytes: int
+
+
+def read_resources(pid: int) -> WorkerResources | None:
+    """The CPU time and resident memory of ``pid`` from ``/proc`` (None if it is gone)."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as f:
+            stat = f.read()
+        with open(f"/proc/{pid}/statm", encoding="ascii") as f:
+            statm = f.read().split()
+    except OSError:
+        return None
+    # the command name may hold spaces and parentheses: fields start after the last ')'
+    fields = stat[stat.rindex(")") + 2 :].split()
+    utime, stime = int(fields[11]), int(fields[12])
+    return WorkerResources((utime + stime) / _CLK_TCK, int(statm[1]) * _PAGE)
+
+
+def describe_exit(returncode: int | None) -> str:
+    """``"exit code 3"`` or ``"signal SIGKILL"`` for a ``Popen.returncode``."""
+    if returncode is None:
+        return "unknown exit status"
+    if returncode < 0:
+        try:
+            return f"signal {signal.Signals(-returncode).name}"
+        except ValueError:
+            return f"signal {-returncode}"
+    return f"exit code {returncode}"
+
+
+class WorkerProcess:
+    """One worker process and its control channel.
+
+    Args:
+        plugin: The plugin it hosts (for names in the log).
+        on_log: Called with (level, component, text) for each record the worker sends.
+        on_death: Called once with the exit description if the worker dies unasked.
+    """
+
+    def __init__(
+        self,
+        plugin: str,
+        on_log: Callable[[int, str, str], None],
+        on_death: Callable[[str], None],
+    ) -> None:
+        self.plugin = plugin
+        self._on_log = on_log
+        self._on_death = on_death
+        self._proc: subprocess.Popen[bytes] | None = None
+        self._control: Channel | None = None
+        self._reader: threading.Thread | None = None
+        self._stopping = False
+        self._dead = threading.Event()
+        self._bye = threading.Event()
+        self.exit_description: str | None = None
+        self._lock = threading.Lock()
+
+    @property
+    def pid(self) -> int | None:
+        """The worker's process id (None before :meth:`spawn`)."""
+        return self._proc.pid if self._proc is not None else None
+
+    def alive(self) -> bool:
+        """True while the worker runs."""
+        return self._proc is not None and not self._dead.is_set()
+
+    def spawn(self, setup: dict[str, Any], timeout: float) -> list[Any]:
+        """Start the worker, send ``hello`` and wait for the plugin's thread list.
+
+        Returns:
+            The thread specs (name, hook, waits) the worker reported.
+
+        Raises:
+            RuntimeError: With the worker's message if loading failed, it died, or did not
+                answer within ``timeout`` (the worker is stopped then).
+        """
+        ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
+        try:
+            env = dict(os.environ)
+            env["PYTHONUNBUFFERED"] = "1"
+            self._proc = subprocess.Popen(
+                [sys.executable, "-m", "fawkes.isolation.worker", str(theirs.fileno())],
+                pass_fds=(theirs.fileno(),),
+                stdin=subprocess.DEVNULL,
+                env=env,
+                close_fds=True,
+            )
+        except BaseException:
+            ours.close()
+            raise
+        finally:
+            theirs.close()
+        self._control = Channel(ours)
+        try:
+            self._control.send(("hello", setup))
+            deadline = time.monotonic() + timeout
+            while True:
+                left = deadline - time.monotonic()
+                msg = self._control.recv(max(0.0, left)) if left > 0 else None
+                if msg is None:
+                    raise RuntimeError(f"the worker did not load the plugin within {timeout:g} s")
+                if msg[0] == "log":
+                    self._on_log(msg[1], msg[2], msg[3])
+                    continue
+                if msg[0] == "error":
+                    raise RuntimeError(str(msg[1]))
+                if msg[0] == "loaded":
+                    break
+        except ChannelClosed:
+            self._reap(1.0)
+            self.kill()
+            raise RuntimeError(
+                f"the worker process exited while loading the plugin "
+                f"({describe_exit(self._proc.returncode)})"
+            ) from None
+        except BaseException:
+            self.kill()
+            raise
+        self._reader = threading.Thread(
+            target=self._read, name=f"fawkes-worker-{self.plugin}", daemon=True
+        )
+        self._reader.start()
+        return list(msg[1])
+
+    def attach(self, index: int) -> Channel:
+        """A channel of its own for thread ``index`` of the worker.
+
+        Raises:
+            ChannelClosed: If the worker is gone.
+        """
+        assert self._control is not None
+        ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
+        try:
+            self._control.send_fd(("attach", index), theirs.fileno())
+        except BaseException:
+            ours.close()
+            raise
+        finally:
+            theirs.close()
+        return Channel(ours)
+
+    def send(self, msg: tuple[Any, ...]) -> None:
+        """Send a control message (ignored if the worker is gone)."""
+        control = self._control
+        if control is None or self._dead.is_set():
+            return
+        try:
+            control.send(msg)
+        except ChannelClosed:
+            pass
+
+    def _read(self) -> None:
+        control = self._control
+        assert control is not None
+        try:
+            while True:
+                msg = control.recv()
+                if msg is None:
+                    continue
+                if msg[0] == "log":
+                    self._on_log(msg[1], msg[2], msg[3])
+                elif msg[0] == "bye":
+                    self._bye.set()
+        except ChannelClosed:
+            pass
+        except Exception:
+            _log.exception("reading from the worker of %s failed", self.plugin)
+        self._reap(2.0)
+        self._dead.set()
+        if not self._stopping:
+            self.exit_description = describe_exit(
+                self._proc.returncode if self._proc is not None else None
+            )
+            self._on_death(self.exit_description)
+
+    def _reap(self, timeout: float | None) -> None:
+        proc = self._proc
+        if proc is None:
+            return
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+    def stop(self, timeout: float) -> bool:
+        """Ask the worker to finalise its threads and exit; SIGKILL it after ``timeout``.
+
+        Returns:
+            True if it exited on its own, False if it had to be killed (or was dead).
+        """
+        with self._lock:
+            if self._stopping:
+                self._dead.wait(timeout + 1.0)
+                return False
+            self._stopping = True
+        proc = self._proc
+        if proc is None:
+            return False
+        clean = False
+        if not self._dead.is_set():
+            self.send(("exit", max(0.1, timeout / 2)))
+            try:
+                proc.wait(timeout)
+                clean = self._bye.is_set()
+            except subprocess.TimeoutExpired:
+                _log.warning(
+                    "worker of plugin %s (pid %d) did not exit within %g s; killing it",
+                    self.plugin,
+                    proc.pid,
+                    timeout,
+                )
+        self.kill()
+        return clean
+
+    def kill(self) -> None:
+        """SIGKILL the worker (if still running), reap it and close the channels."""
+        self._stopping = True
+        proc = self._proc
+        if proc is not None and proc.returncode is None:
+            try:
+                proc.kill()
+            except OSError:
+                pass
+            proc.wait()
+        if self._control is not None:
+            self._control.close()
+        reader = self._reader
+        if reader is not None and reader is not threading.current_thread():
+            reader.join(5.0)
+        self._dead.set()
+
+    def wait_dead(self, timeout: float) -> bool:
+        """Wait until the worker's death was noticed; True if it was."""
+        return self._dead.wait(timeout)
+
+    def resources(self) -> WorkerResources | None:
+        """CPU time and resident memory of the worker now (None if it is gone)."""
+        pid = self.pid
+        if pid is None or self._dead.is_set():
+            return None
+        return read_resources(pid)

@@ -1,0 +1,175 @@
+"""Proxy threads: a worker thread's stand-in in the main process.
+
+For each thread of an isolated plugin the main process holds one ordinary
+:class:`~fawkes.core.Thread` of the same name. The thread manager initialises, starts,
+asks and finalises the proxy as any other thread, and the proxy forwards each step over its
+own channel to the worker thread (``init`` → aspects and ``init()`` in the worker, and so on).
+
+A proxy of a ``BlockedTimingAspect`` thread (:class:`HookProxyThread`) sits in the worker
+thread's hook: its ``loop()`` wakes the worker thread and waits for its ``done``. So the main
+loop's budget, overrun counting and late-thread handling apply to it exactly as to an
+in-process thread (a worker thread that overruns makes the proxy late: the hook goes on after
+``max_thread_time``, the proxy is not woken again until the worker answered), and its loop
+statistics are the worker thread's, measured in the main process (exceptions counted in the
+worker are taken over). A proxy of any other thread (:class:`ProxyThread`) starts the worker
+thread and then only sleeps until it is stopped.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import TYPE_CHECKING, Any
+
+from fawkes.aspect.blocked_timing import BlockedTimingAspect, WakeupHook
+from fawkes.core.thread import Thread, ThreadStatistics
+from fawkes.isolation.channel import Channel, ChannelClosed
+
+if TYPE_CHECKING:
+    from fawkes.isolation.plugin_worker import IsolatedPlugin
+
+__all__ = ["HookProxyThread", "ProxyThread"]
+
+#: How often a waiting proxy looks whether it was asked to stop (seconds).
+_POLL = 0.1
+
+
+class ProxyThread(Thread):
+    """The main-process stand-in of one worker thread that is not in a hook.
+
+    Args:
+        owner: The isolated plugin (its worker process and timeouts).
+        name: The worker thread's name.
+        channel: The channel to the worker thread's driver.
+    """
+
+    def __init__(self, owner: IsolatedPlugin, name: str, channel: Channel) -> None:
+        super().__init__(name)
+        self.isolated_plugin = owner
+        self._channel = channel
+        self._worker_exceptions = 0
+        self._worker_failure: str | None = None
+        self._initialised = False
+        self._refusal: str | None = None
+
+    # ------------------------------------------------------------------ channel
+
+    def _request(self, msg: tuple[Any, ...], timeout: float | None) -> tuple[Any, ...]:
+        """Send ``msg`` and wait for the answer.
+
+        Raises:
+            ChannelClosed: If the worker is gone or did not answer within ``timeout``.
+        """
+        self._channel.send(msg)
+        while True:
+            answer = self._channel.recv(timeout)
+            if answer is None:
+                raise ChannelClosed(f"the worker did not answer {msg[0]!r} within {timeout} s")
+            if answer[0] != "d":  # a loop's done that arrived after its proxy stopped waiting
+                return answer
+
+    def _gone(self) -> str:
+        return self.isolated_plugin.describe_death()
+
+    # ------------------------------------------------------------------ life cycle
+
+    def init(self) -> None:
+        """Initialise the worker thread (its aspects and ``init()``) in the worker.
+
+        Raises:
+            RuntimeError: With the worker's reason (the whole worker is stopped then, so a
+                failed load leaves no process behind).
+        """
+        try:
+            answer = self._request(("init",), self.isolated_plugin.init_timeout)
+        except ChannelClosed as e:
+            self.isolated_plugin.init_failed()
+            raise RuntimeError(f"worker thread {self.name!r}: {self._gone() or e}") from None
+        if answer[0] != "ok":
+            self.isolated_plugin.init_failed()
+            raise RuntimeError(f"in the worker process: {answer[1]}")
+        self._initialised = True
+        self.isolated_plugin.thread_initialised(self)
+
+    def start(self) -> None:
+        """Start the proxy (and, for a thread outside the hooks, the worker thread)."""
+        super().start()
+        if not isinstance(self, BlockedTimingAspect):
+            try:
+                self._channel.send(("start",))
+            except ChannelClosed:
+                pass
+
+    def prepare_finalize_user(self) -> bool:
+        """Ask the worker thread (and its aspects in the worker) whether it may go."""
+        try:
+            answer = self._request(("prep",), self.isolated_plugin.stop_timeout)
+        except ChannelClosed:
+            return True  # a dead worker keeps nothing loaded
+        if answer[0] == "ok":
+            return True
+        self._refusal = str(answer[1])
+        return False
+
+    def finalize(self) -> None:
+        """Finalise the worker thread in the worker; the last one stops the worker process."""
+        try:
+            if self._initialised:
+                self._initialised = False
+                answer = self._request(
+                    ("fin", self.isolated_plugin.stop_timeout / 2),
+                    self.isolated_plugin.stop_timeout,
+                )
+                if answer[0] != "ok":
+                    self.isolated_plugin.log_error(f"finalising in the worker: {answer[1]}")
+        except ChannelClosed:
+            pass
+        finally:
+            self._channel.close()
+            self.isolated_plugin.thread_finalised(self)
+
+    def statistics(self) -> ThreadStatistics:
+        """The proxy's loop statistics with the worker thread's exception count and failure."""
+        st = super().statistics()
+        return dataclasses.replace(
+            st,
+            exceptions=st.exceptions + self._worker_exceptions,
+            failed=st.failed or self._worker_failure,
+        )
+
+    def refusal(self) -> str | None:
+        """Why the worker thread refused the last unload, if it did."""
+        return self._refusal
+
+
+class HookProxyThread(ProxyThread, BlockedTimingAspect):
+    """The main-process stand-in of a worker thread with ``BlockedTimingAspect``.
+
+    Args:
+        owner: The isolated plugin.
+        name: The worker thread's name.
+        channel: The channel to the worker thread's driver.
+        hook: The worker thread's hook.
+    """
+
+    def __init__(
+        self, owner: IsolatedPlugin, name: str, channel: Channel, hook: WakeupHook
+    ) -> None:
+        super().__init__(owner, name, channel)
+        self.wakeup_hook = hook
+
+    def loop(self) -> None:
+        """Wake the worker thread and wait until its loop is done (or the worker died)."""
+        ch = self._channel
+        try:
+            ch.send(("w", self.isolated_plugin.followed_time()))
+            while True:
+                answer = ch.recv(_POLL)
+                if answer is not None:
+                    break
+                if self.stop_requested() or not self.isolated_plugin.alive():
+                    return
+        except ChannelClosed:
+            return  # the worker died: the plugin is reported failed and unloaded
+        if answer[0] == "d":
+            self._worker_exceptions = int(answer[1])
+            self._worker_failure = answer[2]

@@ -1,0 +1,313 @@
+"""The worker process of an isolated plugin (``python -m fawkes.isolation.worker FD``).
+
+The main process starts this module as a subprocess of the same interpreter (never a fork of
+the threaded main process) with one end of a socket pair as file descriptor ``FD``. The
+conversation on that control channel:
+
+1. ``("hello", setup)`` from the main process: ``sys.path``, plugin and interface paths, the
+   plugins registered by class, a configuration snapshot, the log level, the clock mode, the
+   blackboard connection, and the plugin name. The worker loads the plugin by name with the
+   same loader rules (:func:`~fawkes.plugin.loader.check_plugin_name`, same plugin paths),
+   calls ``threads()``, checks every thread's aspects (:func:`check_aspects`) and answers
+   ``("loaded", specs)`` (name, hook, mode of each thread) or ``("error", text)``.
+2. ``("attach", index)`` with a socket beside it, once per thread: that thread's own channel,
+   served by a driver thread (:class:`_Driver`): ``init``, ``start``, ``w`` (one loop, run
+   in the driver: the driver is the thread's execution thread), ``prep``, ``fin``.
+3. ``("cfg", path, type, value)`` / ``("cfg_erase", path)``: configuration changes.
+4. ``("exit",)``: finalise what is still initialised and exit 0.
+
+The worker sends ``("log", level, component, text)`` records. It exits at once when the
+control channel closes: the main process died or gave up on it. (``PR_SET_PDEATHSIG`` is no
+use here: it fires when the *thread* that started the worker ends, and the plugin manager
+loads in short-lived threads.)
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import signal
+import socket
+import sys
+import threading
+import traceback
+from pathlib import Path
+from typing import Any
+
+from fawkes.aspect.aspect import AspectManager
+from fawkes.aspect.blackboard import BlackBoardAspectIniFin
+from fawkes.aspect.blocked_timing import BlockedTimingAspect, BlockedTimingAspectIniFin
+from fawkes.aspect.clock import ClockAspectIniFin
+from fawkes.aspect.configurable import ConfigurableAspectIniFin
+from fawkes.aspect.logging import LoggingAspectIniFin
+from fawkes.aspect.tf import TransformAspectIniFin
+from fawkes.clock.clock import Clock
+from fawkes.core.opmode import OpMode
+from fawkes.core.thread import Thread
+from fawkes.interface import registry
+from fawkes.isolation.channel import Channel, ChannelClosed
+from fawkes.isolation.providers import (
+    FollowedTime,
+    ForwardingTarget,
+    NoHooks,
+    check_aspects,
+    config_copy,
+)
+from fawkes.logging.logger import Logger
+from fawkes.plugin.loader import PluginLoader, check_plugin_name
+from fawkes.plugin.plugin import Plugin
+
+__all__ = ["ThreadSpec", "main"]
+
+#: (name, hook value or None, True if WAIT_FOR_WAKEUP) of one worker thread.
+ThreadSpec = tuple[str, int | None, bool]
+
+
+def _describe(e: BaseException) -> str:
+    text = str(e).splitlines()[0] if str(e) else ""
+    return f"{type(e).__name__}: {text}" if text else type(e).__name__
+
+
+class _Driver:
+    """Serves one worker thread's channel; for a hooked thread it also runs its loops."""
+
+    def __init__(self, runtime: _Runtime, thread: Thread, channel: Channel) -> None:
+        self.runtime = runtime
+        self.thread = thread
+        self.channel = channel
+        self.initialised = False
+        self.py = threading.Thread(target=self._serve, name=f"{thread.name}", daemon=True)
+        self.py.fawkes_thread_name = thread.name  # type: ignore[attr-defined]
+
+    def _serve(self) -> None:
+        t = self.thread
+        ch = self.channel
+        time_source = self.runtime.followed
+        try:
+            while True:
+                msg = ch.recv()
+                assert msg is not None
+                kind = msg[0]
+                if kind == "w":
+                    if time_source is not None and msg[1] is not None:
+                        time_source.update(msg[1])
+                    t.run_inline()
+                    st = t.statistics()
+                    ch.send(("d", st.exceptions, st.failed))
+                elif kind == "init":
+                    ch.send(self._init())
+                elif kind == "start":
+                    t.start()
+                elif kind == "prep":
+                    ch.send(self._prepare())
+                elif kind == "fin":
+                    ch.send(self._finalize(msg[1]))
+                    return
+        except ChannelClosed:
+            return
+        finally:
+            ch.close()
+
+    def _init(self) -> tuple[Any, ...]:
+        am = self.runtime.aspects
+        t = self.thread
+        try:
+            am.init_thread(t)
+        except Exception as e:
+            return ("err", str(e), getattr(e, "aspect", None))
+        try:
+            t._run_init()
+        except BaseException as e:
+            try:
+                am.finalize_thread(t)
+            except Exception:
+                pass
+            return ("err", f"thread {t.name!r}: init() failed: {_describe(e)}", None)
+        self.initialised = True
+        return ("ok",)
+
+    def _prepare(self) -> tuple[Any, ...]:
+        t = self.thread
+        try:
+            if not t._run_prepare_finalize():
+                return ("no", f"thread {t.name!r} refused (prepare_finalize_user() returned False)")
+        except Exception as e:
+            return ("no", f"thread {t.name!r} raised in prepare_finalize_user(): {e}")
+        refusing = self.runtime.aspects.prepare_finalize(t)
+        if refusing is not None:
+            return ("no", f"thread {t.name!r}: aspect {refusing} refused (still in use)")
+        return ("ok",)
+
+    def _finalize(self, join_timeout: float) -> tuple[Any, ...]:
+        t = self.thread
+        if not self.initialised:
+            return ("ok",)
+        if t.started():
+            t.cancel()
+            if not t.join(join_timeout):
+                return ("err", f"thread {t.name!r} did not stop within {join_timeout:g} s")
+        self.initialised = False
+        error: str | None = None
+        try:
+            t._run_finalize()
+        except BaseException as e:
+            error = f"thread {t.name!r}: finalize() failed: {_describe(e)}"
+        try:
+            self.runtime.aspects.finalize_thread(t)
+        except Exception as e:
+            error = error or str(e)
+        return ("ok",) if error is None else ("err", error)
+
+
+class _Runtime:
+    """Everything one worker process holds: providers, the plugin's threads, their drivers."""
+
+    def __init__(self, control: Channel, setup: dict[str, Any]) -> None:
+        self.control = control
+        self.setup = setup
+        for p in reversed(setup.get("sys_path", [])):
+            if p not in sys.path:
+                sys.path.insert(0, p)
+        for d in setup.get("interface_paths", []):
+            try:
+                registry.add_path(Path(d))
+            except Exception:
+                pass
+        self.config = config_copy(setup.get("config", []))
+        self.clock = Clock()
+        self.followed: FollowedTime | None = None
+        if setup.get("follow_time") is not None:
+            self.followed = FollowedTime()
+            self.followed.update(float(setup["follow_time"]))
+            self.clock.set_time_source(self.followed)
+        self.logger = Logger(
+            self.clock,
+            level=setup.get("log_level", 20),
+            targets=[ForwardingTarget(control)],
+            capture_root=True,
+            name=f"fawkes.worker.{setup['plugin']}",
+        )
+        self.aspects = AspectManager()
+        self.blackboard = self._connect_blackboard()
+        for inifin in (
+            BlockedTimingAspectIniFin(NoHooks()),
+            ConfigurableAspectIniFin(self.config),
+            LoggingAspectIniFin(self.logger.for_component),
+            ClockAspectIniFin(self.clock),
+        ):
+            self.aspects.register_inifin(inifin)
+        if self.blackboard is not None:
+            self.aspects.register_inifin(BlackBoardAspectIniFin(self.blackboard))
+            self.aspects.register_inifin(TransformAspectIniFin(self.blackboard, self.config))
+        self.threads: list[Thread] = []
+        self.drivers: list[_Driver] = []
+
+    def _connect_blackboard(self) -> Any:
+        """The worker's blackboard (None when the main process offers none)."""
+        return self.setup.get("blackboard")
+
+    def load(self) -> tuple[Any, ...]:
+        """Load the plugin and create its threads; the answer to ``hello``."""
+        name = self.setup["plugin"]
+        try:
+            check_plugin_name(name)
+            loader = PluginLoader()
+            loader.paths.extend(Path(p) for p in self.setup.get("plugin_paths", []))
+            for reg_name, (modname, qualname) in self.setup.get("registered", {}).items():
+                obj: Any = importlib.import_module(modname)
+                for part in qualname.split("."):
+                    obj = getattr(obj, part)
+                loader.register(reg_name, obj)
+            cls = loader.find(name)
+            plugin: Plugin = cls()
+            plugin.name = name
+            plugin.config = self.config
+            threads = list(plugin.threads())
+        except Exception as e:
+            return ("error", f"{_describe(e)}\n{traceback.format_exc()}")
+        names: set[str] = set()
+        specs: list[ThreadSpec] = []
+        for t in threads:
+            if not isinstance(t, Thread):
+                return ("error", f"threads() returned {t!r}, not a fawkes.core.Thread")
+            problem = check_aspects(t)
+            if problem is not None:
+                return ("error", problem)
+            if t.name in names:
+                return ("error", f"two threads are named {t.name!r}")
+            names.add(t.name)
+            hook = getattr(t, "wakeup_hook", None) if isinstance(t, BlockedTimingAspect) else None
+            if isinstance(t, BlockedTimingAspect) and hook is None:
+                return ("error", f"thread {t.name!r}: BlockedTimingAspect needs wakeup_hook")
+            waits = isinstance(t, BlockedTimingAspect) or t.resolved_opmode() is (
+                OpMode.WAIT_FOR_WAKEUP
+            )
+            specs.append((t.name, None if hook is None else int(hook), waits))
+        self.threads = threads
+        return ("loaded", specs)
+
+    def serve(self) -> None:
+        """Answer the control channel until ``exit`` (or until it closes)."""
+        ch = self.control
+        while True:
+            try:
+                msg = ch.recv()
+            except ChannelClosed:
+                os._exit(0)  # the main process is gone: nothing left to serve
+            assert msg is not None
+            kind = msg[0]
+            if kind == "attach":
+                fd = ch.take_fd()
+                t = self.threads[int(msg[1])]
+                driver = _Driver(self, t, Channel(socket.socket(fileno=fd)))
+                self.drivers.append(driver)
+                driver.py.start()
+            elif kind == "cfg":
+                try:
+                    self.config.set_value(msg[1], msg[3], msg[2])
+                except Exception as e:
+                    self.logger.log_error("isolation", f"config change {msg[1]}: {e}")
+            elif kind == "cfg_erase":
+                self.config.erase(msg[1])
+            elif kind == "exit":
+                self._shutdown(float(msg[1]))
+                return
+
+    def _shutdown(self, join_timeout: float) -> None:
+        """Finalise every thread still initialised (newest first), then close everything."""
+        for d in reversed(self.drivers):
+            if d.initialised:
+                d.channel.close()
+                d.py.join(join_timeout)
+                if d.initialised:
+                    d._finalize(join_timeout)
+        close = getattr(self.blackboard, "close", None)
+        if callable(close):
+            try:
+                close()
+            except Exception:
+                pass
+        self.logger.close()
+        self.control.send(("bye",))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run a worker on the control channel named by ``argv[0]`` (a file descriptor)."""
+    args = sys.argv[1:] if argv is None else argv
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's to handle
+    control = Channel(socket.socket(fileno=int(args[0])), fds=True)
+    try:
+        hello = control.recv()
+    except ChannelClosed:
+        return 0
+    if hello is None or hello[0] != "hello":
+        return 2
+    runtime = _Runtime(control, hello[1])
+    control.send(runtime.load())
+    runtime.serve()
+    control.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
