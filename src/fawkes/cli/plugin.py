@@ -74,12 +74,15 @@ def _list(args: argparse.Namespace) -> int:
     table.add_column("Plugin", no_wrap=True)
     table.add_column("Loaded", no_wrap=True)
     table.add_column("Threads", justify="right", no_wrap=True)
+    table.add_column("Isolated", no_wrap=True)
     table.add_column("Description", overflow="fold")
     for r in rows:
-        loaded = "yes" if r["loaded"] else "no"
+        loaded = "yes" if r["loaded"] else ("failed" if r.get("last_failure") else "no")
         desc = r["description"] or ("meta plugin" if r["meta"] else "")
         threads = str(len(r["threads"])) if r["loaded"] and not r["meta"] else ""
-        table.add_row(r["name"], loaded, threads, desc)
+        iso = r.get("isolated")
+        isolated = f"pid {iso['pid']}" if isinstance(iso, dict) and iso.get("pid") else ""
+        table.add_row(r["name"], loaded, threads, isolated, desc)
     out = console()
     if rows:
         out.print(table)
@@ -87,6 +90,9 @@ def _list(args: argparse.Namespace) -> int:
         out.print("no plugins" + (" loaded" if args.loaded else " available"))
     for r in rows:
         _print_topics(out, r)
+    for r in rows:
+        if r.get("last_failure") and not r["loaded"]:
+            out.print(f"{r['name']} failed: {r['last_failure']}", style="red", markup=False)
     return 0
 
 

@@ -108,6 +108,14 @@ def add_parser(subparsers: Subparsers) -> None:
         "--reload", action="store_true", help="reload a plugin when its source files change"
     )
     p.add_argument(
+        "--isolate",
+        metavar="PLUGIN[,PLUGIN...]",
+        action="append",
+        default=[],
+        help="run these plugins in worker processes of their own, for this run only "
+        "(as /fawkes/plugins/<name>/isolated: true; repeatable)",
+    )
+    p.add_argument(
         "--executor",
         choices=("threaded", "inline"),
         help="how hooks run (default: /fawkes/mainapp/executor, threaded)",
@@ -247,9 +255,30 @@ def _run(args: argparse.Namespace) -> int:
             ]
         run_values += _set_option_values(args.set_values)
         apply_run_values(config, run_values)
+        from fawkes.errors import PluginNotFoundError
+        from fawkes.isolation import isolated_key
+
+        try:
+            isolated = _isolated(args.isolate)
+        except PluginNotFoundError as e:
+            return fail(f"--isolate: {e}", _PROG)
+        for name in isolated:
+            config.set_default_bool(isolated_key(name), True)
         return _run_with(args, config, launch)
     finally:
         config.close()
+
+
+def _isolated(values: list[str]) -> list[str]:
+    """The plugin names of ``--isolate`` options (each a name or ``a,b``).
+
+    Raises:
+        PluginNotFoundError: For a name that is not a dotted Python identifier.
+    """
+    from fawkes.plugin.loader import check_plugin_name
+
+    names = [n.strip() for v in values for n in v.split(",") if n.strip()]
+    return [check_plugin_name(n) for n in names]
 
 
 def _free_name(name: str, directory: Path) -> str | None:

@@ -123,6 +123,14 @@ def _stats(args: argparse.Namespace) -> int:
     for a in plugins.get("abandoned", []):
         owner = f" of plugin {a['plugin']}" if a.get("plugin") else ""
         out.print(Text(f"abandoned thread {a['name']}{owner}: {a['reason']}", style="red"))
+    workers = s.get("workers") or []
+    if workers:
+        table = _table("Worker of plugin", "Pid", "CPU s", "RSS MB", "Threads")
+        for w in workers:
+            cpu = "" if w.get("cpu_time") is None else f"{w['cpu_time']:.2f}"
+            rss = "" if w.get("rss_bytes") is None else f"{w['rss_bytes'] / 1e6:.1f}"
+            table.add_row(w["plugin"], str(w["pid"]), cpu, rss, str(len(w["threads"])))
+        out.print(table)
     bb = s.get("blackboard")
     if bb:
         out.print(

@@ -283,6 +283,8 @@ class ControlHandlers:
                 "meta": p.meta,
                 "threads": threads.get(p.name, []),
                 "status": _plugin_status(pm, p.name) if p.loaded else [],
+                "isolated": pm.isolation_info(p.name),
+                "last_failure": pm.last_failure(p.name),
             }
             for p in pm.available()
         ]

@@ -142,6 +142,8 @@ class IsolatedPlugin:
                 return
             self._stopped = True
         clean = self.worker.stop(self.stop_timeout)
+        for proxy in self.proxies:  # also those never initialised (a failed load)
+            proxy.close_channel()
         self._release_host()
         self.manager.forget(self)
         if not clean and self.worker.exit_description is None:

@@ -206,6 +206,7 @@ class WorkerProcess:
         except Exception:
             _log.exception("reading from the worker of %s failed", self.plugin)
         self._reap(2.0)
+        control.close()
         self._dead.set()
         if not self._stopping:
             self.exit_description = describe_exit(

@@ -136,6 +136,10 @@ class ProxyThread(Thread):
             failed=st.failed or self._worker_failure,
         )
 
+    def close_channel(self) -> None:
+        """Close the channel to the worker thread (the worker is gone or going)."""
+        self._channel.close()
+
     def refusal(self) -> str | None:
         """Why the worker thread refused the last unload, if it did."""
         return self._refusal

@@ -279,7 +279,7 @@ class _Runtime:
             if d.initialised:
                 d.channel.close()
                 d.py.join(join_timeout)
-                if d.initialised:
+                if d.initialised and not d.py.is_alive():  # never while its loop() runs
                     d._finalize(join_timeout)
         close = getattr(self.blackboard, "close", None)
         if callable(close):
@@ -306,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
     control.send(runtime.load())
     runtime.serve()
     control.close()
-    return 0
+    os._exit(0)  # a thread hanging in loop() or a plugin's non-daemon thread cannot keep us
 
 
 if __name__ == "__main__":

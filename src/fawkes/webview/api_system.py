@@ -134,6 +134,7 @@ def plugin_list(services: WebviewServices) -> list[dict[str, Any]]:
                 "threads": [t.name for t in pm.threads_of(info.name)],
                 "last_failure": pm.last_failure(info.name),
                 "protected": info.name in protected,
+                "isolated": pm.isolation_info(info.name),
             }
         )
     return out

@@ -321,7 +321,9 @@ const Plugins = {
       body.append(el("tr", { "data-plugin": p.name },
         el("td", { text: p.name + (p.meta ? " (meta)" : "") }),
         el("td", { class: (p.loaded ? "ok " : (p.state === "partial" ? "warn " : "")) + "state", text: p.state }),
-        el("td", { text: p.description + (p.state === "partial" ? " — not loaded: " + missing.join(", ") : "") }),
+        el("td", { text: p.description + (p.state === "partial" ? " — not loaded: " + missing.join(", ") : "") },
+          p.isolated ? el("span", { class: "isolated", title: "runs in a worker process of its own",
+            text: " [isolated, pid " + p.isolated.pid + "]" }) : ""),
         actions,
         el("td", { class: "error failure", text: p.last_failure || "" })));
     }
@@ -536,6 +538,9 @@ const Stats = {
       ml.hooks.map((h) => [h.hook, h.threads, h.runs, formatNumber(ms(h.last_time)), formatNumber(ms(h.mean_time)), formatNumber(ms(h.max_time)), h.overruns]));
     this.table("stats-threads", ["thread", "hook", "loops", "last ms", "mean ms", "max ms", "overruns", "exceptions"],
       ml.threads.map((x) => [x.name, x.hook, x.loops, formatNumber(ms(x.last_time)), formatNumber(ms(x.mean_time)), formatNumber(ms(x.max_time)), x.overruns, x.exceptions]));
+    this.table("stats-workers", ["worker of plugin", "pid", "CPU s", "RSS MB", "threads"],
+      (s.workers || []).map((w) => [w.plugin, w.pid, w.cpu_time == null ? "" : formatNumber(w.cpu_time),
+        w.rss_bytes == null ? "" : formatNumber(w.rss_bytes / 1e6), w.threads.length]));
   },
   table(id, heads, rows) {
     const table = document.getElementById(id);
