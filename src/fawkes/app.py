@@ -142,7 +142,7 @@ class Application:
         try:
             if not self.config.get_value("/fawkes/network/enable", False):
                 return None
-            from fawkes.net.hub import NetworkHub  # the network sits above the application
+            from fawkes.net.hub import NetworkHub  # lazy: Zenoh is an optional extra
 
             return NetworkHub(self)
         except Exception as e:  # unusable settings or Zenoh missing: run without the network
@@ -262,7 +262,7 @@ class Application:
                 self.network.stop()
             except Exception:
                 _log.exception("stopping the network hub failed")
-        if self._own_blackboard and isinstance(self.blackboard, LocalBlackBoard):
+        if self._own_blackboard:
             self.blackboard.close_all()
         self.logger.close()
 
