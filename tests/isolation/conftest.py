@@ -60,6 +60,32 @@ PLUGINS = {
             def threads(self):
                 return [CounterThread()]
         """,
+    "iso_bb": """
+        from fawkes.core import Thread
+        from fawkes.plugin import Plugin
+        from fawkes.aspect import BlackBoardAspect, BlockedTimingAspect, WakeupHook
+        from fawkes.interfaces import Position3DInterface
+
+        class Echo(Thread, BlockedTimingAspect, BlackBoardAspect):
+            # reads IsoCmd (written by the test) and writes IsoPose: history + 1
+
+            wakeup_hook = WakeupHook.WORLDSTATE
+
+            def init(self):
+                self.cmd = self.blackboard.open_for_reading(Position3DInterface, "IsoCmd")
+                self.pose = self.blackboard.open_for_writing(Position3DInterface, "IsoPose")
+                self.pose.frame = "echo"
+                self.pose.write()
+
+            def loop(self):
+                self.cmd.read()
+                self.pose.visibility_history = self.cmd.visibility_history + 1
+                self.pose.write()
+
+        class EchoPlugin(Plugin):
+            def threads(self):
+                return [Echo()]
+        """,
     "iso_producer": """
         from fawkes.core import Thread
         from fawkes.plugin import Plugin

@@ -11,6 +11,7 @@ from typing import Any
 import pytest
 
 from fawkes.errors import PluginLoadError
+from fawkes.interfaces import Position3DInterface
 from fawkes.testing import wait_until
 
 pytestmark = pytest.mark.slow
@@ -56,6 +57,50 @@ def test_same_behaviour_in_process_and_isolated(iso_app: Any, isolated: bool) ->
     app.plugin_manager.unload("iso_counter")
     assert any("finalize after" in r.message for r in logs)  # finalised (in the worker)
     assert app.statistics().workers == ()
+
+
+@pytest.mark.parametrize("isolated", [False, True], ids=["in-process", "isolated"])
+def test_blackboard_round_trip_in_process_and_isolated(iso_app: Any, isolated: bool) -> None:
+    app = iso_app(("iso_bb",) if isolated else ())
+    bb = app.blackboard
+    cmd = bb.open_for_writing(Position3DInterface, "IsoCmd", owner="test")
+    pose = bb.open_for_reading(Position3DInterface, "IsoPose", owner="test")
+    try:
+        app.plugin_manager.load("iso_bb")
+        assert pose.has_writer() and pose.writer() == "Echo"
+        for value in (5, 17, 40):
+            cmd.visibility_history = value
+            cmd.write()
+
+            def echoed(v: int = value) -> bool:
+                pose.read()
+                return pose.visibility_history == v + 1
+
+            assert wait_until(echoed, 10)
+        assert pose.frame == "echo"
+        info = {i.id: i for i in bb.list("Position3DInterface", "Iso*")}
+        assert info["IsoPose"].writer == "Echo" and "Echo" in info["IsoCmd"].readers
+        app.plugin_manager.unload("iso_bb")
+        assert not pose.has_writer()
+        assert "Echo" not in bb.list("Position3DInterface", "IsoCmd")[0].readers
+    finally:
+        bb.close(cmd)
+        bb.close(pose)
+
+
+def test_killed_worker_loses_its_writer(iso_app: Any) -> None:
+    app = iso_app(("iso_bb",))
+    pose = app.blackboard.open_for_reading(Position3DInterface, "IsoPose", owner="test")
+    try:
+        app.plugin_manager.load("iso_bb")
+        assert pose.has_writer()
+        os.kill(app.plugin_manager.isolation_info("iso_bb")["pid"], signal.SIGKILL)
+        assert wait_until(lambda: not pose.has_writer(), 10)
+        assert wait_until(lambda: not app.plugin_manager.is_loaded("iso_bb"), 10)
+        app.plugin_manager.load("iso_bb")
+        assert pose.has_writer()
+    finally:
+        app.blackboard.close(pose)
 
 
 def test_unsupported_aspect_fails_at_load_naming_it(iso_app: Any) -> None:

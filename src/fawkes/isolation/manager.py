@@ -16,6 +16,7 @@ and stops every worker at :meth:`shutdown_all`.
 
 from __future__ import annotations
 
+import itertools
 import logging
 import sys
 import threading
@@ -23,7 +24,9 @@ import weakref
 from dataclasses import dataclass
 from typing import Any
 
+from fawkes.blackboard.shm import SharedMemoryHost
 from fawkes.core.thread import Thread
+from fawkes.errors import SharedMemoryError
 from fawkes.isolation.plugin_worker import IsolatedPlugin
 from fawkes.logging.level import LogLevel
 from fawkes.mainloop.mainloop import config_time
@@ -95,6 +98,8 @@ class IsolationManager:
         self._plugins: dict[str, IsolatedPlugin] = {}
         self._forwarder: _ConfigForwarder | None = None
         self._shut = False
+        self._host: SharedMemoryHost | None = None
+        self._serial = itertools.count(1)
         app.plugin_manager.isolation = self
 
     # ------------------------------------------------------------------ the plugin manager's calls
@@ -185,9 +190,24 @@ class IsolationManager:
             "follow_time": self.followed_time(),
         }
 
-    def blackboard_host(self, name: str) -> Any:
-        """The shared-memory host serving the worker of ``name`` (None: no blackboard)."""
-        return None
+    def blackboard_host(self) -> SharedMemoryHost:
+        """The shared-memory host over the application's blackboard (made at first use).
+
+        Raises:
+            SharedMemoryError: If this machine cannot share blocks safely, or the host is
+                closed (the application stops).
+        """
+        with self._lock:
+            if self._host is None:
+                if self._shut:
+                    raise SharedMemoryError("the application is stopping")
+                self._host = SharedMemoryHost(self.app.blackboard)
+            return self._host
+
+    def host_name(self, plugin: str) -> str:
+        """A worker name for the host, unique in this application (plugin names may be
+        longer and hold characters the host does not take)."""
+        return f"{plugin[:48]}-{next(self._serial)}"
 
     def followed_time(self) -> float | None:
         """The application clock's time if it follows a time source, else None."""
@@ -253,6 +273,10 @@ class IsolationManager:
             plugins = list(self._plugins.values())
         for iso in plugins:
             iso.stop()
+        with self._lock:
+            host, self._host = self._host, None
+        if host is not None:
+            host.close()
         if self._forwarder is not None and hasattr(self.config, "remove_change_handler"):
             try:
                 self.config.remove_change_handler(self._forwarder)

@@ -16,8 +16,9 @@ import threading
 from typing import TYPE_CHECKING, Any
 
 from fawkes.aspect.blocked_timing import WakeupHook
+from fawkes.blackboard.shm import SharedMemoryHost
 from fawkes.core.thread import Thread
-from fawkes.errors import PluginLoadError
+from fawkes.errors import PluginLoadError, SharedMemoryError
 from fawkes.isolation.channel import ChannelClosed
 from fawkes.isolation.process import WorkerProcess
 from fawkes.isolation.proxy import HookProxyThread, ProxyThread
@@ -48,7 +49,8 @@ class IsolatedPlugin:
         self._initialised: set[int] = set()
         self._lock = threading.Lock()
         self._stopped = False
-        self.host: Any = None
+        self.host: SharedMemoryHost | None = None
+        self.host_name = ""
         self.worker = WorkerProcess(name, self._forward_log, self._died)
 
     # ------------------------------------------------------------------ start
@@ -60,9 +62,16 @@ class IsolatedPlugin:
             PluginLoadError: Saying why the worker could not load the plugin.
         """
         setup = self.manager.worker_setup(self.name)
-        self.host = self.manager.blackboard_host(self.name)
-        if self.host is not None:
-            setup["blackboard"] = self.host.handle()
+        try:
+            self.host = self.manager.blackboard_host()
+            if self.host is not None:
+                self.host_name = self.manager.host_name(self.name)
+                setup["blackboard"] = self.host.accept_worker(self.host_name)
+        except (ValueError, SharedMemoryError) as e:
+            raise PluginLoadError(
+                f"plugin {self.name!r} (isolated): no shared-memory blackboard: {e}",
+                plugin=self.name,
+            ) from None
         try:
             specs = self.worker.spawn(setup, self.init_timeout)
         except (RuntimeError, OSError) as e:
@@ -130,7 +139,7 @@ class IsolatedPlugin:
         self.manager.log(level, component, text)
 
     def _died(self, description: str) -> None:
-        self._release_host(crashed=True)
+        self._release_host()
         self.manager.worker_died(self, description)
 
     # ------------------------------------------------------------------ stop
@@ -149,15 +158,14 @@ class IsolatedPlugin:
         if not clean and self.worker.exit_description is None:
             _log.debug("worker of plugin %s was killed at its stop", self.name)
 
-    def _release_host(self, crashed: bool = False) -> None:
+    def _release_host(self) -> None:
+        """Undo what the worker had open on the blackboard: its interfaces lose their writer."""
         host = self.host
         if host is None:
             return
         self.host = None
         try:
-            if crashed:
-                host.worker_died()
-            host.close()
+            host.worker_gone(self.host_name)
         except Exception:
             _log.exception("releasing the shared-memory blackboard of %s failed", self.name)
 

@@ -41,6 +41,7 @@ from fawkes.aspect.clock import ClockAspectIniFin
 from fawkes.aspect.configurable import ConfigurableAspectIniFin
 from fawkes.aspect.logging import LoggingAspectIniFin
 from fawkes.aspect.tf import TransformAspectIniFin
+from fawkes.blackboard.shm import SharedMemoryBlackBoard
 from fawkes.clock.clock import Clock
 from fawkes.core.opmode import OpMode
 from fawkes.core.thread import Thread
@@ -202,9 +203,12 @@ class _Runtime:
         self.threads: list[Thread] = []
         self.drivers: list[_Driver] = []
 
-    def _connect_blackboard(self) -> Any:
-        """The worker's blackboard (None when the main process offers none)."""
-        return self.setup.get("blackboard")
+    def _connect_blackboard(self) -> SharedMemoryBlackBoard | None:
+        """The shared-memory blackboard connected to the main process (None: none offered)."""
+        address = self.setup.get("blackboard")
+        if address is None:
+            return None
+        return SharedMemoryBlackBoard.connect(str(address), self.clock)
 
     def load(self) -> tuple[Any, ...]:
         """Load the plugin and create its threads; the answer to ``hello``."""
@@ -281,10 +285,9 @@ class _Runtime:
                 d.py.join(join_timeout)
                 if d.initialised and not d.py.is_alive():  # never while its loop() runs
                     d._finalize(join_timeout)
-        close = getattr(self.blackboard, "close", None)
-        if callable(close):
+        if self.blackboard is not None:
             try:
-                close()
+                self.blackboard.shutdown()
             except Exception:
                 pass
         self.logger.close()
