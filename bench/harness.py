@@ -56,6 +56,7 @@ class Target:
         min_value: The value must be at least this (throughput figures).
         max_ratio: ``ratio`` (value / baseline) must be at most this.
         max_p99: The 99th percentile must be at most this (in the benchmark's unit).
+        min_ratio: ``ratio`` must be at least this (a speed-up over the baseline).
         reference: A comparison shown with the target, e.g. ``"C++ Fawkes: 4.3 us"``.
     """
 
@@ -64,6 +65,7 @@ class Target:
     max_ratio: float | None = None
     max_p99: float | None = None
     reference: str = ""
+    min_ratio: float | None = None
 
     def describe(self, unit: str) -> str:
         """The target as text, e.g. ``"<= 1.0 us, <= 4x baseline"``."""
@@ -74,6 +76,8 @@ class Target:
             parts.append(f">= {self.min_value:g} {unit}")
         if self.max_ratio is not None:
             parts.append(f"ratio <= {self.max_ratio:g}")
+        if self.min_ratio is not None:
+            parts.append(f"ratio >= {self.min_ratio:g}")
         if self.max_p99 is not None:
             parts.append(f"p99 <= {self.max_p99:g} {unit}")
         if self.reference:
@@ -87,6 +91,8 @@ class Target:
         if self.min_value is not None and not value >= self.min_value:
             return False
         if self.max_ratio is not None and (ratio is None or not ratio <= self.max_ratio):
+            return False
+        if self.min_ratio is not None and (ratio is None or not ratio >= self.min_ratio):
             return False
         return self.max_p99 is None or (p99 is not None and p99 <= self.max_p99)
 
