@@ -44,6 +44,13 @@ def _run(isolated: bool, seconds_per_goal: float) -> dict[str, Any]:
             nav.msgq_enqueue(msg)
             time.sleep(seconds_per_goal)
         after = app.statistics().mainloop
+        from fawkes.interfaces import Position3DInterface
+
+        pose: Any = app.blackboard.open_for_reading(Position3DInterface, "Pose", owner="demo")
+        nav.read()
+        moved = (round(pose.translation[0], 2), round(pose.translation[1], 2))
+        goal = (round(nav.dest_x, 2), round(nav.dest_y, 2))
+        app.blackboard.close(pose)
         app.blackboard.close(nav)
         n = after.iterations - before.iterations
         work = after.mean_loop_time * after.iterations - before.mean_loop_time * before.iterations
@@ -55,6 +62,8 @@ def _run(isolated: bool, seconds_per_goal: float) -> dict[str, Any]:
             "max_work_ms": 1000.0 * after.max_loop_time,
             "overruns": after.loop_time_overruns - before.loop_time_overruns,
             "jitter_p99_ms": 1000.0 * after.jitter_p99,
+            "pose": moved,
+            "goal": goal,
         }
     finally:
         app.stop()
@@ -69,7 +78,7 @@ def main() -> int:
             f"{'isolated  ' if r['isolated'] else 'in-process'}: {r['iterations']} iterations "
             f"({r['rate_hz']:.1f} Hz), work mean {r['mean_work_ms']:.1f} ms, "
             f"max {r['max_work_ms']:.1f} ms, overruns {r['overruns']}, "
-            f"jitter p99 {r['jitter_p99_ms']:.1f} ms"
+            f"jitter p99 {r['jitter_p99_ms']:.1f} ms; robot at {r['pose']}, goal {r['goal']}"
         )
     return 0
 
