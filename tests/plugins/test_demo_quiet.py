@@ -29,6 +29,10 @@ def test_first_simulated_minute_of_the_demo_logs_no_warning(
     cfg.set_string("/fawkes/mainapp/executor", "inline")
     cfg.set_uint("/fawkes/mainapp/desired_loop_time", 0)
     cfg.set_strings("/fawkes/logging/targets", ["cache"])
+    # stepped deterministically: the test waits for the planning thread, so it runs here
+    # (the shipped config isolates navigator and localization; tests/isolation covers that)
+    for name in ("navigator", "localization"):
+        cfg.set_bool(f"/fawkes/plugins/{name}/isolated", False)
     caplog.set_level(logging.WARNING, logger="fawkes")
     app = Application(cfg)
     bad: list[str] = []

@@ -394,7 +394,7 @@ def test_log(client: TestClient, running: Running) -> None:
 def test_stats(client: TestClient, running: Running) -> None:
     assert wait_until(lambda: running.app.statistics().mainloop.iterations > 2, 10.0)
     s = client.get("/api/stats").json()
-    assert set(s) == {"mainloop", "blackboard", "plugins", "threads", "network"}
+    assert set(s) == {"mainloop", "blackboard", "plugins", "threads", "network", "workers"}
     assert s["mainloop"]["iterations"] > 2
     assert any(h["hook"] == "WORLDSTATE" and h["threads"] == 1 for h in s["mainloop"]["hooks"])
     assert s["blackboard"]["writers"] >= 4

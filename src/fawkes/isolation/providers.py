@@ -8,8 +8,7 @@ A worker process builds its own :class:`~fawkes.aspect.AspectManager` with these
   (:class:`ForwardingTarget`) sends each record to the main process, where it enters the
   application's log under the thread's name.
 - ``ClockAspect``: a clock on the same time: system time, or (when the application's clock
-  follows a simulator) the main clock's time, sent with every wake-up and advanced by the
-  elapsed system time in between (:class:`FollowedTime`).
+  follows a simulator) the main clock's time, sent with every wake-up (:class:`FollowedTime`).
 - ``BlockedTimingAspect``: the hook is recorded; the main process's proxy thread sits in the
   hook and wakes this thread over its channel (:class:`NoHooks` is the worker's registry).
 - ``BlackBoardAspect`` and ``TransformAspect``: over the shared-memory blackboard.
@@ -111,7 +110,16 @@ class NoHooks:
 
 
 class FollowedTime:
-    """A time source following the main clock: last time received + elapsed system time."""
+    """A time source following the main clock, which sends its time with every wake-up.
+
+    Between two wake-ups the time stays at the last value received, as a simulator stepped by
+    the main loop keeps it during an iteration (so a worker stamps exactly what an in-process
+    thread would). Only when no wake-up came for :attr:`HOLD` seconds (a worker with no
+    thread in a hook) does it advance by the elapsed system time.
+    """
+
+    #: Seconds the last received time is held before it is extrapolated.
+    HOLD = 0.5
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
@@ -129,7 +137,8 @@ class FollowedTime:
         """The followed time now."""
         with self._lock:
             base, at = self._base, self._at
-        return base + (time.monotonic() - at)
+        idle = time.monotonic() - at
+        return base if idle < self.HOLD else base + idle
 
 
 class ForwardingTarget(_stdlog.Handler):

@@ -39,6 +39,19 @@ fawkes:
     # and is rolled back; 0.01 to 3600
     init_timeout: 10
 
+    # Per plugin: <name>: {isolated: true} runs it in a worker process of its own (its own
+    # core; a crash of it is contained). The demo's CPU-heavy plugins (A* planning, scan
+    # matching) run so; see docs/isolation.md.
+    navigator:
+      isolated: true
+    localization:
+      isolated: true
+
+    isolation:
+      # Seconds an isolated plugin's worker has to finalise its threads and exit before it
+      # is killed
+      stop_timeout: 5
+
   # Meta plugins: a name that loads a list of plugins in order (`fawkes run -p demo`).
   meta_plugins:
     # The simulated demo robot with the web view (what `make run` starts)
