@@ -233,6 +233,7 @@ class Application:
                 self.network.start()
             except Exception as e:  # e.g. the port is taken: run on, without the network
                 self.logger.log_error("fawkes", f"network hub not started: {e}")
+        self.isolation.prelaunch()  # a worker for the first isolated plugin, started early
         self.mainloop.configure()
         self.mainloop.start()
         self.logger.log_info("fawkes", "main loop running")

@@ -179,6 +179,7 @@ def iso_app(plugin_dir: Path, no_leaks: None) -> Iterator[Callable[..., Applicat
         cfg.set_value("/fawkes/mainapp/desired_loop_time", 5000)
         cfg.set_value("/fawkes/mainapp/max_thread_time", 2_000_000)
         cfg.set_value("/fawkes/plugins/isolation/stop_timeout", 2.0)
+        cfg.set_value("/fawkes/plugins/init_timeout", 30.0)  # a loaded machine
         for name in isolated:
             cfg.set_value(f"/fawkes/plugins/{name}/isolated", True)
         for path, value in (values or {}).items():

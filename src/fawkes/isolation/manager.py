@@ -28,6 +28,7 @@ from fawkes.blackboard.shm import SharedMemoryHost
 from fawkes.core.thread import Thread
 from fawkes.errors import SharedMemoryError
 from fawkes.isolation.plugin_worker import IsolatedPlugin
+from fawkes.isolation.process import WorkerProcess
 from fawkes.logging.level import LogLevel
 from fawkes.mainloop.mainloop import config_time
 
@@ -100,6 +101,7 @@ class IsolationManager:
         self._shut = False
         self._host: SharedMemoryHost | None = None
         self._serial = itertools.count(1)
+        self._spare: WorkerProcess | None = None
         app.plugin_manager.isolation = self
 
     # ------------------------------------------------------------------ the plugin manager's calls
@@ -121,7 +123,9 @@ class IsolationManager:
         if self._shut:
             raise RuntimeError("the application is stopping")
         self._watch_config()
-        iso = IsolatedPlugin(self, name)
+        with self._lock:
+            spare, self._spare = self._spare, None
+        iso = IsolatedPlugin(self, name, spare)
         with self._lock:
             old = self._plugins.get(name)
             self._plugins[name] = iso
@@ -132,6 +136,52 @@ class IsolationManager:
         except BaseException:
             self.forget(iso)
             raise
+        finally:
+            self.prelaunch(loading=name)
+
+    def _awaiting(self, loading: str = "") -> list[str]:
+        """Plugins configured as isolated that are not loaded (nor being loaded)."""
+        try:
+            entries = self.config.search("/fawkes/plugins/")
+        except Exception:
+            return []
+        pm = self.app.plugin_manager
+        out = []
+        for e in entries:
+            name = e.path[len("/fawkes/plugins/") : -len("/isolated")]
+            if (
+                e.path.endswith("/isolated")
+                and e.value is True
+                and "/" not in name
+                and name != loading
+                and not pm.is_loaded(name)
+            ):
+                out.append(name)
+        return out
+
+    def prelaunch(self, loading: str = "") -> None:
+        """Launch a spare worker if an isolated plugin is still to be loaded.
+
+        The spare starts its interpreter and imports the framework while the application
+        does other things (loads the plugins before), so the isolated plugin's load only
+        imports the plugin itself. At most one spare exists; :meth:`shutdown_all` ends it.
+        """
+        with self._lock:
+            if self._shut or self._spare is not None:
+                return
+        if not self._awaiting(loading):
+            return
+        spare = WorkerProcess("(spare)", lambda *_: None, lambda _: None)
+        try:
+            spare.launch()
+        except OSError as e:
+            _log.debug("no spare worker: %s", e)
+            return
+        with self._lock:
+            if self._spare is None and not self._shut:
+                self._spare = spare
+                return
+        spare.kill()
 
     def info(self, name: str) -> dict[str, Any] | None:
         """What listings show of a loaded isolated plugin (pid, CPU, memory), else None."""
@@ -275,6 +325,9 @@ class IsolationManager:
             iso.stop()
         with self._lock:
             host, self._host = self._host, None
+            spare, self._spare = self._spare, None
+        if spare is not None:
+            spare.kill()
         if host is not None:
             host.close()
         if self._forwarder is not None and hasattr(self.config, "remove_change_handler"):

@@ -38,9 +38,12 @@ class IsolatedPlugin:
     Args:
         manager: The isolation manager (application services, setup of the worker).
         name: The plugin name.
+        worker: A worker process launched ahead (a spare), or None to start one.
     """
 
-    def __init__(self, manager: IsolationManager, name: str) -> None:
+    def __init__(
+        self, manager: IsolationManager, name: str, worker: WorkerProcess | None = None
+    ) -> None:
         self.manager = manager
         self.name = name
         self.init_timeout = manager.init_timeout()
@@ -51,7 +54,11 @@ class IsolatedPlugin:
         self._stopped = False
         self.host: SharedMemoryHost | None = None
         self.host_name = ""
-        self.worker = WorkerProcess(name, self._forward_log, self._died)
+        if worker is None:
+            worker = WorkerProcess(name, self._forward_log, self._died)
+        else:
+            worker.adopt(name, self._forward_log, self._died)
+        self.worker = worker
 
     # ------------------------------------------------------------------ start
 

@@ -95,6 +95,21 @@ class WorkerProcess:
         self.exit_description: str | None = None
         self._lock = threading.Lock()
 
+    def adopt(
+        self,
+        plugin: str,
+        on_log: Callable[[int, str, str], None],
+        on_death: Callable[[str], None],
+    ) -> None:
+        """Give a worker launched ahead (:meth:`launch`) to the plugin it will host."""
+        self.plugin = plugin
+        self._on_log = on_log
+        self._on_death = on_death
+
+    def launched(self) -> bool:
+        """True once the process was started (it may be waiting for its ``hello``)."""
+        return self._proc is not None
+
     @property
     def pid(self) -> int | None:
         """The worker's process id (None before :meth:`spawn`)."""
@@ -104,15 +119,11 @@ class WorkerProcess:
         """True while the worker runs."""
         return self._proc is not None and not self._dead.is_set()
 
-    def spawn(self, setup: dict[str, Any], timeout: float) -> list[Any]:
-        """Start the worker, send ``hello`` and wait for the plugin's thread list.
+    def launch(self) -> None:
+        """Start the process; it imports the framework and waits for its ``hello``.
 
-        Returns:
-            The thread specs (name, hook, waits) the worker reported.
-
-        Raises:
-            RuntimeError: With the worker's message if loading failed, it died, or did not
-                answer within ``timeout`` (the worker is stopped then).
+        Launching ahead of a load (a spare worker) takes the interpreter's start and the
+        framework's imports off the load's time.
         """
         ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
         try:
@@ -131,6 +142,20 @@ class WorkerProcess:
         finally:
             theirs.close()
         self._control = Channel(ours)
+
+    def spawn(self, setup: dict[str, Any], timeout: float) -> list[Any]:
+        """Start the worker (unless launched ahead), send ``hello``, wait for its threads.
+
+        Returns:
+            The thread specs (name, hook, waits) the worker reported.
+
+        Raises:
+            RuntimeError: With the worker's message if loading failed, it died, or did not
+                answer within ``timeout`` (the worker is stopped then).
+        """
+        if self._proc is None:
+            self.launch()
+        assert self._control is not None and self._proc is not None
         try:
             self._control.send(("hello", setup))
             deadline = time.monotonic() + timeout
