@@ -16,6 +16,8 @@ from typing import Any
 
 import pytest
 
+pytestmark = pytest.mark.bench
+
 REPO = Path(__file__).resolve().parents[2]
 RUNNER = REPO / "bench" / "run.py"
 LOCAL_IDS = ("P1", "P2", "P3", "P10", "P10open")
@@ -146,14 +148,46 @@ def test_a_missing_compare_file_is_refused(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(120)
+@pytest.mark.timeout(170)
 def test_scaling_prints_every_series_with_a_fit(tmp_path: Path) -> None:
     md = tmp_path / "scaling.md"
-    proc = _run("--scaling", "--quick", "--scaling-md", str(md), timeout=110)
+    plots = tmp_path / "images"
+    args = ("--scaling", "--quick", "--scaling-md", str(md), "--scaling-plots", str(plots))
+    proc = _run(*args, timeout=160)
     assert proc.returncode == 0, proc.stderr
     text = md.read_text(encoding="utf-8")
     for name in ("data listeners", "readers", "vs data size", "list_all()", "open_for_reading"):
         assert name in text
-    assert text.count("— seen: ") == 7
-    # Each series has its points: 4 counts, 4 sizes, 3 interface counts in quick mode.
+    assert "main loop iteration (threaded)" in text and "main loop iteration (inline)" in text
+    assert text.count("— seen: ") == 15
+    assert "remote readers" in text and "interfaces written at 100 Hz" in text
+    # Each series has its points: 4 counts, 4 sizes, 3 interface counts in quick mode, and
+    # 10 .. 200 main-loop threads.
     assert "| 65,536 |" in text and "| 10,000 |" in text and "| 100 |" in text
+    assert "| 200 |" in text
+    pngs = sorted(plots.glob("scaling-*.png"))
+    assert len(pngs) == 15
+    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
+
+
+def test_a_value_bound_may_be_met_by_the_alternative_ratio() -> None:
+    sys.path.insert(0, str(REPO))
+    from bench.harness import Target
+
+    t = Target(max_value=1000.0, or_max_ratio=0.5)
+    assert t.met_by(900.0, 2.0, None)  # the value bound holds
+    assert t.met_by(3000.0, 0.4, None)  # above it, but at most half the baseline
+    assert not t.met_by(3000.0, 0.6, None)
+    assert not t.met_by(3000.0, None, None)
+    assert t.describe("us") == "<= 1000 us or ratio <= 0.5"
+    assert not Target(max_value=1000.0).met_by(3000.0, 0.1, None)
+
+
+def test_a_throughput_may_need_a_minimum_ratio() -> None:
+    sys.path.insert(0, str(REPO))
+    from bench.harness import Target
+
+    t = Target(min_value=20_000, min_ratio=0.3)
+    assert t.met_by(50_000, 0.31, None)
+    assert not t.met_by(50_000, 0.24, None)  # fast enough, but too far below raw Zenoh
+    assert "ratio >= 0.3" in t.describe("updates/s")

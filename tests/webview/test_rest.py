@@ -7,11 +7,13 @@ tests also speak real HTTP over loopback to the port the plugin bound.
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Iterator
 from pathlib import Path
 
 import httpx2 as httpx
 import pytest
+from starlette.routing import Route, WebSocketRoute
 from starlette.testclient import TestClient
 
 from fawkes import Application
@@ -418,6 +420,47 @@ def test_openapi(client: TestClient) -> None:
         assert p in paths, p
     assert paths["/api/plugins/{name}"]["put"]["security"] == [{"bearerAuth": []}]
     json.dumps(spec)
+
+
+def _documented_form(path: str) -> str:
+    """A Starlette route path as OpenAPI writes it: ``{id:path}`` becomes ``{id}``."""
+    return re.sub(r"\{(\w+):\w+\}", r"{\1}", path)
+
+
+def test_every_api_route_is_in_the_openapi_document(client: TestClient, running: Running) -> None:
+    # Every route the web view serves under /api, with each of its methods, is described;
+    # the pages (/, /docs, /static) are not API. The WebSocket is described by its handshake
+    # (a GET answered 101). Routes plugins add are listed by the document as they come.
+    app = running.thread.server.app
+    served: dict[str, set[str]] = {}
+    for route in app.routes:
+        path = getattr(route, "path", "")
+        if not path.startswith("/api/") and path != "/api":
+            continue
+        if isinstance(route, WebSocketRoute):
+            methods = {"GET"}
+        else:
+            assert isinstance(route, Route), route
+            methods = set(route.methods or ()) - {"HEAD"}
+        served.setdefault(_documented_form(path), set()).update(methods)
+    # The routes were found (the checks below would pass on an empty table).
+    assert {"/api/blackboard/interfaces", "/api/plugins/{name}", "/api/ws"} <= set(served)
+    paths = client.get("/api/openapi.json").json()["paths"]
+    missing = sorted(
+        f"{method} {path}"
+        for path, methods in served.items()
+        for method in methods
+        if method.lower() not in paths.get(path, {})
+    )
+    assert not missing, f"routes missing from the OpenAPI document: {missing}"
+    # ...and the document describes nothing that is not served.
+    extra = sorted(
+        f"{method.upper()} {path}"
+        for path, ops in paths.items()
+        for method in ops
+        if method.upper() not in served.get(path, set())
+    )
+    assert not extra, f"the OpenAPI document describes routes nobody serves: {extra}"
 
 
 def test_demo_map_is_a_route_of_the_sim_plugin() -> None:

@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import logging
 import threading
-from typing import TYPE_CHECKING, Any, Generic, TypeVar, overload
+from typing import TYPE_CHECKING, Generic, TypeVar, overload
 
+from fawkes._logroute import LogRoute, assign
 from fawkes.errors import (
     AspectNotInitializedError,
     CannotFinalizeThreadError,
@@ -59,7 +60,7 @@ class AspectResource(Generic[T]):
     def __get__(self, obj: None, objtype: type | None = None) -> AspectResource[T]: ...
     @overload
     def __get__(self, obj: object, objtype: type | None = None) -> T: ...
-    def __get__(self, obj: object | None, objtype: type | None = None) -> Any:
+    def __get__(self, obj: object | None, objtype: type | None = None) -> object:
         if obj is None:
             return self
         try:
@@ -131,9 +132,15 @@ class AspectIniFin:
 
 
 class AspectManager:
-    """Registry of aspect initialisers; initialises and finalises threads' aspects."""
+    """Registry of aspect initialisers; initialises and finalises threads' aspects.
+
+    Attributes:
+        log_route: The Logger the framework records of every thread initialised here go
+            to (:mod:`fawkes._logroute`; the Application sets its own), or None.
+    """
 
     def __init__(self) -> None:
+        self.log_route: LogRoute | None = None
         self._lock = threading.RLock()
         self._inifins: dict[type[Aspect], AspectIniFin] = {}
         self._threads: dict[type[Aspect], list[Thread]] = {}
@@ -189,6 +196,7 @@ class AspectManager:
             CannotInitializeThreadError: Naming the thread and aspect, with the cause chained.
         """
         done: list[AspectIniFin] = []
+        assign(thread, self.log_route)  # its Python thread logs for this application
         with self._lock:
             for aspect in aspects_of(thread):
                 inifin = self._inifins.get(aspect)
@@ -219,7 +227,7 @@ class AspectManager:
             ]
             try:
                 inifin.finalize(thread)
-            except Exception:
+            except Exception:  # noqa: BLE001 - aspect (plugin) code in a rollback: logged, the rollback goes on
                 _log.exception(
                     "finalising aspect %s of %r during rollback failed", inifin.name, thread.name
                 )
@@ -245,7 +253,7 @@ class AspectManager:
                     continue
                 try:
                     inifin.detach(thread)
-                except Exception:
+                except Exception:  # noqa: BLE001 - aspect (plugin) code: logged, the other aspects still detach
                     _log.exception("detaching %r from aspect %s failed", thread.name, inifin.name)
 
     def finalize_thread(self, thread: Thread) -> None:
@@ -267,7 +275,7 @@ class AspectManager:
                 self._threads[aspect] = [t for t in users if t is not thread]
                 try:
                     inifin.finalize(thread)
-                except Exception as e:
+                except Exception as e:  # noqa: BLE001 - aspect (plugin) code: logged and reported, the others still finalise
                     _log.exception("finalising aspect %s of %r failed", inifin.name, thread.name)
                     if first is None:
                         first, failed = e, inifin.name

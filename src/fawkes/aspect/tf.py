@@ -27,11 +27,13 @@ from __future__ import annotations
 
 import threading
 from enum import Enum
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 from fawkes.aspect.aspect import Aspect, AspectIniFin, AspectResource
 
 if TYPE_CHECKING:
+    from fawkes.blackboard.blackboard import BlackBoard
+    from fawkes.config.reader import ConfigReader
     from fawkes.core.thread import Thread
     from fawkes.tf.listener import TransformListener
     from fawkes.tf.publisher import TransformPublisher
@@ -79,7 +81,7 @@ class TransformAspectIniFin(AspectIniFin):
 
     aspect = TransformAspect
 
-    def __init__(self, blackboard: Any, config: Any = None) -> None:
+    def __init__(self, blackboard: BlackBoard, config: ConfigReader | None = None) -> None:
         self._bb = blackboard
         self._config = config
         self._lock = threading.Lock()

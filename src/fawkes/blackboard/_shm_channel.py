@@ -11,7 +11,7 @@ length-prefixed frames::
 
 Payloads are compact UTF-8 JSON (requests, replies, events), a 5-byte data event
 (:data:`K_DATA`: uint32 slot handle, uint8 flags) or a slot handle followed by a message frame
-of :mod:`fawkes.net.frames` (:data:`K_MSG`). Nothing a peer sends is unpickled; every frame is
+of :mod:`fawkes._wire` (:data:`K_MSG`). Nothing a peer sends is unpickled; every frame is
 size-checked before it is read (:data:`MAX_FRAME`), and a peer that stops reading costs at most
 :data:`MAX_BACKLOG` bytes before the channel is declared broken.
 
@@ -34,8 +34,9 @@ import time
 from collections.abc import Callable
 from typing import Any, Final
 
+from fawkes._service import Service
+from fawkes._wire import MAX_FRAME_SIZE, decode_json, encode_json
 from fawkes.errors import NetworkError, SharedMemoryError
-from fawkes.net.frames import MAX_FRAME_SIZE, decode_json, encode_json
 
 __all__ = [
     "K_DATA",
@@ -132,8 +133,8 @@ class Channel:
         self._closed = False
         self._rids = itertools.count(1)
         self._waiting: dict[int, _Pending] = {}
-        self._reader = threading.Thread(target=self._read_loop, name=f"{name}-rx", daemon=True)
-        self._flusher: threading.Thread | None = None
+        self._reader = Service(f"{name}-rx", self._read_loop)
+        self._flusher: Service | None = None
 
     def start(self) -> None:
         """Start the receiving thread."""
@@ -218,9 +219,7 @@ class Channel:
 
     def _kick(self) -> None:
         if self._flusher is None:
-            self._flusher = threading.Thread(
-                target=self._flush_loop, name=f"{self.name}-tx", daemon=True
-            )
+            self._flusher = Service(f"{self.name}-tx", self._flush_loop)
             self._flusher.start()
         self._wake.notify()
 
@@ -332,7 +331,7 @@ class Channel:
                 except NetworkError as exc:
                     _log.error("channel %s: %s; closing", self.name, exc)
                     return
-                except Exception:
+                except Exception:  # noqa: BLE001 - frame handler boundary: logged, the channel goes on
                     _log.exception("channel %s: handling a frame failed", self.name)
         finally:
             with self._lock:
@@ -345,7 +344,7 @@ class Channel:
                 self._sock.shutdown(socket.SHUT_RDWR)
             try:
                 self._on_close()
-            except Exception:
+            except Exception:  # noqa: BLE001 - close handler boundary: logged
                 _log.exception("channel %s: close handler failed", self.name)
 
     def _complete(self, payload: bytearray) -> None:
@@ -370,11 +369,9 @@ class Channel:
             self._wake.notify_all()
         with contextlib.suppress(OSError):
             self._sock.shutdown(socket.SHUT_RDWR)
-        me = threading.current_thread()
-        if self._reader.is_alive() and self._reader is not me:
-            self._reader.join(timeout)
+        self._reader.join(timeout)  # not from its own thread (Service.join returns then)
         flusher = self._flusher
-        if flusher is not None and flusher is not me:
+        if flusher is not None:
             flusher.join(timeout)
         self._sock.close()
 

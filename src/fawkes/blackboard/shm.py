@@ -55,6 +55,8 @@ import threading
 import uuid
 from typing import TYPE_CHECKING, Any, cast
 
+from fawkes._service import Service
+from fawkes._wire import decode_json, decode_message, encode_message
 from fawkes.blackboard._shared import SharedInterface
 from fawkes.blackboard._shm_block import (
     FLAG_HAS_WRITER,
@@ -71,10 +73,8 @@ from fawkes.blackboard.interface_info import BlackBoardStatistics, InterfaceInfo
 from fawkes.blackboard.notifier import call_safely
 from fawkes.clock.clock import Clock
 from fawkes.errors import InterfaceInvalidError, NetworkError, SharedMemoryError
-from fawkes.interface import registry
 from fawkes.interface.binding import InstanceBinding, mark_enqueued, mark_relayed
 from fawkes.interface.interface import Interface
-from fawkes.net.frames import decode_json, decode_message, encode_message
 
 if TYPE_CHECKING:
     from collections.abc import Iterable
@@ -117,10 +117,17 @@ class _Guard:
         if not self._lock.acquire(blocking, timeout):
             return False
         try:
-            if self.writing:
-                self._gen = self._block.begin_write()
-                return True
             seq = self._seq
+            if self.writing:
+                if seq is None:
+                    self._gen = self._block.begin_write()  # raises: the block is closed
+                    return True
+                v = seq.value  # ShmBlock.begin_write, inline (the write path's cost)
+                if v & 1:
+                    v += 1
+                seq.value = v + 1
+                self._gen = v + 2
+                return True
             if seq is not None:  # the common case inline: no write in progress
                 v = seq.value
                 if not v & 1:
@@ -136,7 +143,9 @@ class _Guard:
     def release(self) -> None:
         """Close the seqlock section and release the lock."""
         if self.writing:
-            self._block.end_write(self._gen)
+            seq = self._seq
+            if seq is not None:
+                seq.value = self._gen  # ShmBlock.end_write, inline
         self._lock.release()
 
     def locked(self) -> bool:
@@ -298,9 +307,7 @@ class SharedMemoryBlackBoard(BlackBoardCore):
         self._observing = False
         self._sent: set[tuple[str, bytes]] = set()  # definitions the host has
         self._channel = Channel(sock, self._on_frame, self._on_close, f"shm-worker-{os.getpid()}")
-        self._dispatcher = threading.Thread(
-            target=self._dispatch_loop, name="shm-worker-events", daemon=True
-        )
+        self._dispatcher = Service("shm-worker-events", self._dispatch_loop)
         self._dispatcher.start()
         self._channel.start()
         try:
@@ -361,7 +368,7 @@ class SharedMemoryBlackBoard(BlackBoardCore):
     # ================================================================== opening
 
     def _resolve(self, type_: type[Interface] | str, ident: str) -> type[Interface]:
-        if isinstance(type_, str) and registry.resolve(type_) is None:
+        if isinstance(type_, str) and self.interface_types.resolve(type_) is None:
             rec = self._recs.get(f"{type_}::{ident}")
             if rec is not None:
                 return rec.cls
@@ -447,7 +454,7 @@ class SharedMemoryBlackBoard(BlackBoardCore):
         out = []
         for info in self.list(type_pattern, id_pattern):
             rec = self._recs.get(info.uid)
-            cls = rec.cls if rec is not None else resolve_type(info.type)
+            cls = rec.cls if rec is not None else resolve_type(info.type, self.interface_types)
             out.append((cls, info.id))
         return out
 
@@ -522,8 +529,7 @@ class SharedMemoryBlackBoard(BlackBoardCore):
         """Close the channel (the main process closes what is still open) and join threads."""
         self._channel.close()
         self._events.put(_STOP)
-        if self._dispatcher is not threading.current_thread():
-            self._dispatcher.join(2.0)
+        self._dispatcher.join(2.0)  # not from its own thread (Service.join returns then)
 
     def is_alive(self) -> bool:
         """False once the main process is gone or the channel was closed."""
@@ -605,7 +611,7 @@ class SharedMemoryBlackBoard(BlackBoardCore):
                     self._on_message(payload)
             except NetworkError as exc:
                 _log.error("shared-memory blackboard: bad frame from the main process: %s", exc)
-            except Exception:
+            except Exception:  # noqa: BLE001 - event handler boundary: logged, the worker goes on
                 _log.exception("shared-memory blackboard: handling an event failed")
 
     def _on_data(self, slot: int, changed: bool) -> None:

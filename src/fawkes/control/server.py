@@ -11,14 +11,15 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import functools
 import logging
 import os
 import socket
 import threading
 import time
 from pathlib import Path
-from typing import Any
 
+from fawkes._service import Service
 from fawkes.control.handlers import ControlHandlers
 from fawkes.control.protocol import (
     BAD_REQUEST,
@@ -28,7 +29,7 @@ from fawkes.control.protocol import (
     error_response,
     parse_request,
 )
-from fawkes.control.streams import StreamEnd
+from fawkes.control.streams import Stream, StreamEnd
 from fawkes.errors import NetworkError
 
 __all__ = ["MAX_CONNECTIONS", "POLL_INTERVAL", "UnixControlServer"]
@@ -45,11 +46,14 @@ JOIN_TIMEOUT = 10.0
 GRACE_TIMEOUT = 1.0
 #: How long (seconds) a reply may take to be written before the client counts as gone.
 SEND_TIMEOUT = 10.0
+#: How long (seconds) probing a socket file for a live server, or telling a client that
+#: the server is busy, may take: a local peer answers in microseconds, a dead one never.
+_LOCAL_TIMEOUT = 1.0
 
 
 def _socket_answers(path: Path) -> bool:
     s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    s.settimeout(1.0)
+    s.settimeout(_LOCAL_TIMEOUT)
     try:
         s.connect(str(path))
     except OSError:
@@ -72,8 +76,8 @@ class UnixControlServer:
         self.path = Path(path)
         self._sock: socket.socket | None = None
         self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-        self._conns: dict[threading.Thread, socket.socket] = {}
+        self._thread: Service | None = None
+        self._conns: dict[Service, socket.socket] = {}
         self._lock = threading.Lock()
 
     # ------------------------------------------------------------------ life cycle
@@ -115,9 +119,7 @@ class UnixControlServer:
             return
         self.bind()
         self._stop.clear()
-        self._thread = threading.Thread(
-            target=self._accept_loop, name="fawkes-control", daemon=True
-        )
+        self._thread = Service("fawkes-control", self._accept_loop, join_timeout=JOIN_TIMEOUT)
         self._thread.start()
 
     def stop(self) -> None:
@@ -128,22 +130,20 @@ class UnixControlServer:
         self._stop.set()
         t, self._thread = self._thread, None
         if t is not None:
-            t.join(JOIN_TIMEOUT)
+            t.join()
         with self._lock:
             conns = list(self._conns.items())
         # Connections notice the flag within POLL_INTERVAL and end their streams politely;
         # one still busy after that (a long request, a client not reading) is cut off.
         grace_end = time.monotonic() + GRACE_TIMEOUT
         for thread, _conn in conns:
-            thread.join(max(0.0, grace_end - time.monotonic()))
+            thread.join(max(0.0, grace_end - time.monotonic()), warn=False)
         for thread, conn in conns:
             if thread.is_alive():
                 with contextlib.suppress(OSError):
                     conn.shutdown(socket.SHUT_RDWR)
         for thread, _conn in conns:
-            thread.join(JOIN_TIMEOUT)
-            if thread.is_alive():
-                _log.error("control connection thread %s did not stop", thread.name)
+            thread.join()
         sock, self._sock = self._sock, None
         if sock is not None:
             sock.close()
@@ -193,8 +193,10 @@ class UnixControlServer:
             if busy:
                 self._refuse(conn)
                 continue
-            t = threading.Thread(
-                target=self._serve, args=(conn,), name=f"fawkes-control-{n}", daemon=True
+            t = Service(
+                f"fawkes-control-{n}",
+                functools.partial(self._serve, conn),
+                join_timeout=JOIN_TIMEOUT,
             )
             with self._lock:
                 self._conns[t] = conn
@@ -203,13 +205,13 @@ class UnixControlServer:
     @staticmethod
     def _refuse(conn: socket.socket) -> None:
         with contextlib.suppress(OSError):
-            conn.settimeout(1.0)
+            conn.settimeout(_LOCAL_TIMEOUT)
             conn.sendall(
                 encode(error_response("Busy", f"too many connections (at most {MAX_CONNECTIONS})"))
             )
         conn.close()
 
-    def _send(self, conn: socket.socket, obj: dict[str, Any]) -> None:
+    def _send(self, conn: socket.socket, obj: dict[str, object]) -> None:
         conn.settimeout(SEND_TIMEOUT)
         try:
             conn.sendall(encode(obj))
@@ -236,13 +238,14 @@ class UnixControlServer:
                     break
         except OSError:
             pass  # the client went away
-        except Exception:
+        except Exception:  # noqa: BLE001 - connection boundary: logged, the server goes on
             _log.exception("control connection failed")
         finally:
             with contextlib.suppress(OSError):
                 conn.close()
             with self._lock:
-                self._conns.pop(threading.current_thread(), None)
+                for service in [s for s, c in self._conns.items() if c is conn]:
+                    del self._conns[service]
 
     def _answer(self, conn: socket.socket, line: bytes) -> bool:
         """Answer one request line; False if the connection is to be closed."""
@@ -264,7 +267,7 @@ class UnixControlServer:
             stream.close()
         return False
 
-    def _pump(self, conn: socket.socket, stream: Any) -> None:
+    def _pump(self, conn: socket.socket, stream: Stream) -> None:
         """Send a stream's events until it ends, the client closes, or the server stops."""
         while not self._stop.is_set():
             event = stream.next_event(POLL_INTERVAL)

@@ -16,6 +16,7 @@ and stops every worker at :meth:`shutdown_all`.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import logging
 import sys
@@ -26,7 +27,7 @@ from typing import Any
 
 from fawkes.blackboard.shm import SharedMemoryHost
 from fawkes.core.thread import Thread
-from fawkes.errors import SharedMemoryError
+from fawkes.errors import ConfigError, SharedMemoryError
 from fawkes.isolation.plugin_worker import IsolatedPlugin
 from fawkes.isolation.process import WorkerProcess
 from fawkes.logging.level import LogLevel
@@ -74,7 +75,7 @@ class _ConfigForwarder:
             return
         try:
             type_name = manager.config.get_type(path)
-        except Exception:
+        except (ConfigError, KeyError, TypeError):  # erased meanwhile: the erase follows
             return
         manager.broadcast(("cfg", path, type_name, value))
 
@@ -110,7 +111,7 @@ class IsolationManager:
         """True if ``/fawkes/plugins/<name>/isolated`` is true."""
         try:
             return self.config.get_value(isolated_key(name), False) is True
-        except Exception:
+        except (ConfigError, KeyError, TypeError):  # unreadable: not isolated
             return False
 
     def threads(self, name: str) -> list[Thread]:
@@ -143,7 +144,7 @@ class IsolationManager:
         """Plugins configured as isolated that are not loaded (nor being loaded)."""
         try:
             entries = self.config.search("/fawkes/plugins/")
-        except Exception:
+        except (ConfigError, AttributeError):  # a config without search(): no spares
             return []
         pm = self.app.plugin_manager
         out = []
@@ -233,12 +234,18 @@ class IsolationManager:
             "plugin": name,
             "sys_path": list(sys.path),
             "plugin_paths": [str(p) for p in loader.paths],
-            "interface_paths": [str(p) for p in registry.paths()],
+            "interface_paths": self._interface_paths(registry.paths()),
             "registered": registered,
             "config": entries,
             "log_level": int(getattr(self.app.logger, "_level", LogLevel.INFO)),
             "follow_time": self.followed_time(),
         }
+
+    def _interface_paths(self, shared: list[Any]) -> list[str]:
+        """The XML directories of the process-wide registry and of the application's own."""
+        own = getattr(self.app, "interface_types", None)
+        extra = list(own.paths()) if own is not None and hasattr(own, "paths") else []
+        return list(dict.fromkeys(str(p) for p in [*shared, *extra]))
 
     def blackboard_host(self) -> SharedMemoryHost:
         """The shared-memory host over the application's blackboard (made at first use).
@@ -309,7 +316,7 @@ class IsolationManager:
         def unload() -> None:
             try:
                 pm.mark_failed(iso.name, reason)
-            except Exception:
+            except Exception:  # noqa: BLE001 - a background unload: logged, the app runs on
                 _log.exception("unloading the failed plugin %s failed", iso.name)
 
         threading.Thread(target=unload, name=f"fawkes-failed-{iso.name}", daemon=True).start()
@@ -331,8 +338,6 @@ class IsolationManager:
         if host is not None:
             host.close()
         if self._forwarder is not None and hasattr(self.config, "remove_change_handler"):
-            try:
+            with contextlib.suppress(ValueError, KeyError):  # removed already
                 self.config.remove_change_handler(self._forwarder)
-            except Exception:
-                pass
             self._forwarder = None

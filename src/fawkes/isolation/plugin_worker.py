@@ -173,7 +173,7 @@ class IsolatedPlugin:
         self.host = None
         try:
             host.worker_gone(self.host_name)
-        except Exception:
+        except Exception:  # noqa: BLE001 - cleanup at a stop or crash: logged, the stop goes on
             _log.exception("releasing the shared-memory blackboard of %s failed", self.name)
 
     def info(self) -> dict[str, Any]:

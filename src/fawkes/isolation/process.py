@@ -228,7 +228,7 @@ class WorkerProcess:
                     self._bye.set()
         except ChannelClosed:
             pass
-        except Exception:
+        except Exception:  # noqa: BLE001 - the reader must reap the worker whatever happened
             _log.exception("reading from the worker of %s failed", self.plugin)
         self._reap(2.0)
         control.close()

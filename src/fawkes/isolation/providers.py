@@ -158,5 +158,6 @@ class ForwardingTarget(_stdlog.Handler):
                 text += "\n" + record.exc_text
             component = getattr(record, COMPONENT_ATTR, None) or record.name
             self._channel.send(("log", int(record.levelno), str(component), text))
-        except Exception:  # the main process is gone: nothing to log to
-            pass
+        except (ConnectionError, OSError, ValueError, TypeError):
+            # the main process is gone (nothing to log to), or the record cannot be formatted
+            return

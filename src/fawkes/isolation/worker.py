@@ -24,7 +24,9 @@ loads in short-lived threads.)
 
 from __future__ import annotations
 
+import contextlib
 import importlib
+import logging
 import os
 import signal
 import socket
@@ -45,6 +47,7 @@ from fawkes.blackboard.shm import SharedMemoryBlackBoard
 from fawkes.clock.clock import Clock
 from fawkes.core.opmode import OpMode
 from fawkes.core.thread import Thread
+from fawkes.errors import CannotFinalizeThreadError, CannotInitializeThreadError, FawkesError
 from fawkes.interface import registry
 from fawkes.isolation.channel import Channel, ChannelClosed
 from fawkes.isolation.providers import (
@@ -59,6 +62,8 @@ from fawkes.plugin.loader import PluginLoader, check_plugin_name
 from fawkes.plugin.plugin import Plugin
 
 __all__ = ["ThreadSpec", "main"]
+
+_log = logging.getLogger("fawkes.isolation.worker")
 
 #: (name, hook value or None, True if WAIT_FOR_WAKEUP) of one worker thread.
 ThreadSpec = tuple[str, int | None, bool]
@@ -114,15 +119,13 @@ class _Driver:
         t = self.thread
         try:
             am.init_thread(t)
-        except Exception as e:
+        except CannotInitializeThreadError as e:
             return ("err", str(e), getattr(e, "aspect", None))
         try:
             t._run_init()
-        except BaseException as e:
-            try:
+        except BaseException as e:  # noqa: BLE001 - SystemExit in init() too: a failed init
+            with contextlib.suppress(CannotFinalizeThreadError):
                 am.finalize_thread(t)
-            except Exception:
-                pass
             return ("err", f"thread {t.name!r}: init() failed: {_describe(e)}", None)
         self.initialised = True
         return ("ok",)
@@ -132,7 +135,7 @@ class _Driver:
         try:
             if not t._run_prepare_finalize():
                 return ("no", f"thread {t.name!r} refused (prepare_finalize_user() returned False)")
-        except Exception as e:
+        except Exception as e:  # noqa: BLE001 - plugin code: its error is the answer
             return ("no", f"thread {t.name!r} raised in prepare_finalize_user(): {e}")
         refusing = self.runtime.aspects.prepare_finalize(t)
         if refusing is not None:
@@ -151,11 +154,11 @@ class _Driver:
         error: str | None = None
         try:
             t._run_finalize()
-        except BaseException as e:
+        except BaseException as e:  # noqa: BLE001 - plugin code (SystemExit too): reported
             error = f"thread {t.name!r}: finalize() failed: {_describe(e)}"
         try:
             self.runtime.aspects.finalize_thread(t)
-        except Exception as e:
+        except CannotFinalizeThreadError as e:
             error = error or str(e)
         return ("ok",) if error is None else ("err", error)
 
@@ -172,8 +175,8 @@ class _Runtime:
         for d in setup.get("interface_paths", []):
             try:
                 registry.add_path(Path(d))
-            except Exception:
-                pass
+            except (OSError, FawkesError) as e:  # the main process reported it already
+                _log.debug("interface path %s: %s", d, e)
         self.config = config_copy(setup.get("config", []))
         self.clock = Clock()
         self.followed: FollowedTime | None = None
@@ -227,7 +230,7 @@ class _Runtime:
             plugin.name = name
             plugin.config = self.config
             threads = list(plugin.threads())
-        except Exception as e:
+        except Exception as e:  # noqa: BLE001 - plugin code: its error is the answer
             return ("error", f"{_describe(e)}\n{traceback.format_exc()}")
         names: set[str] = set()
         specs: list[ThreadSpec] = []
@@ -269,7 +272,7 @@ class _Runtime:
             elif kind == "cfg":
                 try:
                     self.config.set_value(msg[1], msg[3], msg[2])
-                except Exception as e:
+                except (FawkesError, ValueError, TypeError) as e:
                     self.logger.log_error("isolation", f"config change {msg[1]}: {e}")
             elif kind == "cfg_erase":
                 self.config.erase(msg[1])
@@ -288,8 +291,8 @@ class _Runtime:
         if self.blackboard is not None:
             try:
                 self.blackboard.shutdown()
-            except Exception:
-                pass
+            except (FawkesError, OSError) as e:  # the main process may be gone already
+                _log.debug("blackboard shutdown: %s", e)
         self.logger.close()
         self.control.send(("bye",))
 

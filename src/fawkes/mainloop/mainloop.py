@@ -23,8 +23,9 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
+from fawkes._service import Service
 from fawkes.aspect.blocked_timing import WakeupHook
 from fawkes.core.thread import Thread
 from fawkes.mainloop.executor import BlockedTimingExecutor, InlineExecutor, ThreadedExecutor
@@ -33,6 +34,9 @@ from fawkes.mainloop.statistics import (
     MainLoopStatistics,
     ThreadTimingStatistics,
 )
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = ["MainLoop"]
 
@@ -51,6 +55,15 @@ GRACE_ITERATIONS = 3
 MAX_DESIRED_LOOP_TIME_US = 10_000_000
 #: Largest ``/fawkes/mainapp/max_thread_time`` (µs): 60 s.
 MAX_THREAD_TIME_US = 60_000_000
+#: How long ``start()`` waits for the first iteration to begin (seconds); it begins at once
+#: unless the machine is badly overloaded, and ``start()`` returns anyway after this.
+FIRST_ITERATION_TIMEOUT = 5.0
+#: How often a caller waiting for a gap of the loop looks whether the loop is still alive
+#: (seconds): if it died, the caller runs its work itself instead of waiting forever.
+_ALIVE_POLL = 0.2
+#: How often the loop, waiting for its main-loop thread's iteration, looks whether it is asked
+#: to stop or the thread died (seconds).
+_MAINLOOP_THREAD_POLL = 0.5
 
 
 class _HookStats:
@@ -76,7 +89,7 @@ class _Task:
     def run(self) -> None:
         try:
             self.result = self.fn()
-        except BaseException as e:
+        except BaseException as e:  # noqa: BLE001 - handed to the caller, who re-raises it
             self.error = e
         finally:
             self.done.set()
@@ -87,7 +100,12 @@ def _num(x: float) -> str:
 
 
 def config_time(
-    config: Any, path: str, default: float, maximum: float, unit: str, minimum: float = 0.0
+    config: ConfigReader | None,
+    path: str,
+    default: float,
+    maximum: float,
+    unit: str,
+    minimum: float = 0.0,
 ) -> float:
     """Read a time value of the configuration, range-checked (SPEC §24).
 
@@ -96,7 +114,7 @@ def config_time(
     with ``OverflowError``).
 
     Args:
-        config: Anything with ``get_value(path, default)``, or None (gives ``default``).
+        config: The configuration, or None (gives ``default``).
         path: The config path.
         default: Used when the value is missing or unusable.
         maximum: The largest accepted value.
@@ -107,7 +125,7 @@ def config_time(
         return default
     try:
         value = config.get_value(path, default)
-    except Exception:
+    except Exception:  # noqa: BLE001 - config boundary: logged, the default is used
         _log.exception("reading %s failed; using %s %s", path, default, unit)
         return default
     if (
@@ -134,10 +152,10 @@ class MainLoop:
     """The main loop: hooks in order, gaps for plugin changes, padding, statistics.
 
     Args:
-        config: Anything with ``get_value(path, default)`` (a ``Configuration``), or None.
+        config: The configuration (a ``Configuration``), or None.
     """
 
-    def __init__(self, config: Any = None) -> None:
+    def __init__(self, config: ConfigReader | None = None) -> None:
         self._config = config
         self._executor: BlockedTimingExecutor = ThreadedExecutor()
         self._executor_name = "threaded"
@@ -147,7 +165,7 @@ class MainLoop:
         self._iter_lock = threading.RLock()
         self._tasks: queue.SimpleQueue[_Task] = queue.SimpleQueue()
         self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._thread: Service | None = None
         self._first_iteration = threading.Event()
         self._mainloop_thread: Thread | None = None
         # statistics
@@ -199,9 +217,12 @@ class MainLoop:
         if name not in ("threaded", "inline"):
             raise ValueError(f"/fawkes/mainapp/executor: unknown executor {name!r}")
         new: BlockedTimingExecutor = InlineExecutor() if name == "inline" else ThreadedExecutor()
-        for hook, t in self._executor.all_threads():
+        old = self._executor
+        for hook, t in old.all_threads():
             new.add_thread(hook, t)
         self._executor = new
+        if isinstance(old, ThreadedExecutor):
+            old.close()
         self._executor_name = name
 
     def executor(self) -> BlockedTimingExecutor:
@@ -255,7 +276,7 @@ class MainLoop:
             return
         done = threading.Event()
         if thread.wakeup_if_idle(lambda _t: done.set()):
-            while not done.wait(0.5):
+            while not done.wait(_MAINLOOP_THREAD_POLL):
                 if self._stop.is_set() or not thread.is_running():
                     break
 
@@ -338,16 +359,12 @@ class MainLoop:
         ``desired_loop_time`` 0.
         """
         loop_thread = self._thread
-        if (
-            loop_thread is None
-            or not loop_thread.is_alive()
-            or threading.current_thread() is loop_thread
-        ):
+        if loop_thread is None or not loop_thread.is_alive() or loop_thread.is_current():
             with self._iter_lock:
                 return fn()
         task = _Task(fn)
         self._tasks.put(task)
-        while not task.done.wait(0.2):
+        while not task.done.wait(_ALIVE_POLL):
             if not loop_thread.is_alive():
                 # the loop ended before our gap: run it here, once, if nobody took it
                 self._run_tasks()
@@ -363,10 +380,10 @@ class MainLoop:
             return
         self._stop.clear()
         self._first_iteration.clear()
-        t = threading.Thread(target=self._run, name="fawkes-mainloop", daemon=True)
+        t = Service("fawkes-mainloop", self._run)
         self._thread = t
         t.start()
-        self._first_iteration.wait(5.0)
+        self._first_iteration.wait(FIRST_ITERATION_TIMEOUT)
 
     def _run(self) -> None:
         stop = self._stop
@@ -393,7 +410,7 @@ class MainLoop:
             last_start = now
             try:
                 self.iterate()
-            except Exception:
+            except Exception:  # noqa: BLE001 - main-loop boundary: logged, the loop goes on
                 _log.exception("main loop iteration failed")
             if period <= 0:
                 continue
@@ -407,11 +424,13 @@ class MainLoop:
         """Stop the background loop and join it (idempotent)."""
         self._stop.set()
         t = self._thread
-        if t is not None and t is not threading.current_thread():
+        if t is not None:
             t.join(timeout)
-            if t.is_alive():
-                _log.error("main loop thread did not stop within %.1f s", timeout)
         self._thread = None
+        ex = self._executor
+        if isinstance(ex, ThreadedExecutor) and (t is None or not t.is_alive()):
+            with self._iter_lock:  # not while a step() runs elsewhere
+                ex.close()
 
     def is_running(self) -> bool:
         """True while the background loop runs."""

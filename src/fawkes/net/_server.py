@@ -53,7 +53,6 @@ from fawkes.errors import (
     NetworkError,
     WriterActiveError,
 )
-from fawkes.interface import registry
 from fawkes.interface.binding import forward_message, mediator_of, shared_block
 from fawkes.interface.interface import Interface
 from fawkes.interface.layout import HEADER_SIZE
@@ -403,7 +402,7 @@ class BlackBoardServer:
                 fn(sample)
             except NetworkError as e:
                 self._bad(f"frame on {sample.key_expr}", e)
-            except Exception:
+            except Exception:  # noqa: BLE001 - network callback boundary: logged and counted
                 self.errors += 1
                 _log.exception("network: handling a sample on %s failed", sample.key_expr)
 
@@ -420,7 +419,7 @@ class BlackBoardServer:
                         self._bad(f"request on {query.key_expr}", e)
                     reply = error_reply(e)
                 query.reply(query.key_expr, encode_json(reply))
-            except Exception:
+            except Exception:  # noqa: BLE001 - network callback boundary: logged and counted
                 self.errors += 1
                 _log.exception("network: answering a query on %s failed", query.key_expr)
             finally:
@@ -457,7 +456,7 @@ class BlackBoardServer:
             if known is not None:
                 return known
             try:
-                cls = registry.get(type_name)
+                cls = self.bb.interface_types.get(type_name)
             except InterfaceNotFoundError:
                 cls = None
             if cls is not None and cls.hash() == hash_:
@@ -470,7 +469,7 @@ class BlackBoardServer:
                     self.bb.close(i)
         if known is not None:
             return known
-        cls = registry.get(type_name)
+        cls = self.bb.interface_types.get(type_name)
         if cls.hash() != hash_:
             raise InterfaceVersionMismatchError(
                 f"{type_name} here has hash {cls.hash_printable()}, the remote definition "

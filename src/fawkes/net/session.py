@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import atexit
 import json
+import logging
 import re
 import threading
 import weakref
@@ -40,6 +41,8 @@ __all__ = [
     "zenoh_message",
 ]
 
+_log = logging.getLogger("fawkes.net")
+
 #: The Zenoh session modes a fawkes hub can run in.
 MODES = ("peer", "client", "router")
 
@@ -61,7 +64,7 @@ def zenoh_config(
     connect_timeout_ms: int | None = None,
     retry_ms: tuple[int, int] | None = None,
     config_file: str | Path | None = None,
-    extra: Mapping[str, Any] | None = None,
+    extra: Mapping[str, object] | None = None,
 ) -> zenoh.Config:
     """A Zenoh configuration from fawkes settings.
 
@@ -120,7 +123,7 @@ def zenoh_message(error: BaseException) -> str:
     return text.rstrip(".") or type(error).__name__
 
 
-def source_of(sample: Any) -> str | None:
+def source_of(sample: object) -> str | None:
     """The Zenoh id (hex) of the session that declared itself the source of ``sample``.
 
     Frames of the fawkes network layer carry their publisher's ``SourceInfo``; a sample
@@ -174,7 +177,7 @@ def undeclare(*objs: Any) -> None:
             pass
 
 
-def close_at_exit(client: Any) -> None:
+def close_at_exit(client: object) -> None:
     """Have ``client.close()`` called at interpreter exit unless it is gone by then.
 
     For the network clients (``RemoteBlackBoard``, ``ZenohControlClient``): a script that
@@ -191,8 +194,8 @@ def _close_all() -> None:
     for c in clients:
         try:
             c.close()
-        except Exception:  # exiting: a failing close must not stop the rest
-            pass
+        except Exception:  # noqa: BLE001 - exiting: a failing close must not stop the rest
+            _log.debug("network: closing %r at exit failed", c, exc_info=True)
     with _open_lock:
         sessions = list(_open)
     for s in sessions:

@@ -3,7 +3,7 @@
 :class:`IOLoop` multiplexes sockets with :mod:`selectors`; other threads hand it work with
 :meth:`IOLoop.call_soon` (a socket pair wakes it). :class:`Connection` is one TCP stream:
 a :class:`~fawkes.netcomm.frame.FrameDecoder` for what comes in and a send queue for what goes
-out. Any thread may send: when nothing is queued the frame is written at once (non-blocking,
+out. object thread may send: when nothing is queued the frame is written at once (non-blocking,
 ``TCP_NODELAY``, header and payload in one ``send``), otherwise it is queued and the loop
 writes it when the socket becomes writable. A connection whose queue grows beyond its limit
 (a peer that does not read) is closed.
@@ -18,6 +18,7 @@ import threading
 from collections import deque
 from collections.abc import Callable
 
+from fawkes._service import Service
 from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, FrameDecoder
 
 __all__ = ["DEFAULT_MAX_QUEUED", "Connection", "IOLoop", "InboundBudget", "configure_socket"]
@@ -26,6 +27,9 @@ _log = logging.getLogger("fawkes.netcomm")
 
 #: Default limit of bytes queued for one connection before it is closed (64 MiB).
 DEFAULT_MAX_QUEUED = 64 * 1024 * 1024
+#: Longest a network loop sleeps in one poll with no traffic (seconds). A stop wakes the loop
+#: at once through :meth:`IOLoop.wake`; this only bounds what a missed wake-up would cost.
+POLL_INTERVAL = 1.0
 _RECV_SIZE = 65536
 _FLUSH_SIZE = 256 * 1024
 
@@ -58,7 +62,7 @@ class IOLoop:
         self._calls_lock = threading.Lock()
         self._woken = False
         self._closed = False
-        self.thread: threading.Thread | None = None
+        self.thread: Service | None = None
         # While the loop handles a batch of events, frames it sends itself are queued and
         # written once per connection after the batch (one send for many replies).
         self.corked = False
@@ -66,7 +70,7 @@ class IOLoop:
 
     def in_loop_thread(self) -> bool:
         """True if called from the thread that runs the loop."""
-        return threading.current_thread() is self.thread
+        return self.thread is not None and self.thread.is_current()
 
     # ------------------------------------------------------------------ registrations
 
@@ -120,7 +124,7 @@ class IOLoop:
         for fn in calls:
             try:
                 fn()
-            except Exception:
+            except Exception:  # noqa: BLE001 - network loop boundary: logged, the loop goes on
                 _log.exception("fawkes network loop: a scheduled call failed")
 
     # ------------------------------------------------------------------ running
@@ -165,7 +169,7 @@ class IOLoop:
                     on_write()
                 if mask & selectors.EVENT_READ:
                     on_read()
-            except Exception:
+            except Exception:  # noqa: BLE001 - network loop boundary: logged, the loop goes on
                 _log.exception("fawkes network loop: a socket callback failed")
 
     def close(self) -> None:

@@ -34,12 +34,15 @@ import logging
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
+from fawkes._logroute import LogRoute, current_route, routed_to
+from fawkes._service import Service
 from fawkes.core.thread import Thread
 from fawkes.errors import (
     CannotFinalizeThreadError,
     CannotInitializeThreadError,
+    FawkesError,
     PluginError,
     PluginLoadError,
     PluginNotFoundError,
@@ -49,6 +52,9 @@ from fawkes.mainloop.mainloop import config_time
 from fawkes.mainloop.thread_manager import AbandonedThread, ThreadManager
 from fawkes.plugin.loader import PluginLoader, check_plugin_name
 from fawkes.plugin.plugin import Plugin, PluginInfo
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = ["PluginListener", "PluginManager", "PluginManagerStatistics", "PluginStatus"]
 
@@ -143,7 +149,7 @@ def _split(names: str | Sequence[str]) -> list[str]:
 class _Bounded:
     """Runs one step of a load in a worker thread; the caller waits at most a time limit."""
 
-    def __init__(self, fn: Callable[[], Any]) -> None:
+    def __init__(self, fn: Callable[[], object]) -> None:
         self.fn = fn
         self.result: Any = None
         self.error: BaseException | None = None
@@ -152,7 +158,7 @@ class _Bounded:
     def run(self) -> None:
         try:
             self.result = self.fn()
-        except BaseException as e:  # reported to the caller
+        except BaseException as e:  # noqa: BLE001 - reported to the caller, who raises it
             self.error = e
         finally:
             self.finished.set()
@@ -163,22 +169,28 @@ class PluginManager:
 
     Args:
         thread_manager: Initialises and finalises the plugins' threads.
-        config: The configuration (``get_value``; meta plugins and plugin paths).
+        config: What it reads meta plugins from (a ``Configuration``), or None.
         gap: Runs a function between main-loop iterations.
+
+    Attributes:
+        log_route: The Logger that the framework records of every load, unload and reload
+            go to, whichever thread asks for it (:mod:`fawkes._logroute`; the Application
+            sets its own), or None.
     """
 
     def __init__(
         self,
         thread_manager: ThreadManager,
-        config: Any = None,
-        gap: Callable[[Callable[[], Any]], Any] | None = None,
+        config: ConfigReader | None = None,
+        gap: Callable[[Callable[[], object]], object] | None = None,
     ) -> None:
         self._tm = thread_manager
         self._config = config
+        self.log_route: LogRoute | None = None
         self._gap = gap or (lambda fn: fn())
         self._lock = threading.RLock()
         self._loaded: dict[str, _Loaded] = {}
-        self._listeners: list[Any] = []
+        self._listeners: list[object] = []
         self._failures: dict[str, str] = {}
         self._op_lock = threading.RLock()
         self._op_workers: set[int] = set()
@@ -197,7 +209,7 @@ class PluginManager:
             return None
         try:
             value = self._config.get_value(META_PREFIX + name, None)
-        except Exception:
+        except (FawkesError, TypeError, ValueError):  # an unreadable key: no meta plugin
             return None
         if value is None:
             return None
@@ -218,11 +230,11 @@ class PluginManager:
         return members
 
     def _meta_names(self) -> list[str]:
-        if self._config is None or not hasattr(self._config, "search"):
+        if self._config is None:
             return []
         try:
             entries = self._config.search(META_PREFIX)
-        except Exception:
+        except (FawkesError, TypeError, ValueError):  # an unreadable config: no meta plugins
             return []
         return [
             e.path[len(META_PREFIX) :] for e in entries if "/" not in e.path[len(META_PREFIX) :]
@@ -307,12 +319,12 @@ class PluginManager:
 
     # ------------------------------------------------------------------ listeners
 
-    def add_listener(self, listener: Any) -> None:
+    def add_listener(self, listener: object) -> None:
         """Tell ``listener`` (``plugin_loaded(name)``/``plugin_unloaded(name)``) of changes."""
         with self._lock:
             self._listeners.append(listener)
 
-    def remove_listener(self, listener: Any) -> None:
+    def remove_listener(self, listener: object) -> None:
         """Stop telling ``listener``."""
         with self._lock:
             self._listeners = [li for li in self._listeners if li is not listener]
@@ -324,7 +336,7 @@ class PluginManager:
                 continue
             try:
                 fn(name)
-            except Exception:
+            except Exception:  # noqa: BLE001 - listener boundary: logged, the others still hear it
                 _log.exception("plugin listener %r raised in %s(%r)", li, what, name)
 
     # ------------------------------------------------------------------ operations
@@ -334,12 +346,15 @@ class PluginManager:
         """One load/unload/reload at a time (the workers of the running one pass through).
 
         A worker of the running operation (an ``init()`` that loads another plugin) passes.
+        The operation logs for :attr:`log_route` (and the threads it starts inherit that).
         """
-        if threading.get_ident() in self._op_workers or self._tm.in_init_worker():
-            yield
-            return
-        with self._op_lock:
-            yield
+        route = self.log_route if self.log_route is not None else current_route()
+        with routed_to(route):
+            if threading.get_ident() in self._op_workers or self._tm.in_init_worker():
+                yield
+                return
+            with self._op_lock:
+                yield
 
     def init_timeout(self) -> float:
         """``/fawkes/plugins/init_timeout`` in seconds (range-checked, default 10)."""
@@ -368,8 +383,7 @@ class PluginManager:
             finally:
                 self._op_workers.discard(threading.get_ident())
 
-        worker = threading.Thread(target=work, name=f"fawkes-load-{name}", daemon=True)
-        worker.start()
+        Service(f"fawkes-load-{name}", work).start()
         if not step.finished.wait(timeout):
             _log.error(
                 "plugin %s: %s did not return within %g s (%s); the load is abandoned",

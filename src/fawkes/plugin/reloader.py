@@ -24,11 +24,13 @@ from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from fawkes._service import JOIN_TIMEOUT, Service
 from fawkes.errors import PluginError
 
 if TYPE_CHECKING:
+    from fawkes.logging.logger import ComponentLogger, Logger
     from fawkes.plugin.manager import PluginManager
 
 __all__ = ["PluginReloader", "ReloadResult"]
@@ -40,6 +42,12 @@ COMPONENT = "PluginReloader"
 
 #: How many reload results ``results()`` keeps.
 HISTORY = 100
+#: How long ``start()`` waits for the file watch to be set up by default (seconds); setting
+#: up a watch takes milliseconds, so reaching this bound is worth a warning.
+READY_TIMEOUT = 5.0
+#: How often a watch that failed, or that waits for a deleted directory to come back, is
+#: tried again (seconds): a plugin directory restored by hand is watched within a second.
+_RETRY_INTERVAL = 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,7 +102,7 @@ class PluginReloader:
     def __init__(
         self,
         plugin_manager: PluginManager,
-        logger: Any = None,
+        logger: Logger | ComponentLogger | None = None,
         debounce: float = 0.3,
         *,
         force_polling: bool | None = None,
@@ -115,11 +123,11 @@ class PluginReloader:
         self._stop = threading.Event()
         self._interrupt = threading.Event()
         self._ready = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._thread: Service | None = None
 
     # ------------------------------------------------------------------ life cycle
 
-    def start(self, timeout: float = 5.0) -> None:
+    def start(self, timeout: float = READY_TIMEOUT) -> None:
         """Start watching; returns once the watch is set up (or after ``timeout`` seconds).
 
         Raises:
@@ -138,23 +146,19 @@ class PluginReloader:
             self._pm.add_listener(self)
             for name in self._pm.loaded():
                 self._refresh(name)
-            self._thread = threading.Thread(
-                target=self._run, name="fawkes-plugin-reloader", daemon=True
-            )
+            self._thread = Service("fawkes-plugin-reloader", self._run)
             self._thread.start()
         if not self._ready.wait(timeout):
             self._emit(logging.WARNING, f"file watch not set up after {timeout:.1f} s")
 
-    def stop(self, timeout: float = 5.0) -> None:
+    def stop(self, timeout: float = JOIN_TIMEOUT) -> None:
         """Stop watching and join the watcher thread (idempotent)."""
         self._pm.remove_listener(self)
         self._stop.set()
         self._interrupt.set()
         t = self._thread
-        if t is not None and t is not threading.current_thread():
-            t.join(timeout)
-            if t.is_alive():
-                _log.error("plugin reloader thread did not stop within %.1f s", timeout)
+        if t is not None:
+            t.stop(timeout)
 
     def __enter__(self) -> PluginReloader:
         self.start()
@@ -249,7 +253,7 @@ class PluginReloader:
                 with self._lock:
                     if not self._interrupt.is_set():
                         self._ready.set()
-                self._interrupt.wait(1.0 if missing else None)
+                self._interrupt.wait(_RETRY_INTERVAL if missing else None)
                 continue
             try:
                 for changes in watchfiles.watch(
@@ -271,16 +275,16 @@ class PluginReloader:
                         self.handle_changes(due)
                     if any(d.is_dir() for d in missing):
                         break  # watch it again
-            except Exception as e:  # e.g. a watched directory was deleted
+            except Exception as e:  # noqa: BLE001 - e.g. a watched directory was deleted: logged, retried
                 text = f"watching {', '.join(map(str, dirs))} failed: {e}; retrying every second"
                 if text != last_error:  # once per distinct failure, not every second
                     self._emit(logging.ERROR, text)
                     last_error = text
-                self._stop.wait(1.0)
+                self._stop.wait(_RETRY_INTERVAL)
             else:
                 last_error = ""
 
-    def _accept(self, change: Any, path: str) -> bool:
+    def _accept(self, change: object, path: str) -> bool:
         return Path(path) in self._accepted
 
     def _due(self, reported: set[Path]) -> list[Path]:
@@ -339,7 +343,7 @@ class PluginReloader:
             )
             self._emit(logging.ERROR, f"reloading plugin {name!r} ({shown}) failed, {what}: {e}")
             result = ReloadResult(name, False, loaded, str(e).splitlines()[0], files, time.time())
-        except Exception as e:
+        except Exception as e:  # noqa: BLE001 - plugin code: logged and reported in the result
             loaded = self._pm.is_loaded(name)
             self._emit(
                 logging.ERROR,
@@ -374,5 +378,5 @@ class PluginReloader:
                 logger.log_warn(COMPONENT, message)
             else:
                 logger.log_info(COMPONENT, message)
-        except Exception:  # a closed or broken logger must not stop the watcher
+        except Exception:  # noqa: BLE001 - a closed or broken logger: the stdlib logger gets it
             _log.log(level, "%s", message, exc_info=exc)

@@ -20,6 +20,7 @@ import threading
 from collections.abc import Collection
 from typing import TYPE_CHECKING, Any
 
+from fawkes._service import Service
 from fawkes.errors import PluginError
 from fawkes.netcomm.frame import Frame
 from fawkes.netcomm.handler import FawkesNetworkHandler
@@ -40,6 +41,9 @@ _log = logging.getLogger("fawkes.netcomm")
 #: The component name of this handler's log messages (as in C++).
 LOG_COMPONENT = "PluginNetworkHandler"
 _CID = ComponentId.PLUGINMANAGER
+#: How long :meth:`PluginNetworkHandler.shutdown` waits for a request still running (seconds):
+#: a load or unload waits for a main-loop gap, which cannot come while the main loop itself
+#: stops the handler; the worker then ends on its own right after that request.
 _SHUTDOWN_JOIN = 2.0
 
 
@@ -84,7 +88,7 @@ class PluginNetworkHandler(FawkesNetworkHandler):
         self,
         plugin_manager: Any,
         server: FawkesNetworkServer,
-        logger: Any = None,
+        logger: object = None,
         protected: Collection[str] = (),
     ) -> None:
         self._pm = plugin_manager
@@ -94,8 +98,11 @@ class PluginNetworkHandler(FawkesNetworkHandler):
         self._watchers: frozenset[int] = frozenset()
         self._lock = threading.Lock()
         self._requests: queue.SimpleQueue[tuple[int, int, str] | None] = queue.SimpleQueue()
-        self._worker = threading.Thread(
-            target=self._work, name="fawkesnet-plugin-requests", daemon=True
+        self._worker = Service(
+            "fawkesnet-plugin-requests",
+            self._work,
+            wake=lambda: self._requests.put(None),
+            join_timeout=_SHUTDOWN_JOIN,
         )
         self._worker.start()
         plugin_manager.add_listener(self)
@@ -153,7 +160,7 @@ class PluginNetworkHandler(FawkesNetworkHandler):
                 return
             try:
                 self._serve(*req)
-            except Exception:
+            except Exception:  # noqa: BLE001 - request boundary: logged, the handler goes on
                 _log.exception("plugin request %r failed", req)
 
     def _reply(self, client_id: int, msgid: int, payload: bytes = b"") -> None:
@@ -165,7 +172,7 @@ class PluginNetworkHandler(FawkesNetworkHandler):
             log.log_info(LOG_COMPONENT, "Loading plugin %s", name)
             try:
                 self._pm.load(name)
-            except Exception as e:
+            except Exception as e:  # noqa: BLE001 - plugin load (plugin code): logged, answered LOAD_FAILED
                 log.log_exception(LOG_COMPONENT, _quiet(e), f"Failed to load plugin {name}")
                 self._reply(client_id, PluginMsg.LOAD_FAILED, PluginNameMessage(name).encode())
             else:
@@ -182,7 +189,7 @@ class PluginNetworkHandler(FawkesNetworkHandler):
             log.log_info(LOG_COMPONENT, "UNloading plugin %s", name)
             try:
                 self._pm.unload(name)
-            except Exception as e:
+            except Exception as e:  # noqa: BLE001 - plugin unload (plugin code): logged, answered UNLOAD_FAILED
                 log.log_exception(LOG_COMPONENT, _quiet(e), f"Failed to unload plugin {name}")
                 self._reply(client_id, PluginMsg.UNLOAD_FAILED, PluginNameMessage(name).encode())
             else:
@@ -191,7 +198,7 @@ class PluginNetworkHandler(FawkesNetworkHandler):
             try:
                 entries = tuple((p.name, p.description) for p in self._pm.available())
                 payload = PluginAvailListMessage(entries).encode()
-            except Exception:
+            except Exception:  # noqa: BLE001 - request boundary: logged, answered as failed
                 _log.exception("listing the available plugins failed")
                 self._reply(client_id, PluginMsg.AVAIL_LIST_FAILED)
             else:
@@ -199,7 +206,7 @@ class PluginNetworkHandler(FawkesNetworkHandler):
         elif msgid == PluginMsg.LIST_LOADED:
             try:
                 payload = PluginListMessage(tuple(self._pm.loaded())).encode()
-            except Exception:
+            except Exception:  # noqa: BLE001 - request boundary: logged, answered as failed
                 _log.exception("listing the loaded plugins failed")
                 self._reply(client_id, PluginMsg.LOADED_LIST_FAILED)
             else:
@@ -214,14 +221,6 @@ class PluginNetworkHandler(FawkesNetworkHandler):
         """
         try:
             self._pm.remove_listener(self)
-        except Exception:
+        except Exception:  # noqa: BLE001 - cleanup: logged, the handler still shuts down
             _log.exception("removing the plugin listener failed")
-        self._requests.put(None)
-        if threading.current_thread() is self._worker:
-            return
-        self._worker.join(_SHUTDOWN_JOIN)
-        if self._worker.is_alive():
-            _log.warning(
-                "a plugin request is still running while the plugin network handler stops; "
-                "its worker ends after it"
-            )
+        self._worker.stop()

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from fnmatch import fnmatchcase
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fawkes.aspect import (
     BlackBoardAspect,
@@ -37,6 +37,9 @@ from fawkes.plugins._mcap import (
     raw_schema,
     time_to_ns,
 )
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = [
     "PREFIX",
@@ -99,7 +102,7 @@ def parse_patterns(specs: list[str], path: str) -> tuple[tuple[str, str], ...]:
     return tuple(out)
 
 
-def parse_settings(config: Any) -> LoggerSettings:
+def parse_settings(config: ConfigReader) -> LoggerSettings:
     """Read ``/fawkes/bblogger/...`` from a configuration.
 
     Raises:
@@ -149,9 +152,7 @@ def open_existing_reader(blackboard: Any, info: Any, owner: str | None = None) -
     """
     import importlib
 
-    from fawkes.interface import registry
-
-    cls = registry.resolve(info.type)
+    cls = blackboard.interface_types.resolve(info.type)
     if cls is not None and cls.hash() != info.hash:
         bundled = getattr(importlib.import_module("fawkes.interfaces"), info.type, None)
         if bundled is not None and bundled.hash() == info.hash:
@@ -284,7 +285,7 @@ class BBLoggerThread(
             self._schemas[schema.name] = sid
         return sid
 
-    def _typed(self, type_name: str) -> tuple[int, Any] | None:
+    def _typed(self, type_name: str) -> tuple[int, object] | None:
         """(schema id, converter) of a type with a Foxglove mapping, else None."""
         from fawkes.plugins.foxglove.convert import converter_for
 
@@ -308,7 +309,7 @@ class BBLoggerThread(
                 from fawkes.plugins._demo.map import map_from_config
 
                 scene = map_scene(map_from_config(self.config), self.clock.now())
-            except Exception as e:  # no usable map: record the rest
+            except Exception as e:  # noqa: BLE001 - no usable map: logged, the rest is recorded
                 self.logger.log_warn(self.name, f"no /map channel: {e}")
                 return
             ch = self._writer.register_channel(
