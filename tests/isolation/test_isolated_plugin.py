@@ -14,7 +14,7 @@ from fawkes.errors import PluginLoadError
 from fawkes.interfaces import Position3DInterface
 from fawkes.testing import wait_until
 
-pytestmark = pytest.mark.slow
+pytestmark = pytest.mark.multiprocess
 
 
 def _records(app: Any) -> list[Any]:

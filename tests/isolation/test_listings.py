@@ -13,7 +13,7 @@ from fawkes.errors import PluginNotFoundError
 from fawkes.testing import wait_until
 from fawkes.webview.api_system import plugin_list
 
-pytestmark = pytest.mark.slow
+pytestmark = pytest.mark.multiprocess
 
 
 def _call(app: Any, op: str) -> Any:
