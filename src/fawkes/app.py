@@ -46,6 +46,7 @@ from fawkes.errors import (
 )
 from fawkes.interface import registry
 from fawkes.interface.registry import InterfaceRegistry
+from fawkes.isolation.manager import IsolationManager, WorkerStatistics
 from fawkes.logging.logger import Logger
 from fawkes.mainloop.mainloop import MainLoop
 from fawkes.mainloop.statistics import MainLoopStatistics
@@ -106,6 +107,7 @@ class ApplicationStatistics:
         network: The network hub's counts (``NetworkHub.statistics()``: served remote
             instances, dropped ``forged`` frames, ``refused`` requests, ``errors``), or None
             when the hub is not running.
+        workers: The worker processes of isolated plugins (pid, CPU time, memory).
     """
 
     mainloop: MainLoopStatistics
@@ -113,6 +115,7 @@ class ApplicationStatistics:
     plugins: PluginManagerStatistics
     threads: tuple[ThreadStatistics, ...]
     network: dict[str, int] | None = None
+    workers: tuple[WorkerStatistics, ...] = ()
 
 
 class Application:
@@ -165,6 +168,7 @@ class Application:
         self.thread_manager = ThreadManager(self.aspect_manager, gap)
         self.plugin_manager = PluginManager(self.thread_manager, self.config, gap)
         self.plugin_manager.log_route = self.logger  # loads asked for from any thread
+        self.isolation = IsolationManager(self)
         self._lock = threading.Lock()
         self._state = ApplicationState.NEW
         self.network: NetworkHub | None = self._make_network()
@@ -279,6 +283,7 @@ class Application:
                 self.network.start()
             except Exception as e:  # noqa: BLE001 - e.g. the port is taken: logged, the app runs on without the network
                 self.logger.log_error("fawkes", f"network hub not started: {e}")
+        self.isolation.prelaunch()  # a worker for the first isolated plugin, started early
         self.mainloop.configure()
         self.mainloop.start()
         self.logger.log_info("fawkes", "main loop running")
@@ -305,6 +310,7 @@ class Application:
             self.thread_manager.remove_all()
         except Exception:  # noqa: BLE001 - stop() takes everything apart: logged, the rest still stops
             _log.exception("removing threads failed")
+        self.isolation.shutdown_all()
         self.mainloop.stop()
         if self.network is not None:
             try:
@@ -372,4 +378,5 @@ class Application:
                 if self.network is not None and self.network.is_running()
                 else None
             ),
+            workers=self.isolation.statistics(),
         )
