@@ -184,7 +184,7 @@ class IsolationManager:
                 return
         spare.kill()
 
-    def info(self, name: str) -> dict[str, Any] | None:
+    def info(self, name: str) -> dict[str, object] | None:
         """What listings show of a loaded isolated plugin (pid, CPU, memory), else None."""
         iso = self._plugins.get(name)
         return iso.info() if iso is not None else None
@@ -220,7 +220,7 @@ class IsolationManager:
             self.config, STOP_TIMEOUT_KEY, STOP_TIMEOUT_DEFAULT, 600.0, "s", minimum=0.1
         )
 
-    def worker_setup(self, name: str) -> dict[str, Any]:
+    def worker_setup(self, name: str) -> dict[str, object]:
         """The ``hello`` a new worker gets: paths, configuration snapshot, log level, clock."""
         loader = self.app.plugin_manager.loader
         registered = {}

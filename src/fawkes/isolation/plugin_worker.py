@@ -176,7 +176,7 @@ class IsolatedPlugin:
         except Exception:  # noqa: BLE001 - cleanup at a stop or crash: logged, the stop goes on
             _log.exception("releasing the shared-memory blackboard of %s failed", self.name)
 
-    def info(self) -> dict[str, Any]:
+    def info(self) -> dict[str, object]:
         """Worker pid, liveness, CPU time (s) and resident memory (bytes), for listings."""
         res = self.worker.resources()
         return {

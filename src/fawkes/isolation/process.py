@@ -143,7 +143,7 @@ class WorkerProcess:
             theirs.close()
         self._control = Channel(ours)
 
-    def spawn(self, setup: dict[str, Any], timeout: float) -> list[Any]:
+    def spawn(self, setup: dict[str, object], timeout: float) -> list[Any]:
         """Start the worker (unless launched ahead), send ``hello``, wait for its threads.
 
         Returns:
