@@ -1,49 +1,11 @@
 """The wire format of the fawkes network layer (re-exported from :mod:`fawkes._wire`).
 
 The codec lives below the blackboard because the shared-memory blackboard's local channel
-speaks it too; see :mod:`fawkes._wire` for the frame layouts.
+speaks it too; see :mod:`fawkes._wire` for the frame layouts. Every public name of
+:mod:`fawkes._wire` (its ``__all__``) is a name of this module.
 """
 
-from fawkes._wire import (
-    FLAG_CHANGED,
-    KIND_DATA,
-    KIND_MESSAGE,
-    MAGIC,
-    MAX_FRAME_SIZE,
-    MAX_JSON_SIZE,
-    VERSION,
-    ZERO_SERIAL,
-    DataFrame,
-    DataMatcher,
-    MessageFrame,
-    data_header,
-    decode_data,
-    decode_json,
-    decode_message,
-    encode_data,
-    encode_json,
-    encode_message,
-    message_from_frame,
-)
+from fawkes import _wire
+from fawkes._wire import *  # noqa: F403 - the one re-export of the codec
 
-__all__ = [
-    "FLAG_CHANGED",
-    "KIND_DATA",
-    "KIND_MESSAGE",
-    "MAGIC",
-    "MAX_FRAME_SIZE",
-    "MAX_JSON_SIZE",
-    "VERSION",
-    "ZERO_SERIAL",
-    "DataFrame",
-    "DataMatcher",
-    "MessageFrame",
-    "data_header",
-    "decode_data",
-    "decode_json",
-    "decode_message",
-    "encode_data",
-    "encode_json",
-    "encode_message",
-    "message_from_frame",
-]
+__all__ = list(_wire.__all__)
