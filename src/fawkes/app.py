@@ -32,6 +32,7 @@ from fawkes.aspect.thread_producer import ThreadProducerAspectIniFin
 from fawkes.aspect.vision import VisionAspectIniFin, VisionMasterAspectIniFin
 from fawkes.aspect.webview import WebviewAspectIniFin
 from fawkes.blackboard.blackboard import BlackBoard
+from fawkes.blackboard.core import BlackBoardCore
 from fawkes.blackboard.interface_info import BlackBoardStatistics
 from fawkes.blackboard.local import LocalBlackBoard
 from fawkes.clock.clock import Clock
@@ -149,7 +150,7 @@ class Application:
         self._check_executor()
         interface_paths = self._paths("/fawkes/interfaces/paths")
         plugin_paths = self._paths("/fawkes/plugins/paths")
-        if isinstance(blackboard, LocalBlackBoard):
+        if isinstance(blackboard, BlackBoardCore):  # one clock stamps writes and the loop
             self.clock = blackboard.clock
         else:
             self.clock = Clock()
