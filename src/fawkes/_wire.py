@@ -56,7 +56,7 @@ import re
 import struct
 import uuid
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes.errors import NetworkError
 from fawkes.interface.binding import mark_relayed
@@ -356,12 +356,12 @@ def decode_message(buf: Buffer) -> MessageFrame:
 # ====================================================================== JSON
 
 
-def encode_json(obj: Any) -> bytes:
+def encode_json(obj: object) -> bytes:
     """``obj`` as compact UTF-8 JSON."""
     return json.dumps(obj, separators=(",", ":"), ensure_ascii=False).encode("utf-8")
 
 
-def decode_json(buf: Buffer | None, what: str = "request") -> dict[str, Any]:
+def decode_json(buf: Buffer | None, what: str = "request") -> dict[str, object]:
     """Decode a JSON object (requests, replies, events, log records).
 
     Raises:

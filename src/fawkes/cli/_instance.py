@@ -101,7 +101,7 @@ def _close(c: object) -> None:
         close()
 
 
-def call(args: argparse.Namespace, op: str, **kw: Any) -> Any:
+def call(args: argparse.Namespace, op: str, **kw: object) -> Any:
     """Run one operation on the chosen instance and return its result (see :func:`client`).
 
     Raises:
@@ -115,7 +115,9 @@ def call(args: argparse.Namespace, op: str, **kw: Any) -> Any:
         _close(c)
 
 
-def stream(args: argparse.Namespace, op: str, **kw: Any) -> Generator[dict[str, Any], None, None]:
+def stream(
+    args: argparse.Namespace, op: str, **kw: object
+) -> Generator[dict[str, Any], None, None]:
     """The items of a streaming operation (``{"result"}``, ``{"event"}``..., ``{"end"}``).
 
     Connecting happens at the first ``next()``; closing the generator disconnects.

@@ -144,7 +144,7 @@ def _direct(args: argparse.Namespace, op: str, kw: dict[str, Any]) -> Any:
         return config_ops.config_list(cfg, kw["prefix"], kw.get("changed", False))
 
 
-def _call(args: argparse.Namespace, op: str, **kw: Any) -> Any:
+def _call(args: argparse.Namespace, op: str, **kw: object) -> Any:
     if args.config_db:
         if args.instance or args.remote:
             raise ConfigError("--config-db works on a database, not an instance: drop --name/-r")

@@ -68,7 +68,7 @@ class FieldAccess:
         self._codec(name).set_element(self._data, index, value)
         self._set_called = True  # type: ignore[misc]  # the slot is in Interface and Message
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, object]:
         """Field values by name; enums as item names, arrays as lists."""
         data = self._data
         return {n: c.to_plain(c.decode(data)) for n, c in type(self)._codecs.items()}

@@ -124,7 +124,7 @@ def _is_definition_item(value: object) -> bool:
     return isinstance(value, builtin_type) and issubclass(value, Message)
 
 
-class _ClassBody(dict[str, Any]):
+class _ClassBody(dict[str, object]):
     """The namespace of an interface or message class body.
 
     A plain class body silently keeps the last of two assignments to one name; this one
@@ -162,7 +162,7 @@ class DefinitionMeta(type):
         return _ClassBody()
 
     def __new__(
-        mcls, name: str, bases: tuple[type, ...], namespace: dict[str, Any], /, **kwds: Any
+        mcls, name: str, bases: tuple[type, ...], namespace: dict[str, object], /, **kwds: Any
     ) -> DefinitionMeta:
         if "__slots__" not in namespace:
             namespace["__slots__"] = ()

@@ -15,7 +15,7 @@ import uuid
 from collections.abc import Iterator
 from enum import IntEnum
 from types import TracebackType
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 from fawkes.clock.time import Time
 from fawkes.errors import (
@@ -107,7 +107,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         "_writer",
     )
 
-    def __init_subclass__(cls, abstract: bool = False, **kwargs: Any) -> None:
+    def __init_subclass__(cls, abstract: bool = False, **kwargs: object) -> None:
         super().__init_subclass__(**kwargs)
         if abstract:
             return
@@ -169,7 +169,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         return list(cls._messages.values())
 
     @classmethod
-    def create_message(cls, type_name: str, **values: Any) -> Message:
+    def create_message(cls, type_name: str, **values: object) -> Message:
         """A new message of the type ``type_name`` (with the ``Message`` suffix).
 
         Raises:

@@ -67,7 +67,7 @@ class Message(FieldAccess, metaclass=DefinitionMeta):
         "_source_id",
     )
 
-    def __init_subclass__(cls, **kwargs: Any) -> None:
+    def __init_subclass__(cls, **kwargs: object) -> None:
         super().__init_subclass__(**kwargs)
         from fawkes.interface.declarative import collect_message_decls
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import logging
 import threading
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes.aspect.blocked_timing import WakeupHook
 from fawkes.blackboard.shm import SharedMemoryHost

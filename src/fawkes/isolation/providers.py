@@ -23,7 +23,7 @@ from __future__ import annotations
 import logging as _stdlog
 import threading
 import time
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes.aspect.aspect import aspects_of
 from fawkes.aspect.blackboard import BlackBoardAspect
@@ -91,7 +91,7 @@ def check_aspects(thread: Thread) -> str | None:
     )
 
 
-def config_copy(entries: list[tuple[str, str, Any]]) -> Configuration:
+def config_copy(entries: list[tuple[str, str, object]]) -> Configuration:
     """An in-memory configuration holding ``entries`` (path, type name, value)."""
     config = Configuration()
     for path, type_name, value in entries:

@@ -18,7 +18,7 @@ thread and then only sleeps until it is stopped.
 from __future__ import annotations
 
 import dataclasses
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from fawkes.aspect.blocked_timing import BlockedTimingAspect, WakeupHook
 from fawkes.core.thread import Thread, ThreadStatistics
@@ -53,7 +53,7 @@ class ProxyThread(Thread):
 
     # ------------------------------------------------------------------ channel
 
-    def _request(self, msg: tuple[Any, ...], timeout: float | None) -> tuple[Any, ...]:
+    def _request(self, msg: tuple[object, ...], timeout: float | None) -> tuple[object, ...]:
         """Send ``msg`` and wait for the answer.
 
         Raises:

@@ -105,7 +105,7 @@ class RemoteShared(ListenerEntries):
         self.readers: list[Interface] = []
         self.state: dict[str, Any] = {"has_writer": False, "writer": "", "readers": []}
         self.seq = 0
-        self.subs: list[Any] = []
+        self.subs: list[object] = []
         self.write_pub: zenoh.Publisher | None = None
         self.msg_pub: zenoh.Publisher | None = None
         # This session as the source of its frames (the hub takes only the opener's frames).

@@ -143,7 +143,7 @@ class RemoteBlackBoard(BlackBoardCore):
         )
         self._session = open_session(cfg, f"connection to {endpoint} (instance {instance!r})")
         self.zid = str(self._session.zid())
-        self._decls: list[Any] = []
+        self._decls: list[object] = []
         self._obs_sub: Any = None
         self._worker = Worker(f"fawkes-net-{instance}")
         try:

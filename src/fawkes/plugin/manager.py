@@ -83,7 +83,7 @@ class IsolationHook(Protocol):
         """Start the worker of ``name``; the proxy threads that stand in for its threads."""
         ...
 
-    def info(self, name: str) -> dict[str, Any] | None:
+    def info(self, name: str) -> dict[str, object] | None:
         """Worker pid and resources of a loaded isolated plugin, else None."""
         ...
 
@@ -281,7 +281,7 @@ class PluginManager:
         """Why the last load of ``name`` failed, or None."""
         return self._failures.get(name)
 
-    def isolation_info(self, name: str) -> dict[str, Any] | None:
+    def isolation_info(self, name: str) -> dict[str, object] | None:
         """Worker pid, CPU time and memory of a loaded isolated plugin; None if not isolated."""
         if self.isolation is None or name not in self._loaded:
             return None

@@ -23,7 +23,7 @@ _log = logging.getLogger("fawkes.webview")
 R = TypeVar("R")
 
 
-def _complete(fut: asyncio.Future[Any], result: Any, exc: BaseException | None) -> None:
+def _complete(fut: asyncio.Future[Any], result: object, exc: BaseException | None) -> None:
     if fut.done():
         return
     if exc is not None:
