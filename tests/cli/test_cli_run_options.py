@@ -171,8 +171,8 @@ def _launch_error(fenv: Env, tmp_path: Path, text: str) -> str:
 
 def test_launch_file_errors_name_file_and_line(fenv: Env, tmp_path: Path) -> None:
     bad = str(tmp_path / "bad.yaml")
-    line = _launch_error(fenv, tmp_path, "name: x\nisolated: [sim]\n")
-    assert f"{bad}:2: isolated:" in line and "not supported yet" in line
+    line = _launch_error(fenv, tmp_path, "name: x\nisolated: [../evil]\n")
+    assert f"{bad}:2" in line and "'../evil' is not a plugin name" in line
     line = _launch_error(fenv, tmp_path, "name: x\nplugin: [sim]\n")
     assert f"{bad}:2: unknown key 'plugin'" in line
     line = _launch_error(fenv, tmp_path, "config:\n  fawkes:\n    mainapp:\n      executor: 5\n")

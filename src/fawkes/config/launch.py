@@ -13,8 +13,8 @@ and configuration values for this run; nothing in it is written to the host data
       /demo/agent/enabled: false  # a key may be a whole path
 
 Every key is optional; an unknown key is an error naming the file and line. ``isolated:``
-(process-isolated plugins, SPEC §16) is refused with a clear "not supported yet" error: the
-framework runs every plugin as threads of the main process for now.
+names plugins that run in their own worker process (SPEC §16): each becomes the value
+``/fawkes/plugins/<name>/isolated: true`` of this run (the plugin is loaded by ``plugins``).
 """
 
 from __future__ import annotations
@@ -26,11 +26,15 @@ from pathlib import Path
 import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
+from fawkes._names import PLUGIN_NAME_RULE, is_plugin_name
 from fawkes.config.values import TypedValue
 from fawkes.config.yaml_loader import _STR, _FileReader, _flatten, _Loader, _Tree, check_depth
 from fawkes.errors import ConfigError
 
-__all__ = ["LAUNCH_KEYS", "LaunchFile", "load_launch_file"]
+__all__ = ["ISOLATED_KEY", "LAUNCH_KEYS", "LaunchFile", "load_launch_file"]
+
+#: The config key that runs plugin ``{name}`` in a worker process (SPEC §16).
+ISOLATED_KEY = "/fawkes/plugins/{name}/isolated"
 
 #: The top-level keys a launch file may have.
 LAUNCH_KEYS = ("name", "plugins", "plugin_paths", "config", "isolated")
@@ -83,8 +87,9 @@ def load_launch_file(path: str | os.PathLike[str]) -> LaunchFile:
 
     Raises:
         ConfigError: If the file cannot be read, is not valid YAML, has an unknown key, a
-            value of the wrong kind, a config value the config files would refuse, or asks
-            for isolated plugins; the message names the file and line.
+            value of the wrong kind, a config value the config files would refuse, or an
+            isolated plugin name that is not a plugin name; the message names the file and
+            line.
     """
     file = Path(path)
     source = str(file)
@@ -115,6 +120,7 @@ def load_launch_file(path: str | os.PathLike[str]) -> LaunchFile:
     paths: list[Path] = []
     tree: _Tree = {}
     seen: set[str] = set()
+    isolated: list[str] = []
     for key_node, value in root.value:
         key = key_node.value if isinstance(key_node, ScalarNode) else None
         if key not in LAUNCH_KEYS:
@@ -141,11 +147,15 @@ def load_launch_file(path: str | os.PathLike[str]) -> LaunchFile:
                 raise reader.error(value, "config: expected a mapping of configuration values")
             reader.mapping(value, [], tree)
         else:  # isolated
-            raise reader.error(
-                key_node,
-                "isolated: process-isolated plugins (SPEC §16) are not supported yet; "
-                "list them under 'plugins' to run them as threads",
-            )
+            for entry in _strings(reader, value, "isolated", split_commas=True):
+                if not is_plugin_name(entry):
+                    raise reader.error(value, f"isolated: {entry!r} is not a plugin name: "
+                                       f"{PLUGIN_NAME_RULE}")  # fmt: skip
+                isolated.append(entry)
     values: dict[str, TypedValue] = {}
     _flatten(tree, "", values)
+    for entry in isolated:
+        key = ISOLATED_KEY.format(name=entry)
+        values[key] = TypedValue("bool", True)
+        sources.setdefault(key, source)
     return LaunchFile(file, name, plugins, paths, values, sources)

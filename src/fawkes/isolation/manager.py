@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from fawkes.blackboard.shm import SharedMemoryHost
+from fawkes.config.launch import ISOLATED_KEY
 from fawkes.core.thread import Thread
 from fawkes.errors import ConfigError, SharedMemoryError
 from fawkes.isolation.plugin_worker import IsolatedPlugin
@@ -37,8 +38,6 @@ __all__ = ["ISOLATED_KEY", "IsolationManager", "WorkerStatistics", "isolated_key
 
 _log = logging.getLogger("fawkes.isolation")
 
-#: Config key pattern that isolates a plugin (``{name}`` is the plugin name).
-ISOLATED_KEY = "/fawkes/plugins/{name}/isolated"
 #: Seconds a worker has to finalise its threads and exit before it is killed.
 STOP_TIMEOUT_KEY = "/fawkes/plugins/isolation/stop_timeout"
 STOP_TIMEOUT_DEFAULT = 5.0

@@ -21,7 +21,6 @@ import importlib
 import importlib.util
 import inspect
 import logging
-import re
 import sys
 import threading
 import time
@@ -30,6 +29,7 @@ from importlib import metadata
 from pathlib import Path
 from types import ModuleType
 
+from fawkes._names import MAX_PLUGIN_NAME_LENGTH, PLUGIN_NAME_RULE, is_plugin_name
 from fawkes.errors import PluginLoadError, PluginNotFoundError
 from fawkes.plugin.plugin import Plugin
 
@@ -76,27 +76,6 @@ def _plugin_entry_points() -> tuple[metadata.EntryPoint, ...]:
 
 
 BUNDLED_PACKAGE = "fawkes.plugins"
-
-#: The longest plugin name (keeps every derived file name below the file systems' limits).
-MAX_PLUGIN_NAME_LENGTH = 200
-
-#: The rule a plugin name follows, as error messages state it.
-PLUGIN_NAME_RULE = (
-    "a plugin name is a dotted Python identifier "
-    "([A-Za-z_][A-Za-z0-9_]* parts joined by '.', at most "
-    f"{MAX_PLUGIN_NAME_LENGTH} characters), never a path"
-)
-
-_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)*", re.ASCII)
-
-
-def is_plugin_name(name: object) -> bool:
-    """True if ``name`` is a valid plugin name (see :data:`PLUGIN_NAME_RULE`)."""
-    return (
-        isinstance(name, str)
-        and len(name) <= MAX_PLUGIN_NAME_LENGTH
-        and _NAME.fullmatch(name) is not None
-    )
 
 
 def check_plugin_name(name: object) -> str:
