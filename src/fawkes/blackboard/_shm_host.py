@@ -59,6 +59,7 @@ from fawkes.blackboard._shm_block import (
     TO_WORKER,
     ShmBlock,
     seqlock_supported,
+    sweep_stale,
 )
 from fawkes.blackboard._shm_channel import (
     K_DATA,
@@ -612,6 +613,10 @@ class SharedMemoryHost:
         self._listening: dict[str, tuple[socket.socket, Path, Service]] = {}
         self._counter = itertools.count(1)
         self._classes: dict[tuple[str, bytes], type[Interface]] = {}
+        # segments a main process killed with kill -9 could not unlink: gone at the next start
+        stale = sweep_stale()
+        if stale:
+            _log.info("removed %d shared-memory segment(s) of dead processes", len(stale))
         self._closed = False
 
     def _class_for(

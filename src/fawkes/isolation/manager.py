@@ -38,6 +38,10 @@ __all__ = ["ISOLATED_KEY", "IsolationManager", "WorkerStatistics", "isolated_key
 
 _log = logging.getLogger("fawkes.isolation")
 
+#: The most spare workers started ahead of isolated plugins' loads (each one is an idle
+#: interpreter with the framework imported, ~20 MB, until a load takes it).
+MAX_SPARES = 4
+
 #: Seconds a worker has to finalise its threads and exit before it is killed.
 STOP_TIMEOUT_KEY = "/fawkes/plugins/isolation/stop_timeout"
 STOP_TIMEOUT_DEFAULT = 5.0
@@ -101,7 +105,7 @@ class IsolationManager:
         self._shut = False
         self._host: SharedMemoryHost | None = None
         self._serial = itertools.count(1)
-        self._spare: WorkerProcess | None = None
+        self._spares: list[WorkerProcess] = []
         app.plugin_manager.isolation = self
 
     # ------------------------------------------------------------------ the plugin manager's calls
@@ -124,7 +128,7 @@ class IsolationManager:
             raise RuntimeError("the application is stopping")
         self._watch_config()
         with self._lock:
-            spare, self._spare = self._spare, None
+            spare = self._spares.pop(0) if self._spares else None
         iso = IsolatedPlugin(self, name, spare)
         with self._lock:
             old = self._plugins.get(name)
@@ -160,28 +164,32 @@ class IsolationManager:
         return out
 
     def prelaunch(self, loading: str = "") -> None:
-        """Launch a spare worker if an isolated plugin is still to be loaded.
+        """Launch spare workers for the isolated plugins still to be loaded.
 
-        The spare starts its interpreter and imports the framework while the application
-        does other things (loads the plugins before), so the isolated plugin's load only
-        imports the plugin itself. At most one spare exists; :meth:`shutdown_all` ends it.
+        A spare starts its interpreter and imports the framework while the application does
+        other things (loads the plugins before), so an isolated plugin's load only imports
+        the plugin itself; with one spare per awaiting plugin (at most :data:`MAX_SPARES`)
+        the interpreters of a deployment's workers start side by side, on all cores.
+        :meth:`shutdown_all` ends the spares nobody took.
         """
-        with self._lock:
-            if self._shut or self._spare is not None:
-                return
-        if not self._awaiting(loading):
+        if self._shut:
             return
-        spare = WorkerProcess("(spare)", lambda *_: None, lambda _: None)
-        try:
-            spare.launch()
-        except OSError as e:
-            _log.debug("no spare worker: %s", e)
-            return
+        awaiting = len(self._awaiting(loading))
         with self._lock:
-            if self._spare is None and not self._shut:
-                self._spare = spare
+            wanted = min(awaiting, MAX_SPARES) - len(self._spares)
+        for _ in range(max(0, wanted)):
+            spare = WorkerProcess("(spare)", lambda *_: None, lambda _: None)
+            try:
+                spare.launch()
+            except OSError as e:
+                _log.debug("no spare worker: %s", e)
                 return
-        spare.kill()
+            with self._lock:
+                if not self._shut and len(self._spares) < MAX_SPARES:
+                    self._spares.append(spare)
+                    continue
+            spare.kill()
+            return
 
     def info(self, name: str) -> dict[str, object] | None:
         """What listings show of a loaded isolated plugin (pid, CPU, memory), else None."""
@@ -331,8 +339,8 @@ class IsolationManager:
             iso.stop()
         with self._lock:
             host, self._host = self._host, None
-            spare, self._spare = self._spare, None
-        if spare is not None:
+            spares, self._spares = self._spares, []
+        for spare in spares:
             spare.kill()
         if host is not None:
             host.close()

@@ -135,6 +135,11 @@ class WorkerProcess:
                 stdin=subprocess.DEVNULL,
                 env=env,
                 close_fds=True,
+                # its own session: a terminal's Ctrl-C or a signal to the process group
+                # (``timeout``, a shell's job control) reaches the main process only, which
+                # then stops the worker in order; a worker ends by itself when the main
+                # process's end of the channel closes
+                start_new_session=True,
             )
         except BaseException:
             ours.close()
