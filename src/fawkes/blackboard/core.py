@@ -41,12 +41,13 @@ import contextlib
 import itertools
 import threading
 import time as _time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Sized
 from contextlib import AbstractContextManager
 from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar, overload
 
 from fawkes._context import current_owner_name
 from fawkes.blackboard.blackboard import BlackBoard, check_names
+from fawkes.blackboard.interface_info import BlackBoardStatistics
 from fawkes.blackboard.notifier import Entry, ListenerRegistry, call_safely
 from fawkes.clock.clock import Clock
 from fawkes.errors import BlackBoardOutOfMemoryError, NoWritingInstanceError
@@ -281,6 +282,16 @@ class MessageManager:
 # ====================================================================== the base
 
 
+class _Counted(Protocol):
+    """What :meth:`BlackBoardCore._statistics_of` reads of a per-uid record."""
+
+    @property
+    def writer(self) -> object: ...
+
+    @property
+    def readers(self) -> Sized: ...
+
+
 class BlackBoardCore(ListenerRegistry, BlackBoard):
     """The base of every blackboard backend (how to write one: the module docstring).
 
@@ -319,6 +330,17 @@ class BlackBoardCore(ListenerRegistry, BlackBoard):
     def _discard(self, iface: Interface) -> None:
         """Undo one open of a failed ``open_multiple_for_reading`` (default: ``close``)."""
         self.close(iface)
+
+    def _statistics_of(self, records: Iterable[_Counted]) -> BlackBoardStatistics:
+        """The counts of :meth:`statistics` over a backend's per-uid records (under its lock)."""
+        recs = list(records)
+        return BlackBoardStatistics(
+            interfaces=len(recs),
+            writers=sum(1 for r in recs if r.writer is not None),
+            readers=sum(len(r.readers) for r in recs),
+            listeners=len(self._listeners),
+            observers=len(self._observers),
+        )
 
     def _resolve(self, type_: type[Interface] | str, ident: str) -> type[Interface]:
         """The class to open ``type_::ident`` with (names checked)."""

@@ -333,14 +333,7 @@ class LocalBlackBoard(BlackBoardCore):
     def statistics(self) -> BlackBoardStatistics:
         """Counts of interfaces, instances, listeners and observers."""
         with self._lock:
-            recs = list(self._ifaces.values())
-            return BlackBoardStatistics(
-                interfaces=len(recs),
-                writers=sum(1 for r in recs if r.writer is not None),
-                readers=sum(len(r.readers) for r in recs),
-                listeners=len(self._listeners),
-                observers=len(self._observers),
-            )
+            return self._statistics_of(self._ifaces.values())
 
     # ================================================================== listeners
 

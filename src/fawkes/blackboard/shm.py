@@ -552,14 +552,7 @@ class SharedMemoryBlackBoard(BlackBoardCore):
     def statistics(self) -> BlackBoardStatistics:
         """Counts of this process's interfaces, instances, listeners and observers."""
         with self._lock:
-            recs = builtins.list(self._recs.values())
-            return BlackBoardStatistics(
-                interfaces=len(recs),
-                writers=sum(1 for r in recs if r.writer is not None),
-                readers=sum(len(r.readers) for r in recs),
-                listeners=len(self._listeners),
-                observers=len(self._observers),
-            )
+            return self._statistics_of(self._recs.values())
 
     # ================================================================== listeners
 

@@ -591,14 +591,7 @@ class RemoteBlackBoard(BlackBoardCore):
     def statistics(self) -> BlackBoardStatistics:
         """Counts of this side's mirrored interfaces, instances, listeners and observers."""
         with self._lock:
-            ms = list(self._mirrors.values())
-            return BlackBoardStatistics(
-                interfaces=len(ms),
-                writers=sum(1 for m in ms if m.writer is not None),
-                readers=sum(len(m.readers) for m in ms),
-                listeners=len(self._listeners),
-                observers=len(self._observers),
-            )
+            return self._statistics_of(self._mirrors.values())
 
     # ================================================================== incoming samples
 
