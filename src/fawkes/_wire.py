@@ -85,6 +85,7 @@ __all__ = [
     "encode_data",
     "encode_json",
     "encode_message",
+    "encode_message_of",
     "message_from_frame",
 ]
 
@@ -378,6 +379,23 @@ def decode_json(buf: Buffer | None, what: str = "request") -> dict[str, object]:
     if not isinstance(obj, dict):
         raise NetworkError(f"malformed {what}: expected a JSON object, got {type(obj).__name__}")
     return obj
+
+
+def encode_message_of(iface: Interface, msg: Message) -> bytes:
+    """The message frame of ``msg``, enqueued already (numbered and stamped) on ``iface``."""
+    return encode_message(
+        iface.type_name(),
+        iface.id(),
+        iface.hash(),
+        msg.type_name(),
+        iface.serial(),
+        msg.sender_id(),
+        msg.source_id(),
+        msg.id(),
+        msg.hops(),
+        msg.sender_thread_name(),
+        msg.to_bytes(),
+    )
 
 
 def message_from_frame(cls: type[Interface], uid: str, frame: MessageFrame) -> Message:

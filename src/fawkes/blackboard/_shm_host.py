@@ -52,7 +52,7 @@ from pathlib import Path
 from typing import Any, Final
 
 from fawkes._service import Service
-from fawkes._wire import decode_json, decode_message, encode_message
+from fawkes._wire import decode_json, decode_message, encode_message_of
 from fawkes.blackboard._shm_block import (
     FLAG_HAS_WRITER,
     TO_MAIN,
@@ -153,19 +153,7 @@ class _Watch(BlackBoardInterfaceListener):
         slot = self.slot
         if iface is not slot.writer:
             return True
-        frame = encode_message(
-            iface.type_name(),
-            iface.id(),
-            iface.hash(),
-            msg.type_name(),
-            iface.serial(),
-            msg.sender_id(),
-            msg.source_id(),
-            msg.id(),
-            msg.hops(),
-            msg.sender_thread_name(),
-            msg.to_bytes(),
-        )
+        frame = encode_message_of(iface, msg)
         self.session.channel.post(K_MSG, slot.handle.to_bytes(_HANDLE, "little") + frame)
         return False  # the worker's writer queues it; the proxy's queue stays empty
 

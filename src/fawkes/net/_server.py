@@ -63,7 +63,7 @@ from fawkes.net.frames import (
     decode_json,
     decode_message,
     encode_json,
-    encode_message,
+    encode_message_of,
     message_from_frame,
 )
 from fawkes.net.keys import Keys
@@ -247,19 +247,7 @@ class _Forward(BlackBoardInterfaceListener):
         self.key = server.keys.client_msg(proxy.client)
 
     def bb_interface_message_received(self, iface: Interface, msg: Message) -> bool:
-        frame = encode_message(
-            iface.type_name(),
-            iface.id(),
-            iface.hash(),
-            msg.type_name(),
-            iface.serial(),
-            msg.sender_id(),
-            msg.source_id(),
-            msg.id(),
-            msg.hops(),
-            msg.sender_thread_name(),
-            msg.to_bytes(),
-        )
+        frame = encode_message_of(iface, msg)
         self.server.session.put(
             self.key,
             frame,
