@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import queue
 from collections.abc import Callable
+from functools import partial
 
 from fawkes._service import Service
 
@@ -34,6 +35,14 @@ class EventThread:
         """Run ``fn`` after everything queued before it."""
         self._q.put(fn)
 
+    def put_all(self, fns: list[Callable[[], object]]) -> None:
+        """Run each of ``fns`` in order after everything queued before them.
+
+        One hand-off to the event thread for all of them (one wake-up, not one per call); a
+        callable that raises is logged and the others still run.
+        """
+        self._q.put(partial(_run_all, fns))
+
     def is_current(self) -> bool:
         """True if called from this thread (from inside a callback)."""
         return self._service.is_current()
@@ -51,3 +60,12 @@ class EventThread:
     def stop(self) -> None:
         """Run what is queued, then end the thread and join it (not from inside it)."""
         self._service.stop()
+
+
+def _run_all(fns: list[Callable[[], object]]) -> None:
+    """Run each of ``fns`` in order; one that raises is logged, the others still run."""
+    for fn in fns:
+        try:
+            fn()
+        except Exception:  # noqa: BLE001 - callback boundary: logged, the event thread goes on
+            _log.exception("remote blackboard event callback failed")

@@ -3,10 +3,14 @@
 :class:`IOLoop` multiplexes sockets with :mod:`selectors`; other threads hand it work with
 :meth:`IOLoop.call_soon` (a socket pair wakes it). :class:`Connection` is one TCP stream:
 a :class:`~fawkes.netcomm.frame.FrameDecoder` for what comes in and a send queue for what goes
-out. object thread may send: when nothing is queued the frame is written at once (non-blocking,
-``TCP_NODELAY``, header and payload in one ``send``), otherwise it is queued and the loop
-writes it when the socket becomes writable. A connection whose queue grows beyond its limit
-(a peer that does not read) is closed.
+out. Any thread may send: a frame that follows the previous one on that connection by more
+than :data:`COALESCE_NS` is written at once (non-blocking, ``TCP_NODELAY``, header and payload
+in one ``send``), so a lone update or request costs no thread hand-off. A stream of frames
+(a writer updating as fast as it can) is queued instead and the loop thread writes the whole
+queue with one ``send`` — one system call per batch, not per frame, which the receiving side
+then also reads and decodes in batches. Frames queued behind a full socket are written when it
+becomes writable. A connection whose queue grows beyond its limit (a peer that does not read)
+is closed.
 """
 
 from __future__ import annotations
@@ -17,11 +21,20 @@ import socket
 import threading
 from collections import deque
 from collections.abc import Callable
+from threading import get_ident as _get_ident
+from time import perf_counter_ns as _now_ns
 
 from fawkes._service import Service
 from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, FrameDecoder
 
-__all__ = ["DEFAULT_MAX_QUEUED", "Connection", "IOLoop", "InboundBudget", "configure_socket"]
+__all__ = [
+    "COALESCE_NS",
+    "DEFAULT_MAX_QUEUED",
+    "Connection",
+    "IOLoop",
+    "InboundBudget",
+    "configure_socket",
+]
 
 _log = logging.getLogger("fawkes.netcomm")
 
@@ -30,7 +43,15 @@ DEFAULT_MAX_QUEUED = 64 * 1024 * 1024
 #: Longest a network loop sleeps in one poll with no traffic (seconds). A stop wakes the loop
 #: at once through :meth:`IOLoop.wake`; this only bounds what a missed wake-up would cost.
 POLL_INTERVAL = 1.0
+#: A frame sent within this many nanoseconds of the previous one on the same connection is
+#: queued for the loop thread, which writes all queued frames in one ``send`` (100 µs: far
+#: below the spacing of request/reply traffic, far above that of a writer streaming updates).
+COALESCE_NS = 100_000
 _RECV_SIZE = 65536
+# What Connection._send_now did with a frame.
+_SENT = "sent"
+_REST_QUEUED = "rest queued"
+_FAILED = "failed"
 _FLUSH_SIZE = 256 * 1024
 
 _Callback = Callable[[], None]
@@ -63,6 +84,7 @@ class IOLoop:
         self._woken = False
         self._closed = False
         self.thread: Service | None = None
+        self._ident: int | None = None  # thread id of the loop thread (set by each poll)
         # While the loop handles a batch of events, frames it sends itself are queued and
         # written once per connection after the batch (one send for many replies).
         self.corked = False
@@ -70,7 +92,7 @@ class IOLoop:
 
     def in_loop_thread(self) -> bool:
         """True if called from the thread that runs the loop."""
-        return self.thread is not None and self.thread.is_current()
+        return _get_ident() == self._ident
 
     # ------------------------------------------------------------------ registrations
 
@@ -133,6 +155,7 @@ class IOLoop:
         """Wait up to ``timeout`` seconds for events and handle them (loop thread only)."""
         if self._closed:
             return
+        self._ident = _get_ident()
         events = self._sel.select(timeout)
         self.corked = True
         try:
@@ -177,6 +200,7 @@ class IOLoop:
         if self._closed:
             return
         self._closed = True
+        self._ident = None
         self._sel.close()
         self._wake_r.close()
         self._wake_w.close()
@@ -249,6 +273,8 @@ class Connection:
         max_payload: Largest payload accepted; a bigger one closes the connection.
         max_queued: Bytes allowed in the send queue; more closes the connection.
         budget: The shared limit of incoming buffered bytes (a server's), or None.
+        on_batch: Called in the loop thread after the frames of one read were handed to
+            ``on_frame`` (None: not needed).
     """
 
     def __init__(
@@ -262,8 +288,10 @@ class Connection:
         max_payload: int = DEFAULT_MAX_PAYLOAD,
         max_queued: int = DEFAULT_MAX_QUEUED,
         budget: InboundBudget | None = None,
+        on_batch: Callable[[Connection], None] | None = None,
     ) -> None:
         configure_socket(sock)
+        self._on_batch = on_batch
         self.budget = budget
         self.accounted = 0
         self.loop = loop
@@ -274,8 +302,9 @@ class Connection:
         self._on_frame = on_frame
         self._on_close = on_close
         self._max_queued = max_queued
-        self._out: deque[memoryview] = deque()
+        self._out: deque[bytes | memoryview] = deque()
         self._out_bytes = 0
+        self._last_send = 0  # perf_counter_ns of the last send(): tells a stream of frames
         self._lock = threading.Lock()
         self.closed = False
         self._closing = False
@@ -290,18 +319,18 @@ class Connection:
 
     def send(self, data: bytes) -> bool:
         """Send encoded frame bytes from any thread; False if the connection is closed."""
-        wake = False
+        now = _now_ns()
+        loop = self.loop
+        hand_off = False
         with self._lock:
             if self.closed or self._closing:
                 return False
             self.frames_out += 1
-            if not self._out and self.loop.corked and self.loop.in_loop_thread():
-                self._out.append(memoryview(data))
-                self._out_bytes += len(data)
-                self.loop.mark_dirty(self)
-                return True
-            if self._out:
-                self._out.append(memoryview(data))
+            streaming = now - self._last_send < COALESCE_NS
+            self._last_send = now
+            out = self._out
+            if out:  # frames wait already: this one goes behind them
+                out.append(data)
                 self._out_bytes += len(data)
                 if self._out_bytes > self._max_queued:
                     self._closing = True
@@ -309,27 +338,45 @@ class Connection:
                         f"send queue overflow ({self._out_bytes} bytes queued, limit "
                         f"{self._max_queued}): the peer does not read"
                     )
-                    self.loop.call_soon(lambda: self.close(reason))
+                    loop.call_soon(lambda: self.close(reason))
                 return True
-            try:
-                n = self.sock.send(data)
-            except (BlockingIOError, InterruptedError):
-                n = 0
-            except OSError as e:
-                self._closing = True
-                reason = f"send failed: {e}"
-                self.loop.call_soon(lambda: self.close(reason))
-                return False
-            if n < len(data):
-                self._out.append(memoryview(data)[n:])
-                self._out_bytes += len(data) - n
-                wake = True
-        if wake:
-            if self.loop.in_loop_thread():
-                self.loop.set_writer(self.sock, self._writable)
+            if loop.corked or streaming:
+                if loop.in_loop_thread():
+                    if loop.corked:  # written after the loop's current batch of events
+                        out.append(data)
+                        self._out_bytes += len(data)
+                        loop.mark_dirty(self)
+                        return True
+                elif streaming:  # the loop thread writes this and what follows in one send
+                    out.append(data)
+                    self._out_bytes += len(data)
+                    hand_off = True
+            result = _SENT if hand_off else self._send_now(data)
+        if hand_off:
+            loop.call_soon(self.flush)
+        elif result is _REST_QUEUED:
+            if loop.in_loop_thread():
+                loop.set_writer(self.sock, self._writable)
             else:
-                self.loop.call_soon(self._want_write)
-        return True
+                loop.call_soon(self._want_write)
+        return result is not _FAILED
+
+    def _send_now(self, data: bytes) -> object:
+        """Write ``data`` at once (lock held): ``_SENT``, ``_REST_QUEUED`` or ``_FAILED``."""
+        try:
+            n = self.sock.send(data)
+        except (BlockingIOError, InterruptedError):
+            n = 0
+        except OSError as e:
+            self._closing = True
+            reason = f"send failed: {e}"
+            self.loop.call_soon(lambda: self.close(reason))
+            return _FAILED
+        if n < len(data):
+            self._out.append(memoryview(data)[n:])
+            self._out_bytes += len(data) - n
+            return _REST_QUEUED
+        return _SENT
 
     def _want_write(self) -> None:
         if not self.closed:
@@ -349,20 +396,20 @@ class Connection:
                     if len(out) == 1:
                         chunk = out.popleft()
                     else:
-                        parts: list[memoryview] = []
+                        parts: list[bytes | memoryview] = []
                         size = 0
                         while out and size < _FLUSH_SIZE:
                             part = out.popleft()
                             parts.append(part)
                             size += len(part)
-                        chunk = memoryview(b"".join(parts))
+                        chunk = b"".join(parts)
                     try:
                         n = self.sock.send(chunk)
                     except (BlockingIOError, InterruptedError):
                         n = 0
                     self._out_bytes -= n
                     if n < len(chunk):
-                        out.appendleft(chunk[n:])
+                        out.appendleft(memoryview(chunk)[n:])
                         break
             except OSError as e:
                 reason = f"send failed: {e}"
@@ -403,11 +450,15 @@ class Connection:
             budget.enforce()
             if self.closed:
                 return
-        for frame in frames:
-            if self.closed:
-                return
-            self._on_frame(self, frame)
-            self.frames_in += 1
+        try:
+            for frame in frames:
+                if self.closed:
+                    return
+                self._on_frame(self, frame)
+                self.frames_in += 1
+        finally:
+            if self._on_batch is not None and frames:
+                self._on_batch(self)
 
     # ------------------------------------------------------------------ closing
 

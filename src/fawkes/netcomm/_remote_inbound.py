@@ -19,11 +19,13 @@ event with id 15 (created in one, destroyed in the other) waits until the dialec
 from __future__ import annotations
 
 import logging
+import struct
 import threading
 import time as _time
 import uuid
 from collections import deque
 from collections.abc import Callable
+from functools import partial
 from typing import TYPE_CHECKING, TypeVar
 
 from fawkes.blackboard.core import MessageManager
@@ -67,6 +69,10 @@ __all__ = ["PendingCalls", "PendingList", "PendingOpen", "RemoteInbound", "open_
 
 _log = logging.getLogger("fawkes.netcomm")
 _CID = ComponentId.BLACKBOARD
+_MASTER = Dialect.MASTER
+_DATA_CHANGED = int(BBMsg.DATA_CHANGED)
+_DATA_REFRESHED = int(BBMsg.DATA_REFRESHED)
+_U32 = struct.Struct(">I")  # the data size field of a data frame
 
 
 class _Pending:
@@ -230,6 +236,18 @@ class RemoteInbound(FawkesNetworkClientHandler):
         self._table = table
         self._undecided: list[Frame] = []
         self._probe: list[InterfaceListMessage] | None = None
+        # Callbacks for the event thread collected while the frames of one read are handled,
+        # handed over together at the end of the read (inbound_batch_done).
+        self._held: list[Callable[[], object]] = []
+        self._emit = self._held.append
+
+    def inbound_batch_done(self) -> None:
+        """Hand the callbacks of this read's frames to the event thread in one go."""
+        held = self._held
+        if held:
+            self._held = []
+            self._emit = self._held.append
+            self._bb._events.put_all(held)
 
     # ------------------------------------------------------------------ connection
 
@@ -311,7 +329,12 @@ class RemoteInbound(FawkesNetworkClientHandler):
         """Handle one blackboard frame from the server."""
         bb = self._bb
         dialect = bb._dialect
-        if dialect is None:
+        if dialect is _MASTER:
+            m = frame.msgid
+            if m == _DATA_CHANGED or m == _DATA_REFRESHED:  # the stream: straight to _data
+                self._data(frame.payload, m == _DATA_CHANGED)
+                return
+        elif dialect is None:
             dialect = self._detect(frame)
             if dialect is None:
                 if frame.msgid == 15 and len(self._undecided) < self.MAX_UNDECIDED:
@@ -421,7 +444,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
         # The hot path of a remote reader: decoded in place (DataMessage's layout).
         if d is Dialect.MASTER:
             hs = 20
-            if len(payload) < hs or int.from_bytes(payload[16:20], "big") != len(payload) - hs:
+            if len(payload) < hs or _U32.unpack_from(payload, 16)[0] != len(payload) - hs:
                 DataMessage.decode(payload)  # raises the ValueError that names the problem
             key = payload[:16]
         else:
@@ -429,30 +452,34 @@ class RemoteInbound(FawkesNetworkClientHandler):
             if len(payload) < hs or int.from_bytes(payload[4:8], "big") != len(payload) - hs:
                 DataMessage.decode(payload, d)
             key = serial_from_u32(int.from_bytes(payload[:4], "big")).bytes
-        m = self._table.get(key)
+        m = self._table.by_serial.get(key)
         if m is None:
             return
-        data = payload[hs:]
-        if len(data) != len(m.data):
+        size = len(payload) - hs
+        if size != len(m.data):
             _log.warning(
-                "%s: %d data bytes from the server, expected %d", m.uid, len(data), len(m.data)
+                "%s: %d data bytes from the server, expected %d", m.uid, size, len(m.data)
             )
             return
-        if not m.writer:  # a writer's mirror holds what it wrote itself, not the echo
+        entries = m.data_listeners
+        if d is Dialect.MASTER:
+            if not m.writer:  # a writer's mirror holds what it wrote itself, not the echo
+                with m.lock:
+                    m.data[:] = memoryview(payload)[hs:]
+            if entries:
+                what = "bb_interface_data_changed" if changed else "bb_interface_data_refreshed"
+                self._emit(partial(self._fire, what, entries, ()))
+            return
+        data = payload[hs:]
+        if not m.writer:
             with m.lock:
                 m.data[:] = data
-        entries = m.data_listeners
-        if d is not Dialect.MASTER:
-            # 1.3.0 sends one DATA_CHANGED per write, changed or not (it renews the time
-            # stamp only on a change): refreshed always, changed if the bytes differ.
-            changed = data != m.last_wire
-            m.last_wire = data
-            if entries:
-                self._bb._events.put(lambda: self._fire_both(entries, changed))
-            return
+        # 1.3.0 sends one DATA_CHANGED per write, changed or not (it renews the time stamp
+        # only on a change): refreshed always, changed if the bytes differ.
+        changed = data != m.last_wire
+        m.last_wire = data
         if entries:
-            what = "bb_interface_data_changed" if changed else "bb_interface_data_refreshed"
-            self._bb._events.put(lambda: self._fire(what, entries, ()))
+            self._emit(partial(self._fire_both, entries, changed))
 
     def _fire_both(
         self, entries: tuple[tuple[BlackBoardInterfaceListener, Interface], ...], changed: bool
@@ -489,7 +516,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
             what, entries = "bb_interface_writer_removed", m.writer_listeners
         if entries:
             serial = msg.event_serial
-            self._bb._events.put(lambda: self._fire(what, entries, (serial,)))
+            self._emit(lambda: self._fire(what, entries, (serial,)))
 
     def _message(self, mm: InterfaceMessageMessage) -> None:
         m = self._instance(mm.serial)
@@ -512,7 +539,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
         mark_relayed(msg, mm.hops + 1)  # one more hop: through this proxy, as C++ counts
         entries = m.msg_listeners
         if entries:
-            self._bb._events.put(lambda: self._deliver(m, msg, entries))
+            self._emit(lambda: self._deliver(m, msg, entries))
         else:
             self._enqueue(m, msg)
 
@@ -542,4 +569,4 @@ class RemoteInbound(FawkesNetworkClientHandler):
             for o in observers:
                 call_safely(what, o, getattr(o, what), msg.type, msg.id)
 
-        self._bb._events.put(fire)
+        self._emit(fire)

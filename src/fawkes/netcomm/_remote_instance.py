@@ -105,10 +105,11 @@ class RemoteInstance(ListenerEntries):
         Raises:
             InterfaceInvalidError: If the connection is gone.
         """
+        prefix = self.prefixes[changed]
         with self.lock:
-            data = bytes(self.data)
+            frame = prefix + self.data  # header and snapshot in one copy
         try:
-            self.bb.client.send_raw(self.prefixes[changed] + data)
+            self.bb.client.send_raw(frame)
         except NetworkError as e:
             raise InterfaceInvalidError(f"{self.uid}: {e}", uid=self.uid) from e
 

@@ -166,7 +166,15 @@ class FawkesNetworkClient:
         assert loop is not None
         peer = f"{self.host}:{self.port}"
         conn = Connection(
-            loop, sock, 0, peer, self._dispatch, self._closed, self._max_payload, self._max_queued
+            loop,
+            sock,
+            0,
+            peer,
+            self._dispatch,
+            self._closed,
+            self._max_payload,
+            self._max_queued,
+            on_batch=self._batch_done,
         )
         with self._lock:
             self._conn = conn
@@ -280,6 +288,14 @@ class FawkesNetworkClient:
                 return
             except Exception:  # noqa: BLE001 - handler boundary: logged, the connection goes on
                 _log.exception("handler %r failed on %s", h, msg_name(frame.cid, frame.msgid))
+
+    def _batch_done(self, conn: Connection) -> None:
+        for handlers in self._handlers.values():  # lists are replaced, never changed
+            for h in handlers:
+                try:
+                    h.inbound_batch_done()
+                except Exception:  # noqa: BLE001 - handler boundary: logged, the others still run
+                    _log.exception("inbound_batch_done of %r failed", h)
 
     def enqueue(self, cid: int, msgid: int, payload: bytes = b"") -> None:
         """Send one frame (any thread, never blocks).

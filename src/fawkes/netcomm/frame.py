@@ -66,6 +66,10 @@ def encode_frame(cid: int, msgid: int, payload: bytes | bytearray | memoryview =
     return HEADER.pack(cid, msgid, size) + bytes(payload)
 
 
+# Builds a Frame in one C call (Frame(...) runs the named tuple's Python-level __new__).
+_new_frame = tuple.__new__
+
+
 class FrameDecoder:
     """Reassembles frames from stream data arriving in arbitrary pieces.
 
@@ -79,54 +83,64 @@ class FrameDecoder:
             handle(frame)
     """
 
-    __slots__ = ("_buf", "_max", "_need", "_pos")
+    __slots__ = ("_buf", "_max", "_need")
 
     def __init__(self, max_payload: int = DEFAULT_MAX_PAYLOAD) -> None:
-        self._buf = bytearray()
-        self._pos = 0
+        self._buf = bytearray()  # the start of an incomplete frame (empty between frames)
         self._max = max_payload
-        self._need = HEADER_SIZE
+        self._need = HEADER_SIZE  # bytes the incomplete frame needs at least
 
     @property
     def buffered(self) -> int:
         """Bytes received but not yet part of a complete frame."""
-        return len(self._buf) - self._pos
+        return len(self._buf)
 
     def feed(self, data: bytes | bytearray | memoryview) -> list[Frame]:
         """Add received bytes; return the frames completed by them, in order.
+
+        Complete frames are cut straight out of ``data`` (one copy per payload); only the
+        incomplete frame at the end is kept, and it is joined to the next piece once that
+        piece completes it (so a big frame arriving in many reads is copied once, not once
+        per read).
 
         Raises:
             ValueError: If a header announces a payload larger than ``max_payload`` (the
                 stream cannot be resynchronised: close the connection).
         """
         buf = self._buf
-        buf += data
-        if len(buf) - self._pos < self._need:
+        if buf:
+            if len(buf) + len(data) < self._need:
+                buf += data
+                return []
+            buf += data
+            chunk = bytes(buf)
+            buf.clear()
+        elif len(data) < self._need:
+            buf += data
             return []
+        else:
+            chunk = data if type(data) is bytes else bytes(data)
         frames: list[Frame] = []
-        pos = self._pos
-        end = len(buf)
+        append = frames.append
+        pos = 0
+        end = len(chunk)
         unpack = HEADER.unpack_from
+        limit = self._max
         while end - pos >= HEADER_SIZE:
-            cid, msgid, size = unpack(buf, pos)
-            if size > self._max:
+            cid, msgid, size = unpack(chunk, pos)
+            if size > limit:
                 raise ValueError(
                     f"frame (component {cid}, message {msgid}) announces a payload of {size} "
-                    f"bytes, more than the limit of {self._max}"
+                    f"bytes, more than the limit of {limit}"
                 )
             stop = pos + HEADER_SIZE + size
             if stop > end:
                 self._need = stop - pos
                 break
-            frames.append(Frame(cid, msgid, bytes(buf[pos + HEADER_SIZE : stop])))
+            append(_new_frame(Frame, (cid, msgid, chunk[pos + HEADER_SIZE : stop])))
             pos = stop
         else:
             self._need = HEADER_SIZE
-        if pos == end:
-            buf.clear()
-            pos = 0
-        elif pos > 65536:
-            del buf[:pos]
-            pos = 0
-        self._pos = pos
+        if pos < end:
+            buf += memoryview(chunk)[pos:]
         return frames

@@ -47,6 +47,13 @@ class FawkesNetworkClientHandler:
     def inbound_received(self, frame: Frame) -> None:
         """A frame of the handler's component arrived (network thread)."""
 
+    def inbound_batch_done(self) -> None:
+        """The frames of one read were all handed to :meth:`inbound_received` (network thread).
+
+        A handler that hands work to another thread can collect it per frame and pass it on
+        here, once per read instead of once per frame.
+        """
+
     def connection_established(self) -> None:
         """The client connected or reconnected."""
 

@@ -18,7 +18,7 @@ import logging
 import socket
 import threading
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 from fawkes._service import Service
@@ -47,6 +47,11 @@ __all__ = [
 ]
 
 _log = logging.getLogger("fawkes.netcomm")
+
+
+def _not_connected(data: bytes) -> bool:
+    """The sender of a client that is not connected: sends nothing."""
+    return False
 
 #: The port C++ Fawkes listens on.
 DEFAULT_PORT = 1910
@@ -512,6 +517,15 @@ class FawkesNetworkServer:
         if conn is None:
             return False
         return conn.send(encode_frame(cid, msgid, payload))
+
+    def sender(self, client_id: int) -> Callable[[bytes], bool]:
+        """A function that sends encoded frame bytes to ``client_id`` (False once it left).
+
+        The connection's own ``send``, looked up once: a handler streaming frames to one
+        client keeps it instead of looking the client up for every frame.
+        """
+        conn = self._conns.get(client_id)
+        return conn.send if conn is not None else _not_connected
 
     def send_raw(self, client_id: int, data: bytes) -> bool:
         """Send already encoded frame bytes to ``client_id``."""

@@ -35,6 +35,7 @@ the wrong size and unknown message types are ignored with a log message, as in C
 from __future__ import annotations
 
 import logging
+import struct
 import threading
 import uuid
 from typing import TYPE_CHECKING, Any
@@ -89,6 +90,9 @@ DEFAULT_MAX_INTERFACES_PER_CLIENT = 1000
 
 _log = logging.getLogger("fawkes.netcomm")
 _CID = ComponentId.BLACKBOARD
+_DATA_CHANGED = int(BBMsg.DATA_CHANGED)
+_DATA_REFRESHED = int(BBMsg.DATA_REFRESHED)
+_U32 = struct.Struct(">I")  # the data size field of a data frame
 
 
 #: Numbers for instances a 1.3 client only hears of (event serials) kept at most.
@@ -151,7 +155,9 @@ class _Served:
         "refreshed_prefix",
         "serial",
         "shared",
+        "size",
         "wire_serial",
+        "writer",
     )
 
     def __init__(
@@ -167,7 +173,8 @@ class _Served:
         self.lock = threading.Lock()
         self.announced = False
         self.listener: _ServedListener | None = None
-        size = iface.data_size()
+        self.writer = iface.is_writer()
+        self.size = size = iface.data_size()
         if dialect is Dialect.MASTER:
             self.refreshed_prefix: bytes | None = data_frame_prefix(
                 BBMsg.DATA_REFRESHED, wire_serial, size
@@ -195,6 +202,7 @@ class _ServedListener(BlackBoardInterfaceListener):
         self._server = server
         self._served = served
         self._numbers = numbers
+        self._send_frame = server.sender(served.client)  # this client's Connection.send
         iface = served.iface
         self.bbil_add_data_interface(iface)
         self.bbil_add_reader_interface(iface)
@@ -211,8 +219,8 @@ class _ServedListener(BlackBoardInterfaceListener):
             if not served.announced:
                 return  # the data goes out with OPEN_SUCCESS
             with shared.lock:
-                data = bytes(shared.data)
-            self._server.send_raw(served.client, prefix + data)
+                frame = prefix + shared.data  # header and snapshot in one copy
+            self._send_frame(frame)
 
     def bb_interface_data_refreshed(self, iface: Interface) -> None:
         """Send ``DATA_REFRESHED``."""
@@ -352,7 +360,9 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
         """Serve one blackboard request (in the dialect of the client's endpoint)."""
         d = self._server.client_dialect(client_id)
         m = bb_msgid_from_wire(frame.msgid, d)
-        if m == BBMsg.LIST_ALL:
+        if m == _DATA_CHANGED or m == _DATA_REFRESHED:  # the stream of a remote writer
+            self._data(client_id, frame.payload, d)
+        elif m == BBMsg.LIST_ALL:
             self._send_list(client_id, self._bb.list_all())
         elif m == BBMsg.LIST:
             req = ListRequestMessage.decode(frame.payload)
@@ -362,8 +372,6 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
             self._open(client_id, req_open, m == BBMsg.OPEN_FOR_WRITING, d)
         elif m == BBMsg.CLOSE:
             self._close(client_id, SerialMessage.decode(frame.payload, d).serial.bytes)
-        elif m == BBMsg.DATA_CHANGED or m == BBMsg.DATA_REFRESHED:
-            self._data(client_id, frame.payload, d)
         elif m == BBMsg.INTERFACE_MESSAGE:
             self._message(client_id, InterfaceMessageMessage.decode(frame.payload, d))
         else:
@@ -486,29 +494,34 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
 
     def _data(self, client_id: int, payload: bytes, dialect: Dialect = Dialect.MASTER) -> None:
         # The hot path of a remote writer: decoded in place (DataMessage's layout).
-        ss = serial_size(dialect)
-        hs = ss + 4
-        if len(payload) < hs or int.from_bytes(payload[ss:hs], "big") != len(payload) - hs:
-            DataMessage.decode(payload, dialect)  # raises the ValueError naming the problem
-        key = payload[:16] if ss == 16 else serial_from_u32(int.from_bytes(payload[:4])).bytes
-        served = self._own(client_id, key, "interface data")
-        if served is None:
+        if dialect is Dialect.MASTER:
+            hs = 20
+            if len(payload) < hs or _U32.unpack_from(payload, 16)[0] != len(payload) - hs:
+                DataMessage.decode(payload, dialect)  # raises the ValueError naming the problem
+            key = payload[:16]
+        else:
+            hs = serial_size(dialect) + 4
+            if len(payload) < hs or int.from_bytes(payload[hs - 4 : hs]) != len(payload) - hs:
+                DataMessage.decode(payload, dialect)
+            key = serial_from_u32(int.from_bytes(payload[:4])).bytes
+        served = self._served.get(key)
+        if served is None or served.client != client_id:
+            self._own(client_id, key, "interface data")  # logs why it is ignored
             return
         iface = served.iface
-        if not iface.is_writer():
+        if not served.writer:
             _log.warning("client %d sent data for the reading instance %s", client_id, iface.uid())
             return
-        data = payload[hs:]
-        if len(data) != iface.data_size():
+        if len(payload) - hs != served.size:
             _log.warning(
                 "client %d sent %d data bytes for %s, which has %d; ignored",
                 client_id,
-                len(data),
+                len(payload) - hs,
                 iface.uid(),
-                iface.data_size(),
+                served.size,
             )
             return
-        iface.from_bytes(data)
+        iface.from_bytes(memoryview(payload)[hs:])
         iface.write()
 
     def _message(self, client_id: int, mm: InterfaceMessageMessage) -> None:
