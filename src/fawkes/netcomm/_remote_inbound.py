@@ -457,9 +457,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
             return
         size = len(payload) - hs
         if size != len(m.data):
-            _log.warning(
-                "%s: %d data bytes from the server, expected %d", m.uid, size, len(m.data)
-            )
+            _log.warning("%s: %d data bytes from the server, expected %d", m.uid, size, len(m.data))
             return
         entries = m.data_listeners
         if d is Dialect.MASTER:
