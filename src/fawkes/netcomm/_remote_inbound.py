@@ -73,6 +73,8 @@ _MASTER = Dialect.MASTER
 _DATA_CHANGED = int(BBMsg.DATA_CHANGED)
 _DATA_REFRESHED = int(BBMsg.DATA_REFRESHED)
 _U32 = struct.Struct(">I")  # the data size field of a data frame
+_CHANGED = "bb_interface_data_changed"
+_REFRESHED = "bb_interface_data_refreshed"
 
 
 class _Pending:
@@ -330,9 +332,32 @@ class RemoteInbound(FawkesNetworkClientHandler):
         bb = self._bb
         dialect = bb._dialect
         if dialect is _MASTER:
-            m = frame.msgid
-            if m == _DATA_CHANGED or m == _DATA_REFRESHED:  # the stream: straight to _data
-                self._data(frame.payload, m == _DATA_CHANGED)
+            msgid = frame.msgid
+            if msgid == _DATA_CHANGED or msgid == _DATA_REFRESHED:
+                # The stream of a writer: _data's MASTER path inlined (one call less per frame).
+                payload = frame.payload
+                size = len(payload) - 20
+                if size < 0 or _U32.unpack_from(payload, 16)[0] != size:
+                    DataMessage.decode(payload)  # raises the ValueError that names the problem
+                m = self._table.by_serial.get(payload[:16])
+                if m is None:
+                    return
+                if size != m.size:
+                    self._data(payload, msgid == _DATA_CHANGED)  # logs the mismatch
+                    return
+                if not m.writer:  # a writer's mirror holds what it wrote itself, not the echo
+                    with m.lock:
+                        m.view[:] = payload[20:]
+                entries = m.data_listeners
+                if entries:
+                    self._emit(
+                        partial(
+                            self._fire,
+                            _CHANGED if msgid == _DATA_CHANGED else _REFRESHED,
+                            entries,
+                            (),
+                        )
+                    )
                 return
         elif dialect is None:
             dialect = self._detect(frame)

@@ -80,6 +80,10 @@ class RemoteInstance(ListenerEntries):
         self.has_w = has_writer
         self.n_readers = num_readers
         self.data = bytearray(data)
+        self.size = len(self.data)
+        # A view of ``data``: copying a frame's payload into it is cheaper than slice
+        # assignment to the bytearray (the block never changes size).
+        self.view = memoryview(self.data)
         self.lock = threading.Lock()
         self.mem_serial = mem_serial
         self.notify_writes = True

@@ -267,6 +267,18 @@ class FawkesNetworkClient:
     # ------------------------------------------------------------------ frames
 
     def _dispatch(self, conn: Connection, frame: Frame) -> None:
+        if not self._waiters:  # the common case: one handler of the frame's component
+            mine = self._handlers.get(frame.cid)
+            if mine is not None and len(mine) == 1:
+                try:
+                    mine[0].inbound_received(frame)
+                except ValueError as e:
+                    conn.close(f"malformed {msg_name(frame.cid, frame.msgid)} frame: {e}")
+                except Exception:  # noqa: BLE001 - handler boundary: logged, the connection goes on
+                    _log.exception(
+                        "handler %r failed on %s", mine[0], msg_name(frame.cid, frame.msgid)
+                    )
+                return
         waiter = None
         if self._waiters:
             with self._lock:

@@ -53,6 +53,7 @@ def _not_connected(data: bytes) -> bool:
     """The sender of a client that is not connected: sends nothing."""
     return False
 
+
 #: The port C++ Fawkes listens on.
 DEFAULT_PORT = 1910
 #: Default limit of connected clients; more connections are closed at once.

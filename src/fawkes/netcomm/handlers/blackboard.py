@@ -90,6 +90,7 @@ DEFAULT_MAX_INTERFACES_PER_CLIENT = 1000
 
 _log = logging.getLogger("fawkes.netcomm")
 _CID = ComponentId.BLACKBOARD
+_MASTER = Dialect.MASTER
 _DATA_CHANGED = int(BBMsg.DATA_CHANGED)
 _DATA_REFRESHED = int(BBMsg.DATA_REFRESHED)
 _U32 = struct.Struct(">I")  # the data size field of a data frame
@@ -210,25 +211,31 @@ class _ServedListener(BlackBoardInterfaceListener):
         if iface.is_writer():
             self.bbil_add_message_interface(iface)
 
-    def _send_data(self, prefix: bytes | None) -> None:
+    def bb_interface_data_refreshed(self, iface: Interface) -> None:
+        """Send ``DATA_REFRESHED`` with a snapshot of the shared block (every write)."""
+        served = self._served
+        prefix = served.refreshed_prefix
         if prefix is None:
             return
-        served = self._served
-        shared = served.shared
         with served.lock:
-            if not served.announced:
-                return  # the data goes out with OPEN_SUCCESS
-            with shared.lock:
-                frame = prefix + shared.data  # header and snapshot in one copy
-            self._send_frame(frame)
-
-    def bb_interface_data_refreshed(self, iface: Interface) -> None:
-        """Send ``DATA_REFRESHED``."""
-        self._send_data(self._served.refreshed_prefix)
+            if served.announced:  # else the data goes out with OPEN_SUCCESS
+                shared = served.shared
+                with shared.lock:
+                    frame = prefix + shared.data
+                self._send_frame(frame)
 
     def bb_interface_data_changed(self, iface: Interface) -> None:
-        """Send ``DATA_CHANGED``."""
-        self._send_data(self._served.changed_prefix)
+        """Send ``DATA_CHANGED`` with a snapshot of the shared block (every change)."""
+        served = self._served
+        prefix = served.changed_prefix
+        if prefix is None:
+            return
+        with served.lock:
+            if served.announced:
+                shared = served.shared
+                with shared.lock:
+                    frame = prefix + shared.data
+                self._send_frame(frame)
 
     def bb_interface_message_received(self, iface: Interface, msg: Message) -> bool:
         """Forward the message to the remote writer; keep it out of the local queue."""
@@ -359,7 +366,7 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
     def handle_frame(self, client_id: int, frame: Frame) -> None:
         """Serve one blackboard request (in the dialect of the client's endpoint)."""
         d = self._server.client_dialect(client_id)
-        m = bb_msgid_from_wire(frame.msgid, d)
+        m = frame.msgid if d is _MASTER else bb_msgid_from_wire(frame.msgid, d)
         if m == _DATA_CHANGED or m == _DATA_REFRESHED:  # the stream of a remote writer
             self._data(client_id, frame.payload, d)
         elif m == BBMsg.LIST_ALL:
@@ -521,7 +528,7 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
                 served.size,
             )
             return
-        iface.from_bytes(memoryview(payload)[hs:])
+        iface.from_bytes(payload[hs:])
         iface.write()
 
     def _message(self, client_id: int, mm: InterfaceMessageMessage) -> None:
