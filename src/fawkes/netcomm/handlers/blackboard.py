@@ -217,12 +217,14 @@ class _ServedListener(BlackBoardInterfaceListener):
         prefix = served.refreshed_prefix
         if prefix is None:
             return
-        with served.lock:
-            if served.announced:  # else the data goes out with OPEN_SUCCESS
-                shared = served.shared
-                with shared.lock:
-                    frame = prefix + shared.data
-                self._send_frame(frame)
+        if not served.announced:
+            with served.lock:  # OPEN_SUCCESS is on its way: wait for it, it goes first
+                if not served.announced:
+                    return  # the data goes out with OPEN_SUCCESS
+        shared = served.shared
+        with shared.lock:
+            frame = prefix + shared.data
+        self._send_frame(frame)
 
     def bb_interface_data_changed(self, iface: Interface) -> None:
         """Send ``DATA_CHANGED`` with a snapshot of the shared block (every change)."""
@@ -230,12 +232,14 @@ class _ServedListener(BlackBoardInterfaceListener):
         prefix = served.changed_prefix
         if prefix is None:
             return
-        with served.lock:
-            if served.announced:
-                shared = served.shared
-                with shared.lock:
-                    frame = prefix + shared.data
-                self._send_frame(frame)
+        if not served.announced:
+            with served.lock:  # OPEN_SUCCESS is on its way: wait for it, it goes first
+                if not served.announced:
+                    return  # the data goes out with OPEN_SUCCESS
+        shared = served.shared
+        with shared.lock:
+            frame = prefix + shared.data
+        self._send_frame(frame)
 
     def bb_interface_message_received(self, iface: Interface, msg: Message) -> bool:
         """Forward the message to the remote writer; keep it out of the local queue."""
