@@ -55,6 +55,7 @@ import json
 import re
 import struct
 import uuid
+import weakref
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -216,13 +217,18 @@ def encode_data(
 class DataMatcher:
     """Recognises the data frames of one interface fast (the receivers' hot path).
 
-    :meth:`match` checks a payload against the known type, id, hash and size with a few
-    slice comparisons and returns ``(changed, writer serial bytes, block)``; anything else
-    (including every malformed frame) returns None, and the caller decodes it with
-    :func:`decode_data` for a precise error.
+    :meth:`match` checks a payload against the known type, id, hash and size and returns
+    ``(changed, writer serial bytes, block)``; anything else (including every malformed
+    frame) returns None, and the caller decodes it with :func:`decode_data` for a precise
+    error. A sender sends the same few headers over and over (one per writer serial and
+    *changed* flag), so a header that passed the full check once is remembered (up to
+    :attr:`KEEP` of them) and later frames with it are recognised with one prefix compare.
     """
 
-    __slots__ = ("end", "mid", "off", "tail")
+    __slots__ = ("end", "heads", "mid", "off", "tail")
+
+    #: How many checked headers are remembered (two per writer: changed or not).
+    KEEP = 4
 
     def __init__(self, type_name: str, ident: str, hash_: bytes, size: int) -> None:
         head = data_header(type_name, ident, hash_, bytes(16), size)
@@ -230,18 +236,26 @@ class DataMatcher:
         self.tail = head[40:]  # size, type, id
         self.off = len(head)
         self.end = self.off + size
+        # (header, changed, serial) of headers that passed the full check, newest first
+        self.heads: tuple[tuple[bytes, bool, bytes], ...] = ()
 
     def match(self, buf: bytes) -> tuple[bool, bytes, memoryview] | None:
         """``(changed, serial, block)`` if ``buf`` is a well-formed frame of this interface."""
+        if len(buf) != self.end:
+            return None
+        for head, changed, serial in self.heads:
+            if buf.startswith(head):
+                return changed, serial, memoryview(buf)[self.off :]
         if (
-            len(buf) != self.end
-            or buf[0:4] != _DATA_PREFIX
+            buf[0:4] != _DATA_PREFIX
             or buf[5:24] != self.mid
             or buf[40 : self.off] != self.tail
             or buf[4] & ~FLAG_CHANGED
         ):
             return None
-        return bool(buf[4] & FLAG_CHANGED), buf[24:40], memoryview(buf)[self.off :]
+        changed, serial = bool(buf[4] & FLAG_CHANGED), buf[24:40]
+        self.heads = ((buf[: self.off], changed, serial), *self.heads[: self.KEEP - 1])
+        return changed, serial, memoryview(buf)[self.off :]
 
 
 def decode_data(buf: Buffer) -> DataFrame:
@@ -398,6 +412,13 @@ def encode_message_of(iface: Interface, msg: Message) -> bytes:
     )
 
 
+#: The message classes of each interface class by message type name (message_from_frame's
+#: lookup; a class's message types never change). Weak keys: per-application classes go.
+_message_types: weakref.WeakKeyDictionary[type[Interface], dict[str, type[Message]]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
 def message_from_frame(cls: type[Interface], uid: str, frame: MessageFrame) -> Message:
     """The message a frame carries for ``uid`` (an interface of ``cls``), one hop further.
 
@@ -406,7 +427,10 @@ def message_from_frame(cls: type[Interface], uid: str, frame: MessageFrame) -> M
     """
     if frame.hash != cls.hash():
         raise NetworkError(f"message frame for {uid} has a wrong hash")
-    mcls = next((m for m in cls.message_types() if m.type_name() == frame.message_type), None)
+    types = _message_types.get(cls)
+    if types is None:
+        types = _message_types[cls] = {m.type_name(): m for m in cls.message_types()}
+    mcls = types.get(frame.message_type)
     if mcls is None:
         raise NetworkError(f"unknown message type {frame.message_type} for {uid}")
     if len(frame.block) != mcls.data_size():

@@ -216,6 +216,26 @@ def test_data_matcher_takes_exactly_the_frames_of_its_interface() -> None:
     assert MATCHER.match(encode_data("TestInterface", "A b/c", bytes(16), SERIAL, block)) is None
 
 
+def test_data_matcher_remembered_headers_keep_serial_flag_and_size_exact() -> None:
+    """Headers seen before take the prefix fast path; each answer is still the frame's own."""
+    m = DataMatcher("TestInterface", "A b/c", HASH, 64)
+    serials = [uuid.UUID(int=i + 1) for i in range(DataMatcher.KEEP + 2)]
+    for _ in range(2):  # the second pass finds (some) headers remembered
+        for serial in serials:
+            for changed in (True, False):
+                block = bytes([serial.int]) * 64
+                frame = encode_data("TestInterface", "A b/c", HASH, serial, block, changed)
+                hit = m.match(frame)
+                assert hit is not None
+                assert (hit[0], hit[1], bytes(hit[2])) == (changed, serial.bytes, block)
+                assert m.match(frame + b"x") is None  # a remembered header, a longer payload
+                assert m.match(frame[:-1]) is None
+    assert len(m.heads) == DataMatcher.KEEP
+    bad = bytearray(encode_data("TestInterface", "A b/c", HASH, serials[-1], bytes(64)))
+    bad[4] = 0x80  # unknown flag bits behind a remembered header's type and serial
+    assert m.match(bytes(bad)) is None
+
+
 @settings(max_examples=300, deadline=None)
 @given(st.binary(max_size=200), st.integers(0, 130))
 def test_fuzz_data_matcher_agrees_with_the_decoder(tail: bytes, cut: int) -> None:

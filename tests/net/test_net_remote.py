@@ -208,6 +208,51 @@ def test_remote_writer_write_triggers_local_and_remote_listeners(
     lr.close()
 
 
+def test_remote_data_listeners_in_order_failing_one_logged_changed_only_on_change(
+    app: Application, rbb: RemoteBlackBoard, caplog: pytest.LogCaptureFixture
+) -> None:
+    """The mirror's dispatch: every data listener in order, a raising one does not stop the
+    others, *changed* only when values changed, nothing after unregistering."""
+    ident = uid_id()
+    w = app.blackboard.open_for_writing(TI, ident, owner="local-writer")
+    r = rbb.open_for_reading(TI, ident, owner="remote-reader")
+    seen: list[str] = []
+
+    class Failing(BlackBoardInterfaceListener):
+        def bb_interface_data_refreshed(self, iface: Interface) -> None:
+            seen.append("failing")
+            raise RuntimeError("listener bug")
+
+    class RefreshedOnly(BlackBoardInterfaceListener):
+        def bb_interface_data_refreshed(self, iface: Interface) -> None:
+            seen.append("refreshed-only")
+
+    failing, only, rec = Failing("failing"), RefreshedOnly("refreshed-only"), Recorder()
+    for lst in (failing, only, rec):
+        lst.bbil_add_data_interface(r)
+        rbb.register_listener(lst)
+    with caplog.at_level("ERROR", logger="fawkes.blackboard"):
+        w.test_int = 5
+        w.write()  # changed
+        assert wait_until(lambda: len(rec.kinds()) == 2)
+        w.write()  # the same values: refreshed only
+        assert wait_until(lambda: len(rec.kinds()) == 3)
+    assert rec.kinds() == ["refreshed", "changed", "refreshed"]
+    assert all(e[1] is r for e in rec.events)
+    assert seen == ["failing", "refreshed-only"] * 2
+    failures = [m for m in caplog.messages if "raised an exception" in m]
+    assert len(failures) == 2 and all("failing" in m for m in failures)
+    for lst in (failing, only, rec):
+        rbb.unregister_listener(lst)
+    w.test_int = 6
+    w.write()
+    assert wait_until(lambda: (r.read(), r.test_int)[1] == 6)
+    time.sleep(0.05)
+    assert rec.kinds() == ["refreshed", "changed", "refreshed"] and len(seen) == 4
+    rbb.close(r)
+    w.close()
+
+
 def test_writer_reading_back_and_changed(rbb: RemoteBlackBoard) -> None:
     rw = rbb.open_for_writing(TI, uid_id(), owner="w")
     assert not rw.changed() and not rw.refreshed()

@@ -164,6 +164,23 @@ def test_remote_readers_take_data_only_from_the_hub(
             w.test_int = 2
             w.write()
             assert wait_until(lambda: (r.read(), r.test_int)[1] == 2)
+            # The hub's id is known now (the reader's fast path): forged frames, with no
+            # source or with the attacker's own, are still dropped.
+            before = bb.forged
+            pub = attacker.declare_publisher(KEYS.iface("data", "TestInterface", "Seen"))
+            try:
+                for i in range(20):
+                    src = zenoh.SourceInfo(pub.id, i) if i % 2 else None
+                    pub.put(frame, source_info=src)
+                if where == "local":
+                    assert wait_until(lambda: bb.forged >= before + 20)
+                else:
+                    time.sleep(0.3)
+                    assert bb.forged == before
+            finally:
+                pub.undeclare()
+            r.read()
+            assert r.test_int == 2
     finally:
         close_session(attacker)
         w.close()

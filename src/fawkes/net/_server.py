@@ -204,6 +204,8 @@ class _Export(BlackBoardInterfaceListener):
         return heads[2] if changed else heads[1]
 
     def bb_interface_data_refreshed(self, iface: Interface) -> None:
+        # The hot path of every served write: one copy of the block, one compare of its
+        # values with the last one published, one concatenation, one put.
         pub = self.data_pub
         m = mediator_of(iface)
         if pub is None or m is None:
@@ -212,11 +214,13 @@ class _Export(BlackBoardInterfaceListener):
             block = bytes(m.data)
         changed = block[HEADER_SIZE:] != self.last[HEADER_SIZE:]
         self.last = block
+        heads = self.heads
+        writer = getattr(m, "writer", None)
+        if heads[0] is not writer:
+            self._header(writer, changed)
+            heads = self.heads
         try:
-            pub.put(
-                self._header(getattr(m, "writer", None), changed) + block,
-                source_info=self.source,
-            )
+            pub.put((heads[2] if changed else heads[1]) + block, source_info=self.source)
         except zenoh.ZError as e:
             _log.debug("network: publishing %s failed: %s", iface.uid(), str(e))
 

@@ -130,6 +130,9 @@ class RemoteBlackBoard(BlackBoardCore):
         #: Frames dropped because they did not come from the serving hub's session.
         self.forged = 0
         self._hub_zid: str | None = None
+        # The hub's Zenoh id as Zenoh hands it over (a ZenohId, compared by value), learnt from
+        # the first frame that passed the full check: the hot path compares ids, not strings.
+        self._hub_id: object = None
         deadline = time.monotonic() + self.timeout
         cfg = zenoh_config(
             mode="client",
@@ -270,7 +273,9 @@ class RemoteBlackBoard(BlackBoardCore):
             hub = self._hub_zid
             if hub is None:
                 return  # between a restart of the hub and the first reply of the new one
-            if source_of(sample) != hub:
+            info = sample.source_info
+            zid = info.source_id.zid if info is not None else None
+            if zid is None or str(zid) != hub:
                 self.forged += 1
                 level = logging.WARNING if self.forged == 1 else logging.DEBUG
                 _log.log(
@@ -283,6 +288,7 @@ class RemoteBlackBoard(BlackBoardCore):
                     self.forged,
                 )
                 return
+            self._hub_id = zid
             guarded(sample)
 
         return cb
@@ -293,6 +299,7 @@ class RemoteBlackBoard(BlackBoardCore):
         if sample.kind == zenoh.SampleKind.DELETE:
             self._present = False
             self._hub_zid = None
+            self._hub_id = None
             if self._alive.is_set():
                 _log.warning("network: instance %s went away; instances invalid", self.instance)
             self._alive.clear()
@@ -369,8 +376,9 @@ class RemoteBlackBoard(BlackBoardCore):
         if reply.get("ok") is not True:
             raise remote_error(reply, what)
         zid = reply.get("zid")
-        if isinstance(zid, str):
+        if isinstance(zid, str) and zid != self._hub_zid:
             self._hub_zid = zid
+            self._hub_id = None
         return reply
 
     def _open_request(
@@ -429,9 +437,7 @@ class RemoteBlackBoard(BlackBoardCore):
             m = RemoteShared(cls, ident, self.clock, self._session, self._close_instance)
             s, k = self._session, self.keys
             m.subs = [
-                s.declare_subscriber(
-                    k.iface("data", m.type_name, ident), self._hub_guard(self._data_cb(m))
-                ),
+                s.declare_subscriber(k.iface("data", m.type_name, ident), self._data_cb(m)),
                 s.declare_subscriber(
                     k.iface("event", m.type_name, ident), self._hub_guard(self._event_cb(m))
                 ),
@@ -596,10 +602,32 @@ class RemoteBlackBoard(BlackBoardCore):
     # ================================================================== incoming samples
 
     def _data_cb(self, m: RemoteShared) -> Callable[[zenoh.Sample], None]:
+        """The data subscription's callback: the hot path of every remote update.
+
+        A frame whose source is the hub's Zenoh id as learnt (:attr:`_hub_id`) goes straight
+        to the mirror; any other (the first one, a forged one, one while no hub is known)
+        takes :meth:`_hub_guard`'s full check, which learns the id or drops the frame.
+        """
         on_payload = m.on_payload
 
-        def cb(sample: zenoh.Sample) -> None:
+        def take(sample: zenoh.Sample) -> None:
             on_payload(sample.payload.to_bytes())
+
+        checked = self._hub_guard(take)
+
+        def cb(sample: zenoh.Sample) -> None:
+            info = sample.source_info
+            if info is None or info.source_id.zid != self._hub_id:
+                checked(sample)
+                return
+            try:
+                on_payload(sample.payload.to_bytes())
+            except NetworkError as e:
+                self.errors += 1
+                _log.error("network: rejected frame on %s: %s", sample.key_expr, str(e))
+            except Exception:  # noqa: BLE001 - network callback boundary: logged and counted
+                self.errors += 1
+                _log.exception("network: handling a sample on %s failed", sample.key_expr)
 
         return cb
 
