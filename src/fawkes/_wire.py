@@ -112,6 +112,16 @@ _U32_MAX = 0xFFFFFFFF
 
 Buffer = bytes | bytearray | memoryview
 
+#: Entries each codec cache below holds at most (cleared when full: bounded memory for a
+#: peer that sends ever new names).
+_CACHE_MAX = 4096
+#: (type, id, message type, thread) -> (lengths..., encoded names) of sent message frames.
+_encoded_names: dict[tuple[str, str, str, str], tuple[int, int, int, int, bytes]] = {}
+#: Names region of received message frames -> ((lengths), (decoded names)), valid ones only.
+_decoded_names: dict[bytes, tuple[tuple[int, int, int], tuple[str, str, str, str]]] = {}
+#: Serial bytes -> UUID.
+_serials: dict[bytes, uuid.UUID] = {}
+
 
 @dataclass(frozen=True, slots=True)
 class DataFrame:
@@ -288,6 +298,25 @@ def decode_data(buf: Buffer) -> DataFrame:
 # ====================================================================== message frames
 
 
+def _message_names(
+    type_name: str, ident: str, message_type: str, sender_thread: str
+) -> tuple[int, int, int, int, bytes]:
+    """The encoded names of a message frame (lengths at offsets 5-7, 76): cached, as the
+    same few interfaces, message types and threads send over and over."""
+    key = (type_name, ident, message_type, sender_thread)
+    names = _encoded_names.get(key)
+    if names is None:
+        t = type_name.encode("ascii")
+        i = ident.encode("ascii")
+        m = message_type.encode("ascii")
+        th = sender_thread.encode("utf-8")[:255]
+        names = (len(t), len(i), len(m), len(th), b"".join((t, i, m, th)))
+        if len(_encoded_names) >= _CACHE_MAX:
+            _encoded_names.clear()
+        _encoded_names[key] = names
+    return names
+
+
 def encode_message(
     type_name: str,
     ident: str,
@@ -302,31 +331,41 @@ def encode_message(
     block: Buffer,
 ) -> bytes:
     """A message frame (see the module documentation for the layout)."""
-    t = type_name.encode("ascii")
-    i = ident.encode("ascii")
-    m = message_type.encode("ascii")
-    th = sender_thread.encode("utf-8")[:255]
+    tlen, ilen, mlen, thlen, names = _message_names(type_name, ident, message_type, sender_thread)
     head = _MSG.pack(
         MAGIC,
         VERSION,
         KIND_MESSAGE,
         max(0, min(255, hops)),
-        len(t),
-        len(i),
-        len(m),
+        tlen,
+        ilen,
+        mlen,
         hash_,
         target.bytes,
         (sender or ZERO_SERIAL).bytes,
         (source or sender or ZERO_SERIAL).bytes,
         msgid & _U32_MAX,
-        len(th),
+        thlen,
         len(block),
     )
-    return b"".join((head, t, i, m, th, block))
+    return b"".join((head, names, block))
+
+
+def _serial(raw: bytes) -> uuid.UUID:
+    """``uuid.UUID(bytes=raw)``, cached: frames carry the same few serials over and over."""
+    u = _serials.get(raw)
+    if u is None:
+        if len(_serials) >= _CACHE_MAX:
+            _serials.clear()
+        u = _serials[raw] = uuid.UUID(bytes=raw)
+    return u
 
 
 def decode_message(buf: Buffer) -> MessageFrame:
     """Decode a message frame.
+
+    Names already seen in a valid frame (the same bytes at the same lengths) and serials
+    are taken from small caches instead of being checked and converted again.
 
     Raises:
         NetworkError: If the frame is malformed, truncated or oversized.
@@ -345,26 +384,33 @@ def decode_message(buf: Buffer) -> MessageFrame:
     if size < 16 or thlen > 255:
         raise NetworkError("malformed message frame: bad block or thread name size")
     off = _MSG.size
-    type_name = _name(view[off : off + tlen], _TYPE_RE, "type name")
-    off += tlen
-    ident = _name(view[off : off + ilen], _ID_RE, "interface id")
-    off += ilen
-    message_type = _name(view[off : off + mlen], _MSG_TYPE_RE, "message type name")
-    off += mlen
-    thread = bytes(view[off : off + thlen]).decode("utf-8", errors="replace")
-    off += thlen
+    raw = bytes(view[off : end - size])
+    known = _decoded_names.get(raw)
+    if known is not None and known[0] == (tlen, ilen, mlen):
+        type_name, ident, message_type, thread = known[1]
+    else:
+        type_name = _name(view[off : off + tlen], _TYPE_RE, "type name")
+        off += tlen
+        ident = _name(view[off : off + ilen], _ID_RE, "interface id")
+        off += ilen
+        message_type = _name(view[off : off + mlen], _MSG_TYPE_RE, "message type name")
+        off += mlen
+        thread = bytes(view[off : off + thlen]).decode("utf-8", errors="replace")
+        if len(_decoded_names) >= _CACHE_MAX:
+            _decoded_names.clear()
+        _decoded_names[raw] = ((tlen, ilen, mlen), (type_name, ident, message_type, thread))
     return MessageFrame(
         type_name,
         ident,
         hash_,
         message_type,
-        uuid.UUID(bytes=target),
-        uuid.UUID(bytes=sender),
-        uuid.UUID(bytes=source),
+        _serial(target),
+        _serial(sender),
+        _serial(source),
         msgid,
         hops,
         thread,
-        view[off:],
+        view[end - size :],
     )
 
 

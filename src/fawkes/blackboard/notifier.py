@@ -54,9 +54,21 @@ def call_safely(what: str, listener: object, fn: Callable[..., object], *args: o
     try:
         return fn(*args)
     except Exception:  # noqa: BLE001 - listener dispatch: a listener's bug is logged, the others still run
-        name = getattr(listener, "bbil_name", type(listener).__name__)
-        _log.exception("%s of %s raised an exception (ignored)", what, name)
+        _failed(what, listener)
         return None
+
+
+def _failed(what: str, listener: object) -> None:
+    """Log the exception a listener callback just raised (what :func:`call_safely` logs)."""
+    name = getattr(listener, "bbil_name", type(listener).__name__)
+    _log.exception("%s of %s raised an exception (ignored)", what, name)
+
+
+#: A data listener resolved: (data_refreshed, data_changed or None, instance, listener).
+_DataCall = tuple[
+    Callable[["Interface"], None], Callable[["Interface"], None] | None, "Interface", object
+]
+_NOOP_CHANGED = BlackBoardInterfaceListener.bb_interface_data_changed
 
 
 class ListenerEntries:
@@ -71,7 +83,8 @@ class ListenerEntries:
     """
 
     __slots__ = (
-        "data_listeners",
+        "_data_calls",
+        "_data_listeners",
         "msg_listeners",
         "notify_writes",
         "reader_listeners",
@@ -79,11 +92,30 @@ class ListenerEntries:
     )
 
     def __init__(self) -> None:
-        self.data_listeners: tuple[Entry, ...] = ()
+        self._data_listeners: tuple[Entry, ...] = ()
+        self._data_calls: tuple[_DataCall, ...] = ()
         self.msg_listeners: tuple[Entry, ...] = ()
         self.reader_listeners: tuple[Entry, ...] = ()
         self.writer_listeners: tuple[Entry, ...] = ()
         self.notify_writes = False
+
+    @property
+    def data_listeners(self) -> tuple[Entry, ...]:
+        """Entries for data refreshed/changed events."""
+        return self._data_listeners
+
+    @data_listeners.setter
+    def data_listeners(self, entries: tuple[Entry, ...]) -> None:
+        # Each write fires these: resolve the bound callbacks once per change of the entries
+        # (a listener's *data changed* left out when it keeps the base class's no-op).
+        calls: list[_DataCall] = []
+        for listener, own in entries:
+            changed: Callable[[Interface], None] | None = listener.bb_interface_data_changed
+            if getattr(changed, "__func__", None) is _NOOP_CHANGED:
+                changed = None
+            calls.append((listener.bb_interface_data_refreshed, changed, own, listener))
+        self._data_listeners = entries
+        self._data_calls = tuple(calls)
 
     def add_entry(self, attr: str, listener: BlackBoardInterfaceListener, iface: Interface) -> None:
         """Append ``(listener, iface)`` to the entries named ``attr``."""
@@ -110,15 +142,21 @@ class ListenerEntries:
         self._filter(lambda e: e[1] is not iface)
 
     def fire_data(self, changed: bool) -> None:
-        """Data listeners: each gets *refreshed*, then *changed* if ``changed``, in order."""
-        for listener, own in self.data_listeners:
-            call_safely(
-                "bb_interface_data_refreshed", listener, listener.bb_interface_data_refreshed, own
-            )
-            if changed:
-                call_safely(
-                    "bb_interface_data_changed", listener, listener.bb_interface_data_changed, own
-                )
+        """Data listeners: each gets *refreshed*, then *changed* if ``changed``, in order.
+
+        A listener's exception is logged (as :func:`call_safely` does) and the others still
+        run. The callbacks are the ones resolved when the entries last changed.
+        """
+        for refreshed, on_changed, own, listener in self._data_calls:
+            try:
+                refreshed(own)
+            except Exception:  # noqa: BLE001 - listener dispatch: a listener's bug is logged, the others still run
+                _failed("bb_interface_data_refreshed", listener)
+            if changed and on_changed is not None:
+                try:
+                    on_changed(own)
+                except Exception:  # noqa: BLE001 - listener dispatch: as above
+                    _failed("bb_interface_data_changed", listener)
 
     def drop_all(self) -> None:
         """Remove every entry."""

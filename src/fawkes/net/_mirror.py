@@ -19,7 +19,6 @@ from typing import TYPE_CHECKING, Any
 import zenoh
 
 from fawkes.blackboard.core import MessageManager
-from fawkes.blackboard.interface_listener import BlackBoardInterfaceListener
 from fawkes.blackboard.notifier import ListenerEntries, call_safely
 from fawkes.clock.clock import Clock
 from fawkes.errors import (
@@ -46,17 +45,7 @@ __all__ = ["RemoteShared"]
 
 _log = logging.getLogger("fawkes.net")
 _TS = TIMESTAMP
-_NOOP_CHANGED = BlackBoardInterfaceListener.bb_interface_data_changed
 _time_ns = _time.time_ns
-
-
-_bb_log = logging.getLogger("fawkes.blackboard")  # where call_safely logs listener failures
-
-
-def _listener_failed(what: str, listener: object) -> None:
-    """Log a listener callback's exception as ``call_safely`` does (with its traceback)."""
-    name = getattr(listener, "bbil_name", type(listener).__name__)
-    _bb_log.exception("%s of %s raised an exception (ignored)", what, name)
 
 
 class RemoteShared(ListenerEntries):
@@ -67,7 +56,6 @@ class RemoteShared(ListenerEntries):
         "closer",
         "cls",
         "data",
-        "data_calls",
         "hash",
         "id",
         "lock",
@@ -99,9 +87,6 @@ class RemoteShared(ListenerEntries):
     ) -> None:
         super().__init__()
         self.notify_writes = True
-        # The data listeners as (refreshed, changed or None, instance, listener): see
-        # refresh_flags; built once per change of the entries, read per incoming frame.
-        self.data_calls: tuple[tuple[Any, Any, Interface, object], ...] = ()
         self.cls = cls
         self.type_name = cls.type_name()
         self.id = ident
@@ -219,20 +204,8 @@ class RemoteShared(ListenerEntries):
         return True
 
     def refresh_flags(self) -> None:
-        """Every write is published, listeners or not: ``notify_writes`` stays True.
-
-        Also rebuilds :attr:`data_calls`, the data listeners' bound callbacks in order, with
-        a listener's *data changed* left out (None) when it keeps the base class's no-op:
-        each incoming frame then costs one call per listener that does something.
-        """
+        """Every write is published, listeners or not: ``notify_writes`` stays True."""
         self.notify_writes = True
-        calls: list[tuple[Any, Any, Interface, object]] = []
-        for listener, own in self.data_listeners:
-            changed: Any = listener.bb_interface_data_changed
-            if getattr(changed, "__func__", None) is _NOOP_CHANGED:
-                changed = None
-            calls.append((listener.bb_interface_data_refreshed, changed, own, listener))
-        self.data_calls = tuple(calls)
 
     def undeclare(self) -> None:
         """Undeclare the subscriptions and publishers of this record."""
@@ -252,7 +225,7 @@ class RemoteShared(ListenerEntries):
         if serial != self.writer_serial:  # not this client's own write coming back
             with self.lock:
                 self.data[:] = block
-        self.fire(changed)
+        self.fire_data(changed)
 
     def on_data(self, frame: DataFrame) -> None:
         """A decoded data frame of the served interface: check it, then :meth:`apply`."""
@@ -271,24 +244,7 @@ class RemoteShared(ListenerEntries):
         if serial != self.writer_serial:
             with self.lock:
                 self.data[:] = block
-        self.fire(changed)
-
-    def fire(self, changed: bool) -> None:
-        """Data listeners, in order: *refreshed*, then *changed* if ``changed``.
-
-        :meth:`ListenerEntries.fire_data` with the bound callbacks taken from
-        :attr:`data_calls`; a listener's exception is logged and the others still run.
-        """
-        for refreshed, on_changed, own, listener in self.data_calls:
-            try:
-                refreshed(own)
-            except Exception:  # noqa: BLE001 - listener dispatch: logged, the others still run
-                _listener_failed("bb_interface_data_refreshed", listener)
-            if changed and on_changed is not None:
-                try:
-                    on_changed(own)
-                except Exception:  # noqa: BLE001 - listener dispatch: as above
-                    _listener_failed("bb_interface_data_changed", listener)
+        self.fire_data(changed)
 
     def on_event(self, doc: dict[str, Any]) -> None:
         """A reader/writer event of the served interface: new state, listeners."""

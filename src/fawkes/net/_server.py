@@ -119,12 +119,15 @@ def _shared_block(iface: Interface) -> tuple[bytes, uuid.UUID]:
 class _Proxy:
     """A hub-side instance opened for a remote instance."""
 
-    __slots__ = ("client", "export", "forward", "iface", "lock", "zid")
+    __slots__ = ("client", "export", "forward", "iface", "lock", "zid", "zid_id")
 
     def __init__(self, iface: Interface, client: str, zid: str, export: _Export) -> None:
         self.iface = iface
         self.client = client
         self.zid = zid  # the Zenoh session that opened it: only its frames are taken
+        # The same id as Zenoh hands it over (a ZenohId, compared by value), learnt from the
+        # first frame that passed the string check: later frames compare ids, not strings.
+        self.zid_id: object = None
         self.export = export
         self.forward: _Forward | None = None
         self.lock = threading.Lock()
@@ -631,12 +634,25 @@ class BlackBoardServer:
         type_name, ident = self.keys.parse_iface("/".join(parts[:-1]), "writer")
         self._close_client(parts[-1], f"{type_name}::{ident}", writer_only=True)
 
+    @staticmethod
+    def _from_owner(sample: zenoh.Sample, proxy: _Proxy) -> bool:
+        """True if ``sample`` names the Zenoh session that opened ``proxy`` as its source."""
+        info = sample.source_info
+        if info is None:
+            return False
+        zid = info.source_id.zid
+        if zid != proxy.zid_id:
+            if str(zid) != proxy.zid:
+                return False
+            proxy.zid_id = zid
+        return True
+
     def _on_write(self, sample: zenoh.Sample) -> None:
         frame = decode_data(sample.payload.to_bytes())
         proxy = self._proxies.get(frame.serial)
         if proxy is None or not proxy.iface.is_writer():
             raise NetworkError(f"data frame for unknown remote writer {frame.serial}")
-        if source_of(sample) != proxy.zid:
+        if not self._from_owner(sample, proxy):
             self._drop_forged("data frame", sample, proxy.zid)
             return
         iface = proxy.iface
@@ -661,7 +677,7 @@ class BlackBoardServer:
         proxy = self._proxies.get(frame.target)
         if proxy is None or proxy.iface.is_writer():
             raise NetworkError(f"message frame through unknown remote reader {frame.target}")
-        if source_of(sample) != proxy.zid:
+        if not self._from_owner(sample, proxy):
             self._drop_forged("message frame", sample, proxy.zid)
             return
         iface = proxy.iface
