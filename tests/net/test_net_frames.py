@@ -25,6 +25,7 @@ from fawkes.net import RemoteBlackBoard, parse_remote
 from fawkes.net.frames import (
     MAX_FRAME_SIZE,
     MAX_JSON_SIZE,
+    ZERO_SERIAL,
     DataMatcher,
     decode_data,
     decode_json,
@@ -154,6 +155,29 @@ def test_oversized_frames_are_rejected_before_decoding() -> None:
         decode_data(b"FK\x01\x01" + bytes(MAX_FRAME_SIZE))
     with pytest.raises(NetworkError, match="oversized"):
         decode_message(b"FK\x01\x02" + bytes(MAX_FRAME_SIZE))
+
+
+def test_message_codec_caches_keep_names_apart_and_never_take_bad_ones() -> None:
+    """The same name bytes split at other lengths are other names; a bad name stays bad."""
+    a = encode_message("TestX", "Y", HASH, "AMessage", SERIAL, None, None, 1, 0, "t", bytes(16))
+    b = encode_message("Test", "XY", HASH, "AMessage", SERIAL, None, None, 2, 0, "t", bytes(16))
+    for _ in range(2):  # the second round decodes from the caches
+        fa, fb = decode_message(a), decode_message(b)
+        assert (fa.type_name, fa.id, fa.msgid) == ("TestX", "Y", 1)
+        assert (fb.type_name, fb.id, fb.msgid) == ("Test", "XY", 2)
+        assert fa.sender == fb.source == ZERO_SERIAL and fa.target == SERIAL
+    bad = bytearray(a)
+    bad[84] = ord("!")  # the first byte of the type name
+    for _ in range(2):
+        with pytest.raises(NetworkError, match="bad type name"):
+            decode_message(bytes(bad))
+    other = [uuid.UUID(int=1000 + i) for i in range(3)]
+    f = decode_message(
+        encode_message(
+            "T", "I", HASH, "AMessage", other[0], other[1], other[2], 5, 9, "", b"x" * 16
+        )
+    )
+    assert (f.target, f.sender, f.source, f.hops, f.sender_thread) == (*other, 9, "")
 
 
 def test_malformed_message_frames_are_rejected() -> None:
