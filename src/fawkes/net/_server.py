@@ -145,7 +145,9 @@ class _Export(BlackBoardInterfaceListener):
         self.hash = cls.hash()
         self.proxies: list[_Proxy] = []
         self.anchor: Interface | None = None
-        self.last = b""
+        # The values (the block after its timestamp) of the last published block, as a view
+        # into it: a write is "changed" unless the new block ends with them.
+        self.last: memoryview = memoryview(b"")
         self.heads: tuple[object, bytes, bytes] = (self, b"", b"")
         self.seq = 0
         self.seq_lock = threading.Lock()
@@ -177,7 +179,7 @@ class _Export(BlackBoardInterfaceListener):
             self.bbil_remove_writer_interface(old)
         flags = BBIL_FLAG_DATA | BBIL_FLAG_READER | BBIL_FLAG_WRITER
         if old is None:
-            self.last = _shared_block(iface)[0]
+            self.last = memoryview(_shared_block(iface)[0])[HEADER_SIZE:]
             bb.register_listener(self, flags)
         else:
             bb.update_listener(self, flags)
@@ -215,8 +217,8 @@ class _Export(BlackBoardInterfaceListener):
             return
         with m.lock:
             block = bytes(m.data)
-        changed = block[HEADER_SIZE:] != self.last[HEADER_SIZE:]
-        self.last = block
+        changed = not block.endswith(self.last)  # same size: the values are the same
+        self.last = memoryview(block)[HEADER_SIZE:]
         heads = self.heads
         writer = getattr(m, "writer", None)
         if heads[0] is not writer:
