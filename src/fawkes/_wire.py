@@ -55,11 +55,9 @@ import json
 import re
 import struct
 import uuid
-import weakref
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
-from fawkes.errors import NetworkError
+from fawkes.errors import NetworkError, UnknownTypeError
 from fawkes.interface.binding import mark_relayed
 from fawkes.interface.definition import MAX_DATA_SIZE
 
@@ -123,9 +121,9 @@ _decoded_names: dict[bytes, tuple[tuple[int, int, int], tuple[str, str, str, str
 _serials: dict[bytes, uuid.UUID] = {}
 
 
-@dataclass(frozen=True, slots=True)
-class DataFrame:
-    """A decoded data frame.
+class DataFrame(NamedTuple):
+    """A decoded data frame (immutable; a named tuple: built on every received frame, so
+    it must be cheap - a frozen dataclass costs about five times as much to build).
 
     Attributes:
         type_name: The interface type name.
@@ -144,9 +142,8 @@ class DataFrame:
     block: memoryview
 
 
-@dataclass(frozen=True, slots=True)
-class MessageFrame:
-    """A decoded message frame.
+class MessageFrame(NamedTuple):
+    """A decoded message frame (immutable; a named tuple, as :class:`DataFrame`).
 
     Attributes:
         type_name: The interface type name.
@@ -458,13 +455,6 @@ def encode_message_of(iface: Interface, msg: Message) -> bytes:
     )
 
 
-#: The message classes of each interface class by message type name (message_from_frame's
-#: lookup; a class's message types never change). Weak keys: per-application classes go.
-_message_types: weakref.WeakKeyDictionary[type[Interface], dict[str, type[Message]]] = (
-    weakref.WeakKeyDictionary()
-)
-
-
 def message_from_frame(cls: type[Interface], uid: str, frame: MessageFrame) -> Message:
     """The message a frame carries for ``uid`` (an interface of ``cls``), one hop further.
 
@@ -473,17 +463,14 @@ def message_from_frame(cls: type[Interface], uid: str, frame: MessageFrame) -> M
     """
     if frame.hash != cls.hash():
         raise NetworkError(f"message frame for {uid} has a wrong hash")
-    types = _message_types.get(cls)
-    if types is None:
-        types = _message_types[cls] = {m.type_name(): m for m in cls.message_types()}
-    mcls = types.get(frame.message_type)
-    if mcls is None:
-        raise NetworkError(f"unknown message type {frame.message_type} for {uid}")
-    if len(frame.block) != mcls.data_size():
+    try:
+        msg = cls.create_message(frame.message_type)  # a dict lookup and a fresh message
+    except UnknownTypeError:
+        raise NetworkError(f"unknown message type {frame.message_type} for {uid}") from None
+    if len(frame.block) != msg.data_size():
         raise NetworkError(
-            f"{frame.message_type} frame has {len(frame.block)} bytes, expected {mcls.data_size()}"
+            f"{frame.message_type} frame has {len(frame.block)} bytes, expected {msg.data_size()}"
         )
-    msg = mcls()
     msg.from_bytes(frame.block)
     mark_relayed(msg, min(255, frame.hops + 1), frame.sender_thread)
     return msg
