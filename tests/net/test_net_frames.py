@@ -329,8 +329,11 @@ def test_garbage_to_a_remote_blackboard_is_logged_and_dropped(
     hub_source = app.network._serving[0].server.source  # type: ignore[union-attr]
     try:
         with (
-            RemoteBlackBoard(endpoint(port), "fuzztarget", timeout=2.0) as tcp_bb,
-            RemoteBlackBoard(local_endpoint("fuzztarget"), "fuzztarget", timeout=2.0) as bb,
+            # Zenoh's data path (the same-machine link is tested in test_local_fast_path.py)
+            RemoteBlackBoard(endpoint(port), "fuzztarget", timeout=2.0, local_link=False) as tcp_bb,
+            RemoteBlackBoard(
+                local_endpoint("fuzztarget"), "fuzztarget", timeout=2.0, local_link=False
+            ) as bb,
         ):
             tr = tcp_bb.open_for_reading(TI, "Victim")
             r = bb.open_for_reading(TI, "Victim")

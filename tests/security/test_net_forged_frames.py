@@ -136,18 +136,21 @@ def test_forged_messages_through_anothers_reader_are_dropped(
         w.close()
 
 
-@pytest.mark.parametrize("where", ["local", "tcp"])
+@pytest.mark.parametrize("where", ["local", "tcp", "link"])
 def test_remote_readers_take_data_only_from_the_hub(
     served: tuple[Application, str], where: str
 ) -> None:
+    """Over Zenoh (the local socket, TCP) and over the same-machine link, where the reader
+    declares no Zenoh data subscription: forged data frames never reach it."""
     app, tcp = served
-    ep = local_endpoint("forgebot") if where == "local" else tcp
+    ep = local_endpoint("forgebot") if where != "tcp" else tcp
     w = app.blackboard.open_for_writing(TI, "Seen", owner="sensor")
     w.test_int = 1
     w.write()
     attacker = _foreign(ep)
     try:
-        with RemoteBlackBoard(ep, "forgebot", timeout=3.0) as bb:
+        with RemoteBlackBoard(ep, "forgebot", timeout=3.0, local_link=where == "link") as bb:
+            assert bb.data_path == ("local" if where == "link" else "zenoh")
             r = bb.open_for_reading(TI, "Seen")
             r.read()
             assert r.test_int == 1
@@ -156,7 +159,7 @@ def test_remote_readers_take_data_only_from_the_hub(
                 attacker.put(KEYS.iface("data", "TestInterface", "Seen"), frame)
             if where == "local":  # reached the reader: dropped there and counted
                 assert wait_until(lambda: bb.forged >= 20)
-            else:  # stopped by the network session's access control: never arrives
+            else:  # TCP: stopped by the access control; link: no Zenoh data subscription
                 time.sleep(0.3)
                 assert bb.forged == 0
             r.read()
@@ -164,6 +167,7 @@ def test_remote_readers_take_data_only_from_the_hub(
             w.test_int = 2
             w.write()
             assert wait_until(lambda: (r.read(), r.test_int)[1] == 2)
+            assert (bb.local_frames >= 1) == (where == "link")  # the real data: by link
     finally:
         close_session(attacker)
         w.close()

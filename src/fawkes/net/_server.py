@@ -23,6 +23,10 @@ token). Frames of anybody else are dropped and counted (``stats()["forged"]``). 
 read-only server (a network endpoint with ``/fawkes/network/read_only``) remote writers are
 refused (:class:`~fawkes.errors.AccessDeniedError`) and remote messages dropped and counted
 (``stats()["refused"]``).
+
+Clients on this machine get their data frames over the hub's local link instead
+(:mod:`fawkes.net._local_link`): ``list`` requests may ask for a link offer, and each export
+sends every frame to the links of its proxies' clients before publishing it on Zenoh.
 """
 
 from __future__ import annotations
@@ -56,6 +60,7 @@ from fawkes.errors import (
 from fawkes.interface.binding import forward_message, mediator_of, shared_block
 from fawkes.interface.interface import Interface
 from fawkes.interface.layout import HEADER_SIZE
+from fawkes.net._local_link import LinkConnection, LocalLinkServer, route_key
 from fawkes.net.frames import (
     ZERO_SERIAL,
     data_header,
@@ -146,6 +151,9 @@ class _Export(BlackBoardInterfaceListener):
         self.heads: tuple[object, bytes, bytes] = (self, b"", b"")
         self.seq = 0
         self.seq_lock = threading.Lock()
+        # Local links of this uid's clients on this machine (see fawkes.net._local_link).
+        self.links: tuple[LinkConnection, ...] = ()
+        self.route = route_key(self.type_name, ident)
         keys = server.keys
         self.data_pub: zenoh.Publisher | None = server.session.declare_publisher(
             keys.iface("data", self.type_name, ident),
@@ -212,11 +220,11 @@ class _Export(BlackBoardInterfaceListener):
             block = bytes(m.data)
         changed = block[HEADER_SIZE:] != self.last[HEADER_SIZE:]
         self.last = block
+        frame = self._header(getattr(m, "writer", None), changed) + block
+        for link in self.links:  # same-machine clients first: they are the fast ones
+            link.send(self.route, frame)
         try:
-            pub.put(
-                self._header(getattr(m, "writer", None), changed) + block,
-                source_info=self.source,
-            )
+            pub.put(frame, source_info=self.source)
         except zenoh.ZError as e:
             _log.debug("network: publishing %s failed: %s", iface.uid(), str(e))
 
@@ -289,6 +297,8 @@ class BlackBoardServer:
         congestion: Congestion control of data publications (``DROP``: a slow network never
             blocks a writer's thread; ``BLOCK``: no update is ever dropped).
         read_only: Refuse remote writers and drop remote messages (serve reading only).
+        link: The hub's local link server: clients on this machine get their data frames
+            over it instead of Zenoh (None: Zenoh only).
     """
 
     def __init__(
@@ -298,8 +308,11 @@ class BlackBoardServer:
         blackboard: BlackBoard,
         congestion: zenoh.CongestionControl = zenoh.CongestionControl.DROP,
         read_only: bool = False,
+        link: LocalLinkServer | None = None,
     ) -> None:
         self.session = session
+        self.link = link
+        self._links: dict[tuple[str, str], LinkConnection] = {}
         self.zid = str(session.zid())
         self.read_only = read_only
         self.keys = keys
@@ -344,6 +357,7 @@ class BlackBoardServer:
         undeclare(pub)
         with self._lock:
             proxies = list(self._proxies.values())
+            self._links.clear()
         for p in proxies:
             self._close_proxy(p)
 
@@ -426,7 +440,49 @@ class BlackBoardServer:
         if not isinstance(tp, str) or not isinstance(ip, str):
             raise ValueError("list: type and id patterns must be strings")
         infos = [info_to_json(i) for i in self.bb.list(tp, ip)]
-        return {"ok": True, "zid": self.zid, "interfaces": infos}
+        reply: dict[str, object] = {"ok": True, "zid": self.zid, "interfaces": infos}
+        want = req.get("link")
+        if self.link is not None and isinstance(want, dict):
+            client, zid = want.get("client"), want.get("zid")
+            if (
+                isinstance(client, str)
+                and _CLIENT_RE.fullmatch(client)
+                and isinstance(zid, str)
+                and _ZID_RE.fullmatch(zid)
+            ):
+                offer = self.link.offer(self, client, zid, want.get("host"))
+                if offer is not None:
+                    reply["link"] = offer
+        return reply
+
+    # ================================================================== local links
+
+    def link_attached(self, conn: LinkConnection) -> None:
+        """A client's local link is up: its interfaces' data frames go over it from now on."""
+        with self._lock:
+            self._links[(conn.client, conn.zid)] = conn
+            for export in self._exports.values():
+                if any(p.client == conn.client and p.zid == conn.zid for p in export.proxies):
+                    self._relink(export)
+
+    def link_detached(self, conn: LinkConnection) -> None:
+        """A client's local link is gone: stop sending to it."""
+        with self._lock:
+            if self._links.get((conn.client, conn.zid)) is conn:
+                del self._links[(conn.client, conn.zid)]
+            for export in self._exports.values():
+                if conn in export.links:
+                    self._relink(export)
+
+    def _relink(self, export: _Export) -> None:
+        """Recompute the links ``export`` sends to (caller holds the lock)."""
+        links = self._links
+        found: dict[int, LinkConnection] = {}
+        for p in export.proxies:
+            c = links.get((p.client, p.zid))
+            if c is not None:
+                found[id(c)] = c
+        export.links = tuple(found.values())
 
     def _class_for(self, type_name: str, ident: str, hash_: bytes) -> type[Interface]:
         """The class to open ``type_name::ident`` with, checking the client's hash."""
@@ -510,6 +566,8 @@ class BlackBoardServer:
             proxy = _Proxy(iface, client, zid, export)
             export.proxies.append(proxy)
             self._proxies[iface.serial()] = proxy
+            if self._links:
+                self._relink(export)
             if export.anchor is None:
                 export.attach(self.bb, iface)
             if writer:
@@ -577,6 +635,8 @@ class BlackBoardServer:
                 return
             export = proxy.export
             export.proxies = [p for p in export.proxies if p is not proxy]
+            if export.links:
+                self._relink(export)
             if proxy.forward is not None:
                 self.bb.unregister_listener(proxy.forward)
                 proxy.forward = None

@@ -34,6 +34,8 @@ key                                default  meaning
 ``/fawkes/network/lease_ms``       Zenoh's  lease of the hub's links (ms)
 ``/fawkes/network/data_congestion`` drop    ``drop`` or ``block`` for data publications
 ``/fawkes/network/read_only``      false    network endpoints serve reading only
+``/fawkes/network/local_link``     true     same-machine clients get data over a Unix socket
+``/fawkes/network/local_link_max_clients`` 32 most same-machine links at a time
 ``/fawkes/network/auth/user``      —        this instance's user name (when it connects)
 ``/fawkes/network/auth/password``  —        this instance's password (when it connects)
 ``/fawkes/network/auth/dictionary_file`` —  ``user:password`` lines: peers must log in
@@ -59,6 +61,7 @@ import zenoh
 
 from fawkes import _names
 from fawkes.errors import ConfigError, NetworkError
+from fawkes.net._local_link import DEFAULT_MAX_CLIENTS, LINK_STATS, LocalLinkServer
 from fawkes.net._server import BlackBoardServer
 from fawkes.net.frames import encode_json
 from fawkes.net.keys import Keys, default_instance_name
@@ -205,6 +208,14 @@ class NetworkSettings:
             zenoh.CongestionControl.DROP if congestion == "drop" else zenoh.CongestionControl.BLOCK
         )
         self.read_only = _bool(config, f"{_PREFIX}/read_only", False)
+        self.local_link = _bool(config, f"{_PREFIX}/local_link", True)
+        most = config.get_value(f"{_PREFIX}/local_link_max_clients", DEFAULT_MAX_CLIENTS)
+        if isinstance(most, bool) or not isinstance(most, int) or most < 1:
+            raise ConfigError(
+                f"{_PREFIX}/local_link_max_clients must be a positive integer, got {most!r}",
+                path=f"{_PREFIX}/local_link_max_clients",
+            )
+        self.local_link_max_clients = most
         file = config.get_value(f"{_PREFIX}/zenoh_config_file", "")
         self.config_file: str | None = str(file) if file else None
         self.extra: dict[str, object] = {}
@@ -404,6 +415,7 @@ class NetworkHub:
         self._running = False
         self._in_log = threading.local()
         self._socket: Path | None = None
+        self._link: LocalLinkServer | None = None
         self._log_targets: list[_Serving] = []  # sessions the log is published on
 
     @property
@@ -430,6 +442,12 @@ class NetworkHub:
         """The endpoints the running hub listens on (the local socket first)."""
         return [e for sv in self._serving for e in sv.where]
 
+    @property
+    def local_link_path(self) -> Path | None:
+        """The socket of the same-machine data link (None when off or not running)."""
+        link = self._link
+        return link.path if link is not None else None
+
     def is_running(self) -> bool:
         """True between a successful ``start()`` and ``stop()``."""
         return self._running
@@ -439,9 +457,13 @@ class NetworkHub:
 
         ``exports``, ``proxies``; ``errors`` (malformed requests and frames), ``forged``
         (frames not from the owner of their writer or reader), ``refused`` (messages
-        dropped by a read-only endpoint, control requests refused for lack of credentials).
+        dropped by a read-only endpoint, control requests refused for lack of credentials);
+        the same-machine link's ``local_clients``, ``local_frames``, ``local_coalesced``,
+        ``local_disconnected`` and ``local_refused`` (see :mod:`fawkes.net._local_link`).
         """
         out = {"exports": 0, "proxies": 0, "errors": 0, "forged": 0, "refused": 0}
+        link = self._link
+        out.update(link.stats() if link is not None else dict.fromkeys(LINK_STATS, 0))
         for sv in list(self._serving):
             if sv.server is not None:
                 for k, v in sv.server.stats().items():
@@ -473,11 +495,13 @@ class NetworkHub:
                         f"the network hub of {s.instance!r} (listen {', '.join(where) or '-'})",
                     )
                     serving.append(_Serving(session, trusted=False, where=list(where)))
+                self._start_link()
                 for sv in serving:
                     self._serve(sv)
             except BaseException:
                 for sv in reversed(serving):
                     self._teardown(sv)
+                self._stop_link()
                 self._remove_socket()
                 raise
             self._serving = serving
@@ -487,6 +511,30 @@ class NetworkHub:
             s.instance,
             ", ".join(self.endpoints) or "-",
         )
+
+    def _start_link(self) -> None:
+        """Start the same-machine data link (when on); without it everything goes on Zenoh."""
+        from fawkes.control import paths
+
+        s = self.settings
+        if not s.local_link:
+            return
+        try:
+            link = LocalLinkServer(
+                s.instance,
+                paths.runtime_dir(create=True),
+                max_clients=s.local_link_max_clients,
+            )
+            link.start()
+        except (NetworkError, OSError) as e:
+            _log.info("network: no same-machine link for %s: %s", s.instance, str(e))
+            return
+        self._link = link
+
+    def _stop_link(self) -> None:
+        link, self._link = self._link, None
+        if link is not None:
+            link.stop()
 
     def _open_local(self) -> _Serving:
         from fawkes.control import paths
@@ -520,7 +568,12 @@ class NetworkHub:
         read_only = s.read_only and not sv.trusted
         try:
             sv.server = BlackBoardServer(
-                sv.session, self.keys, self.app.blackboard, s.congestion, read_only=read_only
+                sv.session,
+                self.keys,
+                self.app.blackboard,
+                s.congestion,
+                read_only=read_only,
+                link=self._link,
             )
             sv.server.start()
             sv.control = self._make_control(sv, read_only)
@@ -571,6 +624,7 @@ class NetworkHub:
             self._running = False
             for sv in reversed(serving):
                 self._teardown(sv)
+            self._stop_link()
             self._remove_socket()
 
     def _remove_socket(self) -> None:

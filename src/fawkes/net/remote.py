@@ -25,6 +25,12 @@ session id (``SourceInfo``), learnt from its replies; a frame from any other ses
 ``fawkes/<instance>/bb/data/...`` sample) is dropped and counted (attribute ``forged``).
 A ``RemoteBlackBoard`` left open at interpreter exit is closed then (its threads are daemon
 threads: it never keeps a script from ending).
+
+On the serving hub's own machine (and user) the data frames come over the hub's local link, a
+Unix socket, instead of Zenoh (:mod:`fawkes.net._local_link`; about five times faster);
+everything else stays on Zenoh. :attr:`RemoteBlackBoard.data_path` says which path the data
+takes; ``local_link=False`` keeps a connection on Zenoh. If the link ends while the hub stays
+(it disconnected a reader that did not keep up), the data goes on over Zenoh.
 """
 
 from __future__ import annotations
@@ -58,9 +64,10 @@ from fawkes.interface.binding import InstanceBinding, mediator_of
 from fawkes.interface.interface import Interface
 from fawkes.interface.layout import TIMESTAMP
 from fawkes.net._errors import remote_error
+from fawkes.net._local_link import LocalLinkClient, frame_route, host_identity, route_key
 from fawkes.net._mirror import RemoteShared
 from fawkes.net._worker import Worker
-from fawkes.net.frames import decode_json, decode_message, encode_json
+from fawkes.net.frames import decode_data, decode_json, decode_message, encode_json
 from fawkes.net.keys import Keys
 from fawkes.net.session import (
     close_session,
@@ -95,6 +102,8 @@ class RemoteBlackBoard(BlackBoardCore):
         clock: The clock that stamps this side's writes and messages (default: system time).
         zenoh_options: Extra Zenoh configuration keys (TLS certificates, ...).
         zenoh_config_file: A Zenoh JSON5 configuration file to start from.
+        local_link: Take the data over the hub's local link when the hub runs on this
+            machine (False: always over Zenoh).
 
     Raises:
         NetworkError: If the instance is not reachable within ``timeout``.
@@ -109,6 +118,7 @@ class RemoteBlackBoard(BlackBoardCore):
         clock: Clock | None = None,
         zenoh_options: Mapping[str, Any] | None = None,
         zenoh_config_file: str | Path | None = None,
+        local_link: bool = True,
     ) -> None:
         if timeout <= 0:
             raise ValueError(f"timeout must be > 0 seconds, got {timeout!r}")
@@ -130,6 +140,11 @@ class RemoteBlackBoard(BlackBoardCore):
         #: Frames dropped because they did not come from the serving hub's session.
         self.forged = 0
         self._hub_zid: str | None = None
+        self._use_link = bool(local_link)
+        self._link: LocalLinkClient | None = None
+        self._link_frames = 0  # frames of links that ended
+        self._routes: dict[bytes, RemoteShared] = {}  # link frames -> mirror
+        self._data_subs: dict[str, object] = {}  # uid -> Zenoh data subscriber (no link)
         deadline = time.monotonic() + self.timeout
         cfg = zenoh_config(
             mode="client",
@@ -156,7 +171,7 @@ class RemoteBlackBoard(BlackBoardCore):
                     f"fawkes instance {instance!r} is not reachable at {endpoint}: no hub of "
                     f"that name answered within {self.timeout:g} s"
                 )
-            self._request("list", {"type": "", "id": ""})  # learns the hub's Zenoh id
+            self._connect_link()  # learns the hub's Zenoh id (and gets a local link)
             self._decls.append(
                 self._session.declare_subscriber(
                     self.keys.client_msg(self.client_id), self._hub_guard(self._on_deliver)
@@ -190,6 +205,18 @@ class RemoteBlackBoard(BlackBoardCore):
     def reconnections(self) -> int:
         """How often the connection came back after being lost."""
         return self._reconnects
+
+    @property
+    def data_path(self) -> str:
+        """``"local"`` while data frames come over the hub's local link, else ``"zenoh"``."""
+        link = self._link
+        return "local" if link is not None and link.is_alive() else "zenoh"
+
+    @property
+    def local_frames(self) -> int:
+        """How many data frames came over local links so far."""
+        link = self._link
+        return self._link_frames + (link.frames if link is not None else 0)
 
     def wait_alive(self, timeout: float) -> bool:
         """Wait until the serving instance is reachable (and re-opening is done)."""
@@ -225,7 +252,10 @@ class RemoteBlackBoard(BlackBoardCore):
             for i in m.instances():
                 self._drop(m, i)
             m.undeclare()
+        self._close_link()
         undeclare(*self._decls, self._obs_sub, *self._writer_tokens.values(), self._token)
+        undeclare(*self._data_subs.values())
+        self._data_subs.clear()
         self._writer_tokens.clear()
         self._alive.clear()
         self._worker.stop()
@@ -313,6 +343,11 @@ class RemoteBlackBoard(BlackBoardCore):
         with self._ops:
             if self._closed or not self._present or self._alive.is_set():
                 return
+            if self._use_link and self._link is None:
+                try:
+                    self._connect_link()
+                except FawkesError as e:
+                    _log.debug("network: no local link after reconnecting: %s", str(e))
             with self._lock:
                 mirrors = list(self._mirrors.values())
             for m in mirrors:
@@ -348,6 +383,87 @@ class RemoteBlackBoard(BlackBoardCore):
             m.set_state(int(reply["seq"]), reply["state"])
             InstanceBinding.of(iface).restore(serial, m.mem_serial)
         _log.debug("network: re-opened %s (serial %s -> %s)", iface.uid(), old, serial)
+
+    # ================================================================== local link
+
+    def _connect_link(self) -> None:
+        """Ask the hub (``list``) for a local link and use it if offered; else stay on Zenoh.
+
+        The reply also tells the hub's Zenoh session id. With a link, the Zenoh data
+        subscriptions of the mirrors are undeclared (after a reconnection: the hub was away,
+        nothing is in flight).
+        """
+        doc: dict[str, Any] = {"type": "", "id": ""}
+        if self._use_link:
+            doc["link"] = {"host": host_identity(), "client": self.client_id, "zid": self.zid}
+        offer = self._request("list", doc).get("link")
+        if not isinstance(offer, dict):
+            return
+        try:
+            link = LocalLinkClient(
+                offer,
+                f"fawkes-net-link-{self.instance}",
+                self._on_link_frame,
+                self._on_link_lost,
+                timeout=min(self.timeout, 2.0),
+            )
+        except NetworkError as e:
+            _log.debug("network: no local link to %s (data over Zenoh): %s", self.instance, e)
+            return
+        with self._lock:
+            self._link = link
+            subs = list(self._data_subs.items())
+            self._data_subs.clear()
+            for uid, sub in subs:
+                m = self._mirrors.get(uid)
+                if m is not None:
+                    m.subs = [x for x in m.subs if x is not sub]
+        undeclare(*(sub for _, sub in subs))
+        _log.debug("network: data of %s over the local link %s", self.instance, link.path)
+
+    def _close_link(self) -> None:
+        link, self._link = self._link, None
+        if link is not None:
+            link.close()
+            self._link_frames += link.frames
+
+    def _on_link_lost(self) -> None:
+        """The link ended under us (link thread): declare the Zenoh data subscriptions."""
+        with self._lock:
+            link, self._link = self._link, None
+            if link is None:
+                return
+            self._link_frames += link.frames
+            if self._closed:
+                return
+            for m in self._mirrors.values():
+                self._subscribe_data(m)
+
+    def _subscribe_data(self, m: RemoteShared) -> None:
+        """The Zenoh data subscription of ``m`` (caller holds the lock)."""
+        if m.uid in self._data_subs:
+            return
+        sub = self._session.declare_subscriber(
+            self.keys.iface("data", m.type_name, m.id), self._hub_guard(self._data_cb(m))
+        )
+        self._data_subs[m.uid] = sub
+        m.subs.append(sub)
+
+    def _on_link_frame(self, frame: bytes) -> None:
+        try:
+            route = frame_route(frame)
+            m = self._routes.get(route) if route is not None else None
+            if m is None:
+                f = decode_data(frame)  # a malformed frame raises with a precise message
+                _log.debug("network: local link frame for %s::%s, not open here", f.type_name, f.id)
+                return
+            m.on_payload(frame)
+        except NetworkError as e:
+            self.errors += 1
+            _log.error("network: rejected a local link frame from %s: %s", self.instance, str(e))
+        except Exception:  # noqa: BLE001 - link thread boundary: logged and counted
+            self.errors += 1
+            _log.exception("network: handling a local link frame from %s failed", self.instance)
 
     # ================================================================== requests
 
@@ -430,12 +546,12 @@ class RemoteBlackBoard(BlackBoardCore):
             s, k = self._session, self.keys
             m.subs = [
                 s.declare_subscriber(
-                    k.iface("data", m.type_name, ident), self._hub_guard(self._data_cb(m))
-                ),
-                s.declare_subscriber(
                     k.iface("event", m.type_name, ident), self._hub_guard(self._event_cb(m))
                 ),
             ]
+            self._routes[route_key(m.type_name, ident)] = m
+            if self._link is None:
+                self._subscribe_data(m)
             m.msg_pub = s.declare_publisher(
                 k.iface("msg", m.type_name, ident),
                 congestion_control=zenoh.CongestionControl.BLOCK,
@@ -474,7 +590,8 @@ class RemoteBlackBoard(BlackBoardCore):
                 raise
             with self._lock:
                 m.mem_serial = int(reply["mem_serial"])
-                self._take_data(m, reply, force=new)
+                # Over the link a frame may overtake the reply: keep the newer block then.
+                self._take_data(m, reply, force=new and self._link is None)
                 m.set_state(int(reply["seq"]), reply["state"])
                 iface = cls()
                 InstanceBinding.open(
@@ -527,6 +644,8 @@ class RemoteBlackBoard(BlackBoardCore):
         with self._lock:
             if self._mirrors.get(m.uid) is m and not m.instances():
                 del self._mirrors[m.uid]
+                self._routes.pop(route_key(m.type_name, m.id), None)
+                self._data_subs.pop(m.uid, None)
                 m.undeclare()
 
     def _close_instance(self, iface: Interface) -> None:
