@@ -13,6 +13,10 @@ processes), so one-way latencies are measured directly.
   size (the data frame's size) from the child's session to a raw subscriber here. Subject and
   baseline alternate sample by sample, paced so nothing queues. p50 of each, ratio = p50 /
   raw p50.
+- ``P7local`` — the same, connected to the hub's local endpoint (its Unix socket): the data
+  frames come over the same-machine link (``fawkes.net._local_link``), chosen automatically.
+  Baseline: the raw put on the hub's local Zenoh session (the Unix socket). P7, P8 and P9
+  keep measuring the Zenoh path (``local_link=False``).
 - ``P8`` — remote message round trip: here a remote reader enqueues ``SetTestIntMessage``;
   the child's writer thread (woken by a message listener) pops it, sets ``test_int`` and
   writes; here a data listener sees the value. Baseline: a raw Zenoh ping-pong with the child
@@ -223,15 +227,16 @@ class _Pair:
         first = self.wait_answer(20.0)
         self.frame = int(first["frame"])
         self.local = local
-        if local:  # the hub's owner-only Unix socket, Zenoh shared memory enabled
+        if local:  # the hub's owner-only Unix socket: data over the same-machine link
             self.bb = RemoteBlackBoard(
-                local_endpoint(INSTANCE, Path(self.runtime) / "fawkes"),
-                INSTANCE,
-                timeout=10.0,
-                zenoh_options={"transport/shared_memory/enabled": True},
+                local_endpoint(INSTANCE, Path(self.runtime) / "fawkes"), INSTANCE, timeout=10.0
             )
-        else:
-            self.bb = RemoteBlackBoard(f"tcp/127.0.0.1:{port}", INSTANCE, timeout=10.0)
+            if self.bb.data_path != "local":
+                raise RuntimeError("P7local: the remote blackboard got no same-machine link")
+        else:  # P7, P8, P9 measure the Zenoh path: no same-machine link
+            self.bb = RemoteBlackBoard(
+                f"tcp/127.0.0.1:{port}", INSTANCE, timeout=10.0, local_link=False
+            )
 
     def _read(self) -> None:
         assert self.proc.stdout is not None
@@ -308,7 +313,9 @@ def _p7(ctx: Context) -> Measurement:
 
 
 def _p7local(ctx: Context) -> Measurement:
-    return _one_way(ctx, _pair(ctx, local=True), "same machine: Unix socket, Zenoh SHM on; ")
+    return _one_way(
+        ctx, _pair(ctx, local=True), "same machine: the local link; baseline over the Unix socket: "
+    )
 
 
 def _one_way(ctx: Context, pair: _Pair, what: str = "") -> Measurement:
@@ -500,7 +507,7 @@ BENCHMARKS = [
     ),
     Benchmark(
         "P7local",
-        "remote update between two processes on one machine (local socket)",
+        "remote update between two processes on one machine (same-machine link)",
         "us",
         Target(max_value=60.0, max_p99=400.0),
         _p7local,

@@ -49,16 +49,25 @@ def uid_id(prefix: str = "R") -> str:
     return f"{prefix}{next(_ids)}"
 
 
+@pytest.fixture(scope="module", params=["link", "zenoh"])
+def data_path(request: pytest.FixtureRequest) -> str:
+    """Every test runs with data over the same-machine link and over Zenoh."""
+    return str(request.param)
+
+
 @pytest.fixture(scope="module")
-def server() -> Iterator[tuple[Application, int]]:
-    app, port = served_app("remotetest")
+def server(data_path: str) -> Iterator[tuple[Application, int]]:
+    app, port = served_app("remotetest")  # one per path: the rounds do not share state
     yield app, port
     app.stop()
 
 
 @pytest.fixture(scope="module")
-def rbb(server: tuple[Application, int]) -> Iterator[RemoteBlackBoard]:
-    with RemoteBlackBoard(endpoint(server[1]), "remotetest", timeout=3.0) as bb:
+def rbb(server: tuple[Application, int], data_path: str) -> Iterator[RemoteBlackBoard]:
+    """The client, with data over the same-machine link or over Zenoh."""
+    link = data_path == "link"
+    with RemoteBlackBoard(endpoint(server[1]), "remotetest", timeout=3.0, local_link=link) as bb:
+        assert bb.data_path == ("local" if link else "zenoh")
         yield bb
 
 
@@ -514,9 +523,11 @@ def test_statistics_count_this_sides_instances(rbb: RemoteBlackBoard) -> None:
 # ====================================================================== validity
 
 
-def test_instances_become_invalid_and_are_reopened(server: tuple[Application, int]) -> None:
+def test_instances_become_invalid_and_are_reopened(
+    server: tuple[Application, int], data_path: str
+) -> None:
     app, port = server
-    bb = RemoteBlackBoard(endpoint(port), "remotetest", timeout=2.0)
+    bb = RemoteBlackBoard(endpoint(port), "remotetest", timeout=2.0, local_link=data_path == "link")
     try:
         ident = uid_id()
         w = app.blackboard.open_for_writing(TI, ident, owner="w")
@@ -543,6 +554,7 @@ def test_instances_become_invalid_and_are_reopened(server: tuple[Application, in
         w.test_int = 9
         w.write()
         assert wait_until(lambda: (r.read(), r.test_int)[1] == 9)
+        assert bb.data_path == ("local" if data_path == "link" else "zenoh")  # a new link
         # The remote writer's last data was published again on re-opening.
         lr = app.blackboard.open_for_reading(TI, rw.id())
         assert lr.test_int == 42 and lr.writer() == "rw"
@@ -552,9 +564,11 @@ def test_instances_become_invalid_and_are_reopened(server: tuple[Application, in
         bb.close()
 
 
-def test_closing_while_down_is_not_reopened(server: tuple[Application, int]) -> None:
+def test_closing_while_down_is_not_reopened(
+    server: tuple[Application, int], data_path: str
+) -> None:
     app, port = server
-    bb = RemoteBlackBoard(endpoint(port), "remotetest", timeout=2.0)
+    bb = RemoteBlackBoard(endpoint(port), "remotetest", timeout=2.0, local_link=data_path == "link")
     try:
         ident = uid_id()
         r = bb.open_for_reading(TI, ident)

@@ -68,6 +68,7 @@ __all__ = [
     "LinkOwner",
     "LocalLinkClient",
     "LocalLinkServer",
+    "PayloadReceiver",
     "frame_route",
     "host_identity",
     "route_key",
@@ -145,6 +146,13 @@ def _peer_uid(sock: socket.socket) -> int | None:
         return None
     _, uid, _ = _PEERCRED.unpack(sock.getsockopt(socket.SOL_SOCKET, opt, _PEERCRED.size))
     return int(uid)
+
+
+class PayloadReceiver(Protocol):
+    """What a :class:`LocalLinkClient` hands a routed data frame to (a remote mirror)."""
+
+    def on_payload(self, buf: bytes) -> None:
+        """Check and apply one data frame (raises NetworkError for a bad one)."""
 
 
 class LinkOwner(Protocol):
@@ -638,7 +646,10 @@ class LocalLinkClient:
     Args:
         offer: The ``link`` entry of the hub's reply (path, token, host).
         name: The reader thread's name.
-        on_frame: Called with every data frame, in the reader thread.
+        routes: The receivers by :func:`route_key` (read live: the owner adds and removes
+            entries); a frame with a route there goes to its ``on_payload``.
+        on_frame: Called, in the reader thread, with every other frame (no route) and with
+            a frame whose ``on_payload`` raised (and the exception).
         on_lost: Called once if the link ends while not being closed (the hub went away,
             or disconnected this client), in the reader thread.
         timeout: Bound of connecting and of waiting for the acknowledgement, seconds.
@@ -652,7 +663,8 @@ class LocalLinkClient:
         self,
         offer: Mapping[str, object],
         name: str,
-        on_frame: Callable[[bytes], None],
+        routes: Mapping[bytes, PayloadReceiver],
+        on_frame: Callable[[bytes, Exception | None], None],
         on_lost: Callable[[], None],
         timeout: float = _HELLO_TIMEOUT,
     ) -> None:
@@ -661,6 +673,7 @@ class LocalLinkClient:
             raise NetworkError("the hub's local link offer is not for this machine")
         self.path = path
         self.frames = 0
+        self._routes = routes
         self._on_frame = on_frame
         self._on_lost = on_lost
         self._closing = False
@@ -727,6 +740,7 @@ class LocalLinkClient:
         start = 0
         unpack = _LEN.unpack_from
         on_frame = self._on_frame
+        route = self._routes.get
         head = _LEN.size
         try:
             while True:
@@ -754,7 +768,19 @@ class LocalLinkClient:
                     frame = bytes(view[start + head : stop])
                     start = stop
                     self.frames += 1
-                    on_frame(frame)
+                    # frame_route() inlined: this is the receiving hot path
+                    r = (
+                        route(frame[5:7] + frame[_HEAD : _HEAD + frame[5] + frame[6]])
+                        if size >= _HEAD
+                        else None
+                    )
+                    if r is None:
+                        on_frame(frame, None)
+                        continue
+                    try:
+                        r.on_payload(frame)
+                    except Exception as e:  # noqa: BLE001 - handed to the owner: logged, counted
+                        on_frame(frame, e)
                 if start == end:
                     start = end = 0
         except NetworkError as e:

@@ -64,7 +64,7 @@ from fawkes.interface.binding import InstanceBinding, mediator_of
 from fawkes.interface.interface import Interface
 from fawkes.interface.layout import TIMESTAMP
 from fawkes.net._errors import remote_error
-from fawkes.net._local_link import LocalLinkClient, frame_route, host_identity, route_key
+from fawkes.net._local_link import LocalLinkClient, host_identity, route_key
 from fawkes.net._mirror import RemoteShared
 from fawkes.net._worker import Worker
 from fawkes.net.frames import decode_data, decode_json, decode_message, encode_json
@@ -403,6 +403,7 @@ class RemoteBlackBoard(BlackBoardCore):
             link = LocalLinkClient(
                 offer,
                 f"fawkes-net-link-{self.instance}",
+                self._routes,
                 self._on_link_frame,
                 self._on_link_lost,
                 timeout=min(self.timeout, 2.0),
@@ -449,15 +450,13 @@ class RemoteBlackBoard(BlackBoardCore):
         self._data_subs[m.uid] = sub
         m.subs.append(sub)
 
-    def _on_link_frame(self, frame: bytes) -> None:
+    def _on_link_frame(self, frame: bytes, error: Exception | None) -> None:
+        """A link frame for no open interface, or one its mirror rejected (``error``)."""
         try:
-            route = frame_route(frame)
-            m = self._routes.get(route) if route is not None else None
-            if m is None:
-                f = decode_data(frame)  # a malformed frame raises with a precise message
-                _log.debug("network: local link frame for %s::%s, not open here", f.type_name, f.id)
-                return
-            m.on_payload(frame)
+            if error is not None:
+                raise error
+            f = decode_data(frame)  # a malformed frame raises with a precise message
+            _log.debug("network: local link frame for %s::%s, not open here", f.type_name, f.id)
         except NetworkError as e:
             self.errors += 1
             _log.error("network: rejected a local link frame from %s: %s", self.instance, str(e))
