@@ -15,8 +15,10 @@ processes), so one-way latencies are measured directly.
   raw p50.
 - ``P7local`` — the same, connected to the hub's local endpoint (its Unix socket): the data
   frames come over the same-machine link (``fawkes.net._local_link``), chosen automatically.
-  Baseline: the raw put on the hub's local Zenoh session (the Unix socket). P7, P8 and P9
-  keep measuring the Zenoh path (``local_link=False``).
+  Baseline: the raw put on the hub's local Zenoh session (the Unix socket). Extra
+  ``unix_p50``/``unix_p99``: the floor, frame-sized records over a plain Unix socket between
+  the same two processes, paced the same. P7, P8 and P9 keep measuring the Zenoh path
+  (``local_link=False``).
 - ``P8`` — remote message round trip: here a remote reader enqueues ``SetTestIntMessage``;
   the child's writer thread (woken by a message listener) pops it, sets ``test_int`` and
   writes; here a data listener sees the value. Baseline: a raw Zenoh ping-pong with the child
@@ -161,6 +163,14 @@ def serve(port: int) -> None:
                 _T0.pack_into(raw, 0, _perf())
                 raw_pub.put(bytes(raw))
                 time.sleep(gap)
+        elif cmd == "unix":  # unix N GAP PATH: the floor, a plain Unix socket to the parent
+            gap = float(words[2])
+            with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
+                s.connect(words[3])
+                for _ in range(n):
+                    _T0.pack_into(raw, 0, _perf())
+                    s.sendall(raw)
+                    time.sleep(2 * gap)
         elif cmd == "p9":
             t0 = _perf()
             for i in range(n):
@@ -313,9 +323,50 @@ def _p7(ctx: Context) -> Measurement:
 
 
 def _p7local(ctx: Context) -> Measurement:
-    return _one_way(
-        ctx, _pair(ctx, local=True), "same machine: the local link; baseline over the Unix socket: "
-    )
+    pair = _pair(ctx, local=True)
+    m = _one_way(ctx, pair, "same machine: the local link; baseline over the Unix socket: ")
+    floor = _unix_floor(ctx, pair)  # what a plain Unix socket between the two costs
+    m.extra["unix_p50"] = round(statistics.median(floor), 1)
+    m.extra["unix_p99"] = round(percentile(floor, 99), 1)
+    return m
+
+
+def _unix_floor(ctx: Context, pair: _Pair) -> list[float]:
+    """One-way latencies of frame-sized records over a plain Unix socket, child -> here,
+    paced like P7's updates (the floor under the same-machine link)."""
+    path = os.path.join(pair.runtime, "floor.sock")
+    size = pair.frame
+    lat: list[float] = []
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as listener:
+        listener.bind(path)
+        listener.listen(1)
+        listener.settimeout(30.0)
+        box: dict[str, socket.socket] = {}
+
+        def receive() -> None:
+            conn, _ = listener.accept()
+            box["conn"] = conn
+            buf = bytearray(size * 64)
+            view = memoryview(buf)
+            have = 0
+            while True:
+                got = conn.recv_into(view[have:])
+                t1 = _perf()
+                if not got:
+                    return
+                have += got
+                while have >= size:  # paced: one record per recv but split if not
+                    lat.append((t1 - _T0.unpack_from(buf, 0)[0]) * 1e6)
+                    buf[: have - size] = buf[size:have]
+                    have -= size
+
+        t = threading.Thread(target=receive, daemon=True)
+        t.start()
+        pair.command("unix", ctx.scale(1000, 20), 0.0005, path)
+        t.join(10.0)
+        if "conn" in box:
+            box["conn"].close()
+    return lat
 
 
 def _one_way(ctx: Context, pair: _Pair, what: str = "") -> Measurement:

@@ -171,6 +171,7 @@ def test_only_frames_of_interfaces_the_client_opened(server: tuple[Application, 
         wt.close()
 
 
+@pytest.mark.multiprocess
 def test_two_processes_use_the_link() -> None:
     """A served instance in another process: its data reaches this one over the link."""
     port = free_port()
