@@ -12,9 +12,12 @@ import itertools
 import json
 import logging
 import os
+import re
 import socket
 import stat
 import struct
+import subprocess
+import sys
 import threading
 import time
 import uuid
@@ -40,7 +43,15 @@ from fawkes.net._local_link import (
 )
 from fawkes.net.frames import ZERO_SERIAL, encode_data
 
-from ._support import Instance, endpoint, free_port, network_config, served_app, wait_until
+from ._support import (
+    REPO,
+    Instance,
+    endpoint,
+    free_port,
+    network_config,
+    served_app,
+    wait_until,
+)
 
 _ids = itertools.count(1)
 _LEN = struct.Struct("<I")
@@ -185,6 +196,25 @@ def test_two_processes_use_the_link() -> None:
             assert bb.local_frames >= 1
     finally:
         inst.stop()
+
+
+@pytest.mark.multiprocess
+def test_fawkes_stats_shows_the_same_machine_links(server: tuple[Application, int]) -> None:
+    _, port = server
+    with RemoteBlackBoard(endpoint(port), "linktest", timeout=3.0) as bb:
+        assert bb.data_path == "local"
+        r = subprocess.run(
+            [sys.executable, "-m", "fawkes.cli.main", "stats", "-r", "local/linktest"],
+            capture_output=True,
+            text=True,
+            timeout=40,
+            env=dict(os.environ, PYTHONPATH=str(REPO / "src")),
+            check=False,
+        )
+    assert r.returncode == 0, r.stderr
+    m = re.search(r"bad inputs, (\d+) same-machine links", r.stdout)
+    assert m, r.stdout
+    assert int(m.group(1)) >= 1
 
 
 # ====================================================================== the same results

@@ -146,7 +146,8 @@ def _stats(args: argparse.Namespace) -> int:
             Text(
                 f"network: {net.get('proxies', 0)} remote instances, "
                 f"{net.get('forged', 0)} forged frames dropped, "
-                f"{net.get('refused', 0)} requests refused, {net.get('errors', 0)} bad inputs"
+                f"{net.get('refused', 0)} requests refused, {net.get('errors', 0)} bad inputs, "
+                f"{net.get('local_clients', 0)} same-machine links"
             )
         )
     return 0
