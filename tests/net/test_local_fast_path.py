@@ -29,7 +29,7 @@ import pytest
 
 from fawkes.app import Application
 from fawkes.blackboard import BlackBoardInterfaceListener
-from fawkes.errors import ConfigError
+from fawkes.errors import ConfigError, NetworkError
 from fawkes.interfaces import Laser1080Interface, Position3DInterface
 from fawkes.interfaces import TestInterface as TI
 from fawkes.net import NetworkSettings, RemoteBlackBoard, local_endpoint
@@ -37,6 +37,7 @@ from fawkes.net._local_link import (
     LINK_STATS,
     LINK_SUFFIX,
     LinkConnection,
+    LocalLinkClient,
     LocalLinkServer,
     host_identity,
     route_key,
@@ -471,6 +472,38 @@ def test_socket_is_owner_only_and_removed_on_stop(link_server: LocalLinkServer) 
     link_server.stop()
     assert not link_server.path.exists()
     assert not link_threads("unit")
+
+
+def test_stale_link_sockets_of_a_killed_hub_are_removed() -> None:
+    d = Path(os.environ["XDG_RUNTIME_DIR"]) / f"lk{next(_ids)}"
+    d.mkdir(mode=0o700)
+    stale, other = d / f"unit.dead0001{LINK_SUFFIX}", d / f"other.dead0002{LINK_SUFFIX}"
+    for p in (stale, other):  # bound, then closed without unlinking: what kill -9 leaves
+        s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        s.bind(str(p))
+        s.close()
+    srv = LocalLinkServer("unit", d)
+    srv.start()
+    try:
+        assert not stale.exists()
+        assert other.exists()  # another instance's: not this hub's to judge by name
+        assert srv.path.exists()
+    finally:
+        srv.stop()
+        other.unlink()
+        d.rmdir()
+
+
+def test_an_offer_is_taken_only_for_a_link_socket_of_this_user(tmp_path: Path) -> None:
+    tmp_path.chmod(0o755)  # others may enter: not a private directory
+    for path in ("/tmp/x.sock", "relative.link", str(tmp_path / "x.link")):
+        offer = {"path": path, "token": "0" * 32, "host": host_identity()}
+        with pytest.raises(NetworkError) as e:
+            LocalLinkClient(offer, "t", {}, lambda f, err: None, lambda: None, timeout=1.0)
+        assert "Traceback" not in str(e.value) and path in str(e.value)
+    offer = {"path": "/tmp/y.link", "token": "0" * 32, "host": "elsewhere"}
+    with pytest.raises(NetworkError, match="not for this machine"):
+        LocalLinkClient(offer, "t", {}, lambda f, err: None, lambda: None)
 
 
 def test_hub_stop_removes_the_socket_and_its_thread() -> None:

@@ -16,13 +16,14 @@ How a connection gets its link:
 2. A hub whose own identity is ``H`` answers with the socket's path and a one-time token
    (:meth:`LocalLinkServer.offer`), bound to that client id and its Zenoh session id. The
    reply travels to the querier only.
-3. The remote blackboard connects, checks that the peer runs as its own user
-   (``SO_PEERCRED``), sends the token, and waits for the hub's acknowledgement naming the
-   hub's Zenoh session id. From then on the hub sends every data frame of every interface
-   that client has open (as reader or writer, through the Zenoh session that owns the token)
-   over the link, and the remote blackboard declares no Zenoh data subscription: nothing is
-   delivered twice. Anything that fails on the way (no offer, an old hub, another machine,
-   a refused or missing socket) leaves the connection on Zenoh, silently (debug log).
+3. The remote blackboard checks that the socket is a ``.link`` socket in a directory only its
+   user can enter, connects, checks that the peer runs as its own user (``SO_PEERCRED``),
+   sends the token, and waits for the hub's acknowledgement. From then on the hub sends
+   every data frame of every interface that client has open (as reader or writer, through
+   the Zenoh session that owns the token) over the link, and the remote blackboard declares
+   no Zenoh data subscription: nothing is delivered twice. Anything that fails on the way
+   (no offer, an old hub, another machine, a refused or missing socket) leaves the
+   connection on Zenoh, silently (debug log).
 
 Record format on the socket (both ways): a little-endian ``uint32`` length, then the record.
 The hello and the acknowledgement are compact JSON; every later record is a data frame of
@@ -49,6 +50,7 @@ import os
 import secrets
 import selectors
 import socket
+import stat
 import struct
 import threading
 import time
@@ -148,6 +150,23 @@ def _peer_uid(sock: socket.socket) -> int | None:
     return int(uid)
 
 
+def _check_socket_path(path: str) -> None:
+    """Refuse an offered path that is not a ``.link`` socket in a directory of this user only.
+
+    So a hub's answer can only point a client at a link socket of its own user, never at
+    some other socket of the machine.
+    """
+    p = Path(path)
+    if not p.is_absolute() or not p.name.endswith(LINK_SUFFIX):
+        raise NetworkError(f"the offered local link {path!r} is not a link socket")
+    try:
+        st = os.lstat(p.parent)
+    except OSError as e:
+        raise NetworkError(f"cannot use the local link {path}: {e.strerror}") from None
+    if not stat.S_ISDIR(st.st_mode) or st.st_uid != os.getuid() or st.st_mode & 0o077:
+        raise NetworkError(f"the local link {path} is not in a directory of this user only")
+
+
 class PayloadReceiver(Protocol):
     """What a :class:`LocalLinkClient` hands a routed data frame to (a remote mirror)."""
 
@@ -201,7 +220,7 @@ class LinkConnection:
         self.zid = zid
         self.lock = threading.Lock()
         self.head: memoryview | None = None  # the unsent rest of a record already started
-        self.backlog: dict[bytes, bytes] = {}  # route -> newest frame, in first-queued order
+        self.backlog: dict[bytes, bytes] = {}  # route -> its newest frame, oldest route first
         self.backlog_bytes = 0
         self.closed = False
         self.frames = 0
@@ -234,7 +253,7 @@ class LinkConnection:
         if old is not None:
             self.coalesced += 1
             self.backlog_bytes -= len(old)
-            if old[4] & FLAG_CHANGED and not frame[4] & FLAG_CHANGED:
+            if len(old) > 4 < len(frame) and old[4] & FLAG_CHANGED and not frame[4] & FLAG_CHANGED:
                 b = bytearray(frame)
                 b[4] |= FLAG_CHANGED  # the dropped update changed the values: say so
                 frame = bytes(b)
@@ -340,6 +359,7 @@ class LocalLinkServer:
         path = os.fsencode(self.path)
         if len(path) > 107:
             raise NetworkError(f"local link socket path {str(self.path)!r} is too long")
+        self._remove_stale()
         listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
         try:
             old = os.umask(0o177)
@@ -366,6 +386,22 @@ class LocalLinkServer:
         self._sel.register(self._wake_r, selectors.EVENT_READ, self._wake_r)
         self._service = Service(f"fawkes-net-link-{self.instance}", self._run, wake=self._wake)
         self._service.start()
+
+    def _remove_stale(self) -> None:
+        """Remove link sockets of this instance name that nobody serves (a killed hub's)."""
+        for p in self.path.parent.glob(f"{self.instance}.*{LINK_SUFFIX}"):
+            probe = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+            try:
+                probe.settimeout(0.2)
+                probe.connect(os.fsencode(p))
+            except (ConnectionRefusedError, FileNotFoundError):
+                with contextlib.suppress(OSError):
+                    os.unlink(p)
+                    _log.debug("network: removed the stale local link socket %s", p)
+            except OSError:
+                pass  # served (or not ours to judge): left alone
+            finally:
+                probe.close()
 
     def stop(self) -> None:
         """Close every link, stop the thread, remove the socket file; idempotent."""
@@ -671,6 +707,7 @@ class LocalLinkClient:
         path, token, host = offer.get("path"), offer.get("token"), offer.get("host")
         if not isinstance(path, str) or not isinstance(token, str) or host != host_identity():
             raise NetworkError("the hub's local link offer is not for this machine")
+        _check_socket_path(path)
         self.path = path
         self.frames = 0
         self._routes = routes
