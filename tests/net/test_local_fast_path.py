@@ -550,6 +550,18 @@ def test_garbage_hello_is_refused(link_server: LocalLinkServer) -> None:
     assert wait_until(lambda: link_server.stats()["local_refused"] == 1)
 
 
+def test_a_connection_that_says_no_hello_is_closed(link_server: LocalLinkServer) -> None:
+    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    s.settimeout(10.0)
+    s.connect(str(link_server.path))
+    try:
+        refusal = s.recv(4096)  # after the hello deadline (2 s): the refusal, then the end
+        assert b"no hello" in refusal
+        assert wait_until(lambda: link_server.stats()["local_refused"] == 1)
+    finally:
+        s.close()
+
+
 def test_a_reader_that_never_reads_is_disconnected_past_its_backlog(
     link_server: LocalLinkServer, caplog: pytest.LogCaptureFixture
 ) -> None:

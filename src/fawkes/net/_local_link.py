@@ -494,7 +494,8 @@ class LocalLinkServer:
         assert sel is not None and service is not None
         hellos: dict[socket.socket, _Hello] = {}
         while not service.stopping:
-            for key, mask in sel.select(0.25):
+            # Idle: sleep until a connection, a wake-up or stop (hello deadlines need a tick).
+            for key, mask in sel.select(0.25 if hellos else None):
                 obj = key.data
                 if obj is self._listener:
                     self._accept(sel, hellos)
