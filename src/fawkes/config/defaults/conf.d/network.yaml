@@ -19,6 +19,12 @@ fawkes:
     # Make the TCP (non-local) data plane read-only: remote writers and messages refused
     read_only: false
 
+    # Remote blackboards on this machine (same user) get their interface data over an
+    # owner-only Unix socket instead of Zenoh (<runtime dir>/<instance>.<random>.link, about
+    # five times faster; docs/network.md "Same-machine link"); at most this many at a time
+    local_link: true
+    local_link_max_clients: 32
+
     # Credentials for network endpoints (see docs/security.md), e.g.
     # auth:
     #   dictionary_file: /etc/fawkes/zenoh-users.txt   # "user:password" lines: peers log in
