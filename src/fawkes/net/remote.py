@@ -437,8 +437,11 @@ class RemoteBlackBoard(BlackBoardCore):
             self._link_frames += link.frames
             if self._closed:
                 return
-            for m in self._mirrors.values():
-                self._subscribe_data(m)
+            try:
+                for m in self._mirrors.values():
+                    self._subscribe_data(m)
+            except zenoh.ZError as e:  # the session is going away too
+                _log.debug("network: no Zenoh data subscription: %s", zenoh_message(e))
 
     def _subscribe_data(self, m: RemoteShared) -> None:
         """The Zenoh data subscription of ``m`` (caller holds the lock)."""
