@@ -8,11 +8,13 @@ immutable tuples, so ``write()`` reads them without taking another lock.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from fawkes.blackboard.notifier import ListenerEntries
 from fawkes.interface.binding import InstanceBinding
+from fawkes.interface.layout import TIMESTAMP
 
 if TYPE_CHECKING:
     from fawkes.blackboard.core import Block, MessageManager
@@ -22,6 +24,9 @@ if TYPE_CHECKING:
     from fawkes.interface.message import Message
 
 __all__ = ["SharedInterface"]
+
+_time_ns = time.time_ns
+_pack_ts = TIMESTAMP.pack_into
 
 
 class SharedInterface(ListenerEntries):
@@ -87,19 +92,41 @@ class SharedInterface(ListenerEntries):
         self.fire_data(changed)
 
     def transmit(self, iface: Interface, msg: Message) -> int:
-        """Enqueue ``msg`` from the reader ``iface``: checks, id, listeners (veto), queue."""
-        mm = self.messages
+        """Enqueue ``msg`` from the reader ``iface``: checks, id, listeners (veto), queue.
+
+        ``MessageManager.stamp`` and ``mark_enqueued`` inlined (the hot path of
+        ``msgq_enqueue``, SPEC §23 P3); the writer's queue lock is the only lock taken: a
+        writer closing meanwhile has closed its queue, and ``deliver`` refuses the message.
+        """
         if type(msg)._interface_cls is not self.cls or msg._enqueued:
-            mm.check(self.cls, self.uid, msg)  # raises: wrong type or queued already
+            self.messages.check(self.cls, self.uid, msg)  # raises: wrong type or queued already
         wb = self.writer_binding
         if wb is None:
-            raise mm.no_writer(self.uid, msg)
-        msgid = mm.stamp(iface, msg)
-        if self.msg_listeners and not mm.dispatch(self.msg_listeners, msg):
+            raise self.messages.no_writer(self.uid, msg)
+        b = iface._binding
+        if b is None:
+            b = InstanceBinding.of(iface)  # raises: not open
+        msgid = b.msgid = b.msgid + 1
+        source = self.clock.source
+        if source is None:
+            ns = _time_ns()
+            sec = ns // 1_000_000_000
+            usec = (ns // 1000) % 1_000_000
+        else:
+            t = source.get_time()
+            sec = t.sec
+            usec = t.usec
+        serial = iface._serial
+        msg._id = msgid
+        msg._enqueued = True
+        msg._sender_id = serial
+        msg._source_id = serial
+        _pack_ts(msg._data, 0, sec, usec)
+        listeners = self.msg_listeners
+        if listeners and not self.messages.dispatch(listeners, msg):
             return msgid
-        with self.lock:  # close() clears the writer under this lock: no message is lost
-            if self.writer_binding is not wb or not wb.deliver(msg):
-                raise mm.no_writer(self.uid, msg, closed=True)
+        if not wb.deliver(msg):
+            raise self.messages.no_writer(self.uid, msg, closed=True)
         return msgid
 
     def close_instance(self, iface: Interface) -> None:

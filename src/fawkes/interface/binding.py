@@ -13,16 +13,19 @@ only through the instance's binding, and nothing else changes it at all. The rul
    was opened again there — with a new serial. An ``INVALID`` instance raises
    ``InterfaceInvalidError`` on ``read()``/``write()``/``msgq_enqueue()``.
 3. ``OPEN``/``INVALID`` → ``CLOSED`` (:meth:`close`) once, final: the writer's pending
-   messages are dropped, the queue goes away, the binding lets go of the instance.
+   messages are dropped, the queue is closed (a message delivered afterwards is refused)
+   and goes away, the binding lets go of the instance.
 4. Message ids: the binding's counter numbers the messages an instance sends, from 1; only
-   the blackboard's message manager advances it (:meth:`next_msgid`, inlined on its hot
-   path), and a relay that must keep another sender's id uses :func:`forward_message`.
-5. Messages reach a writer only through :meth:`deliver` (which drops them unless the writer
-   is ``OPEN``).
+   the blackboard's message path advances it (:meth:`next_msgid`, inlined in
+   ``MessageManager.stamp`` and in the local blackboard's ``transmit``), and a relay that
+   must keep another sender's id uses :func:`forward_message`.
+5. Messages reach a writer only through :meth:`deliver` (which refuses them unless the
+   writer is ``OPEN`` and its queue is not closed).
 
 The module's functions are the message-side half of the same rule: the blackboard stamps a
 message it enqueues (:func:`mark_enqueued`) and a relay copies where a message came from
-(:func:`mark_relayed`); nothing else sets a message's id, sender, source or hops.
+(:func:`mark_relayed`); nothing else sets a message's id, sender, source or hops (the local
+blackboard's ``transmit`` inlines :func:`mark_enqueued` on its hot path).
 """
 
 from __future__ import annotations
@@ -174,7 +177,7 @@ class InstanceBinding:
             return
         iface._life = _INVALID
         if drop_queue and iface._msgq is not None:
-            iface._msgq.flush()
+            iface._msgq.close()
             iface._msgq = None
 
     def restore(self, serial: uuid.UUID, mem_serial: int) -> None:
@@ -201,7 +204,7 @@ class InstanceBinding:
             return
         q = iface._msgq
         if q is not None:
-            q.flush()
+            q.close()  # a message racing with the close is refused, not lost in it
         iface._msgq = None
         iface._life = _CLOSED
         iface._binding = None
@@ -223,7 +226,10 @@ class InstanceBinding:
         q = iface._msgq
         if q is None:
             return False
-        q.append(msg)
+        with q._lock:  # MessageQueue.put(), inlined: the hot path of msgq_enqueue
+            if q._closed:
+                return False  # closed meanwhile (rule 3)
+            q._q.append(msg)
         return True
 
     def __repr__(self) -> str:

@@ -23,7 +23,7 @@ from fawkes.interface.definition import (
 )
 from fawkes.interface.field_info import FieldInfo
 from fawkes.interface.layout import compute_layout
-from fawkes.interface.message import Message
+from fawkes.interface.message import Message, install_init
 
 if TYPE_CHECKING:
     from fawkes.interface.interface import Interface
@@ -149,6 +149,7 @@ def finish_interface_class(cls: type[Interface]) -> None:
         mcls._field_infos = minfos
         mcls._size = msize
         mcls._interface_cls = cls
+        install_init(mcls)
         messages[md.name] = mcls
 
     cls._definition = defn

@@ -22,7 +22,7 @@ from typing import Any
 
 from fawkes.interface.field_types import ENUM_TYPE, FieldType
 
-__all__ = ["FieldCodec", "make_codec"]
+__all__ = ["FieldCodec", "make_codec", "scalar_fast_path"]
 
 _F32_MAX = 3.4028234663852886e38
 #: Finite values below this magnitude round to a finite float32 (at most FLT_MAX), as in C.
@@ -323,6 +323,18 @@ class _ScalarNumberCodec(FieldCodec):
             self._pack(data, self.offset, value)
         else:
             super().encode_into(data, value)
+
+
+def scalar_fast_path(codec: FieldCodec) -> tuple[type, float, float, Any, int] | None:
+    """``(python_type, lo, hi, pack_into, offset)`` of a scalar number field, else None.
+
+    A value ``v`` with ``type(v) is python_type and lo <= v <= hi`` may be stored with
+    ``pack_into(data, offset, v)`` without further checks (what ``__set__`` does first);
+    generated message constructors inline this test.
+    """
+    if type(codec) is not _ScalarNumberCodec:
+        return None
+    return codec._pytype, codec._lo, codec._hi, codec._pack, codec.offset
 
 
 def make_codec(

@@ -606,7 +606,9 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         q = self._msgq
         if q is None:
             q = self._queue("msgq_pop()")
-        return q.pop()
+        with q._lock:  # MessageQueue.pop(), inlined: the writer's side of P3 (SPEC §23)
+            d = q._q
+            return d.popleft() if d else None
 
     def msgq_remove(self, msg_or_id: Message | int) -> bool:
         """Remove a message (object or id); True if it was queued (writer only)."""

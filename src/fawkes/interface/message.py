@@ -17,9 +17,11 @@ declarative Python form::
 
 from __future__ import annotations
 
+import keyword
 import uuid
 from typing import TYPE_CHECKING, Any, ClassVar
 
+from fawkes import _context
 from fawkes._context import current_fawkes_thread_name
 from fawkes.clock.time import Time
 from fawkes.interface._field_access import FieldAccess
@@ -32,9 +34,12 @@ if TYPE_CHECKING:
     from fawkes.interface.definition import MessageDef
     from fawkes.interface.interface import Interface
 
-__all__ = ["Message"]
+__all__ = ["Message", "install_init"]
 
 _TS = TIMESTAMP
+#: The per-Python-thread cache behind ``current_fawkes_thread_name`` (read inline on the hot
+#: path of message construction: one attribute lookup instead of a function call).
+_thread_local = _context._local
 
 
 class Message(FieldAccess, metaclass=DefinitionMeta):
@@ -86,7 +91,7 @@ class Message(FieldAccess, metaclass=DefinitionMeta):
         self._sender_id: uuid.UUID | None = None
         self._source_id: uuid.UUID | None = None
         self._hops = 0
-        self._sender_thread = current_fawkes_thread_name() or "Unknown"
+        self._sender_thread = _sender_thread_name()
         self._set_called = False
         if values:
             codecs = cls._codecs
@@ -199,3 +204,91 @@ class Message(FieldAccess, metaclass=DefinitionMeta):
     def __repr__(self) -> str:
         vals = ", ".join(f"{k}={v!r}" for k, v in self.to_dict().items())
         return f"{type(self).__name__}({vals})"
+
+
+def _sender_thread_name() -> str:
+    """The name a new message records as its sender thread (``"Unknown"`` outside fawkes)."""
+    name: str | None = getattr(_thread_local, "name", None)
+    if name is None:
+        name = current_fawkes_thread_name()
+    return name or "Unknown"
+
+
+def _unknown_field(cls: type[Message], extra: dict[str, Any]) -> TypeError:
+    name = next(iter(extra))
+    return TypeError(f"{cls.__name__} has no field '{name}'")
+
+
+_UNSET: Any = object()
+
+
+def install_init(cls: type[Message]) -> None:
+    """Give the finished message class ``cls`` an ``__init__`` made for its fields.
+
+    The generic :meth:`Message.__init__` takes ``**values`` and looks each name up in the
+    codec table; the generated one has one keyword-only parameter per field (the same
+    call forms, checks and errors) and packs a scalar number of the field's exact Python
+    type in range directly: constructing a message is the largest part of
+    ``msgq_enqueue(SetTestIntMessage(test_int=i))`` (SPEC §23 P3). Classes with a field
+    name that is not a plain public identifier (a keyword, a leading underscore), or that
+    define their own ``__init__``, keep the generic one. An instance of a subclass of
+    ``cls`` is handed to the generic one (which knows what that subclass may be).
+    """
+    if "__init__" in cls.__dict__:
+        return
+    from fawkes.interface.codec import scalar_fast_path
+
+    names = list(cls._codecs)
+    if any(not n.isidentifier() or keyword.iskeyword(n) or n.startswith("_") for n in names):
+        return
+    env: dict[str, Any] = {
+        "_UNSET": _UNSET,
+        "_bytearray": bytearray,
+        "_cls": cls,
+        "_sender": _sender_thread_name,
+        "_getattr": getattr,
+        "_tl": _thread_local,
+        "_unknown": _unknown_field,
+        "_type": type,
+    }
+    params = "".join(f"{n}=_UNSET, " for n in names)
+    lines = [
+        f"def __init__(_self, {'*, ' if names else ''}{params}**_extra):",
+        "    if _type(_self) is not _cls:",
+        "        return _Message_init(_self, **{k: v for k, v in (",
+        *(f"            ({n!r}, {n})," for n in names),
+        "        ) if v is not _UNSET}, **_extra)",
+        f"    _self._data = _data = _bytearray({cls._size})",
+        "    _self._id = 0",
+        "    _self._enqueued = False",
+        "    _self._sender_id = None",
+        "    _self._source_id = None",
+        "    _self._hops = 0",
+        "    _n = _getattr(_tl, 'name', None)",  # _sender_thread_name(), inlined
+        "    _self._sender_thread = (_n or 'Unknown') if _n is not None else _sender()",
+        "    _self._set_called = False",
+        "    if _extra:",
+        "        raise _unknown(_cls, _extra)",
+    ]
+    env["_Message_init"] = Message.__init__
+    for i, n in enumerate(names):
+        codec = cls._codecs[n]
+        env[f"_c{i}"] = codec
+        fast = scalar_fast_path(codec)
+        lines.append(f"    if {n} is not _UNSET:")
+        if fast is None:
+            lines.append(f"        _c{i}.encode_into(_data, {n})")
+        else:
+            pytype, lo, hi, pack, offset = fast
+            env[f"_t{i}"], env[f"_p{i}"] = pytype, pack
+            env[f"_lo{i}"], env[f"_hi{i}"] = lo, hi
+            lines.append(f"        if _type({n}) is _t{i} and _lo{i} <= {n} <= _hi{i}:")
+            lines.append(f"            _p{i}(_data, {offset}, {n})")
+            lines.append("        else:")
+            lines.append(f"            _c{i}.encode_into(_data, {n})")
+    ns: dict[str, Any] = {}
+    exec("\n".join(lines), env, ns)  # the source is built above from checked identifiers
+    init = ns["__init__"]
+    init.__qualname__ = f"{cls.__qualname__}.__init__"
+    init.__doc__ = f"A new {cls.__name__}; keyword values set its fields, the rest are zero."
+    cls.__init__ = init  # type: ignore[method-assign]

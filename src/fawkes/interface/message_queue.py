@@ -2,7 +2,10 @@
 
 As in C++ Fawkes (``libs/interface/message_queue.h``) the queue belongs to the writing
 instance: readers append through the blackboard, the writer pops in its own loop. One lock
-guards the deque, so enqueueing from many threads while the writer pops is safe.
+guards the deque, so enqueueing from many threads while the writer pops is safe. When the
+writer closes, the queue is closed too (:meth:`MessageQueue.close`, under the same lock): a
+message that arrives afterwards is refused (:meth:`MessageQueue.put` returns False) rather
+than left in a queue nobody pops, so an enqueue needs this one lock and no blackboard lock.
 """
 
 from __future__ import annotations
@@ -19,16 +22,37 @@ __all__ = ["MessageQueue"]
 class MessageQueue:
     """A thread-safe FIFO of :class:`Message` objects."""
 
-    __slots__ = ("_lock", "_q")
+    __slots__ = ("_closed", "_lock", "_q")
 
     def __init__(self) -> None:
         self._q: deque[Message] = deque()
         self._lock = threading.Lock()
+        self._closed = False
 
     def append(self, msg: Message) -> None:
-        """Add ``msg`` at the end."""
+        """Add ``msg`` at the end (also to a closed queue: see :meth:`put`)."""
         with self._lock:
             self._q.append(msg)
+
+    def put(self, msg: Message) -> bool:
+        """Add ``msg`` at the end unless the queue is closed; True if added."""
+        with self._lock:
+            if self._closed:
+                return False
+            self._q.append(msg)
+            return True
+
+    def close(self) -> int:
+        """Drop every message and refuse new ones (:meth:`put`); return how many there were."""
+        with self._lock:
+            n = len(self._q)
+            self._q.clear()
+            self._closed = True
+            return n
+
+    def closed(self) -> bool:
+        """True once :meth:`close` ran."""
+        return self._closed
 
     def pop(self) -> Message | None:
         """Remove and return the first message, or None if the queue is empty."""
