@@ -44,6 +44,7 @@ if TYPE_CHECKING:
 __all__ = ["Interface"]
 
 _TS = TIMESTAMP
+_pack_ts = _TS.pack_into
 _time_ns = _time.time_ns
 _H = HEADER_SIZE  # the two int64 of the timestamp lead every data block
 # Enum members as module constants: a class attribute lookup of a 3.11 Enum is slow.
@@ -291,37 +292,40 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
             InterfaceWriteDeniedError: On a reading instance.
             InterfaceInvalidError: If the instance is closed or its connection died.
         """
-        if not self._writer:
-            self._check_writer("write()")
         m = self._m
-        if m is None or self._life is not _OPEN:
+        if m is None or self._life is not _OPEN or not self._writer:
+            self._check_writer("write()")  # a reader is told so first, valid or not
             m = self._mediator()
         data = self._data
         lock = m.lock
         lock.acquire()
         try:
             sh = m.data
+            # Whether values changed matters only to the listeners (the writer's own
+            # changed() compares anew): without any, no compare (SPEC §23 P1).
+            notify = m.notify_writes
             state = self._copy
             if state is _GIVEN:
-                changed = data[_H:] != sh[_H:]
+                changed = notify and data[_H:] != sh[_H:]
             else:
                 if state is _BUFFER:
                     data[0:_H] = sh[0:_H]
-                changed = data != sh
+                changed = notify and data != sh
                 if self._set_called and self._auto_ts:
                     source = m.clock.source
                     if source is None:  # sec_usec() inlined: this is the hot path of write()
-                        ns = _time_ns()
-                        _TS.pack_into(data, 0, ns // 1_000_000_000, (ns // 1000) % 1_000_000)
+                        us = _time_ns() // 1000
+                        _pack_ts(data, 0, us // 1_000_000, us % 1_000_000)
                     else:
                         t = source.get_time()
-                        _TS.pack_into(data, 0, t.sec, t.usec)
+                        _pack_ts(data, 0, t.sec, t.usec)
             sh[:] = data
         finally:
             lock.release()
         self._set_called = False
-        self._copy = _CLOCK
-        if m.notify_writes:
+        if state is not _CLOCK:
+            self._copy = _CLOCK
+        if notify:
             m.notify_write(self, changed)
 
     def read(self) -> None:
@@ -355,8 +359,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
                 self._set_called = False
                 return
             # The previous block becomes `_prev`; changed()/refreshed() compare lazily.
-            fresh = self._prev
-            assert fresh is not None
+            fresh: bytearray = self._prev  # type: ignore[assignment]  # a reader has one
             fresh[:] = sh
         finally:
             lock.release()
