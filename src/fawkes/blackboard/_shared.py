@@ -109,9 +109,9 @@ class SharedInterface(ListenerEntries):
         msgid = b.msgid = b.msgid + 1
         source = self.clock.source
         if source is None:
-            ns = _time_ns()
-            sec = ns // 1_000_000_000
-            usec = (ns // 1000) % 1_000_000
+            us = _time_ns() // 1000
+            sec = us // 1_000_000
+            usec = us % 1_000_000
         else:
             t = source.get_time()
             sec = t.sec

@@ -249,8 +249,8 @@ class MessageManager:
         msgid = b.msgid = b.msgid + 1  # next_msgid(), inlined: the hot path of msgq_enqueue
         source = self.clock.source
         if source is None:
-            ns = _time_ns()  # sec_usec(), inlined
-            mark_enqueued(msg, msgid, iface._serial, ns // 1_000_000_000, (ns // 1000) % 1_000_000)
+            us = _time_ns() // 1000  # sec_usec(), inlined
+            mark_enqueued(msg, msgid, iface._serial, us // 1_000_000, us % 1_000_000)
         else:
             t = source.get_time()
             mark_enqueued(msg, msgid, iface._serial, t.sec, t.usec)

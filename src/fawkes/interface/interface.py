@@ -356,7 +356,6 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
                 self._copy = _CURRENT
                 if self._data != last:  # local edits: back to what was read
                     self._data[:] = last
-                self._set_called = False
                 return
             # The previous block becomes `_prev`; changed()/refreshed() compare lazily.
             fresh: bytearray = self._prev  # type: ignore[assignment]  # a reader has one
@@ -365,8 +364,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
             lock.release()
         self._prev = last
         self._last = fresh
-        self._data[:] = fresh
-        self._set_called = False
+        self._data[:] = fresh  # local edits, if any, are gone (a reader's flag is not read)
         self._copy = _NEW
 
     def changed(self) -> bool:
