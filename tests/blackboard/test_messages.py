@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import threading
+from typing import Any
+
 import pytest
 
 from fawkes.clock import Time
@@ -12,6 +15,7 @@ from fawkes.errors import (
     MessageEnqueueError,
     NoWritingInstanceError,
 )
+from fawkes.interface import MessageQueue
 
 
 @pytest.fixture
@@ -326,3 +330,53 @@ def test_new_writer_starts_with_empty_queue_and_receives_new_messages(bb, test_c
     m = test_cls.SetTestIntMessage(test_int=3)
     assert r.msgq_enqueue(m) >= 1
     assert w2.msgq_list() == [m]
+
+
+def test_a_message_racing_with_the_writers_close_is_queued_and_dropped_or_refused(
+    bb, test_cls
+) -> None:
+    """Enqueue takes only the writer's queue lock: a close meanwhile closes the queue.
+
+    Every enqueue either returns an id (the message was queued before the close, which
+    dropped it) or raises NoWritingInstanceError; no message is left in the closed queue.
+    """
+
+    def send(r: Any, start: threading.Barrier, results: list[str]) -> None:
+        start.wait()
+        for i in range(1000):
+            try:
+                r.msgq_enqueue(test_cls.SetTestIntMessage(test_int=i))
+                results.append("queued")
+            except NoWritingInstanceError:
+                results.append("refused")
+
+    for _round in range(20):
+        w = bb.open_for_writing(test_cls, "race")
+        readers = [bb.open_for_reading(test_cls, "race") for _ in range(3)]
+        queue = w._msgq
+        start = threading.Barrier(len(readers) + 1, timeout=10)
+        results: list[str] = []
+        threads = [
+            threading.Thread(target=send, args=(r, start, results), daemon=True) for r in readers
+        ]
+        for t in threads:
+            t.start()
+        start.wait()
+        w.close()
+        for t in threads:
+            t.join(10)
+        assert not any(t.is_alive() for t in threads)
+        assert len(results) == 3000
+        assert queue.closed() and len(queue) == 0  # nothing stranded in the closed queue
+        for r in readers:
+            r.close()
+
+
+def test_a_closed_queue_refuses_what_an_open_one_takes(test_cls) -> None:
+    q = MessageQueue()
+    m1, m2 = test_cls.SetTestIntMessage(test_int=1), test_cls.SetTestIntMessage(test_int=2)
+    assert q.put(m1) and len(q) == 1 and not q.closed()
+    assert q.close() == 1
+    assert q.closed() and len(q) == 0
+    assert not q.put(m2) and len(q) == 0
+    assert q.pop() is None
