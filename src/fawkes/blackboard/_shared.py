@@ -94,9 +94,10 @@ class SharedInterface(ListenerEntries):
     def transmit(self, iface: Interface, msg: Message) -> int:
         """Enqueue ``msg`` from the reader ``iface``: checks, id, listeners (veto), queue.
 
-        ``MessageManager.stamp`` and ``mark_enqueued`` inlined (the hot path of
-        ``msgq_enqueue``, SPEC §23 P3); the writer's queue lock is the only lock taken: a
-        writer closing meanwhile has closed its queue, and ``deliver`` refuses the message.
+        ``MessageManager.stamp``, ``mark_enqueued`` and ``InstanceBinding.deliver`` inlined
+        (the hot path of ``msgq_enqueue``, SPEC §23 P3); the writer's queue lock is the only
+        lock taken: a writer closing meanwhile has closed its queue, which refuses the
+        message.
         """
         if type(msg)._interface_cls is not self.cls or msg._enqueued:
             self.messages.check(self.cls, self.uid, msg)  # raises: wrong type or queued already
@@ -125,9 +126,16 @@ class SharedInterface(ListenerEntries):
         listeners = self.msg_listeners
         if listeners and not self.messages.dispatch(listeners, msg):
             return msgid
-        if not wb.deliver(msg):
-            raise self.messages.no_writer(self.uid, msg, closed=True)
-        return msgid
+        # InstanceBinding.deliver(), inlined: a local writer is OPEN until its close, which
+        # closes its queue (under the queue's lock) before the binding lets go of it.
+        w = wb.iface
+        q = w._msgq if w is not None else None
+        if q is not None:
+            with q._lock:
+                if not q._closed:
+                    q._q.append(msg)
+                    return msgid
+        raise self.messages.no_writer(self.uid, msg, closed=True)
 
     def close_instance(self, iface: Interface) -> None:
         """Close ``iface`` through the blackboard that owns this record."""

@@ -20,7 +20,8 @@ only through the instance's binding, and nothing else changes it at all. The rul
    ``MessageManager.stamp`` and in the local blackboard's ``transmit``), and a relay that
    must keep another sender's id uses :func:`forward_message`.
 5. Messages reach a writer only through :meth:`deliver` (which refuses them unless the
-   writer is ``OPEN`` and its queue is not closed).
+   writer is ``OPEN`` and its queue is not closed; the local blackboard's ``transmit``
+   inlines it).
 
 The module's functions are the message-side half of the same rule: the blackboard stamps a
 message it enqueues (:func:`mark_enqueued`) and a relay copies where a message came from

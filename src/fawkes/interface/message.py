@@ -232,7 +232,9 @@ def install_init(cls: type[Message]) -> None:
     ``msgq_enqueue(SetTestIntMessage(test_int=i))`` (SPEC §23 P3). Classes with a field
     name that is not a plain public identifier (a keyword, a leading underscore), or that
     define their own ``__init__``, keep the generic one. An instance of a subclass of
-    ``cls`` is handed to the generic one (which knows what that subclass may be).
+    ``cls`` is handed to the generic one (which knows what that subclass may be). One
+    difference: given several bad values, the generic one reports the first in the call,
+    the generated one the first in definition order (an unknown name before any value).
     """
     if "__init__" in cls.__dict__:
         return
