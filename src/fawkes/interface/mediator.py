@@ -29,7 +29,8 @@ class InterfaceMediator(Protocol):
         data: The shared C-layout block (``bytearray`` or a ``memoryview`` of shared memory).
         lock: Guards ``data``: every ``read()``/``write()`` holds it for one slice copy.
         mem_serial: Identifies the shared block (the same for every instance of the uid).
-        notify_writes: True if ``write()`` must call :meth:`notify_write` (listeners exist).
+        notify_writes: True if ``write()`` must call :meth:`notify_write` (listeners exist);
+            ``write()`` compares the old and the new block (*changed*) only then.
         clock: The clock that time-stamps writes (``clock.source`` None: system time).
     """
 
