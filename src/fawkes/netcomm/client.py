@@ -166,7 +166,15 @@ class FawkesNetworkClient:
         assert loop is not None
         peer = f"{self.host}:{self.port}"
         conn = Connection(
-            loop, sock, 0, peer, self._dispatch, self._closed, self._max_payload, self._max_queued
+            loop,
+            sock,
+            0,
+            peer,
+            self._dispatch,
+            self._closed,
+            self._max_payload,
+            self._max_queued,
+            on_batch=self._batch_done,
         )
         with self._lock:
             self._conn = conn
@@ -259,6 +267,18 @@ class FawkesNetworkClient:
     # ------------------------------------------------------------------ frames
 
     def _dispatch(self, conn: Connection, frame: Frame) -> None:
+        if not self._waiters:  # the common case: one handler of the frame's component
+            mine = self._handlers.get(frame.cid)
+            if mine is not None and len(mine) == 1:
+                try:
+                    mine[0].inbound_received(frame)
+                except ValueError as e:
+                    conn.close(f"malformed {msg_name(frame.cid, frame.msgid)} frame: {e}")
+                except Exception:  # noqa: BLE001 - handler boundary: logged, the connection goes on
+                    _log.exception(
+                        "handler %r failed on %s", mine[0], msg_name(frame.cid, frame.msgid)
+                    )
+                return
         waiter = None
         if self._waiters:
             with self._lock:
@@ -280,6 +300,14 @@ class FawkesNetworkClient:
                 return
             except Exception:  # noqa: BLE001 - handler boundary: logged, the connection goes on
                 _log.exception("handler %r failed on %s", h, msg_name(frame.cid, frame.msgid))
+
+    def _batch_done(self, conn: Connection) -> None:
+        for handlers in self._handlers.values():  # lists are replaced, never changed
+            for h in handlers:
+                try:
+                    h.inbound_batch_done()
+                except Exception:  # noqa: BLE001 - handler boundary: logged, the others still run
+                    _log.exception("inbound_batch_done of %r failed", h)
 
     def enqueue(self, cid: int, msgid: int, payload: bytes = b"") -> None:
         """Send one frame (any thread, never blocks).
