@@ -305,6 +305,7 @@ class Thread:
         # of SLEEPING calls __signal() exactly once. __asleep (touched only by the running
         # thread) is True from entering SLEEPING until that one __sleep() returned.
         self.__signal: Callable[[], object] = _no_channel
+        self.__wake: Callable[[], object] = _no_channel  # __signal for a loop (_wake_signal)
         self.__sleep: Callable[[], object] = _no_channel
         self.__close_channel: Callable[[], None] = _no_close
         self.__asleep = False
@@ -442,6 +443,19 @@ class Thread:
         """Whether pending wake-ups collapse into one loop."""
         return self.__coalesce
 
+    def _wake_signal(self, signal: Callable[[], object]) -> Callable[[], object]:
+        """The call that releases this sleeping thread for one loop; ``signal`` by default.
+
+        ``start()`` asks once (holding the thread's state lock: only build the callable here).
+        The result is called by the waker (in the waker's Python thread) each time a
+        wake-up takes the thread out of ``SLEEPING``, and must call ``signal`` exactly once. A
+        subclass may wrap it to start work elsewhere at that moment: an isolated plugin's
+        proxy sends the wake-up to its worker process first, so the worker runs while this
+        thread is still being scheduled. A stop request releases the thread with ``signal``
+        itself, never with this.
+        """
+        return signal
+
     # ------------------------------------------------------------------ control
 
     def start(self) -> None:
@@ -469,6 +483,7 @@ class Thread:
             if not continuous:
                 channel = WakeChannel()
                 self.__signal, self.__sleep = channel.signal, channel.sleep
+                self.__wake = self._wake_signal(channel.signal)
                 self.__close_channel = channel.close
             if self.__st is _NEW:  # (a thread cancelled before start() ends at once)
                 self.__st = _BUSY if continuous or self.__pending else _SLEEPING
@@ -515,7 +530,7 @@ class Thread:
                 pending.append([done] if done is not None else [])
             if st is _SLEEPING:
                 self.__st = _BUSY
-                self.__signal()  # we took it out of SLEEPING: the one signal it is owed
+                self.__wake()  # we took it out of SLEEPING: the one signal it is owed
             return True
 
     def wakeup_if_idle(self, done: DoneCallback | None = None) -> bool:
@@ -537,7 +552,7 @@ class Thread:
         state.release()
         # Out of SLEEPING only through us, so we owe the thread exactly this one signal; last,
         # so that the woken thread does not find the state lock held by us.
-        self.__signal()
+        self.__wake()
         return True
 
     @property
@@ -707,6 +722,13 @@ class Thread:
                 failed=self.__failure,
                 overruns=self.__overruns,
             )
+
+    def _failure_counts(self) -> tuple[int, str | None]:
+        """``(exceptions, failure)`` of :meth:`statistics` without building the snapshot.
+
+        For the driver of an isolated plugin's thread, which answers every loop with them.
+        """
+        return self.__exceptions, self.__failure
 
     def set_loop_budget(self, seconds: float | None) -> None:
         """Count a ``loop()`` longer than ``seconds`` as an overrun (None: no budget).

@@ -18,6 +18,7 @@ thread and then only sleeps until it is stopped.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from fawkes.aspect.blocked_timing import BlockedTimingAspect, WakeupHook
@@ -160,12 +161,39 @@ class HookProxyThread(ProxyThread, BlockedTimingAspect):
     ) -> None:
         super().__init__(owner, name, channel)
         self.wakeup_hook = hook
+        self._sent = False  # the waker sent this loop's wake-up to the worker already
+
+    def _wake_signal(self, signal: Callable[[], object]) -> Callable[[], object]:
+        """Send the wake-up to the worker in the waker's thread, then release this proxy.
+
+        The worker thread starts its loop while the proxy is still being scheduled, so a hook
+        round trip costs one thread hand-off in the main process, not two.
+        """
+        ch = self._channel
+        owner = self.isolated_plugin
+
+        def wake() -> None:
+            try:
+                ch.send(("w", owner.followed_time()))
+                self._sent = True
+            except ChannelClosed:
+                pass  # the worker is gone: loop() notices
+            signal()
+
+        return wake
 
     def loop(self) -> None:
-        """Wake the worker thread and wait until its loop is done (or the worker died)."""
+        """Wait until the worker thread's loop is done (or the worker died).
+
+        The wake-up was sent by the waker (:meth:`_wake_signal`); a loop that was not woken
+        that way (a wake-up queued before start) sends it here.
+        """
         ch = self._channel
         try:
-            ch.send(("w", self.isolated_plugin.followed_time()))
+            if self._sent:
+                self._sent = False
+            else:
+                ch.send(("w", self.isolated_plugin.followed_time()))
             while True:
                 answer = ch.recv(_POLL)
                 if answer is not None:

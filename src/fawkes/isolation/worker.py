@@ -98,8 +98,7 @@ class _Driver:
                     if time_source is not None and msg[1] is not None:
                         time_source.update(msg[1])
                     t.run_inline()
-                    st = t.statistics()
-                    ch.send(("d", st.exceptions, st.failed))
+                    ch.send(("d", *t._failure_counts()))
                 elif kind == "init":
                     ch.send(self._init())
                 elif kind == "start":
