@@ -175,6 +175,7 @@ def _fake_pacing(
     pacing = _FakePacing(late_wait, late)
     monkeypatch.setattr(mainloop_module, "_perf", pacing.now)
     app.mainloop._stop = pacing
+    app.mainloop._pad_in_executor = False  # the padding is the fake stop event's wait
     return pacing
 
 

@@ -199,6 +199,32 @@ class BlockedTimingExecutor(abc.ABC):
             times[i] = _perf() - t0
         return times, oks
 
+    def run_padded(
+        self, timeout: float | None, until: float, stop: threading.Event
+    ) -> tuple[list[float], list[bool], float]:
+        """Run an iteration like :meth:`run_iteration`, then sleep until ``until``.
+
+        ``until`` is a ``perf_counter()`` time; the sleep ends early when ``stop`` is set or
+        :meth:`interrupt` is called. Returns the hook times, the in-time flags and the
+        ``perf_counter()`` time at which the iteration's work ended (before the sleep).
+        """
+        times, oks = self.run_iteration(timeout)
+        end = _perf()
+        if until > end and not stop.is_set():
+            stop.wait(until - end)
+        return times, oks, end
+
+    def pad(self, seconds: float, stop: threading.Event) -> bool:
+        """Sleep ``seconds`` (the rest of a period) or until ``stop`` is set.
+
+        Returns:
+            True if the sleep ended early for :meth:`interrupt` or ``stop``.
+        """
+        return stop.wait(seconds)
+
+    def interrupt(self) -> None:  # noqa: B027 - optional: only the threaded executor pads itself
+        """End a :meth:`run_padded` or :meth:`pad` sleep early (a stop, or a task for the gap)."""
+
     def wakeup_and_wait(self, hook: WakeupHook, timeout: float | None = None) -> None:
         """Run the threads of ``hook`` and wait (the API of a MainLoopAspect thread)."""
         self.run_hook(hook, timeout)
@@ -297,6 +323,12 @@ class ThreadedExecutor(BlockedTimingExecutor):
         #: The loop's thread sleeps on it during a chained iteration (see run_iteration).
         self._channel: WakeChannel | None = None
         self._closer: weakref.finalize[[], ThreadedExecutor] | None = None
+        # The loop's thread sleeping through the padding of run_padded(): interrupt() signals
+        # the channel once, and only then (the chain does not signal while it pads).
+        self._pad_lock = threading.Lock()
+        self._padding = False
+        self._nudged = False
+        self._early = False  # interrupted while not padding: the next padding ends at once
 
     def run_hook(self, hook: WakeupHook, timeout: float | None) -> bool:
         """Wake every idle thread of ``hook`` and wait until they finished or time is up.
@@ -335,6 +367,49 @@ class ThreadedExecutor(BlockedTimingExecutor):
         The caller sleeps until the iteration is over; it wakes early only when the current
         hook exceeded ``timeout``, to warn about its late threads and start the next hook.
         """
+        chain = self._start(timeout, True)
+        self._wait_end(chain, timeout)
+        return chain.times, chain.oks
+
+    def run_padded(
+        self, timeout: float | None, until: float, stop: threading.Event
+    ) -> tuple[list[float], list[bool], float]:
+        """Run an iteration and sleep until ``until``, waking once (see the base class).
+
+        While the iteration runs before ``until``, the chain does not signal its end: the
+        loop's thread sleeps through the iteration and the padding in one wait (it wakes
+        earlier only to take over a hook that used up ``timeout``, or when interrupted). If
+        the iteration is still running at ``until``, it waits for the end as
+        :meth:`run_iteration` does.
+        """
+        chain = self._start(timeout, False)
+        lock = chain.lock
+        while True:
+            now = _perf()
+            lock.acquire()
+            finished = chain.index == _N_HOOKS
+            if not finished and now >= until:
+                chain.notify = True  # from now on its end is signalled
+            lock.release()
+            if finished:
+                if now < until:
+                    self.pad(until - now, stop)
+                return chain.times, chain.oks, chain.end
+            if chain.notify:
+                break
+            wait = until - now
+            if timeout is not None:
+                wait = min(wait, chain.remaining(timeout))
+            if self.pad(wait, stop):
+                until = now  # interrupted: wait for the end, no more padding
+                continue
+            if timeout is not None:
+                chain.take_over(timeout)
+        self._wait_end(chain, timeout)
+        return chain.times, chain.oks, chain.end
+
+    def _start(self, timeout: float | None, notify: bool) -> _Chain:
+        """Start a chained iteration (the first hook's threads are woken)."""
         if timeout != self._budget:
             self.set_budget(timeout)
         if self._suspects:
@@ -345,20 +420,65 @@ class ThreadedExecutor(BlockedTimingExecutor):
             channel = self._channel = WakeChannel()
             self._closer = weakref.finalize(self, channel.close)
         chain = _Chain(self, [hooks[h] for h in _HOOKS], timeout, channel.signal)
+        chain.notify = notify
         chain.advance(-1)
-        # Finished by another thread, the chain signals exactly once, and we consume that
-        # signal before returning, so the channel is clean for the next iteration.
-        if not chain.finished_here:
-            if timeout is None:
-                channel.sleep()
-            else:
-                wait = timeout
-                while not channel.wait(wait):
-                    chain.take_over(timeout)
-                    if chain.finished_here:
-                        break
-                    wait = chain.remaining(timeout)
-        return chain.times, chain.oks
+        return chain
+
+    def _wait_end(self, chain: _Chain, timeout: float | None) -> None:
+        """Wait for the end of ``chain``, whose end is signalled (``notify``).
+
+        Finished by another thread, the chain signals exactly once, and we consume that
+        signal before returning, so the channel is clean for the next iteration.
+        """
+        if chain.finished_here:
+            return
+        channel = self._channel
+        assert channel is not None
+        if timeout is None:
+            channel.sleep()
+            return
+        wait = chain.remaining(timeout)
+        while not channel.wait(wait):
+            chain.take_over(timeout)
+            if chain.finished_here:
+                break
+            wait = chain.remaining(timeout)
+
+    def pad(self, seconds: float, stop: threading.Event) -> bool:
+        """Sleep ``seconds`` on the channel; True if :meth:`interrupt` (or ``stop``) ended it.
+
+        Only :meth:`interrupt` signals the channel meanwhile (once), and a signal it sent is
+        consumed here, also one that arrived after the wait timed out. Only the loop's thread
+        calls it, while no iteration signals.
+        """
+        channel = self._channel
+        if channel is None:
+            channel = self._channel = WakeChannel()
+            self._closer = weakref.finalize(self, channel.close)
+        with self._pad_lock:
+            if stop.is_set() or self._early:
+                self._early = False
+                return True
+            self._padding = True
+        signalled = channel.wait(seconds) if seconds > 0 else False
+        with self._pad_lock:
+            self._padding = False
+            nudged, self._nudged = self._nudged, False
+        if nudged and not signalled:
+            channel.sleep()  # sent under the lock before we took it: returns at once
+        return nudged
+
+    def interrupt(self) -> None:
+        """End the padding sleep of :meth:`run_padded` early (or the next one, if none runs).
+
+        An early end only costs a wake-up: the main loop sleeps the rest of its period itself.
+        """
+        with self._pad_lock:
+            if not self._padding:
+                self._early = True
+            elif not self._nudged and self._channel is not None:
+                self._nudged = True
+                self._channel.signal()
 
     def close(self) -> None:
         """Release the wake-up channel of the loop's thread (made again when needed).
@@ -385,12 +505,14 @@ class _Chain:
     __slots__ = (
         "budget",
         "count",
+        "end",
         "ex",
         "finished_here",
         "hook_start",
         "hooks",
         "index",
         "lock",
+        "notify",
         "oks",
         "owner",
         "signal",
@@ -416,6 +538,8 @@ class _Chain:
         self.signal = signal  # wakes the loop's thread; called once, by finish()
         self.owner = threading.get_ident()  # the loop's thread
         self.finished_here = False  # finished by the loop's thread itself: no signal
+        self.notify = True  # signal the end (False while the loop's thread pads through it)
+        self.end = 0.0  # perf_counter() when the iteration ended
 
     def callback(self, index: int) -> Callable[[Thread], None]:
         """The done callback for the threads of hook ``index``."""
@@ -471,15 +595,22 @@ class _Chain:
             self.finish()
 
     def finish(self) -> None:
-        """End the iteration and wake the loop's thread, once."""
+        """End the iteration and wake the loop's thread (once, and only if it waits for it).
+
+        The signal is sent holding the lock, so a loop's thread that saw the end under the
+        lock knows the signal is in the channel (it consumes it before the channel is reused
+        or closed).
+        """
+        end = _perf()
         with self.lock:
             if self.index == _N_HOOKS:
                 return
             self.index = _N_HOOKS
-        if threading.get_ident() == self.owner:
-            self.finished_here = True  # (only the loop's thread reads it)
-        else:
-            self.signal()
+            self.end = end
+            if threading.get_ident() == self.owner:
+                self.finished_here = True  # (only the loop's thread reads it)
+            elif self.notify:
+                self.signal()
 
     def wake(self, index: int, cb: Callable[[Thread], None]) -> bool:
         """Wake the idle threads of hook ``index``; a busy one counts as finished (and late).

@@ -167,6 +167,10 @@ class MainLoop:
         self._stop = threading.Event()
         self._thread: Service | None = None
         self._first_iteration = threading.Event()
+        #: The threaded executor sleeps through the padding with the iteration (the loop's
+        #: thread wakes once per period, not at the end of the hooks too). False: the loop
+        #: pads on its stop event after :meth:`iterate` (tests drive that with a fake clock).
+        self._pad_in_executor = True
         self._mainloop_thread: Thread | None = None
         # statistics
         self._iterations = 0
@@ -250,14 +254,26 @@ class MainLoop:
 
     def iterate(self) -> None:
         """Run one iteration (all hooks, or the MainLoopAspect thread), then the gap tasks."""
+        self._iterate(None)
+
+    def _iterate(self, until: float | None) -> None:
+        """:meth:`iterate`; with ``until`` (a ``perf_counter()`` time) the executor also sleeps
+        until then before the gap tasks run (one wake-up of the loop's thread per period)."""
         with self._iter_lock:
-            start = _perf()
+            start = end = _perf()
             mt = self._mainloop_thread
             times: list[float] = []
             if mt is not None and mt.started():  # not before it started (init() may run)
                 self._run_mainloop_thread(mt)
+                end = _perf()
             else:
-                times, oks = self._executor.run_iteration(self.max_thread_time)
+                if until is None:
+                    times, oks = self._executor.run_iteration(self.max_thread_time)
+                    end = _perf()
+                else:
+                    times, oks, end = self._executor.run_padded(
+                        self.max_thread_time, until, self._stop
+                    )
                 for hs, dt, ok in zip(self._hook_list, times, oks, strict=True):
                     hs.runs += 1
                     hs.total += dt
@@ -266,7 +282,7 @@ class MainLoop:
                         hs.max = dt
                     if not ok:
                         hs.overruns += 1
-            work = _perf() - start
+            work = end - start
             self._record_iteration(work, times if mt is None or not mt.started() else None)
         self._run_tasks()
 
@@ -364,6 +380,7 @@ class MainLoop:
                 return fn()
         task = _Task(fn)
         self._tasks.put(task)
+        self._executor.interrupt()  # the loop's thread may be sleeping through its padding
         while not task.done.wait(_ALIVE_POLL):
             if not loop_thread.is_alive():
                 # the loop ended before our gap: run it here, once, if nobody took it
@@ -408,21 +425,37 @@ class MainLoop:
                     self._jitter.append(dev)
                     self._jitter_total += dev
             last_start = now
+            # The executor sleeps through the padding itself (one wake-up per period), except
+            # in the first iteration: start() waits for its statistics.
+            pad = period > 0 and self._pad_in_executor and self._first_iteration.is_set()
             try:
-                self.iterate()
+                if pad:
+                    self._iterate(next_start + period)
+                else:
+                    self.iterate()
             except Exception:  # noqa: BLE001 - main-loop boundary: logged, the loop goes on
                 _log.exception("main loop iteration failed")
             if period <= 0:
                 continue
             next_start += period
-            delay = next_start - _perf()
-            if delay > 0:
-                stop.wait(delay)
+            # The rest of the period (all of it after the first iteration, or after a task
+            # ended the executor's padding early): a task for the gap ends it early as well.
+            while not stop.is_set():
+                delay = next_start - _perf()
+                if delay <= 0:
+                    break
+                if not self._pad_in_executor:
+                    stop.wait(delay)
+                    break
+                if not self._executor.pad(delay, stop):
+                    break
+                self._run_tasks()
         self._run_tasks()
 
     def stop(self, timeout: float = 10.0) -> None:
         """Stop the background loop and join it (idempotent)."""
         self._stop.set()
+        self._executor.interrupt()
         t = self._thread
         if t is not None:
             t.join(timeout)
