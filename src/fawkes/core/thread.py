@@ -708,6 +708,66 @@ class Thread:
             # than the whole loop() call)
             local.name = previous
 
+    @staticmethod
+    def _run_inline_all(threads: tuple[Thread, ...]) -> list[Thread] | None:
+        """:meth:`run_inline` for each of ``threads`` in order: the inline executor's hook.
+
+        The same steps as :meth:`run_inline` per thread (a thread's first call runs through
+        it, for ``once()``), without its call and with the context name restored once at the
+        end. Returns the threads whose ``loop()`` took longer than their loop budget
+        (:meth:`set_loop_budget`), or None.
+        """
+        local = _context_local
+        previous: str | None = getattr(local, "name", None)
+        perf = _perf_counter
+        late: list[Thread] | None = None
+        try:
+            for t in threads:
+                st = t.__st
+                if st is _STOPPING or st is _STOPPED:
+                    continue
+                if not t.__inline_once_done:
+                    loops = t.__loops
+                    t.run_inline()
+                    if t.__loops > loops and t.__last_time > t.__budget:
+                        late = [*late, t] if late else [t]
+                    continue
+                local.name = t.name
+                failed = False
+                start = perf()
+                try:
+                    t.loop()
+                except Exception as e:  # noqa: BLE001 - thread loop boundary: logged (rate-limited) and counted
+                    failed = True
+                    t.__failure_log.failed(t.name, "loop()", e)
+                except (SystemExit, KeyboardInterrupt) as e:
+                    if t.__interrupts_caller(e):
+                        raise
+                    elapsed = perf() - start
+                    with t.__state:
+                        t.__record(elapsed, True)
+                    t.__fail("loop()", e)
+                    if elapsed > t.__budget:
+                        late = [*late, t] if late else [t]
+                    continue
+                elapsed = perf() - start
+                state = t.__state
+                state.acquire()
+                t.__loops += 1
+                if failed:
+                    t.__exceptions += 1
+                t.__last_time = elapsed
+                t.__total_time += elapsed
+                if elapsed > t.__max_time:
+                    t.__max_time = elapsed
+                if elapsed > t.__budget:
+                    t.__overruns += 1
+                    late = [*late, t] if late else [t]
+                state.release()
+        finally:
+            local.name = previous  # (None: "not looked up yet", see run_inline)
+        return late
+
     def statistics(self) -> ThreadStatistics:
         """A snapshot of the loop statistics."""
         with self.__state:
@@ -831,7 +891,16 @@ class Thread:
                 self.__fail("loop()", fatal)
             asleep = False
             state.acquire()
-            self.__record(elapsed, failed)
+            # __record() written out: this runs for every thread in every iteration
+            self.__loops += 1
+            if failed:
+                self.__exceptions += 1
+            self.__last_time = elapsed
+            self.__total_time += elapsed
+            if elapsed > self.__max_time:
+                self.__max_time = elapsed
+            if elapsed > self.__budget:
+                self.__overruns += 1
             if self.__st is _BUSY and not pending:
                 self.__st = _SLEEPING  # a waker signals once it takes us out of it
                 self.__asleep = asleep = True

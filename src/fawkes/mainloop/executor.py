@@ -703,7 +703,7 @@ class InlineExecutor(BlockedTimingExecutor):
         return ok
 
     def run_iteration(self, timeout: float | None) -> IterationTimes:
-        """Run every hook's loops in order in the calling thread (one clock read per loop)."""
+        """Run every hook's loops in order in the calling thread (two clock reads per loop)."""
         if self.loop_runner is not _run_inline:
             return super().run_iteration(timeout)
         if timeout != self._budget:
@@ -711,20 +711,19 @@ class InlineExecutor(BlockedTimingExecutor):
         times = [0.0] * _N_HOOKS
         oks = [True] * _N_HOOKS
         hooks = self._hooks
+        run_all = Thread._run_inline_all
         for i, hook in enumerate(_HOOKS):
             threads = hooks[hook]
             if not threads:
                 continue
-            start = first = _perf()
-            for t in threads:
-                t.run_inline()
-                end = _perf()
-                if timeout is not None and end - start > timeout:
-                    oks[i] = False
+            first = _perf()
+            late = run_all(threads)  # the threads' budget is ``timeout`` (set_budget)
+            times[i] = _perf() - first
+            if late is not None:
+                oks[i] = False
+                for t in late:
                     self._late(t, hook, timeout)
-                    self.check_suspects()  # its loop is over: measured at once
-                start = end
-            times[i] = start - first
+                self.check_suspects()  # their loops are over: measured at once
         return times, oks
 
 
