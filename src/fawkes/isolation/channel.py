@@ -54,6 +54,20 @@ class Channel:
         self._closed = False
         self._with_fds = fds
         self._fds: deque[int] = deque()
+        self._os_timeout: float | None = None  # SO_RCVTIMEO of the socket (set_wait_timeout)
+
+    def set_wait_timeout(self, seconds: float) -> None:
+        """Make ``recv(seconds)`` one system call per wait instead of ``select`` + ``recv``.
+
+        The socket itself times out a receive after ``seconds`` (``SO_RCVTIMEO``); other
+        timeouts still wait with ``select``. For the proxy of a hooked thread, which waits
+        for every loop's answer with the same timeout.
+        """
+        usec = max(1, round(seconds * 1e6))
+        self.sock.setsockopt(
+            socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", *divmod(usec, 1_000_000))
+        )
+        self._os_timeout = seconds
 
     def fileno(self) -> int:
         """The socket's file descriptor (for ``select``)."""
@@ -128,18 +142,21 @@ class Channel:
                 left = deadline - time.monotonic()
                 if left <= 0:
                     return None
-                try:
-                    ready, _, _ = select.select([self.sock], [], [], left)
-                except (OSError, ValueError) as e:
-                    raise ChannelClosed(f"channel closed ({e})") from e
-                if not ready:
-                    return None
+                if timeout != self._os_timeout:
+                    try:
+                        ready, _, _ = select.select([self.sock], [], [], left)
+                    except (OSError, ValueError) as e:
+                        raise ChannelClosed(f"channel closed ({e})") from e
+                    if not ready:
+                        return None
             try:
                 if self._with_fds:
                     chunk, fds, _flags, _addr = socket.recv_fds(self.sock, 65536, 4)
                     self._fds.extend(fds)
                 else:
                     chunk = self.sock.recv(65536)
+            except BlockingIOError:
+                continue  # the socket's own timeout (set_wait_timeout): the deadline decides
             except OSError as e:
                 raise ChannelClosed(f"channel closed while receiving ({e})") from e
             if not chunk:

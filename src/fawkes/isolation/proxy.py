@@ -162,6 +162,7 @@ class HookProxyThread(ProxyThread, BlockedTimingAspect):
         super().__init__(owner, name, channel)
         self.wakeup_hook = hook
         self._sent = False  # the waker sent this loop's wake-up to the worker already
+        channel.set_wait_timeout(_POLL)  # loop() waits with one system call
 
     def _wake_signal(self, signal: Callable[[], object]) -> Callable[[], object]:
         """Send the wake-up to the worker in the waker's thread, then release this proxy.
