@@ -503,3 +503,44 @@ def test_concurrent_wakeups_from_many_threads_are_all_counted(threads: list[Thre
     assert t.wait_loop_done(WAIT)
     assert t.loops == 600 and t.statistics().loops == 600
     assert wait_until(lambda: len(callbacks) == 600)
+
+
+class _WrappedWake(Thread):
+    """Records each call of its wake-up wrapper and, in its loop, what it had seen then."""
+
+    def __init__(self) -> None:
+        super().__init__("wrapped", OpMode.WAIT_FOR_WAKEUP)
+        self.wakes: list[str] = []
+        self.seen_in_loop: list[int] = []
+
+    def _wake_signal(self, signal: Callable[[], object]) -> Callable[[], object]:
+        def wake() -> None:
+            self.wakes.append(threading.current_thread().name)
+            signal()
+
+        return wake
+
+    def loop(self) -> None:
+        self.seen_in_loop.append(len(self.wakes))
+
+
+def test_a_wake_signal_wrapper_runs_in_the_waker_once_per_wakeup_not_on_stop(
+    threads: list[Thread],
+) -> None:
+    t = _WrappedWake()
+    threads.append(t)
+    t.start()
+    done = threading.Semaphore(0)
+    for _ in range(3):
+        assert t.wakeup_if_idle(lambda _t: done.release())
+        assert done.acquire(timeout=WAIT)
+        assert wait_until(lambda: not t.busy())
+    assert t.wakeup(lambda _t: done.release())
+    assert done.acquire(timeout=WAIT)
+    # called by the waker (this thread) before each loop it released, never by the thread
+    assert t.wakes == [threading.current_thread().name] * 4
+    assert t.seen_in_loop == [1, 2, 3, 4]
+    assert wait_until(lambda: not t.busy())
+    t.stop()  # a sleeping thread is released for stopping with the plain signal
+    assert t.join(WAIT)
+    assert len(t.wakes) == 4
