@@ -55,10 +55,9 @@ import json
 import re
 import struct
 import uuid
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
-from fawkes.errors import NetworkError
+from fawkes.errors import NetworkError, UnknownTypeError
 from fawkes.interface.binding import mark_relayed
 from fawkes.interface.definition import MAX_DATA_SIZE
 
@@ -111,10 +110,20 @@ _U32_MAX = 0xFFFFFFFF
 
 Buffer = bytes | bytearray | memoryview
 
+#: Entries each codec cache below holds at most (cleared when full: bounded memory for a
+#: peer that sends ever new names).
+_CACHE_MAX = 4096
+#: (type, id, message type, thread) -> (lengths..., encoded names) of sent message frames.
+_encoded_names: dict[tuple[str, str, str, str], tuple[int, int, int, int, bytes]] = {}
+#: Names region of received message frames -> ((lengths), (decoded names)), valid ones only.
+_decoded_names: dict[bytes, tuple[tuple[int, int, int], tuple[str, str, str, str]]] = {}
+#: Serial bytes -> UUID.
+_serials: dict[bytes, uuid.UUID] = {}
 
-@dataclass(frozen=True, slots=True)
-class DataFrame:
-    """A decoded data frame.
+
+class DataFrame(NamedTuple):
+    """A decoded data frame (immutable; a named tuple: built on every received frame, so
+    it must be cheap - a frozen dataclass costs about five times as much to build).
 
     Attributes:
         type_name: The interface type name.
@@ -133,9 +142,8 @@ class DataFrame:
     block: memoryview
 
 
-@dataclass(frozen=True, slots=True)
-class MessageFrame:
-    """A decoded message frame.
+class MessageFrame(NamedTuple):
+    """A decoded message frame (immutable; a named tuple, as :class:`DataFrame`).
 
     Attributes:
         type_name: The interface type name.
@@ -216,13 +224,18 @@ def encode_data(
 class DataMatcher:
     """Recognises the data frames of one interface fast (the receivers' hot path).
 
-    :meth:`match` checks a payload against the known type, id, hash and size with a few
-    slice comparisons and returns ``(changed, writer serial bytes, block)``; anything else
-    (including every malformed frame) returns None, and the caller decodes it with
-    :func:`decode_data` for a precise error.
+    :meth:`match` checks a payload against the known type, id, hash and size and returns
+    ``(changed, writer serial bytes, block)``; anything else (including every malformed
+    frame) returns None, and the caller decodes it with :func:`decode_data` for a precise
+    error. A sender sends the same few headers over and over (one per writer serial and
+    *changed* flag), so a header that passed the full check once is remembered (up to
+    :attr:`KEEP` of them) and later frames with it are recognised with one prefix compare.
     """
 
-    __slots__ = ("end", "mid", "off", "tail")
+    __slots__ = ("end", "heads", "mid", "off", "tail")
+
+    #: How many checked headers are remembered (two per writer: changed or not).
+    KEEP = 4
 
     def __init__(self, type_name: str, ident: str, hash_: bytes, size: int) -> None:
         head = data_header(type_name, ident, hash_, bytes(16), size)
@@ -230,18 +243,26 @@ class DataMatcher:
         self.tail = head[40:]  # size, type, id
         self.off = len(head)
         self.end = self.off + size
+        # (header, changed, serial) of headers that passed the full check, newest first
+        self.heads: tuple[tuple[bytes, bool, bytes], ...] = ()
 
     def match(self, buf: bytes) -> tuple[bool, bytes, memoryview] | None:
         """``(changed, serial, block)`` if ``buf`` is a well-formed frame of this interface."""
+        if len(buf) != self.end:
+            return None
+        for head, changed, serial in self.heads:
+            if buf.startswith(head):
+                return changed, serial, memoryview(buf)[self.off :]
         if (
-            len(buf) != self.end
-            or buf[0:4] != _DATA_PREFIX
+            buf[0:4] != _DATA_PREFIX
             or buf[5:24] != self.mid
             or buf[40 : self.off] != self.tail
             or buf[4] & ~FLAG_CHANGED
         ):
             return None
-        return bool(buf[4] & FLAG_CHANGED), buf[24:40], memoryview(buf)[self.off :]
+        changed, serial = bool(buf[4] & FLAG_CHANGED), buf[24:40]
+        self.heads = ((buf[: self.off], changed, serial), *self.heads[: self.KEEP - 1])
+        return changed, serial, memoryview(buf)[self.off :]
 
 
 def decode_data(buf: Buffer) -> DataFrame:
@@ -274,6 +295,25 @@ def decode_data(buf: Buffer) -> DataFrame:
 # ====================================================================== message frames
 
 
+def _message_names(
+    type_name: str, ident: str, message_type: str, sender_thread: str
+) -> tuple[int, int, int, int, bytes]:
+    """The encoded names of a message frame (lengths at offsets 5-7, 76): cached, as the
+    same few interfaces, message types and threads send over and over."""
+    key = (type_name, ident, message_type, sender_thread)
+    names = _encoded_names.get(key)
+    if names is None:
+        t = type_name.encode("ascii")
+        i = ident.encode("ascii")
+        m = message_type.encode("ascii")
+        th = sender_thread.encode("utf-8")[:255]
+        names = (len(t), len(i), len(m), len(th), b"".join((t, i, m, th)))
+        if len(_encoded_names) >= _CACHE_MAX:
+            _encoded_names.clear()
+        _encoded_names[key] = names
+    return names
+
+
 def encode_message(
     type_name: str,
     ident: str,
@@ -288,31 +328,41 @@ def encode_message(
     block: Buffer,
 ) -> bytes:
     """A message frame (see the module documentation for the layout)."""
-    t = type_name.encode("ascii")
-    i = ident.encode("ascii")
-    m = message_type.encode("ascii")
-    th = sender_thread.encode("utf-8")[:255]
+    tlen, ilen, mlen, thlen, names = _message_names(type_name, ident, message_type, sender_thread)
     head = _MSG.pack(
         MAGIC,
         VERSION,
         KIND_MESSAGE,
         max(0, min(255, hops)),
-        len(t),
-        len(i),
-        len(m),
+        tlen,
+        ilen,
+        mlen,
         hash_,
         target.bytes,
         (sender or ZERO_SERIAL).bytes,
         (source or sender or ZERO_SERIAL).bytes,
         msgid & _U32_MAX,
-        len(th),
+        thlen,
         len(block),
     )
-    return b"".join((head, t, i, m, th, block))
+    return b"".join((head, names, block))
+
+
+def _serial(raw: bytes) -> uuid.UUID:
+    """``uuid.UUID(bytes=raw)``, cached: frames carry the same few serials over and over."""
+    u = _serials.get(raw)
+    if u is None:
+        if len(_serials) >= _CACHE_MAX:
+            _serials.clear()
+        u = _serials[raw] = uuid.UUID(bytes=raw)
+    return u
 
 
 def decode_message(buf: Buffer) -> MessageFrame:
     """Decode a message frame.
+
+    Names already seen in a valid frame (the same bytes at the same lengths) and serials
+    are taken from small caches instead of being checked and converted again.
 
     Raises:
         NetworkError: If the frame is malformed, truncated or oversized.
@@ -331,26 +381,33 @@ def decode_message(buf: Buffer) -> MessageFrame:
     if size < 16 or thlen > 255:
         raise NetworkError("malformed message frame: bad block or thread name size")
     off = _MSG.size
-    type_name = _name(view[off : off + tlen], _TYPE_RE, "type name")
-    off += tlen
-    ident = _name(view[off : off + ilen], _ID_RE, "interface id")
-    off += ilen
-    message_type = _name(view[off : off + mlen], _MSG_TYPE_RE, "message type name")
-    off += mlen
-    thread = bytes(view[off : off + thlen]).decode("utf-8", errors="replace")
-    off += thlen
+    raw = bytes(view[off : end - size])
+    known = _decoded_names.get(raw)
+    if known is not None and known[0] == (tlen, ilen, mlen):
+        type_name, ident, message_type, thread = known[1]
+    else:
+        type_name = _name(view[off : off + tlen], _TYPE_RE, "type name")
+        off += tlen
+        ident = _name(view[off : off + ilen], _ID_RE, "interface id")
+        off += ilen
+        message_type = _name(view[off : off + mlen], _MSG_TYPE_RE, "message type name")
+        off += mlen
+        thread = bytes(view[off : off + thlen]).decode("utf-8", errors="replace")
+        if len(_decoded_names) >= _CACHE_MAX:
+            _decoded_names.clear()
+        _decoded_names[raw] = ((tlen, ilen, mlen), (type_name, ident, message_type, thread))
     return MessageFrame(
         type_name,
         ident,
         hash_,
         message_type,
-        uuid.UUID(bytes=target),
-        uuid.UUID(bytes=sender),
-        uuid.UUID(bytes=source),
+        _serial(target),
+        _serial(sender),
+        _serial(source),
         msgid,
         hops,
         thread,
-        view[off:],
+        view[end - size :],
     )
 
 
@@ -406,14 +463,14 @@ def message_from_frame(cls: type[Interface], uid: str, frame: MessageFrame) -> M
     """
     if frame.hash != cls.hash():
         raise NetworkError(f"message frame for {uid} has a wrong hash")
-    mcls = next((m for m in cls.message_types() if m.type_name() == frame.message_type), None)
-    if mcls is None:
-        raise NetworkError(f"unknown message type {frame.message_type} for {uid}")
-    if len(frame.block) != mcls.data_size():
+    try:
+        msg = cls.create_message(frame.message_type)  # a dict lookup and a fresh message
+    except UnknownTypeError:
+        raise NetworkError(f"unknown message type {frame.message_type} for {uid}") from None
+    if len(frame.block) != msg.data_size():
         raise NetworkError(
-            f"{frame.message_type} frame has {len(frame.block)} bytes, expected {mcls.data_size()}"
+            f"{frame.message_type} frame has {len(frame.block)} bytes, expected {msg.data_size()}"
         )
-    msg = mcls()
     msg.from_bytes(frame.block)
     mark_relayed(msg, min(255, frame.hops + 1), frame.sender_thread)
     return msg

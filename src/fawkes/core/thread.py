@@ -305,6 +305,7 @@ class Thread:
         # of SLEEPING calls __signal() exactly once. __asleep (touched only by the running
         # thread) is True from entering SLEEPING until that one __sleep() returned.
         self.__signal: Callable[[], object] = _no_channel
+        self.__wake: Callable[[], object] = _no_channel  # __signal for a loop (_wake_signal)
         self.__sleep: Callable[[], object] = _no_channel
         self.__close_channel: Callable[[], None] = _no_close
         self.__asleep = False
@@ -442,6 +443,19 @@ class Thread:
         """Whether pending wake-ups collapse into one loop."""
         return self.__coalesce
 
+    def _wake_signal(self, signal: Callable[[], object]) -> Callable[[], object]:
+        """The call that releases this sleeping thread for one loop; ``signal`` by default.
+
+        ``start()`` asks once (holding the thread's state lock: only build the callable here).
+        The result is called by the waker (in the waker's Python thread) each time a
+        wake-up takes the thread out of ``SLEEPING``, and must call ``signal`` exactly once. A
+        subclass may wrap it to start work elsewhere at that moment: an isolated plugin's
+        proxy sends the wake-up to its worker process first, so the worker runs while this
+        thread is still being scheduled. A stop request releases the thread with ``signal``
+        itself, never with this.
+        """
+        return signal
+
     # ------------------------------------------------------------------ control
 
     def start(self) -> None:
@@ -469,6 +483,7 @@ class Thread:
             if not continuous:
                 channel = WakeChannel()
                 self.__signal, self.__sleep = channel.signal, channel.sleep
+                self.__wake = self._wake_signal(channel.signal)
                 self.__close_channel = channel.close
             if self.__st is _NEW:  # (a thread cancelled before start() ends at once)
                 self.__st = _BUSY if continuous or self.__pending else _SLEEPING
@@ -515,7 +530,7 @@ class Thread:
                 pending.append([done] if done is not None else [])
             if st is _SLEEPING:
                 self.__st = _BUSY
-                self.__signal()  # we took it out of SLEEPING: the one signal it is owed
+                self.__wake()  # we took it out of SLEEPING: the one signal it is owed
             return True
 
     def wakeup_if_idle(self, done: DoneCallback | None = None) -> bool:
@@ -537,7 +552,7 @@ class Thread:
         state.release()
         # Out of SLEEPING only through us, so we owe the thread exactly this one signal; last,
         # so that the woken thread does not find the state lock held by us.
-        self.__signal()
+        self.__wake()
         return True
 
     @property
@@ -693,6 +708,66 @@ class Thread:
             # than the whole loop() call)
             local.name = previous
 
+    @staticmethod
+    def _run_inline_all(threads: tuple[Thread, ...]) -> list[Thread] | None:
+        """:meth:`run_inline` for each of ``threads`` in order: the inline executor's hook.
+
+        The same steps as :meth:`run_inline` per thread (a thread's first call runs through
+        it, for ``once()``), without its call and with the context name restored once at the
+        end. Returns the threads whose ``loop()`` took longer than their loop budget
+        (:meth:`set_loop_budget`), or None.
+        """
+        local = _context_local
+        previous: str | None = getattr(local, "name", None)
+        perf = _perf_counter
+        late: list[Thread] | None = None
+        try:
+            for t in threads:
+                st = t.__st
+                if st is _STOPPING or st is _STOPPED:
+                    continue
+                if not t.__inline_once_done:
+                    loops = t.__loops
+                    t.run_inline()
+                    if t.__loops > loops and t.__last_time > t.__budget:
+                        late = [*late, t] if late else [t]
+                    continue
+                local.name = t.name
+                failed = False
+                start = perf()
+                try:
+                    t.loop()
+                except Exception as e:  # noqa: BLE001 - thread loop boundary: logged (rate-limited) and counted
+                    failed = True
+                    t.__failure_log.failed(t.name, "loop()", e)
+                except (SystemExit, KeyboardInterrupt) as e:
+                    if t.__interrupts_caller(e):
+                        raise
+                    elapsed = perf() - start
+                    with t.__state:
+                        t.__record(elapsed, True)
+                    t.__fail("loop()", e)
+                    if elapsed > t.__budget:
+                        late = [*late, t] if late else [t]
+                    continue
+                elapsed = perf() - start
+                state = t.__state
+                state.acquire()
+                t.__loops += 1
+                if failed:
+                    t.__exceptions += 1
+                t.__last_time = elapsed
+                t.__total_time += elapsed
+                if elapsed > t.__max_time:
+                    t.__max_time = elapsed
+                if elapsed > t.__budget:
+                    t.__overruns += 1
+                    late = [*late, t] if late else [t]
+                state.release()
+        finally:
+            local.name = previous  # (None: "not looked up yet", see run_inline)
+        return late
+
     def statistics(self) -> ThreadStatistics:
         """A snapshot of the loop statistics."""
         with self.__state:
@@ -707,6 +782,13 @@ class Thread:
                 failed=self.__failure,
                 overruns=self.__overruns,
             )
+
+    def _failure_counts(self) -> tuple[int, str | None]:
+        """``(exceptions, failure)`` of :meth:`statistics` without building the snapshot.
+
+        For the driver of an isolated plugin's thread, which answers every loop with them.
+        """
+        return self.__exceptions, self.__failure
 
     def set_loop_budget(self, seconds: float | None) -> None:
         """Count a ``loop()`` longer than ``seconds`` as an overrun (None: no budget).
@@ -809,7 +891,16 @@ class Thread:
                 self.__fail("loop()", fatal)
             asleep = False
             state.acquire()
-            self.__record(elapsed, failed)
+            # __record() written out: this runs for every thread in every iteration
+            self.__loops += 1
+            if failed:
+                self.__exceptions += 1
+            self.__last_time = elapsed
+            self.__total_time += elapsed
+            if elapsed > self.__max_time:
+                self.__max_time = elapsed
+            if elapsed > self.__budget:
+                self.__overruns += 1
             if self.__st is _BUSY and not pending:
                 self.__st = _SLEEPING  # a waker signals once it takes us out of it
                 self.__asleep = asleep = True

@@ -23,6 +23,10 @@ token). Frames of anybody else are dropped and counted (``stats()["forged"]``). 
 read-only server (a network endpoint with ``/fawkes/network/read_only``) remote writers are
 refused (:class:`~fawkes.errors.AccessDeniedError`) and remote messages dropped and counted
 (``stats()["refused"]``).
+
+Clients on this machine get their data frames over the hub's local link instead
+(:mod:`fawkes.net._local_link`): ``list`` requests may ask for a link offer, and each export
+sends every frame to the links of its proxies' clients before publishing it on Zenoh.
 """
 
 from __future__ import annotations
@@ -56,6 +60,7 @@ from fawkes.errors import (
 from fawkes.interface.binding import forward_message, mediator_of, shared_block
 from fawkes.interface.interface import Interface
 from fawkes.interface.layout import HEADER_SIZE
+from fawkes.net._local_link import LinkConnection, LocalLinkServer, route_key
 from fawkes.net.frames import (
     ZERO_SERIAL,
     data_header,
@@ -119,12 +124,15 @@ def _shared_block(iface: Interface) -> tuple[bytes, uuid.UUID]:
 class _Proxy:
     """A hub-side instance opened for a remote instance."""
 
-    __slots__ = ("client", "export", "forward", "iface", "lock", "zid")
+    __slots__ = ("client", "export", "forward", "iface", "lock", "zid", "zid_id")
 
     def __init__(self, iface: Interface, client: str, zid: str, export: _Export) -> None:
         self.iface = iface
         self.client = client
         self.zid = zid  # the Zenoh session that opened it: only its frames are taken
+        # The same id as Zenoh hands it over (a ZenohId, compared by value), learnt from the
+        # first frame that passed the string check: later frames compare ids, not strings.
+        self.zid_id: object = None
         self.export = export
         self.forward: _Forward | None = None
         self.lock = threading.Lock()
@@ -142,10 +150,15 @@ class _Export(BlackBoardInterfaceListener):
         self.hash = cls.hash()
         self.proxies: list[_Proxy] = []
         self.anchor: Interface | None = None
-        self.last = b""
+        # The values (the block after its timestamp) of the last published block, as a view
+        # into it: a write is "changed" unless the new block ends with them.
+        self.last: memoryview = memoryview(b"")
         self.heads: tuple[object, bytes, bytes] = (self, b"", b"")
         self.seq = 0
         self.seq_lock = threading.Lock()
+        # Local links of this uid's clients on this machine (see fawkes.net._local_link).
+        self.links: tuple[LinkConnection, ...] = ()
+        self.route = route_key(self.type_name, ident)
         keys = server.keys
         self.data_pub: zenoh.Publisher | None = server.session.declare_publisher(
             keys.iface("data", self.type_name, ident),
@@ -174,7 +187,7 @@ class _Export(BlackBoardInterfaceListener):
             self.bbil_remove_writer_interface(old)
         flags = BBIL_FLAG_DATA | BBIL_FLAG_READER | BBIL_FLAG_WRITER
         if old is None:
-            self.last = _shared_block(iface)[0]
+            self.last = memoryview(_shared_block(iface)[0])[HEADER_SIZE:]
             bb.register_listener(self, flags)
         else:
             bb.update_listener(self, flags)
@@ -204,19 +217,26 @@ class _Export(BlackBoardInterfaceListener):
         return heads[2] if changed else heads[1]
 
     def bb_interface_data_refreshed(self, iface: Interface) -> None:
+        # The hot path of every served write: one copy of the block, one compare of its
+        # values with the last one published, one concatenation, one put.
         pub = self.data_pub
         m = mediator_of(iface)
         if pub is None or m is None:
             return
         with m.lock:
             block = bytes(m.data)
-        changed = block[HEADER_SIZE:] != self.last[HEADER_SIZE:]
-        self.last = block
+        changed = not block.endswith(self.last)  # same size: the values are the same
+        self.last = memoryview(block)[HEADER_SIZE:]
+        heads = self.heads
+        writer = getattr(m, "writer", None)
+        if heads[0] is not writer:
+            self._header(writer, changed)
+            heads = self.heads
+        frame = (heads[2] if changed else heads[1]) + block
+        for link in self.links:  # same-machine clients first: they are the fast ones
+            link.send(self.route, frame)
         try:
-            pub.put(
-                self._header(getattr(m, "writer", None), changed) + block,
-                source_info=self.source,
-            )
+            pub.put(frame, source_info=self.source)
         except zenoh.ZError as e:
             _log.debug("network: publishing %s failed: %s", iface.uid(), str(e))
 
@@ -289,6 +309,8 @@ class BlackBoardServer:
         congestion: Congestion control of data publications (``DROP``: a slow network never
             blocks a writer's thread; ``BLOCK``: no update is ever dropped).
         read_only: Refuse remote writers and drop remote messages (serve reading only).
+        link: The hub's local link server: clients on this machine get their data frames
+            over it instead of Zenoh (None: Zenoh only).
     """
 
     def __init__(
@@ -298,8 +320,11 @@ class BlackBoardServer:
         blackboard: BlackBoard,
         congestion: zenoh.CongestionControl = zenoh.CongestionControl.DROP,
         read_only: bool = False,
+        link: LocalLinkServer | None = None,
     ) -> None:
         self.session = session
+        self.link = link
+        self._links: dict[tuple[str, str], LinkConnection] = {}
         self.zid = str(session.zid())
         self.read_only = read_only
         self.keys = keys
@@ -344,6 +369,7 @@ class BlackBoardServer:
         undeclare(pub)
         with self._lock:
             proxies = list(self._proxies.values())
+            self._links.clear()
         for p in proxies:
             self._close_proxy(p)
 
@@ -426,7 +452,49 @@ class BlackBoardServer:
         if not isinstance(tp, str) or not isinstance(ip, str):
             raise ValueError("list: type and id patterns must be strings")
         infos = [info_to_json(i) for i in self.bb.list(tp, ip)]
-        return {"ok": True, "zid": self.zid, "interfaces": infos}
+        reply: dict[str, object] = {"ok": True, "zid": self.zid, "interfaces": infos}
+        want = req.get("link")
+        if self.link is not None and isinstance(want, dict):
+            client, zid = want.get("client"), want.get("zid")
+            if (
+                isinstance(client, str)
+                and _CLIENT_RE.fullmatch(client)
+                and isinstance(zid, str)
+                and _ZID_RE.fullmatch(zid)
+            ):
+                offer = self.link.offer(self, client, zid, want.get("host"))
+                if offer is not None:
+                    reply["link"] = offer
+        return reply
+
+    # ================================================================== local links
+
+    def link_attached(self, conn: LinkConnection) -> None:
+        """A client's local link is up: its interfaces' data frames go over it from now on."""
+        with self._lock:
+            self._links[(conn.client, conn.zid)] = conn
+            for export in self._exports.values():
+                if any(p.client == conn.client and p.zid == conn.zid for p in export.proxies):
+                    self._relink(export)
+
+    def link_detached(self, conn: LinkConnection) -> None:
+        """A client's local link is gone: stop sending to it."""
+        with self._lock:
+            if self._links.get((conn.client, conn.zid)) is conn:
+                del self._links[(conn.client, conn.zid)]
+            for export in self._exports.values():
+                if conn in export.links:
+                    self._relink(export)
+
+    def _relink(self, export: _Export) -> None:
+        """Recompute the links ``export`` sends to (caller holds the lock)."""
+        links = self._links
+        found: dict[int, LinkConnection] = {}
+        for p in export.proxies:
+            c = links.get((p.client, p.zid))
+            if c is not None:
+                found[id(c)] = c
+        export.links = tuple(found.values())
 
     def _class_for(self, type_name: str, ident: str, hash_: bytes) -> type[Interface]:
         """The class to open ``type_name::ident`` with, checking the client's hash."""
@@ -510,6 +578,8 @@ class BlackBoardServer:
             proxy = _Proxy(iface, client, zid, export)
             export.proxies.append(proxy)
             self._proxies[iface.serial()] = proxy
+            if self._links:
+                self._relink(export)
             if export.anchor is None:
                 export.attach(self.bb, iface)
             if writer:
@@ -577,6 +647,8 @@ class BlackBoardServer:
                 return
             export = proxy.export
             export.proxies = [p for p in export.proxies if p is not proxy]
+            if export.links:
+                self._relink(export)
             if proxy.forward is not None:
                 self.bb.unregister_listener(proxy.forward)
                 proxy.forward = None
@@ -627,12 +699,25 @@ class BlackBoardServer:
         type_name, ident = self.keys.parse_iface("/".join(parts[:-1]), "writer")
         self._close_client(parts[-1], f"{type_name}::{ident}", writer_only=True)
 
+    @staticmethod
+    def _from_owner(sample: zenoh.Sample, proxy: _Proxy) -> bool:
+        """True if ``sample`` names the Zenoh session that opened ``proxy`` as its source."""
+        info = sample.source_info
+        if info is None:
+            return False
+        zid = info.source_id.zid
+        if zid != proxy.zid_id:
+            if str(zid) != proxy.zid:
+                return False
+            proxy.zid_id = zid
+        return True
+
     def _on_write(self, sample: zenoh.Sample) -> None:
         frame = decode_data(sample.payload.to_bytes())
         proxy = self._proxies.get(frame.serial)
         if proxy is None or not proxy.iface.is_writer():
             raise NetworkError(f"data frame for unknown remote writer {frame.serial}")
-        if source_of(sample) != proxy.zid:
+        if not self._from_owner(sample, proxy):
             self._drop_forged("data frame", sample, proxy.zid)
             return
         iface = proxy.iface
@@ -657,7 +742,7 @@ class BlackBoardServer:
         proxy = self._proxies.get(frame.target)
         if proxy is None or proxy.iface.is_writer():
             raise NetworkError(f"message frame through unknown remote reader {frame.target}")
-        if source_of(sample) != proxy.zid:
+        if not self._from_owner(sample, proxy):
             self._drop_forged("message frame", sample, proxy.zid)
             return
         iface = proxy.iface
