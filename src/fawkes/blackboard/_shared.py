@@ -83,7 +83,7 @@ class SharedInterface(ListenerEntries):
         # when an instance opens or closes).
         self.info: InterfaceInfo | None = None
         self.info_ts: tuple[int, int] | None = None
-        self.info_static: tuple[object, ...] | None = None
+        self.info_static: list[object] | None = None
 
     # ------------------------------------------------------------------ mediator protocol
 

@@ -73,6 +73,27 @@ def _matcher(pattern: str) -> Callable[[str], bool] | None:
     return lambda name: match(name) is not None
 
 
+_TS_SLOT = InterfaceInfo._fields.index("timestamp")
+
+
+def _fields_of(rec: SharedInterface) -> builtins.list[object]:
+    """The InterfaceInfo fields of ``rec`` in field order, the timestamp slot still empty."""
+    w = rec.writer
+    return [
+        rec.type_name,
+        rec.id,
+        rec.uid,
+        rec.hash,
+        rec.hash.hex().upper(),
+        rec.mem_serial,
+        w is not None,
+        len(rec.readers),
+        w.owner() if w is not None else "",
+        tuple(r.owner() for r in rec.readers),
+        None,
+    ]
+
+
 class LocalBlackBoard(BlackBoardCore):
     """The in-process blackboard.
 
@@ -251,40 +272,34 @@ class LocalBlackBoard(BlackBoardCore):
         """The InterfaceInfo of each record, rebuilt only where something changed.
 
         Each record caches its last InterfaceInfo with the timestamp it was built for, and
-        the instance-dependent fields as a tuple (reset on open/close). An unchanged record
-        costs one unpack of the timestamp and a compare; a written one a Time and a tuple,
-        both built without Python-level ``__init__``.
+        the instance-dependent fields as a list of all eleven fields whose last slot takes
+        the new timestamp (reset on open/close). An unchanged record costs one unpack of
+        the timestamp and a compare; a written one a Time (built without its ``__init__``)
+        and one ``tuple.__new__`` from that list — no intermediate tuple.
         """
         out: list[InterfaceInfo] = []
         append = out.append
+        unpack = _unpack_ts
+        new = _new
+        set_sec = _set_sec
+        set_usec = _set_usec
+        tuple_new = _tuple_new
         for rec in recs:
-            ts = _unpack_ts(rec.data)  # (sec, usec), also what the new Time is made of
-            info = rec.info
-            if info is not None and rec.info_ts == ts:
-                append(info)
-                continue
-            static = rec.info_static
-            if static is None:
-                w = rec.writer
-                static = (
-                    rec.type_name,
-                    rec.id,
-                    rec.uid,
-                    rec.hash,
-                    rec.hash.hex().upper(),
-                    rec.mem_serial,
-                    w is not None,
-                    len(rec.readers),
-                    w.owner() if w is not None else "",
-                    tuple(r.owner() for r in rec.readers),
-                )
-                rec.info_static = static
-            sec, usec = ts
-            t = _new(Time)
-            _set_sec(t, sec)
-            _set_usec(t, usec)
-            info = _tuple_new(InterfaceInfo, (*static, t))
-            rec.info = info
+            ts = unpack(rec.data)  # (sec, usec), also what the new Time is made of
+            if rec.info_ts == ts:
+                info = rec.info
+                if info is not None:
+                    append(info)
+                    continue
+            fields = rec.info_static
+            if fields is None:
+                fields = _fields_of(rec)
+                rec.info_static = fields
+            t = new(Time)
+            set_sec(t, ts[0])
+            set_usec(t, ts[1])
+            fields[_TS_SLOT] = t
+            rec.info = info = tuple_new(InterfaceInfo, fields)
             rec.info_ts = ts
             append(info)
         return out
