@@ -16,9 +16,9 @@ import sys
 from collections.abc import Callable
 from typing import TYPE_CHECKING, NoReturn, TypeAlias
 
-from rich.console import Console
-
 if TYPE_CHECKING:
+    from rich.console import Console
+
     Subparsers: TypeAlias = argparse._SubParsersAction[argparse.ArgumentParser]
 
 __all__ = [
@@ -69,8 +69,11 @@ def console() -> Console:
     """A rich console on the current ``sys.stdout``.
 
     On a terminal it uses the terminal's width and colours; into a file or pipe it writes plain
-    text :data:`PIPE_WIDTH` (or ``$COLUMNS``) characters wide.
+    text :data:`PIPE_WIDTH` (or ``$COLUMNS``) characters wide. (rich is imported here, not
+    with this module: ``fawkes run`` prints no tables and starts faster without it.)
     """
+    from rich.console import Console
+
     out = sys.stdout
     width: int | None = None
     if not (hasattr(out, "isatty") and out.isatty()):

@@ -38,8 +38,14 @@ TOOLS: tuple[str, ...] = (
 )
 
 
-def build_parser() -> ArgumentParser:
-    """The parser of the whole command line, with every tool of :data:`TOOLS` registered."""
+#: Commands whose parser needs only their own tool module: ``fawkes run`` is how a robot
+#: starts, and importing the other tools (rich tables, the tf and bb clients) would only
+#: delay it.
+_SINGLE_TOOL = {"run": "fawkes.cli.run"}
+
+
+def build_parser(tools: Sequence[str] = TOOLS) -> ArgumentParser:
+    """The parser of the whole command line, with every tool of ``tools`` registered."""
     parser = ArgumentParser(
         prog="fawkes",
         description="fawkes-py: the Fawkes robot software framework in Python.",
@@ -47,7 +53,7 @@ def build_parser() -> ArgumentParser:
     parser.add_argument("--version", action="version", version=f"fawkes-py {__version__}")
     subparsers = parser.add_subparsers(title="tools", dest="tool", metavar="TOOL")
     subparsers.required = True
-    for name in TOOLS:
+    for name in tools:
         importlib.import_module(name).add_parser(subparsers)
     return parser
 
@@ -58,9 +64,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     Args:
         argv: The arguments without the program name; None for ``sys.argv[1:]``.
     """
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    single = _SINGLE_TOOL.get(argv[0]) if argv else None
+    parser = build_parser((single,) if single is not None else TOOLS)
     try:
-        args = parser.parse_args(None if argv is None else list(argv))
+        args = parser.parse_args(argv)
     except SystemExit as e:  # --help, --version and usage errors
         return e.code if isinstance(e.code, int) else EXIT_USAGE
     try:

@@ -13,9 +13,12 @@
    an explicit name (``--name``, launch file, host value) is an error with a hint; the host
    name default becomes ``NAME-2``, ``NAME-3``, ... (printed, so the tools can be given
    ``--name``). It binds the control socket ``<runtime dir>/<name>.sock``;
-3. builds ``Application(config, capture_log=True)`` and puts the directories of
-   ``--plugin-path`` and the launch file's ``plugin_paths`` before those of
-   ``/fawkes/plugins/paths`` (for this run only);
+3. starts a worker process for each isolated plugin it is about to load (meta plugins count
+   with their members; at most four), so that their interpreters start while this process
+   imports the framework; builds ``Application(config, capture_log=True)`` and puts the
+   directories of ``--plugin-path`` and the launch file's ``plugin_paths`` before those of
+   ``/fawkes/plugins/paths`` (for this run only); the workers then import their plugins
+   while the plugins before them load here (``IsolationManager.prepare``);
 4. starts the main loop and loads the plugins of ``/fawkes/mainapp/plugins`` (a list or
    ``"a,b"``), then those of the launch file, then those of ``-p``, in order; a plugin that
    fails to load ends the command with a one-line error naming it (status 1);
@@ -45,6 +48,7 @@ if TYPE_CHECKING:
     from fawkes.cli._common import Subparsers
     from fawkes.config.configuration import Configuration
     from fawkes.config.reader import ConfigReader
+    from fawkes.isolation.process import WorkerProcess
 
 __all__ = ["add_parser", "apply_run_values", "plugins_to_load"]
 
@@ -54,6 +58,10 @@ PLUGINS_PATH = "/fawkes/mainapp/plugins"
 INSTANCE_NAME_PATH = "/fawkes/instance_name"
 #: Config path of the executor.
 EXECUTOR_PATH = "/fawkes/mainapp/executor"
+
+#: Config prefix of the meta plugins (``fawkes.plugin.manager.META_PREFIX``, not imported
+#: from there: that module pulls in the main loop, and the workers start before it).
+META_PREFIX = "/fawkes/meta_plugins/"
 
 _PROG = "fawkes run"
 #: How often the waiting main thread wakes (seconds): Python runs signal handlers only in the
@@ -253,6 +261,7 @@ def _run(args: argparse.Namespace) -> int:
     defaults = Path(args.config_dir).expanduser() if args.config_dir else default_config_dir()
     db = Path(args.config_db).expanduser() if args.config_db else default_db_path()
     config = Configuration(defaults_dir=defaults, db_path=db)
+    early: list[WorkerProcess] = []
     try:
         run_values: list[tuple[str, object, str]] = []
         if launch is not None:
@@ -262,17 +271,21 @@ def _run(args: argparse.Namespace) -> int:
             ]
         run_values += _set_option_values(args.set_values)
         apply_run_values(config, run_values)
+        from fawkes.config.launch import ISOLATED_KEY
         from fawkes.errors import PluginNotFoundError
-        from fawkes.isolation import isolated_key
 
         try:
             isolated = _isolated(args.isolate)
         except PluginNotFoundError as e:
             return fail(f"--isolate: {e}", _PROG)
         for name in isolated:
-            config.set_default_bool(isolated_key(name), True)
-        return _run_with(args, config, launch)
+            config.set_default_bool(ISOLATED_KEY.format(name=name), True)
+        to_prepare = _isolated_to_load(config, args.plugins, launch.plugins if launch else [])
+        early = _launch_workers(len(to_prepare))
+        return _run_with(args, config, launch, (to_prepare, early))
     finally:
+        for worker in early:  # not handed to the application (it failed to start)
+            worker.kill()
         config.close()
 
 
@@ -282,10 +295,81 @@ def _isolated(values: list[str]) -> list[str]:
     Raises:
         PluginNotFoundError: For a name that is not a dotted Python identifier.
     """
-    from fawkes.plugin.loader import check_plugin_name
+    from fawkes._names import is_plugin_name
 
     names = [n.strip() for v in values for n in v.split(",") if n.strip()]
-    return [check_plugin_name(n) for n in names]
+    for n in names:
+        if not is_plugin_name(n):
+            from fawkes.plugin.loader import check_plugin_name  # the one check's message
+
+            check_plugin_name(n)
+    return names
+
+
+def _expanded(config: ConfigReader, names: list[str]) -> list[str]:
+    """``names`` with each meta plugin replaced by its members (recursively), no repeats.
+
+    Only a guess of what the plugin manager will load, for starting workers early: a value
+    it would refuse (a bad meta plugin entry, an invalid name) is skipped here, the load
+    reports it.
+    """
+    from fawkes._names import is_plugin_name
+
+    out: list[str] = []
+    seen: set[str] = set()
+
+    def visit(name: str, depth: int) -> None:
+        if name in seen or depth > 16 or not is_plugin_name(name):
+            return
+        seen.add(name)
+        try:
+            members: object = config.get_value(META_PREFIX + name, None)
+        except (ConfigTypeMismatchError, TypeError, ValueError, LookupError):
+            members = None
+        if isinstance(members, str):
+            members = members.split(",")
+        if isinstance(members, (list, tuple)):
+            for m in members:
+                visit(str(m).strip(), depth + 1)
+        else:
+            out.append(name)
+
+    for n in names:
+        visit(n, 0)
+    return out
+
+
+def _isolated_to_load(
+    config: ConfigReader, requested: list[str], launched: Sequence[str]
+) -> list[str]:
+    """The isolated plugins among those this run loads (meta plugins by their members), in
+    load order; empty if the plugin list is unreadable (the load reports that)."""
+    from fawkes.config.launch import ISOLATED_KEY
+    from fawkes.errors import FawkesError
+
+    try:
+        names = _expanded(config, plugins_to_load(config, requested, launched))
+        return [n for n in names if config.get_value(ISOLATED_KEY.format(name=n), False) is True]
+    except (FawkesError, TypeError, ValueError):
+        return []
+
+
+def _launch_workers(count: int) -> list[WorkerProcess]:
+    """``count`` worker processes (at most ``MAX_SPARES``) started now, before the
+    application is built: each interpreter starts and imports the framework on another core
+    while this process imports it too. The application's isolation manager takes them over
+    and has each import one plugin (``IsolationManager.prepare``)."""
+    from fawkes.isolation.process import MAX_SPARES, WorkerProcess
+
+    workers: list[WorkerProcess] = []
+    for _ in range(min(count, MAX_SPARES)):
+        worker = WorkerProcess("(spare)", lambda *_: None, lambda _: None)
+        try:
+            worker.launch()
+        except OSError:  # no process now: the load starts one (and reports a failure)
+            break
+        workers.append(worker)
+    return workers
 
 
 def _free_name(name: str, directory: Path) -> str | None:
@@ -298,7 +382,12 @@ def _free_name(name: str, directory: Path) -> str | None:
     return None
 
 
-def _run_with(args: argparse.Namespace, config: Configuration, launch: Any = None) -> int:
+def _run_with(
+    args: argparse.Namespace,
+    config: Configuration,
+    launch: Any = None,
+    early: tuple[list[str], list[WorkerProcess]] | None = None,
+) -> int:
     from fawkes._names import check_instance_name, host_name
     from fawkes.app import Application
     from fawkes.control import (
@@ -370,6 +459,11 @@ def _run_with(args: argparse.Namespace, config: Configuration, launch: Any = Non
     try:
         server.bind()
         signals.install()
+        if early is not None:
+            to_prepare, workers = early
+            handed = list(workers)
+            workers.clear()  # the isolation manager owns them now
+            app.isolation.prepare(to_prepare, handed)
         app.start()
         launched = launch.plugins if launch is not None else []
         for plugin in plugins_to_load(config, args.plugins, launched):

@@ -22,6 +22,7 @@ import logging
 import sys
 import threading
 import weakref
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,18 +30,22 @@ from fawkes.blackboard.shm import SharedMemoryHost
 from fawkes.config.launch import ISOLATED_KEY
 from fawkes.core.thread import Thread
 from fawkes.errors import ConfigError, SharedMemoryError
+from fawkes.isolation.channel import ChannelClosed
 from fawkes.isolation.plugin_worker import IsolatedPlugin
-from fawkes.isolation.process import WorkerProcess
+from fawkes.isolation.process import IMPORT_ITEMS, MAX_SPARES, WorkerProcess
 from fawkes.logging.level import LogLevel
 from fawkes.mainloop.mainloop import config_time
 
-__all__ = ["ISOLATED_KEY", "IsolationManager", "WorkerStatistics", "isolated_key"]
+__all__ = [
+    "ISOLATED_KEY",
+    "MAX_SPARES",
+    "IsolationManager",
+    "WorkerStatistics",
+    "isolated_key",
+]
 
 _log = logging.getLogger("fawkes.isolation")
 
-#: The most spare workers started ahead of isolated plugins' loads (each one is an idle
-#: interpreter with the framework imported, ~20 MB, until a load takes it).
-MAX_SPARES = 4
 
 #: Seconds a worker has to finalise its threads and exit before it is killed.
 STOP_TIMEOUT_KEY = "/fawkes/plugins/isolation/stop_timeout"
@@ -106,6 +111,8 @@ class IsolationManager:
         self._host: SharedMemoryHost | None = None
         self._serial = itertools.count(1)
         self._spares: list[WorkerProcess] = []
+        #: Workers importing one plugin ahead of its load (:meth:`prepare`), by plugin name.
+        self._prepared: dict[str, WorkerProcess] = {}
         app.plugin_manager.isolation = self
 
     # ------------------------------------------------------------------ the plugin manager's calls
@@ -127,8 +134,7 @@ class IsolationManager:
         if self._shut:
             raise RuntimeError("the application is stopping")
         self._watch_config()
-        with self._lock:
-            spare = self._spares.pop(0) if self._spares else None
+        spare = self._take_worker(name)
         iso = IsolatedPlugin(self, name, spare)
         with self._lock:
             old = self._plugins.get(name)
@@ -142,6 +148,71 @@ class IsolationManager:
             raise
         finally:
             self.prelaunch(loading=name)
+
+    def _take_worker(self, name: str) -> WorkerProcess | None:
+        """The worker for loading ``name``: the one prepared for it if its import items are
+        still those of a load now, else a spare, else None (a new one is started)."""
+        with self._lock:
+            prepared = self._prepared.pop(name, None)
+        if prepared is not None:
+            if prepared.prepared == self.import_items(name) and prepared.alive():
+                return prepared
+            prepared.kill()  # imported under other paths: a fresh interpreter loads it
+        with self._lock:
+            return self._spares.pop(0) if self._spares else None
+
+    def prepare(self, names: Sequence[str], workers: Sequence[WorkerProcess] = ()) -> None:
+        """Have worker processes import the isolated plugins among ``names`` ahead of loading.
+
+        ``fawkes run`` calls this with the plugins it is about to load (meta plugins given as
+        their members), before it loads the first: each isolated one gets a worker (one of
+        ``workers``, launched by the caller before it built the application, or a spare, or
+        a new one; at most :data:`MAX_SPARES` in all) that imports the plugin's module while
+        the main process loads the plugins before it. The load then finds it imported
+        (:meth:`threads`); what the load does and reports is unchanged. Workers of
+        ``workers`` left over stay spares; :meth:`shutdown_all` ends those nobody took.
+        """
+        with self._lock:
+            if self._shut:
+                taken: list[WorkerProcess] = list(workers)
+            else:
+                taken = []
+                for w in workers:
+                    if len(self._spares) + len(self._prepared) < MAX_SPARES:
+                        self._spares.append(w)
+                    else:
+                        taken.append(w)
+        for w in taken:
+            w.kill()
+        pm = self.app.plugin_manager
+        for name in dict.fromkeys(names):
+            if self._shut or not self.is_isolated(name) or pm.is_loaded(name):
+                continue
+            with self._lock:
+                if name in self._prepared:
+                    continue
+                worker = self._spares.pop(0) if self._spares else None
+                if worker is None and len(self._prepared) >= MAX_SPARES:
+                    return
+            if worker is None:
+                worker = WorkerProcess("(spare)", lambda *_: None, lambda _: None)
+                try:
+                    worker.launch()
+                except OSError as e:
+                    _log.debug("no worker to prepare %s: %s", name, e)
+                    return
+            try:
+                worker.prepare(self.import_items(name))
+            except (ChannelClosed, ConfigError, OSError) as e:
+                _log.debug("preparing %s failed: %s", name, e)
+                worker.kill()
+                continue
+            with self._lock:
+                keep = not self._shut
+                if keep:
+                    self._prepared[name] = worker
+            if not keep:
+                worker.kill()
 
     def _awaiting(self, loading: str = "") -> list[str]:
         """Plugins configured as isolated that are not loaded (nor being loaded)."""
@@ -174,9 +245,12 @@ class IsolationManager:
         """
         if self._shut:
             return
-        awaiting = len(self._awaiting(loading))
         with self._lock:
-            wanted = min(awaiting, MAX_SPARES) - len(self._spares)
+            prepared = set(self._prepared)
+        awaiting = len([n for n in self._awaiting(loading) if n not in prepared])
+        with self._lock:
+            room = MAX_SPARES - len(self._prepared)
+            wanted = min(awaiting, room) - len(self._spares)
         for _ in range(max(0, wanted)):
             spare = WorkerProcess("(spare)", lambda *_: None, lambda _: None)
             try:
@@ -185,7 +259,7 @@ class IsolationManager:
                 _log.debug("no spare worker: %s", e)
                 return
             with self._lock:
-                if not self._shut and len(self._spares) < MAX_SPARES:
+                if not self._shut and len(self._spares) + len(self._prepared) < MAX_SPARES:
                     self._spares.append(spare)
                     continue
             spare.kill()
@@ -227,22 +301,31 @@ class IsolationManager:
             self.config, STOP_TIMEOUT_KEY, STOP_TIMEOUT_DEFAULT, 600.0, "s", minimum=0.1
         )
 
-    def worker_setup(self, name: str) -> dict[str, object]:
-        """The ``hello`` a new worker gets: paths, configuration snapshot, log level, clock."""
+    def import_items(self, name: str) -> dict[str, object]:
+        """What the import of plugin ``name`` in a worker depends on (``IMPORT_ITEMS``):
+        ``sys.path``, the plugin and interface paths, a class registered under the name."""
         loader = self.app.plugin_manager.loader
         registered = {}
         cls = loader.registered(name)
         if cls is not None:
             registered[name] = (cls.__module__, cls.__qualname__)
-        entries = [(e.path, e.type, e.value) for e in self.config.search("")]
         from fawkes.interface import registry
 
-        return {
+        items: dict[str, object] = {
             "plugin": name,
             "sys_path": list(sys.path),
             "plugin_paths": [str(p) for p in loader.paths],
             "interface_paths": self._interface_paths(registry.paths()),
             "registered": registered,
+        }
+        assert tuple(items) == IMPORT_ITEMS
+        return items
+
+    def worker_setup(self, name: str) -> dict[str, object]:
+        """The ``hello`` a new worker gets: paths, configuration snapshot, log level, clock."""
+        entries = [(e.path, e.type, e.value) for e in self.config.search("")]
+        return {
+            **self.import_items(name),
             "config": entries,
             "log_level": int(getattr(self.app.logger, "_level", LogLevel.INFO)),
             "follow_time": self.followed_time(),
@@ -340,6 +423,8 @@ class IsolationManager:
         with self._lock:
             host, self._host = self._host, None
             spares, self._spares = self._spares, []
+            spares += self._prepared.values()
+            self._prepared = {}
         for spare in spares:
             spare.kill()
         if host is not None:

@@ -25,9 +25,24 @@ from typing import Any
 
 from fawkes.isolation.channel import Channel, ChannelClosed
 
-__all__ = ["WorkerProcess", "WorkerResources", "describe_exit", "read_resources"]
+__all__ = [
+    "IMPORT_ITEMS",
+    "MAX_SPARES",
+    "WorkerProcess",
+    "WorkerResources",
+    "describe_exit",
+    "read_resources",
+]
 
 _log = logging.getLogger("fawkes.isolation")
+
+#: The most workers started ahead of isolated plugins' loads, spare or importing a plugin
+#: (each one is an interpreter with the framework imported, ~30 MB, until a load takes it).
+MAX_SPARES = 4
+
+#: The items of a ``hello`` that the import of its plugin depends on: what
+#: :meth:`WorkerProcess.prepare` sends ahead.
+IMPORT_ITEMS = ("plugin", "sys_path", "plugin_paths", "interface_paths", "registered")
 
 _CLK_TCK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
 _PAGE = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096
@@ -94,6 +109,9 @@ class WorkerProcess:
         self._bye = threading.Event()
         self.exit_description: str | None = None
         self._lock = threading.Lock()
+        #: The ``prepare`` message sent (:meth:`prepare`), or None: which plugin the worker
+        #: imports ahead, under which paths.
+        self.prepared: dict[str, object] | None = None
 
     def adopt(
         self,
@@ -147,6 +165,23 @@ class WorkerProcess:
         finally:
             theirs.close()
         self._control = Channel(ours)
+
+    def prepare(self, setup: dict[str, object]) -> None:
+        """Have the launched worker import plugin ``setup["plugin"]`` before its ``hello``.
+
+        ``setup`` holds what the import needs (``plugin``, ``sys_path``, ``plugin_paths``,
+        ``interface_paths``, ``registered``: the same items as in the ``hello``). The worker
+        imports the plugin's module while the main process does other things (loads the
+        plugins before it), so the load itself finds the module imported. A failed import is
+        not reported here: the load imports again and reports it. Only a ``hello`` with the
+        same items may follow (:attr:`prepared` is what was sent).
+
+        Raises:
+            ChannelClosed: If the worker is gone.
+        """
+        assert self._control is not None, "prepare() needs a launched worker"
+        self.prepared = dict(setup)
+        self._control.send(("prepare", self.prepared))
 
     def spawn(self, setup: dict[str, object], timeout: float) -> list[Any]:
         """Start the worker (unless launched ahead), send ``hello``, wait for its threads.

@@ -4,6 +4,12 @@ The main process starts this module as a subprocess of the same interpreter (nev
 the threaded main process) with one end of a socket pair as file descriptor ``FD``. The
 conversation on that control channel:
 
+0. optionally ``("prepare", items)`` first: the plugin name and the items of the ``hello``
+   its import depends on (``sys.path``, plugin and interface paths, the plugins registered
+   by class). The worker imports the plugin's module right away, while the main process is
+   still busy with other plugins; an import error is left for the load to report. The
+   ``hello`` that follows has the same items (the main process sends a ``hello`` of other
+   items to a fresh worker instead).
 1. ``("hello", setup)`` from the main process: ``sys.path``, plugin and interface paths, the
    plugins registered by class, a configuration snapshot, the log level, the clock mode, the
    blackboard connection, and the plugin name. The worker loads the plugin by name with the
@@ -50,6 +56,7 @@ from fawkes.core.thread import Thread
 from fawkes.errors import CannotFinalizeThreadError, CannotInitializeThreadError, FawkesError
 from fawkes.interface import registry
 from fawkes.isolation.channel import Channel, ChannelClosed
+from fawkes.isolation.process import IMPORT_ITEMS
 from fawkes.isolation.providers import (
     FollowedTime,
     ForwardingTarget,
@@ -163,20 +170,64 @@ class _Driver:
         return ("ok",) if error is None else ("err", error)
 
 
-class _Runtime:
-    """Everything one worker process holds: providers, the plugin's threads, their drivers."""
+def _add_paths(setup: dict[str, Any]) -> None:
+    """Put the main process's ``sys.path`` and interface directories into this process."""
+    for p in reversed(setup.get("sys_path", [])):
+        if p not in sys.path:
+            sys.path.insert(0, p)
+    for d in setup.get("interface_paths", []):
+        try:
+            registry.add_path(Path(d))
+        except (OSError, FawkesError) as e:  # the main process reported it already
+            _log.debug("interface path %s: %s", d, e)
 
-    def __init__(self, control: Channel, setup: dict[str, Any]) -> None:
+
+def _loader(setup: dict[str, Any]) -> PluginLoader:
+    """A plugin loader with the main process's plugin paths and classes registered by module.
+
+    Raises:
+        ImportError, AttributeError: If a registered class's module or name is gone.
+    """
+    loader = PluginLoader()
+    loader.paths.extend(Path(p) for p in setup.get("plugin_paths", []))
+    for reg_name, (modname, qualname) in setup.get("registered", {}).items():
+        obj: Any = importlib.import_module(modname)
+        for part in qualname.split("."):
+            obj = getattr(obj, part)
+        loader.register(reg_name, obj)
+    return loader
+
+
+def _prepare(items: dict[str, Any]) -> None:
+    """Import the plugin ``items`` names ahead of its ``hello`` (see the module docstring).
+
+    Whatever goes wrong is left for the load: it imports again (a failed module is not kept
+    in ``sys.modules``) and reports the error as without ``prepare``.
+    """
+    _add_paths(items)
+    try:
+        name = check_plugin_name(items["plugin"])
+        _loader(items).find(name)
+    except Exception as e:  # noqa: BLE001 - reported by the load, which imports again
+        _log.debug("preparing %s: %s", items.get("plugin"), _describe(e))
+
+
+class _Runtime:
+    """Everything one worker process holds: providers, the plugin's threads, their drivers.
+
+    Args:
+        control: The control channel.
+        setup: The ``hello``.
+        prepared: The ``prepare`` items handled before (their paths are in place then).
+    """
+
+    def __init__(
+        self, control: Channel, setup: dict[str, Any], prepared: dict[str, Any] | None = None
+    ) -> None:
         self.control = control
         self.setup = setup
-        for p in reversed(setup.get("sys_path", [])):
-            if p not in sys.path:
-                sys.path.insert(0, p)
-        for d in setup.get("interface_paths", []):
-            try:
-                registry.add_path(Path(d))
-            except (OSError, FawkesError) as e:  # the main process reported it already
-                _log.debug("interface path %s: %s", d, e)
+        if prepared is None or any(prepared.get(k) != setup.get(k) for k in IMPORT_ITEMS):
+            _add_paths(setup)
         self.config = config_copy(setup.get("config", []))
         self.clock = Clock()
         self.followed: FollowedTime | None = None
@@ -218,14 +269,7 @@ class _Runtime:
         name = self.setup["plugin"]
         try:
             check_plugin_name(name)
-            loader = PluginLoader()
-            loader.paths.extend(Path(p) for p in self.setup.get("plugin_paths", []))
-            for reg_name, (modname, qualname) in self.setup.get("registered", {}).items():
-                obj: Any = importlib.import_module(modname)
-                for part in qualname.split("."):
-                    obj = getattr(obj, part)
-                loader.register(reg_name, obj)
-            cls = loader.find(name)
+            cls = _loader(self.setup).find(name)
             plugin: Plugin = cls()
             plugin.name = name
             plugin.config = self.config
@@ -302,13 +346,18 @@ def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's to handle
     control = Channel(socket.socket(fileno=int(args[0])), fds=True)
+    prepared: dict[str, Any] | None = None
     try:
         hello = control.recv()
+        while hello is not None and hello[0] == "prepare":
+            prepared = hello[1]
+            _prepare(prepared)
+            hello = control.recv()
     except ChannelClosed:
         return 0
     if hello is None or hello[0] != "hello":
         return 2
-    runtime = _Runtime(control, hello[1])
+    runtime = _Runtime(control, hello[1], prepared)
     control.send(runtime.load())
     runtime.serve()
     control.close()

@@ -104,10 +104,48 @@ def segments_near(segments: FloatArray, x: float, y: float, radius: float) -> Fl
     return near
 
 
+def _pairs_min_distance(
+    points: FloatArray, segments: FloatArray, chunk: int, out: FloatArray
+) -> None:
+    """``out[i]`` = distance of ``points[i]`` to its nearest segment, testing every pair.
+
+    The pair arrays are laid out segments x points, so the minimum runs across rows (one
+    vectorised pass) instead of along each short row.
+    """
+    ax = segments[:, 0:1]
+    ay = segments[:, 1:2]
+    ex = segments[:, 2:3] - ax
+    ey = segments[:, 3:4] - ay
+    len2 = ex * ex + ey * ey
+    safe = np.where(len2 > 0.0, len2, 1.0)
+    for lo in range(0, points.shape[0], chunk):
+        px = points[lo : lo + chunk, 0]
+        py = points[lo : lo + chunk, 1]
+        wx = px - ax
+        wy = py - ay
+        u = np.clip((wx * ex + wy * ey) / safe, 0.0, 1.0)
+        u = np.where(len2 > 0.0, u, 0.0)
+        qx = wx - u * ex
+        qy = wy - u * ey
+        out[lo : lo + chunk] = np.sqrt((qx * qx + qy * qy).min(axis=0))
+
+
+#: Points per tile of :func:`points_segments_distance` (about; the tiles are square).
+_TILE_POINTS = 1024
+
+
 def points_segments_distance(
     points: FloatArray, segments: FloatArray, chunk: int = 4096
 ) -> FloatArray:
     """For each point, the distance to the nearest segment (``inf`` without segments).
+
+    Many points against many segments (a map's distance grid) are split into square tiles,
+    and each tile is tested only against the segments that can be nearest to one of its
+    points: those whose bounding box comes within ``d + r`` of the tile, where ``d`` is the
+    nearest segment's distance from the tile's centre and ``r`` the tile's half diagonal (a
+    point of the tile is at most ``d + r`` from that segment, so its nearest one is no
+    farther). The result is the same as testing every pair (the same arithmetic on a subset
+    that holds each point's nearest segment), an order of magnitude faster on a map.
 
     Args:
         points: ``(P, 2)`` points.
@@ -118,22 +156,56 @@ def points_segments_distance(
     out = np.full(n_points, np.inf)
     if segments.shape[0] == 0 or n_points == 0:
         return out
-    ax = segments[:, 0]
-    ay = segments[:, 1]
-    ex = segments[:, 2] - ax
-    ey = segments[:, 3] - ay
-    len2 = ex * ex + ey * ey
-    safe = np.where(len2 > 0.0, len2, 1.0)
-    for lo in range(0, n_points, chunk):
-        px = points[lo : lo + chunk, 0:1]
-        py = points[lo : lo + chunk, 1:2]
-        wx = px - ax
-        wy = py - ay
-        u = np.clip((wx * ex + wy * ey) / safe, 0.0, 1.0)
-        u = np.where(len2 > 0.0, u, 0.0)
-        qx = wx - u * ex
-        qy = wy - u * ey
-        out[lo : lo + chunk] = np.sqrt((qx * qx + qy * qy).min(axis=1))
+    x0, y0 = (float(v) for v in points.min(axis=0))
+    x1, y1 = (float(v) for v in points.max(axis=0))
+    if (
+        segments.shape[0] <= 8
+        or n_points <= 2 * _TILE_POINTS
+        or not math.isfinite(x0 + y0 + x1 + y1)
+    ):
+        _pairs_min_distance(points, segments, chunk, out)
+        return out
+    area = max((x1 - x0) * (y1 - y0), 1e-12)
+    side = max(math.sqrt(area * _TILE_POINTS / n_points), 1e-9)
+    cols = min(int((x1 - x0) / side) + 1, 4096)
+    rows = min(int((y1 - y0) / side) + 1, 4096)
+    tx = np.minimum(((points[:, 0] - x0) / side).astype(np.int64), cols - 1)
+    ty = np.minimum(((points[:, 1] - y0) / side).astype(np.int64), rows - 1)
+    key = ty * cols + tx
+    order = np.argsort(key, kind="stable")
+    keys = key[order]
+    bounds = np.flatnonzero(np.diff(keys)) + 1
+    starts = np.concatenate(([0], bounds)).tolist()
+    ends = np.concatenate((bounds, [n_points])).tolist()
+    tiles = keys[starts].tolist()
+    seg_lo_x = np.minimum(segments[:, 0], segments[:, 2])
+    seg_hi_x = np.maximum(segments[:, 0], segments[:, 2])
+    seg_lo_y = np.minimum(segments[:, 1], segments[:, 3])
+    seg_hi_y = np.maximum(segments[:, 1], segments[:, 3])
+    # the tile's box (a cell of the tiling; the last row and column hold the points up to
+    # the maximum) and its centre
+    half_diag = 0.5 * math.hypot(side, side)
+    centre = np.empty((1, 2))
+    nearest = np.empty(1)
+    for a, b, k in zip(starts, ends, tiles, strict=True):
+        r, c = divmod(k, cols)
+        lo_x = x0 + c * side
+        lo_y = y0 + r * side
+        hi_x = max(lo_x + side, x1) if c == cols - 1 else lo_x + side
+        hi_y = max(lo_y + side, y1) if r == rows - 1 else lo_y + side
+        centre[0, 0] = 0.5 * (lo_x + hi_x)
+        centre[0, 1] = 0.5 * (lo_y + hi_y)
+        _pairs_min_distance(centre, segments, chunk, nearest)
+        reach = float(nearest[0]) + max(half_diag, 0.5 * math.hypot(hi_x - lo_x, hi_y - lo_y))
+        # distance between the tile's box and each segment's box: a lower bound of the
+        # distance of any point of the tile to that segment
+        gx = np.maximum(np.maximum(seg_lo_x - hi_x, lo_x - seg_hi_x), 0.0)
+        gy = np.maximum(np.maximum(seg_lo_y - hi_y, lo_y - seg_hi_y), 0.0)
+        near = segments[gx * gx + gy * gy <= reach * reach * (1.0 + 1e-9) + 1e-12]
+        idx = order[a:b]
+        part = np.empty(idx.shape[0])
+        _pairs_min_distance(points[idx], near, chunk, part)
+        out[idx] = part
     return out
 
 
