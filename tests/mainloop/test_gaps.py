@@ -175,3 +175,22 @@ def test_run_between_iterations_returns_the_result(make_app: MakeApp) -> None:
     seen: list[str] = []
     assert ml.run_between_iterations(lambda: seen.append(threading.current_thread().name)) is None
     assert seen == ["fawkes-mainloop"]  # ran by the loop's thread, in its gap
+
+
+def test_a_task_queued_during_the_padding_runs_in_that_gap(make_app: MakeApp) -> None:
+    # A 5 s period: after its first iteration the loop pads for 5 s. A task queued then runs
+    # at once, by the loop's thread, without waiting for the next iteration (plugin loads at
+    # start-up would otherwise each wait for the end of the next iteration).
+    app = make_app({"/fawkes/mainapp/desired_loop_time": 5_000_000})
+    ml = app.mainloop
+    app.start()
+    assert wait_until(lambda: ml.statistics().iterations >= 1, 5.0)
+    seen: list[tuple[str, int]] = []
+    ml.run_between_iterations(
+        lambda: seen.append((threading.current_thread().name, ml.statistics().iterations))
+    )
+    assert seen == [("fawkes-mainloop", 1)]  # in the padding after the first iteration
+    # the padding goes on to the schedule: no iteration was started early
+    ml.run_between_iterations(lambda: seen.append(("again", ml.statistics().iterations)))
+    assert seen[-1] == ("again", 1)
+    app.stop()

@@ -212,6 +212,8 @@ def apply_run_values(config: Configuration, values: Sequence[tuple[str, Any, str
         ConfigError: For an invalid path or a value that does not fit the stored type; the
             message names ``where`` (the option or the file and line).
     """
+    if not values:
+        return  # the common case: without importing the control layer (the plugin manager)
     from fawkes.control.config_ops import value_for
     from fawkes.errors import ConfigError
 

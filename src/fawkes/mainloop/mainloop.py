@@ -164,7 +164,10 @@ class MainLoop:
         self.looptime_warnings = True
         self._iter_lock = threading.RLock()
         self._tasks: queue.SimpleQueue[_Task] = queue.SimpleQueue()
+        #: What the padding waits on: set by :meth:`stop` and when a gap task is queued, so
+        #: the task runs in this gap instead of after the next iteration.
         self._stop = threading.Event()
+        self._stopping = False
         self._thread: Service | None = None
         self._first_iteration = threading.Event()
         self._mainloop_thread: Thread | None = None
@@ -277,7 +280,7 @@ class MainLoop:
         done = threading.Event()
         if thread.wakeup_if_idle(lambda _t: done.set()):
             while not done.wait(_MAINLOOP_THREAD_POLL):
-                if self._stop.is_set() or not thread.is_running():
+                if self._stopping or not thread.is_running():
                     break
 
     def _record_iteration(self, work: float, times: list[float] | None = None) -> None:
@@ -355,7 +358,8 @@ class MainLoop:
 
         From the loop's own thread, or while the loop is not running, ``fn`` runs at once
         (holding the iteration lock, so no ``step()`` overlaps). Otherwise it is queued and
-        runs after the current iteration: a pending task always gets the next gap, also with
+        runs after the current iteration, or at once if the loop is padding its period (that
+        is the gap too): a pending task always gets the next gap, also with
         ``desired_loop_time`` 0.
         """
         loop_thread = self._thread
@@ -364,6 +368,7 @@ class MainLoop:
                 return fn()
         task = _Task(fn)
         self._tasks.put(task)
+        self._stop.set()  # wakes a padding loop: the task runs in this gap
         while not task.done.wait(_ALIVE_POLL):
             if not loop_thread.is_alive():
                 # the loop ended before our gap: run it here, once, if nobody took it
@@ -378,6 +383,7 @@ class MainLoop:
         """Run the loop in a background thread; returns after the first iteration began."""
         if self._thread is not None and self._thread.is_alive():
             return
+        self._stopping = False
         self._stop.clear()
         self._first_iteration.clear()
         t = Service("fawkes-mainloop", self._run)
@@ -389,7 +395,7 @@ class MainLoop:
         stop = self._stop
         next_start = _perf()  # when the coming iteration is due
         last_start: float | None = None
-        while not stop.is_set():
+        while not self._stopping:
             now = _perf()
             period = self.desired_period
             if period > 0 and now > next_start + 0.1 * period:
@@ -416,12 +422,17 @@ class MainLoop:
                 continue
             next_start += period
             delay = next_start - _perf()
-            if delay > 0:
-                stop.wait(delay)
+            # a gap task queued meanwhile (or a stop) ends the wait early: the padding is a
+            # gap too, so the task runs now; then the wait goes on to the schedule
+            while delay > 0 and stop.wait(delay) and not self._stopping:
+                stop.clear()
+                self._run_tasks()
+                delay = next_start - _perf()
         self._run_tasks()
 
     def stop(self, timeout: float = 10.0) -> None:
         """Stop the background loop and join it (idempotent)."""
+        self._stopping = True
         self._stop.set()
         t = self._thread
         if t is not None:
