@@ -147,6 +147,74 @@ def test_points_in_concave_polygon_and_distances() -> None:
 # ---------------------------------------------------------------------- A*
 
 
+def _pairs_distance(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """Reference: the distance of every point to every segment (a points x segments
+    matrix), the minimum per point."""
+    ax, ay = segments[:, 0], segments[:, 1]
+    ex, ey = segments[:, 2] - ax, segments[:, 3] - ay
+    len2 = ex * ex + ey * ey
+    wx = points[:, 0:1] - ax
+    wy = points[:, 1:2] - ay
+    u = np.where(len2 > 0.0, np.clip((wx * ex + wy * ey) / np.where(len2 > 0, len2, 1.0), 0, 1), 0)
+    return np.asarray(np.hypot(wx - u * ex, wy - u * ey).min(axis=1))
+
+
+def test_tiled_point_segment_distances_equal_every_pair() -> None:
+    # the tiling (used for a map's distance grid) must find each point's nearest segment:
+    # compare with all pairs on random clouds, grids and degenerate segments
+    rng = np.random.default_rng(7)
+    for trial in range(30):
+        n_points = int(rng.integers(2500, 4000))  # enough points to be tiled
+        scale = float(rng.uniform(0.5, 30.0))
+        if trial % 2:
+            points = rng.normal(size=(n_points, 2)) * scale
+        else:
+            side = int(math.sqrt(n_points))
+            xs, ys = np.meshgrid(np.arange(side) * 0.05, np.arange(side) * 0.05)
+            points = np.column_stack([xs.ravel(), ys.ravel()])
+        segments = rng.normal(size=(int(rng.integers(9, 40)), 4)) * scale
+        if trial % 3 == 0:
+            segments[::4, 2:] = segments[::4, :2]  # points as segments
+        got = points_segments_distance(points, segments)
+        assert got == pytest.approx(_pairs_distance(points, segments), rel=1e-9, abs=1e-12)
+    office = load_map(resolve_map_path("office"))
+    grid = office.distance_grid(0.25)
+    centres = grid.cell_centers()
+    assert np.abs(grid.data).ravel() == pytest.approx(
+        np.minimum(_pairs_distance(centres, office.segments), 1e3)
+    )
+
+
+def _flood_labels(free: np.ndarray) -> np.ndarray:
+    """Reference: 4-connected components by flood fill, numbered by their first cell."""
+    h, w = free.shape
+    labels = np.zeros((h, w), dtype=np.int32)
+    current = 0
+    for r0, c0 in itertools.product(range(h), range(w)):
+        if not free[r0, c0] or labels[r0, c0]:
+            continue
+        current += 1
+        labels[r0, c0] = current
+        stack = [(r0, c0)]
+        while stack:
+            r, c = stack.pop()
+            for rr, cc in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)):
+                if 0 <= rr < h and 0 <= cc < w and free[rr, cc] and not labels[rr, cc]:
+                    labels[rr, cc] = current
+                    stack.append((rr, cc))
+    return labels
+
+
+def test_component_labels_equal_a_flood_fill() -> None:
+    rng = np.random.default_rng(11)
+    for _ in range(150):
+        shape = (int(rng.integers(0, 30)), int(rng.integers(0, 30)))
+        free = rng.random(shape) < rng.uniform(0.1, 0.9)
+        labels = label_components(free)
+        assert labels.dtype == np.int32
+        assert np.array_equal(labels, _flood_labels(free))
+
+
 def test_astar_goes_through_the_gap_and_never_cuts_corners() -> None:
     free = np.ones((7, 7), dtype=bool)
     free[3, :] = False

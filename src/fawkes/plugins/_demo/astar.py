@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections import deque
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,35 +22,59 @@ _SQRT2 = math.sqrt(2.0)
 
 
 def label_components(passable: NDArray[np.bool_]) -> NDArray[np.int32]:
-    """Label the 4-connected components of passable cells 1, 2, …; blocked cells get 0."""
-    h, w = int(passable.shape[0]), int(passable.shape[1])
-    free = passable.ravel().tolist()
-    labels = [0] * (h * w)
-    current = 0
-    for seed in range(h * w):
-        if not free[seed] or labels[seed]:
-            continue
-        current += 1
-        labels[seed] = current
-        queue = deque([seed])
-        pop = queue.popleft
-        push = queue.append
-        while queue:
-            i = pop()
-            c = i % w
-            if c > 0 and free[i - 1] and not labels[i - 1]:
-                labels[i - 1] = current
-                push(i - 1)
-            if c < w - 1 and free[i + 1] and not labels[i + 1]:
-                labels[i + 1] = current
-                push(i + 1)
-            if i >= w and free[i - w] and not labels[i - w]:
-                labels[i - w] = current
-                push(i - w)
-            if i + w < h * w and free[i + w] and not labels[i + w]:
-                labels[i + w] = current
-                push(i + w)
-    return np.asarray(labels, dtype=np.int32).reshape(h, w)
+    """Label the 4-connected components of passable cells 1, 2, …; blocked cells get 0.
+
+    Components are numbered in the order of their first cell (row by row). The work is on
+    runs of passable cells within a row, not on cells: two runs of neighbouring rows that
+    overlap are joined (union-find), so a map of ~30 000 free cells is labelled in a few
+    milliseconds instead of a flood fill cell by cell.
+    """
+    free = np.asarray(passable, dtype=bool)
+    h, w = int(free.shape[0]), int(free.shape[1])
+    out = np.zeros((h, w), dtype=np.int32)
+    if h == 0 or w == 0:
+        return out
+    padded = np.zeros((h, w + 2), dtype=np.int8)
+    padded[:, 1:-1] = free
+    edges = np.diff(padded, axis=1)
+    rows_s, starts = np.nonzero(edges == 1)  # a run starts at starts, ends before ends
+    _rows_e, ends = np.nonzero(edges == -1)
+    n = int(starts.shape[0])
+    if n == 0:
+        return out
+    parent = list(range(n))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    s_list = starts.tolist()
+    e_list = ends.tolist()
+    first = np.searchsorted(rows_s, np.arange(h + 1)).tolist()  # runs of row r: first[r]:first[r+1]
+    for r in range(1, h):
+        a, a_end = first[r - 1], first[r]
+        b, b_end = first[r], first[r + 1]
+        while a < a_end and b < b_end:
+            if s_list[a] < e_list[b] and s_list[b] < e_list[a]:  # the runs share a column
+                ra, rb = root(a), root(b)
+                if ra != rb:
+                    if ra < rb:
+                        parent[rb] = ra
+                    else:
+                        parent[ra] = rb
+            if e_list[a] <= e_list[b]:
+                a += 1
+            else:
+                b += 1
+    label_of: dict[int, int] = {}
+    labels = [0] * n
+    for i in range(n):  # runs in row-major order: a component's first run comes first
+        labels[i] = label_of.setdefault(root(i), len(label_of) + 1)
+    lengths = ends - starts
+    out[free] = np.repeat(np.asarray(labels, dtype=np.int32), lengths)
+    return out
 
 
 def astar(
