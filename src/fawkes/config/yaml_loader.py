@@ -105,6 +105,39 @@ _Loader.add_implicit_resolver(
 _Loader.add_implicit_resolver(_NULL, re.compile(r"^(?:~|null|Null|NULL|)$"), ["~", "n", "N", ""])
 _Loader.add_implicit_resolver(_MERGE, re.compile(r"^(?:<<)$"), ["<"])
 
+_CSafeLoader: type[yaml.SafeLoader] | None = getattr(yaml, "CSafeLoader", None)
+if _CSafeLoader is not None:
+
+    class _FastLoader(_CSafeLoader):  # type: ignore[valid-type,misc]
+        """:class:`_Loader`'s resolution on libyaml's parser (several times faster)."""
+
+    _FastLoader.yaml_implicit_resolvers = _Loader.yaml_implicit_resolvers
+    _FAST: type[yaml.SafeLoader] | None = _FastLoader
+else:  # pragma: no cover - PyYAML built without libyaml
+    _FAST = None
+
+
+def _compose_documents(text: str, source: str) -> list[Node]:
+    """The non-empty documents of ``text`` (depth-checked), on libyaml's parser if PyYAML has
+    it: every ``fawkes run`` reads the defaults before it can start anything.
+
+    A text libyaml refuses is read again by PyYAML's own parser, so what is accepted and
+    every error message stay exactly those of :class:`_Loader`.
+
+    Raises:
+        ConfigError: For nesting deeper than :data:`MAX_DEPTH`.
+        yaml.YAMLError: For a syntax error.
+    """
+    if _FAST is not None:
+        try:
+            check_depth(text, source, _FAST)
+            return [d for d in yaml.compose_all(text, Loader=_FAST) if d is not None]
+        except (yaml.YAMLError, ConfigError):
+            pass
+    check_depth(text, source)
+    return [d for d in yaml.compose_all(text, Loader=_Loader) if d is not None]
+
+
 _TRUE = frozenset({"true", "yes", "on"})
 _FALSE = frozenset({"false", "no", "off"})
 _DECIMAL = re.compile(r"[-+]?[0-9]+")
@@ -355,8 +388,7 @@ class _FileReader:
     def read(self, text: str) -> _Tree:
         """Parse the text of the file and return its value tree."""
         try:
-            check_depth(text, self.source)
-            documents = [d for d in yaml.compose_all(text, Loader=_Loader) if d is not None]
+            documents = _compose_documents(text, self.source)
         except yaml.MarkedYAMLError as exc:
             mark = exc.problem_mark or exc.context_mark
             problem = exc.problem or exc.context or "invalid YAML"
@@ -373,7 +405,7 @@ class _FileReader:
         return tree
 
 
-def check_depth(text: str, source: str) -> None:
+def check_depth(text: str, source: str, loader: type[yaml.SafeLoader] = _Loader) -> None:
     """Refuse YAML nested deeper than :data:`MAX_DEPTH` before it is composed.
 
     PyYAML's parser is a state machine (no recursion), its composer is recursive: scanning
@@ -391,7 +423,7 @@ def check_depth(text: str, source: str) -> None:
         if frames and frames[-1][0]:
             frames[-1][1] = True
 
-    for event in yaml.parse(text, Loader=_Loader):
+    for event in yaml.parse(text, Loader=loader):
         if isinstance(event, yaml.CollectionStartEvent):
             if len(frames) >= MAX_DEPTH:
                 keys = [str(f[2]) for f in frames if f[0] and f[2] is not None]

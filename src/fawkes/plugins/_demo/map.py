@@ -274,7 +274,9 @@ def load_map(path: str | Path) -> MapData:
     p = Path(path)
     text = p.read_text(encoding="utf-8")
     try:
-        data = yaml.safe_load(text)
+        # libyaml's parser when PyYAML has it (the same safe loader, ~5x faster: the sim,
+        # the localization and the navigator each read the map at start-up)
+        data = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     except yaml.YAMLError as e:
         raise ValueError(f"map {p}: not valid YAML: {e}") from e
     return parse_map(data, str(p))
