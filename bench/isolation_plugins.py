@@ -219,7 +219,11 @@ def _p14(ctx: Context) -> Measurement:
 def _p14crash(ctx: Context) -> Measurement:
     plugins = ctx.fixture("isolation-plugins", _plugin_dir)
     period_us = 33_333
-    app = _app(plugins, ("bench_writer",), {"/fawkes/mainapp/desired_loop_time": period_us})
+    # Each kill is logged as an ERROR ("plugin 'bench_writer' failed: worker process ...
+    # died: signal SIGKILL"): intended here, so this app logs into its ring buffer only and
+    # the bench output stays quiet.
+    values = {"/fawkes/mainapp/desired_loop_time": period_us, "/fawkes/logging/targets": ["cache"]}
+    app = _app(plugins, ("bench_writer",), values)
     pm = app.plugin_manager
     app.start()
     reader = app.blackboard.open_for_reading(Position3DInterface, "CrashPose", owner="bench")
