@@ -358,16 +358,22 @@ def _isolated_to_load(
 
 def _launch_workers(count: int) -> list[WorkerProcess]:
     """``count`` worker processes (at most ``MAX_SPARES``) started now, before the
-    application is built: each interpreter starts and imports the framework on another core
-    while this process imports it too. The application's isolation manager takes them over
-    and has each import one plugin (``IsolationManager.prepare``)."""
+    application is built and before this process runs any other thread: forks of this
+    process once it imported the framework a worker needs (:meth:`WorkerProcess.fork`;
+    the main process needs those modules too), so no worker imports it again; where that
+    is not possible, interpreters of their own (:meth:`WorkerProcess.launch`). The
+    application's isolation manager takes them over and has each import one plugin
+    (``IsolationManager.prepare``) while the plugins before it load here."""
+    if count <= 0:
+        return []
     from fawkes.isolation.process import MAX_SPARES, WorkerProcess
 
     workers: list[WorkerProcess] = []
     for _ in range(min(count, MAX_SPARES)):
         worker = WorkerProcess("(spare)", lambda *_: None, lambda _: None)
         try:
-            worker.launch()
+            if not worker.fork():
+                worker.launch()
         except OSError:  # no process now: the load starts one (and reports a failure)
             break
         workers.append(worker)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import os
+import select
 import signal
 import socket
 import subprocess
@@ -21,13 +22,14 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 from fawkes.isolation.channel import Channel, ChannelClosed
 
 __all__ = [
     "IMPORT_ITEMS",
     "MAX_SPARES",
+    "ForkedChild",
     "WorkerProcess",
     "WorkerResources",
     "describe_exit",
@@ -56,6 +58,14 @@ class WorkerResources:
     rss_bytes: int
 
 
+def _max_fd() -> int:
+    """One more than the highest file descriptor this process may have."""
+    try:
+        return int(os.sysconf("SC_OPEN_MAX"))
+    except (ValueError, OSError):
+        return 65536
+
+
 def read_resources(pid: int) -> WorkerResources | None:
     """The CPU time and resident memory of ``pid`` from ``/proc`` (None if it is gone)."""
     try:
@@ -69,6 +79,87 @@ def read_resources(pid: int) -> WorkerResources | None:
     fields = stat[stat.rindex(")") + 2 :].split()
     utime, stime = int(fields[11]), int(fields[12])
     return WorkerResources((utime + stime) / _CLK_TCK, int(statm[1]) * _PAGE)
+
+
+class _Child(Protocol):
+    """What :class:`WorkerProcess` uses of its process (``subprocess.Popen`` has it)."""
+
+    @property
+    def pid(self) -> int: ...
+
+    @property
+    def returncode(self) -> int | None: ...
+
+    def wait(self, timeout: float | None = None) -> int: ...
+
+    def kill(self) -> None: ...
+
+
+class ForkedChild:
+    """A child process made by ``os.fork()`` (:meth:`WorkerProcess.fork`), with the part of
+    ``subprocess.Popen``'s interface the worker handle uses: ``pid``, ``returncode``
+    (negative: the signal), ``wait(timeout)`` (raising ``subprocess.TimeoutExpired``) and
+    ``kill()``. It waits on a pidfd where Linux has them, else polls ``waitpid``."""
+
+    def __init__(self, pid: int) -> None:
+        self.pid = pid
+        self.returncode: int | None = None
+        self._lock = threading.Lock()
+        self._pidfd: int | None = None
+        if hasattr(os, "pidfd_open"):
+            try:
+                self._pidfd = os.pidfd_open(pid)
+            except OSError:
+                self._pidfd = None
+
+    def _reap(self) -> bool:
+        """True once the child was reaped (here or before)."""
+        with self._lock:
+            if self.returncode is not None:
+                return True
+            try:
+                done, status = os.waitpid(self.pid, os.WNOHANG)
+            except ChildProcessError:  # reaped elsewhere: its status is unknown
+                done, status = self.pid, 0
+            if done == 0:
+                return False
+            self.returncode = os.waitstatus_to_exitcode(status)
+            if self._pidfd is not None:
+                os.close(self._pidfd)
+                self._pidfd = None
+            return True
+
+    def wait(self, timeout: float | None = None) -> int:
+        """Wait until the child ended; its exit code (negative: the signal).
+
+        Raises:
+            subprocess.TimeoutExpired: If it still runs after ``timeout`` seconds.
+        """
+        deadline = None if timeout is None else time.monotonic() + timeout
+        delay = 0.0005
+        while not self._reap():
+            left = None if deadline is None else deadline - time.monotonic()
+            if left is not None and left <= 0:
+                raise subprocess.TimeoutExpired(f"worker {self.pid}", timeout or 0.0)
+            pidfd = self._pidfd
+            if pidfd is not None:
+                try:
+                    select.select([pidfd], [], [], left)
+                except (OSError, ValueError):  # closed by a concurrent reap
+                    continue
+            else:
+                time.sleep(delay if left is None else min(delay, left))
+                delay = min(delay * 2, 0.02)
+        assert self.returncode is not None
+        return self.returncode
+
+    def kill(self) -> None:
+        """SIGKILL the child unless it was reaped."""
+        if self.returncode is None:
+            try:
+                os.kill(self.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
 
 
 def describe_exit(returncode: int | None) -> str:
@@ -101,7 +192,7 @@ class WorkerProcess:
         self.plugin = plugin
         self._on_log = on_log
         self._on_death = on_death
-        self._proc: subprocess.Popen[bytes] | None = None
+        self._proc: _Child | None = None
         self._control: Channel | None = None
         self._reader: threading.Thread | None = None
         self._stopping = False
@@ -182,6 +273,56 @@ class WorkerProcess:
         assert self._control is not None, "prepare() needs a launched worker"
         self.prepared = dict(setup)
         self._control.send(("prepare", self.prepared))
+
+    def fork(self) -> bool:
+        """Start the process as a fork of this one, if this process has one thread only.
+
+        The child is a copy of a process that imported the framework already (``fawkes
+        run`` imports :mod:`fawkes.isolation.worker` first, before it builds the
+        application and starts any thread), so it only imports its plugin: two workers
+        share the framework's import with the main process instead of each paying it in
+        an interpreter of its own. It keeps only the standard streams and its end of the
+        channel (every other inherited descriptor is closed), runs in its own session like
+        a launched worker, and runs :func:`fawkes.isolation.worker.main`.
+
+        Returns:
+            False (nothing started) if this process has more than one thread or cannot
+            fork: then :meth:`launch` starts the worker.
+        """
+        if threading.active_count() != 1 or not hasattr(os, "fork"):
+            return False
+        from fawkes.isolation import worker
+
+        ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
+        fd = theirs.fileno()
+        for stream in (sys.stdout, sys.stderr):
+            if stream is not None:
+                stream.flush()
+        try:
+            pid = os.fork()
+        except OSError:
+            ours.close()
+            theirs.close()
+            return False
+        if pid == 0:  # the worker: never returns into the caller's code
+            code = 1
+            try:
+                os.setsid()
+                devnull = os.open(os.devnull, os.O_RDONLY)
+                os.dup2(devnull, 0)
+                os.closerange(3, fd)
+                os.closerange(fd + 1, _max_fd())
+                code = worker.main([str(fd)])
+            except BaseException:  # noqa: BLE001 - the child must end here, whatever happened
+                import traceback
+
+                traceback.print_exc()
+            finally:
+                os._exit(code)
+        theirs.close()
+        self._proc = ForkedChild(pid)
+        self._control = Channel(ours)
+        return True
 
     def spawn(self, setup: dict[str, object], timeout: float) -> list[Any]:
         """Start the worker (unless launched ahead), send ``hello``, wait for its threads.
