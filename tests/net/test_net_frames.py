@@ -25,6 +25,7 @@ from fawkes.net import RemoteBlackBoard, parse_remote
 from fawkes.net.frames import (
     MAX_FRAME_SIZE,
     MAX_JSON_SIZE,
+    ZERO_SERIAL,
     DataMatcher,
     decode_data,
     decode_json,
@@ -156,6 +157,29 @@ def test_oversized_frames_are_rejected_before_decoding() -> None:
         decode_message(b"FK\x01\x02" + bytes(MAX_FRAME_SIZE))
 
 
+def test_message_codec_caches_keep_names_apart_and_never_take_bad_ones() -> None:
+    """The same name bytes split at other lengths are other names; a bad name stays bad."""
+    a = encode_message("TestX", "Y", HASH, "AMessage", SERIAL, None, None, 1, 0, "t", bytes(16))
+    b = encode_message("Test", "XY", HASH, "AMessage", SERIAL, None, None, 2, 0, "t", bytes(16))
+    for _ in range(2):  # the second round decodes from the caches
+        fa, fb = decode_message(a), decode_message(b)
+        assert (fa.type_name, fa.id, fa.msgid) == ("TestX", "Y", 1)
+        assert (fb.type_name, fb.id, fb.msgid) == ("Test", "XY", 2)
+        assert fa.sender == fb.source == ZERO_SERIAL and fa.target == SERIAL
+    bad = bytearray(a)
+    bad[84] = ord("!")  # the first byte of the type name
+    for _ in range(2):
+        with pytest.raises(NetworkError, match="bad type name"):
+            decode_message(bytes(bad))
+    other = [uuid.UUID(int=1000 + i) for i in range(3)]
+    f = decode_message(
+        encode_message(
+            "T", "I", HASH, "AMessage", other[0], other[1], other[2], 5, 9, "", b"x" * 16
+        )
+    )
+    assert (f.target, f.sender, f.source, f.hops, f.sender_thread) == (*other, 9, "")
+
+
 def test_malformed_message_frames_are_rejected() -> None:
     raw = _msg_frame()
     for bad in (raw[:83], raw[:-1], raw + b"\0", b"FK\x01\x01" + raw[4:]):
@@ -214,6 +238,26 @@ def test_data_matcher_takes_exactly_the_frames_of_its_interface() -> None:
     assert MATCHER.match(other) is None
     assert MATCHER.match(_data_frame(bytes(63))) is None
     assert MATCHER.match(encode_data("TestInterface", "A b/c", bytes(16), SERIAL, block)) is None
+
+
+def test_data_matcher_remembered_headers_keep_serial_flag_and_size_exact() -> None:
+    """Headers seen before take the prefix fast path; each answer is still the frame's own."""
+    m = DataMatcher("TestInterface", "A b/c", HASH, 64)
+    serials = [uuid.UUID(int=i + 1) for i in range(DataMatcher.KEEP + 2)]
+    for _ in range(2):  # the second pass finds (some) headers remembered
+        for serial in serials:
+            for changed in (True, False):
+                block = bytes([serial.int]) * 64
+                frame = encode_data("TestInterface", "A b/c", HASH, serial, block, changed)
+                hit = m.match(frame)
+                assert hit is not None
+                assert (hit[0], hit[1], bytes(hit[2])) == (changed, serial.bytes, block)
+                assert m.match(frame + b"x") is None  # a remembered header, a longer payload
+                assert m.match(frame[:-1]) is None
+    assert len(m.heads) == DataMatcher.KEEP
+    bad = bytearray(encode_data("TestInterface", "A b/c", HASH, serials[-1], bytes(64)))
+    bad[4] = 0x80  # unknown flag bits behind a remembered header's type and serial
+    assert m.match(bytes(bad)) is None
 
 
 @settings(max_examples=300, deadline=None)
@@ -329,8 +373,11 @@ def test_garbage_to_a_remote_blackboard_is_logged_and_dropped(
     hub_source = app.network._serving[0].server.source  # type: ignore[union-attr]
     try:
         with (
-            RemoteBlackBoard(endpoint(port), "fuzztarget", timeout=2.0) as tcp_bb,
-            RemoteBlackBoard(local_endpoint("fuzztarget"), "fuzztarget", timeout=2.0) as bb,
+            # Zenoh's data path (the same-machine link is tested in test_local_fast_path.py)
+            RemoteBlackBoard(endpoint(port), "fuzztarget", timeout=2.0, local_link=False) as tcp_bb,
+            RemoteBlackBoard(
+                local_endpoint("fuzztarget"), "fuzztarget", timeout=2.0, local_link=False
+            ) as bb,
         ):
             tr = tcp_bb.open_for_reading(TI, "Victim")
             r = bb.open_for_reading(TI, "Victim")

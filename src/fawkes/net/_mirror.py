@@ -220,8 +220,12 @@ class RemoteShared(ListenerEntries):
         hit = self.matcher.match(buf)
         if hit is None:
             self.on_data(decode_data(buf))
-        else:
-            self.apply(*hit)
+            return
+        changed, serial, block = hit
+        if serial != self.writer_serial:  # not this client's own write coming back
+            with self.lock:
+                self.data[:] = block
+        self.fire_data(changed)
 
     def on_data(self, frame: DataFrame) -> None:
         """A decoded data frame of the served interface: check it, then :meth:`apply`."""
