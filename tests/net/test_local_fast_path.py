@@ -18,9 +18,11 @@ import stat
 import struct
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 import uuid
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -538,6 +540,54 @@ def test_hello_needs_a_valid_one_time_token(link_server: LocalLinkServer) -> Non
     s.close()
     assert wait_until(lambda: len(owner.detached) == 1)
     assert link_server.stats()["local_clients"] == 0
+
+
+_NOBODY = 65534
+
+
+def _as_nobody(path: Path, token: str) -> int:
+    """Exit status of a forked child that, as user nobody, connects to ``path`` and says hello
+    with ``token``: 0 connection refused by permissions, 1 hello refused, 3 accepted."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # fork with threads: no exec
+        pid = os.fork()
+    if pid == 0:  # pragma: no cover - the child reports through its exit status
+        code = 5
+        try:
+            os.setgroups([])
+            os.setgid(_NOBODY)
+            os.setuid(_NOBODY)
+            _, reply = _hello(path, {"token": token})
+            code = 3 if reply.get("ok") is True else 1
+        except PermissionError:
+            code = 0
+        except BaseException:
+            code = 5
+        os._exit(code)
+    _, status = os.waitpid(pid, 0)
+    return os.waitstatus_to_exitcode(status)
+
+
+@pytest.mark.skipif(os.getuid() != 0, reason="needs root to switch to another user")
+def test_another_user_can_neither_reach_nor_use_a_link(server: tuple[Application, int]) -> None:
+    app, _ = server
+    assert app.network is not None and app.network.local_link_path is not None
+    assert _as_nobody(app.network.local_link_path, "0" * 32) == 0  # the 0700 directory
+    # Even where the socket is reachable (made so here), the hub checks the peer's user.
+    d = Path(tempfile.mkdtemp(prefix="fk-lk-"))
+    d.chmod(0o755)
+    srv = LocalLinkServer("open", d)
+    srv.start()
+    try:
+        os.chmod(srv.path, 0o666)
+        owner = _Owner()
+        offer = srv.offer(owner, "e" * 32, "abe", host_identity())
+        assert offer is not None
+        assert _as_nobody(srv.path, offer["token"]) == 1
+        assert srv.stats()["local_refused"] == 1 and owner.attached == []
+    finally:
+        srv.stop()
+        d.rmdir()
 
 
 def test_garbage_hello_is_refused(link_server: LocalLinkServer) -> None:
