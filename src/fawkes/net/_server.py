@@ -124,12 +124,15 @@ def _shared_block(iface: Interface) -> tuple[bytes, uuid.UUID]:
 class _Proxy:
     """A hub-side instance opened for a remote instance."""
 
-    __slots__ = ("client", "export", "forward", "iface", "lock", "zid")
+    __slots__ = ("client", "export", "forward", "iface", "lock", "zid", "zid_id")
 
     def __init__(self, iface: Interface, client: str, zid: str, export: _Export) -> None:
         self.iface = iface
         self.client = client
         self.zid = zid  # the Zenoh session that opened it: only its frames are taken
+        # The same id as Zenoh hands it over (a ZenohId, compared by value), learnt from the
+        # first frame that passed the string check: later frames compare ids, not strings.
+        self.zid_id: object = None
         self.export = export
         self.forward: _Forward | None = None
         self.lock = threading.Lock()
@@ -147,7 +150,9 @@ class _Export(BlackBoardInterfaceListener):
         self.hash = cls.hash()
         self.proxies: list[_Proxy] = []
         self.anchor: Interface | None = None
-        self.last = b""
+        # The values (the block after its timestamp) of the last published block, as a view
+        # into it: a write is "changed" unless the new block ends with them.
+        self.last: memoryview = memoryview(b"")
         self.heads: tuple[object, bytes, bytes] = (self, b"", b"")
         self.seq = 0
         self.seq_lock = threading.Lock()
@@ -182,7 +187,7 @@ class _Export(BlackBoardInterfaceListener):
             self.bbil_remove_writer_interface(old)
         flags = BBIL_FLAG_DATA | BBIL_FLAG_READER | BBIL_FLAG_WRITER
         if old is None:
-            self.last = _shared_block(iface)[0]
+            self.last = memoryview(_shared_block(iface)[0])[HEADER_SIZE:]
             bb.register_listener(self, flags)
         else:
             bb.update_listener(self, flags)
@@ -212,15 +217,22 @@ class _Export(BlackBoardInterfaceListener):
         return heads[2] if changed else heads[1]
 
     def bb_interface_data_refreshed(self, iface: Interface) -> None:
+        # The hot path of every served write: one copy of the block, one compare of its
+        # values with the last one published, one concatenation, one put.
         pub = self.data_pub
         m = mediator_of(iface)
         if pub is None or m is None:
             return
         with m.lock:
             block = bytes(m.data)
-        changed = block[HEADER_SIZE:] != self.last[HEADER_SIZE:]
-        self.last = block
-        frame = self._header(getattr(m, "writer", None), changed) + block
+        changed = not block.endswith(self.last)  # same size: the values are the same
+        self.last = memoryview(block)[HEADER_SIZE:]
+        heads = self.heads
+        writer = getattr(m, "writer", None)
+        if heads[0] is not writer:
+            self._header(writer, changed)
+            heads = self.heads
+        frame = (heads[2] if changed else heads[1]) + block
         for link in self.links:  # same-machine clients first: they are the fast ones
             link.send(self.route, frame)
         try:
@@ -687,12 +699,25 @@ class BlackBoardServer:
         type_name, ident = self.keys.parse_iface("/".join(parts[:-1]), "writer")
         self._close_client(parts[-1], f"{type_name}::{ident}", writer_only=True)
 
+    @staticmethod
+    def _from_owner(sample: zenoh.Sample, proxy: _Proxy) -> bool:
+        """True if ``sample`` names the Zenoh session that opened ``proxy`` as its source."""
+        info = sample.source_info
+        if info is None:
+            return False
+        zid = info.source_id.zid
+        if zid != proxy.zid_id:
+            if str(zid) != proxy.zid:
+                return False
+            proxy.zid_id = zid
+        return True
+
     def _on_write(self, sample: zenoh.Sample) -> None:
         frame = decode_data(sample.payload.to_bytes())
         proxy = self._proxies.get(frame.serial)
         if proxy is None or not proxy.iface.is_writer():
             raise NetworkError(f"data frame for unknown remote writer {frame.serial}")
-        if source_of(sample) != proxy.zid:
+        if not self._from_owner(sample, proxy):
             self._drop_forged("data frame", sample, proxy.zid)
             return
         iface = proxy.iface
@@ -717,7 +742,7 @@ class BlackBoardServer:
         proxy = self._proxies.get(frame.target)
         if proxy is None or proxy.iface.is_writer():
             raise NetworkError(f"message frame through unknown remote reader {frame.target}")
-        if source_of(sample) != proxy.zid:
+        if not self._from_owner(sample, proxy):
             self._drop_forged("message frame", sample, proxy.zid)
             return
         iface = proxy.iface

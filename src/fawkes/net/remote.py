@@ -140,6 +140,9 @@ class RemoteBlackBoard(BlackBoardCore):
         #: Frames dropped because they did not come from the serving hub's session.
         self.forged = 0
         self._hub_zid: str | None = None
+        # The hub's Zenoh id as Zenoh hands it over (a ZenohId, compared by value), learnt from
+        # the first frame that passed the full check: the hot path compares ids, not strings.
+        self._hub_id: object = None
         self._use_link = bool(local_link)
         self._link: LocalLinkClient | None = None
         self._link_frames = 0  # frames of links that ended
@@ -300,7 +303,9 @@ class RemoteBlackBoard(BlackBoardCore):
             hub = self._hub_zid
             if hub is None:
                 return  # between a restart of the hub and the first reply of the new one
-            if source_of(sample) != hub:
+            info = sample.source_info
+            zid = info.source_id.zid if info is not None else None
+            if zid is None or str(zid) != hub:
                 self.forged += 1
                 level = logging.WARNING if self.forged == 1 else logging.DEBUG
                 _log.log(
@@ -313,6 +318,7 @@ class RemoteBlackBoard(BlackBoardCore):
                     self.forged,
                 )
                 return
+            self._hub_id = zid
             guarded(sample)
 
         return cb
@@ -323,6 +329,7 @@ class RemoteBlackBoard(BlackBoardCore):
         if sample.kind == zenoh.SampleKind.DELETE:
             self._present = False
             self._hub_zid = None
+            self._hub_id = None
             if self._alive.is_set():
                 _log.warning("network: instance %s went away; instances invalid", self.instance)
             self._alive.clear()
@@ -448,7 +455,7 @@ class RemoteBlackBoard(BlackBoardCore):
         if m.uid in self._data_subs:
             return
         sub = self._session.declare_subscriber(
-            self.keys.iface("data", m.type_name, m.id), self._hub_guard(self._data_cb(m))
+            self.keys.iface("data", m.type_name, m.id), self._data_cb(m)
         )
         self._data_subs[m.uid] = sub
         m.subs.append(sub)
@@ -487,8 +494,9 @@ class RemoteBlackBoard(BlackBoardCore):
         if reply.get("ok") is not True:
             raise remote_error(reply, what)
         zid = reply.get("zid")
-        if isinstance(zid, str):
+        if isinstance(zid, str) and zid != self._hub_zid:
             self._hub_zid = zid
+            self._hub_id = None
         return reply
 
     def _open_request(
@@ -717,10 +725,32 @@ class RemoteBlackBoard(BlackBoardCore):
     # ================================================================== incoming samples
 
     def _data_cb(self, m: RemoteShared) -> Callable[[zenoh.Sample], None]:
+        """The data subscription's callback: the hot path of every remote update.
+
+        A frame whose source is the hub's Zenoh id as learnt (:attr:`_hub_id`) goes straight
+        to the mirror; any other (the first one, a forged one, one while no hub is known)
+        takes :meth:`_hub_guard`'s full check, which learns the id or drops the frame.
+        """
         on_payload = m.on_payload
 
-        def cb(sample: zenoh.Sample) -> None:
+        def take(sample: zenoh.Sample) -> None:
             on_payload(sample.payload.to_bytes())
+
+        checked = self._hub_guard(take)
+
+        def cb(sample: zenoh.Sample) -> None:
+            info = sample.source_info
+            if info is None or info.source_id.zid != self._hub_id:
+                checked(sample)
+                return
+            try:
+                on_payload(sample.payload.to_bytes())
+            except NetworkError as e:
+                self.errors += 1
+                _log.error("network: rejected frame on %s: %s", sample.key_expr, str(e))
+            except Exception:  # noqa: BLE001 - network callback boundary: logged and counted
+                self.errors += 1
+                _log.exception("network: handling a sample on %s failed", sample.key_expr)
 
         return cb
 
