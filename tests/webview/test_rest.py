@@ -131,7 +131,11 @@ def test_list_interfaces_shape(client: TestClient) -> None:
 
 
 def test_interface_data(client: TestClient, running: Running) -> None:
-    r = client.get("/api/blackboard/interfaces/Position3DInterface/Pose/data")
+    # The fake robot writes its first pose in its first WORLDSTATE hook after the load; on a
+    # loaded machine the request can come before that iteration.
+    url = "/api/blackboard/interfaces/Position3DInterface/Pose/data"
+    assert wait_until(lambda: client.get(url).json().get("frame") == "map", 10.0)
+    r = client.get(url)
     assert r.status_code == 200
     data = r.json()
     assert data["frame"] == "map" and len(data["translation"]) == 3
