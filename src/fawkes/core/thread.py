@@ -58,6 +58,9 @@ __all__ = [
 _log = logging.getLogger("fawkes.thread")
 _perf_counter = time.perf_counter
 
+#: Descriptors from this number on cannot be given to ``select()`` (FD_SETSIZE).
+_SELECT_LIMIT = 1024
+
 #: Repeats of the same failure of one thread are summed up at most once in this many seconds.
 FAILURE_LOG_INTERVAL = 5.0
 
@@ -213,11 +216,12 @@ class WakeChannel:
         sleep: Block until signalled.
     """
 
-    __slots__ = ("_close", "_fd", "_lock", "_poll", "signal", "sleep")
+    __slots__ = ("_close", "_fd", "_lock", "_poll", "_rlist", "signal", "sleep")
 
     def __init__(self) -> None:
         self._lock: threading.Lock | None = None
-        self._poll: select.poll | None = None
+        self._rlist: list[int] = []  # [fd] for select() in wait()
+        self._poll: select.poll | None = None  # for a descriptor select() cannot take
         try:
             if sys.platform == "linux":
                 fd = os.eventfd(0)  # close-on-exec
@@ -241,12 +245,22 @@ class WakeChannel:
         """Block until signalled or ``timeout`` seconds passed; True if signalled."""
         if self._lock is not None:
             return self._lock.acquire(timeout=max(0.0, timeout))
-        poll = self._poll
-        if poll is None:
-            poll = self._poll = select.poll()
-            poll.register(self._fd, select.POLLIN)
-        if not poll.poll(max(0.0, timeout) * 1000.0):
-            return False
+        # select(), not poll(): poll() rounds its timeout up to whole milliseconds, which
+        # made a padded 100 Hz loop wake up to 1 ms late. poll() only for a descriptor
+        # beyond select()'s FD_SETSIZE.
+        timeout = max(0.0, timeout)
+        if self._fd < _SELECT_LIMIT:
+            rlist = self._rlist or [self._fd]
+            self._rlist = rlist
+            if not select.select(rlist, (), (), timeout)[0]:
+                return False
+        else:
+            poll = self._poll
+            if poll is None:
+                poll = self._poll = select.poll()
+                poll.register(self._fd, select.POLLIN)
+            if not poll.poll(timeout * 1000.0):
+                return False
         self.sleep()
         return True
 
