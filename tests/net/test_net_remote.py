@@ -49,16 +49,25 @@ def uid_id(prefix: str = "R") -> str:
     return f"{prefix}{next(_ids)}"
 
 
+@pytest.fixture(scope="module", params=["link", "zenoh"])
+def data_path(request: pytest.FixtureRequest) -> str:
+    """Every test runs with data over the same-machine link and over Zenoh."""
+    return str(request.param)
+
+
 @pytest.fixture(scope="module")
-def server() -> Iterator[tuple[Application, int]]:
-    app, port = served_app("remotetest")
+def server(data_path: str) -> Iterator[tuple[Application, int]]:
+    app, port = served_app("remotetest")  # one per path: the rounds do not share state
     yield app, port
     app.stop()
 
 
 @pytest.fixture(scope="module")
-def rbb(server: tuple[Application, int]) -> Iterator[RemoteBlackBoard]:
-    with RemoteBlackBoard(endpoint(server[1]), "remotetest", timeout=3.0) as bb:
+def rbb(server: tuple[Application, int], data_path: str) -> Iterator[RemoteBlackBoard]:
+    """The client, with data over the same-machine link or over Zenoh."""
+    link = data_path == "link"
+    with RemoteBlackBoard(endpoint(server[1]), "remotetest", timeout=3.0, local_link=link) as bb:
+        assert bb.data_path == ("local" if link else "zenoh")
         yield bb
 
 
@@ -206,6 +215,51 @@ def test_remote_writer_write_triggers_local_and_remote_listeners(
     for i in (rr, rw):
         rbb.close(i)
     lr.close()
+
+
+def test_remote_data_listeners_in_order_failing_one_logged_changed_only_on_change(
+    app: Application, rbb: RemoteBlackBoard, caplog: pytest.LogCaptureFixture
+) -> None:
+    """The mirror's dispatch: every data listener in order, a raising one does not stop the
+    others, *changed* only when values changed, nothing after unregistering."""
+    ident = uid_id()
+    w = app.blackboard.open_for_writing(TI, ident, owner="local-writer")
+    r = rbb.open_for_reading(TI, ident, owner="remote-reader")
+    seen: list[str] = []
+
+    class Failing(BlackBoardInterfaceListener):
+        def bb_interface_data_refreshed(self, iface: Interface) -> None:
+            seen.append("failing")
+            raise RuntimeError("listener bug")
+
+    class RefreshedOnly(BlackBoardInterfaceListener):
+        def bb_interface_data_refreshed(self, iface: Interface) -> None:
+            seen.append("refreshed-only")
+
+    failing, only, rec = Failing("failing"), RefreshedOnly("refreshed-only"), Recorder()
+    for lst in (failing, only, rec):
+        lst.bbil_add_data_interface(r)
+        rbb.register_listener(lst)
+    with caplog.at_level("ERROR", logger="fawkes.blackboard"):
+        w.test_int = 5
+        w.write()  # changed
+        assert wait_until(lambda: len(rec.kinds()) == 2)
+        w.write()  # the same values: refreshed only
+        assert wait_until(lambda: len(rec.kinds()) == 3)
+    assert rec.kinds() == ["refreshed", "changed", "refreshed"]
+    assert all(e[1] is r for e in rec.events)
+    assert seen == ["failing", "refreshed-only"] * 2
+    failures = [m for m in caplog.messages if "raised an exception" in m]
+    assert len(failures) == 2 and all("failing" in m for m in failures)
+    for lst in (failing, only, rec):
+        rbb.unregister_listener(lst)
+    w.test_int = 6
+    w.write()
+    assert wait_until(lambda: (r.read(), r.test_int)[1] == 6)
+    time.sleep(0.05)
+    assert rec.kinds() == ["refreshed", "changed", "refreshed"] and len(seen) == 4
+    rbb.close(r)
+    w.close()
 
 
 def test_writer_reading_back_and_changed(rbb: RemoteBlackBoard) -> None:
@@ -514,9 +568,11 @@ def test_statistics_count_this_sides_instances(rbb: RemoteBlackBoard) -> None:
 # ====================================================================== validity
 
 
-def test_instances_become_invalid_and_are_reopened(server: tuple[Application, int]) -> None:
+def test_instances_become_invalid_and_are_reopened(
+    server: tuple[Application, int], data_path: str
+) -> None:
     app, port = server
-    bb = RemoteBlackBoard(endpoint(port), "remotetest", timeout=2.0)
+    bb = RemoteBlackBoard(endpoint(port), "remotetest", timeout=2.0, local_link=data_path == "link")
     try:
         ident = uid_id()
         w = app.blackboard.open_for_writing(TI, ident, owner="w")
@@ -543,6 +599,7 @@ def test_instances_become_invalid_and_are_reopened(server: tuple[Application, in
         w.test_int = 9
         w.write()
         assert wait_until(lambda: (r.read(), r.test_int)[1] == 9)
+        assert bb.data_path == ("local" if data_path == "link" else "zenoh")  # a new link
         # The remote writer's last data was published again on re-opening.
         lr = app.blackboard.open_for_reading(TI, rw.id())
         assert lr.test_int == 42 and lr.writer() == "rw"
@@ -552,9 +609,11 @@ def test_instances_become_invalid_and_are_reopened(server: tuple[Application, in
         bb.close()
 
 
-def test_closing_while_down_is_not_reopened(server: tuple[Application, int]) -> None:
+def test_closing_while_down_is_not_reopened(
+    server: tuple[Application, int], data_path: str
+) -> None:
     app, port = server
-    bb = RemoteBlackBoard(endpoint(port), "remotetest", timeout=2.0)
+    bb = RemoteBlackBoard(endpoint(port), "remotetest", timeout=2.0, local_link=data_path == "link")
     try:
         ident = uid_id()
         r = bb.open_for_reading(TI, ident)
