@@ -37,8 +37,6 @@ class FakeDemoThread(Thread, BlockedTimingAspect, BlackBoardAspect, LoggingAspec
     def init(self) -> None:
         bb = self.blackboard
         self.pose = bb.open_for_writing(Position3DInterface, "Pose")
-        self.pose.frame = "map"  # as the localization: the frame is there from init on (a
-        self.pose.write()  # request right after the load comes before the first loop)
         self.laser = bb.open_for_writing(Laser360Interface, "Laser")
         self.path = bb.open_for_writing(NavPathInterface, "NavPath")
         self.nav = bb.open_for_writing(NavigatorInterface, "Navigator")
