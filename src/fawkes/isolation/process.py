@@ -58,6 +58,21 @@ class WorkerResources:
     rss_bytes: int
 
 
+def _single_threaded() -> bool:
+    """Whether this process runs one thread, native ones included.
+
+    ``threading.active_count()`` sees only Python threads; a native library (Zenoh's
+    runtime, a BLAS pool) may have started threads of its own, and a fork would copy their
+    locks in whatever state they are. On Linux ``/proc/self/task`` lists every thread.
+    """
+    if threading.active_count() != 1:
+        return False
+    try:
+        return len(os.listdir("/proc/self/task")) == 1
+    except OSError:
+        return True  # no procfs: only Python's own count is known
+
+
 def _max_fd() -> int:
     """One more than the highest file descriptor this process may have."""
     try:
@@ -289,7 +304,7 @@ class WorkerProcess:
             False (nothing started) if this process has more than one thread or cannot
             fork: then :meth:`launch` starts the worker.
         """
-        if threading.active_count() != 1 or not hasattr(os, "fork"):
+        if not hasattr(os, "fork") or not _single_threaded():
             return False
         from fawkes.isolation import worker
 
