@@ -134,6 +134,7 @@ class InstanceBinding:
         iface._prev = None if writer else bytearray(len(iface._data))
         iface._copy = _CLOCK if writer else _CURRENT
         iface._life = _OPEN
+        iface._live = mediator
 
     def _live(self) -> Interface:
         iface = self.iface
@@ -177,6 +178,7 @@ class InstanceBinding:
         if iface is None:
             return
         iface._life = _INVALID
+        iface._live = None
         if drop_queue and iface._msgq is not None:
             iface._msgq.close()
             iface._msgq = None
@@ -187,6 +189,7 @@ class InstanceBinding:
         iface._serial = serial
         iface._mem_serial = mem_serial
         iface._life = _OPEN
+        iface._live = iface._m
 
     def rebind(self, mediator: InterfaceMediator, serial: uuid.UUID) -> None:
         """``INVALID`` → ``OPEN`` on a new mediator, with the new serial (rule 2).
@@ -208,6 +211,7 @@ class InstanceBinding:
             q.close()  # a message racing with the close is refused, not lost in it
         iface._msgq = None
         iface._life = _CLOSED
+        iface._live = None
         iface._binding = None
         self.iface = None
 

@@ -97,6 +97,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         "_id",
         "_last",
         "_life",
+        "_live",
         "_m",
         "_mem_serial",
         "_msgq",
@@ -129,6 +130,9 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         self._life = _UNBOUND
         self._binding: InstanceBinding | None = None
         self._m: InterfaceMediator | None = None
+        # The mediator while OPEN, else None (kept by the binding with `_life`): the data
+        # paths test one slot instead of two.
+        self._live: InterfaceMediator | None = None
         self._msgq: MessageQueue | None = None
         self._set_called = False
         self._copy = _CURRENT
@@ -292,8 +296,8 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
             InterfaceWriteDeniedError: On a reading instance.
             InterfaceInvalidError: If the instance is closed or its connection died.
         """
-        m = self._m
-        if m is None or self._life is not _OPEN or not self._writer:
+        m = self._live
+        if m is None or not self._writer:
             self._check_writer("write()")  # a reader is told so first, valid or not
             m = self._mediator()
         data = self._data
@@ -337,9 +341,9 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         Raises:
             InterfaceInvalidError: If the instance is closed or its connection died.
         """
-        m = self._m
-        if m is None or self._life is not _OPEN:
-            m = self._mediator()
+        m = self._live
+        if m is None:
+            m = self._mediator()  # raises: not open
         last = self._last
         if last is None:  # a writer reading back the shared block
             with m.lock:
@@ -561,9 +565,9 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
                 "(only readers send messages)",
                 uid=self._uid,
             )
-        m = self._m
-        if m is None or self._life is not _OPEN:
-            m = self._mediator()
+        m = self._live
+        if m is None:
+            m = self._mediator()  # raises: not open
         return m.transmit(self, msg)
 
     def msgq_enqueue_copy(self, msg: Message) -> int:
