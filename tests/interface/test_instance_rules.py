@@ -23,6 +23,7 @@ from fawkes.errors import InterfaceError, InterfaceInvalidError, NoWritingInstan
 from fawkes.interface import CopyState, Interface, Lifecycle, Message
 from fawkes.interface import field as ifield
 from fawkes.interface import ref as iref
+from fawkes.interface.binding import InstanceBinding
 from fawkes.testing import FakeClock
 
 
@@ -209,6 +210,9 @@ def _check(w: Any, r: Any, m: Model) -> None:
     assert w.is_valid() is m.w_open and r.is_valid() is m.r_open
     assert (w._life is Lifecycle.OPEN) is m.w_open
     assert (w._life is Lifecycle.CLOSED) is not m.w_open
+    # the data paths' gate: the mediator exactly while OPEN
+    for inst in (w, r):
+        assert inst._live is (inst._m if inst._life is Lifecycle.OPEN else None)
     assert _priv(w) == m.w_priv
     assert w.refreshed() is m.w_set
     # the copy states of the two roles never mix
@@ -236,5 +240,42 @@ def test_a_given_timestamp_survives_a_loaded_buffer() -> None:
 def test_an_unbound_instance_is_unbound_and_not_valid() -> None:
     iface = RuleInterface()
     assert iface._life is Lifecycle.UNBOUND and not iface.is_valid()
+    assert iface._live is None
     with pytest.raises(InterfaceInvalidError):
         iface.read()
+
+
+def test_lose_restore_rebind_move_the_data_paths_gate() -> None:
+    """INVALID closes read/write/msgq_enqueue; restore/rebind open them again (rule 2)."""
+    bb = LocalBlackBoard()
+    try:
+        w: Any = bb.open_for_writing(RuleInterface, "gate")
+        r: Any = bb.open_for_reading(RuleInterface, "gate")
+        rb = InstanceBinding.of(r)
+        mediator = r._m
+        rb.lose()
+        assert r._live is None and not r.is_valid()
+        for call in (r.read, lambda: r.msgq_enqueue(RuleInterface.SetValueMessage(value=1))):
+            with pytest.raises(InterfaceInvalidError):
+                call()
+        rb.restore(r.serial(), r.mem_serial())
+        assert r._live is mediator and r.is_valid()
+        w.value = 4
+        w.write()
+        r.read()
+        assert r.value == 4
+        wb = InstanceBinding.of(w)
+        wb.lose(drop_queue=True)
+        assert w._live is None
+        with pytest.raises(InterfaceInvalidError):
+            w.write()
+        wb.rebind(mediator, w.serial())
+        assert w._live is mediator
+        w.value = 5
+        w.write()
+        r.read()
+        assert r.value == 5
+        r.close()
+        assert r._live is None and r._m is mediator  # the mediator is kept, the gate shut
+    finally:
+        bb.close_all()
