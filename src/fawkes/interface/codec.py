@@ -299,16 +299,18 @@ class _ScalarNumberCodec(FieldCodec):
     is in range is packed directly; anything else takes the general, checking path.
     """
 
-    __slots__ = ("_pytype",)
+    __slots__ = ("_get", "_pytype")
 
     def __init__(self, *args: Any) -> None:
         super().__init__(*args)
         self._pytype: Any = float if self.ftype.kind == "float" else int
+        # The field's offset as pad bytes of the format: a get passes only the block.
+        self._get = struct.Struct(f"={self.offset}x{self.ftype.code}").unpack_from
 
     def __get__(self, obj: Any, objtype: type | None = None) -> Any:
         if obj is None:
             return self
-        return self._unpack(obj._data, self.offset)[0]
+        return self._get(obj._data)[0]
 
     def __set__(self, obj: Any, value: Any) -> None:
         if type(value) is self._pytype and self._lo <= value <= self._hi:
