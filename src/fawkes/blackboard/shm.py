@@ -226,7 +226,7 @@ class _ShmRecord(SharedInterface):
         """
         if self.store.block.announce(TO_MAIN):
             self.bb._channel.post_data(self.slot, changed, defer=True)
-        if self.data_listeners:
+        if self._data_calls:  # the slot, not the data_listeners property: the write path
             self.fire_data(changed)
 
     def transmit(self, iface: Interface, msg: Message) -> int:
