@@ -83,6 +83,8 @@ def serve() -> None:
     registry.add_path(CORPUS)
     cfg = Configuration()
     cfg.set_string(LISTEN_KEY, "127.0.0.1:0")
+    # the server's start-up INFO line would land in the bench table; warnings still show
+    cfg.set_string("/fawkes/logging/level", "warn")
     app = Application(cfg)
     app.plugin_manager.load("fawkesnet")
     thread: Any = app.plugin_manager.threads_of("fawkesnet")[0]
