@@ -88,7 +88,15 @@ def zenoh_config(
     if mode not in MODES:
         raise ValueError(f"network mode must be one of {', '.join(MODES)}, got {mode!r}")
     try:
-        cfg = zenoh.Config.from_file(str(config_file)) if config_file else zenoh.Config()
+        if config_file:
+            cfg = zenoh.Config.from_file(str(config_file))
+        else:
+            cfg = zenoh.Config()
+            # Zenoh's own shared memory (on by default for payloads of 3 KiB and more) leaves
+            # its segments in /dev/shm when a process ends without closing its session
+            # (kill -9, os._exit). Same-machine data takes the hub's local link instead; a
+            # config file may still turn it on.
+            cfg.insert_json5("transport/shared_memory/enabled", "false")
         cfg.insert_json5("mode", json.dumps(mode))
         cfg.insert_json5("scouting/multicast/enabled", json.dumps(bool(multicast_scouting)))
         cfg.insert_json5("listen/endpoints", json.dumps(list(listen)))
