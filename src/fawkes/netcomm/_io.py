@@ -18,6 +18,7 @@ from __future__ import annotations
 import logging
 import selectors
 import socket
+import struct
 import threading
 from collections import deque
 from collections.abc import Callable
@@ -25,15 +26,17 @@ from threading import get_ident as _get_ident
 from time import perf_counter_ns as _now_ns
 
 from fawkes._service import Service
-from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, FrameDecoder
+from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, HEADER_SIZE, Frame, FrameDecoder
 
 __all__ = [
     "COALESCE_NS",
     "DEFAULT_MAX_QUEUED",
     "Connection",
+    "FrameSink",
     "IOLoop",
     "InboundBudget",
     "configure_socket",
+    "frame_kind",
 ]
 
 _log = logging.getLogger("fawkes.netcomm")
@@ -55,6 +58,26 @@ _FAILED = "failed"
 _FLUSH_SIZE = 256 * 1024
 
 _Callback = Callable[[], None]
+#: A frame header read as (component id << 16 | message id, payload size): the first number
+#: is the frame's *kind*, the key of :attr:`Connection.sink_kinds`.
+_KIND_SIZE = struct.Struct(">II").unpack_from
+# Builds a Frame in one C call (Frame(...) runs the named tuple's Python-level __new__).
+_new_frame = tuple.__new__
+
+#: Takes one frame straight from the received bytes: ``sink(conn, kind, chunk, start, stop)``
+#: with the payload ``chunk[start:stop]``; True if it handled the frame, False to have it
+#: delivered as a :class:`~fawkes.netcomm.frame.Frame` instead. ``ValueError``: malformed.
+FrameSink = Callable[["Connection", int, bytes, int, int], bool]
+
+
+def _no_sink(conn: Connection, kind: int, chunk: bytes, start: int, stop: int) -> bool:
+    """The sink of a connection without one: every frame goes to ``on_frame``."""
+    return False
+
+
+def frame_kind(cid: int, msgid: int) -> int:
+    """The kind of frames of component ``cid`` and message ``msgid`` (see ``sink_kinds``)."""
+    return cid << 16 | msgid
 
 
 def configure_socket(sock: socket.socket) -> None:
@@ -275,6 +298,11 @@ class Connection:
         budget: The shared limit of incoming buffered bytes (a server's), or None.
         on_batch: Called in the loop thread after the frames of one read were handed to
             ``on_frame`` (None: not needed).
+
+    Attributes:
+        sink: Takes frames of the kinds in ``sink_kinds`` straight from the received bytes
+            (loop thread; see :data:`FrameSink`).
+        sink_kinds: The frame kinds (:func:`frame_kind`) offered to ``sink`` first.
     """
 
     def __init__(
@@ -292,6 +320,8 @@ class Connection:
     ) -> None:
         configure_socket(sock)
         self._on_batch = on_batch
+        self.sink: FrameSink = _no_sink
+        self.sink_kinds: frozenset[int] = frozenset()
         self.budget = budget
         self.accounted = 0
         self.loop = loop
@@ -440,25 +470,48 @@ class Connection:
         if not data:
             self.close("closed by the peer")
             return
-        try:
-            frames = self.decoder.feed(data)
-        except ValueError as e:
-            self.close(f"malformed frame: {e}")
-            return
+        decoder = self.decoder
+        chunk = decoder.begin(data)
+        if chunk is not None:
+            # One pass over the frames of this read, each handled as it is cut: frames of a
+            # sink kind go to the sink as (kind, chunk, start, stop) — no payload copy, no
+            # Frame, no dispatch chain —, the others to on_frame as Frames, all in order.
+            pos = 0
+            end = len(chunk)
+            limit = decoder.max_payload
+            need = HEADER_SIZE
+            kinds = self.sink_kinds
+            sink = self.sink
+            on_frame = self._on_frame
+            handled = 0
+            try:
+                while end - pos >= HEADER_SIZE:
+                    kind, size = _KIND_SIZE(chunk, pos)
+                    if size > limit:
+                        raise decoder.oversized(kind >> 16, kind & 0xFFFF, size)
+                    start = pos + HEADER_SIZE
+                    stop = start + size
+                    if stop > end:
+                        need = stop - pos
+                        break
+                    pos = stop
+                    if kind not in kinds or not sink(self, kind, chunk, start, stop):
+                        frame = _new_frame(Frame, (kind >> 16, kind & 0xFFFF, chunk[start:stop]))
+                        on_frame(self, frame)
+                    handled += 1
+                    if self.closed:
+                        return
+            except ValueError as e:
+                self.close(f"malformed frame: {e}")
+                return
+            finally:
+                self.frames_in += handled
+                if handled and self._on_batch is not None:
+                    self._on_batch(self)
+            decoder.keep(chunk, pos, need)
         budget = self.budget
         if budget is not None and budget.charge(self):
             budget.enforce()
-            if self.closed:
-                return
-        try:
-            for frame in frames:
-                if self.closed:
-                    return
-                self._on_frame(self, frame)
-                self.frames_in += 1
-        finally:
-            if self._on_batch is not None and frames:
-                self._on_batch(self)
 
     # ------------------------------------------------------------------ closing
 

@@ -327,6 +327,40 @@ class RemoteInbound(FawkesNetworkClientHandler):
             return Dialect.MASTER
         return None
 
+    #: The stream of a writer: taken straight from the received bytes (inbound_bytes).
+    fast_msgids = frozenset((_DATA_CHANGED, _DATA_REFRESHED))
+
+    def inbound_bytes(self, msgid: int, chunk: bytes, start: int, stop: int) -> bool:
+        """A data frame of the newer dialect, straight from the received bytes.
+
+        The payload (``chunk[start:stop]``: serial, size, data) goes into the mirror block of
+        its instance, and the listeners overriding the frame's callback get it in the event
+        thread. Anything unusual (another dialect, a size that does not match) is left to
+        :meth:`inbound_received` (False), which reports it.
+        """
+        if self._bb._dialect is not _MASTER:
+            return False
+        size = stop - start - 20
+        if size < 0 or _U32.unpack_from(chunk, start + 16)[0] != size:
+            return False
+        m = self._table.by_serial.get(chunk[start : start + 16])
+        if m is None:
+            return True  # not (or no longer) open here: ignored
+        if size != m.size:
+            return False
+        if not m.writer:  # a writer's mirror holds what it wrote itself, not the echo
+            with m.lock:
+                m.view[:] = chunk[start + 20 : stop]
+        if msgid == _DATA_CHANGED:
+            entries = m.changed_listeners
+            if entries:
+                self._emit(partial(self._fire, _CHANGED, entries, ()))
+        else:
+            entries = m.refreshed_listeners
+            if entries:
+                self._emit(partial(self._fire, _REFRESHED, entries, ()))
+        return True
+
     def inbound_received(self, frame: Frame) -> None:
         """Handle one blackboard frame from the server."""
         bb = self._bb
@@ -334,30 +368,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
         if dialect is _MASTER:
             msgid = frame.msgid
             if msgid == _DATA_CHANGED or msgid == _DATA_REFRESHED:
-                # The stream of a writer: _data's MASTER path inlined (one call less per frame).
-                payload = frame.payload
-                size = len(payload) - 20
-                if size < 0 or _U32.unpack_from(payload, 16)[0] != size:
-                    DataMessage.decode(payload)  # raises the ValueError that names the problem
-                m = self._table.by_serial.get(payload[:16])
-                if m is None:
-                    return
-                if size != m.size:
-                    self._data(payload, msgid == _DATA_CHANGED)  # logs the mismatch
-                    return
-                if not m.writer:  # a writer's mirror holds what it wrote itself, not the echo
-                    with m.lock:
-                        m.view[:] = payload[20:]
-                entries = m.data_listeners
-                if entries:
-                    self._emit(
-                        partial(
-                            self._fire,
-                            _CHANGED if msgid == _DATA_CHANGED else _REFRESHED,
-                            entries,
-                            (),
-                        )
-                    )
+                self._data(frame.payload, msgid == _DATA_CHANGED)
                 return
         elif dialect is None:
             dialect = self._detect(frame)
@@ -484,14 +495,13 @@ class RemoteInbound(FawkesNetworkClientHandler):
         if size != len(m.data):
             _log.warning("%s: %d data bytes from the server, expected %d", m.uid, size, len(m.data))
             return
-        entries = m.data_listeners
         if d is Dialect.MASTER:
             if not m.writer:  # a writer's mirror holds what it wrote itself, not the echo
                 with m.lock:
                     m.data[:] = memoryview(payload)[hs:]
+            entries = m.changed_listeners if changed else m.refreshed_listeners
             if entries:
-                what = "bb_interface_data_changed" if changed else "bb_interface_data_refreshed"
-                self._emit(partial(self._fire, what, entries, ()))
+                self._emit(partial(self._fire, _CHANGED if changed else _REFRESHED, entries, ()))
             return
         data = payload[hs:]
         if not m.writer:
@@ -501,15 +511,18 @@ class RemoteInbound(FawkesNetworkClientHandler):
         # only on a change): refreshed always, changed if the bytes differ.
         changed = data != m.last_wire
         m.last_wire = data
-        if entries:
-            self._emit(partial(self._fire_both, entries, changed))
+        refreshed_entries = m.refreshed_listeners
+        changed_entries = m.changed_listeners if changed else ()
+        if refreshed_entries or changed_entries:
+            self._emit(partial(self._fire_both, refreshed_entries, changed_entries))
 
     def _fire_both(
-        self, entries: tuple[tuple[BlackBoardInterfaceListener, Interface], ...], changed: bool
+        self,
+        refreshed: tuple[tuple[BlackBoardInterfaceListener, Interface], ...],
+        changed: tuple[tuple[BlackBoardInterfaceListener, Interface], ...],
     ) -> None:
-        self._fire("bb_interface_data_refreshed", entries, ())
-        if changed:
-            self._fire("bb_interface_data_changed", entries, ())
+        self._fire(_REFRESHED, refreshed, ())
+        self._fire(_CHANGED, changed, ())
 
     @staticmethod
     def _fire(

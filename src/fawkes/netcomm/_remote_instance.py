@@ -14,7 +14,8 @@ import uuid
 from typing import TYPE_CHECKING, Any
 
 from fawkes.blackboard.core import MessageManager
-from fawkes.blackboard.notifier import ListenerEntries
+from fawkes.blackboard.interface_listener import BlackBoardInterfaceListener
+from fawkes.blackboard.notifier import Entry, ListenerEntries
 from fawkes.clock.clock import Clock
 from fawkes.errors import (
     InterfaceInvalidError,
@@ -87,6 +88,9 @@ class RemoteInstance(ListenerEntries):
         self.lock = threading.Lock()
         self.mem_serial = mem_serial
         self.notify_writes = True
+        # The data listener entries whose refreshed / changed callback does something.
+        self.refreshed_listeners: tuple[Entry, ...] = ()
+        self.changed_listeners: tuple[Entry, ...] = ()
         self.clock = clock
         self.messages = MessageManager(clock)
         self.iface: Any = None
@@ -166,8 +170,27 @@ class RemoteInstance(ListenerEntries):
     # ------------------------------------------------------------------ listener entries
 
     def refresh_flags(self) -> None:
-        """Every write goes to the server, listeners or not: ``notify_writes`` stays True."""
+        """Every write goes to the server, listeners or not: ``notify_writes`` stays True.
+
+        Also sorts the data listener entries by the callbacks they override: a listener
+        keeping the base class's no-op for *data refreshed* (or *changed*) is not in
+        ``refreshed_listeners`` (``changed_listeners``), so a frame of that kind hands the
+        event thread nothing to do for it.
+        """
         self.notify_writes = True
+        entries = self.data_listeners
+        self.refreshed_listeners = tuple(
+            e for e in entries if _overrides(e[0], "bb_interface_data_refreshed")
+        )
+        self.changed_listeners = tuple(
+            e for e in entries if _overrides(e[0], "bb_interface_data_changed")
+        )
+
+
+def _overrides(listener: BlackBoardInterfaceListener, what: str) -> bool:
+    """True if ``listener``'s callback ``what`` is not the base class's no-op."""
+    fn = getattr(listener, what)
+    return getattr(fn, "__func__", None) is not getattr(BlackBoardInterfaceListener, what)
 
 
 class InstanceTable:

@@ -21,7 +21,13 @@ from collections.abc import Collection
 
 from fawkes._service import Service
 from fawkes.errors import NetworkError
-from fawkes.netcomm._io import DEFAULT_MAX_QUEUED, POLL_INTERVAL, Connection, IOLoop
+from fawkes.netcomm._io import (
+    DEFAULT_MAX_QUEUED,
+    POLL_INTERVAL,
+    Connection,
+    IOLoop,
+    frame_kind,
+)
 from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, encode_frame
 from fawkes.netcomm.handler import FawkesNetworkClientHandler
 from fawkes.netcomm.ids import msg_name
@@ -83,6 +89,7 @@ class FawkesNetworkClient:
         self._stop = threading.Event()
         self._connected = threading.Event()
         self._next_retry = 0.0
+        self._sink_kinds: frozenset[int] = frozenset()
         self.connects = 0
 
     # ------------------------------------------------------------------ handlers
@@ -93,6 +100,7 @@ class FawkesNetworkClient:
             lst = self._handlers.get(cid, [])
             if all(h is not handler for h in lst):
                 self._handlers[cid] = [*lst, handler]
+            self._update_sink()
 
     def deregister_handler(self, cid: int, handler: FawkesNetworkClientHandler) -> None:
         """Stop delivering frames of ``cid`` to ``handler``."""
@@ -102,6 +110,38 @@ class FawkesNetworkClient:
                 self._handlers[cid] = lst
             else:
                 self._handlers.pop(cid, None)
+            self._update_sink()
+
+    def _update_sink(self) -> None:
+        """Offer the frames of the fast kinds of each component's only handler to it first
+        (lock held): ``_sink`` takes them straight from the received bytes."""
+        kinds = frozenset(
+            frame_kind(cid, m)
+            for cid, lst in self._handlers.items()
+            if len(lst) == 1
+            for m in lst[0].fast_msgids
+        )
+        self._sink_kinds = kinds
+        conn = self._conn
+        if conn is not None:
+            conn.sink_kinds = kinds
+
+    def _sink(self, conn: Connection, kind: int, chunk: bytes, start: int, stop: int) -> bool:
+        """A frame of a fast kind: to its component's handler's ``inbound_bytes`` (loop thread).
+
+        Not while a :meth:`request` waits (it might wait for this frame), nor if the
+        component has more than one handler now: those frames go the ordinary way.
+        """
+        if self._waiters:
+            return False
+        mine = self._handlers.get(kind >> 16)
+        if mine is None or len(mine) != 1:
+            return False
+        try:
+            return mine[0].inbound_bytes(kind & 0xFFFF, chunk, start, stop)
+        except Exception:  # noqa: BLE001 - handler boundary: logged, the connection goes on
+            _log.exception("handler %r failed on %s", mine[0], msg_name(kind >> 16, kind & 0xFFFF))
+            return True
 
     def _all_handlers(self) -> list[FawkesNetworkClientHandler]:
         with self._lock:
@@ -176,7 +216,9 @@ class FawkesNetworkClient:
             self._max_queued,
             on_batch=self._batch_done,
         )
+        conn.sink = self._sink
         with self._lock:
+            conn.sink_kinds = self._sink_kinds
             self._conn = conn
         conn.start()
         self.connects += 1

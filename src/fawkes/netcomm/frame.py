@@ -95,52 +95,73 @@ class FrameDecoder:
         """Bytes received but not yet part of a complete frame."""
         return len(self._buf)
 
+    @property
+    def max_payload(self) -> int:
+        """The largest payload accepted."""
+        return self._max
+
+    def begin(self, data: bytes | bytearray | memoryview) -> bytes | None:
+        """The bytes to cut frames from now, or None if ``data`` completes no frame yet.
+
+        The kept start of an incomplete frame is joined to ``data`` once ``data`` completes it
+        (so a big frame arriving in many reads is copied once, not once per read); until then
+        ``data`` is kept and None returned. After cutting, hand the rest to :meth:`keep`.
+        """
+        buf = self._buf
+        if buf:
+            buf += data
+            if len(buf) < self._need:
+                return None
+            chunk = bytes(buf)
+            buf.clear()
+            return chunk
+        if len(data) < self._need:
+            buf += data
+            return None
+        return data if type(data) is bytes else bytes(data)
+
+    def keep(self, chunk: bytes, pos: int, need: int) -> None:
+        """Keep ``chunk[pos:]``, the start of a frame of at least ``need`` bytes."""
+        self._need = need
+        if pos < len(chunk):
+            self._buf += memoryview(chunk)[pos:]
+
+    def oversized(self, cid: int, msgid: int, size: int) -> ValueError:
+        """The error for a header announcing ``size`` payload bytes, above the limit."""
+        return ValueError(
+            f"frame (component {cid}, message {msgid}) announces a payload of {size} "
+            f"bytes, more than the limit of {self._max}"
+        )
+
     def feed(self, data: bytes | bytearray | memoryview) -> list[Frame]:
         """Add received bytes; return the frames completed by them, in order.
 
         Complete frames are cut straight out of ``data`` (one copy per payload); only the
-        incomplete frame at the end is kept, and it is joined to the next piece once that
-        piece completes it (so a big frame arriving in many reads is copied once, not once
-        per read).
+        incomplete frame at the end is kept (see :meth:`begin`).
 
         Raises:
             ValueError: If a header announces a payload larger than ``max_payload`` (the
                 stream cannot be resynchronised: close the connection).
         """
-        buf = self._buf
-        if buf:
-            if len(buf) + len(data) < self._need:
-                buf += data
-                return []
-            buf += data
-            chunk = bytes(buf)
-            buf.clear()
-        elif len(data) < self._need:
-            buf += data
+        chunk = self.begin(data)
+        if chunk is None:
             return []
-        else:
-            chunk = data if type(data) is bytes else bytes(data)
         frames: list[Frame] = []
         append = frames.append
         pos = 0
         end = len(chunk)
         unpack = HEADER.unpack_from
         limit = self._max
+        need = HEADER_SIZE
         while end - pos >= HEADER_SIZE:
             cid, msgid, size = unpack(chunk, pos)
             if size > limit:
-                raise ValueError(
-                    f"frame (component {cid}, message {msgid}) announces a payload of {size} "
-                    f"bytes, more than the limit of {limit}"
-                )
+                raise self.oversized(cid, msgid, size)
             stop = pos + HEADER_SIZE + size
             if stop > end:
-                self._need = stop - pos
+                need = stop - pos
                 break
             append(_new_frame(Frame, (cid, msgid, chunk[pos + HEADER_SIZE : stop])))
             pos = stop
-        else:
-            self._need = HEADER_SIZE
-        if pos < end:
-            buf += memoryview(chunk)[pos:]
+        self.keep(chunk, pos, need)
         return frames

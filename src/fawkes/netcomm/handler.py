@@ -24,12 +24,24 @@ class FawkesNetworkHandler:
 
     Attributes:
         component_id: The component whose frames this handler receives.
+        fast_msgids: Wire message ids the server offers to :meth:`handle_bytes` first
+            (streams such as a remote writer's data frames); empty: none.
     """
 
     component_id: int = 0
+    fast_msgids: frozenset[int] = frozenset()
 
     def handle_frame(self, client_id: int, frame: Frame) -> None:
         """A frame of this component arrived from ``client_id`` (network thread)."""
+
+    def handle_bytes(self, client_id: int, msgid: int, chunk: bytes, start: int, stop: int) -> bool:
+        """A frame of one of :attr:`fast_msgids` arrived, its payload ``chunk[start:stop]``.
+
+        Handles it straight from the received bytes (network thread) and returns True, or
+        returns False to have it delivered to :meth:`handle_frame` as a :class:`Frame`
+        (anything unusual: a malformed payload is reported from there).
+        """
+        return False
 
     def client_connected(self, client_id: int) -> None:
         """A client connected (network thread)."""
@@ -42,10 +54,25 @@ class FawkesNetworkHandler:
 
 
 class FawkesNetworkClientHandler:
-    """Client side: handles the frames of one component from the server."""
+    """Client side: handles the frames of one component from the server.
+
+    Attributes:
+        fast_msgids: Wire message ids the client offers to :meth:`inbound_bytes` first
+            (while this is the component's only handler); empty: none.
+    """
+
+    fast_msgids: frozenset[int] = frozenset()
 
     def inbound_received(self, frame: Frame) -> None:
         """A frame of the handler's component arrived (network thread)."""
+
+    def inbound_bytes(self, msgid: int, chunk: bytes, start: int, stop: int) -> bool:
+        """A frame of one of :attr:`fast_msgids` arrived, its payload ``chunk[start:stop]``.
+
+        Handles it straight from the received bytes (network thread) and returns True, or
+        returns False to have it delivered to :meth:`inbound_received` as a :class:`Frame`.
+        """
+        return False
 
     def inbound_batch_done(self) -> None:
         """The frames of one read were all handed to :meth:`inbound_received` (network thread).

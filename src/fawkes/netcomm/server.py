@@ -29,6 +29,7 @@ from fawkes.netcomm._io import (
     Connection,
     InboundBudget,
     IOLoop,
+    frame_kind,
 )
 from fawkes.netcomm.dialect import Dialect, parse_dialect
 from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, encode_frame
@@ -183,6 +184,7 @@ class FawkesNetworkServer:
         self._max_queued = max_queued
         self._max_connections = max_connections
         self._handlers: dict[int, FawkesNetworkHandler] = {}
+        self._sink_kinds: frozenset[int] = frozenset()
         self._conns: dict[int, Connection] = {}
         self._dialects: dict[int, Dialect] = {}
         self._lock = threading.Lock()
@@ -208,12 +210,39 @@ class FawkesNetworkServer:
             if old is not None and old is not handler:
                 raise ValueError(f"component {handler.component_id} has a handler already")
             self._handlers[handler.component_id] = handler
+            self._update_sink()
 
     def remove_handler(self, handler: FawkesNetworkHandler) -> None:
         """Stop dispatching to ``handler``."""
         with self._lock:
             if self._handlers.get(handler.component_id) is handler:
                 del self._handlers[handler.component_id]
+            self._update_sink()
+
+    def _update_sink(self) -> None:
+        """Offer frames of the handlers' fast kinds to them first (lock held; see ``_sink``)."""
+        kinds = frozenset(
+            frame_kind(cid, m) for cid, h in self._handlers.items() for m in h.fast_msgids
+        )
+        self._sink_kinds = kinds
+        for conn in self._conns.values():
+            conn.sink_kinds = kinds
+
+    def _sink(self, conn: Connection, kind: int, chunk: bytes, start: int, stop: int) -> bool:
+        """A frame of a fast kind: to its handler's ``handle_bytes`` (loop thread)."""
+        handler = self._handlers.get(kind >> 16)
+        if handler is None:
+            return False
+        try:
+            return handler.handle_bytes(conn.ident, kind & 0xFFFF, chunk, start, stop)
+        except Exception:  # noqa: BLE001 - handler boundary: logged, the connection goes on
+            _log.exception(
+                "fawkes network handler %r failed on %s from client %d",
+                handler,
+                msg_name(kind >> 16, kind & 0xFFFF),
+                conn.ident,
+            )
+            return True
 
     def handlers(self) -> list[FawkesNetworkHandler]:
         """The registered handlers."""
@@ -406,7 +435,9 @@ class FawkesNetworkServer:
                 self._max_queued,
                 self._budget,
             )
+            conn.sink = self._sink
             with self._lock:
+                conn.sink_kinds = self._sink_kinds
                 self._conns[ident] = conn
                 self._dialects[ident] = ep.dialect
                 self._accepted += 1

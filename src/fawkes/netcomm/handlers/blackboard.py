@@ -330,6 +330,8 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
     """
 
     component_id = _CID
+    #: A remote writer's stream (newer dialect): taken straight from the received bytes.
+    fast_msgids = frozenset((_DATA_CHANGED, _DATA_REFRESHED))
 
     def __init__(
         self,
@@ -383,6 +385,30 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
             _log.debug(
                 "blackboard handler: ignoring message %d from client %d", frame.msgid, client_id
             )
+
+    def handle_bytes(self, client_id: int, msgid: int, chunk: bytes, start: int, stop: int) -> bool:
+        """A remote writer's data frame, straight from the received bytes: ``write()`` it.
+
+        Only the common case — a data frame of the newer dialect for a writing instance the
+        client holds, of the right size —; anything else goes to :meth:`handle_frame`
+        (False), which ignores or reports it.
+        """
+        size = stop - start - 20
+        if size < 0 or _U32.unpack_from(chunk, start + 16)[0] != size:
+            return False
+        served = self._served.get(chunk[start : start + 16])
+        if (
+            served is None
+            or served.client != client_id
+            or served.dialect is not _MASTER
+            or not served.writer
+            or served.size != size
+        ):
+            return False
+        iface = served.iface
+        iface.from_bytes(chunk[start + 20 : stop])
+        iface.write()
+        return True
 
     def _send(self, client_id: int, msgid: int, payload: bytes) -> None:
         wire = bb_msgid_to_wire(msgid, self._server.client_dialect(client_id))
