@@ -337,7 +337,7 @@ class Connection:
         self._last_send = 0  # perf_counter_ns of the last send(): tells a stream of frames
         self._lock = threading.Lock()
         self.closed = False
-        self._closing = False
+        self._shut = False  # closed or closing: send() refuses
         self.frames_in = 0
         self.frames_out = 0
 
@@ -349,27 +349,24 @@ class Connection:
 
     def send(self, data: bytes) -> bool:
         """Send encoded frame bytes from any thread; False if the connection is closed."""
-        now = _now_ns()
-        loop = self.loop
-        hand_off = False
         with self._lock:
-            if self.closed or self._closing:
+            if self._shut:
                 return False
             self.frames_out += 1
+            out = self._out
+            if out:  # frames wait already (the common case of a stream): this one goes last
+                self._last_send = _now_ns()
+                out.append(data)
+                queued = self._out_bytes + len(data)
+                self._out_bytes = queued
+                if queued > self._max_queued:
+                    self._overflow()
+                return True
+            now = _now_ns()
             streaming = now - self._last_send < COALESCE_NS
             self._last_send = now
-            out = self._out
-            if out:  # frames wait already: this one goes behind them
-                out.append(data)
-                self._out_bytes += len(data)
-                if self._out_bytes > self._max_queued:
-                    self._closing = True
-                    reason = (
-                        f"send queue overflow ({self._out_bytes} bytes queued, limit "
-                        f"{self._max_queued}): the peer does not read"
-                    )
-                    loop.call_soon(lambda: self.close(reason))
-                return True
+            loop = self.loop
+            hand_off = False
             if loop.corked or streaming:
                 if loop.in_loop_thread():
                     if loop.corked:  # written after the loop's current batch of events
@@ -391,6 +388,15 @@ class Connection:
                 loop.call_soon(self._want_write)
         return result is not _FAILED
 
+    def _overflow(self) -> None:
+        """The send queue outgrew its limit (lock held): close the connection soon."""
+        self._shut = True
+        reason = (
+            f"send queue overflow ({self._out_bytes} bytes queued, limit "
+            f"{self._max_queued}): the peer does not read"
+        )
+        self.loop.call_soon(lambda: self.close(reason))
+
     def _send_now(self, data: bytes) -> object:
         """Write ``data`` at once (lock held): ``_SENT``, ``_REST_QUEUED`` or ``_FAILED``."""
         try:
@@ -398,7 +404,7 @@ class Connection:
         except (BlockingIOError, InterruptedError):
             n = 0
         except OSError as e:
-            self._closing = True
+            self._shut = True
             reason = f"send failed: {e}"
             self.loop.call_soon(lambda: self.close(reason))
             return _FAILED
@@ -443,7 +449,7 @@ class Connection:
                         break
             except OSError as e:
                 reason = f"send failed: {e}"
-                self._closing = True
+                self._shut = True
             pending = bool(out)
         if reason:
             self.close(reason)
@@ -521,6 +527,7 @@ class Connection:
             if self.closed:
                 return
             self.closed = True
+            self._shut = True
             self._out.clear()
             self._out_bytes = 0
         if self.budget is not None:

@@ -213,27 +213,34 @@ class _ServedListener(BlackBoardInterfaceListener):
 
     def bb_interface_data_refreshed(self, iface: Interface) -> None:
         """Send ``DATA_REFRESHED`` with a snapshot of the shared block (every write)."""
-        prefix = self._served.refreshed_prefix
-        if prefix is not None:
-            self._send_data(prefix)
-
-    def _send_data(self, prefix: bytes) -> None:
-        """Send a data frame: ``prefix`` and a snapshot of the shared block, taken now."""
         served = self._served
-        if not served.announced:
-            with served.lock:  # OPEN_SUCCESS is on its way: wait for it, it goes first
-                if not served.announced:
-                    return  # the data goes out with OPEN_SUCCESS
+        prefix = served.refreshed_prefix
+        if prefix is None or not (served.announced or self._announced()):
+            return
         shared = served.shared
-        with shared.lock:
+        with shared.lock:  # the snapshot: header and block in one copy
             frame = prefix + shared.data
         self._send_frame(frame)
 
     def bb_interface_data_changed(self, iface: Interface) -> None:
         """Send ``DATA_CHANGED`` with a snapshot of the shared block (every change)."""
-        prefix = self._served.changed_prefix
-        if prefix is not None:
-            self._send_data(prefix)
+        served = self._served
+        prefix = served.changed_prefix
+        if prefix is None or not (served.announced or self._announced()):
+            return
+        shared = served.shared
+        with shared.lock:
+            frame = prefix + shared.data
+        self._send_frame(frame)
+
+    def _announced(self) -> bool:
+        """Whether ``OPEN_SUCCESS`` went out; if it is on its way, wait for it (it goes first).
+
+        False: the data goes out with ``OPEN_SUCCESS``.
+        """
+        served = self._served
+        with served.lock:
+            return served.announced
 
     def bb_interface_message_received(self, iface: Interface, msg: Message) -> bool:
         """Forward the message to the remote writer; keep it out of the local queue."""
