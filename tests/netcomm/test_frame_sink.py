@@ -50,7 +50,7 @@ def test_sink_and_on_frame_see_every_frame_once_in_order(piece: int) -> None:
     def on_frame(conn: Connection, frame: Frame) -> None:
         seen.append(("frame", frame.cid, frame.msgid, frame.payload))
 
-    def sink(conn: Connection, kind: int, chunk: bytes, start: int, stop: int) -> bool:
+    def sink(kind: int, chunk: bytes, start: int, stop: int) -> bool:
         payload = chunk[start:stop]
         if payload[:2] == b"\x00\x03":  # declined: delivered as a Frame instead
             return False
@@ -81,13 +81,41 @@ def test_sink_and_on_frame_see_every_frame_once_in_order(piece: int) -> None:
     assert conn.frames_in == len(sent)
 
 
+def test_a_sink_that_raises_is_logged_and_the_stream_goes_on(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    a, b = socket.socketpair()
+    loop = IOLoop()
+    frames: list[bytes] = []
+
+    def sink(kind: int, chunk: bytes, start: int, stop: int) -> bool:
+        raise RuntimeError("sink bug")
+
+    conn = Connection(loop, a, 1, "pair", lambda c, f: frames.append(f.payload), lambda c, r: None)
+    conn.sink = sink
+    conn.sink_kinds = frozenset({FAST})
+    conn.start()
+    try:
+        with caplog.at_level(logging.ERROR, logger="fawkes.netcomm"):
+            b.sendall(encode_frame(2, 10, b"x") + encode_frame(1, 1, b"after"))
+            deadline = time.monotonic() + 5
+            while not frames and time.monotonic() < deadline:
+                loop.poll(0.05)
+    finally:
+        conn.close("test over")
+        loop.close()
+        b.close()
+    assert frames == [b"after"]
+    assert any("frame sink failed" in r.getMessage() for r in caplog.records)
+
+
 def test_an_oversized_header_after_good_frames_closes_the_connection() -> None:
     a, b = socket.socketpair()
     loop = IOLoop()
     got: list[bytes] = []
     reasons: list[str] = []
 
-    def sink(conn: Connection, kind: int, chunk: bytes, start: int, stop: int) -> bool:
+    def sink(kind: int, chunk: bytes, start: int, stop: int) -> bool:
         got.append(chunk[start:stop])
         return True
 
@@ -177,6 +205,29 @@ def test_remote_listeners_hear_each_event_they_override() -> None:
     finally:
         wbb.shutdown()
         rbb.shutdown()
+        srv.stop()
+
+
+def test_a_request_waiting_for_a_data_frame_gets_it() -> None:
+    require_recordings()
+    bb = LocalBlackBoard()
+    srv = FawkesNetworkServer("127.0.0.1", 0)
+    handler = BlackBoardNetworkHandler(bb, srv)
+    srv.add_handler(handler)
+    srv.start()
+    wbb = FawkesRemoteBlackBoard("127.0.0.1", srv.port)
+    try:
+        w: Any = wbb.open_for_writing("TestInterface", "sink-req")
+        w.test_int = 41
+        size = w.data_size()
+        payload = data_frame_prefix(BBMsg.DATA_CHANGED, w.serial(), size)[8:] + w.to_bytes()
+        # the server echoes the write to the writer's own connection as DATA_REFRESHED first
+        reply = wbb.client.request(2, BBMsg.DATA_CHANGED, payload, [BBMsg.DATA_REFRESHED], 5.0)
+        assert reply.msgid == BBMsg.DATA_REFRESHED
+        assert reply.payload[:16] == w.serial().bytes
+        assert wbb.client._conn is not None and wbb.client._conn.sink_kinds  # re-armed
+    finally:
+        wbb.shutdown()
         srv.stop()
 
 

@@ -64,13 +64,14 @@ _KIND_SIZE = struct.Struct(">II").unpack_from
 # Builds a Frame in one C call (Frame(...) runs the named tuple's Python-level __new__).
 _new_frame = tuple.__new__
 
-#: Takes one frame straight from the received bytes: ``sink(conn, kind, chunk, start, stop)``
-#: with the payload ``chunk[start:stop]``; True if it handled the frame, False to have it
-#: delivered as a :class:`~fawkes.netcomm.frame.Frame` instead. ``ValueError``: malformed.
-FrameSink = Callable[["Connection", int, bytes, int, int], bool]
+#: Takes one frame straight from the received bytes: ``sink(kind, chunk, start, stop)`` with
+#: the payload ``chunk[start:stop]``; True if it handled the frame, False to have it delivered
+#: as a :class:`~fawkes.netcomm.frame.Frame` instead (to ``on_frame``, which reports anything
+#: malformed). An exception it raises is logged; the frame counts as handled.
+FrameSink = Callable[[int, bytes, int, int], bool]
 
 
-def _no_sink(conn: Connection, kind: int, chunk: bytes, start: int, stop: int) -> bool:
+def _no_sink(kind: int, chunk: bytes, start: int, stop: int) -> bool:
     """The sink of a connection without one: every frame goes to ``on_frame``."""
     return False
 
@@ -501,9 +502,21 @@ class Connection:
                         need = stop - pos
                         break
                     pos = stop
-                    if kind not in kinds or not sink(self, kind, chunk, start, stop):
-                        frame = _new_frame(Frame, (kind >> 16, kind & 0xFFFF, chunk[start:stop]))
-                        on_frame(self, frame)
+                    if kind in kinds:
+                        try:
+                            taken = sink(kind, chunk, start, stop)
+                        except Exception:  # noqa: BLE001 - handler boundary: logged, the stream goes on
+                            _log.exception(
+                                "fawkes network connection %s: a frame sink failed", self.peer
+                            )
+                            taken = True
+                        if taken:
+                            handled += 1
+                            if self.closed:
+                                return
+                            continue
+                    frame = _new_frame(Frame, (kind >> 16, kind & 0xFFFF, chunk[start:stop]))
+                    on_frame(self, frame)
                     handled += 1
                     if self.closed:
                         return

@@ -72,6 +72,7 @@ _CID = ComponentId.BLACKBOARD
 _MASTER = Dialect.MASTER
 _DATA_CHANGED = int(BBMsg.DATA_CHANGED)
 _DATA_REFRESHED = int(BBMsg.DATA_REFRESHED)
+_KIND_CHANGED = int(_CID) << 16 | _DATA_CHANGED
 _U32 = struct.Struct(">I")  # the data size field of a data frame
 _CHANGED = "bb_interface_data_changed"
 _REFRESHED = "bb_interface_data_refreshed"
@@ -330,7 +331,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
     #: The stream of a writer: taken straight from the received bytes (inbound_bytes).
     fast_msgids = frozenset((_DATA_CHANGED, _DATA_REFRESHED))
 
-    def inbound_bytes(self, msgid: int, chunk: bytes, start: int, stop: int) -> bool:
+    def inbound_bytes(self, kind: int, chunk: bytes, start: int, stop: int) -> bool:
         """A data frame of the newer dialect, straight from the received bytes.
 
         The payload (``chunk[start:stop]``: serial, size, data) goes into the mirror block of
@@ -351,7 +352,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
         if not m.writer:  # a writer's mirror holds what it wrote itself, not the echo
             with m.lock:
                 m.view[:] = chunk[start + 20 : stop]
-        if msgid == _DATA_CHANGED:
+        if kind == _KIND_CHANGED:
             entries = m.changed_listeners
             if entries:
                 self._emit(partial(self._fire, _CHANGED, entries, ()))

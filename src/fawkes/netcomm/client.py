@@ -25,7 +25,9 @@ from fawkes.netcomm._io import (
     DEFAULT_MAX_QUEUED,
     POLL_INTERVAL,
     Connection,
+    FrameSink,
     IOLoop,
+    _no_sink,
     frame_kind,
 )
 from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, encode_frame
@@ -89,6 +91,7 @@ class FawkesNetworkClient:
         self._stop = threading.Event()
         self._connected = threading.Event()
         self._next_retry = 0.0
+        self._sink: FrameSink = _no_sink
         self._sink_kinds: frozenset[int] = frozenset()
         self.connects = 0
 
@@ -113,35 +116,29 @@ class FawkesNetworkClient:
             self._update_sink()
 
     def _update_sink(self) -> None:
-        """Offer the frames of the fast kinds of each component's only handler to it first
-        (lock held): ``_sink`` takes them straight from the received bytes."""
-        kinds = frozenset(
-            frame_kind(cid, m)
-            for cid, lst in self._handlers.items()
-            if len(lst) == 1
-            for m in lst[0].fast_msgids
-        )
-        self._sink_kinds = kinds
+        """Let the one handler with fast message ids take them straight from the received
+        bytes (lock held): while it is the only handler of its component, no other handler
+        has fast ids and no :meth:`request` waits (it might wait for such a frame)."""
+        fast = [(cid, lst[0]) for cid, lst in self._handlers.items() if lst and lst[0].fast_msgids]
+        if len(fast) == 1 and len(self._handlers[fast[0][0]]) == 1:
+            cid, handler = fast[0]
+            self._sink = handler.inbound_bytes
+            self._sink_kinds = frozenset(frame_kind(cid, m) for m in handler.fast_msgids)
+        else:
+            self._sink = _no_sink
+            self._sink_kinds = frozenset()
         conn = self._conn
         if conn is not None:
-            conn.sink_kinds = kinds
+            self._arm(conn)
 
-    def _sink(self, conn: Connection, kind: int, chunk: bytes, start: int, stop: int) -> bool:
-        """A frame of a fast kind: to its component's handler's ``inbound_bytes`` (loop thread).
+    def _arm(self, conn: Connection) -> None:
+        """Give ``conn`` the sink and its kinds — none while a request waits (lock held).
 
-        Not while a :meth:`request` waits (it might wait for this frame), nor if the
-        component has more than one handler now: those frames go the ordinary way.
+        The loop thread reads the kinds after each ``recv``: a request's waiter is in place
+        (and the kinds cleared) before the request goes out, so its reply cannot be taken.
         """
-        if self._waiters:
-            return False
-        mine = self._handlers.get(kind >> 16)
-        if mine is None or len(mine) != 1:
-            return False
-        try:
-            return mine[0].inbound_bytes(kind & 0xFFFF, chunk, start, stop)
-        except Exception:  # noqa: BLE001 - handler boundary: logged, the connection goes on
-            _log.exception("handler %r failed on %s", mine[0], msg_name(kind >> 16, kind & 0xFFFF))
-            return True
+        conn.sink = self._sink
+        conn.sink_kinds = frozenset() if self._waiters else self._sink_kinds
 
     def _all_handlers(self) -> list[FawkesNetworkClientHandler]:
         with self._lock:
@@ -216,9 +213,8 @@ class FawkesNetworkClient:
             self._max_queued,
             on_batch=self._batch_done,
         )
-        conn.sink = self._sink
         with self._lock:
-            conn.sink_kinds = self._sink_kinds
+            self._arm(conn)
             self._conn = conn
         conn.start()
         self.connects += 1
@@ -327,6 +323,8 @@ class FawkesNetworkClient:
                 for i, w in enumerate(self._waiters):
                     if w.cid == frame.cid and frame.msgid in w.msgids:
                         waiter = self._waiters.pop(i)
+                        if not self._waiters:
+                            self._arm(conn)
                         break
         handlers = self._handlers.get(frame.cid, ())  # lists are replaced, never changed
         if waiter is not None:
@@ -379,6 +377,12 @@ class FawkesNetworkClient:
         """Send ``frame`` (see :meth:`enqueue`)."""
         self.enqueue(frame.cid, frame.msgid, frame.payload)
 
+    def _forget_waiter(self, w: _Waiter) -> None:
+        with self._lock:
+            self._waiters = [x for x in self._waiters if x is not w]
+            if not self._waiters and self._conn is not None:
+                self._arm(self._conn)
+
     def request(
         self,
         cid: int,
@@ -400,15 +404,15 @@ class FawkesNetworkClient:
         w = _Waiter(cid, reply_msgids)
         with self._lock:
             self._waiters.append(w)
+            if self._conn is not None:
+                self._arm(self._conn)
         try:
             self.enqueue(cid, msgid, payload)
         except NetworkError:
-            with self._lock:
-                self._waiters = [x for x in self._waiters if x is not w]
+            self._forget_waiter(w)
             raise
         if not w.done.wait(timeout):
-            with self._lock:
-                self._waiters = [x for x in self._waiters if x is not w]
+            self._forget_waiter(w)
             raise NetworkError(
                 f"no reply to {msg_name(cid, msgid)} from {self.host}:{self.port} "
                 f"within {timeout} s"

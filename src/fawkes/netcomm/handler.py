@@ -25,7 +25,8 @@ class FawkesNetworkHandler:
     Attributes:
         component_id: The component whose frames this handler receives.
         fast_msgids: Wire message ids the server offers to :meth:`handle_bytes` first
-            (streams such as a remote writer's data frames); empty: none.
+            (streams such as a remote writer's data frames); empty: none. While one handler
+            has them, frames of other components are not offered to any.
     """
 
     component_id: int = 0
@@ -34,8 +35,10 @@ class FawkesNetworkHandler:
     def handle_frame(self, client_id: int, frame: Frame) -> None:
         """A frame of this component arrived from ``client_id`` (network thread)."""
 
-    def handle_bytes(self, client_id: int, msgid: int, chunk: bytes, start: int, stop: int) -> bool:
+    def handle_bytes(self, client_id: int, kind: int, chunk: bytes, start: int, stop: int) -> bool:
         """A frame of one of :attr:`fast_msgids` arrived, its payload ``chunk[start:stop]``.
+
+        ``kind`` is the frame's component id << 16 | message id.
 
         Handles it straight from the received bytes (network thread) and returns True, or
         returns False to have it delivered to :meth:`handle_frame` as a :class:`Frame`
@@ -58,7 +61,8 @@ class FawkesNetworkClientHandler:
 
     Attributes:
         fast_msgids: Wire message ids the client offers to :meth:`inbound_bytes` first
-            (while this is the component's only handler); empty: none.
+            (while this is the only handler of its component and the only one with fast
+            ids, and no :meth:`FawkesNetworkClient.request` waits); empty: none.
     """
 
     fast_msgids: frozenset[int] = frozenset()
@@ -66,8 +70,10 @@ class FawkesNetworkClientHandler:
     def inbound_received(self, frame: Frame) -> None:
         """A frame of the handler's component arrived (network thread)."""
 
-    def inbound_bytes(self, msgid: int, chunk: bytes, start: int, stop: int) -> bool:
+    def inbound_bytes(self, kind: int, chunk: bytes, start: int, stop: int) -> bool:
         """A frame of one of :attr:`fast_msgids` arrived, its payload ``chunk[start:stop]``.
+
+        ``kind`` is the frame's component id << 16 | message id.
 
         Handles it straight from the received bytes (network thread) and returns True, or
         returns False to have it delivered to :meth:`inbound_received` as a :class:`Frame`.

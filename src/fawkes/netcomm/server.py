@@ -29,6 +29,7 @@ from fawkes.netcomm._io import (
     Connection,
     InboundBudget,
     IOLoop,
+    _no_sink,
     frame_kind,
 )
 from fawkes.netcomm.dialect import Dialect, parse_dialect
@@ -185,6 +186,7 @@ class FawkesNetworkServer:
         self._max_connections = max_connections
         self._handlers: dict[int, FawkesNetworkHandler] = {}
         self._sink_kinds: frozenset[int] = frozenset()
+        self._fast_handler: FawkesNetworkHandler | None = None
         self._conns: dict[int, Connection] = {}
         self._dialects: dict[int, Dialect] = {}
         self._lock = threading.Lock()
@@ -220,29 +222,23 @@ class FawkesNetworkServer:
             self._update_sink()
 
     def _update_sink(self) -> None:
-        """Offer frames of the handlers' fast kinds to them first (lock held; see ``_sink``)."""
-        kinds = frozenset(
-            frame_kind(cid, m) for cid, h in self._handlers.items() for m in h.fast_msgids
+        """Let the one handler with fast message ids take them straight from the received
+        bytes (lock held; with several such handlers, none does)."""
+        fast = [h for h in self._handlers.values() if h.fast_msgids]
+        self._fast_handler = fast[0] if len(fast) == 1 else None
+        self._sink_kinds = (
+            frozenset(frame_kind(fast[0].component_id, m) for m in fast[0].fast_msgids)
+            if len(fast) == 1
+            else frozenset()
         )
-        self._sink_kinds = kinds
         for conn in self._conns.values():
-            conn.sink_kinds = kinds
+            self._arm(conn)
 
-    def _sink(self, conn: Connection, kind: int, chunk: bytes, start: int, stop: int) -> bool:
-        """A frame of a fast kind: to its handler's ``handle_bytes`` (loop thread)."""
-        handler = self._handlers.get(kind >> 16)
-        if handler is None:
-            return False
-        try:
-            return handler.handle_bytes(conn.ident, kind & 0xFFFF, chunk, start, stop)
-        except Exception:  # noqa: BLE001 - handler boundary: logged, the connection goes on
-            _log.exception(
-                "fawkes network handler %r failed on %s from client %d",
-                handler,
-                msg_name(kind >> 16, kind & 0xFFFF),
-                conn.ident,
-            )
-            return True
+    def _arm(self, conn: Connection) -> None:
+        """Give ``conn`` the fast handler's ``handle_bytes`` as its sink (lock held)."""
+        h = self._fast_handler
+        conn.sink = functools.partial(h.handle_bytes, conn.ident) if h is not None else _no_sink
+        conn.sink_kinds = self._sink_kinds
 
     def handlers(self) -> list[FawkesNetworkHandler]:
         """The registered handlers."""
@@ -435,9 +431,8 @@ class FawkesNetworkServer:
                 self._max_queued,
                 self._budget,
             )
-            conn.sink = self._sink
             with self._lock:
-                conn.sink_kinds = self._sink_kinds
+                self._arm(conn)
                 self._conns[ident] = conn
                 self._dialects[ident] = ep.dialect
                 self._accepted += 1

@@ -393,7 +393,7 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
                 "blackboard handler: ignoring message %d from client %d", frame.msgid, client_id
             )
 
-    def handle_bytes(self, client_id: int, msgid: int, chunk: bytes, start: int, stop: int) -> bool:
+    def handle_bytes(self, client_id: int, kind: int, chunk: bytes, start: int, stop: int) -> bool:
         """A remote writer's data frame, straight from the received bytes: ``write()`` it.
 
         Only the common case — a data frame of the newer dialect for a writing instance the
