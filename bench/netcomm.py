@@ -17,6 +17,11 @@ XML corpus beside the repository, so the hashes are those of C++ Fawkes.
 
 C++ Fawkes reaches about 2 500 updates/s and a ~91 ms message round trip here (Nagle and
 delayed ACKs: it writes header and payload in two calls).
+
+``P9fawkes`` also reports the CPU time per update of each process (medians of the rounds):
+``client_cpu_us`` (this process: the writer, both clients' network threads and the reader's
+event thread) and ``server_cpu_us`` (the child). On a shared machine the rate of a round
+swings with what else runs; the CPU per update does not, so it is the figure to compare.
 """
 
 from __future__ import annotations
@@ -91,7 +96,9 @@ def serve() -> None:
     stop = threading.Event()
     echo, echo_thread = _echo_server(stop)
     print(json.dumps({"fawkesnet": thread.server.port, "echo": echo.getsockname()[1]}), flush=True)
-    sys.stdin.read()
+    for line in sys.stdin:  # "cpu": this process's CPU seconds so far; EOF: stop
+        if line.strip() == "cpu":
+            print(json.dumps(time.process_time()), flush=True)
     stop.set()
     echo_thread.join()
     echo.close()
@@ -101,7 +108,23 @@ def serve() -> None:
 # ====================================================================== fixture
 
 
-def _child() -> Iterator[dict[str, int]]:
+class _Child:
+    """The running child: its ports, and its CPU time on request."""
+
+    def __init__(self, proc: subprocess.Popen[str], ports: dict[str, int]) -> None:
+        self._proc = proc
+        self.ports = ports
+
+    def cpu(self) -> float:
+        """The child's CPU seconds so far (all its threads)."""
+        assert self._proc.stdin is not None and self._proc.stdout is not None
+        self._proc.stdin.write("cpu\n")
+        self._proc.stdin.flush()
+        seconds: float = json.loads(self._proc.stdout.readline())
+        return seconds
+
+
+def _child() -> Iterator[_Child]:
     proc = subprocess.Popen(
         [sys.executable, str(Path(__file__).resolve()), "--serve"],
         cwd=REPO,
@@ -112,7 +135,7 @@ def _child() -> Iterator[dict[str, int]]:
     assert proc.stdout is not None and proc.stdin is not None
     try:
         ports: dict[str, int] = json.loads(proc.stdout.readline())
-        yield ports
+        yield _Child(proc, ports)
     finally:
         proc.stdin.close()
         try:
@@ -122,7 +145,7 @@ def _child() -> Iterator[dict[str, int]]:
             proc.wait()
 
 
-def _ports(ctx: Context) -> dict[str, int]:
+def _server(ctx: Context) -> _Child:
     from fawkes.interface import registry
 
     registry.add_path(CORPUS)
@@ -175,7 +198,8 @@ def _p9(ctx: Context) -> Measurement:
     from fawkes.blackboard import BBIL_FLAG_DATA, BlackBoardInterfaceListener
     from fawkes.netcomm import FawkesRemoteBlackBoard
 
-    ports = _ports(ctx)
+    child = _server(ctx)
+    ports = child.ports
     n = ctx.scale(20_000, 1_000)
     rounds = ctx.scale(5, 2)
 
@@ -195,6 +219,8 @@ def _p9(ctx: Context) -> Measurement:
     rbb = FawkesRemoteBlackBoard("127.0.0.1", ports["fawkesnet"])
     rates: list[float] = []
     base: list[float] = []
+    client_cpu: list[float] = []
+    server_cpu: list[float] = []
     try:
         w: Any = wbb.open_for_writing("TestInterface", "bench-p9")
         r: Any = rbb.open_for_reading("TestInterface", "bench-p9")
@@ -205,6 +231,8 @@ def _p9(ctx: Context) -> Measurement:
         for k in range(rounds + 1):  # the first round warms up
             counter.count, counter.target = 0, n
             counter.done.clear()
+            s0 = child.cpu()
+            c0 = time.process_time()
             t0 = time.perf_counter()
             for _ in range(n):
                 value += 1
@@ -213,10 +241,14 @@ def _p9(ctx: Context) -> Measurement:
             if not counter.done.wait(120):
                 raise RuntimeError(f"P9fawkes: {counter.count} of {n} updates arrived")
             rate = n / (time.perf_counter() - t0)
+            c1 = time.process_time()
+            s1 = child.cpu()
             raw = _raw_throughput(ports["echo"], n)
             if k:
                 rates.append(rate)
                 base.append(raw)
+                client_cpu.append((c1 - c0) * 1e6 / n)
+                server_cpu.append((s1 - s0) * 1e6 / n)
         r.read()
         if r.test_int != value:
             raise RuntimeError("P9fawkes: the reader does not have the last value")
@@ -230,7 +262,13 @@ def _p9(ctx: Context) -> Measurement:
         baseline=raw_med,
         baseline_name=f"raw TCP: {FRAME} B frames through the same two processes",
         ratio=raw_med / med,
-        extra={"n": n, "best": max(rates), "rounds": rounds},
+        extra={
+            "n": n,
+            "best": max(rates),
+            "rounds": rounds,
+            "client_cpu_us": statistics.median(client_cpu),
+            "server_cpu_us": statistics.median(server_cpu),
+        },
     )
 
 
@@ -256,7 +294,7 @@ def _p8(ctx: Context) -> Measurement:
     from fawkes.blackboard import BlackBoardInterfaceListener
     from fawkes.netcomm import FawkesRemoteBlackBoard
 
-    ports = _ports(ctx)
+    ports = _server(ctx).ports
     n = ctx.scale(500, 30)
 
     class Answer(BlackBoardInterfaceListener):
