@@ -42,7 +42,7 @@ from fawkes.errors import (
     WriterActiveError,
 )
 from fawkes.interface.binding import InstanceBinding, mark_enqueued, mark_relayed
-from fawkes.netcomm._remote_instance import InstanceTable, RemoteInstance
+from fawkes.netcomm._remote_instance import DataCall, InstanceTable, RemoteInstance
 from fawkes.netcomm.bb_messages import (
     DataMessage,
     EventSerialMessage,
@@ -222,6 +222,19 @@ def open_error(code: int, uid: str, writer: bool) -> FawkesError:
     return BlackBoardError(f"opening {uid} {what} failed on the server (code {code})", uid=uid)
 
 
+def _fire_data(what: str, calls: tuple[DataCall, ...]) -> None:
+    """Run the data callbacks ``calls`` (named ``what``) of instances still valid (event thread)."""
+    for fn, own, listener in calls:
+        if own.is_valid():
+            call_safely(what, listener, fn, own)
+
+
+def _fire_both(refreshed: tuple[DataCall, ...], changed: tuple[DataCall, ...]) -> None:
+    """A 1.3.0 write: *data refreshed*, then *data changed* (empty if the bytes are the same)."""
+    _fire_data(_REFRESHED, refreshed)
+    _fire_data(_CHANGED, changed)
+
+
 class RemoteInbound(FawkesNetworkClientHandler):
     """The blackboard component handler of a :class:`FawkesRemoteBlackBoard`."""
 
@@ -353,13 +366,13 @@ class RemoteInbound(FawkesNetworkClientHandler):
             with m.lock:
                 m.view[:] = chunk[start + 20 : stop]
         if kind == _KIND_CHANGED:
-            entries = m.changed_listeners
-            if entries:
-                self._emit(partial(self._fire, _CHANGED, entries, ()))
+            calls = m.changed_calls
+            if calls:
+                self._emit(partial(_fire_data, _CHANGED, calls))
         else:
-            entries = m.refreshed_listeners
-            if entries:
-                self._emit(partial(self._fire, _REFRESHED, entries, ()))
+            calls = m.refreshed_calls
+            if calls:
+                self._emit(partial(_fire_data, _REFRESHED, calls))
         return True
 
     def inbound_received(self, frame: Frame) -> None:
@@ -500,9 +513,9 @@ class RemoteInbound(FawkesNetworkClientHandler):
             if not m.writer:  # a writer's mirror holds what it wrote itself, not the echo
                 with m.lock:
                     m.data[:] = memoryview(payload)[hs:]
-            entries = m.changed_listeners if changed else m.refreshed_listeners
-            if entries:
-                self._emit(partial(self._fire, _CHANGED if changed else _REFRESHED, entries, ()))
+            calls = m.changed_calls if changed else m.refreshed_calls
+            if calls:
+                self._emit(partial(_fire_data, _CHANGED if changed else _REFRESHED, calls))
             return
         data = payload[hs:]
         if not m.writer:
@@ -512,18 +525,10 @@ class RemoteInbound(FawkesNetworkClientHandler):
         # only on a change): refreshed always, changed if the bytes differ.
         changed = data != m.last_wire
         m.last_wire = data
-        refreshed_entries = m.refreshed_listeners
-        changed_entries = m.changed_listeners if changed else ()
-        if refreshed_entries or changed_entries:
-            self._emit(partial(self._fire_both, refreshed_entries, changed_entries))
-
-    def _fire_both(
-        self,
-        refreshed: tuple[tuple[BlackBoardInterfaceListener, Interface], ...],
-        changed: tuple[tuple[BlackBoardInterfaceListener, Interface], ...],
-    ) -> None:
-        self._fire(_REFRESHED, refreshed, ())
-        self._fire(_CHANGED, changed, ())
+        refreshed_calls = m.refreshed_calls
+        changed_calls = m.changed_calls if changed else ()
+        if refreshed_calls or changed_calls:
+            self._emit(partial(_fire_both, refreshed_calls, changed_calls))
 
     @staticmethod
     def _fire(

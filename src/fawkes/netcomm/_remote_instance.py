@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import threading
 import uuid
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from fawkes.blackboard.core import MessageManager
@@ -31,7 +32,7 @@ if TYPE_CHECKING:
     from fawkes.interface.message import Message
     from fawkes.netcomm.remote_blackboard import FawkesRemoteBlackBoard
 
-__all__ = ["REMOTE_OWNER", "InstanceTable", "RemoteInstance"]
+__all__ = ["REMOTE_OWNER", "DataCall", "InstanceTable", "RemoteInstance"]
 
 #: What a proxy reports as owner name of instances held elsewhere (the protocol has no names).
 REMOTE_OWNER = "remote"
@@ -74,6 +75,7 @@ class RemoteInstance(ListenerEntries):
         # comparing tells refreshed from changed).
         self.last_wire = bytes(data)
         self.bb = bb
+        self._send_raw = bb.client.send_raw  # the client of a remote blackboard never changes
         self.cls = cls
         self.uid = f"{cls.type_name()}::{ident}"
         self.serial = serial
@@ -88,9 +90,9 @@ class RemoteInstance(ListenerEntries):
         self.lock = threading.Lock()
         self.mem_serial = mem_serial
         self.notify_writes = True
-        # The data listener entries whose refreshed / changed callback does something.
-        self.refreshed_listeners: tuple[Entry, ...] = ()
-        self.changed_listeners: tuple[Entry, ...] = ()
+        # The data listeners' refreshed / changed callbacks that do something.
+        self.refreshed_calls: tuple[DataCall, ...] = ()
+        self.changed_calls: tuple[DataCall, ...] = ()
         self.clock = clock
         self.messages = MessageManager(clock)
         self.iface: Any = None
@@ -117,7 +119,7 @@ class RemoteInstance(ListenerEntries):
         with self.lock:
             frame = prefix + self.data  # header and snapshot in one copy
         try:
-            self.bb.client.send_raw(frame)
+            self._send_raw(frame)
         except NetworkError as e:
             raise InterfaceInvalidError(f"{self.uid}: {e}", uid=self.uid) from e
 
@@ -172,25 +174,30 @@ class RemoteInstance(ListenerEntries):
     def refresh_flags(self) -> None:
         """Every write goes to the server, listeners or not: ``notify_writes`` stays True.
 
-        Also sorts the data listener entries by the callbacks they override: a listener
-        keeping the base class's no-op for *data refreshed* (or *changed*) is not in
-        ``refreshed_listeners`` (``changed_listeners``), so a frame of that kind hands the
-        event thread nothing to do for it.
+        Also resolves the data listeners' callbacks, keeping only those that override the
+        base class's no-op: a listener keeping it for *data refreshed* (or *changed*) is not
+        in ``refreshed_calls`` (``changed_calls``), so a frame of that kind hands the event
+        thread nothing to do for it.
         """
         self.notify_writes = True
         entries = self.data_listeners
-        self.refreshed_listeners = tuple(
-            e for e in entries if _overrides(e[0], "bb_interface_data_refreshed")
-        )
-        self.changed_listeners = tuple(
-            e for e in entries if _overrides(e[0], "bb_interface_data_changed")
-        )
+        self.refreshed_calls = _calls(entries, "bb_interface_data_refreshed")
+        self.changed_calls = _calls(entries, "bb_interface_data_changed")
 
 
-def _overrides(listener: BlackBoardInterfaceListener, what: str) -> bool:
-    """True if ``listener``'s callback ``what`` is not the base class's no-op."""
-    fn = getattr(listener, what)
-    return getattr(fn, "__func__", None) is not getattr(BlackBoardInterfaceListener, what)
+#: A data callback resolved: (bound callback, the instance it is for, the listener).
+DataCall = tuple[Callable[["Interface"], object], "Interface", BlackBoardInterfaceListener]
+
+
+def _calls(entries: tuple[Entry, ...], what: str) -> tuple[DataCall, ...]:
+    """The callbacks ``what`` of ``entries`` that are not the base class's no-op."""
+    noop = getattr(BlackBoardInterfaceListener, what)
+    calls: list[DataCall] = []
+    for listener, own in entries:
+        fn = getattr(listener, what)
+        if getattr(fn, "__func__", None) is not noop:
+            calls.append((fn, own, listener))
+    return tuple(calls)
 
 
 class InstanceTable:
