@@ -258,3 +258,36 @@ def test_data_frames_the_fast_paths_decline_are_still_reported(
     finally:
         wbb.shutdown()
         srv.stop()
+
+
+def test_one_client_holding_writer_and_reader_hears_every_write_in_order() -> None:
+    require_recordings()
+    bb = LocalBlackBoard()
+    srv = FawkesNetworkServer("127.0.0.1", 0)
+    handler = BlackBoardNetworkHandler(bb, srv)
+    srv.add_handler(handler)
+    srv.start()
+    rbb = FawkesRemoteBlackBoard("127.0.0.1", srv.port)
+    try:
+        w: Any = rbb.open_for_writing("TestInterface", "sink-both")
+        r: Any = rbb.open_for_reading("TestInterface", "sink-both")
+        seen = _Seen()
+        seen.bbil_add_data_interface(r)
+        rbb.register_listener(seen, BBIL_FLAG_DATA)
+        n = 1000
+        for i in range(1, n + 1):
+            w.test_int = i
+            w.write()
+            if i % 100 == 0:
+                w.write()  # unchanged: refreshed only
+        assert _wait(lambda: seen.refreshed == n + n // 100 and len(seen.values) == n)
+        assert seen.values[-1] == n and seen.values == sorted(seen.values)
+        # every frame the server sent this client (two per write and instance, two held
+        # DATA_REFRESHED + DATA_CHANGED pairs going out in one send) is counted, and arrived
+        conn = rbb.client._conn
+        assert conn is not None
+        assert _wait(lambda: [c.frames_out for c in srv.client_info()] == [conn.frames_in])
+        assert conn.frames_in >= 2 * (2 * n + n // 100)
+    finally:
+        rbb.shutdown()
+        srv.stop()

@@ -348,12 +348,12 @@ class Connection:
 
     # ------------------------------------------------------------------ sending
 
-    def send(self, data: bytes) -> bool:
-        """Send encoded frame bytes from any thread; False if the connection is closed."""
+    def send(self, data: bytes, frames: int = 1) -> bool:
+        """Send encoded frame bytes (``frames`` frames) from any thread; False if closed."""
         with self._lock:
             if self._shut:
                 return False
-            self.frames_out += 1
+            self.frames_out += frames
             out = self._out
             if out:  # frames wait already (the common case of a stream): this one goes last
                 self._last_send = _now_ns()

@@ -51,7 +51,7 @@ __all__ = [
 _log = logging.getLogger("fawkes.netcomm")
 
 
-def _not_connected(data: bytes) -> bool:
+def _not_connected(data: bytes, frames: int = 1) -> bool:
     """The sender of a client that is not connected: sends nothing."""
     return False
 
@@ -545,8 +545,10 @@ class FawkesNetworkServer:
             return False
         return conn.send(encode_frame(cid, msgid, payload))
 
-    def sender(self, client_id: int) -> Callable[[bytes], bool]:
+    def sender(self, client_id: int) -> Callable[..., bool]:
         """A function that sends encoded frame bytes to ``client_id`` (False once it left).
+
+        Called as ``send(data)`` or ``send(data, frames)`` (``data`` holds ``frames`` frames).
 
         The connection's own ``send``, looked up once: a handler streaming frames to one
         client keeps it instead of looking the client up for every frame.

@@ -197,12 +197,18 @@ class _ServedListener(BlackBoardInterfaceListener):
     """Sends the events of one served instance to its client."""
 
     def __init__(
-        self, server: FawkesNetworkServer, served: _Served, numbers: _SerialNumbers
+        self,
+        server: FawkesNetworkServer,
+        served: _Served,
+        numbers: _SerialNumbers,
+        handler: BlackBoardNetworkHandler,
     ) -> None:
         super().__init__(f"NetIL/{served.iface.uid()}")
         self._server = server
         self._served = served
         self._numbers = numbers
+        self._handler = handler
+        self._snap: bytes | None = None  # the held DATA_REFRESHED's block (see data_refreshed)
         self._send_frame = server.sender(served.client)  # this client's Connection.send
         iface = served.iface
         self.bbil_add_data_interface(iface)
@@ -212,12 +218,23 @@ class _ServedListener(BlackBoardInterfaceListener):
             self.bbil_add_message_interface(iface)
 
     def bb_interface_data_refreshed(self, iface: Interface) -> None:
-        """Send ``DATA_REFRESHED`` with a snapshot of the shared block (every write)."""
+        """Send ``DATA_REFRESHED`` with a snapshot of the shared block (every write).
+
+        While the handler writes a remote writer's data (``handle_bytes``), the frame is held
+        instead: ``DATA_CHANGED`` for the same write, if it follows, goes out with it in one
+        send, and the handler sends what is still held once the write is done.
+        """
         served = self._served
         prefix = served.refreshed_prefix
         if prefix is None or not (served.announced or self._announced()):
             return
         shared = served.shared
+        handler = self._handler
+        if shared is handler.writing:
+            with shared.lock:
+                self._snap = bytes(shared.data)
+            handler.held.append(self)
+            return
         with shared.lock:  # the snapshot: header and block in one copy
             frame = prefix + shared.data
         self._send_frame(frame)
@@ -228,10 +245,22 @@ class _ServedListener(BlackBoardInterfaceListener):
         prefix = served.changed_prefix
         if prefix is None or not (served.announced or self._announced()):
             return
+        snap = self._snap
+        if snap is not None:  # this write's DATA_REFRESHED is held: both in one send
+            self._snap = None
+            self._send_frame(b"".join((served.refreshed_prefix or b"", snap, prefix, snap)), 2)
+            return
         shared = served.shared
         with shared.lock:
             frame = prefix + shared.data
         self._send_frame(frame)
+
+    def release(self) -> None:
+        """Send the ``DATA_REFRESHED`` still held (the write changed nothing)."""
+        snap = self._snap
+        if snap is not None:
+            self._snap = None
+            self._send_frame((self._served.refreshed_prefix or b"") + snap)
 
     def _announced(self) -> bool:
         """Whether ``OPEN_SUCCESS`` went out; if it is on its way, wait for it (it goes first).
@@ -360,6 +389,10 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
         self._by_client: dict[int, dict[bytes, _Served]] = {}
         self._cap_logged: set[int] = set()
         self._numbers = _SerialNumbers()
+        # While handle_bytes writes a remote writer's data (network thread): the shared block
+        # written, and the listeners holding that write's DATA_REFRESHED (sent after it).
+        self.writing: Any = None
+        self.held: list[_ServedListener] = []
         self._observer = _Observer(server)
         blackboard.register_observer(self._observer)
 
@@ -414,7 +447,16 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
             return False
         iface = served.iface
         iface.from_bytes(chunk[start + 20 : stop])
-        iface.write()
+        self.writing = served.shared
+        try:
+            iface.write()
+        finally:
+            self.writing = None
+            held = self.held
+            if held:
+                self.held = []
+                for listener in held:
+                    listener.release()
         return True
 
     def _send(self, client_id: int, msgid: int, payload: bytes) -> None:
@@ -480,7 +522,7 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
         serial = iface.serial()
         wire = serial if dialect is Dialect.MASTER else self._numbers.wire(serial, pin=True)
         served = _Served(client_id, iface, dialect, wire)
-        listener = _ServedListener(self._server, served, self._numbers)
+        listener = _ServedListener(self._server, served, self._numbers, self)
         served.listener = listener
         self._bb.register_listener(listener, BBIL_FLAG_ALL)
         with self._lock:
