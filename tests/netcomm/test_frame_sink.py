@@ -43,19 +43,29 @@ def _stream() -> tuple[bytes, list[tuple[int, int, bytes]]]:
 
 @pytest.mark.parametrize("piece", [1, 5, 84, 1000, 1 << 20])
 def test_sink_and_on_frame_see_every_frame_once_in_order(piece: int) -> None:
+    """The sink takes runs of its frames (declining some); on_frame gets the rest."""
     a, b = socket.socketpair()
     loop = IOLoop()
     seen: list[tuple[str, int, int, bytes]] = []
+    runs: list[int] = []
 
     def on_frame(conn: Connection, frame: Frame) -> None:
         seen.append(("frame", frame.cid, frame.msgid, frame.payload))
 
-    def sink(kind: int, chunk: bytes, start: int, stop: int) -> bool:
-        payload = chunk[start:stop]
-        if payload[:2] == b"\x00\x03":  # declined: delivered as a Frame instead
-            return False
-        seen.append(("sink", kind >> 16, kind & 0xFFFF, payload))
-        return True
+    def sink(chunk: bytes, pos: int, end: int, limit: int) -> tuple[int, int]:
+        n = 0
+        runs.append(pos)
+        while end - pos >= 8:
+            head = encode_frame(2, 10)[:4]
+            size = int.from_bytes(chunk[pos + 4 : pos + 8], "big")
+            stop = pos + 8 + size
+            payload = chunk[pos + 8 : stop]
+            if chunk[pos : pos + 4] != head or stop > end or payload[:2] == b"\x00\x03":
+                break  # not ours, incomplete or declined: delivered as a Frame instead
+            seen.append(("sink", 2, 10, payload))
+            pos = stop
+            n += 1
+        return pos, n
 
     conn = Connection(loop, a, 1, "pair", on_frame, lambda c, r: None)
     conn.sink = sink
@@ -79,33 +89,38 @@ def test_sink_and_on_frame_see_every_frame_once_in_order(piece: int) -> None:
         offered = frame_kind(cid, msgid) == FAST and payload[:2] != b"\x00\x03"
         assert hows[(cid, msgid, payload)] == ("sink" if offered else "frame")
     assert conn.frames_in == len(sent)
+    assert runs  # the sink was offered runs of frames
 
 
-def test_a_sink_that_raises_is_logged_and_the_stream_goes_on(
+def test_a_sink_that_raises_is_logged_and_closes_the_connection(
     caplog: pytest.LogCaptureFixture,
 ) -> None:
     a, b = socket.socketpair()
     loop = IOLoop()
     frames: list[bytes] = []
+    reasons: list[str] = []
 
-    def sink(kind: int, chunk: bytes, start: int, stop: int) -> bool:
+    def sink(chunk: bytes, pos: int, end: int, limit: int) -> tuple[int, int]:
         raise RuntimeError("sink bug")
 
-    conn = Connection(loop, a, 1, "pair", lambda c, f: frames.append(f.payload), lambda c, r: None)
+    conn = Connection(
+        loop, a, 1, "pair", lambda c, f: frames.append(f.payload), lambda c, r: reasons.append(r)
+    )
     conn.sink = sink
     conn.sink_kinds = frozenset({FAST})
     conn.start()
     try:
         with caplog.at_level(logging.ERROR, logger="fawkes.netcomm"):
-            b.sendall(encode_frame(2, 10, b"x") + encode_frame(1, 1, b"after"))
+            b.sendall(encode_frame(1, 1, b"before") + encode_frame(2, 10, b"x"))
             deadline = time.monotonic() + 5
-            while not frames and time.monotonic() < deadline:
+            while not reasons and time.monotonic() < deadline:
                 loop.poll(0.05)
     finally:
         conn.close("test over")
         loop.close()
         b.close()
-    assert frames == [b"after"]
+    assert frames == [b"before"]
+    assert reasons == ["a frame sink failed"]
     assert any("frame sink failed" in r.getMessage() for r in caplog.records)
 
 
@@ -115,9 +130,12 @@ def test_an_oversized_header_after_good_frames_closes_the_connection() -> None:
     got: list[bytes] = []
     reasons: list[str] = []
 
-    def sink(kind: int, chunk: bytes, start: int, stop: int) -> bool:
-        got.append(chunk[start:stop])
-        return True
+    def sink(chunk: bytes, pos: int, end: int, limit: int) -> tuple[int, int]:
+        size = int.from_bytes(chunk[pos + 4 : pos + 8], "big")
+        if size > limit:
+            return pos, 0
+        got.append(chunk[pos + 8 : pos + 8 + size])
+        return pos + 8 + size, 1
 
     conn = Connection(
         loop, a, 1, "pair", lambda c, f: None, lambda c, r: reasons.append(r), max_payload=100

@@ -189,6 +189,7 @@ def test_everything_the_cpp_client_does_in_bb_rw(example_port: int) -> None:
         assert rl.take() == [("refreshed", "Wire"), ("changed", "Wire")] * 2
         r.read()
         assert (r.test_int, r.test_string, r.refreshed(), r.changed()) == (-5, "wire-5", True, True)
+        wait_for(lambda: sum(e[0] == "changed" for e in wl.events) >= 2)  # W's echoes of 4, 5
         wl.take()
         # 8. messages reader -> server -> writer, ids 1..3 kept, source = R's serial
         ids = [

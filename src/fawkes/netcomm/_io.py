@@ -64,16 +64,19 @@ _KIND_SIZE = struct.Struct(">II").unpack_from
 # Builds a Frame in one C call (Frame(...) runs the named tuple's Python-level __new__).
 _new_frame = tuple.__new__
 
-#: Takes one frame straight from the received bytes: ``sink(kind, chunk, start, stop)`` with
-#: the payload ``chunk[start:stop]``; True if it handled the frame, False to have it delivered
-#: as a :class:`~fawkes.netcomm.frame.Frame` instead (to ``on_frame``, which reports anything
-#: malformed). An exception it raises is logged; the frame counts as handled.
-FrameSink = Callable[[int, bytes, int, int], bool]
+#: Takes frames straight from the received bytes: ``sink(chunk, pos, end, limit)`` is called
+#: when the frame at ``chunk[pos:]`` is of a sink kind; it handles that frame and those
+#: following it in ``chunk[:end]`` as long as it can (complete frames, payloads of at most
+#: ``limit`` bytes), and returns the position after the last frame it handled and how many it
+#: handled. 0 frames: the frame at ``pos`` is delivered to ``on_frame`` as a
+#: :class:`~fawkes.netcomm.frame.Frame` instead (and reported there if it is malformed). It
+#: handles its own errors: one escaping it closes the connection (the stream position is lost).
+FrameSink = Callable[[bytes, int, int, int], tuple[int, int]]
 
 
-def _no_sink(kind: int, chunk: bytes, start: int, stop: int) -> bool:
+def _no_sink(chunk: bytes, pos: int, end: int, limit: int) -> tuple[int, int]:
     """The sink of a connection without one: every frame goes to ``on_frame``."""
-    return False
+    return pos, 0
 
 
 def frame_kind(cid: int, msgid: int) -> int:
@@ -480,9 +483,9 @@ class Connection:
         decoder = self.decoder
         chunk = decoder.begin(data)
         if chunk is not None:
-            # One pass over the frames of this read, each handled as it is cut: frames of a
-            # sink kind go to the sink as (kind, chunk, start, stop) — no payload copy, no
-            # Frame, no dispatch chain —, the others to on_frame as Frames, all in order.
+            # One pass over the frames of this read, each handled as it is cut, in order: a run
+            # of frames of the sink kinds goes to the sink in one call — it cuts them itself,
+            # no payload copy, no Frame, no dispatch chain —, the others to on_frame as Frames.
             pos = 0
             end = len(chunk)
             limit = decoder.max_payload
@@ -501,20 +504,19 @@ class Connection:
                     if stop > end:
                         need = stop - pos
                         break
-                    pos = stop
                     if kind in kinds:
                         try:
-                            taken = sink(kind, chunk, start, stop)
-                        except Exception:  # noqa: BLE001 - handler boundary: logged, the stream goes on
-                            _log.exception(
-                                "fawkes network connection %s: a frame sink failed", self.peer
-                            )
-                            taken = True
+                            pos, taken = sink(chunk, pos, end, limit)
+                        except Exception:  # noqa: BLE001 - handler boundary: logged, then closed
+                            _log.exception("fawkes network %s: a frame sink failed", self.peer)
+                            self.close("a frame sink failed")
+                            return
                         if taken:
-                            handled += 1
+                            handled += taken
                             if self.closed:
                                 return
                             continue
+                    pos = stop
                     frame = _new_frame(Frame, (kind >> 16, kind & 0xFFFF, chunk[start:stop]))
                     on_frame(self, frame)
                     handled += 1

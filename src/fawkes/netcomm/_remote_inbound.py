@@ -73,6 +73,10 @@ _MASTER = Dialect.MASTER
 _DATA_CHANGED = int(BBMsg.DATA_CHANGED)
 _DATA_REFRESHED = int(BBMsg.DATA_REFRESHED)
 _KIND_CHANGED = int(_CID) << 16 | _DATA_CHANGED
+_KIND_REFRESHED = int(_CID) << 16 | _DATA_REFRESHED
+# A data frame's header and payload head in one read: kind, payload size, serial, data size.
+_DATA_HEAD = struct.Struct(">II16sI").unpack_from
+_DATA_HEAD_SIZE = 28
 _U32 = struct.Struct(">I")  # the data size field of a data frame
 _CHANGED = "bb_interface_data_changed"
 _REFRESHED = "bb_interface_data_refreshed"
@@ -341,39 +345,46 @@ class RemoteInbound(FawkesNetworkClientHandler):
             return Dialect.MASTER
         return None
 
-    #: The stream of a writer: taken straight from the received bytes (inbound_bytes).
+    #: The stream of a writer: taken straight from the received bytes (inbound_frames).
     fast_msgids = frozenset((_DATA_CHANGED, _DATA_REFRESHED))
 
-    def inbound_bytes(self, kind: int, chunk: bytes, start: int, stop: int) -> bool:
-        """A data frame of the newer dialect, straight from the received bytes.
+    def inbound_frames(self, chunk: bytes, pos: int, end: int, limit: int) -> tuple[int, int]:
+        """A run of data frames of the newer dialect, straight from the received bytes.
 
-        The payload (``chunk[start:stop]``: serial, size, data) goes into the mirror block of
-        its instance, and the listeners overriding the frame's callback get it in the event
-        thread. Anything unusual (another dialect, a size that does not match) is left to
-        :meth:`inbound_received` (False), which reports it.
+        Each payload (serial, size, data) goes into the mirror block of its instance, and the
+        listeners overriding the frame's callback get it in the event thread. The run ends at
+        the first frame that is not such a frame or is unusual (another dialect, a size that
+        does not match): that one goes to :meth:`inbound_received`, which reports it.
         """
+        n = 0
         if self._bb._dialect is not _MASTER:
-            return False
-        size = stop - start - 20
-        if size < 0 or _U32.unpack_from(chunk, start + 16)[0] != size:
-            return False
-        m = self._table.by_serial.get(chunk[start : start + 16])
-        if m is None:
-            return True  # not (or no longer) open here: ignored
-        if size != m.size:
-            return False
-        if not m.writer:  # a writer's mirror holds what it wrote itself, not the echo
-            with m.lock:
-                m.view[:] = chunk[start + 20 : stop]
-        if kind == _KIND_CHANGED:
-            calls = m.changed_calls
-            if calls:
-                self._emit(partial(_fire_data, _CHANGED, calls))
-        else:
-            calls = m.refreshed_calls
-            if calls:
-                self._emit(partial(_fire_data, _REFRESHED, calls))
-        return True
+            return pos, n
+        by_serial = self._table.by_serial
+        emit = self._emit
+        while end - pos >= _DATA_HEAD_SIZE:
+            kind, size, key, data_size = _DATA_HEAD(chunk, pos)
+            if kind == _KIND_CHANGED:
+                changed = True
+            elif kind == _KIND_REFRESHED:
+                changed = False
+            else:
+                break
+            stop = pos + 8 + size
+            if stop > end or size > limit or data_size != size - 20:
+                break
+            m = by_serial.get(key)
+            if m is not None:  # else: not (or no longer) open here: ignored
+                if data_size != m.size:
+                    break
+                if not m.writer:  # a writer's mirror holds what it wrote, not the echo
+                    with m.lock:
+                        m.view[:] = chunk[pos + _DATA_HEAD_SIZE : stop]
+                calls = m.changed_calls if changed else m.refreshed_calls
+                if calls:
+                    emit(partial(_fire_data, _CHANGED if changed else _REFRESHED, calls))
+            pos = stop
+            n += 1
+        return pos, n
 
     def inbound_received(self, frame: Frame) -> None:
         """Handle one blackboard frame from the server."""

@@ -122,7 +122,7 @@ class FawkesNetworkClient:
         fast = [(cid, lst[0]) for cid, lst in self._handlers.items() if lst and lst[0].fast_msgids]
         if len(fast) == 1 and len(self._handlers[fast[0][0]]) == 1:
             cid, handler = fast[0]
-            self._sink = handler.inbound_bytes
+            self._sink = handler.inbound_frames
             self._sink_kinds = frozenset(frame_kind(cid, m) for m in handler.fast_msgids)
         else:
             self._sink = _no_sink
@@ -290,7 +290,6 @@ class FawkesNetworkClient:
             if self._conn is conn:
                 self._conn = None
             waiters, self._waiters = self._waiters, []
-        self._connected.clear()
         self._next_retry = time.monotonic() + self.reconnect_interval
         level = logging.DEBUG if reason == "client disconnected" else logging.WARNING
         _log.log(level, "connection to %s:%d closed: %s", self.host, self.port, reason)
@@ -301,6 +300,9 @@ class FawkesNetworkClient:
                 h.connection_died()
             except Exception:  # noqa: BLE001 - handler boundary: logged, the other handlers still run
                 _log.exception("connection_died of %r failed", h)
+        # Only now: whoever sees connected() turn False finds the handlers done with the loss
+        # (a remote blackboard's instances invalid already).
+        self._connected.clear()
 
     # ------------------------------------------------------------------ frames
 

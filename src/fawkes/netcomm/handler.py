@@ -24,7 +24,7 @@ class FawkesNetworkHandler:
 
     Attributes:
         component_id: The component whose frames this handler receives.
-        fast_msgids: Wire message ids the server offers to :meth:`handle_bytes` first
+        fast_msgids: Wire message ids the server offers to :meth:`handle_frames` first
             (streams such as a remote writer's data frames); empty: none. While one handler
             has them, frames of other components are not offered to any.
     """
@@ -35,16 +35,18 @@ class FawkesNetworkHandler:
     def handle_frame(self, client_id: int, frame: Frame) -> None:
         """A frame of this component arrived from ``client_id`` (network thread)."""
 
-    def handle_bytes(self, client_id: int, kind: int, chunk: bytes, start: int, stop: int) -> bool:
-        """A frame of one of :attr:`fast_msgids` arrived, its payload ``chunk[start:stop]``.
+    def handle_frames(
+        self, client_id: int, chunk: bytes, pos: int, end: int, limit: int
+    ) -> tuple[int, int]:
+        """Frames of :attr:`fast_msgids` straight from the received bytes (network thread).
 
-        ``kind`` is the frame's component id << 16 | message id.
-
-        Handles it straight from the received bytes (network thread) and returns True, or
-        returns False to have it delivered to :meth:`handle_frame` as a :class:`Frame`
+        The frame at ``chunk[pos:]`` is one of them: handle it and those following it in
+        ``chunk[:end]`` as long as they are (complete frames, payloads of at most ``limit``
+        bytes), and return the position after the last one handled and how many were
+        handled. 0: the frame at ``pos`` goes to :meth:`handle_frame` as a :class:`Frame`
         (anything unusual: a malformed payload is reported from there).
         """
-        return False
+        return pos, 0
 
     def client_connected(self, client_id: int) -> None:
         """A client connected (network thread)."""
@@ -60,7 +62,7 @@ class FawkesNetworkClientHandler:
     """Client side: handles the frames of one component from the server.
 
     Attributes:
-        fast_msgids: Wire message ids the client offers to :meth:`inbound_bytes` first
+        fast_msgids: Wire message ids the client offers to :meth:`inbound_frames` first
             (while this is the only handler of its component and the only one with fast
             ids, and no :meth:`FawkesNetworkClient.request` waits); empty: none.
     """
@@ -70,15 +72,15 @@ class FawkesNetworkClientHandler:
     def inbound_received(self, frame: Frame) -> None:
         """A frame of the handler's component arrived (network thread)."""
 
-    def inbound_bytes(self, kind: int, chunk: bytes, start: int, stop: int) -> bool:
-        """A frame of one of :attr:`fast_msgids` arrived, its payload ``chunk[start:stop]``.
+    def inbound_frames(self, chunk: bytes, pos: int, end: int, limit: int) -> tuple[int, int]:
+        """Frames of :attr:`fast_msgids` straight from the received bytes (network thread).
 
-        ``kind`` is the frame's component id << 16 | message id.
-
-        Handles it straight from the received bytes (network thread) and returns True, or
-        returns False to have it delivered to :meth:`inbound_received` as a :class:`Frame`.
+        As :meth:`FawkesNetworkHandler.handle_frames`: handle the frame at ``chunk[pos:]``
+        and those following it as long as they are of the fast ids; return the position after
+        the last one handled and how many. 0: the frame at ``pos`` goes to
+        :meth:`inbound_received` as a :class:`Frame`.
         """
-        return False
+        return pos, 0
 
     def inbound_batch_done(self) -> None:
         """The frames of one read were all handed to :meth:`inbound_received` (network thread).

@@ -235,9 +235,9 @@ class FawkesNetworkServer:
             self._arm(conn)
 
     def _arm(self, conn: Connection) -> None:
-        """Give ``conn`` the fast handler's ``handle_bytes`` as its sink (lock held)."""
+        """Give ``conn`` the fast handler's ``handle_frames`` as its sink (lock held)."""
         h = self._fast_handler
-        conn.sink = functools.partial(h.handle_bytes, conn.ident) if h is not None else _no_sink
+        conn.sink = functools.partial(h.handle_frames, conn.ident) if h is not None else _no_sink
         conn.sink_kinds = self._sink_kinds
 
     def handlers(self) -> list[FawkesNetworkHandler]:

@@ -94,6 +94,11 @@ _MASTER = Dialect.MASTER
 _DATA_CHANGED = int(BBMsg.DATA_CHANGED)
 _DATA_REFRESHED = int(BBMsg.DATA_REFRESHED)
 _U32 = struct.Struct(">I")  # the data size field of a data frame
+_KIND_CHANGED = int(_CID) << 16 | _DATA_CHANGED
+_KIND_REFRESHED = int(_CID) << 16 | _DATA_REFRESHED
+# A data frame's header and payload head in one read: kind, payload size, serial, data size.
+_DATA_HEAD = struct.Struct(">II16sI").unpack_from
+_DATA_HEAD_SIZE = 28
 
 
 #: Numbers for instances a 1.3 client only hears of (event serials) kept at most.
@@ -220,7 +225,7 @@ class _ServedListener(BlackBoardInterfaceListener):
     def bb_interface_data_refreshed(self, iface: Interface) -> None:
         """Send ``DATA_REFRESHED`` with a snapshot of the shared block (every write).
 
-        While the handler writes a remote writer's data (``handle_bytes``), the frame is held
+        While the handler writes a remote writer's data (``handle_frames``), the frame is held
         instead: ``DATA_CHANGED`` for the same write, if it follows, goes out with it in one
         send, and the handler sends what is still held once the write is done.
         """
@@ -389,7 +394,7 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
         self._by_client: dict[int, dict[bytes, _Served]] = {}
         self._cap_logged: set[int] = set()
         self._numbers = _SerialNumbers()
-        # While handle_bytes writes a remote writer's data (network thread): the shared block
+        # While handle_frames writes a remote writer's data (network thread): the shared block
         # written, and the listeners holding that write's DATA_REFRESHED (sent after it).
         self.writing: Any = None
         self.held: list[_ServedListener] = []
@@ -426,38 +431,50 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
                 "blackboard handler: ignoring message %d from client %d", frame.msgid, client_id
             )
 
-    def handle_bytes(self, client_id: int, kind: int, chunk: bytes, start: int, stop: int) -> bool:
-        """A remote writer's data frame, straight from the received bytes: ``write()`` it.
+    def handle_frames(
+        self, client_id: int, chunk: bytes, pos: int, end: int, limit: int
+    ) -> tuple[int, int]:
+        """A remote writer's data frames, straight from the received bytes: ``write()`` each.
 
-        Only the common case — a data frame of the newer dialect for a writing instance the
-        client holds, of the right size —; anything else goes to :meth:`handle_frame`
-        (False), which ignores or reports it.
+        Only the common case — data frames of the newer dialect for a writing instance the
+        client holds, of the right size —; the first other frame goes to
+        :meth:`handle_frame`, which ignores or reports it.
         """
-        size = stop - start - 20
-        if size < 0 or _U32.unpack_from(chunk, start + 16)[0] != size:
-            return False
-        served = self._served.get(chunk[start : start + 16])
-        if (
-            served is None
-            or served.client != client_id
-            or served.dialect is not _MASTER
-            or not served.writer
-            or served.size != size
-        ):
-            return False
-        iface = served.iface
-        iface.from_bytes(chunk[start + 20 : stop])
-        self.writing = served.shared
-        try:
-            iface.write()
-        finally:
-            self.writing = None
-            held = self.held
-            if held:
-                self.held = []
-                for listener in held:
-                    listener.release()
-        return True
+        n = 0
+        served_by_key = self._served
+        while end - pos >= _DATA_HEAD_SIZE:
+            kind, size, key, data_size = _DATA_HEAD(chunk, pos)
+            if kind != _KIND_CHANGED and kind != _KIND_REFRESHED:
+                break
+            stop = pos + 8 + size
+            if stop > end or size > limit or data_size != size - 20:
+                break
+            served = served_by_key.get(key)
+            if (
+                served is None
+                or served.client != client_id
+                or served.dialect is not _MASTER
+                or not served.writer
+                or served.size != data_size
+            ):
+                break
+            iface = served.iface
+            iface.from_bytes(chunk[pos + _DATA_HEAD_SIZE : stop])
+            self.writing = served.shared
+            try:
+                iface.write()
+            except FawkesError as e:  # the instance closed meanwhile: as C++, logged
+                _log.warning("client %d: writing %s failed: %s", client_id, iface.uid(), e)
+            finally:
+                self.writing = None
+                held = self.held
+                if held:
+                    self.held = []
+                    for listener in held:
+                        listener.release()
+            pos = stop
+            n += 1
+        return pos, n
 
     def _send(self, client_id: int, msgid: int, payload: bytes) -> None:
         wire = bb_msgid_to_wire(msgid, self._server.client_dialect(client_id))
