@@ -11,6 +11,11 @@ queue with one ``send`` — one system call per batch, not per frame, which the 
 then also reads and decodes in batches. Frames queued behind a full socket are written when it
 becomes writable. A connection whose queue grows beyond its limit (a peer that does not read)
 is closed.
+
+Receiving, a connection cuts the frames of each read in one pass, in order. A run of frames
+of its ``sink_kinds`` (a writer's stream of data frames) goes to its ``sink`` in one call,
+straight from the received bytes — no payload copy, no :class:`Frame`, no dispatch per frame
+(:data:`FrameSink`); every other frame, and any the sink declines, goes to ``on_frame``.
 """
 
 from __future__ import annotations
