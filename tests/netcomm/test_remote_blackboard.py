@@ -451,6 +451,12 @@ def test_a_reopened_writer_keeps_its_data_and_listeners_hear_again() -> None:
         wait_for(lambda: not w.is_valid())
         srv = _bb_server(bb, port)  # ... and comes back empty
         wait_for(w.is_valid)
+        # The re-open runs in the event thread and attaches the listeners again after the
+        # instance is valid: wait for it (a call queued now runs after it) before the local
+        # reader opens, or its READER_ADDED may come before the listener is back.
+        reopened = threading.Event()
+        rbb._events.put(reopened.set)
+        assert reopened.wait(5)
         assert w.test_int == 5  # the writer's private data survived
         w.write()
         local: Any = bb.open_for_reading("TestInterface", "W")
