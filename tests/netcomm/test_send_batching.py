@@ -145,7 +145,10 @@ def test_a_remote_reader_hears_every_update_of_a_streaming_writer_in_order() -> 
         def bb_interface_data_changed(self, iface: Any) -> None:
             iface.read()
             self.values.append(iface.test_int)
-            if iface.test_int == n:
+            # Done at the n-th event, not at the first reading n: an event may find a later
+            # value in the mirror (the next frame of the same read came first), so value n can
+            # show before the last event ran.
+            if len(self.values) == n:
                 self.done.set()
 
     n = 3000
@@ -162,7 +165,7 @@ def test_a_remote_reader_hears_every_update_of_a_streaming_writer_in_order() -> 
         for i in range(1, n + 1):
             w.test_int = i
             w.write()
-        assert seen.done.wait(30), seen.values[-5:]
+        assert seen.done.wait(30), (len(seen.values), seen.values[-5:])
         # Every write is a change the server forwards; the reader reads in its callback, so
         # it may see a later value than the frame that woke it, but never an older one.
         assert seen.values == sorted(seen.values)
