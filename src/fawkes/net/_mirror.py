@@ -56,6 +56,7 @@ class RemoteShared(ListenerEntries):
         "closer",
         "cls",
         "data",
+        "fast",
         "hash",
         "id",
         "lock",
@@ -102,6 +103,9 @@ class RemoteShared(ListenerEntries):
         self.writer: Interface | None = None
         self.writer_serial = b""  # serial bytes of this client's writer (its echoes)
         self.matcher = DataMatcher(self.type_name, ident, self.hash, cls.data_size())
+        # (header, changed, writer serial) of the last frame recognised (see on_payload);
+        # at first a "header" longer than any frame of this uid, so that none matches it.
+        self.fast: tuple[bytes, bool, bytes] = (bytes(self.matcher.end + 1), False, b"")
         self.readers: list[Interface] = []
         self.state: dict[str, Any] = {"has_writer": False, "writer": "", "readers": []}
         self.seq = 0
@@ -216,15 +220,30 @@ class RemoteShared(ListenerEntries):
     # ------------------------------------------------------------------ incoming
 
     def on_payload(self, buf: bytes) -> None:
-        """A data payload for this uid: the fast check, else a full decode (and its error)."""
-        hit = self.matcher.match(buf)
-        if hit is None:
-            self.on_data(decode_data(buf))
-            return
-        changed, serial, block = hit
+        """A data payload for this uid: the fast check, else a full decode (and its error).
+
+        The hot path of every remote update (SPEC §23 P7, P9), in the thread that received
+        the frame: a frame with the header of the last one recognised (the same writer, the
+        same *changed* flag: the common case) is taken after one prefix compare; any other
+        goes through :meth:`DataMatcher.match` (which checks it, or hands it to the decoder
+        for a precise error). The block is copied into the mirror once, under its lock.
+        """
+        head, changed, serial = self.fast
+        matcher = self.matcher
+        if len(buf) != matcher.end or not buf.startswith(head):
+            hit = matcher.match(buf)
+            if hit is None:
+                self.on_data(decode_data(buf))
+                return
+            changed, serial, _ = hit
+            self.fast = (buf[: matcher.off], changed, serial)
         if serial != self.writer_serial:  # not this client's own write coming back
-            with self.lock:
-                self.data[:] = block
+            lock = self.lock
+            lock.acquire()
+            try:
+                self.data[:] = buf[matcher.off :]
+            finally:
+                lock.release()
         self.fire_data(changed)
 
     def on_data(self, frame: DataFrame) -> None:

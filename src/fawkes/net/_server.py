@@ -150,10 +150,14 @@ class _Export(BlackBoardInterfaceListener):
         self.hash = cls.hash()
         self.proxies: list[_Proxy] = []
         self.anchor: Interface | None = None
-        # The values (the block after its timestamp) of the last published block, as a view
-        # into it: a write is "changed" unless the new block ends with them.
-        self.last: memoryview = memoryview(b"")
+        # The values (the block after its timestamp) of the last published block: a write is
+        # "changed" unless the new frame ends with them.
+        self.last = b""
+        # (writer, header of an unchanged write, header of a changed write): a frame is one
+        # of them and the block; they name the writer's serial, so they change with it.
         self.heads: tuple[object, bytes, bytes] = (self, b"", b"")
+        # Where the block starts in a frame (after the header and the names).
+        self.off = len(data_header(self.type_name, ident, self.hash, bytes(16), 0))
         self.seq = 0
         self.seq_lock = threading.Lock()
         # Local links of this uid's clients on this machine (see fawkes.net._local_link).
@@ -187,7 +191,7 @@ class _Export(BlackBoardInterfaceListener):
             self.bbil_remove_writer_interface(old)
         flags = BBIL_FLAG_DATA | BBIL_FLAG_READER | BBIL_FLAG_WRITER
         if old is None:
-            self.last = memoryview(_shared_block(iface)[0])[HEADER_SIZE:]
+            self.last = _shared_block(iface)[0][HEADER_SIZE:]
             bb.register_listener(self, flags)
         else:
             bb.update_listener(self, flags)
@@ -202,8 +206,8 @@ class _Export(BlackBoardInterfaceListener):
 
     # ------------------------------------------------------------------ listener callbacks
 
-    def _header(self, writer: object, changed: bool) -> bytes:
-        """The cached frame header for the current writer (its serial is in the header)."""
+    def _heads(self, writer: object) -> tuple[object, bytes, bytes]:
+        """The cached frame headers for ``writer`` (its serial is in the header)."""
         heads = self.heads
         if heads[0] is not writer:
             serial = writer.serial() if isinstance(writer, Interface) else None
@@ -214,25 +218,29 @@ class _Export(BlackBoardInterfaceListener):
                 data_header(self.type_name, self.ident, self.hash, sb, size, False),
                 data_header(self.type_name, self.ident, self.hash, sb, size, True),
             )
-        return heads[2] if changed else heads[1]
+        return heads
 
     def bb_interface_data_refreshed(self, iface: Interface) -> None:
-        # The hot path of every served write: one copy of the block, one compare of its
-        # values with the last one published, one concatenation, one put.
+        # The hot path of every served write (SPEC §23 P7, P9), in the writer's thread: the
+        # frame is the cached header and the block, concatenated under the lock (the only
+        # copy); its values are compared with the last ones published; one put.
         pub = self.data_pub
         m = mediator_of(iface)
         if pub is None or m is None:
             return
-        with m.lock:
-            block = bytes(m.data)
-        changed = not block.endswith(self.last)  # same size: the values are the same
-        self.last = memoryview(block)[HEADER_SIZE:]
         heads = self.heads
-        writer = getattr(m, "writer", None)
-        if heads[0] is not writer:
-            self._header(writer, changed)
-            heads = self.heads
-        frame = (heads[2] if changed else heads[1]) + block
+        if heads[0] is not getattr(m, "writer", None):
+            heads = self._heads(getattr(m, "writer", None))
+        lock = m.lock
+        lock.acquire()
+        try:
+            frame = heads[2] + m.data
+        finally:
+            lock.release()
+        if frame.endswith(self.last):  # same size: the values are the same
+            frame = heads[1] + frame[self.off :]
+        else:
+            self.last = frame[self.off + HEADER_SIZE :]
         for link in self.links:  # same-machine clients first: they are the fast ones
             link.send(self.route, frame)
         try:
