@@ -1,0 +1,195 @@
+"""The hot data path of the Zenoh remote blackboard, at both ends (SPEC §15, §23 P7/P9).
+
+The serving side builds each data frame from a cached header and the block; the remote side
+takes a frame whose header it recognised before after one prefix compare. These tests pin
+what both shortcuts must keep: the frames on the wire are exactly the documented data frames
+(the writer's serial, the *changed* flag), and the receiving mirror takes only frames that
+pass the full checks, copying the block unless it is its own writer's echo.
+"""
+
+from __future__ import annotations
+
+import threading
+import uuid
+from collections.abc import Iterator
+from typing import Any
+
+import pytest
+import zenoh
+
+from fawkes.app import Application
+from fawkes.blackboard import BlackBoardInterfaceListener
+from fawkes.clock.clock import Clock
+from fawkes.errors import NetworkError
+from fawkes.interface import Interface
+from fawkes.interfaces import TestInterface as TI
+from fawkes.net import RemoteBlackBoard
+from fawkes.net._mirror import RemoteShared
+from fawkes.net.frames import decode_data, encode_data
+from fawkes.net.keys import Keys
+from fawkes.net.session import close_session, open_session, undeclare, zenoh_config
+
+from ._support import endpoint, served_app, wait_until
+
+
+@pytest.fixture(scope="module")
+def served() -> Iterator[tuple[Application, int]]:
+    app, port = served_app("datapath")
+    yield app, port
+    app.stop()
+
+
+def _block(iface: Interface) -> bytes:
+    return bytes(iface.to_bytes())
+
+
+def test_served_frames_are_the_documented_data_frames(served: tuple[Application, int]) -> None:
+    """Every write of a served interface goes out as ``encode_data(...)`` of its block: the
+    writer's serial in the header, *changed* set exactly when values changed, and a new
+    writer's serial once it replaces the old one."""
+    app, port = served
+    frames: list[bytes] = []
+    lock = threading.Lock()
+
+    def on_frame(sample: zenoh.Sample) -> None:
+        with lock:
+            frames.append(sample.payload.to_bytes())
+
+    def taken() -> list[bytes]:
+        with lock:
+            return list(frames)
+
+    key = Keys("datapath").iface("data", "TestInterface", "Frames")
+    watcher = open_session(zenoh_config(mode="client", connect=[endpoint(port)]))
+    sub = watcher.declare_subscriber(key, on_frame)
+    w = app.blackboard.open_for_writing(TI, "Frames", owner="writer")
+    try:
+        with RemoteBlackBoard(endpoint(port), "datapath", timeout=3.0, local_link=False) as bb:
+            r = bb.open_for_reading(TI, "Frames", owner="remote-reader")
+            expected: list[bytes] = []
+
+            def write_and_expect(writer: Any, changed: bool) -> None:
+                n = len(expected)
+                writer.write()
+                expected.append(
+                    encode_data("TestInterface", "Frames", TI.hash(), writer.serial(),
+                                _block(writer), changed)
+                )  # fmt: skip
+                assert wait_until(lambda: len(taken()) >= n + 1)
+
+            # the subscription reaches the hub: wait for a frame of a first write
+            w.test_int = 1
+
+            def written() -> bool:
+                w.write()
+                return bool(taken())
+
+            assert wait_until(written)
+            with lock:
+                frames.clear()
+            w.test_int = 2
+            write_and_expect(w, True)
+            write_and_expect(w, False)  # the same values, a new timestamp
+            w.test_string = "x"
+            write_and_expect(w, True)
+            w.close()
+            w2: Any = app.blackboard.open_for_writing(TI, "Frames", owner="writer2")
+            w2.test_int = 3
+            write_and_expect(w2, True)
+            write_and_expect(w2, False)
+            got = taken()
+            assert got == expected
+            flags = [decode_data(f).changed for f in got]
+            assert flags == [True, False, True, True, False]
+            assert decode_data(got[-1]).serial == w2.serial() != decode_data(got[0]).serial
+
+            def seen() -> bool:
+                r.read()
+                return bool(r.test_int == 3)
+
+            assert wait_until(seen)
+            w2.close()
+    finally:
+        if w.is_valid():
+            w.close()
+        undeclare(sub)
+        close_session(watcher)
+
+
+class _Counting(BlackBoardInterfaceListener):
+    def __init__(self) -> None:
+        super().__init__("counting")
+        self.events: list[str] = []
+
+    def bb_interface_data_refreshed(self, iface: Interface) -> None:
+        self.events.append("refreshed")
+
+    def bb_interface_data_changed(self, iface: Interface) -> None:
+        self.events.append("changed")
+
+
+def _mirror() -> tuple[RemoteShared, _Counting]:
+    m = RemoteShared(TI, "M", Clock(), None, lambda iface: None)  # type: ignore[arg-type]
+    rec = _Counting()
+    m.data_listeners = ((rec, None),)  # type: ignore[assignment]
+    return m, rec
+
+
+def _frame(block: bytes, serial: uuid.UUID, changed: bool = True, **kw: Any) -> bytes:
+    type_name = kw.get("type_name", "TestInterface")
+    ident = kw.get("ident", "M")
+    hash_ = kw.get("hash_", TI.hash())
+    return encode_data(type_name, ident, hash_, serial, block, changed)
+
+
+def test_mirror_fast_path_takes_only_checked_frames() -> None:
+    """The first frame and every frame with a header not seen last go through the full
+    check; a frame of the right size never passes on its size alone, before or after a
+    good frame; a good frame's header lets the next ones through with their own flag."""
+    m, rec = _mirror()
+    size = TI.data_size()
+    serial = uuid.UUID(int=7)
+    good = bytes(range(256)) * (size // 256) + bytes(size % 256)
+    frame = _frame(good, serial)
+    garbage = bytes(len(frame))  # the right length, nothing else right
+    with pytest.raises(NetworkError):
+        m.on_payload(garbage)
+    assert bytes(m.data) == bytes(size) and rec.events == []
+    m.on_payload(frame)
+    assert bytes(m.data) == good and rec.events == ["refreshed", "changed"]
+    for bad in (
+        garbage,
+        _frame(bytes(size), serial, hash_=bytes(16)),  # wrong hash
+        _frame(bytes(size), serial, ident="N"),  # another interface of the same size
+        frame[:-1],
+        frame + b"\x00",
+    ):
+        with pytest.raises(NetworkError):
+            m.on_payload(bad)
+    assert bytes(m.data) == good and rec.events == ["refreshed", "changed"]
+    # The same header, new values: taken; the other flag and another writer: taken too.
+    second = bytes(reversed(good))
+    m.on_payload(_frame(second, serial))
+    assert bytes(m.data) == second
+    m.on_payload(_frame(good, serial, changed=False))
+    assert bytes(m.data) == good
+    other = uuid.UUID(int=8)
+    m.on_payload(_frame(second, other))
+    assert bytes(m.data) == second
+    assert rec.events == ["refreshed", "changed"] * 2 + ["refreshed"] + ["refreshed", "changed"]
+
+
+def test_mirror_keeps_its_own_writers_echo_out_of_the_block() -> None:
+    """A frame naming this client's writer (its own write coming back) fires the listeners
+    but does not overwrite the mirror, on the first frame and on the fast path alike."""
+    m, rec = _mirror()
+    size = TI.data_size()
+    mine = uuid.UUID(int=9)
+    m.writer_serial = mine.bytes
+    m.data[:] = b"\x01" * size
+    m.on_payload(_frame(bytes(size), mine))
+    m.on_payload(_frame(bytes(size), mine))
+    assert bytes(m.data) == b"\x01" * size
+    assert rec.events == ["refreshed", "changed"] * 2
+    m.on_payload(_frame(bytes(size), uuid.UUID(int=10)))  # somebody else's write
+    assert bytes(m.data) == bytes(size)
