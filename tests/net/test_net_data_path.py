@@ -1,15 +1,19 @@
-"""The hot data path of the Zenoh remote blackboard, at both ends (SPEC §15, §23 P7/P9).
+"""The hot paths of the Zenoh remote blackboard: data at both ends, messages at the hub.
 
 The serving side builds each data frame from a cached header and the block; the remote side
 takes a frame whose header it recognised before after one prefix compare. These tests pin
 what both shortcuts must keep: the frames on the wire are exactly the documented data frames
 (the writer's serial, the *changed* flag), and the receiving mirror takes only frames that
-pass the full checks, copying the block unless it is its own writer's echo.
+pass the full checks, copying the block unless it is its own writer's echo. The hub takes a
+remote reader's message frame with a layout it checked before without decoding it again:
+every message still arrives whole, and the owner and proxy checks still apply (SPEC §15,
+§23 P7-P9).
 """
 
 from __future__ import annotations
 
 import threading
+import time
 import uuid
 from collections.abc import Iterator
 from typing import Any
@@ -193,3 +197,86 @@ def test_mirror_keeps_its_own_writers_echo_out_of_the_block() -> None:
     assert rec.events == ["refreshed", "changed"] * 2
     m.on_payload(_frame(bytes(size), uuid.UUID(int=10)))  # somebody else's write
     assert bytes(m.data) == bytes(size)
+
+
+# ====================================================================== messages
+
+
+def test_repeated_messages_of_a_reader_arrive_whole_and_in_order(
+    served: tuple[Application, int],
+) -> None:
+    """A reader's frames after the first of a layout take the hub's message route: each
+    message still arrives with its own id, values, type, hops, sender and thread, in order,
+    interleaved types and threads included."""
+    app, port = served
+    w: Any = app.blackboard.open_for_writing(TI, "Msgs", owner="writer")
+    with RemoteBlackBoard(endpoint(port), "datapath", timeout=3.0, local_link=False) as bb:
+        r: Any = bb.open_for_reading(TI, "Msgs", owner="reader")
+        sent: list[tuple[type, int, int]] = []
+
+        def send(i: int) -> None:
+            msg = (
+                TI.SetTestIntMessage(test_int=i)
+                if i % 3
+                else TI.CalculateMessage(summand=i, addend=-i)
+            )
+            sent.append((type(msg), r.msgq_enqueue(msg), i))
+
+        for i in range(1, 31):
+            send(i)
+        t = threading.Thread(target=lambda: [send(i) for i in range(31, 41)])
+        t.fawkes_thread_name = "other"  # type: ignore[attr-defined] - what fawkes threads carry
+        t.start()
+        t.join(10.0)
+        assert wait_until(lambda: w.msgq_size() == 40)
+        got = w.msgq_list()
+        assert [(type(m), m.id()) for m in got] == [(c, n) for c, n, _ in sent]
+        for m, (_, _, i) in zip(got, sent, strict=True):
+            if isinstance(m, TI.SetTestIntMessage):
+                assert m.test_int == i
+            else:
+                assert (m.summand, m.addend) == (i, -i)
+            assert m.hops() == 1 and m.sender_id() == r.serial() == m.source_id()
+        threads = [m.sender_thread_name() for m in got]
+        assert threads == ["Unknown"] * 30 + ["other"] * 10
+        w.msgq_flush()
+    w.close()
+
+
+def test_a_learnt_message_layout_is_still_checked(served: tuple[Application, int]) -> None:
+    """The exact bytes of a delivered message frame: dropped as forged from another session,
+    refused once the reader closed (even from its own session), never enqueued."""
+    app, port = served
+    hub = app.network
+    assert hub is not None
+    key = Keys("datapath").iface("msg", "TestInterface", "Replay")
+    frames: list[bytes] = []
+    w: Any = app.blackboard.open_for_writing(TI, "Replay", owner="writer")
+    # the hub's network session, where the clients' frames arrive
+    tap = hub.session.declare_subscriber(key, lambda s: frames.append(s.payload.to_bytes()))
+    other = open_session(zenoh_config(mode="client", connect=[endpoint(port)]))
+    try:
+        with RemoteBlackBoard(endpoint(port), "datapath", timeout=3.0, local_link=False) as bb:
+            r: Any = bb.open_for_reading(TI, "Replay", owner="reader")
+            for i in (1, 2):  # the second one takes the learnt route
+                r.msgq_enqueue(TI.SetTestIntMessage(test_int=i))
+            assert wait_until(lambda: w.msgq_size() == 2 and len(frames) == 2)
+            w.msgq_flush()
+            stats = hub.statistics
+            forged, errors = stats()["forged"], stats()["errors"]
+            other.put(key, frames[1])  # not the reader's session
+            assert wait_until(lambda: stats()["forged"] == forged + 1)
+            mirror = bb._mirrors["TestInterface::Replay"]
+            source = mirror.msg_source
+            bb.session.put(key, frames[1], source_info=source)  # its owner: taken again
+            assert wait_until(lambda: w.msgq_size() == 1)
+            w.msgq_flush()
+            bb.close(r)
+            bb.session.put(key, frames[1], source_info=source)  # the reader is gone
+            assert wait_until(lambda: stats()["errors"] == errors + 1)
+            time.sleep(0.05)
+            assert w.msgq_size() == 0
+    finally:
+        undeclare(tap)
+        close_session(other)
+        w.close()

@@ -34,6 +34,7 @@ from __future__ import annotations
 import base64
 import logging
 import re
+import struct
 import threading
 import uuid
 from typing import TYPE_CHECKING, Any
@@ -57,7 +58,7 @@ from fawkes.errors import (
     NetworkError,
     WriterActiveError,
 )
-from fawkes.interface.binding import forward_message, mediator_of, shared_block
+from fawkes.interface.binding import forward_message, mark_relayed, mediator_of, shared_block
 from fawkes.interface.interface import Interface
 from fawkes.interface.layout import HEADER_SIZE
 from fawkes.net._local_link import LinkConnection, LocalLinkServer, route_key
@@ -83,6 +84,14 @@ _log = logging.getLogger("fawkes.net")
 _CLIENT_RE = re.compile(r"[0-9a-f]{32}")
 _HASH_RE = re.compile(r"[0-9A-Fa-f]{32}")
 _ZID_RE = re.compile(r"[0-9a-f]{1,32}")
+# Message frames (see fawkes.net.frames): the message id sits at bytes 72-76, between the
+# fixed fields (kind, hops, name lengths, hash, serials) and the thread length, block size
+# and names; everything else of a reader's frames repeats from message to message.
+_MSG_ID = struct.Struct("<I")
+_MSG_ID_AT = 72
+_MSG_NAMES_AT = 76
+#: Most message routes remembered (cleared when full, and whenever a proxy closes).
+_ROUTES_MAX = 1024
 
 
 def error_reply(e: BaseException) -> dict[str, object]:
@@ -136,6 +145,36 @@ class _Proxy:
         self.export = export
         self.forward: _Forward | None = None
         self.lock = threading.Lock()
+
+
+class _MsgRoute:
+    """A message frame layout that passed the full check once (see ``_on_msg``).
+
+    A later frame with the same bytes before the message id (``head``, the key of the route)
+    and the same thread length, block size and names (``tail``) at the same total size
+    differs only in its message id and block: it is the same message type through the same
+    proxy reader, from the same sender, with the same hops and sender thread.
+    """
+
+    __slots__ = ("hops", "mcls", "proxy", "size", "tail", "thread", "total")
+
+    def __init__(
+        self,
+        proxy: _Proxy,
+        mcls: type[Message],
+        tail: bytes,
+        size: int,
+        total: int,
+        hops: int,
+        thread: str,
+    ) -> None:
+        self.proxy = proxy
+        self.mcls = mcls
+        self.tail = tail
+        self.size = size
+        self.total = total
+        self.hops = hops
+        self.thread = thread
 
 
 class _Export(BlackBoardInterfaceListener):
@@ -343,6 +382,9 @@ class BlackBoardServer:
         self._exports: dict[str, _Export] = {}
         self._proxies: dict[uuid.UUID, _Proxy] = {}
         self._classes: dict[tuple[str, bytes], type[Interface]] = {}
+        # Message frame layouts that passed the full check, by their bytes before the
+        # message id (see _on_msg); emptied whenever a proxy closes.
+        self._routes: dict[bytes, _MsgRoute] = {}
         self._decls: list[object] = []
         self._observer = _Observer(self)
         # Identity of the hub's own frames (events, observer events, forwarded messages).
@@ -653,6 +695,7 @@ class BlackBoardServer:
         with self._lock:
             if self._proxies.pop(proxy.iface.serial(), None) is None:
                 return
+            self._routes = {}  # none of them may lead to a closed proxy
             export = proxy.export
             export.proxies = [p for p in export.proxies if p is not proxy]
             if export.links:
@@ -746,7 +789,34 @@ class BlackBoardServer:
                 iface.write()
 
     def _on_msg(self, sample: zenoh.Sample) -> None:
-        frame = decode_message(sample.payload.to_bytes())
+        """A remote reader's message frame: enqueue it through its proxy reader.
+
+        The hot path of remote messages (SPEC §23 P8): a frame whose layout passed the full
+        check before (a :class:`_MsgRoute`: the same bytes but for the message id and the
+        block) skips decoding; the owner check and the enqueueing are the same either way.
+        """
+        buf = sample.payload.to_bytes()
+        route = self._routes.get(buf[:_MSG_ID_AT])
+        if (
+            route is None
+            or len(buf) != route.total
+            or not buf.startswith(route.tail, _MSG_NAMES_AT)
+            or self.read_only
+        ):
+            self._on_msg_frame(sample, buf)
+            return
+        proxy = route.proxy
+        if not self._from_owner(sample, proxy):
+            self._drop_forged("message frame", sample, proxy.zid)
+            return
+        msg = route.mcls()
+        msg.from_bytes(buf[route.total - route.size :])
+        mark_relayed(msg, route.hops, route.thread)
+        self._deliver(proxy, msg, _MSG_ID.unpack_from(buf, _MSG_ID_AT)[0])
+
+    def _on_msg_frame(self, sample: zenoh.Sample, buf: bytes) -> None:
+        """``_on_msg`` with the full decode and checks; learns the frame's route."""
+        frame = decode_message(buf)
         proxy = self._proxies.get(frame.target)
         if proxy is None or proxy.iface.is_writer():
             raise NetworkError(f"message frame through unknown remote reader {frame.target}")
@@ -763,12 +833,32 @@ class BlackBoardServer:
                 f"message frame names {frame.type_name}::{frame.id}, the reader is {iface.uid()}"
             )
         msg = message_from_frame(type(iface), iface.uid(), frame)
+        size = len(frame.block)
+        # No lock: a route learnt just as its proxy closes leads to an invalid proxy, whose
+        # messages _deliver drops (as it does here).
+        routes = self._routes
+        if len(routes) >= _ROUTES_MAX:
+            routes = self._routes = {}
+        routes[buf[:_MSG_ID_AT]] = _MsgRoute(
+            proxy,
+            type(msg),
+            buf[_MSG_NAMES_AT : len(buf) - size],
+            size,
+            len(buf),
+            msg.hops(),
+            msg.sender_thread_name(),
+        )
+        self._deliver(proxy, msg, frame.msgid)
+
+    def _deliver(self, proxy: _Proxy, msg: Message, msgid: int) -> None:
+        """Enqueue ``msg`` through the proxy reader with the remote sender's message id."""
+        iface = proxy.iface
         with proxy.lock:
             if not iface.is_valid():
                 return
             try:
-                forward_message(iface, msg, frame.msgid)
+                forward_message(iface, msg, msgid)
             except FawkesError as e:
                 _log.warning(
-                    "network: remote message %s not delivered: %s", frame.message_type, str(e)
+                    "network: remote message %s not delivered: %s", type(msg).__name__, str(e)
                 )
