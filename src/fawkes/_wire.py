@@ -72,6 +72,8 @@ __all__ = [
     "MAGIC",
     "MAX_FRAME_SIZE",
     "MAX_JSON_SIZE",
+    "MESSAGE_ID",
+    "MESSAGE_ID_OFFSET",
     "VERSION",
     "ZERO_SERIAL",
     "DataFrame",
@@ -86,6 +88,7 @@ __all__ = [
     "encode_message",
     "encode_message_of",
     "message_from_frame",
+    "message_parts",
 ]
 
 MAGIC = b"FK"
@@ -103,6 +106,13 @@ ZERO_SERIAL = uuid.UUID(int=0)
 _DATA = struct.Struct("<2sBBBBBx16s16sI")
 _DATA_PREFIX = MAGIC + bytes((VERSION, KIND_DATA))
 _MSG = struct.Struct("<2sBBBBBB16s16s16s16sIHxxI")
+_MSG_HEAD = struct.Struct("<2sBBBBBB16s16s16s16s")  # _MSG up to the message id
+_MSG_TAIL = struct.Struct("<HxxI")  # _MSG after the message id
+#: The message id of a message frame (uint32 at :data:`MESSAGE_ID_OFFSET`).
+MESSAGE_ID = struct.Struct("<I")
+#: Where the message id sits in a message frame: everything before it and everything after
+#: it but the block repeat from message to message of one reader (see :func:`message_parts`).
+MESSAGE_ID_OFFSET = _MSG_HEAD.size
 _TYPE_RE = re.compile(rb"[A-Za-z0-9]{1,48}")
 _ID_RE = re.compile(rb"[A-Za-z0-9 _/.\-]{1,64}")
 _MSG_TYPE_RE = re.compile(rb"[A-Za-z][A-Za-z0-9_]{0,63}")
@@ -346,6 +356,41 @@ def encode_message(
         len(block),
     )
     return b"".join((head, names, block))
+
+
+def message_parts(
+    type_name: str,
+    ident: str,
+    hash_: bytes,
+    message_type: str,
+    target: uuid.UUID,
+    sender: uuid.UUID | None,
+    source: uuid.UUID | None,
+    hops: int,
+    sender_thread: str,
+    size: int,
+) -> tuple[bytes, bytes]:
+    """A message frame without its message id and block: ``(head, tail)``.
+
+    ``head + MESSAGE_ID.pack(msgid) + tail + block`` is :func:`encode_message` of the same
+    arguments (for a block of ``size`` bytes). A sender whose messages share everything but
+    id and block (one reader, one message type, one thread) keeps the parts and joins them.
+    """
+    tlen, ilen, mlen, thlen, names = _message_names(type_name, ident, message_type, sender_thread)
+    head = _MSG_HEAD.pack(
+        MAGIC,
+        VERSION,
+        KIND_MESSAGE,
+        max(0, min(255, hops)),
+        tlen,
+        ilen,
+        mlen,
+        hash_,
+        target.bytes,
+        (sender or ZERO_SERIAL).bytes,
+        (source or sender or ZERO_SERIAL).bytes,
+    )
+    return head, _MSG_TAIL.pack(thlen, size) + names
 
 
 def _serial(raw: bytes) -> uuid.UUID:

@@ -29,7 +29,7 @@ from fawkes.interface import Interface
 from fawkes.interfaces import TestInterface as TI
 from fawkes.net import RemoteBlackBoard
 from fawkes.net._mirror import RemoteShared
-from fawkes.net.frames import decode_data, encode_data
+from fawkes.net.frames import decode_data, encode_data, encode_message
 from fawkes.net.keys import Keys
 from fawkes.net.session import close_session, open_session, undeclare, zenoh_config
 
@@ -89,6 +89,11 @@ def test_served_frames_are_the_documented_data_frames(served: tuple[Application,
                 return bool(taken())
 
             assert wait_until(written)
+            for _ in range(50):  # until the warm-up's frames stopped arriving (bounded)
+                n = len(taken())
+                time.sleep(0.05)
+                if len(taken()) == n:
+                    break
             with lock:
                 frames.clear()
             w.test_int = 2
@@ -241,6 +246,67 @@ def test_repeated_messages_of_a_reader_arrive_whole_and_in_order(
         assert threads == ["Unknown"] * 30 + ["other"] * 10
         w.msgq_flush()
     w.close()
+
+
+def test_remote_readers_send_the_documented_message_frames(
+    served: tuple[Application, int],
+) -> None:
+    """A remote reader's message frames (built from cached parts) are exactly
+    ``encode_message`` of the message: for each type, each reader, each sending thread."""
+    app, port = served
+    hub = app.network
+    assert hub is not None
+    key = Keys("datapath").iface("msg", "TestInterface", "Sent")
+    frames: list[bytes] = []
+    lock = threading.Lock()
+
+    def on_frame(sample: zenoh.Sample) -> None:
+        with lock:
+            frames.append(sample.payload.to_bytes())
+
+    w: Any = app.blackboard.open_for_writing(TI, "Sent", owner="writer")
+    tap = hub.session.declare_subscriber(key, on_frame)
+    try:
+        with RemoteBlackBoard(endpoint(port), "datapath", timeout=3.0, local_link=False) as bb:
+            readers: list[Any] = [bb.open_for_reading(TI, "Sent", owner=f"r{i}") for i in (1, 2)]
+            sent: list[tuple[Any, Any]] = []
+
+            def send(r: Any, msg: Any) -> None:
+                r.msgq_enqueue(msg)
+                sent.append((r, msg))
+
+            for i in range(3):
+                for r in readers:
+                    send(r, TI.SetTestIntMessage(test_int=i))
+                    send(r, TI.CalculateMessage(summand=i, addend=1))
+            t = threading.Thread(target=lambda: send(readers[0], TI.SetTestIntMessage()))
+            t.fawkes_thread_name = "other"  # type: ignore[attr-defined] - as fawkes threads
+            t.start()
+            t.join(10.0)
+            assert wait_until(lambda: len(frames) == len(sent) and w.msgq_size() == len(sent))
+            expected = [
+                encode_message(
+                    "TestInterface",
+                    "Sent",
+                    TI.hash(),
+                    type(m).__name__,
+                    r.serial(),
+                    r.serial(),
+                    r.serial(),
+                    m.id(),
+                    0,
+                    m.sender_thread_name(),
+                    m.to_bytes(),
+                )
+                for r, m in sent
+            ]
+            with lock:
+                assert frames == expected
+            assert sent[-1][1].sender_thread_name() == "other"
+            w.msgq_flush()
+    finally:
+        undeclare(tap)
+        w.close()
 
 
 def test_a_learnt_message_layout_is_still_checked(served: tuple[Application, int]) -> None:

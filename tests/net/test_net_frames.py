@@ -25,6 +25,8 @@ from fawkes.net import RemoteBlackBoard, parse_remote
 from fawkes.net.frames import (
     MAX_FRAME_SIZE,
     MAX_JSON_SIZE,
+    MESSAGE_ID,
+    MESSAGE_ID_OFFSET,
     ZERO_SERIAL,
     DataMatcher,
     decode_data,
@@ -33,6 +35,7 @@ from fawkes.net.frames import (
     encode_data,
     encode_json,
     encode_message,
+    message_parts,
 )
 from fawkes.net.hub import local_endpoint
 from fawkes.net.keys import Keys, decode_id, encode_id
@@ -97,6 +100,27 @@ def test_message_frame_round_trip() -> None:
     assert f.message_type == "SetTestIntMessage" and f.msgid == 3 and f.hops == 1
     assert f.target == SERIAL and f.sender == SERIAL and f.source == uuid.UUID(int=7)
     assert f.sender_thread == "Thread ä" and bytes(f.block) == block
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.integers(0, 0xFFFFFFFF),
+    st.integers(-5, 300),
+    st.text(max_size=300),
+    st.binary(min_size=16, max_size=80),
+    st.sampled_from([None, SERIAL, uuid.UUID(int=9)]),
+)
+def test_message_parts_join_to_the_encoded_frame(
+    msgid: int, hops: int, thread: str, block: bytes, source: uuid.UUID | None
+) -> None:
+    """What senders cache (everything but id and block) joins to exactly encode_message."""
+    args = ("TestInterface", "A b/c", HASH, "SetTestIntMessage", uuid.UUID(int=5), SERIAL)
+    head, tail = message_parts(*args, source, hops, thread, len(block))
+    frame = encode_message(*args, source, msgid, hops, thread, block)
+    assert len(head) == MESSAGE_ID_OFFSET
+    assert b"".join((head, MESSAGE_ID.pack(msgid), tail, block)) == frame
+    f = decode_message(frame)
+    assert f.msgid == msgid and bytes(f.block) == block
 
 
 def test_json_round_trip_and_rejections() -> None:

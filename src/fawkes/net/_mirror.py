@@ -27,13 +27,14 @@ from fawkes.errors import (
 from fawkes.interface.binding import InstanceBinding, mark_enqueued
 from fawkes.interface.layout import TIMESTAMP
 from fawkes.net.frames import (
+    MESSAGE_ID,
     DataFrame,
     DataMatcher,
     MessageFrame,
     decode_data,
     encode_data,
-    encode_message,
     message_from_frame,
+    message_parts,
 )
 from fawkes.net.session import undeclare, zenoh_message
 
@@ -46,6 +47,9 @@ __all__ = ["RemoteShared"]
 _log = logging.getLogger("fawkes.net")
 _TS = TIMESTAMP
 _time_ns = _time.time_ns
+_MSG_ID = MESSAGE_ID
+#: Most cached message frame parts per mirror (cleared when full).
+_PARTS_MAX = 64
 
 
 class RemoteShared(ListenerEntries):
@@ -63,6 +67,7 @@ class RemoteShared(ListenerEntries):
         "matcher",
         "mem_serial",
         "messages",
+        "msg_parts",
         "msg_pub",
         "msg_source",
         "readers",
@@ -112,6 +117,9 @@ class RemoteShared(ListenerEntries):
         self.subs: list[object] = []
         self.write_pub: zenoh.Publisher | None = None
         self.msg_pub: zenoh.Publisher | None = None
+        # (message class, id of the reader's serial) -> (serial, source, hops, thread, head,
+        # tail): the parts of its message frames but id and block (see transmit).
+        self.msg_parts: dict[tuple[type, int], tuple[object, object, int, str, bytes, bytes]] = {}
         # This session as the source of its frames (the hub takes only the opener's frames).
         self.write_source: zenoh.SourceInfo | None = None
         self.msg_source: zenoh.SourceInfo | None = None
@@ -143,19 +151,38 @@ class RemoteShared(ListenerEntries):
             raise NetworkError(f"{self.uid}: not connected")
         msgid = mm.stamp(iface, msg)
         serial = iface.serial()
-        frame = encode_message(
-            self.type_name,
-            self.id,
-            self.hash,
-            mcls.__name__,
-            serial,
-            serial,
-            msg.source_id(),
-            msgid,
-            msg.hops(),
-            msg.sender_thread_name(),
-            msg.to_bytes(),
-        )
+        source = msg.source_id()
+        hops = msg.hops()
+        thread = msg.sender_thread_name()
+        block = msg.to_bytes()
+        # The frame's parts but id and block, per message type and reader (SPEC §23 P8);
+        # the reader's serial is checked by identity (the key holds only its id()).
+        key = (mcls, id(serial))
+        parts = self.msg_parts.get(key)
+        if (
+            parts is None
+            or parts[0] is not serial
+            or parts[1] is not source
+            or parts[2] != hops
+            or parts[3] != thread
+        ):
+            head, tail = message_parts(
+                self.type_name,
+                self.id,
+                self.hash,
+                mcls.__name__,
+                serial,
+                serial,
+                source,
+                hops,
+                thread,
+                len(block),
+            )
+            parts = (serial, source, hops, thread, head, tail)
+            if len(self.msg_parts) >= _PARTS_MAX:
+                self.msg_parts.clear()
+            self.msg_parts[key] = parts
+        frame = b"".join((parts[4], _MSG_ID.pack(msgid & 0xFFFFFFFF), parts[5], block))
         try:
             pub.put(frame, source_info=self.msg_source)
         except zenoh.ZError as e:

@@ -34,7 +34,6 @@ from __future__ import annotations
 import base64
 import logging
 import re
-import struct
 import threading
 import uuid
 from typing import TYPE_CHECKING, Any
@@ -63,6 +62,8 @@ from fawkes.interface.interface import Interface
 from fawkes.interface.layout import HEADER_SIZE
 from fawkes.net._local_link import LinkConnection, LocalLinkServer, route_key
 from fawkes.net.frames import (
+    MESSAGE_ID,
+    MESSAGE_ID_OFFSET,
     ZERO_SERIAL,
     data_header,
     decode_data,
@@ -84,12 +85,12 @@ _log = logging.getLogger("fawkes.net")
 _CLIENT_RE = re.compile(r"[0-9a-f]{32}")
 _HASH_RE = re.compile(r"[0-9A-Fa-f]{32}")
 _ZID_RE = re.compile(r"[0-9a-f]{1,32}")
-# Message frames (see fawkes.net.frames): the message id sits at bytes 72-76, between the
-# fixed fields (kind, hops, name lengths, hash, serials) and the thread length, block size
-# and names; everything else of a reader's frames repeats from message to message.
-_MSG_ID = struct.Struct("<I")
-_MSG_ID_AT = 72
-_MSG_NAMES_AT = 76
+# Message frames (see fawkes.net.frames): the message id sits between the fixed fields
+# (kind, hops, name lengths, hash, serials) and the thread length, block size and names;
+# everything else of a reader's frames repeats from message to message.
+_MSG_ID = MESSAGE_ID
+_MSG_ID_AT = MESSAGE_ID_OFFSET
+_MSG_NAMES_AT = MESSAGE_ID_OFFSET + MESSAGE_ID.size
 #: Most message routes remembered (cleared when full, and whenever a proxy closes).
 _ROUTES_MAX = 1024
 
