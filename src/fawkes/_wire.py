@@ -338,24 +338,19 @@ def encode_message(
     block: Buffer,
 ) -> bytes:
     """A message frame (see the module documentation for the layout)."""
-    tlen, ilen, mlen, thlen, names = _message_names(type_name, ident, message_type, sender_thread)
-    head = _MSG.pack(
-        MAGIC,
-        VERSION,
-        KIND_MESSAGE,
-        max(0, min(255, hops)),
-        tlen,
-        ilen,
-        mlen,
+    head, tail = message_parts(
+        type_name,
+        ident,
         hash_,
-        target.bytes,
-        (sender or ZERO_SERIAL).bytes,
-        (source or sender or ZERO_SERIAL).bytes,
-        msgid & _U32_MAX,
-        thlen,
+        message_type,
+        target,
+        sender,
+        source,
+        hops,
+        sender_thread,
         len(block),
     )
-    return b"".join((head, names, block))
+    return b"".join((head, MESSAGE_ID.pack(msgid & _U32_MAX), tail, block))
 
 
 def message_parts(

@@ -36,7 +36,7 @@ import logging
 import re
 import threading
 import uuid
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import zenoh
 
@@ -148,34 +148,22 @@ class _Proxy:
         self.lock = threading.Lock()
 
 
-class _MsgRoute:
+class _MsgRoute(NamedTuple):
     """A message frame layout that passed the full check once (see ``_on_msg``).
 
-    A later frame with the same bytes before the message id (``head``, the key of the route)
-    and the same thread length, block size and names (``tail``) at the same total size
-    differs only in its message id and block: it is the same message type through the same
-    proxy reader, from the same sender, with the same hops and sender thread.
+    A later frame with the same bytes before the message id (the key of the route) and the
+    same thread length, block size and names (``tail``) at the same total size differs only
+    in its message id and block: it is the same message type through the same proxy reader,
+    from the same sender, with the same hops and sender thread.
     """
 
-    __slots__ = ("hops", "mcls", "proxy", "size", "tail", "thread", "total")
-
-    def __init__(
-        self,
-        proxy: _Proxy,
-        mcls: type[Message],
-        tail: bytes,
-        size: int,
-        total: int,
-        hops: int,
-        thread: str,
-    ) -> None:
-        self.proxy = proxy
-        self.mcls = mcls
-        self.tail = tail
-        self.size = size
-        self.total = total
-        self.hops = hops
-        self.thread = thread
+    proxy: _Proxy
+    mcls: type[Message]
+    tail: bytes
+    size: int
+    total: int
+    hops: int
+    thread: str
 
 
 class _Export(BlackBoardInterfaceListener):
