@@ -786,21 +786,19 @@ class BlackBoardServer:
         """
         buf = sample.payload.to_bytes()
         route = self._routes.get(buf[:_MSG_ID_AT])
-        if (
-            route is None
-            or len(buf) != route.total
-            or not buf.startswith(route.tail, _MSG_NAMES_AT)
-            or self.read_only
-        ):
+        if route is None or self.read_only:
             self._on_msg_frame(sample, buf)
             return
-        proxy = route.proxy
+        proxy, mcls, tail, size, total, hops, thread = route
+        if len(buf) != total or not buf.startswith(tail, _MSG_NAMES_AT):
+            self._on_msg_frame(sample, buf)
+            return
         if not self._from_owner(sample, proxy):
             self._drop_forged("message frame", sample, proxy.zid)
             return
-        msg = route.mcls()
-        msg.from_bytes(buf[route.total - route.size :])
-        mark_relayed(msg, route.hops, route.thread)
+        msg = mcls()
+        msg.from_bytes(buf[total - size :])
+        mark_relayed(msg, hops, thread)
         self._deliver(proxy, msg, _MSG_ID.unpack_from(buf, _MSG_ID_AT)[0])
 
     def _on_msg_frame(self, sample: zenoh.Sample, buf: bytes) -> None:
