@@ -57,6 +57,7 @@ __all__ = [
 
 _log = logging.getLogger("fawkes.thread")
 _perf_counter = time.perf_counter
+_select = select.select
 
 #: Descriptors from this number on cannot be given to ``select()`` (FD_SETSIZE).
 _SELECT_LIMIT = 1024
@@ -220,7 +221,7 @@ class WakeChannel:
 
     def __init__(self) -> None:
         self._lock: threading.Lock | None = None
-        self._rlist: list[int] = []  # [fd] for select() in wait()
+        self._rlist: list[int] = []  # [fd] for select() in wait(), if select() can take it
         self._poll: select.poll | None = None  # for a descriptor select() cannot take
         try:
             if sys.platform == "linux":
@@ -229,6 +230,8 @@ class WakeChannel:
                 self.sleep: Callable[[], object] = partial(os.eventfd_read, fd)
                 self._fd = fd
                 self._close: tuple[int, ...] = (fd,)
+                if fd < _SELECT_LIMIT:
+                    self._rlist = [fd]
                 return
             r, w = os.pipe()
         except OSError:
@@ -240,20 +243,22 @@ class WakeChannel:
         self.signal = partial(os.write, w, b"\0")
         self.sleep = partial(os.read, r, 1)
         self._fd, self._close = r, (r, w)
+        if r < _SELECT_LIMIT:
+            self._rlist = [r]
 
     def wait(self, timeout: float) -> bool:
         """Block until signalled or ``timeout`` seconds passed; True if signalled."""
-        if self._lock is not None:
-            return self._lock.acquire(timeout=max(0.0, timeout))
+        if timeout < 0.0:
+            timeout = 0.0
         # select(), not poll(): poll() rounds its timeout up to whole milliseconds, which
         # made a padded 100 Hz loop wake up to 1 ms late. poll() only for a descriptor
         # beyond select()'s FD_SETSIZE.
-        timeout = max(0.0, timeout)
-        if self._fd < _SELECT_LIMIT:
-            rlist = self._rlist or [self._fd]
-            self._rlist = rlist
-            if not select.select(rlist, (), (), timeout)[0]:
+        rlist = self._rlist
+        if rlist:
+            if not _select(rlist, (), (), timeout)[0]:
                 return False
+        elif self._lock is not None:
+            return self._lock.acquire(timeout=timeout)
         else:
             poll = self._poll
             if poll is None:
@@ -863,61 +868,60 @@ class Thread:
     def __run_wait_for_wakeup(self) -> None:
         """The WAIT_FOR_WAKEUP thread: one loop per pending wake-up, asleep in between.
 
-        The hot path of the threaded main loop: one state-lock round trip before and one after
-        each loop, and the thread goes to sleep right after the done callbacks. It sleeps
-        exactly once per SLEEPING it entered (also if it was taken out of it before it got
-        there), so every signal is consumed by the sleep it was meant for.
+        The hot path of the threaded main loop (it runs for every thread in every iteration,
+        and on a cold cache each Python line of it costs): one state-lock round trip after
+        each loop that records it and, when nothing is pending, enters SLEEPING; then the
+        done callbacks (which may wake the next hook), the sleep, and one more round trip
+        that takes the next wake-up. The first wake-up runs ``once()`` before its loop. The
+        thread sleeps exactly once per SLEEPING it entered (also if it was taken out of it
+        before it got there), so every signal is consumed by the sleep it was meant for.
         """
         state = self.__state
         sleep = self.__sleep
         pending = self.__pending
-        first = True
+        perf = _perf_counter
         if self.__asleep:  # start() made us SLEEPING
             sleep()
             self.__asleep = False
         state.acquire()
-        while True:
-            st = self.__st
-            if st is not _BUSY or not pending:
-                state.release()
-                return  # STOPPING/STOPPED: pending wake-ups are answered as the thread ends
-            callbacks = pending.popleft()
+        if self.__st is not _BUSY or not pending:
             state.release()
-            if first:
-                first = False
-                self.__run_once()
-                if self.__failure is not None:
-                    self.__call_done([callbacks])
-                    return
-            failed = False
-            fatal: BaseException | None = None
-            start = _perf_counter()
+            return  # STOPPING/STOPPED: pending wake-ups are answered as the thread ends
+        callbacks = pending.popleft()
+        state.release()
+        self.__run_once()
+        if self.__failure is not None:
+            self.__call_done([callbacks])
+            return
+        while True:
+            start = perf()
             try:
                 self.loop()
             except Exception as e:  # noqa: BLE001 - thread loop boundary: logged (rate-limited) and counted
-                failed = True
                 self.__failure_log.failed(self.name, "loop()", e)
+                elapsed = perf() - start
+                state.acquire()
+                self.__exceptions += 1
             except (SystemExit, KeyboardInterrupt) as e:
-                failed = True
-                fatal = e
-            elapsed = _perf_counter() - start
-            if fatal is not None:
-                self.__fail("loop()", fatal)
-            asleep = False
-            state.acquire()
+                elapsed = perf() - start
+                self.__fail("loop()", e)  # STOPPING now: the thread ends after this loop
+                state.acquire()
+                self.__exceptions += 1
+            else:
+                elapsed = perf() - start
+                state.acquire()
             # __record() written out: this runs for every thread in every iteration
             self.__loops += 1
-            if failed:
-                self.__exceptions += 1
             self.__last_time = elapsed
             self.__total_time += elapsed
             if elapsed > self.__max_time:
                 self.__max_time = elapsed
             if elapsed > self.__budget:
                 self.__overruns += 1
-            if self.__st is _BUSY and not pending:
+            asleep = self.__st is _BUSY and not pending
+            if asleep:
                 self.__st = _SLEEPING  # a waker signals once it takes us out of it
-                self.__asleep = asleep = True
+                self.__asleep = True
             if self.__idle_waiters:
                 self.__idle.notify_all()
             state.release()
@@ -930,6 +934,11 @@ class Thread:
                 sleep()
                 self.__asleep = False
             state.acquire()
+            if self.__st is not _BUSY or not pending:
+                state.release()
+                return  # STOPPING/STOPPED: pending wake-ups are answered as the thread ends
+            callbacks = pending.popleft()
+            state.release()
 
     def __record(self, elapsed: float, failed: bool) -> None:
         """Count one finished ``loop()`` of ``elapsed`` seconds (caller holds __state)."""

@@ -41,6 +41,7 @@ import time
 import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 from fawkes.aspect.blocked_timing import WakeupHook
 from fawkes.core.thread import Thread, ThreadStatistics, WakeChannel
@@ -124,6 +125,8 @@ class BlockedTimingExecutor(abc.ABC):
     def __init__(self) -> None:
         self._lock = threading.Lock()
         self._hooks: dict[WakeupHook, tuple[Thread, ...]] = {h: () for h in WakeupHook}
+        #: The threads of each hook in hook order (``_hooks`` as one tuple, kept with it).
+        self._seq: tuple[tuple[Thread, ...], ...] = tuple(() for _ in _HOOKS)
         self._timing: dict[int, _ThreadTiming] = {}
         self._suspects: dict[int, _Suspect] = {}
         self._suspect_lock = threading.Lock()
@@ -135,6 +138,7 @@ class BlockedTimingExecutor(abc.ABC):
         """Wake ``thread`` at ``hook`` from the next iteration on."""
         with self._lock:
             self._hooks[hook] = (*self._hooks[hook], thread)
+            self._seq = tuple(self._hooks[h] for h in _HOOKS)
             self._timing[id(thread)] = _ThreadTiming(hook)
             self.last_added = _perf()
         thread.set_loop_budget(self._budget)
@@ -145,6 +149,7 @@ class BlockedTimingExecutor(abc.ABC):
             for hook, threads in self._hooks.items():
                 if any(t is thread for t in threads):
                     self._hooks[hook] = tuple(t for t in threads if t is not thread)
+            self._seq = tuple(self._hooks[h] for h in _HOOKS)
             self._timing.pop(id(thread), None)
         with self._suspect_lock:
             self._suspects.pop(id(thread), None)
@@ -384,26 +389,30 @@ class ThreadedExecutor(BlockedTimingExecutor):
         """
         chain = self._start(timeout, False)
         lock = chain.lock
+        pad = self.pad
         while True:
             now = _perf()
             lock.acquire()
-            finished = chain.index == _N_HOOKS
-            if not finished and now >= until:
+            index = chain.index
+            if index != _N_HOOKS and now >= until:
                 chain.notify = True  # from now on its end is signalled
             lock.release()
-            if finished:
+            if index == _N_HOOKS:
                 if now < until:
-                    self.pad(until - now, stop)
+                    pad(until - now, stop)
                 return chain.times, chain.oks, chain.end
             if chain.notify:
                 break
             wait = until - now
             if timeout is not None:
-                wait = min(wait, chain.remaining(timeout))
-            if self.pad(wait, stop):
+                # chain.remaining(timeout), written out (once per period on the loop's thread)
+                left = chain.hook_start + timeout - now if index >= 0 else timeout
+                if left < wait:
+                    wait = left if left > 0.0 else 0.0
+            if pad(wait, stop):
                 until = now  # interrupted: wait for the end, no more padding
                 continue
-            if timeout is not None:
+            if timeout is not None and chain.index != _N_HOOKS:  # (take_over checks again)
                 chain.take_over(timeout)
         self._wait_end(chain, timeout)
         return chain.times, chain.oks, chain.end
@@ -414,13 +423,11 @@ class ThreadedExecutor(BlockedTimingExecutor):
             self.set_budget(timeout)
         if self._suspects:
             self.check_suspects()
-        hooks = self._hooks
         channel = self._channel
         if channel is None:
             channel = self._channel = WakeChannel()
             self._closer = weakref.finalize(self, channel.close)
-        chain = _Chain(self, [hooks[h] for h in _HOOKS], timeout, channel.signal)
-        chain.notify = notify
+        chain = _Chain(self, self._seq, timeout, channel.signal, notify)
         chain.advance(-1)
         return chain
 
@@ -455,15 +462,20 @@ class ThreadedExecutor(BlockedTimingExecutor):
         if channel is None:
             channel = self._channel = WakeChannel()
             self._closer = weakref.finalize(self, channel.close)
-        with self._pad_lock:
-            if stop.is_set() or self._early:
-                self._early = False
-                return True
-            self._padding = True
+        lock = self._pad_lock
+        lock.acquire()  # explicit acquire/release: this runs once per period
+        if self._early or stop.is_set():
+            self._early = False
+            lock.release()
+            return True
+        self._padding = True
+        lock.release()
         signalled = channel.wait(seconds) if seconds > 0 else False
-        with self._pad_lock:
-            self._padding = False
-            nudged, self._nudged = self._nudged, False
+        lock.acquire()
+        self._padding = False
+        nudged = self._nudged
+        self._nudged = False
+        lock.release()
         if nudged and not signalled:
             channel.sleep()  # sent under the lock before we took it: returns at once
         return nudged
@@ -522,9 +534,10 @@ class _Chain:
     def __init__(
         self,
         ex: ThreadedExecutor,
-        hooks: list[tuple[Thread, ...]],
+        hooks: tuple[tuple[Thread, ...], ...],
         budget: float | None,
         signal: Callable[[], object],
+        notify: bool = True,
     ) -> None:
         self.ex = ex
         self.budget = budget
@@ -538,34 +551,35 @@ class _Chain:
         self.signal = signal  # wakes the loop's thread; called once, by finish()
         self.owner = threading.get_ident()  # the loop's thread
         self.finished_here = False  # finished by the loop's thread itself: no signal
-        self.notify = True  # signal the end (False while the loop's thread pads through it)
+        self.notify = notify  # signal the end (False while the loop's thread pads through it)
         self.end = 0.0  # perf_counter() when the iteration ended
 
-    def callback(self, index: int) -> Callable[[Thread], None]:
-        """The done callback for the threads of hook ``index``."""
-
+    def finished(self, index: int, _thread: Thread) -> None:
+        """A thread of hook ``index`` finished its loop: the last one advances the chain."""
         lock = self.lock
-
-        def finished(_thread: Thread) -> None:
-            lock.acquire()  # explicit acquire/release: half the cost of ``with``
-            if self.index != index:
-                lock.release()
-                return  # the hook was taken over (its time was up): nothing to chain
-            self.count -= 1
-            if self.count:
-                lock.release()
-                return
-            self.index = _ADVANCING
+        lock.acquire()  # explicit acquire/release: half the cost of ``with``
+        if self.index != index:
             lock.release()
-            self.advance(index)
-
-        return finished
+            return  # the hook was taken over (its time was up): nothing to chain
+        count = self.count - 1
+        self.count = count
+        if count:
+            lock.release()
+            return
+        self.index = _ADVANCING
+        lock.release()
+        self.advance(index)
 
     def advance(self, finished: int) -> None:
         """Record hook ``finished`` (-1: none yet) and start the next non-empty hooks.
 
         Only the advancer calls this. It returns as soon as a hook has a thread running (the
-        last done callback continues), or after the last hook (releasing the waiter).
+        last done callback continues), or after the last hook (releasing the waiter). The
+        count of a hook starts at its number of threads, so a woken thread finishing early
+        cannot end the hook before every thread was tried; once the last one is woken this
+        touches the chain no more (the woken threads may be finishing it already). A thread
+        still busy from an earlier iteration is not woken and counts as finished
+        (:meth:`_skipped`). Written as one loop: it runs once per hook and iteration.
         """
         try:
             now = _perf()
@@ -576,18 +590,24 @@ class _Chain:
             lock = self.lock
             while index < _N_HOOKS:
                 threads = hooks[index]
-                if not threads:
-                    index += 1
-                    continue
-                lock.acquire()
-                self.index = index
-                self.count = len(threads)
-                self.hook_start = now
-                lock.release()
-                if not self.wake(index, self.callback(index)):
-                    return  # a thread was woken: its done callback continues
-                now = _perf()
-                self.times[index] = now - self.hook_start
+                if threads:
+                    lock.acquire()
+                    self.index = index
+                    self.count = len(threads)
+                    self.hook_start = now
+                    lock.release()
+                    cb = partial(self.finished, index)
+                    for t in threads:
+                        if not t.wakeup_if_idle(cb):
+                            last = self._skipped(index, t)
+                            if last is None:
+                                return  # taken over meanwhile (its time was up)
+                            if last:
+                                break  # the skipped threads ended the hook: we go on
+                    else:
+                        return  # a thread was woken: its done callback continues
+                    now = _perf()
+                    self.times[index] = now - self.hook_start
                 index += 1
             self.finish()
         except Exception:  # noqa: BLE001 - main-loop boundary: logged, the iteration ends cleanly
@@ -605,43 +625,34 @@ class _Chain:
         with self.lock:
             if self.index == _N_HOOKS:
                 return
-            self.index = _N_HOOKS
             self.end = end
+            self.index = _N_HOOKS
             if threading.get_ident() == self.owner:
                 self.finished_here = True  # (only the loop's thread reads it)
             elif self.notify:
                 self.signal()
 
-    def wake(self, index: int, cb: Callable[[Thread], None]) -> bool:
-        """Wake the idle threads of hook ``index``; a busy one counts as finished (and late).
-
-        The count starts at the number of threads, so a woken thread finishing early cannot
-        end the hook before every thread was tried; once the last one is woken this touches
-        the chain no more (the woken threads may be finishing it already).
+    def _skipped(self, index: int, t: Thread) -> bool | None:
+        """Thread ``t`` of hook ``index`` was not woken (busy, stopping): it counts as done.
 
         Returns:
-            True if the skipped threads were the last to count and this finished the hook:
-            the caller is the advancer now. False if a woken thread (its done callback)
-            finishes the hook, or the hook was taken over.
+            True if that finished the hook (the caller is the advancer now), False if other
+            threads of the hook still count, None if the hook was taken over meanwhile.
         """
+        if t.busy():  # still busy from an earlier iteration: not woken
+            self.ex._late(t, _HOOKS[index], self.budget)
         lock = self.lock
-        for t in self.hooks[index]:
-            if t.wakeup_if_idle(cb):
-                continue
-            if t.busy():  # still busy from an earlier iteration: not woken
-                self.ex._late(t, _HOOKS[index], self.budget)
-            lock.acquire()
-            if self.index != index:
-                lock.release()
-                return False  # taken over meanwhile (its time was up)
-            self.count -= 1
-            if self.count:
-                lock.release()
-                continue
-            self.index = _ADVANCING
+        lock.acquire()
+        if self.index != index:
             lock.release()
-            return True
-        return False
+            return None
+        self.count -= 1
+        if self.count:
+            lock.release()
+            return False
+        self.index = _ADVANCING
+        lock.release()
+        return True
 
     def take_over(self, timeout: float) -> bool:
         """On the loop's thread after waiting ``timeout``: end an overdue hook and go on.

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import logging
 import math
+import operator
 import queue
 import threading
 import time
@@ -42,6 +43,8 @@ __all__ = ["MainLoop"]
 
 _log = logging.getLogger("fawkes.mainloop")
 _perf = time.perf_counter
+_add = operator.add
+_N_HOOKS = len(WakeupHook)
 R = TypeVar("R")
 
 #: Window of recent periods kept for the jitter percentiles.
@@ -64,17 +67,6 @@ _ALIVE_POLL = 0.2
 #: How often the loop, waiting for its main-loop thread's iteration, looks whether it is asked
 #: to stop or the thread died (seconds).
 _MAINLOOP_THREAD_POLL = 0.5
-
-
-class _HookStats:
-    __slots__ = ("last", "max", "overruns", "runs", "total")
-
-    def __init__(self) -> None:
-        self.runs = 0
-        self.total = 0.0
-        self.max = 0.0
-        self.last = 0.0
-        self.overruns = 0
 
 
 class _Task:
@@ -187,8 +179,14 @@ class MainLoop:
         self._last_warning = -1e9
         self._seen_added = -1e9
         self._grace_until = GRACE_ITERATIONS  # the first iterations after start-up
-        self._hook_stats = {h: _HookStats() for h in WakeupHook}
-        self._hook_list = list(self._hook_stats.values())
+        # Per-hook statistics as lists in hook order, updated per iteration by C-level
+        # map() calls (a Python loop over ten hook objects cost more than the iteration's
+        # own bookkeeping): runs, total, max and last time of each hook, and its overruns.
+        self._hook_runs = 0  # iterations that ran the hooks (every hook runs in each)
+        self._hook_total = [0.0] * _N_HOOKS
+        self._hook_max = [0.0] * _N_HOOKS
+        self._hook_last = [0.0] * _N_HOOKS
+        self._hook_overruns = [0] * _N_HOOKS
         self.configure()
 
     # ================================================================== configuration
@@ -274,14 +272,13 @@ class MainLoop:
                     times, oks, end = self._executor.run_padded(
                         self.max_thread_time, until, self._stop
                     )
-                for hs, dt, ok in zip(self._hook_list, times, oks, strict=True):
-                    hs.runs += 1
-                    hs.total += dt
-                    hs.last = dt
-                    if dt > hs.max:
-                        hs.max = dt
-                    if not ok:
-                        hs.overruns += 1
+                self._hook_runs += 1
+                self._hook_total = list(map(_add, self._hook_total, times))
+                self._hook_max = list(map(max, self._hook_max, times))
+                self._hook_last = times
+                if False in oks:
+                    over = zip(self._hook_overruns, oks, strict=True)
+                    self._hook_overruns = [n + (not ok) for n, ok in over]
             work = end - start
             self._record_iteration(work, times if mt is None or not mt.started() else None)
         self._run_tasks()
@@ -482,17 +479,24 @@ class MainLoop:
         jitter = sorted(self._jitter)
         p99 = jitter[min(len(jitter) - 1, int(0.99 * len(jitter)))] if jitter else 0.0
         ex = self._executor
+        runs = self._hook_runs
+        total, mx, last, over = (
+            self._hook_total,
+            self._hook_max,
+            self._hook_last,
+            self._hook_overruns,
+        )
         hooks = tuple(
             HookStatistics(
                 hook=h.name,
                 threads=len(ex.threads(h)),
-                runs=s.runs,
-                last_time=s.last,
-                mean_time=s.total / s.runs if s.runs else 0.0,
-                max_time=s.max,
-                overruns=s.overruns,
+                runs=runs,
+                last_time=last[i],
+                mean_time=total[i] / runs if runs else 0.0,
+                max_time=mx[i],
+                overruns=over[i],
             )
-            for h, s in self._hook_stats.items()
+            for i, h in enumerate(WakeupHook)
         )
         threads: list[ThreadTimingStatistics] = []
         for hook, t in ex.all_threads():
