@@ -332,6 +332,9 @@ class Thread:
         self.__pending: deque[list[DoneCallback]] = deque()
         self.__py_thread: threading.Thread | None = None  # set by start(): started() is True
         self.__inline_once_done = False  # run_inline() ran once() (not a life-cycle state)
+        # run_inline() ran once() and no stop was requested since (set and cleared under
+        # __state): the inline executor's one check per thread (_run_inline_hooks)
+        self.__inline_ready = False
         self.__failure: str | None = None
         self.__failure_log = _FailureLog()
         # Statistics.
@@ -630,6 +633,7 @@ class Thread:
 
     def __request_stop(self) -> None:
         """Move to STOPPING/STOPPED (caller holds __state); release a sleeping thread."""
+        self.__inline_ready = False
         st = self.__st
         if st is _BUSY:
             self.__st = _STOPPING
@@ -692,6 +696,9 @@ class Thread:
                 self.__run_once()
                 if self.__failure is not None:
                     return
+                with self.__state:
+                    st = self.__st
+                    self.__inline_ready = st is not _STOPPING and st is not _STOPPED
             # __run_loop() written out: this runs for every thread in every inline iteration
             failed = False
             start = _perf_counter()
@@ -728,61 +735,72 @@ class Thread:
             local.name = previous
 
     @staticmethod
-    def _run_inline_all(threads: tuple[Thread, ...]) -> list[Thread] | None:
-        """:meth:`run_inline` for each of ``threads`` in order: the inline executor's hook.
+    def _run_inline_hooks(
+        hooks: tuple[tuple[Thread, ...], ...], times: list[float]
+    ) -> list[tuple[int, Thread]] | None:
+        """:meth:`run_inline` for the threads of each hook in order: an inline iteration.
 
-        The same steps as :meth:`run_inline` per thread (a thread's first call runs through
-        it, for ``once()``), without its call and with the context name restored once at the
-        end. Returns the threads whose ``loop()`` took longer than their loop budget
-        (:meth:`set_loop_budget`), or None.
+        ``hooks`` holds the threads of each hook; the duration of hook ``i`` is stored in
+        ``times[i]`` (an empty hook is left alone). Each thread takes the steps of
+        :meth:`run_inline`, written out in one loop (it runs for every thread in every
+        iteration); a thread's first call (``once()``), and one asked to stop, goes through
+        :meth:`run_inline` itself. The context name is
+        restored once at the end.
+
+        Returns:
+            ``(hook index, thread)`` for each thread whose ``loop()`` took longer than its
+            loop budget (:meth:`set_loop_budget`), in order; None if there was none.
         """
         local = _context_local
         previous: str | None = getattr(local, "name", None)
         perf = _perf_counter
-        late: list[Thread] | None = None
+        late: list[tuple[int, Thread]] | None = None
+        i = -1
         try:
-            for t in threads:
-                st = t.__st
-                if st is _STOPPING or st is _STOPPED:
+            for threads in hooks:
+                i += 1
+                if not threads:
                     continue
-                if not t.__inline_once_done:
-                    loops = t.__loops
-                    t.run_inline()
-                    if t.__loops > loops and t.__last_time > t.__budget:
-                        late = [*late, t] if late else [t]
-                    continue
-                local.name = t.name
-                failed = False
-                start = perf()
-                try:
-                    t.loop()
-                except Exception as e:  # noqa: BLE001 - thread loop boundary: logged (rate-limited) and counted
-                    failed = True
-                    t.__failure_log.failed(t.name, "loop()", e)
-                except (SystemExit, KeyboardInterrupt) as e:
-                    if t.__interrupts_caller(e):
-                        raise
-                    elapsed = perf() - start
-                    with t.__state:
-                        t.__record(elapsed, True)
-                    t.__fail("loop()", e)
+                first = perf()
+                for t in threads:
+                    if not t.__inline_ready:
+                        loops = t.__loops
+                        t.run_inline()
+                        if t.__loops > loops and t.__last_time > t.__budget:
+                            late = [*late, (i, t)] if late else [(i, t)]
+                        continue
+                    local.name = t.name
+                    start = perf()
+                    try:
+                        t.loop()
+                    except Exception as e:  # noqa: BLE001 - thread loop boundary: logged (rate-limited) and counted
+                        t.__failure_log.failed(t.name, "loop()", e)
+                        elapsed = perf() - start
+                        t.__state.acquire()
+                        t.__exceptions += 1
+                    except (SystemExit, KeyboardInterrupt) as e:
+                        if t.__interrupts_caller(e):
+                            raise
+                        elapsed = perf() - start
+                        with t.__state:
+                            t.__record(elapsed, True)
+                        t.__fail("loop()", e)
+                        if elapsed > t.__budget:
+                            late = [*late, (i, t)] if late else [(i, t)]
+                        continue
+                    else:
+                        elapsed = perf() - start
+                        t.__state.acquire()
+                    t.__loops += 1
+                    t.__last_time = elapsed
+                    t.__total_time += elapsed
+                    if elapsed > t.__max_time:
+                        t.__max_time = elapsed
                     if elapsed > t.__budget:
-                        late = [*late, t] if late else [t]
-                    continue
-                elapsed = perf() - start
-                state = t.__state
-                state.acquire()
-                t.__loops += 1
-                if failed:
-                    t.__exceptions += 1
-                t.__last_time = elapsed
-                t.__total_time += elapsed
-                if elapsed > t.__max_time:
-                    t.__max_time = elapsed
-                if elapsed > t.__budget:
-                    t.__overruns += 1
-                    late = [*late, t] if late else [t]
-                state.release()
+                        t.__overruns += 1
+                        late = [*late, (i, t)] if late else [(i, t)]
+                    t.__state.release()
+                times[i] = perf() - first
         finally:
             local.name = previous  # (None: "not looked up yet", see run_inline)
         return late
@@ -833,6 +851,7 @@ class Thread:
                 owed = self.__asleep and self.__st is not _SLEEPING
                 self.__asleep = False
                 self.__st = _STOPPED
+                self.__inline_ready = False
                 dropped = list(self.__pending)
                 self.__pending.clear()
                 if self.__idle_waiters:

@@ -721,20 +721,13 @@ class InlineExecutor(BlockedTimingExecutor):
             self.set_budget(timeout)
         times = [0.0] * _N_HOOKS
         oks = [True] * _N_HOOKS
-        hooks = self._hooks
-        run_all = Thread._run_inline_all
-        for i, hook in enumerate(_HOOKS):
-            threads = hooks[hook]
-            if not threads:
-                continue
-            first = _perf()
-            late = run_all(threads)  # the threads' budget is ``timeout`` (set_budget)
-            times[i] = _perf() - first
-            if late is not None:
+        late = Thread._run_inline_hooks(self._seq, times)  # budgets: ``timeout`` (set_budget)
+        if late is not None:
+            for n, (i, t) in enumerate(late):
                 oks[i] = False
-                for t in late:
-                    self._late(t, hook, timeout)
-                self.check_suspects()  # their loops are over: measured at once
+                self._late(t, _HOOKS[i], timeout)
+                if n + 1 == len(late) or late[n + 1][0] != i:
+                    self.check_suspects()  # the hook's late loops are over: measured at once
         return times, oks
 
 
