@@ -17,14 +17,21 @@
   (``time.process_time``) as % of one core over the same wall time. P6's baseline is the p99
   jitter of a plain Python thread sleeping to the same drift-free 10 ms schedule (1.5 s right
   before and 1.5 s right after the loop), i.e. what the OS timers and scheduler give.
+  P6cpu's baseline is the CPU of the same wake pattern in bare Python (:class:`_WakeFloor`:
+  20 threads on eventfds, chained, the loop thread padding in ``select()``), a quarter of the
+  run time right before and right after the loop: the ratio is what fawkes' bookkeeping adds
+  to the kernel wake-ups themselves.
 """
 
 from __future__ import annotations
 
+import functools
+import os
+import select
 import statistics
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import Any
 
 from bench.core_handoff import ConditionPingPong
@@ -177,11 +184,128 @@ def _sleep_schedule_jitter(seconds: float) -> list[float]:
     return out
 
 
+class _WakeFloor:
+    """The bare wake pattern of P6 in plain Python: P6cpu's in-run baseline.
+
+    10 hooks x 2 threads, each asleep on its own eventfd (a pipe elsewhere); a loop thread
+    wakes the first hook's two threads every 10 ms on a drift-free schedule and sleeps in
+    ``select()`` until the next period; the last thread of a hook to finish (a counter under
+    a lock) wakes the next hook's threads. The same wake-ups, system calls and GIL hand-offs
+    per iteration as the threaded executor, without fawkes' bookkeeping (no statistics, no
+    state machine, no budgets), so ``P6cpu / floor`` is what fawkes adds to the cost of the
+    kernel wake-ups themselves.
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._count = 0
+        self._stop = False
+        self.iterations = 0
+        self._fds: list[tuple[int, int]] = []
+        self._sig: list[list[Callable[[], object]]] = []
+        self._slp: list[list[Callable[[], object]]] = []
+        for _h in range(len(WakeupHook)):
+            sig: list[Callable[[], object]] = []
+            slp: list[Callable[[], object]] = []
+            for _i in range(PER_HOOK):
+                if hasattr(os, "eventfd"):
+                    fd = os.eventfd(0)
+                    self._fds.append((fd, fd))
+                    sig.append(functools.partial(os.eventfd_write, fd, 1))
+                    slp.append(functools.partial(os.eventfd_read, fd))
+                else:
+                    r, w = os.pipe()
+                    self._fds.append((r, w))
+                    sig.append(functools.partial(os.write, w, b"\0"))
+                    slp.append(functools.partial(os.read, r, 1))
+            self._sig.append(sig)
+            self._slp.append(slp)
+        self._threads = [
+            threading.Thread(target=self._worker, args=(h, i), daemon=True, name="bench-floor")
+            for h in range(len(WakeupHook))
+            for i in range(PER_HOOK)
+        ]
+        self._timer_r, self._timer_w = os.pipe()
+        for t in self._threads:
+            t.start()
+        self._loop = threading.Thread(target=self._run, daemon=True, name="bench-floor-loop")
+        self._loop.start()
+
+    def _wake(self, hook: int) -> None:
+        if hook == len(self._sig):
+            return
+        self._count = PER_HOOK
+        for sig in self._sig[hook]:
+            sig()
+
+    def _worker(self, hook: int, i: int) -> None:
+        sleep = self._slp[hook][i]
+        lock = self._lock
+        perf = time.perf_counter
+        while True:
+            sleep()
+            if self._stop:
+                return
+            start = perf()  # what a loop's statistics need at least: two clock reads
+            _elapsed = perf() - start
+            with lock:
+                self._count -= 1
+                last = self._count == 0
+            if last:
+                self._wake(hook + 1)
+
+    def _run(self) -> None:
+        period = PERIOD_US / 1e6
+        nxt = time.perf_counter()
+        rlist = [self._timer_r]
+        while not self._stop:
+            self._wake(0)
+            self.iterations += 1
+            nxt += period
+            delay = nxt - time.perf_counter()
+            if delay > 0:
+                select.select(rlist, [], [], delay)
+
+    def close(self) -> None:
+        """Stop and join every thread, close the descriptors."""
+        self._stop = True
+        os.write(self._timer_w, b"\0")
+        self._loop.join(5.0)
+        for sig in self._sig:
+            for s in sig:
+                s()
+        for t in self._threads:
+            t.join(5.0)
+        for r, w in self._fds:
+            os.close(r)
+            if w != r:
+                os.close(w)
+        os.close(self._timer_r)
+        os.close(self._timer_w)
+
+
+def _wake_floor_cpu(seconds: float) -> tuple[float, int]:
+    """Process CPU (seconds) and iterations of :class:`_WakeFloor` over ``seconds``."""
+    floor = _WakeFloor()
+    try:
+        time.sleep(0.2)  # settle
+        it0 = floor.iterations
+        cpu0 = time.process_time()
+        time.sleep(seconds)
+        cpu = time.process_time() - cpu0
+        its = floor.iterations - it0
+    finally:
+        floor.close()
+    return cpu, its
+
+
 def _p6_run(ctx: Context) -> Iterator[dict[str, Any]]:
     """Runs the 100 Hz loop once for P6 and P6cpu."""
     seconds = 1.0 if ctx.quick else 10.0
     floor_seconds = 0.25 if ctx.quick else 1.5
     floor = _sleep_schedule_jitter(floor_seconds)  # half of the baseline before the loop
+    wake_seconds = seconds / 4  # the wake floor: a quarter before the loop, one after it
+    wake_cpu, wake_its = _wake_floor_cpu(wake_seconds)
     app = _app("threaded", desired_us=PERIOD_US)
     try:
         app.start()
@@ -195,6 +319,9 @@ def _p6_run(ctx: Context) -> Iterator[dict[str, Any]]:
         app.stop()
     iterations = st.iterations - it0
     floor += _sleep_schedule_jitter(floor_seconds)  # and half after it
+    cpu2, its2 = _wake_floor_cpu(wake_seconds)
+    wake_cpu += cpu2
+    wake_its += its2
     yield {
         "seconds": seconds,
         "iterations": iterations,
@@ -205,6 +332,8 @@ def _p6_run(ctx: Context) -> Iterator[dict[str, Any]]:
         "cpu_percent": 100.0 * (cpu1 - cpu0) / (wall1 - wall0),
         "cpu_per_iteration_us": 1e6 * (cpu1 - cpu0) / max(1, iterations),
         "floor_p99_us": percentile(floor, 99),
+        "wake_floor_percent": 100.0 * wake_cpu / (2 * wake_seconds),
+        "wake_floor_per_iteration_us": 1e6 * wake_cpu / max(1, wake_its),
     }
 
 
@@ -229,10 +358,13 @@ def _p6cpu(ctx: Context) -> Measurement:
     r = ctx.fixture("mainloop_p6", lambda: _p6_run(ctx))
     return Measurement(
         value=r["cpu_percent"],
+        baseline=r["wake_floor_percent"],
+        baseline_name="the same wake pattern in bare Python: 20 threads on eventfds, chained",
         extra={
             "iterations": r["iterations"],
             "seconds": r["seconds"],
             "cpu_per_iteration_us": round(r["cpu_per_iteration_us"], 1),
+            "floor_per_iteration_us": round(r["wake_floor_per_iteration_us"], 1),
         },
     )
 
