@@ -571,10 +571,11 @@ class Thread:
             return False
         self.__st = _BUSY
         self.__pending.append([done] if done is not None else [])
+        wake = self.__wake  # (an attribute load specialises; a method-call form on it cannot)
         state.release()
         # Out of SLEEPING only through us, so we owe the thread exactly this one signal; last,
         # so that the woken thread does not find the state lock held by us.
-        self.__wake()
+        wake()
         return True
 
     @property
