@@ -756,10 +756,8 @@ class Thread:
         previous: str | None = getattr(local, "name", None)
         perf = _perf_counter
         late: list[tuple[int, Thread]] | None = None
-        i = -1
         try:
-            for threads in hooks:
-                i += 1
+            for i, threads in enumerate(hooks):
                 if not threads:
                     continue
                 first = perf()
