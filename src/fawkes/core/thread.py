@@ -57,6 +57,7 @@ __all__ = [
 
 _log = logging.getLogger("fawkes.thread")
 _perf_counter = time.perf_counter
+_select = select.select
 
 #: Descriptors from this number on cannot be given to ``select()`` (FD_SETSIZE).
 _SELECT_LIMIT = 1024
@@ -220,7 +221,7 @@ class WakeChannel:
 
     def __init__(self) -> None:
         self._lock: threading.Lock | None = None
-        self._rlist: list[int] = []  # [fd] for select() in wait()
+        self._rlist: list[int] = []  # [fd] for select() in wait(), if select() can take it
         self._poll: select.poll | None = None  # for a descriptor select() cannot take
         try:
             if sys.platform == "linux":
@@ -229,6 +230,8 @@ class WakeChannel:
                 self.sleep: Callable[[], object] = partial(os.eventfd_read, fd)
                 self._fd = fd
                 self._close: tuple[int, ...] = (fd,)
+                if fd < _SELECT_LIMIT:
+                    self._rlist = [fd]
                 return
             r, w = os.pipe()
         except OSError:
@@ -240,20 +243,22 @@ class WakeChannel:
         self.signal = partial(os.write, w, b"\0")
         self.sleep = partial(os.read, r, 1)
         self._fd, self._close = r, (r, w)
+        if r < _SELECT_LIMIT:
+            self._rlist = [r]
 
     def wait(self, timeout: float) -> bool:
         """Block until signalled or ``timeout`` seconds passed; True if signalled."""
-        if self._lock is not None:
-            return self._lock.acquire(timeout=max(0.0, timeout))
+        if timeout < 0.0:
+            timeout = 0.0
         # select(), not poll(): poll() rounds its timeout up to whole milliseconds, which
         # made a padded 100 Hz loop wake up to 1 ms late. poll() only for a descriptor
         # beyond select()'s FD_SETSIZE.
-        timeout = max(0.0, timeout)
-        if self._fd < _SELECT_LIMIT:
-            rlist = self._rlist or [self._fd]
-            self._rlist = rlist
-            if not select.select(rlist, (), (), timeout)[0]:
+        rlist = self._rlist
+        if rlist:
+            if not _select(rlist, (), (), timeout)[0]:
                 return False
+        elif self._lock is not None:
+            return self._lock.acquire(timeout=timeout)
         else:
             poll = self._poll
             if poll is None:
@@ -327,6 +332,9 @@ class Thread:
         self.__pending: deque[list[DoneCallback]] = deque()
         self.__py_thread: threading.Thread | None = None  # set by start(): started() is True
         self.__inline_once_done = False  # run_inline() ran once() (not a life-cycle state)
+        # run_inline() ran once() and no stop was requested since (set and cleared under
+        # __state): the inline executor's one check per thread (_run_inline_hooks)
+        self.__inline_ready = False
         self.__failure: str | None = None
         self.__failure_log = _FailureLog()
         # Statistics.
@@ -563,10 +571,11 @@ class Thread:
             return False
         self.__st = _BUSY
         self.__pending.append([done] if done is not None else [])
+        wake = self.__wake  # (an attribute load specialises; a method-call form on it cannot)
         state.release()
         # Out of SLEEPING only through us, so we owe the thread exactly this one signal; last,
         # so that the woken thread does not find the state lock held by us.
-        self.__wake()
+        wake()
         return True
 
     @property
@@ -625,6 +634,7 @@ class Thread:
 
     def __request_stop(self) -> None:
         """Move to STOPPING/STOPPED (caller holds __state); release a sleeping thread."""
+        self.__inline_ready = False
         st = self.__st
         if st is _BUSY:
             self.__st = _STOPPING
@@ -687,6 +697,9 @@ class Thread:
                 self.__run_once()
                 if self.__failure is not None:
                     return
+                with self.__state:
+                    st = self.__st
+                    self.__inline_ready = st is not _STOPPING and st is not _STOPPED
             # __run_loop() written out: this runs for every thread in every inline iteration
             failed = False
             start = _perf_counter()
@@ -723,61 +736,70 @@ class Thread:
             local.name = previous
 
     @staticmethod
-    def _run_inline_all(threads: tuple[Thread, ...]) -> list[Thread] | None:
-        """:meth:`run_inline` for each of ``threads`` in order: the inline executor's hook.
+    def _run_inline_hooks(
+        hooks: tuple[tuple[Thread, ...], ...], times: list[float]
+    ) -> list[tuple[int, Thread]] | None:
+        """:meth:`run_inline` for the threads of each hook in order: an inline iteration.
 
-        The same steps as :meth:`run_inline` per thread (a thread's first call runs through
-        it, for ``once()``), without its call and with the context name restored once at the
-        end. Returns the threads whose ``loop()`` took longer than their loop budget
-        (:meth:`set_loop_budget`), or None.
+        ``hooks`` holds the threads of each hook; the duration of hook ``i`` is stored in
+        ``times[i]`` (an empty hook is left alone). Each thread takes the steps of
+        :meth:`run_inline`, written out in one loop (it runs for every thread in every
+        iteration); a thread's first call (``once()``), and one asked to stop, goes through
+        :meth:`run_inline` itself. The context name is
+        restored once at the end.
+
+        Returns:
+            ``(hook index, thread)`` for each thread whose ``loop()`` took longer than its
+            loop budget (:meth:`set_loop_budget`), in order; None if there was none.
         """
         local = _context_local
         previous: str | None = getattr(local, "name", None)
         perf = _perf_counter
-        late: list[Thread] | None = None
+        late: list[tuple[int, Thread]] | None = None
         try:
-            for t in threads:
-                st = t.__st
-                if st is _STOPPING or st is _STOPPED:
+            for i, threads in enumerate(hooks):
+                if not threads:
                     continue
-                if not t.__inline_once_done:
-                    loops = t.__loops
-                    t.run_inline()
-                    if t.__loops > loops and t.__last_time > t.__budget:
-                        late = [*late, t] if late else [t]
-                    continue
-                local.name = t.name
-                failed = False
-                start = perf()
-                try:
-                    t.loop()
-                except Exception as e:  # noqa: BLE001 - thread loop boundary: logged (rate-limited) and counted
-                    failed = True
-                    t.__failure_log.failed(t.name, "loop()", e)
-                except (SystemExit, KeyboardInterrupt) as e:
-                    if t.__interrupts_caller(e):
-                        raise
-                    elapsed = perf() - start
-                    with t.__state:
-                        t.__record(elapsed, True)
-                    t.__fail("loop()", e)
+                first = perf()
+                for t in threads:
+                    if not t.__inline_ready:
+                        loops = t.__loops
+                        t.run_inline()
+                        if t.__loops > loops and t.__last_time > t.__budget:
+                            late = [*late, (i, t)] if late else [(i, t)]
+                        continue
+                    local.name = t.name
+                    start = perf()
+                    try:
+                        t.loop()
+                    except Exception as e:  # noqa: BLE001 - thread loop boundary: logged (rate-limited) and counted
+                        t.__failure_log.failed(t.name, "loop()", e)
+                        elapsed = perf() - start
+                        t.__state.acquire()
+                        t.__exceptions += 1
+                    except (SystemExit, KeyboardInterrupt) as e:
+                        if t.__interrupts_caller(e):
+                            raise
+                        elapsed = perf() - start
+                        with t.__state:
+                            t.__record(elapsed, True)
+                        t.__fail("loop()", e)
+                        if elapsed > t.__budget:
+                            late = [*late, (i, t)] if late else [(i, t)]
+                        continue
+                    else:
+                        elapsed = perf() - start
+                        t.__state.acquire()
+                    t.__loops += 1
+                    t.__last_time = elapsed
+                    t.__total_time += elapsed
+                    if elapsed > t.__max_time:
+                        t.__max_time = elapsed
                     if elapsed > t.__budget:
-                        late = [*late, t] if late else [t]
-                    continue
-                elapsed = perf() - start
-                state = t.__state
-                state.acquire()
-                t.__loops += 1
-                if failed:
-                    t.__exceptions += 1
-                t.__last_time = elapsed
-                t.__total_time += elapsed
-                if elapsed > t.__max_time:
-                    t.__max_time = elapsed
-                if elapsed > t.__budget:
-                    t.__overruns += 1
-                    late = [*late, t] if late else [t]
-                state.release()
+                        t.__overruns += 1
+                        late = [*late, (i, t)] if late else [(i, t)]
+                    t.__state.release()
+                times[i] = perf() - first
         finally:
             local.name = previous  # (None: "not looked up yet", see run_inline)
         return late
@@ -828,6 +850,7 @@ class Thread:
                 owed = self.__asleep and self.__st is not _SLEEPING
                 self.__asleep = False
                 self.__st = _STOPPED
+                self.__inline_ready = False
                 dropped = list(self.__pending)
                 self.__pending.clear()
                 if self.__idle_waiters:
@@ -863,61 +886,60 @@ class Thread:
     def __run_wait_for_wakeup(self) -> None:
         """The WAIT_FOR_WAKEUP thread: one loop per pending wake-up, asleep in between.
 
-        The hot path of the threaded main loop: one state-lock round trip before and one after
-        each loop, and the thread goes to sleep right after the done callbacks. It sleeps
-        exactly once per SLEEPING it entered (also if it was taken out of it before it got
-        there), so every signal is consumed by the sleep it was meant for.
+        The hot path of the threaded main loop (it runs for every thread in every iteration,
+        and on a cold cache each Python line of it costs): one state-lock round trip after
+        each loop that records it and, when nothing is pending, enters SLEEPING; then the
+        done callbacks (which may wake the next hook), the sleep, and one more round trip
+        that takes the next wake-up. The first wake-up runs ``once()`` before its loop. The
+        thread sleeps exactly once per SLEEPING it entered (also if it was taken out of it
+        before it got there), so every signal is consumed by the sleep it was meant for.
         """
         state = self.__state
         sleep = self.__sleep
         pending = self.__pending
-        first = True
+        perf = _perf_counter
         if self.__asleep:  # start() made us SLEEPING
             sleep()
             self.__asleep = False
         state.acquire()
-        while True:
-            st = self.__st
-            if st is not _BUSY or not pending:
-                state.release()
-                return  # STOPPING/STOPPED: pending wake-ups are answered as the thread ends
-            callbacks = pending.popleft()
+        if self.__st is not _BUSY or not pending:
             state.release()
-            if first:
-                first = False
-                self.__run_once()
-                if self.__failure is not None:
-                    self.__call_done([callbacks])
-                    return
-            failed = False
-            fatal: BaseException | None = None
-            start = _perf_counter()
+            return  # STOPPING/STOPPED: pending wake-ups are answered as the thread ends
+        callbacks = pending.popleft()
+        state.release()
+        self.__run_once()
+        if self.__failure is not None:
+            self.__call_done([callbacks])
+            return
+        while True:
+            start = perf()
             try:
                 self.loop()
             except Exception as e:  # noqa: BLE001 - thread loop boundary: logged (rate-limited) and counted
-                failed = True
                 self.__failure_log.failed(self.name, "loop()", e)
+                elapsed = perf() - start
+                state.acquire()
+                self.__exceptions += 1
             except (SystemExit, KeyboardInterrupt) as e:
-                failed = True
-                fatal = e
-            elapsed = _perf_counter() - start
-            if fatal is not None:
-                self.__fail("loop()", fatal)
-            asleep = False
-            state.acquire()
+                elapsed = perf() - start
+                self.__fail("loop()", e)  # STOPPING now: the thread ends after this loop
+                state.acquire()
+                self.__exceptions += 1
+            else:
+                elapsed = perf() - start
+                state.acquire()
             # __record() written out: this runs for every thread in every iteration
             self.__loops += 1
-            if failed:
-                self.__exceptions += 1
             self.__last_time = elapsed
             self.__total_time += elapsed
             if elapsed > self.__max_time:
                 self.__max_time = elapsed
             if elapsed > self.__budget:
                 self.__overruns += 1
-            if self.__st is _BUSY and not pending:
+            asleep = self.__st is _BUSY and not pending
+            if asleep:
                 self.__st = _SLEEPING  # a waker signals once it takes us out of it
-                self.__asleep = asleep = True
+                self.__asleep = True
             if self.__idle_waiters:
                 self.__idle.notify_all()
             state.release()
@@ -930,6 +952,11 @@ class Thread:
                 sleep()
                 self.__asleep = False
             state.acquire()
+            if self.__st is not _BUSY or not pending:
+                state.release()
+                return  # STOPPING/STOPPED: pending wake-ups are answered as the thread ends
+            callbacks = pending.popleft()
+            state.release()
 
     def __record(self, elapsed: float, failed: bool) -> None:
         """Count one finished ``loop()`` of ``elapsed`` seconds (caller holds __state)."""
