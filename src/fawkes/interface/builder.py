@@ -12,7 +12,7 @@ from enum import IntEnum
 from typing import TYPE_CHECKING
 
 from fawkes.errors import InterfaceDefinitionError
-from fawkes.interface.codec import FieldCodec, make_codec
+from fawkes.interface.codec import FieldCodec, field_view_type, make_codec
 from fawkes.interface.declarative import parse_interface_class
 from fawkes.interface.definition import (
     EnumDef,
@@ -58,6 +58,7 @@ def _codecs(
     fields: tuple[FieldDef, ...],
     enums: tuple[EnumDef, ...],
     enum_classes: dict[str, type[IntEnum]],
+    view: bool = False,
 ) -> tuple[dict[str, FieldCodec], tuple[FieldInfo, ...], int]:
     layout, size = compute_layout(fields, enums)
     codecs: dict[str, FieldCodec] = {}
@@ -72,6 +73,7 @@ def _codecs(
             f.is_array,
             enum_classes.get(f.type),
             owner.__name__,
+            view,
         )
         setattr(owner, f.name, codec)
         codecs[f.name] = codec
@@ -116,7 +118,7 @@ def finish_interface_class(cls: type[Interface]) -> None:
     for c in defn.constants:
         setattr(cls, c.name, check_constant_value(defn.source, c.name, c.type, c.value, c.line))
 
-    codecs, infos, size = _codecs(cls, defn.fields, defn.enums, enum_classes)
+    codecs, infos, size = _codecs(cls, defn.fields, defn.enums, enum_classes, view=True)
 
     messages: dict[str, type[Message]] = {}
     for md in defn.messages:
@@ -157,5 +159,6 @@ def finish_interface_class(cls: type[Interface]) -> None:
     cls._codecs = codecs
     cls._field_infos = infos
     cls._size = size
+    cls._view = field_view_type(cls.__name__, size, list(codecs.values()))
     cls._messages = messages
     cls._enums = enum_classes

@@ -14,23 +14,30 @@ the field, and a rejected assignment leaves the field unchanged.
 
 from __future__ import annotations
 
+import ctypes
 import math
 import operator
 import struct
+from collections.abc import Sequence
 from enum import IntEnum
+from operator import attrgetter
 from typing import Any
 
 from fawkes.interface.field_types import ENUM_TYPE, FieldType
 
-__all__ = ["FieldCodec", "make_codec", "scalar_fast_path"]
+__all__ = ["FieldCodec", "field_view_type", "make_codec", "scalar_fast_path"]
 
 _F32_MAX = 3.4028234663852886e38
 #: Finite values below this magnitude round to a finite float32 (at most FLT_MAX), as in C.
 _F32_ROUND_MAX = 3.4028235677973366e38
 
 
-class FieldCodec:
+class FieldCodec(property):
     """A data descriptor that reads and writes one field of a C-layout block.
+
+    A ``property`` subclass so that the scalar number fields of interfaces
+    (:class:`_ViewCodec`) can be plain C-level properties; every other codec defines its own
+    ``__get__``/``__set__`` in Python.
 
     The owning object must have a ``_data`` ``bytearray`` and a ``_set_called`` flag (set to
     True by every successful assignment; the interface uses it for ``refreshed()`` and time
@@ -296,7 +303,8 @@ class _ScalarNumberCodec(FieldCodec):
     """Fast path for scalar numbers: one type and range check, one pack.
 
     A value of exactly the field's Python type (``int``, or ``float`` for float/double) that
-    is in range is packed directly; anything else takes the general, checking path.
+    is in range is packed directly; anything else takes the general, checking path. Messages
+    use this one; interfaces the :class:`_ViewCodec` below.
     """
 
     __slots__ = ("_get", "_pytype")
@@ -327,6 +335,100 @@ class _ScalarNumberCodec(FieldCodec):
             super().encode_into(data, value)
 
 
+#: The ``ctypes`` type of each ``struct`` code of a scalar number field (standard sizes).
+_CTYPES: dict[str, Any] = {
+    "b": ctypes.c_int8,
+    "B": ctypes.c_uint8,
+    "h": ctypes.c_int16,
+    "H": ctypes.c_uint16,
+    "i": ctypes.c_int32,
+    "I": ctypes.c_uint32,
+    "q": ctypes.c_int64,
+    "Q": ctypes.c_uint64,
+    "f": ctypes.c_float,
+    "d": ctypes.c_double,
+}
+
+
+def _view_name(offset: int) -> str:
+    """The name of the field at ``offset`` in a class's view structure (unique per offset)."""
+    return f"f{offset}"
+
+
+class _ViewCodec(_ScalarNumberCodec):
+    """A scalar number field of an interface: a property whose getter is all C.
+
+    Every interface instance has a ``ctypes`` structure over its private copy (``_cv``, see
+    :func:`field_view_type`); the getter is ``operator.attrgetter("_cv.f<offset>")``, so
+    ``iface.x`` runs no Python frame: the property calls the attrgetter, which reads the
+    structure's field, which converts the bytes. The setter is one small generated Python
+    function: the same exact-type and range test as :class:`_ScalarNumberCodec` (anything
+    else takes the general, checking path, so the value rules are unchanged), then one store
+    into the structure and the ``_set_called`` mark. The ``ctypes`` types have the fields'
+    sizes and host byte order, as the ``struct`` formats do.
+    """
+
+    __slots__ = ("__dict__",)  # property.__init__ of a subclass sets __doc__ on the instance
+
+    # The C slots of property, not the Python methods inherited from FieldCodec.
+    __get__ = property.__get__  # type: ignore[assignment]
+    __set__ = property.__set__  # type: ignore[assignment]
+
+    def __init__(self, *args: Any) -> None:
+        super().__init__(*args)
+        view = _view_name(self.offset)
+        env: dict[str, Any] = {
+            "_t": self._pytype,
+            "_lo": self._lo,
+            "_hi": self._hi,
+            "_slow": _ScalarNumberCodec.__set__,
+            "_codec": self,
+            "_type": type,
+        }
+        # The source is built from the offset only (an int): no name from a definition.
+        src = (
+            "def fset(obj, value, _type=_type, _t=_t, _lo=_lo, _hi=_hi):\n"
+            "    if _type(value) is _t and _lo <= value <= _hi:\n"
+            f"        obj._cv.{view} = value\n"
+            "        obj._set_called = True\n"
+            "    else:\n"
+            "        _slow(_codec, obj, value)\n"
+        )
+        ns: dict[str, Any] = {}
+        exec(src, env, ns)
+        fset = ns["fset"]
+        fset.__qualname__ = f"{self.owner_name}.{self.name}.fset"
+        property.__init__(self, attrgetter(f"_cv.{view}"), fset, None, None)
+
+
+def field_view_type(name: str, size: int, codecs: Sequence[FieldCodec]) -> type[ctypes.Structure]:
+    """The ``ctypes`` structure of a ``size``-byte block with the view fields of ``codecs``.
+
+    Packed, with padding arrays between the fields, so each field sits at its codec's offset
+    (checked). Built once per interface class; each instance lays one over its private copy.
+    """
+    fields: list[tuple[str, Any]] = []
+    at = 0
+    for c in sorted((c for c in codecs if type(c) is _ViewCodec), key=lambda c: c.offset):
+        if c.offset > at:
+            fields.append((f"_pad{at}", ctypes.c_char * (c.offset - at)))
+        fields.append((_view_name(c.offset), _CTYPES[c.ftype.code]))
+        at = c.offset + c.size
+    if size > at:
+        fields.append((f"_pad{at}", ctypes.c_char * (size - at)))
+    # type() hands the class to ctypes' own metaclass (that of Structure).
+    view: type[ctypes.Structure] = type(
+        f"{name}View", (ctypes.Structure,), {"_pack_": 1, "_fields_": fields}
+    )
+    if ctypes.sizeof(view) != size or any(
+        getattr(view, _view_name(c.offset)).offset != c.offset
+        for c in codecs
+        if type(c) is _ViewCodec
+    ):
+        raise AssertionError(f"the field view of {name} does not match its layout")
+    return view
+
+
 def scalar_fast_path(codec: FieldCodec) -> tuple[type, float, float, Any, int] | None:
     """``(python_type, lo, hi, pack_into, offset)`` of a scalar number field, else None.
 
@@ -334,7 +436,7 @@ def scalar_fast_path(codec: FieldCodec) -> tuple[type, float, float, Any, int] |
     ``pack_into(data, offset, v)`` without further checks (what ``__set__`` does first);
     generated message constructors inline this test.
     """
-    if type(codec) is not _ScalarNumberCodec:
+    if not isinstance(codec, _ScalarNumberCodec):
         return None
     return codec._pytype, codec._lo, codec._hi, codec._pack, codec.offset
 
@@ -348,11 +450,16 @@ def make_codec(
     is_array: bool,
     enum: type[IntEnum] | None,
     owner_name: str,
+    view: bool = False,
 ) -> FieldCodec:
-    """Build the codec of one field (enum fields get the ``int32`` layout)."""
+    """Build the codec of one field (enum fields get the ``int32`` layout).
+
+    With ``view`` (an interface's field), a scalar number field gets the codec that reads
+    through the instance's ``ctypes`` view (:func:`field_view_type`).
+    """
     ft = ftype or ENUM_TYPE
     cls: type[FieldCodec] = FieldCodec
     if not is_array and enum is None:
         if ft.kind in ("int", "byte", "float"):
-            cls = _ScalarNumberCodec
+            cls = _ViewCodec if view else _ScalarNumberCodec
     return cls(name, type_name, ft, offset, length, is_array, enum, owner_name)

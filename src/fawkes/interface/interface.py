@@ -10,6 +10,7 @@ block, :meth:`Interface.read` copies the shared block in; both are one lock and 
 
 from __future__ import annotations
 
+import ctypes
 import time as _time
 import uuid
 from collections.abc import Iterator
@@ -55,6 +56,8 @@ _GIVEN = CopyState.GIVEN
 _BUFFER = CopyState.BUFFER
 _CURRENT = CopyState.CURRENT
 _NEW = CopyState.NEW
+# ctypes' from_buffer called through the metaclass: a field may be named "from_buffer".
+_view_of = type(ctypes.Structure).from_buffer
 
 
 class Interface(FieldAccess, metaclass=DefinitionMeta):
@@ -83,6 +86,9 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
     _enums: ClassVar[dict[str, type[IntEnum]]] = {}
     _size: ClassVar[int] = HEADER_SIZE
     _hash: ClassVar[bytes] = b""
+    #: The ctypes structure over a private copy that the scalar number fields read and
+    #: write through (``fawkes.interface.codec.field_view_type``).
+    _view: ClassVar[type[ctypes.Structure]]
 
     _data: bytearray
     _set_called: bool
@@ -93,6 +99,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         "_binding",
         "_buffers",
         "_copy",
+        "_cv",
         "_data",
         "_id",
         "_last",
@@ -118,9 +125,12 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         finish_interface_class(cls)
 
     def __init__(self) -> None:
-        if not type(self)._hash:
-            raise TypeError(f"{type(self).__name__} is not a complete interface type")
-        self._data = bytearray(type(self)._size)
+        cls = type(self)
+        if not cls._hash:
+            raise TypeError(f"{cls.__name__} is not a complete interface type")
+        self._data = data = bytearray(cls._size)
+        # The field view over the private copy: `_data` is never replaced (nor resized).
+        self._cv = _view_of(cls._view, data)
         self._id = ""
         self._uid = ""
         self._serial = uuid.uuid4()
