@@ -404,11 +404,15 @@ class _ViewCodec(_ScalarNumberCodec):
 def field_view_type(name: str, size: int, codecs: Sequence[FieldCodec]) -> type[ctypes.Structure]:
     """The ``ctypes`` structure of a ``size``-byte block with the view fields of ``codecs``.
 
+    Its ``ts_sec`` and ``ts_usec`` are the two int64 of the time header (bytes 0..15); the
+    fields are named ``f<offset>``.
+
     Packed, with padding arrays between the fields, so each field sits at its codec's offset
     (checked). Built once per interface class; each instance lays one over its private copy.
     """
-    fields: list[tuple[str, Any]] = []
-    at = 0
+    # The time header (two int64: seconds, microseconds): write() stamps through the view.
+    fields: list[tuple[str, Any]] = [("ts_sec", ctypes.c_int64), ("ts_usec", ctypes.c_int64)]
+    at = 16
     for c in sorted((c for c in codecs if type(c) is _ViewCodec), key=lambda c: c.offset):
         if c.offset > at:
             fields.append((f"_pad{at}", ctypes.c_char * (c.offset - at)))

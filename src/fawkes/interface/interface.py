@@ -56,6 +56,21 @@ _GIVEN = CopyState.GIVEN
 _BUFFER = CopyState.BUFFER
 _CURRENT = CopyState.CURRENT
 _NEW = CopyState.NEW
+# The second of the last system-clock stamp as (its start in ns since the epoch, seconds):
+# a stamp within that second costs one subtraction and one small division instead of three
+# divisions of the 64-bit time (write(), SPEC §23 P1). Rebound as one tuple (thread-safe).
+_second: tuple[int, int] = (0, 0)
+
+
+def _next_second(ns: int) -> tuple[int, int]:
+    """``(sec, usec)`` of ``ns``; makes its second the cached one."""
+    global _second
+    sec = ns // 1_000_000_000
+    base = sec * 1_000_000_000
+    _second = (base, sec)
+    return sec, (ns - base) // 1000
+
+
 # ctypes' from_buffer called through the metaclass: a field may be named "from_buffer".
 _view_of = type(ctypes.Structure).from_buffer
 
@@ -328,8 +343,15 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
                 if self._set_called and self._auto_ts:
                     source = m.clock.source
                     if source is None:  # sec_usec() inlined: this is the hot path of write()
-                        us = _time_ns() // 1000
-                        _pack_ts(data, 0, us // 1_000_000, us % 1_000_000)
+                        ns = _time_ns()
+                        base, sec = _second
+                        ns -= base
+                        cv = self._cv
+                        if 0 <= ns < 1_000_000_000:
+                            cv.ts_sec = sec
+                            cv.ts_usec = ns // 1000
+                        else:
+                            cv.ts_sec, cv.ts_usec = _next_second(ns + base)
                     else:
                         t = source.get_time()
                         _pack_ts(data, 0, t.sec, t.usec)
