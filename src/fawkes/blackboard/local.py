@@ -10,6 +10,7 @@ interfaces itself.
 from __future__ import annotations
 
 import builtins
+import gc
 import re
 import threading
 from fnmatch import translate
@@ -45,11 +46,7 @@ __all__ = ["LocalBlackBoard"]
 
 _TS = TIMESTAMP
 _unpack_ts = _TS.unpack_from
-_new = object.__new__
 _tuple_new = tuple.__new__
-# A Time built without its __init__ (two object.__setattr__ calls): the slot descriptors.
-_set_sec: Callable[[Time, int], None] = vars(Time)["_sec"].__set__
-_set_usec: Callable[[Time, int], None] = vars(Time)["_usec"].__set__
 _GLOB_CHARS = re.compile(r"[*?\[]")
 _by_uid = attrgetter("uid")
 _OPEN = Lifecycle.OPEN
@@ -74,6 +71,34 @@ def _matcher(pattern: str) -> Callable[[str], bool] | None:
 
 
 _TS_SLOT = InterfaceInfo._fields.index("timestamp")
+
+#: Listings of fewer records than this build with the cyclic GC as it is.
+_GC_BATCH = 2000
+
+
+def _without_gc_passes(
+    build: Callable[[builtins.list[SharedInterface]], builtins.list[InterfaceInfo]],
+    recs: builtins.list[SharedInterface],
+) -> builtins.list[InterfaceInfo]:
+    """``build(recs)`` with the cyclic GC paused while it runs (for a large listing).
+
+    A listing allocates two tracked objects per changed interface (a Time and an
+    InterfaceInfo) that all survive. With the GC running, that triggers one young
+    collection per 700 of them, and each of those counts toward the older generations, so a
+    listing of 10 000 interfaces caused ~40 young, ~4 middle and often one full collection
+    of the whole heap (measured: most of the listing's time at 100 000 interfaces). Paused,
+    the next allocation after the listing runs one young collection of them all. None of
+    these objects can be in a reference cycle, so nothing is collected later than it would
+    have been. The GC is left alone when it is off already (the caller's choice); a thread
+    that turns it off while a listing runs finds it on again afterwards.
+    """
+    if len(recs) < _GC_BATCH or not gc.isenabled():
+        return build(recs)
+    gc.disable()
+    try:
+        return build(recs)
+    finally:
+        gc.enable()
 
 
 def _fields_of(rec: SharedInterface) -> builtins.list[object]:
@@ -274,15 +299,13 @@ class LocalBlackBoard(BlackBoardCore):
         Each record caches its last InterfaceInfo with the timestamp it was built for, and
         the instance-dependent fields as a list of all eleven fields whose last slot takes
         the new timestamp (reset on open/close). An unchanged record costs one unpack of
-        the timestamp and a compare; a written one a Time (built without its ``__init__``)
-        and one ``tuple.__new__`` from that list — no intermediate tuple.
+        the timestamp and a compare; a written one a Time and an InterfaceInfo, one
+        ``tuple.__new__`` each (the Time from the unpacked pair, the InterfaceInfo from that
+        list — no intermediate tuple).
         """
         out: list[InterfaceInfo] = []
         append = out.append
         unpack = _unpack_ts
-        new = _new
-        set_sec = _set_sec
-        set_usec = _set_usec
         tuple_new = _tuple_new
         for rec in recs:
             ts = unpack(rec.data)  # (sec, usec), also what the new Time is made of
@@ -295,10 +318,7 @@ class LocalBlackBoard(BlackBoardCore):
             if fields is None:
                 fields = _fields_of(rec)
                 rec.info_static = fields
-            t = new(Time)
-            set_sec(t, ts[0])
-            set_usec(t, ts[1])
-            fields[_TS_SLOT] = t
+            fields[_TS_SLOT] = tuple_new(Time, ts)  # a Time is a (sec, usec) tuple
             rec.info = info = tuple_new(InterfaceInfo, fields)
             rec.info_ts = ts
             append(info)
@@ -307,7 +327,7 @@ class LocalBlackBoard(BlackBoardCore):
     def list_all(self) -> list[InterfaceInfo]:
         """Every interface as an :class:`InterfaceInfo`, sorted by uid."""
         with self._lock:
-            return self._infos(self._sorted())
+            return _without_gc_passes(self._infos, self._sorted())
 
     def _sorted(self) -> list[SharedInterface]:
         """Every record sorted by uid (lock held), brought up to date since the last call."""
@@ -343,7 +363,7 @@ class LocalBlackBoard(BlackBoardCore):
     def list(self, type_pattern: str = "*", id_pattern: str = "*") -> list[InterfaceInfo]:
         """Interfaces whose type and id match the glob patterns, sorted by uid."""
         with self._lock:
-            return self._infos(self._matching(type_pattern, id_pattern))
+            return _without_gc_passes(self._infos, self._matching(type_pattern, id_pattern))
 
     def statistics(self) -> BlackBoardStatistics:
         """Counts of interfaces, instances, listeners and observers."""
