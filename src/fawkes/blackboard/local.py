@@ -252,7 +252,10 @@ class LocalBlackBoard(BlackBoardCore):
         if rec is None or iface._m is not rec:
             raise InterfaceInvalidError(f"{uid} is not an instance of this blackboard", uid=uid)
         serial = iface._serial
-        rec.drop_instance(iface)
+        # Listener entries on this instance go with it; a record without any (the common
+        # case) has nothing to filter or recompute (P10open).
+        if rec._data_listeners or rec.msg_listeners or rec.reader_listeners or rec.writer_listeners:
+            rec.drop_instance(iface)
         if iface._writer:
             with rec.lock:
                 rec.writer = None
