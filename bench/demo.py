@@ -10,6 +10,13 @@
 
 Each launch uses a fresh config database with the network hub off and the web view on a free
 loopback port, so it never collides with a running robot.
+
+The launches (and the baseline) run with a warm bytecode cache, as every start of an installed
+fawkes-py after the first does (an install byte-compiles the package; a normal run writes the
+cache of what it imports): a temporary ``PYTHONPYCACHEPREFIX`` is filled by one launch that is
+not measured (its time is the ``cold`` extra). Without it, an editable checkout on a machine
+with ``PYTHONDONTWRITEBYTECODE=1`` (the development VM) compiles every imported module of the
+three processes again at each launch, about 0.3 s of the figure.
 """
 
 from __future__ import annotations
@@ -39,7 +46,7 @@ def _free_port() -> int:
         return port
 
 
-def _prepare(tmp: Path) -> dict[str, str]:
+def _prepare(tmp: Path, pycache: Path) -> dict[str, str]:
     db = tmp / "config.db"
     from fawkes.config import Configuration
 
@@ -49,8 +56,14 @@ def _prepare(tmp: Path) -> dict[str, str]:
     env = dict(os.environ)
     env["XDG_RUNTIME_DIR"] = str(tmp / "run")
     env["XDG_STATE_HOME"] = str(tmp / "state")
+    env.update(_bytecode_env(pycache))
     (tmp / "run").mkdir(mode=0o700)
     return env
+
+
+def _bytecode_env(pycache: Path) -> dict[str, str]:
+    """Environment of a launch that reads and writes its bytecode cache under ``pycache``."""
+    return {"PYTHONPYCACHEPREFIX": str(pycache), "PYTHONDONTWRITEBYTECODE": ""}
 
 
 def _rss_mb(pid: int) -> float:
@@ -60,10 +73,10 @@ def _rss_mb(pid: int) -> float:
     raise RuntimeError("P11mem: no VmRSS in /proc status")
 
 
-def _launch_once() -> tuple[float, float]:
+def _launch_once(pycache: Path) -> tuple[float, float]:
     with tempfile.TemporaryDirectory(prefix="fawkes-bench-") as d:
         tmp = Path(d)
-        env = _prepare(tmp)
+        env = _prepare(tmp, pycache)
         cmd = [
             sys.executable, "-m", "fawkes.cli.main", "run", "-p", "demo",
             "--config-db", str(tmp / "config.db"), "--name", "benchdemo",
@@ -96,34 +109,46 @@ def _launch_once() -> tuple[float, float]:
                 proc.wait(5)
 
 
-def _import_floor() -> float:
+def _import_floor(pycache: Path) -> float:
+    env = {**os.environ, **_bytecode_env(pycache)}
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-c", "import fawkes.app"], check=True)
+    subprocess.run([sys.executable, "-c", "import fawkes.app"], check=True, env=env)
     return time.perf_counter() - start
 
 
-def _launches(ctx: Context) -> list[tuple[float, float]]:
-    def factory() -> Iterator[list[tuple[float, float]]]:
-        yield [_launch_once() for _ in range(ctx.scale(3, 1))]
+class _Launches:
+    """The measured launches, the unmeasured first one (``cold``) and their bytecode cache."""
+
+    def __init__(self, pycache: Path, cold: float, runs: list[tuple[float, float]]) -> None:
+        self.pycache = pycache
+        self.cold = cold
+        self.runs = runs
+
+
+def _launches(ctx: Context) -> _Launches:
+    def factory() -> Iterator[_Launches]:
+        with tempfile.TemporaryDirectory(prefix="fawkes-bench-pycache-") as d:
+            pycache = Path(d)
+            cold, _ = _launch_once(pycache)  # fills the cache
+            yield _Launches(pycache, cold, [_launch_once(pycache) for _ in range(ctx.scale(3, 1))])
 
     return ctx.fixture("demo_launches", factory)
 
 
 def _p11(ctx: Context) -> Measurement:
-    runs = _launches(ctx)
-    floor = statistics.median(_import_floor() for _ in range(ctx.scale(3, 1)))
-    times = [t for t, _ in runs]
+    launches = _launches(ctx)
+    floor = statistics.median(_import_floor(launches.pycache) for _ in range(ctx.scale(3, 1)))
+    times = [t for t, _ in launches.runs]
     return Measurement(
         value=statistics.median(times),
         baseline=floor,
         baseline_name='spawn of python -c "import fawkes.app"',
-        extra={"best": min(times), "launches": len(times)},
+        extra={"best": min(times), "launches": len(times), "cold": launches.cold},
     )
 
 
 def _p11mem(ctx: Context) -> Measurement:
-    runs = _launches(ctx)
-    mem = [m for _, m in runs]
+    mem = [m for _, m in _launches(ctx).runs]
     return Measurement(value=statistics.median(mem), extra={"max": max(mem)})
 
 
