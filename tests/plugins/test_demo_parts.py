@@ -17,6 +17,7 @@ from fawkes.clock import TimeSource
 from fawkes.config import Configuration
 from fawkes.plugins._demo import (
     MAP_CONFIG_KEY,
+    Grid,
     astar,
     bundled_maps,
     label_components,
@@ -31,6 +32,7 @@ from fawkes.plugins._demo import (
     resolve_map_path,
     yaw_to_quaternion,
 )
+from fawkes.plugins._demo.geometry import grid_in_polygons
 from fawkes.plugins._demo.settings import cfg_pose, parse_pose
 from fawkes.plugins.agent import parse_waypoints
 from fawkes.plugins.localization import ScanMatcher
@@ -142,6 +144,42 @@ def test_points_in_concave_polygon_and_distances() -> None:
     segs = np.array([[0.0, 0.0, 2.0, 0.0]])
     d = points_segments_distance(np.array([[1.0, 1.0], [3.0, 0.0], [-1.0, -1.0]]), segs)
     assert d == pytest.approx([1.0, 1.0, math.sqrt(2)])
+
+
+def test_grid_in_polygons_equals_points_in_polygons() -> None:
+    # the row-wise crossing count (a map's distance grid) must give exactly the per-point
+    # answer: random polygons (concave, self-crossing, with horizontal edges and vertices on
+    # the grid's rows and columns), grids reaching past them, no polygon, one outside
+    rng = np.random.default_rng(11)
+    for trial in range(40):
+        res = float(rng.choice([0.05, 0.1, 0.25, 0.5]))
+        xs = -1.0 + (np.arange(int(rng.integers(1, 90))) + 0.5) * res
+        ys = -2.0 + (np.arange(int(rng.integers(1, 70))) + 0.5) * res
+        polygons = []
+        for _ in range(int(rng.integers(0, 6))):
+            k = int(rng.integers(3, 12))
+            poly = rng.uniform(-2.0, 6.0, size=(k, 2))
+            if trial % 2:  # vertices on cell centres, horizontal and vertical edges
+                poly[:, 0] = rng.choice(xs, size=k)
+                poly[:, 1] = rng.choice(ys, size=k)
+                poly[1::3, 1] = poly[0::3, 1][: poly[1::3].shape[0]]
+            polygons.append(poly)
+        if trial == 0:
+            polygons.append(np.array([[50.0, 50.0], [51.0, 50.0], [51.0, 51.0]]))
+        gx, gy = np.meshgrid(xs, ys)
+        points = np.column_stack([gx.ravel(), gy.ravel()])
+        got = grid_in_polygons(xs, ys, polygons)
+        assert got.shape == (ys.size, xs.size)
+        assert got.ravel().tolist() == points_in_polygons(points, polygons).tolist()
+    office = load_map(resolve_map_path("office"))
+    for world in (False, True):
+        grid = office.distance_grid(0.05, world=world)
+        polys = office.polygons + (office.unmapped_polygons if world else ())
+        inside = points_in_polygons(grid.cell_centers(), polys).reshape(grid.data.shape)
+        assert (np.signbit(grid.data) == inside).all()  # -0.0 on a boundary inside
+    empty = Grid(0.0, 0.0, 0.5, np.zeros((3, 4)))
+    cols, rows = empty.cell_axes()
+    assert cols.tolist() == [0.25, 0.75, 1.25, 1.75] and rows.tolist() == [0.25, 0.75, 1.25]
 
 
 # ---------------------------------------------------------------------- A*

@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "FloatArray",
+    "grid_in_polygons",
     "normalize_angle",
     "points_in_polygons",
     "points_segments_distance",
@@ -183,25 +184,47 @@ def points_segments_distance(
     seg_lo_y = np.minimum(segments[:, 1], segments[:, 3])
     seg_hi_y = np.maximum(segments[:, 1], segments[:, 3])
     # the tile's box (a cell of the tiling; the last row and column hold the points up to
-    # the maximum) and its centre
+    # the maximum) and its centre; the centres' nearest segments in one pass
     half_diag = 0.5 * math.hypot(side, side)
-    centre = np.empty((1, 2))
-    nearest = np.empty(1)
-    for a, b, k in zip(starts, ends, tiles, strict=True):
+    n_tiles = len(tiles)
+    lo_x = np.empty(n_tiles)
+    lo_y = np.empty(n_tiles)
+    hi_x = np.empty(n_tiles)
+    hi_y = np.empty(n_tiles)
+    reach = np.empty(n_tiles)
+    for t, k in enumerate(tiles):
         r, c = divmod(k, cols)
-        lo_x = x0 + c * side
-        lo_y = y0 + r * side
-        hi_x = max(lo_x + side, x1) if c == cols - 1 else lo_x + side
-        hi_y = max(lo_y + side, y1) if r == rows - 1 else lo_y + side
-        centre[0, 0] = 0.5 * (lo_x + hi_x)
-        centre[0, 1] = 0.5 * (lo_y + hi_y)
-        _pairs_min_distance(centre, segments, chunk, nearest)
-        reach = float(nearest[0]) + max(half_diag, 0.5 * math.hypot(hi_x - lo_x, hi_y - lo_y))
-        # distance between the tile's box and each segment's box: a lower bound of the
-        # distance of any point of the tile to that segment
-        gx = np.maximum(np.maximum(seg_lo_x - hi_x, lo_x - seg_hi_x), 0.0)
-        gy = np.maximum(np.maximum(seg_lo_y - hi_y, lo_y - seg_hi_y), 0.0)
-        near = segments[gx * gx + gy * gy <= reach * reach * (1.0 + 1e-9) + 1e-12]
+        bx = x0 + c * side
+        by = y0 + r * side
+        lo_x[t] = bx
+        lo_y[t] = by
+        hi_x[t] = max(bx + side, x1) if c == cols - 1 else bx + side
+        hi_y[t] = max(by + side, y1) if r == rows - 1 else by + side
+    centres = np.column_stack((0.5 * (lo_x + hi_x), 0.5 * (lo_y + hi_y)))
+    nearest = np.empty(n_tiles)
+    _pairs_min_distance(centres, segments, chunk, nearest)
+    for t, (nd, ax, ay, bx, by) in enumerate(
+        zip(
+            nearest.tolist(),
+            lo_x.tolist(),
+            lo_y.tolist(),
+            hi_x.tolist(),
+            hi_y.tolist(),
+            strict=True,
+        )
+    ):
+        reach[t] = nd + max(half_diag, 0.5 * math.hypot(bx - ax, by - ay))
+    # distance between each tile's box and each segment's box (tiles x segments): a lower
+    # bound of the distance of any point of the tile to that segment
+    gx = np.maximum(
+        np.maximum(seg_lo_x[None, :] - hi_x[:, None], lo_x[:, None] - seg_hi_x[None, :]), 0.0
+    )
+    gy = np.maximum(
+        np.maximum(seg_lo_y[None, :] - hi_y[:, None], lo_y[:, None] - seg_hi_y[None, :]), 0.0
+    )
+    candidate = gx * gx + gy * gy <= (reach * reach * (1.0 + 1e-9) + 1e-12)[:, None]
+    for t, (a, b) in enumerate(zip(starts, ends, strict=True)):
+        near = segments[candidate[t]]
         idx = order[a:b]
         part = np.empty(idx.shape[0])
         _pairs_min_distance(points[idx], near, chunk, part)
@@ -241,4 +264,52 @@ def points_in_polygons(points: FloatArray, polygons: Sequence[FloatArray]) -> ND
             x_at = x1 + (cy - y1) * (x2 - x1) / (y2 - y1)
             inside ^= crosses & (cx < x_at)
         inside_any[np.flatnonzero(cand)[inside]] = True
+    return inside_any
+
+
+#: Most booleans :func:`grid_in_polygons` compares at once (rows x columns x edges).
+_GRID_BLOCK = 1 << 20
+
+
+def grid_in_polygons(
+    xs: FloatArray, ys: FloatArray, polygons: Sequence[FloatArray]
+) -> NDArray[np.bool_]:
+    """For each point of the grid ``xs`` x ``ys``, whether it lies inside any of the polygons.
+
+    The same answer as :func:`points_in_polygons` of the grid's points in row-major order
+    (``[(x, y) for y in ys for x in xs]``), reshaped to ``(len(ys), len(xs))``, with the same
+    arithmetic: an edge's crossing of a row is computed once per row instead of once per
+    point, and each point counts the crossings to its right (even-odd rule per polygon).
+    That is what makes a map's distance grid (~10^5 cells) several times faster.
+
+    Args:
+        xs: ``(W,)`` X coordinates of the columns.
+        ys: ``(H,)`` Y coordinates of the rows.
+        polygons: Polygons as ``(K, 2)`` vertex arrays (implicitly closed).
+    """
+    inside_any = np.zeros((ys.shape[0], xs.shape[0]), dtype=bool)
+    for poly in polygons:
+        lo = poly.min(axis=0)
+        hi = poly.max(axis=0)
+        cols = np.flatnonzero((xs >= lo[0]) & (xs <= hi[0]))
+        rows = np.flatnonzero((ys >= lo[1]) & (ys <= hi[1]))
+        if cols.size == 0 or rows.size == 0:
+            continue
+        x1 = poly[:, 0]
+        y1 = poly[:, 1]
+        x2 = np.roll(x1, -1)
+        y2 = np.roll(y1, -1)
+        slanted = y1 != y2  # a horizontal edge never crosses a row
+        x1, y1, x2, y2 = x1[slanted], y1[slanted], x2[slanted], y2[slanted]
+        if x1.size == 0:
+            continue
+        cx = xs[cols]
+        cy = ys[rows][:, None]
+        crosses = (y1 > cy) != (y2 > cy)  # rows x edges
+        x_at = np.where(crosses, x1 + (cy - y1) * (x2 - x1) / (y2 - y1), -np.inf)
+        step = max(1, _GRID_BLOCK // max(1, cx.size * x1.size))
+        for a in range(0, rows.size, step):
+            right = cx[None, :, None] < x_at[a : a + step, None, :]  # rows x cols x edges
+            odd = (np.count_nonzero(right, axis=2) & 1).astype(bool)
+            inside_any[np.ix_(rows[a : a + step], cols)] |= odd
     return inside_any

@@ -59,10 +59,15 @@ class Grid:
             self.origin_y + (row + 0.5) * self.resolution,
         )
 
-    def cell_centers(self) -> FloatArray:
-        """World coordinates of every cell centre, shape ``(height * width, 2)``, row-major."""
+    def cell_axes(self) -> tuple[FloatArray, FloatArray]:
+        """World X of every column's centres and world Y of every row's: ``(W,)``, ``(H,)``."""
         cols = self.origin_x + (np.arange(self.width) + 0.5) * self.resolution
         rows = self.origin_y + (np.arange(self.height) + 0.5) * self.resolution
+        return cols, rows
+
+    def cell_centers(self) -> FloatArray:
+        """World coordinates of every cell centre, shape ``(height * width, 2)``, row-major."""
+        cols, rows = self.cell_axes()
         gx, gy = np.meshgrid(cols, rows)
         return np.column_stack([gx.ravel(), gy.ravel()])
 

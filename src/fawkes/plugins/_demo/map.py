@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import yaml
 
-from fawkes.plugins._demo.geometry import FloatArray, points_in_polygons, points_segments_distance
+from fawkes.plugins._demo.geometry import FloatArray, grid_in_polygons, points_segments_distance
 from fawkes.plugins._demo.grid import Grid
 
 if TYPE_CHECKING:
@@ -125,7 +125,7 @@ class MapData:
         segs = self.world_segments if world else self.segments
         dist = points_segments_distance(centers, segs)
         dist = np.minimum(dist, 1e3)
-        inside = points_in_polygons(centers, polys)
+        inside = grid_in_polygons(*empty.cell_axes(), polys).ravel()
         dist[inside] *= -1.0
         grid = Grid(ox, oy, resolution, dist.reshape(h, w))
         self._grids[key] = grid

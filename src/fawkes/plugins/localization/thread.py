@@ -20,6 +20,10 @@ from typing import Any
 
 import numpy as np
 
+# numpy imports its random module at first use; imported here, an isolated localization's
+# worker pays for it while it imports the plugin ahead of its load, not in init()
+from numpy.random import default_rng
+
 from fawkes.aspect import (
     BlackBoardAspect,
     BlockedTimingAspect,
@@ -94,7 +98,7 @@ class LocalizationThread(
         self.start_pose = start
         self.frame = world.frame
         self.noise = max(0.0, cfg_float(cfg, "/demo/localization/noise", 0.05))
-        self.rng = np.random.default_rng(cfg_int(cfg, "/demo/localization/seed", 2))
+        self.rng = default_rng(cfg_int(cfg, "/demo/localization/seed", 2))
         self.scan_matching = cfg_bool(cfg, "/demo/localization/scan_matching", True)
         self.match_every = max(1, cfg_int(cfg, "/demo/localization/match_every", 1))
         if self.scan_matching:
