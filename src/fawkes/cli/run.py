@@ -32,6 +32,7 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import signal
 import sys
@@ -251,7 +252,45 @@ def _set_option_values(items: list[str]) -> list[tuple[str, object, str]]:
     return out
 
 
+class _StartupGC:
+    """Keeps CPython's cyclic garbage collector off while ``fawkes run`` starts.
+
+    The start-up creates the framework's and the plugins' long-lived objects (modules,
+    classes, interface types: ~10^5) and next to no garbage (some hundred unreachable
+    objects at the ready line of the demo); collecting as they appear cost the demo ~130
+    collections, 50-60 ms of the main process's start. This is the pattern of the :mod:`gc`
+    documentation for a process that forks: the collector off early, :func:`gc.freeze`
+    before each fork (:meth:`WorkerProcess.fork` does it, the worker turns its collector on
+    at once), and here, once every plugin is loaded, the objects made so far are frozen too
+    (the permanent generation: never scanned again) and the collector runs as before.
+    """
+
+    def __init__(self) -> None:
+        self._restore = gc.isenabled()
+        gc.disable()
+
+    def started(self) -> None:
+        """Everything is loaded: freeze what the start-up made, turn the collector on."""
+        if self._restore:
+            gc.freeze()
+        self.restore()
+
+    def restore(self) -> None:
+        """Turn the collector on again if it was on before (idempotent)."""
+        if self._restore:
+            self._restore = False
+            gc.enable()
+
+
 def _run(args: argparse.Namespace) -> int:
+    startup_gc = _StartupGC()
+    try:
+        return _run_gc(args, startup_gc)
+    finally:
+        startup_gc.restore()
+
+
+def _run_gc(args: argparse.Namespace, startup_gc: _StartupGC) -> int:
     from fawkes.config import Configuration, default_config_dir, default_db_path, load_launch_file
 
     if args.config_dir is not None and not Path(args.config_dir).expanduser().exists():
@@ -284,7 +323,7 @@ def _run(args: argparse.Namespace) -> int:
             config.set_default_bool(ISOLATED_KEY.format(name=name), True)
         to_prepare = _isolated_to_load(config, args.plugins, launch.plugins if launch else [])
         early = _launch_workers(len(to_prepare))
-        return _run_with(args, config, launch, (to_prepare, early))
+        return _run_with(args, config, launch, (to_prepare, early), startup_gc)
     finally:
         for worker in early:  # not handed to the application (it failed to start)
             worker.kill()
@@ -395,6 +434,7 @@ def _run_with(
     config: Configuration,
     launch: Any = None,
     early: tuple[list[str], list[WorkerProcess]] | None = None,
+    startup_gc: _StartupGC | None = None,
 ) -> int:
     from fawkes._names import check_instance_name, host_name
     from fawkes.app import Application
@@ -493,6 +533,8 @@ def _run_with(
         app.logger.log_info(
             "fawkes", f"instance {name} running (plugins: {loaded}; control socket {path})"
         )
+        if startup_gc is not None:
+            startup_gc.started()
         while not signals.event.wait(_SIGNAL_POLL):
             pass
         app.logger.log_info("fawkes", f"instance {name} stopping")

@@ -11,6 +11,7 @@ application.
 
 from __future__ import annotations
 
+import gc
 import importlib
 import logging
 import os
@@ -299,7 +300,10 @@ class WorkerProcess:
         share the framework's import with the main process instead of each paying it in
         an interpreter of its own. It keeps only the standard streams and its end of the
         channel (every other inherited descriptor is closed), runs in its own session like
-        a launched worker, and runs :func:`fawkes.isolation.worker.main`.
+        a launched worker, and runs :func:`fawkes.isolation.worker.main`. The objects of
+        this process are frozen first (:func:`gc.freeze`: no collector copies their pages)
+        and the child runs with its garbage collector on, whatever this process does with
+        its own (``fawkes run`` keeps it off while it starts).
 
         Returns:
             False (nothing started) if this process has more than one thread or cannot
@@ -320,6 +324,9 @@ class WorkerProcess:
         for stream in (sys.stdout, sys.stderr):
             if stream is not None:
                 stream.flush()
+        # What exists now is shared with the child: in the permanent generation, neither
+        # collector touches (and copies) those pages (see the gc module's advice on fork)
+        gc.freeze()
         try:
             pid = os.fork()
         except OSError:
@@ -329,6 +336,7 @@ class WorkerProcess:
         if pid == 0:  # the worker: never returns into the caller's code
             code = 1
             try:
+                gc.enable()  # whatever the start-up of the main process did with it
                 os.setsid()
                 devnull = os.open(os.devnull, os.O_RDONLY)
                 os.dup2(devnull, 0)
