@@ -27,13 +27,14 @@ from fawkes.errors import (
 from fawkes.interface.binding import InstanceBinding, mark_enqueued
 from fawkes.interface.layout import TIMESTAMP
 from fawkes.net.frames import (
+    MESSAGE_ID,
     DataFrame,
     DataMatcher,
     MessageFrame,
     decode_data,
     encode_data,
-    encode_message,
     message_from_frame,
+    message_parts,
 )
 from fawkes.net.session import undeclare, zenoh_message
 
@@ -46,6 +47,9 @@ __all__ = ["RemoteShared"]
 _log = logging.getLogger("fawkes.net")
 _TS = TIMESTAMP
 _time_ns = _time.time_ns
+_MSG_ID = MESSAGE_ID
+#: Most cached message frame parts per mirror (cleared when full).
+_PARTS_MAX = 64
 
 
 class RemoteShared(ListenerEntries):
@@ -56,12 +60,14 @@ class RemoteShared(ListenerEntries):
         "closer",
         "cls",
         "data",
+        "fast",
         "hash",
         "id",
         "lock",
         "matcher",
         "mem_serial",
         "messages",
+        "msg_parts",
         "msg_pub",
         "msg_source",
         "readers",
@@ -102,12 +108,18 @@ class RemoteShared(ListenerEntries):
         self.writer: Interface | None = None
         self.writer_serial = b""  # serial bytes of this client's writer (its echoes)
         self.matcher = DataMatcher(self.type_name, ident, self.hash, cls.data_size())
+        # (header, changed, writer serial) of the last frame recognised (see on_payload);
+        # at first a "header" longer than any frame of this uid, so that none matches it.
+        self.fast: tuple[bytes, bool, bytes] = (bytes(self.matcher.end + 1), False, b"")
         self.readers: list[Interface] = []
         self.state: dict[str, Any] = {"has_writer": False, "writer": "", "readers": []}
         self.seq = 0
         self.subs: list[object] = []
         self.write_pub: zenoh.Publisher | None = None
         self.msg_pub: zenoh.Publisher | None = None
+        # (message class, id of the reader's serial) -> (serial, source, hops, thread, head,
+        # tail): the parts of its message frames but id and block (see transmit).
+        self.msg_parts: dict[tuple[type, int], tuple[object, object, int, str, bytes, bytes]] = {}
         # This session as the source of its frames (the hub takes only the opener's frames).
         self.write_source: zenoh.SourceInfo | None = None
         self.msg_source: zenoh.SourceInfo | None = None
@@ -139,19 +151,38 @@ class RemoteShared(ListenerEntries):
             raise NetworkError(f"{self.uid}: not connected")
         msgid = mm.stamp(iface, msg)
         serial = iface.serial()
-        frame = encode_message(
-            self.type_name,
-            self.id,
-            self.hash,
-            mcls.__name__,
-            serial,
-            serial,
-            msg.source_id(),
-            msgid,
-            msg.hops(),
-            msg.sender_thread_name(),
-            msg.to_bytes(),
-        )
+        source = msg.source_id()
+        hops = msg.hops()
+        thread = msg.sender_thread_name()
+        block = msg.to_bytes()
+        # The frame's parts but id and block, per message type and reader (SPEC §23 P8);
+        # the reader's serial is checked by identity (the key holds only its id()).
+        key = (mcls, id(serial))
+        parts = self.msg_parts.get(key)
+        if (
+            parts is None
+            or parts[0] is not serial
+            or parts[1] is not source
+            or parts[2] != hops
+            or parts[3] != thread
+        ):
+            head, tail = message_parts(
+                self.type_name,
+                self.id,
+                self.hash,
+                mcls.__name__,
+                serial,
+                serial,
+                source,
+                hops,
+                thread,
+                len(block),
+            )
+            parts = (serial, source, hops, thread, head, tail)
+            if len(self.msg_parts) >= _PARTS_MAX:
+                self.msg_parts.clear()
+            self.msg_parts[key] = parts
+        frame = b"".join((parts[4], _MSG_ID.pack(msgid & 0xFFFFFFFF), parts[5], block))
         try:
             pub.put(frame, source_info=self.msg_source)
         except zenoh.ZError as e:
@@ -216,15 +247,30 @@ class RemoteShared(ListenerEntries):
     # ------------------------------------------------------------------ incoming
 
     def on_payload(self, buf: bytes) -> None:
-        """A data payload for this uid: the fast check, else a full decode (and its error)."""
-        hit = self.matcher.match(buf)
-        if hit is None:
-            self.on_data(decode_data(buf))
-            return
-        changed, serial, block = hit
+        """A data payload for this uid: the fast check, else a full decode (and its error).
+
+        The hot path of every remote update (SPEC §23 P7, P9), in the thread that received
+        the frame: a frame with the header of the last one recognised (the same writer, the
+        same *changed* flag: the common case) is taken after one prefix compare; any other
+        goes through :meth:`DataMatcher.match` (which checks it, or hands it to the decoder
+        for a precise error). The block is copied into the mirror once, under its lock.
+        """
+        head, changed, serial = self.fast
+        matcher = self.matcher
+        if len(buf) != matcher.end or not buf.startswith(head):
+            hit = matcher.match(buf)
+            if hit is None:
+                self.on_data(decode_data(buf))
+                return
+            changed, serial, _ = hit
+            self.fast = (buf[: matcher.off], changed, serial)
         if serial != self.writer_serial:  # not this client's own write coming back
-            with self.lock:
-                self.data[:] = block
+            lock = self.lock
+            lock.acquire()
+            try:
+                self.data[:] = buf[matcher.off :]
+            finally:
+                lock.release()
         self.fire_data(changed)
 
     def on_data(self, frame: DataFrame) -> None:

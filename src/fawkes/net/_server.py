@@ -36,7 +36,7 @@ import logging
 import re
 import threading
 import uuid
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import zenoh
 
@@ -57,11 +57,13 @@ from fawkes.errors import (
     NetworkError,
     WriterActiveError,
 )
-from fawkes.interface.binding import forward_message, mediator_of, shared_block
+from fawkes.interface.binding import forward_message, mark_relayed, mediator_of, shared_block
 from fawkes.interface.interface import Interface
 from fawkes.interface.layout import HEADER_SIZE
 from fawkes.net._local_link import LinkConnection, LocalLinkServer, route_key
 from fawkes.net.frames import (
+    MESSAGE_ID,
+    MESSAGE_ID_OFFSET,
     ZERO_SERIAL,
     data_header,
     decode_data,
@@ -83,6 +85,14 @@ _log = logging.getLogger("fawkes.net")
 _CLIENT_RE = re.compile(r"[0-9a-f]{32}")
 _HASH_RE = re.compile(r"[0-9A-Fa-f]{32}")
 _ZID_RE = re.compile(r"[0-9a-f]{1,32}")
+# Message frames (see fawkes.net.frames): the message id sits between the fixed fields
+# (kind, hops, name lengths, hash, serials) and the thread length, block size and names;
+# everything else of a reader's frames repeats from message to message.
+_MSG_ID = MESSAGE_ID
+_MSG_ID_AT = MESSAGE_ID_OFFSET
+_MSG_NAMES_AT = MESSAGE_ID_OFFSET + MESSAGE_ID.size
+#: Most message routes remembered (cleared when full, and whenever a proxy closes).
+_ROUTES_MAX = 1024
 
 
 def error_reply(e: BaseException) -> dict[str, object]:
@@ -138,6 +148,24 @@ class _Proxy:
         self.lock = threading.Lock()
 
 
+class _MsgRoute(NamedTuple):
+    """A message frame layout that passed the full check once (see ``_on_msg``).
+
+    A later frame with the same bytes before the message id (the key of the route) and the
+    same thread length, block size and names (``tail``) at the same total size differs only
+    in its message id and block: it is the same message type through the same proxy reader,
+    from the same sender, with the same hops and sender thread.
+    """
+
+    proxy: _Proxy
+    mcls: type[Message]
+    tail: bytes
+    size: int
+    total: int
+    hops: int
+    thread: str
+
+
 class _Export(BlackBoardInterfaceListener):
     """Publishes the data and reader/writer events of one uid to its remote instances."""
 
@@ -150,10 +178,14 @@ class _Export(BlackBoardInterfaceListener):
         self.hash = cls.hash()
         self.proxies: list[_Proxy] = []
         self.anchor: Interface | None = None
-        # The values (the block after its timestamp) of the last published block, as a view
-        # into it: a write is "changed" unless the new block ends with them.
-        self.last: memoryview = memoryview(b"")
+        # The values (the block after its timestamp) of the last published block: a write is
+        # "changed" unless the new frame ends with them.
+        self.last = b""
+        # (writer, header of an unchanged write, header of a changed write): a frame is one
+        # of them and the block; they name the writer's serial, so they change with it.
         self.heads: tuple[object, bytes, bytes] = (self, b"", b"")
+        # Where the block starts in a frame (after the header and the names).
+        self.off = len(data_header(self.type_name, ident, self.hash, bytes(16), 0))
         self.seq = 0
         self.seq_lock = threading.Lock()
         # Local links of this uid's clients on this machine (see fawkes.net._local_link).
@@ -187,7 +219,7 @@ class _Export(BlackBoardInterfaceListener):
             self.bbil_remove_writer_interface(old)
         flags = BBIL_FLAG_DATA | BBIL_FLAG_READER | BBIL_FLAG_WRITER
         if old is None:
-            self.last = memoryview(_shared_block(iface)[0])[HEADER_SIZE:]
+            self.last = _shared_block(iface)[0][HEADER_SIZE:]
             bb.register_listener(self, flags)
         else:
             bb.update_listener(self, flags)
@@ -202,8 +234,8 @@ class _Export(BlackBoardInterfaceListener):
 
     # ------------------------------------------------------------------ listener callbacks
 
-    def _header(self, writer: object, changed: bool) -> bytes:
-        """The cached frame header for the current writer (its serial is in the header)."""
+    def _heads(self, writer: object) -> tuple[object, bytes, bytes]:
+        """The cached frame headers for ``writer`` (its serial is in the header)."""
         heads = self.heads
         if heads[0] is not writer:
             serial = writer.serial() if isinstance(writer, Interface) else None
@@ -214,25 +246,29 @@ class _Export(BlackBoardInterfaceListener):
                 data_header(self.type_name, self.ident, self.hash, sb, size, False),
                 data_header(self.type_name, self.ident, self.hash, sb, size, True),
             )
-        return heads[2] if changed else heads[1]
+        return heads
 
     def bb_interface_data_refreshed(self, iface: Interface) -> None:
-        # The hot path of every served write: one copy of the block, one compare of its
-        # values with the last one published, one concatenation, one put.
+        # The hot path of every served write (SPEC §23 P7, P9), in the writer's thread: the
+        # frame is the cached header and the block, concatenated under the lock (the only
+        # copy); its values are compared with the last ones published; one put.
         pub = self.data_pub
         m = mediator_of(iface)
         if pub is None or m is None:
             return
-        with m.lock:
-            block = bytes(m.data)
-        changed = not block.endswith(self.last)  # same size: the values are the same
-        self.last = memoryview(block)[HEADER_SIZE:]
         heads = self.heads
-        writer = getattr(m, "writer", None)
-        if heads[0] is not writer:
-            self._header(writer, changed)
-            heads = self.heads
-        frame = (heads[2] if changed else heads[1]) + block
+        if heads[0] is not getattr(m, "writer", None):
+            heads = self._heads(getattr(m, "writer", None))
+        lock = m.lock
+        lock.acquire()
+        try:
+            frame = heads[2] + m.data
+        finally:
+            lock.release()
+        if frame.endswith(self.last):  # same size: the values are the same
+            frame = heads[1] + frame[self.off :]
+        else:
+            self.last = frame[self.off + HEADER_SIZE :]
         for link in self.links:  # same-machine clients first: they are the fast ones
             link.send(self.route, frame)
         try:
@@ -335,6 +371,9 @@ class BlackBoardServer:
         self._exports: dict[str, _Export] = {}
         self._proxies: dict[uuid.UUID, _Proxy] = {}
         self._classes: dict[tuple[str, bytes], type[Interface]] = {}
+        # Message frame layouts that passed the full check, by their bytes before the
+        # message id (see _on_msg); emptied whenever a proxy closes.
+        self._routes: dict[bytes, _MsgRoute] = {}
         self._decls: list[object] = []
         self._observer = _Observer(self)
         # Identity of the hub's own frames (events, observer events, forwarded messages).
@@ -645,6 +684,7 @@ class BlackBoardServer:
         with self._lock:
             if self._proxies.pop(proxy.iface.serial(), None) is None:
                 return
+            self._routes = {}  # none of them may lead to a closed proxy
             export = proxy.export
             export.proxies = [p for p in export.proxies if p is not proxy]
             if export.links:
@@ -738,7 +778,32 @@ class BlackBoardServer:
                 iface.write()
 
     def _on_msg(self, sample: zenoh.Sample) -> None:
-        frame = decode_message(sample.payload.to_bytes())
+        """A remote reader's message frame: enqueue it through its proxy reader.
+
+        The hot path of remote messages (SPEC §23 P8): a frame whose layout passed the full
+        check before (a :class:`_MsgRoute`: the same bytes but for the message id and the
+        block) skips decoding; the owner check and the enqueueing are the same either way.
+        """
+        buf = sample.payload.to_bytes()
+        route = self._routes.get(buf[:_MSG_ID_AT])
+        if route is None or self.read_only:
+            self._on_msg_frame(sample, buf)
+            return
+        proxy, mcls, tail, size, total, hops, thread = route
+        if len(buf) != total or not buf.startswith(tail, _MSG_NAMES_AT):
+            self._on_msg_frame(sample, buf)
+            return
+        if not self._from_owner(sample, proxy):
+            self._drop_forged("message frame", sample, proxy.zid)
+            return
+        msg = mcls()
+        msg.from_bytes(buf[total - size :])
+        mark_relayed(msg, hops, thread)
+        self._deliver(proxy, msg, _MSG_ID.unpack_from(buf, _MSG_ID_AT)[0])
+
+    def _on_msg_frame(self, sample: zenoh.Sample, buf: bytes) -> None:
+        """``_on_msg`` with the full decode and checks; learns the frame's route."""
+        frame = decode_message(buf)
         proxy = self._proxies.get(frame.target)
         if proxy is None or proxy.iface.is_writer():
             raise NetworkError(f"message frame through unknown remote reader {frame.target}")
@@ -755,12 +820,32 @@ class BlackBoardServer:
                 f"message frame names {frame.type_name}::{frame.id}, the reader is {iface.uid()}"
             )
         msg = message_from_frame(type(iface), iface.uid(), frame)
+        size = len(frame.block)
+        # No lock: a route learnt just as its proxy closes leads to an invalid proxy, whose
+        # messages _deliver drops (as it does here).
+        routes = self._routes
+        if len(routes) >= _ROUTES_MAX:
+            routes = self._routes = {}
+        routes[buf[:_MSG_ID_AT]] = _MsgRoute(
+            proxy,
+            type(msg),
+            buf[_MSG_NAMES_AT : len(buf) - size],
+            size,
+            len(buf),
+            msg.hops(),
+            msg.sender_thread_name(),
+        )
+        self._deliver(proxy, msg, frame.msgid)
+
+    def _deliver(self, proxy: _Proxy, msg: Message, msgid: int) -> None:
+        """Enqueue ``msg`` through the proxy reader with the remote sender's message id."""
+        iface = proxy.iface
         with proxy.lock:
             if not iface.is_valid():
                 return
             try:
-                forward_message(iface, msg, frame.msgid)
+                forward_message(iface, msg, msgid)
             except FawkesError as e:
                 _log.warning(
-                    "network: remote message %s not delivered: %s", frame.message_type, str(e)
+                    "network: remote message %s not delivered: %s", type(msg).__name__, str(e)
                 )
