@@ -45,6 +45,8 @@ from fawkes.net._local_link import (
     route_key,
 )
 from fawkes.net.frames import ZERO_SERIAL, encode_data
+from fawkes.net.keys import Keys
+from fawkes.net.session import close_session, open_session, zenoh_config
 
 from ._support import (
     REPO,
@@ -358,6 +360,91 @@ def test_link_lost_while_the_hub_stays_goes_on_over_zenoh(server: tuple[Applicat
             w.write()
             assert wait_until(lambda: (r.read(), r.test_int)[1] == 12)
             assert bb.is_alive() and r.is_valid()
+    finally:
+        w.close()
+
+
+def _export(app: Application, uid: str) -> Any:
+    """The hub's export of ``uid`` (the one server that has one)."""
+    assert app.network is not None
+    found = [
+        sv.server._exports[uid]
+        for sv in app.network._serving
+        if sv.server is not None and uid in sv.server._exports
+    ]
+    assert len(found) == 1
+    return found[0]
+
+
+def test_no_zenoh_put_while_every_client_takes_the_link(server: tuple[Application, int]) -> None:
+    """All proxies on links and no Zenoh subscriber: the frame goes over the links only; a
+    Zenoh subscriber of the data key, or a client on Zenoh, gets every frame again."""
+    app, port = server
+    ident = fresh()
+    uid = f"TestInterface::{ident}"
+    w = app.blackboard.open_for_writing(TI, ident, owner="w")
+    keys = Keys("linktest")
+    raw = open_session(zenoh_config(mode="client", connect=[endpoint(port)]))
+    try:
+        with RemoteBlackBoard(endpoint(port), "linktest", timeout=3.0) as bb:
+            r = bb.open_for_reading(TI, ident)
+            assert bb.data_path == "local"
+            export = _export(app, uid)
+            assert wait_until(lambda: export.zput is False)
+            w.test_int = 1
+            w.write()
+            assert wait_until(lambda: (r.read(), r.test_int)[1] == 1)  # the link still has it
+            # A plain Zenoh subscriber of the data key: the hub puts again.
+            got: list[bytes] = []
+            sub = raw.declare_subscriber(
+                keys.iface("data", "TestInterface", ident),
+                lambda s: got.append(s.payload.to_bytes()),
+            )
+            assert wait_until(lambda: export.zput is True)
+
+            def written_and_seen(value: int) -> bool:
+                w.test_int = value
+                w.write()
+                return wait_until(lambda: len(got) > 0, timeout=0.2)
+
+            assert wait_until(lambda: written_and_seen(2))
+            sub.undeclare()
+            assert wait_until(lambda: export.zput is False)
+            # A client on Zenoh: the put is back the moment its open returns.
+            with RemoteBlackBoard(endpoint(port), "linktest", timeout=3.0, local_link=False) as z:
+                rz = z.open_for_reading(TI, ident)
+                assert export.zput is True
+                w.test_int = 3
+                w.write()
+                assert wait_until(lambda: (rz.read(), rz.test_int)[1] == 3)
+                z.close(rz)
+                # its proxy closed and its Zenoh subscription gone: links only again
+                assert wait_until(lambda: export.zput is False)
+            w.test_int = 4
+            w.write()
+            assert wait_until(lambda: (r.read(), r.test_int)[1] == 4)
+    finally:
+        close_session(raw)
+        w.close()
+
+
+def test_the_zenoh_put_comes_back_when_the_link_is_lost(server: tuple[Application, int]) -> None:
+    app, port = server
+    assert app.network is not None
+    ident = fresh()
+    w = app.blackboard.open_for_writing(TI, ident, owner="w")
+    try:
+        with RemoteBlackBoard(endpoint(port), "linktest", timeout=3.0) as bb:
+            bb.open_for_reading(TI, ident)
+            export = _export(app, f"TestInterface::{ident}")
+            assert wait_until(lambda: export.zput is False)
+            link = app.network._link
+            assert link is not None
+            for conn in list(link._conns):
+                if conn.client == bb.client_id:
+                    conn.sock.shutdown(socket.SHUT_RDWR)
+            assert wait_until(lambda: export.links == ())
+            assert export.zput is True  # the hub knows before any Zenoh subscription arrives
     finally:
         w.close()
 

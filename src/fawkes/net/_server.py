@@ -121,6 +121,11 @@ def _shared_block(iface: Interface) -> tuple[bytes, uuid.UUID]:
     return block, serial if serial is not None else ZERO_SERIAL
 
 
+def _matching(status: object) -> bool:
+    """Whether a Zenoh matching status says subscribers match (a status object or a bool)."""
+    return bool(getattr(status, "matching", status))
+
+
 class _Proxy:
     """A hub-side instance opened for a remote instance."""
 
@@ -167,6 +172,40 @@ class _Export(BlackBoardInterfaceListener):
         )
         self.source = zenoh.SourceInfo(self.data_pub.id, 0)
         self.event_key = keys.iface("event", self.type_name, ident)
+        # Whether a data frame goes on Zenoh too (``zput``): unless every proxy's client
+        # takes its frames over a local link (``linked_only``, set by the server's _relink)
+        # and no other Zenoh subscriber matches the key (``subscribed``, kept by Zenoh's
+        # matching listener). A put nobody receives costs the writer ~1.3 us, and on a link
+        # the reader's wake-up mostly waits for the writer's thread to block.
+        self.linked_only = False
+        self.subscribed = True
+        self.zput = True
+        self._put_lock = threading.Lock()
+        self._matched = False  # a matching callback came (newer than the first status)
+        self.matching: zenoh.MatchingListener[None] | None = (
+            self.data_pub.declare_matching_listener(self._on_matching)
+        )
+        first = _matching(self.data_pub.matching_status)
+        with self._put_lock:
+            if not self._matched:
+                self.subscribed = first
+                self._update_put()
+
+    def _on_matching(self, status: zenoh.MatchingStatus) -> None:
+        # Zenoh's thread: a subscriber of the data key appeared, or the last one went away.
+        with self._put_lock:
+            self._matched = True
+            self.subscribed = _matching(status)
+            self._update_put()
+
+    def set_linked_only(self, linked_only: bool) -> None:
+        """Whether every proxy's client takes its frames over a local link."""
+        with self._put_lock:
+            self.linked_only = linked_only
+            self._update_put()
+
+    def _update_put(self) -> None:
+        self.zput = self.subscribed or not self.linked_only
 
     def next_seq(self) -> int:
         with self.seq_lock:
@@ -198,7 +237,8 @@ class _Export(BlackBoardInterfaceListener):
         bb.unregister_listener(self)
         self.anchor = None
         pub, self.data_pub = self.data_pub, None
-        undeclare(pub)
+        matching, self.matching = self.matching, None
+        undeclare(matching, pub)
 
     # ------------------------------------------------------------------ listener callbacks
 
@@ -235,10 +275,11 @@ class _Export(BlackBoardInterfaceListener):
         frame = (heads[2] if changed else heads[1]) + block
         for link in self.links:  # same-machine clients first: they are the fast ones
             link.send(self.route, frame)
-        try:
-            pub.put(frame, source_info=self.source)
-        except zenoh.ZError as e:
-            _log.debug("network: publishing %s failed: %s", iface.uid(), str(e))
+        if self.zput:
+            try:
+                pub.put(frame, source_info=self.source)
+            except zenoh.ZError as e:
+                _log.debug("network: publishing %s failed: %s", iface.uid(), str(e))
 
     def _event(self, iface: Interface, kind: str, serial: uuid.UUID) -> None:
         doc = {"kind": kind, "serial": serial.hex, "seq": self.next_seq(), "state": _state(iface)}
@@ -490,11 +531,15 @@ class BlackBoardServer:
         """Recompute the links ``export`` sends to (caller holds the lock)."""
         links = self._links
         found: dict[int, LinkConnection] = {}
+        unlinked = not export.proxies
         for p in export.proxies:
             c = links.get((p.client, p.zid))
             if c is not None:
                 found[id(c)] = c
+            else:
+                unlinked = True
         export.links = tuple(found.values())
+        export.set_linked_only(not unlinked)
 
     def _class_for(self, type_name: str, ident: str, hash_: bytes) -> type[Interface]:
         """The class to open ``type_name::ident`` with, checking the client's hash."""
