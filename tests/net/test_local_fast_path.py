@@ -39,6 +39,7 @@ from fawkes.net._local_link import (
     LINK_STATS,
     LINK_SUFFIX,
     LinkConnection,
+    LinkRoutes,
     LocalLinkClient,
     LocalLinkServer,
     host_identity,
@@ -259,6 +260,99 @@ def test_both_paths_give_the_same_updates_and_events(
             assert (bb.local_frames >= 2) == local_link
     finally:
         w.close()
+
+
+def test_known_headers_keep_the_changed_flags_and_follow_a_reopened_interface(
+    server: tuple[Application, int],
+) -> None:
+    """Frames with a header seen before take the short way: the same events in order; a
+    closed and reopened interface gets the frames on its new mirror."""
+    app, port = server
+    ident = fresh()
+    w = app.blackboard.open_for_writing(TI, ident, owner="w")
+    events: list[tuple[str, int]] = []
+
+    class L(BlackBoardInterfaceListener):
+        def bb_interface_data_refreshed(self, iface: Any) -> None:
+            iface.read()
+            events.append(("refreshed", iface.test_int))
+
+        def bb_interface_data_changed(self, iface: Any) -> None:
+            events.append(("changed", iface.test_int))
+
+    try:
+        with RemoteBlackBoard(endpoint(port), "linktest", timeout=3.0) as bb:
+            assert bb.data_path == "local"
+            values = [1, 1, 2, 2, 2, 3, 3, 4]
+            for _ in range(2):  # the second time on a new mirror of the same interface
+                events.clear()
+                r = bb.open_for_reading(TI, ident)
+                lst = L("l")
+                lst.bbil_add_data_interface(r)
+                bb.register_listener(lst)
+                for v in values:
+                    w.test_int = v
+                    w.write()
+                assert wait_until(lambda: len(events) >= 12)
+                time.sleep(0.05)
+                expected: list[tuple[str, int]] = []
+                last = None
+                for v in values:
+                    expected.append(("refreshed", v))
+                    if v != last:
+                        expected.append(("changed", v))
+                    last = v
+                assert events == expected
+                bb.unregister_listener(lst)
+                bb.close(r)
+            assert bb.errors == 0
+    finally:
+        w.close()
+
+
+class _Receiver:
+    """A PayloadReceiver that records what it got."""
+
+    def __init__(self) -> None:
+        self.applied: list[tuple[bool, bytes, bytes]] = []
+
+    def on_payload(self, buf: bytes) -> None:
+        raise AssertionError("not called by LinkRoutes")
+
+    def apply(self, changed: bool, serial: bytes, block: memoryview) -> None:
+        self.applied.append((changed, serial, bytes(block)))
+
+
+def test_link_routes_forget_headers_when_the_receivers_change() -> None:
+    routes = LinkRoutes()
+    route = route_key("TestInterface", "R")
+    serial = uuid.uuid4()
+    frame = encode_data("TestInterface", "R", TI.hash(), serial, bytes(TI.data_size()), True)
+    head = frame[: len(frame) - TI.data_size()]
+    a, b = _Receiver(), _Receiver()
+    routes.learn(route, frame, a)  # not routed to a: not learnt
+    assert routes.known == {}
+    routes.add(route, a)
+    assert routes.get(route) is a and len(routes) == 1
+    routes.learn(route, frame, a)
+    size, apply, changed, known_serial = routes.known[head]
+    assert size == len(frame) and changed is True and known_serial == serial.bytes
+    apply(changed, known_serial, memoryview(frame)[len(head) :])
+    assert a.applied == [(True, serial.bytes, bytes(TI.data_size()))]
+    routes.add(route, b)  # replaced: the header is forgotten, a late learn for a refused
+    assert routes.known == {}
+    routes.learn(route, frame, a)
+    assert routes.known == {}
+    routes.learn(route, frame, b)
+    assert routes.known[head][1] == b.apply
+    routes.remove(route)
+    assert routes.known == {} and routes.get(route) is None
+    # bounded: writers that come and go do not grow it without end
+    routes.add(route, a)
+    for _ in range(50):
+        f = encode_data("TestInterface", "R", TI.hash(), uuid.uuid4(), bytes(TI.data_size()))
+        routes.learn(route, f, a)
+    assert 0 < len(routes.known) <= 8
 
 
 # ====================================================================== switched off, fallback
@@ -588,11 +682,13 @@ def test_an_offer_is_taken_only_for_a_link_socket_of_this_user(tmp_path: Path) -
     for path in ("/tmp/x.sock", "relative.link", str(tmp_path / "x.link")):
         offer = {"path": path, "token": "0" * 32, "host": host_identity()}
         with pytest.raises(NetworkError) as e:
-            LocalLinkClient(offer, "t", {}, lambda f, err: None, lambda: None, timeout=1.0)
+            LocalLinkClient(
+                offer, "t", LinkRoutes(), lambda f, err: None, lambda: None, timeout=1.0
+            )
         assert "Traceback" not in str(e.value) and path in str(e.value)
     offer = {"path": "/tmp/y.link", "token": "0" * 32, "host": "elsewhere"}
     with pytest.raises(NetworkError, match="not for this machine"):
-        LocalLinkClient(offer, "t", {}, lambda f, err: None, lambda: None)
+        LocalLinkClient(offer, "t", LinkRoutes(), lambda f, err: None, lambda: None)
 
 
 def test_hub_stop_removes_the_socket_and_its_thread() -> None:

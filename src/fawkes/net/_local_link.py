@@ -68,6 +68,7 @@ __all__ = [
     "LINK_SUFFIX",
     "MAX_BACKLOG",
     "LinkOwner",
+    "LinkRoutes",
     "LocalLinkClient",
     "LocalLinkServer",
     "PayloadReceiver",
@@ -104,6 +105,10 @@ _PEERCRED = struct.Struct("3i")  # struct ucred: pid, uid, gid
 #: Size of a data frame's fixed header (the names follow it).
 _HEAD: Final = len(data_header("T", "I", bytes(16), bytes(16), 0)) - 2
 _PROTOCOL: Final = "fawkes-local-link/1"
+#: Where a data frame's header has the writer's serial (flags at 4, name lengths at 5-6).
+_SERIAL: Final = slice(_HEAD - 20, _HEAD - 4)
+#: Checked headers kept per route (one per writer serial and changed flag, some to spare).
+_KNOWN_PER_ROUTE: Final = 4
 
 
 @functools.cache
@@ -172,6 +177,68 @@ class PayloadReceiver(Protocol):
 
     def on_payload(self, buf: bytes) -> None:
         """Check and apply one data frame (raises NetworkError for a bad one)."""
+
+    def apply(self, changed: bool, serial: bytes, block: memoryview) -> None:
+        """Take the block of a frame whose header :meth:`on_payload` accepted before."""
+
+
+#: One checked header: (frame size, the receiver's ``apply``, changed flag, writer serial).
+_Known = tuple[int, Callable[[bool, bytes, memoryview], None], bool, bytes]
+
+
+class LinkRoutes:
+    """The receivers of a :class:`LocalLinkClient` by :func:`route_key`, and the headers
+    they accepted.
+
+    The owner adds and removes receivers while the link's thread reads. A frame whose
+    header (everything before the block) a receiver accepted once is handed to its
+    :meth:`~PayloadReceiver.apply` straight away, with one dictionary lookup instead of a
+    route, a full check and a copy of the frame. Any change of the receivers forgets every
+    header, so a frame never reaches a receiver that was removed or replaced.
+    """
+
+    __slots__ = ("_lock", "_routes", "known")
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._routes: dict[bytes, PayloadReceiver] = {}
+        #: header -> what it was accepted for (cleared in place: the link thread holds it)
+        self.known: dict[bytes, _Known] = {}
+
+    def __len__(self) -> int:
+        return len(self._routes)
+
+    def get(self, route: bytes) -> PayloadReceiver | None:
+        """The receiver of ``route``, or None."""
+        return self._routes.get(route)
+
+    def add(self, route: bytes, receiver: PayloadReceiver) -> None:
+        """Route the frames of ``route`` to ``receiver`` (replacing any earlier one)."""
+        with self._lock:
+            self._routes[route] = receiver
+            self.known.clear()
+
+    def remove(self, route: bytes) -> None:
+        """Stop routing ``route`` (no-op if it is not routed)."""
+        with self._lock:
+            if self._routes.pop(route, None) is not None:
+                self.known.clear()
+
+    def learn(self, route: bytes, frame: bytes, receiver: PayloadReceiver) -> None:
+        """``receiver`` accepted ``frame`` (of ``route``): remember its header, if it is
+        still the receiver of that route."""
+        names = _HEAD + frame[5] + frame[6]
+        with self._lock:
+            if self._routes.get(route) is not receiver:
+                return
+            if len(self.known) >= _KNOWN_PER_ROUTE * len(self._routes) + _KNOWN_PER_ROUTE:
+                self.known.clear()  # bounded: writers that come and go leave old serials
+            self.known[frame[:names]] = (
+                len(frame),
+                receiver.apply,
+                bool(frame[4] & FLAG_CHANGED),
+                frame[_SERIAL],
+            )
 
 
 class LinkOwner(Protocol):
@@ -684,7 +751,8 @@ class LocalLinkClient:
         offer: The ``link`` entry of the hub's reply (path, token, host).
         name: The reader thread's name.
         routes: The receivers by :func:`route_key` (read live: the owner adds and removes
-            entries); a frame with a route there goes to its ``on_payload``.
+            entries); a frame with a route there goes to its ``on_payload``, and once its
+            header was accepted, frames with that header go to its ``apply``.
         on_frame: Called, in the reader thread, with every other frame (no route) and with
             a frame whose ``on_payload`` raised (and the exception).
         on_lost: Called once if the link ends while not being closed (the hub went away,
@@ -700,7 +768,7 @@ class LocalLinkClient:
         self,
         offer: Mapping[str, object],
         name: str,
-        routes: Mapping[bytes, PayloadReceiver],
+        routes: LinkRoutes,
         on_frame: Callable[[bytes, Exception | None], None],
         on_lost: Callable[[], None],
         timeout: float = _HELLO_TIMEOUT,
@@ -778,7 +846,9 @@ class LocalLinkClient:
         start = 0
         unpack = _LEN.unpack_from
         on_frame = self._on_frame
-        route = self._routes.get
+        routes = self._routes
+        route = routes.get
+        known = routes.known.get  # the dict is cleared in place, never replaced
         head = _LEN.size
         try:
             while True:
@@ -800,25 +870,33 @@ class LocalLinkClient:
                     size = unpack(buf, start)[0]
                     if size > MAX_FRAME_SIZE:
                         raise NetworkError(f"a record of {size} bytes")
-                    stop = start + head + size
+                    at = start + head
+                    stop = at + size
                     if stop > end:
                         break
-                    frame = bytes(view[start + head : stop])
                     start = stop
                     self.frames += 1
-                    # frame_route() inlined: this is the receiving hot path
-                    r = (
-                        route(frame[5:7] + frame[_HEAD : _HEAD + frame[5] + frame[6]])
-                        if size >= _HEAD
-                        else None
-                    )
-                    if r is None:
+                    if size >= _HEAD:  # the hot path: a header accepted before
+                        names = at + _HEAD + buf[at + 5] + buf[at + 6]
+                        hit = known(bytes(view[at:names]))
+                        if hit is not None and hit[0] == size:
+                            try:
+                                hit[1](hit[2], hit[3], view[names:stop])
+                            except Exception as e:  # noqa: BLE001 - handed to the owner
+                                on_frame(bytes(view[at:stop]), e)
+                            continue
+                    frame = bytes(view[at:stop])
+                    key = frame_route(frame)
+                    r = route(key) if key is not None else None
+                    if r is None or key is None:
                         on_frame(frame, None)
                         continue
                     try:
                         r.on_payload(frame)
                     except Exception as e:  # noqa: BLE001 - handed to the owner: logged, counted
                         on_frame(frame, e)
+                    else:
+                        routes.learn(key, frame, r)
                 if start == end:
                     start = end = 0
         except NetworkError as e:

@@ -64,7 +64,7 @@ from fawkes.interface.binding import InstanceBinding, mediator_of
 from fawkes.interface.interface import Interface
 from fawkes.interface.layout import TIMESTAMP
 from fawkes.net._errors import remote_error
-from fawkes.net._local_link import LocalLinkClient, host_identity, route_key
+from fawkes.net._local_link import LinkRoutes, LocalLinkClient, host_identity, route_key
 from fawkes.net._mirror import RemoteShared
 from fawkes.net._worker import Worker
 from fawkes.net.frames import decode_data, decode_json, decode_message, encode_json
@@ -146,7 +146,7 @@ class RemoteBlackBoard(BlackBoardCore):
         self._use_link = bool(local_link)
         self._link: LocalLinkClient | None = None
         self._link_frames = 0  # frames of links that ended
-        self._routes: dict[bytes, RemoteShared] = {}  # link frames -> mirror
+        self._routes = LinkRoutes()  # link frames -> mirror
         self._data_subs: dict[str, object] = {}  # uid -> Zenoh data subscriber (no link)
         deadline = time.monotonic() + self.timeout
         cfg = zenoh_config(
@@ -559,7 +559,7 @@ class RemoteBlackBoard(BlackBoardCore):
                     k.iface("event", m.type_name, ident), self._hub_guard(self._event_cb(m))
                 ),
             ]
-            self._routes[route_key(m.type_name, ident)] = m
+            self._routes.add(route_key(m.type_name, ident), m)
             if self._link is None:
                 self._subscribe_data(m)
             m.msg_pub = s.declare_publisher(
@@ -654,7 +654,7 @@ class RemoteBlackBoard(BlackBoardCore):
         with self._lock:
             if self._mirrors.get(m.uid) is m and not m.instances():
                 del self._mirrors[m.uid]
-                self._routes.pop(route_key(m.type_name, m.id), None)
+                self._routes.remove(route_key(m.type_name, m.id))
                 self._data_subs.pop(m.uid, None)
                 m.undeclare()
 
