@@ -189,6 +189,7 @@ def test_everything_the_cpp_client_does_in_bb_rw(example_port: int) -> None:
         assert rl.take() == [("refreshed", "Wire"), ("changed", "Wire")] * 2
         r.read()
         assert (r.test_int, r.test_string, r.refreshed(), r.changed()) == (-5, "wire-5", True, True)
+        wait_for(lambda: sum(e[0] == "changed" for e in wl.events) >= 2)  # W's echoes of 4, 5
         wl.take()
         # 8. messages reader -> server -> writer, ids 1..3 kept, source = R's serial
         ids = [
@@ -450,6 +451,12 @@ def test_a_reopened_writer_keeps_its_data_and_listeners_hear_again() -> None:
         wait_for(lambda: not w.is_valid())
         srv = _bb_server(bb, port)  # ... and comes back empty
         wait_for(w.is_valid)
+        # The re-open runs in the event thread and attaches the listeners again after the
+        # instance is valid: wait for it (a call queued now runs after it) before the local
+        # reader opens, or its READER_ADDED may come before the listener is back.
+        reopened = threading.Event()
+        rbb._events.put(reopened.set)
+        assert reopened.wait(5)
         assert w.test_int == 5  # the writer's private data survived
         w.write()
         local: Any = bb.open_for_reading("TestInterface", "W")

@@ -11,6 +11,11 @@ queue with one ``send`` — one system call per batch, not per frame, which the 
 then also reads and decodes in batches. Frames queued behind a full socket are written when it
 becomes writable. A connection whose queue grows beyond its limit (a peer that does not read)
 is closed.
+
+Receiving, a connection cuts the frames of each read in one pass, in order. A run of frames
+of its ``sink_kinds`` (a writer's stream of data frames) goes to its ``sink`` in one call,
+straight from the received bytes — no payload copy, no :class:`Frame`, no dispatch per frame
+(:data:`FrameSink`); every other frame, and any the sink declines, goes to ``on_frame``.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ from __future__ import annotations
 import logging
 import selectors
 import socket
+import struct
 import threading
 from collections import deque
 from collections.abc import Callable
@@ -25,15 +31,17 @@ from threading import get_ident as _get_ident
 from time import perf_counter_ns as _now_ns
 
 from fawkes._service import Service
-from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, FrameDecoder
+from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, HEADER_SIZE, Frame, FrameDecoder
 
 __all__ = [
     "COALESCE_NS",
     "DEFAULT_MAX_QUEUED",
     "Connection",
+    "FrameSink",
     "IOLoop",
     "InboundBudget",
     "configure_socket",
+    "frame_kind",
 ]
 
 _log = logging.getLogger("fawkes.netcomm")
@@ -55,6 +63,30 @@ _FAILED = "failed"
 _FLUSH_SIZE = 256 * 1024
 
 _Callback = Callable[[], None]
+#: A frame header read as (component id << 16 | message id, payload size): the first number
+#: is the frame's *kind*, the key of :attr:`Connection.sink_kinds`.
+_KIND_SIZE = struct.Struct(">II").unpack_from
+# Builds a Frame in one C call (Frame(...) runs the named tuple's Python-level __new__).
+_new_frame = tuple.__new__
+
+#: Takes frames straight from the received bytes: ``sink(chunk, pos, end, limit)`` is called
+#: when the frame at ``chunk[pos:]`` is of a sink kind; it handles that frame and those
+#: following it in ``chunk[:end]`` as long as it can (complete frames, payloads of at most
+#: ``limit`` bytes), and returns the position after the last frame it handled and how many it
+#: handled. 0 frames: the frame at ``pos`` is delivered to ``on_frame`` as a
+#: :class:`~fawkes.netcomm.frame.Frame` instead (and reported there if it is malformed). It
+#: handles its own errors: one escaping it closes the connection (the stream position is lost).
+FrameSink = Callable[[bytes, int, int, int], tuple[int, int]]
+
+
+def _no_sink(chunk: bytes, pos: int, end: int, limit: int) -> tuple[int, int]:
+    """The sink of a connection without one: every frame goes to ``on_frame``."""
+    return pos, 0
+
+
+def frame_kind(cid: int, msgid: int) -> int:
+    """The kind of frames of component ``cid`` and message ``msgid`` (see ``sink_kinds``)."""
+    return cid << 16 | msgid
 
 
 def configure_socket(sock: socket.socket) -> None:
@@ -275,6 +307,11 @@ class Connection:
         budget: The shared limit of incoming buffered bytes (a server's), or None.
         on_batch: Called in the loop thread after the frames of one read were handed to
             ``on_frame`` (None: not needed).
+
+    Attributes:
+        sink: Takes frames of the kinds in ``sink_kinds`` straight from the received bytes
+            (loop thread; see :data:`FrameSink`).
+        sink_kinds: The frame kinds (:func:`frame_kind`) offered to ``sink`` first.
     """
 
     def __init__(
@@ -292,6 +329,8 @@ class Connection:
     ) -> None:
         configure_socket(sock)
         self._on_batch = on_batch
+        self.sink: FrameSink = _no_sink
+        self.sink_kinds: frozenset[int] = frozenset()
         self.budget = budget
         self.accounted = 0
         self.loop = loop
@@ -307,7 +346,7 @@ class Connection:
         self._last_send = 0  # perf_counter_ns of the last send(): tells a stream of frames
         self._lock = threading.Lock()
         self.closed = False
-        self._closing = False
+        self._shut = False  # closed or closing: send() refuses
         self.frames_in = 0
         self.frames_out = 0
 
@@ -317,29 +356,26 @@ class Connection:
 
     # ------------------------------------------------------------------ sending
 
-    def send(self, data: bytes) -> bool:
-        """Send encoded frame bytes from any thread; False if the connection is closed."""
-        now = _now_ns()
-        loop = self.loop
-        hand_off = False
+    def send(self, data: bytes, frames: int = 1) -> bool:
+        """Send encoded frame bytes (``frames`` frames) from any thread; False if closed."""
         with self._lock:
-            if self.closed or self._closing:
+            if self._shut:
                 return False
-            self.frames_out += 1
+            self.frames_out += frames
+            out = self._out
+            if out:  # frames wait already (the common case of a stream): this one goes last
+                self._last_send = _now_ns()
+                out.append(data)
+                queued = self._out_bytes + len(data)
+                self._out_bytes = queued
+                if queued > self._max_queued:
+                    self._overflow()
+                return True
+            now = _now_ns()
             streaming = now - self._last_send < COALESCE_NS
             self._last_send = now
-            out = self._out
-            if out:  # frames wait already: this one goes behind them
-                out.append(data)
-                self._out_bytes += len(data)
-                if self._out_bytes > self._max_queued:
-                    self._closing = True
-                    reason = (
-                        f"send queue overflow ({self._out_bytes} bytes queued, limit "
-                        f"{self._max_queued}): the peer does not read"
-                    )
-                    loop.call_soon(lambda: self.close(reason))
-                return True
+            loop = self.loop
+            hand_off = False
             if loop.corked or streaming:
                 if loop.in_loop_thread():
                     if loop.corked:  # written after the loop's current batch of events
@@ -361,6 +397,15 @@ class Connection:
                 loop.call_soon(self._want_write)
         return result is not _FAILED
 
+    def _overflow(self) -> None:
+        """The send queue outgrew its limit (lock held): close the connection soon."""
+        self._shut = True
+        reason = (
+            f"send queue overflow ({self._out_bytes} bytes queued, limit "
+            f"{self._max_queued}): the peer does not read"
+        )
+        self.loop.call_soon(lambda: self.close(reason))
+
     def _send_now(self, data: bytes) -> object:
         """Write ``data`` at once (lock held): ``_SENT``, ``_REST_QUEUED`` or ``_FAILED``."""
         try:
@@ -368,7 +413,7 @@ class Connection:
         except (BlockingIOError, InterruptedError):
             n = 0
         except OSError as e:
-            self._closing = True
+            self._shut = True
             reason = f"send failed: {e}"
             self.loop.call_soon(lambda: self.close(reason))
             return _FAILED
@@ -413,7 +458,7 @@ class Connection:
                         break
             except OSError as e:
                 reason = f"send failed: {e}"
-                self._closing = True
+                self._shut = True
             pending = bool(out)
         if reason:
             self.close(reason)
@@ -440,25 +485,59 @@ class Connection:
         if not data:
             self.close("closed by the peer")
             return
-        try:
-            frames = self.decoder.feed(data)
-        except ValueError as e:
-            self.close(f"malformed frame: {e}")
-            return
+        decoder = self.decoder
+        chunk = decoder.begin(data)
+        if chunk is not None:
+            # One pass over the frames of this read, each handled as it is cut, in order: a run
+            # of frames of the sink kinds goes to the sink in one call — it cuts them itself,
+            # no payload copy, no Frame, no dispatch chain —, the others to on_frame as Frames.
+            pos = 0
+            end = len(chunk)
+            limit = decoder.max_payload
+            need = HEADER_SIZE
+            kinds = self.sink_kinds
+            sink = self.sink
+            on_frame = self._on_frame
+            handled = 0
+            try:
+                while end - pos >= HEADER_SIZE:
+                    kind, size = _KIND_SIZE(chunk, pos)
+                    if size > limit:
+                        raise decoder.oversized(kind >> 16, kind & 0xFFFF, size)
+                    start = pos + HEADER_SIZE
+                    stop = start + size
+                    if stop > end:
+                        need = stop - pos
+                        break
+                    if kind in kinds:
+                        try:
+                            pos, taken = sink(chunk, pos, end, limit)
+                        except Exception:  # noqa: BLE001 - handler boundary: logged, then closed
+                            _log.exception("fawkes network %s: a frame sink failed", self.peer)
+                            self.close("a frame sink failed")
+                            return
+                        if taken:
+                            handled += taken
+                            if self.closed:
+                                return
+                            continue
+                    pos = stop
+                    frame = _new_frame(Frame, (kind >> 16, kind & 0xFFFF, chunk[start:stop]))
+                    on_frame(self, frame)
+                    handled += 1
+                    if self.closed:
+                        return
+            except ValueError as e:
+                self.close(f"malformed frame: {e}")
+                return
+            finally:
+                self.frames_in += handled
+                if handled and self._on_batch is not None:
+                    self._on_batch(self)
+            decoder.keep(chunk, pos, need)
         budget = self.budget
         if budget is not None and budget.charge(self):
             budget.enforce()
-            if self.closed:
-                return
-        try:
-            for frame in frames:
-                if self.closed:
-                    return
-                self._on_frame(self, frame)
-                self.frames_in += 1
-        finally:
-            if self._on_batch is not None and frames:
-                self._on_batch(self)
 
     # ------------------------------------------------------------------ closing
 
@@ -468,6 +547,7 @@ class Connection:
             if self.closed:
                 return
             self.closed = True
+            self._shut = True
             self._out.clear()
             self._out_bytes = 0
         if self.budget is not None:

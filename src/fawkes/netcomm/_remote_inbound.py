@@ -42,7 +42,7 @@ from fawkes.errors import (
     WriterActiveError,
 )
 from fawkes.interface.binding import InstanceBinding, mark_enqueued, mark_relayed
-from fawkes.netcomm._remote_instance import InstanceTable, RemoteInstance
+from fawkes.netcomm._remote_instance import DataCall, InstanceTable, RemoteInstance
 from fawkes.netcomm.bb_messages import (
     DataMessage,
     EventSerialMessage,
@@ -72,6 +72,11 @@ _CID = ComponentId.BLACKBOARD
 _MASTER = Dialect.MASTER
 _DATA_CHANGED = int(BBMsg.DATA_CHANGED)
 _DATA_REFRESHED = int(BBMsg.DATA_REFRESHED)
+_KIND_CHANGED = int(_CID) << 16 | _DATA_CHANGED
+_KIND_REFRESHED = int(_CID) << 16 | _DATA_REFRESHED
+# A data frame's header and payload head in one read: kind, payload size, serial, data size.
+_DATA_HEAD = struct.Struct(">II16sI").unpack_from
+_DATA_HEAD_SIZE = 28
 _U32 = struct.Struct(">I")  # the data size field of a data frame
 _CHANGED = "bb_interface_data_changed"
 _REFRESHED = "bb_interface_data_refreshed"
@@ -221,6 +226,19 @@ def open_error(code: int, uid: str, writer: bool) -> FawkesError:
     return BlackBoardError(f"opening {uid} {what} failed on the server (code {code})", uid=uid)
 
 
+def _fire_data(what: str, calls: tuple[DataCall, ...]) -> None:
+    """Run the data callbacks ``calls`` (named ``what``) of instances still valid (event thread)."""
+    for fn, own, listener in calls:
+        if own.is_valid():
+            call_safely(what, listener, fn, own)
+
+
+def _fire_both(refreshed: tuple[DataCall, ...], changed: tuple[DataCall, ...]) -> None:
+    """A 1.3.0 write: *data refreshed*, then *data changed* (empty if the bytes are the same)."""
+    _fire_data(_REFRESHED, refreshed)
+    _fire_data(_CHANGED, changed)
+
+
 class RemoteInbound(FawkesNetworkClientHandler):
     """The blackboard component handler of a :class:`FawkesRemoteBlackBoard`."""
 
@@ -327,6 +345,47 @@ class RemoteInbound(FawkesNetworkClientHandler):
             return Dialect.MASTER
         return None
 
+    #: The stream of a writer: taken straight from the received bytes (inbound_frames).
+    fast_msgids = frozenset((_DATA_CHANGED, _DATA_REFRESHED))
+
+    def inbound_frames(self, chunk: bytes, pos: int, end: int, limit: int) -> tuple[int, int]:
+        """A run of data frames of the newer dialect, straight from the received bytes.
+
+        Each payload (serial, size, data) goes into the mirror block of its instance, and the
+        listeners overriding the frame's callback get it in the event thread. The run ends at
+        the first frame that is not such a frame or is unusual (another dialect, a size that
+        does not match): that one goes to :meth:`inbound_received`, which reports it.
+        """
+        n = 0
+        if self._bb._dialect is not _MASTER:
+            return pos, n
+        by_serial = self._table.by_serial
+        emit = self._emit
+        while end - pos >= _DATA_HEAD_SIZE:
+            kind, size, key, data_size = _DATA_HEAD(chunk, pos)
+            if kind == _KIND_CHANGED:
+                changed = True
+            elif kind == _KIND_REFRESHED:
+                changed = False
+            else:
+                break
+            stop = pos + 8 + size
+            if stop > end or size > limit or data_size != size - 20:
+                break
+            m = by_serial.get(key)
+            if m is not None:  # else: not (or no longer) open here: ignored
+                if data_size != m.size:
+                    break
+                if not m.writer:  # a writer's mirror holds what it wrote, not the echo
+                    with m.lock:
+                        m.view[:] = chunk[pos + _DATA_HEAD_SIZE : stop]
+                calls = m.changed_calls if changed else m.refreshed_calls
+                if calls:
+                    emit(partial(_fire_data, _CHANGED if changed else _REFRESHED, calls))
+            pos = stop
+            n += 1
+        return pos, n
+
     def inbound_received(self, frame: Frame) -> None:
         """Handle one blackboard frame from the server."""
         bb = self._bb
@@ -334,30 +393,7 @@ class RemoteInbound(FawkesNetworkClientHandler):
         if dialect is _MASTER:
             msgid = frame.msgid
             if msgid == _DATA_CHANGED or msgid == _DATA_REFRESHED:
-                # The stream of a writer: _data's MASTER path inlined (one call less per frame).
-                payload = frame.payload
-                size = len(payload) - 20
-                if size < 0 or _U32.unpack_from(payload, 16)[0] != size:
-                    DataMessage.decode(payload)  # raises the ValueError that names the problem
-                m = self._table.by_serial.get(payload[:16])
-                if m is None:
-                    return
-                if size != m.size:
-                    self._data(payload, msgid == _DATA_CHANGED)  # logs the mismatch
-                    return
-                if not m.writer:  # a writer's mirror holds what it wrote itself, not the echo
-                    with m.lock:
-                        m.view[:] = payload[20:]
-                entries = m.data_listeners
-                if entries:
-                    self._emit(
-                        partial(
-                            self._fire,
-                            _CHANGED if msgid == _DATA_CHANGED else _REFRESHED,
-                            entries,
-                            (),
-                        )
-                    )
+                self._data(frame.payload, msgid == _DATA_CHANGED)
                 return
         elif dialect is None:
             dialect = self._detect(frame)
@@ -484,14 +520,13 @@ class RemoteInbound(FawkesNetworkClientHandler):
         if size != len(m.data):
             _log.warning("%s: %d data bytes from the server, expected %d", m.uid, size, len(m.data))
             return
-        entries = m.data_listeners
         if d is Dialect.MASTER:
             if not m.writer:  # a writer's mirror holds what it wrote itself, not the echo
                 with m.lock:
                     m.data[:] = memoryview(payload)[hs:]
-            if entries:
-                what = "bb_interface_data_changed" if changed else "bb_interface_data_refreshed"
-                self._emit(partial(self._fire, what, entries, ()))
+            calls = m.changed_calls if changed else m.refreshed_calls
+            if calls:
+                self._emit(partial(_fire_data, _CHANGED if changed else _REFRESHED, calls))
             return
         data = payload[hs:]
         if not m.writer:
@@ -501,15 +536,10 @@ class RemoteInbound(FawkesNetworkClientHandler):
         # only on a change): refreshed always, changed if the bytes differ.
         changed = data != m.last_wire
         m.last_wire = data
-        if entries:
-            self._emit(partial(self._fire_both, entries, changed))
-
-    def _fire_both(
-        self, entries: tuple[tuple[BlackBoardInterfaceListener, Interface], ...], changed: bool
-    ) -> None:
-        self._fire("bb_interface_data_refreshed", entries, ())
-        if changed:
-            self._fire("bb_interface_data_changed", entries, ())
+        refreshed_calls = m.refreshed_calls
+        changed_calls = m.changed_calls if changed else ()
+        if refreshed_calls or changed_calls:
+            self._emit(partial(_fire_both, refreshed_calls, changed_calls))
 
     @staticmethod
     def _fire(

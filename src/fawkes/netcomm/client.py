@@ -21,7 +21,15 @@ from collections.abc import Collection
 
 from fawkes._service import Service
 from fawkes.errors import NetworkError
-from fawkes.netcomm._io import DEFAULT_MAX_QUEUED, POLL_INTERVAL, Connection, IOLoop
+from fawkes.netcomm._io import (
+    DEFAULT_MAX_QUEUED,
+    POLL_INTERVAL,
+    Connection,
+    FrameSink,
+    IOLoop,
+    _no_sink,
+    frame_kind,
+)
 from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, encode_frame
 from fawkes.netcomm.handler import FawkesNetworkClientHandler
 from fawkes.netcomm.ids import msg_name
@@ -83,6 +91,8 @@ class FawkesNetworkClient:
         self._stop = threading.Event()
         self._connected = threading.Event()
         self._next_retry = 0.0
+        self._sink: FrameSink = _no_sink
+        self._sink_kinds: frozenset[int] = frozenset()
         self.connects = 0
 
     # ------------------------------------------------------------------ handlers
@@ -93,6 +103,7 @@ class FawkesNetworkClient:
             lst = self._handlers.get(cid, [])
             if all(h is not handler for h in lst):
                 self._handlers[cid] = [*lst, handler]
+            self._update_sink()
 
     def deregister_handler(self, cid: int, handler: FawkesNetworkClientHandler) -> None:
         """Stop delivering frames of ``cid`` to ``handler``."""
@@ -102,6 +113,32 @@ class FawkesNetworkClient:
                 self._handlers[cid] = lst
             else:
                 self._handlers.pop(cid, None)
+            self._update_sink()
+
+    def _update_sink(self) -> None:
+        """Let the one handler with fast message ids take them straight from the received
+        bytes (lock held): while it is the only handler of its component, no other handler
+        has fast ids and no :meth:`request` waits (it might wait for such a frame)."""
+        fast = [(cid, lst[0]) for cid, lst in self._handlers.items() if lst and lst[0].fast_msgids]
+        if len(fast) == 1 and len(self._handlers[fast[0][0]]) == 1:
+            cid, handler = fast[0]
+            self._sink = handler.inbound_frames
+            self._sink_kinds = frozenset(frame_kind(cid, m) for m in handler.fast_msgids)
+        else:
+            self._sink = _no_sink
+            self._sink_kinds = frozenset()
+        conn = self._conn
+        if conn is not None:
+            self._arm(conn)
+
+    def _arm(self, conn: Connection) -> None:
+        """Give ``conn`` the sink and its kinds — none while a request waits (lock held).
+
+        The loop thread reads the kinds after each ``recv``: a request's waiter is in place
+        (and the kinds cleared) before the request goes out, so its reply cannot be taken.
+        """
+        conn.sink = self._sink
+        conn.sink_kinds = frozenset() if self._waiters else self._sink_kinds
 
     def _all_handlers(self) -> list[FawkesNetworkClientHandler]:
         with self._lock:
@@ -177,6 +214,7 @@ class FawkesNetworkClient:
             on_batch=self._batch_done,
         )
         with self._lock:
+            self._arm(conn)
             self._conn = conn
         conn.start()
         self.connects += 1
@@ -252,7 +290,6 @@ class FawkesNetworkClient:
             if self._conn is conn:
                 self._conn = None
             waiters, self._waiters = self._waiters, []
-        self._connected.clear()
         self._next_retry = time.monotonic() + self.reconnect_interval
         level = logging.DEBUG if reason == "client disconnected" else logging.WARNING
         _log.log(level, "connection to %s:%d closed: %s", self.host, self.port, reason)
@@ -263,6 +300,9 @@ class FawkesNetworkClient:
                 h.connection_died()
             except Exception:  # noqa: BLE001 - handler boundary: logged, the other handlers still run
                 _log.exception("connection_died of %r failed", h)
+        # Only now: whoever sees connected() turn False finds the handlers done with the loss
+        # (a remote blackboard's instances invalid already).
+        self._connected.clear()
 
     # ------------------------------------------------------------------ frames
 
@@ -285,6 +325,8 @@ class FawkesNetworkClient:
                 for i, w in enumerate(self._waiters):
                     if w.cid == frame.cid and frame.msgid in w.msgids:
                         waiter = self._waiters.pop(i)
+                        if not self._waiters:
+                            self._arm(conn)
                         break
         handlers = self._handlers.get(frame.cid, ())  # lists are replaced, never changed
         if waiter is not None:
@@ -337,6 +379,12 @@ class FawkesNetworkClient:
         """Send ``frame`` (see :meth:`enqueue`)."""
         self.enqueue(frame.cid, frame.msgid, frame.payload)
 
+    def _forget_waiter(self, w: _Waiter) -> None:
+        with self._lock:
+            self._waiters = [x for x in self._waiters if x is not w]
+            if not self._waiters and self._conn is not None:
+                self._arm(self._conn)
+
     def request(
         self,
         cid: int,
@@ -358,15 +406,15 @@ class FawkesNetworkClient:
         w = _Waiter(cid, reply_msgids)
         with self._lock:
             self._waiters.append(w)
+            if self._conn is not None:
+                self._arm(self._conn)
         try:
             self.enqueue(cid, msgid, payload)
         except NetworkError:
-            with self._lock:
-                self._waiters = [x for x in self._waiters if x is not w]
+            self._forget_waiter(w)
             raise
         if not w.done.wait(timeout):
-            with self._lock:
-                self._waiters = [x for x in self._waiters if x is not w]
+            self._forget_waiter(w)
             raise NetworkError(
                 f"no reply to {msg_name(cid, msgid)} from {self.host}:{self.port} "
                 f"within {timeout} s"

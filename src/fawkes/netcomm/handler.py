@@ -24,12 +24,29 @@ class FawkesNetworkHandler:
 
     Attributes:
         component_id: The component whose frames this handler receives.
+        fast_msgids: Wire message ids the server offers to :meth:`handle_frames` first
+            (streams such as a remote writer's data frames); empty: none. While one handler
+            has them, frames of other components are not offered to any.
     """
 
     component_id: int = 0
+    fast_msgids: frozenset[int] = frozenset()
 
     def handle_frame(self, client_id: int, frame: Frame) -> None:
         """A frame of this component arrived from ``client_id`` (network thread)."""
+
+    def handle_frames(
+        self, client_id: int, chunk: bytes, pos: int, end: int, limit: int
+    ) -> tuple[int, int]:
+        """Frames of :attr:`fast_msgids` straight from the received bytes (network thread).
+
+        The frame at ``chunk[pos:]`` is one of them: handle it and those following it in
+        ``chunk[:end]`` as long as they are (complete frames, payloads of at most ``limit``
+        bytes), and return the position after the last one handled and how many were
+        handled. 0: the frame at ``pos`` goes to :meth:`handle_frame` as a :class:`Frame`
+        (anything unusual: a malformed payload is reported from there).
+        """
+        return pos, 0
 
     def client_connected(self, client_id: int) -> None:
         """A client connected (network thread)."""
@@ -42,10 +59,28 @@ class FawkesNetworkHandler:
 
 
 class FawkesNetworkClientHandler:
-    """Client side: handles the frames of one component from the server."""
+    """Client side: handles the frames of one component from the server.
+
+    Attributes:
+        fast_msgids: Wire message ids the client offers to :meth:`inbound_frames` first
+            (while this is the only handler of its component and the only one with fast
+            ids, and no :meth:`FawkesNetworkClient.request` waits); empty: none.
+    """
+
+    fast_msgids: frozenset[int] = frozenset()
 
     def inbound_received(self, frame: Frame) -> None:
         """A frame of the handler's component arrived (network thread)."""
+
+    def inbound_frames(self, chunk: bytes, pos: int, end: int, limit: int) -> tuple[int, int]:
+        """Frames of :attr:`fast_msgids` straight from the received bytes (network thread).
+
+        As :meth:`FawkesNetworkHandler.handle_frames`: handle the frame at ``chunk[pos:]``
+        and those following it as long as they are of the fast ids; return the position after
+        the last one handled and how many. 0: the frame at ``pos`` goes to
+        :meth:`inbound_received` as a :class:`Frame`.
+        """
+        return pos, 0
 
     def inbound_batch_done(self) -> None:
         """The frames of one read were all handed to :meth:`inbound_received` (network thread).

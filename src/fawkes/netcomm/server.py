@@ -29,6 +29,8 @@ from fawkes.netcomm._io import (
     Connection,
     InboundBudget,
     IOLoop,
+    _no_sink,
+    frame_kind,
 )
 from fawkes.netcomm.dialect import Dialect, parse_dialect
 from fawkes.netcomm.frame import DEFAULT_MAX_PAYLOAD, Frame, encode_frame
@@ -49,7 +51,7 @@ __all__ = [
 _log = logging.getLogger("fawkes.netcomm")
 
 
-def _not_connected(data: bytes) -> bool:
+def _not_connected(data: bytes, frames: int = 1) -> bool:
     """The sender of a client that is not connected: sends nothing."""
     return False
 
@@ -183,6 +185,8 @@ class FawkesNetworkServer:
         self._max_queued = max_queued
         self._max_connections = max_connections
         self._handlers: dict[int, FawkesNetworkHandler] = {}
+        self._sink_kinds: frozenset[int] = frozenset()
+        self._fast_handler: FawkesNetworkHandler | None = None
         self._conns: dict[int, Connection] = {}
         self._dialects: dict[int, Dialect] = {}
         self._lock = threading.Lock()
@@ -208,12 +212,33 @@ class FawkesNetworkServer:
             if old is not None and old is not handler:
                 raise ValueError(f"component {handler.component_id} has a handler already")
             self._handlers[handler.component_id] = handler
+            self._update_sink()
 
     def remove_handler(self, handler: FawkesNetworkHandler) -> None:
         """Stop dispatching to ``handler``."""
         with self._lock:
             if self._handlers.get(handler.component_id) is handler:
                 del self._handlers[handler.component_id]
+            self._update_sink()
+
+    def _update_sink(self) -> None:
+        """Let the one handler with fast message ids take them straight from the received
+        bytes (lock held; with several such handlers, none does)."""
+        fast = [h for h in self._handlers.values() if h.fast_msgids]
+        self._fast_handler = fast[0] if len(fast) == 1 else None
+        self._sink_kinds = (
+            frozenset(frame_kind(fast[0].component_id, m) for m in fast[0].fast_msgids)
+            if len(fast) == 1
+            else frozenset()
+        )
+        for conn in self._conns.values():
+            self._arm(conn)
+
+    def _arm(self, conn: Connection) -> None:
+        """Give ``conn`` the fast handler's ``handle_frames`` as its sink (lock held)."""
+        h = self._fast_handler
+        conn.sink = functools.partial(h.handle_frames, conn.ident) if h is not None else _no_sink
+        conn.sink_kinds = self._sink_kinds
 
     def handlers(self) -> list[FawkesNetworkHandler]:
         """The registered handlers."""
@@ -407,6 +432,7 @@ class FawkesNetworkServer:
                 self._budget,
             )
             with self._lock:
+                self._arm(conn)
                 self._conns[ident] = conn
                 self._dialects[ident] = ep.dialect
                 self._accepted += 1
@@ -519,8 +545,10 @@ class FawkesNetworkServer:
             return False
         return conn.send(encode_frame(cid, msgid, payload))
 
-    def sender(self, client_id: int) -> Callable[[bytes], bool]:
+    def sender(self, client_id: int) -> Callable[..., bool]:
         """A function that sends encoded frame bytes to ``client_id`` (False once it left).
+
+        Called as ``send(data)`` or ``send(data, frames)`` (``data`` holds ``frames`` frames).
 
         The connection's own ``send``, looked up once: a handler streaming frames to one
         client keeps it instead of looking the client up for every frame.

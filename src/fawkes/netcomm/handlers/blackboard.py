@@ -94,6 +94,11 @@ _MASTER = Dialect.MASTER
 _DATA_CHANGED = int(BBMsg.DATA_CHANGED)
 _DATA_REFRESHED = int(BBMsg.DATA_REFRESHED)
 _U32 = struct.Struct(">I")  # the data size field of a data frame
+_KIND_CHANGED = int(_CID) << 16 | _DATA_CHANGED
+_KIND_REFRESHED = int(_CID) << 16 | _DATA_REFRESHED
+# A data frame's header and payload head in one read: kind, payload size, serial, data size.
+_DATA_HEAD = struct.Struct(">II16sI").unpack_from
+_DATA_HEAD_SIZE = 28
 
 
 #: Numbers for instances a 1.3 client only hears of (event serials) kept at most.
@@ -197,12 +202,18 @@ class _ServedListener(BlackBoardInterfaceListener):
     """Sends the events of one served instance to its client."""
 
     def __init__(
-        self, server: FawkesNetworkServer, served: _Served, numbers: _SerialNumbers
+        self,
+        server: FawkesNetworkServer,
+        served: _Served,
+        numbers: _SerialNumbers,
+        handler: BlackBoardNetworkHandler,
     ) -> None:
         super().__init__(f"NetIL/{served.iface.uid()}")
         self._server = server
         self._served = served
         self._numbers = numbers
+        self._handler = handler
+        self._snap: bytes | None = None  # the held DATA_REFRESHED's block (see data_refreshed)
         self._send_frame = server.sender(served.client)  # this client's Connection.send
         iface = served.iface
         self.bbil_add_data_interface(iface)
@@ -212,28 +223,58 @@ class _ServedListener(BlackBoardInterfaceListener):
             self.bbil_add_message_interface(iface)
 
     def bb_interface_data_refreshed(self, iface: Interface) -> None:
-        """Send ``DATA_REFRESHED`` with a snapshot of the shared block (every write)."""
-        prefix = self._served.refreshed_prefix
-        if prefix is not None:
-            self._send_data(prefix)
+        """Send ``DATA_REFRESHED`` with a snapshot of the shared block (every write).
 
-    def _send_data(self, prefix: bytes) -> None:
-        """Send a data frame: ``prefix`` and a snapshot of the shared block, taken now."""
+        While the handler writes a remote writer's data (``handle_frames``), the frame is held
+        instead: ``DATA_CHANGED`` for the same write, if it follows, goes out with it in one
+        send, and the handler sends what is still held once the write is done.
+        """
         served = self._served
-        if not served.announced:
-            with served.lock:  # OPEN_SUCCESS is on its way: wait for it, it goes first
-                if not served.announced:
-                    return  # the data goes out with OPEN_SUCCESS
+        prefix = served.refreshed_prefix
+        if prefix is None or not (served.announced or self._announced()):
+            return
         shared = served.shared
-        with shared.lock:
+        handler = self._handler
+        if shared is handler.writing:
+            with shared.lock:
+                self._snap = bytes(shared.data)
+            handler.held.append(self)
+            return
+        with shared.lock:  # the snapshot: header and block in one copy
             frame = prefix + shared.data
         self._send_frame(frame)
 
     def bb_interface_data_changed(self, iface: Interface) -> None:
         """Send ``DATA_CHANGED`` with a snapshot of the shared block (every change)."""
-        prefix = self._served.changed_prefix
-        if prefix is not None:
-            self._send_data(prefix)
+        served = self._served
+        prefix = served.changed_prefix
+        if prefix is None or not (served.announced or self._announced()):
+            return
+        snap = self._snap
+        if snap is not None:  # this write's DATA_REFRESHED is held: both in one send
+            self._snap = None
+            self._send_frame(b"".join((served.refreshed_prefix or b"", snap, prefix, snap)), 2)
+            return
+        shared = served.shared
+        with shared.lock:
+            frame = prefix + shared.data
+        self._send_frame(frame)
+
+    def release(self) -> None:
+        """Send the ``DATA_REFRESHED`` still held (the write changed nothing)."""
+        snap = self._snap
+        if snap is not None:
+            self._snap = None
+            self._send_frame((self._served.refreshed_prefix or b"") + snap)
+
+    def _announced(self) -> bool:
+        """Whether ``OPEN_SUCCESS`` went out; if it is on its way, wait for it (it goes first).
+
+        False: the data goes out with ``OPEN_SUCCESS``.
+        """
+        served = self._served
+        with served.lock:
+            return served.announced
 
     def bb_interface_message_received(self, iface: Interface, msg: Message) -> bool:
         """Forward the message to the remote writer; keep it out of the local queue."""
@@ -330,6 +371,8 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
     """
 
     component_id = _CID
+    #: A remote writer's stream (newer dialect): taken straight from the received bytes.
+    fast_msgids = frozenset((_DATA_CHANGED, _DATA_REFRESHED))
 
     def __init__(
         self,
@@ -351,6 +394,10 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
         self._by_client: dict[int, dict[bytes, _Served]] = {}
         self._cap_logged: set[int] = set()
         self._numbers = _SerialNumbers()
+        # While handle_frames writes a remote writer's data (network thread): the shared block
+        # written, and the listeners holding that write's DATA_REFRESHED (sent after it).
+        self.writing: Any = None
+        self.held: list[_ServedListener] = []
         self._observer = _Observer(server)
         blackboard.register_observer(self._observer)
 
@@ -383,6 +430,51 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
             _log.debug(
                 "blackboard handler: ignoring message %d from client %d", frame.msgid, client_id
             )
+
+    def handle_frames(
+        self, client_id: int, chunk: bytes, pos: int, end: int, limit: int
+    ) -> tuple[int, int]:
+        """A remote writer's data frames, straight from the received bytes: ``write()`` each.
+
+        Only the common case — data frames of the newer dialect for a writing instance the
+        client holds, of the right size —; the first other frame goes to
+        :meth:`handle_frame`, which ignores or reports it.
+        """
+        n = 0
+        served_by_key = self._served
+        while end - pos >= _DATA_HEAD_SIZE:
+            kind, size, key, data_size = _DATA_HEAD(chunk, pos)
+            if kind != _KIND_CHANGED and kind != _KIND_REFRESHED:
+                break
+            stop = pos + 8 + size
+            if stop > end or size > limit or data_size != size - 20:
+                break
+            served = served_by_key.get(key)
+            if (
+                served is None
+                or served.client != client_id
+                or served.dialect is not _MASTER
+                or not served.writer
+                or served.size != data_size
+            ):
+                break
+            iface = served.iface
+            iface.from_bytes(chunk[pos + _DATA_HEAD_SIZE : stop])
+            self.writing = served.shared
+            try:
+                iface.write()
+            except FawkesError as e:  # the instance closed meanwhile: as C++, logged
+                _log.warning("client %d: writing %s failed: %s", client_id, iface.uid(), e)
+            finally:
+                self.writing = None
+                held = self.held
+                if held:
+                    self.held = []
+                    for listener in held:
+                        listener.release()
+            pos = stop
+            n += 1
+        return pos, n
 
     def _send(self, client_id: int, msgid: int, payload: bytes) -> None:
         wire = bb_msgid_to_wire(msgid, self._server.client_dialect(client_id))
@@ -447,7 +539,7 @@ class BlackBoardNetworkHandler(FawkesNetworkHandler):
         serial = iface.serial()
         wire = serial if dialect is Dialect.MASTER else self._numbers.wire(serial, pin=True)
         served = _Served(client_id, iface, dialect, wire)
-        listener = _ServedListener(self._server, served, self._numbers)
+        listener = _ServedListener(self._server, served, self._numbers, self)
         served.listener = listener
         self._bb.register_listener(listener, BBIL_FLAG_ALL)
         with self._lock:
