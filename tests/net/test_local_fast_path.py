@@ -39,12 +39,15 @@ from fawkes.net._local_link import (
     LINK_STATS,
     LINK_SUFFIX,
     LinkConnection,
+    LinkRoutes,
     LocalLinkClient,
     LocalLinkServer,
     host_identity,
     route_key,
 )
 from fawkes.net.frames import ZERO_SERIAL, encode_data
+from fawkes.net.keys import Keys
+from fawkes.net.session import close_session, open_session, zenoh_config
 
 from ._support import (
     REPO,
@@ -259,6 +262,99 @@ def test_both_paths_give_the_same_updates_and_events(
         w.close()
 
 
+def test_known_headers_keep_the_changed_flags_and_follow_a_reopened_interface(
+    server: tuple[Application, int],
+) -> None:
+    """Frames with a header seen before take the short way: the same events in order; a
+    closed and reopened interface gets the frames on its new mirror."""
+    app, port = server
+    ident = fresh()
+    w = app.blackboard.open_for_writing(TI, ident, owner="w")
+    events: list[tuple[str, int]] = []
+
+    class L(BlackBoardInterfaceListener):
+        def bb_interface_data_refreshed(self, iface: Any) -> None:
+            iface.read()
+            events.append(("refreshed", iface.test_int))
+
+        def bb_interface_data_changed(self, iface: Any) -> None:
+            events.append(("changed", iface.test_int))
+
+    try:
+        with RemoteBlackBoard(endpoint(port), "linktest", timeout=3.0) as bb:
+            assert bb.data_path == "local"
+            values = [1, 1, 2, 2, 2, 3, 3, 4]
+            for _ in range(2):  # the second time on a new mirror of the same interface
+                events.clear()
+                r = bb.open_for_reading(TI, ident)
+                lst = L("l")
+                lst.bbil_add_data_interface(r)
+                bb.register_listener(lst)
+                for v in values:
+                    w.test_int = v
+                    w.write()
+                assert wait_until(lambda: len(events) >= 12)
+                time.sleep(0.05)
+                expected: list[tuple[str, int]] = []
+                last = None
+                for v in values:
+                    expected.append(("refreshed", v))
+                    if v != last:
+                        expected.append(("changed", v))
+                    last = v
+                assert events == expected
+                bb.unregister_listener(lst)
+                bb.close(r)
+            assert bb.errors == 0
+    finally:
+        w.close()
+
+
+class _Receiver:
+    """A PayloadReceiver that records what it got."""
+
+    def __init__(self) -> None:
+        self.applied: list[tuple[bool, bytes, bytes]] = []
+
+    def on_payload(self, buf: bytes) -> None:
+        raise AssertionError("not called by LinkRoutes")
+
+    def apply(self, changed: bool, serial: bytes, block: memoryview) -> None:
+        self.applied.append((changed, serial, bytes(block)))
+
+
+def test_link_routes_forget_headers_when_the_receivers_change() -> None:
+    routes = LinkRoutes()
+    route = route_key("TestInterface", "R")
+    serial = uuid.uuid4()
+    frame = encode_data("TestInterface", "R", TI.hash(), serial, bytes(TI.data_size()), True)
+    head = frame[: len(frame) - TI.data_size()]
+    a, b = _Receiver(), _Receiver()
+    routes.learn(route, frame, a)  # not routed to a: not learnt
+    assert routes.known == {}
+    routes.add(route, a)
+    assert routes.get(route) is a and len(routes) == 1
+    routes.learn(route, frame, a)
+    size, apply, changed, known_serial = routes.known[head]
+    assert size == len(frame) and changed is True and known_serial == serial.bytes
+    apply(changed, known_serial, memoryview(frame)[len(head) :])
+    assert a.applied == [(True, serial.bytes, bytes(TI.data_size()))]
+    routes.add(route, b)  # replaced: the header is forgotten, a late learn for a refused
+    assert routes.known == {}
+    routes.learn(route, frame, a)
+    assert routes.known == {}
+    routes.learn(route, frame, b)
+    assert routes.known[head][1] == b.apply
+    routes.remove(route)
+    assert routes.known == {} and routes.get(route) is None
+    # bounded: writers that come and go do not grow it without end
+    routes.add(route, a)
+    for _ in range(50):
+        f = encode_data("TestInterface", "R", TI.hash(), uuid.uuid4(), bytes(TI.data_size()))
+        routes.learn(route, f, a)
+    assert 0 < len(routes.known) <= 8
+
+
 # ====================================================================== switched off, fallback
 
 
@@ -358,6 +454,91 @@ def test_link_lost_while_the_hub_stays_goes_on_over_zenoh(server: tuple[Applicat
             w.write()
             assert wait_until(lambda: (r.read(), r.test_int)[1] == 12)
             assert bb.is_alive() and r.is_valid()
+    finally:
+        w.close()
+
+
+def _export(app: Application, uid: str) -> Any:
+    """The hub's export of ``uid`` (the one server that has one)."""
+    assert app.network is not None
+    found = [
+        sv.server._exports[uid]
+        for sv in app.network._serving
+        if sv.server is not None and uid in sv.server._exports
+    ]
+    assert len(found) == 1
+    return found[0]
+
+
+def test_no_zenoh_put_while_every_client_takes_the_link(server: tuple[Application, int]) -> None:
+    """All proxies on links and no Zenoh subscriber: the frame goes over the links only; a
+    Zenoh subscriber of the data key, or a client on Zenoh, gets every frame again."""
+    app, port = server
+    ident = fresh()
+    uid = f"TestInterface::{ident}"
+    w = app.blackboard.open_for_writing(TI, ident, owner="w")
+    keys = Keys("linktest")
+    raw = open_session(zenoh_config(mode="client", connect=[endpoint(port)]))
+    try:
+        with RemoteBlackBoard(endpoint(port), "linktest", timeout=3.0) as bb:
+            r = bb.open_for_reading(TI, ident)
+            assert bb.data_path == "local"
+            export = _export(app, uid)
+            assert wait_until(lambda: export.zput is False)
+            w.test_int = 1
+            w.write()
+            assert wait_until(lambda: (r.read(), r.test_int)[1] == 1)  # the link still has it
+            # A plain Zenoh subscriber of the data key: the hub puts again.
+            got: list[bytes] = []
+            sub = raw.declare_subscriber(
+                keys.iface("data", "TestInterface", ident),
+                lambda s: got.append(s.payload.to_bytes()),
+            )
+            assert wait_until(lambda: export.zput is True)
+
+            def written_and_seen(value: int) -> bool:
+                w.test_int = value
+                w.write()
+                return wait_until(lambda: len(got) > 0, timeout=0.2)
+
+            assert wait_until(lambda: written_and_seen(2))
+            sub.undeclare()
+            assert wait_until(lambda: export.zput is False)
+            # A client on Zenoh: the put is back the moment its open returns.
+            with RemoteBlackBoard(endpoint(port), "linktest", timeout=3.0, local_link=False) as z:
+                rz = z.open_for_reading(TI, ident)
+                assert export.zput is True
+                w.test_int = 3
+                w.write()
+                assert wait_until(lambda: (rz.read(), rz.test_int)[1] == 3)
+                z.close(rz)
+                # its proxy closed and its Zenoh subscription gone: links only again
+                assert wait_until(lambda: export.zput is False)
+            w.test_int = 4
+            w.write()
+            assert wait_until(lambda: (r.read(), r.test_int)[1] == 4)
+    finally:
+        close_session(raw)
+        w.close()
+
+
+def test_the_zenoh_put_comes_back_when_the_link_is_lost(server: tuple[Application, int]) -> None:
+    app, port = server
+    assert app.network is not None
+    ident = fresh()
+    w = app.blackboard.open_for_writing(TI, ident, owner="w")
+    try:
+        with RemoteBlackBoard(endpoint(port), "linktest", timeout=3.0) as bb:
+            bb.open_for_reading(TI, ident)
+            export = _export(app, f"TestInterface::{ident}")
+            assert wait_until(lambda: export.zput is False)
+            link = app.network._link
+            assert link is not None
+            for conn in list(link._conns):
+                if conn.client == bb.client_id:
+                    conn.sock.shutdown(socket.SHUT_RDWR)
+            assert wait_until(lambda: export.links == ())
+            assert export.zput is True  # the hub knows before any Zenoh subscription arrives
     finally:
         w.close()
 
@@ -501,11 +682,13 @@ def test_an_offer_is_taken_only_for_a_link_socket_of_this_user(tmp_path: Path) -
     for path in ("/tmp/x.sock", "relative.link", str(tmp_path / "x.link")):
         offer = {"path": path, "token": "0" * 32, "host": host_identity()}
         with pytest.raises(NetworkError) as e:
-            LocalLinkClient(offer, "t", {}, lambda f, err: None, lambda: None, timeout=1.0)
+            LocalLinkClient(
+                offer, "t", LinkRoutes(), lambda f, err: None, lambda: None, timeout=1.0
+            )
         assert "Traceback" not in str(e.value) and path in str(e.value)
     offer = {"path": "/tmp/y.link", "token": "0" * 32, "host": "elsewhere"}
     with pytest.raises(NetworkError, match="not for this machine"):
-        LocalLinkClient(offer, "t", {}, lambda f, err: None, lambda: None)
+        LocalLinkClient(offer, "t", LinkRoutes(), lambda f, err: None, lambda: None)
 
 
 def test_hub_stop_removes_the_socket_and_its_thread() -> None:
