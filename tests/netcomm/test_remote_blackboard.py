@@ -468,6 +468,41 @@ def test_a_reopened_writer_keeps_its_data_and_listeners_hear_again() -> None:
         srv.stop()
 
 
+def test_a_reopened_instance_has_its_listeners_before_its_first_event(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # The re-open binds the instance to a new record in the network thread; its listeners
+    # must be on that record before the first frame for it is routed. A listener update that
+    # runs late (here: slowed down) must not matter: nothing may be lost in between.
+    registry.add_path(INTERFACES)
+    bb = LocalBlackBoard()
+    port = _free_port()
+    srv = _bb_server(bb, port)
+    rbb = FawkesRemoteBlackBoard("127.0.0.1", port, reconnect_interval=0.05)
+    rec = Recorder()
+    original = rbb.update_listener
+
+    def slow_update(listener: Any, flags: int) -> None:
+        time.sleep(0.5)
+        original(listener, flags)
+
+    try:
+        w: Any = rbb.open_for_writing("TestInterface", "W")
+        rec.bbil_add_reader_interface(w)
+        rbb.register_listener(rec)
+        monkeypatch.setattr(rbb, "update_listener", slow_update)
+        srv.stop()
+        wait_for(lambda: not w.is_valid())
+        srv = _bb_server(bb, port)
+        wait_for(w.is_valid)
+        local: Any = bb.open_for_reading("TestInterface", "W")  # READER_ADDED at once
+        wait_for(lambda: any(e[0] == "reader+" for e in rec.events), timeout=3.0)
+        bb.close(local)
+    finally:
+        rbb.shutdown()
+        srv.stop()
+
+
 def test_without_auto_reconnect_try_aliveness_restore_reopens() -> None:
     registry.add_path(INTERFACES)
     bb = LocalBlackBoard()

@@ -198,6 +198,28 @@ class ListenerRegistry(abc.ABC):
                         entries.add_entry(attr, listener, iface)
                         attached[id(entries)] = entries
 
+    def _attach_instance(
+        self, iface: Interface, entries: ListenerEntries, replaces: object = None
+    ) -> None:
+        """Give ``entries``, a new record of ``iface``, every registered listener of ``iface``.
+
+        For a backend that binds a live instance to a new record (a remote instance re-opened
+        after a reconnection): called before the record gets its first event, so no event of
+        the new record finds the listeners missing. ``replaces`` is the record it had before;
+        the listeners forget it.
+        """
+        with self._lock:
+            for listener, flags in self._listeners.values():
+                if replaces is not None:
+                    self._attached.get(id(listener), {}).pop(id(replaces), None)
+                hit = False
+                for flag, source, attr in _GROUPS:
+                    if flags & flag and any(i is iface for i in getattr(listener, source)):
+                        entries.add_entry(attr, listener, iface)
+                        hit = True
+                if hit:
+                    self._attached.setdefault(id(listener), {})[id(entries)] = entries
+
     def _detach(self, listener: BlackBoardInterfaceListener) -> None:
         for entries in self._attached.pop(id(listener), {}).values():
             entries.drop_listener(listener)

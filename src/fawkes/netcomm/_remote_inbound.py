@@ -41,7 +41,7 @@ from fawkes.errors import (
     UnknownTypeError,
     WriterActiveError,
 )
-from fawkes.interface.binding import InstanceBinding, mark_enqueued, mark_relayed
+from fawkes.interface.binding import InstanceBinding, mark_enqueued, mark_relayed, mediator_of
 from fawkes.netcomm._remote_instance import DataCall, InstanceTable, RemoteInstance
 from fawkes.netcomm.bb_messages import (
     DataMessage,
@@ -462,11 +462,15 @@ class RemoteInbound(FawkesNetworkClientHandler):
         binding = InstanceBinding.find(reused) if reused is not None else None
         if reused is not None and binding is not None:
             iface = reused  # a re-opened writer keeps what it holds: write() publishes it
+            before = mediator_of(reused)
             binding.rebind(m, msg.serial)
+            m.iface = iface
+            # Its listeners are back before the table routes the new record's first frame.
+            bb._attach_instance(iface, m, replaces=before)
         else:
             iface = cls()
             InstanceBinding.open(iface, m, pend.ident, pend.writer, pend.owner, msg.serial)
-        m.iface = iface
+            m.iface = iface
         if not self._pending.finish_open(pend, iface, lambda: self._table.add(m)):
             self._close_serial(msg.serial)
         pend.done.set()

@@ -14,8 +14,9 @@ As C++ ``RemoteBlackBoard::try_aliveness_restore()`` does, the invalid instances
 again once the connection is back — with ``auto_reconnect`` as soon as the client has
 reconnected, otherwise when :meth:`FawkesRemoteBlackBoard.try_aliveness_restore` is called:
 the same ``Interface`` objects become valid again with new serials, their listeners are
-attached again, a writer keeps its private data (its next ``write()`` publishes it), a reader
-gets the server's current data. An instance that cannot be re-opened (e.g. another writer
+attached again before the first event of the new instance (none is lost), a writer keeps
+its private data (its next ``write()`` publishes it), a reader gets the server's current
+data. An instance that cannot be re-opened (e.g. another writer
 took the interface meanwhile) stays invalid and is tried again at the next reconnection.
 
 Both blackboard dialects are spoken: release 1.3.0 and the newer one (``dialect="1.3"``,
@@ -194,12 +195,9 @@ class FawkesRemoteBlackBoard(BlackBoardCore):
                 except Exception as e:  # noqa: BLE001 - re-open after a reconnect: logged, retried later
                     _log.info("re-opening %s after reconnecting failed: %s", iface.uid(), e)
                     failed.append(iface)
+            # A re-opened instance got its listeners in the network thread, before its first
+            # event (_attach_instance); the failed ones are tried again at the next chance.
             self._table.put_back(failed)
-            if len(failed) < len(lost):
-                with self._lock:
-                    listeners = list(self._listeners.values())
-                for listener, flags in listeners:
-                    self.update_listener(listener, flags)
 
     def close_all(self) -> None:
         """Close every open instance (and forget the invalid ones)."""
