@@ -157,6 +157,36 @@ def test_laser_and_twist_conversions_with_the_real_message_classes() -> None:
     assert (m.vx, m.omega) == pytest.approx((0.4, -0.2))
 
 
+def test_laser_scan_filler_reuses_one_message_and_maps_no_return_to_inf() -> None:
+    pytest.importorskip("sensor_msgs.msg", reason="the ros2 extra is not installed")
+    from fawkes.plugins.ros2.thread import _import_messages
+
+    msgs = _import_messages()
+    bb = LocalBlackBoard()
+    laser: Any = bb.open_for_writing(Laser360Interface, "L")
+    reader: Any = bb.open_for_reading(Laser360Interface, "L")
+    fill = convert.LaserScanFiller(msgs, "", 0.05, 20.0)
+    first = None
+    for k, special in enumerate((0.0, -2.0, math.nan, 0.25)):
+        values = [special if i % (k + 2) == 0 else 0.5 + i for i in range(360)]
+        laser.distances = values
+        laser.clockwise_angle = k % 2 == 1
+        laser.frame = f"laser{k}"
+        laser.write()
+        reader.read()
+        scan = fill(reader)
+        first = scan if first is None else first
+        assert scan is first  # one message, filled again
+        expected = [v if v > 0.0 else math.inf for v in values]
+        assert list(scan.ranges) == pytest.approx(expected)
+        assert (scan.angle_increment < 0) is (k % 2 == 1)
+        assert scan.header.frame_id == f"laser{k}" and scan.range_max == 20.0
+        t = reader.timestamp()
+        assert (scan.header.stamp.sec, scan.header.stamp.nanosec) == (t.sec, t.usec * 1000)
+        fresh = convert.laser_to_ros(msgs, reader, "", 0.05, 20.0)  # a message of its own
+        assert fresh is not scan and list(fresh.ranges) == list(scan.ranges)
+
+
 class _Sink:
     """Stands in for a publisher: keeps what is published."""
 

@@ -18,14 +18,18 @@ this module itself imports neither rclpy nor a message package. Conventions:
 
 from __future__ import annotations
 
+import array
 import json
 import math
+import struct
+import threading
 from dataclasses import dataclass
 from typing import Any
 
 from fawkes.clock import Time
 
 __all__ = [
+    "LaserScanFiller",
     "RosMsgs",
     "goal_to_message",
     "interface_to_json",
@@ -75,23 +79,124 @@ def _frame(configured: str, iface: object, fallback: str) -> str:
 
 
 def laser_to_ros(msgs: RosMsgs, iface: Any, frame: str, range_min: float, range_max: float) -> Any:
-    """A ``sensor_msgs/LaserScan`` of a ``Laser360Interface``."""
-    n = 360
-    step = math.radians(1.0) * (-1.0 if iface.clockwise_angle else 1.0)
-    inf = math.inf
-    ranges = [d if d > 0.0 else inf for d in iface.distances]
-    return msgs.LaserScan(
-        header=_header(msgs, iface.timestamp(), _frame(frame, iface, "laser")),
-        angle_min=0.0,
-        angle_max=step * (n - 1),
-        angle_increment=step,
-        time_increment=0.0,
-        scan_time=0.0,
-        range_min=float(range_min),
-        range_max=float(range_max),
-        ranges=ranges,
-        intensities=[],
-    )
+    """A new ``sensor_msgs/LaserScan`` of a ``Laser360Interface``."""
+    return LaserScanFiller(msgs, frame, range_min, range_max).fill(iface)
+
+
+_BEAMS = 360
+_offsets: dict[type, int] = {}
+_offsets_lock = threading.Lock()
+
+
+def _distances_offset(cls: type) -> int:
+    """Byte offset of the 360 ``distances`` floats in ``cls``'s data block (-1: not found).
+
+    Found once per class on a detached probe instance: known values are set through the
+    public setter and looked up in :meth:`~fawkes.interface.Interface.to_bytes`, so the
+    offset follows whatever layout the interface definition gives.
+    """
+    with _offsets_lock:
+        off = _offsets.get(cls)
+        if off is None:
+            probe = cls()
+            values = [float(i + 1) for i in range(_BEAMS)]
+            probe.distances = values
+            off = probe.to_bytes().find(struct.pack(f"<{_BEAMS}f", *values))
+            _offsets[cls] = off
+        return off
+
+
+class LaserScanFiller:
+    """Fills one reused ``sensor_msgs/LaserScan`` from a ``Laser360Interface`` per publish.
+
+    The bridge publishes a scan after every write of the interface, in the writer's thread,
+    so what a conversion costs is latency of that write (SPEC §23 P16). Building a fresh
+    message costs a constructor with ten field setters, a header, a stamp, a Python list of
+    360 floats and its element-wise conversion to ``array.array``; this class builds the
+    message once (with ``check_fields=False``: the values are typed here) and per call sets
+    the stamp, the frame, the angles and the ranges, whose float32 block is copied from the
+    interface's data (one ``frombytes``) instead of passing through 360 Python floats. A
+    beam of 0.0 (no return), a negative one or NaN becomes +inf, as REP 117 asks.
+
+    Not thread-safe: :meth:`fill` mutates the one message; the bridge calls it and publishes
+    under one lock (``publish`` serialises the message before it returns).
+
+    Args:
+        msgs: The ROS 2 message classes.
+        frame: The configured frame (empty: the interface's ``frame``, else ``"laser"``).
+        range_min: ``range_min`` of the scans in metres.
+        range_max: ``range_max`` of the scans in metres.
+    """
+
+    def __init__(self, msgs: RosMsgs, frame: str, range_min: float, range_max: float) -> None:
+        self._msgs = msgs
+        self._configured = frame
+        self._range_min = float(range_min)
+        self._range_max = float(range_max)
+        self._msg: Any = None
+        self._clockwise: bool | None = None
+        self._offset = -2  # not looked up yet
+        self._np: Any = None
+
+    def _new(self) -> Any:
+        return self._msgs.LaserScan(
+            header=self._msgs.Header(stamp=self._msgs.Time()),
+            time_increment=0.0,
+            scan_time=0.0,
+            range_min=self._range_min,
+            range_max=self._range_max,
+            intensities=array.array("f"),
+            check_fields=False,
+        )
+
+    def fill(self, iface: Any) -> Any:
+        """A new message of ``iface`` (the reused one is left alone)."""
+        msg = self._new()
+        self._set(msg, iface, None)
+        return msg
+
+    def __call__(self, iface: Any) -> Any:
+        """The reused message, filled from ``iface`` (read just before)."""
+        msg = self._msg
+        if msg is None:
+            msg = self._msg = self._new()
+        self._clockwise = self._set(msg, iface, self._clockwise)
+        return msg
+
+    def _set(self, msg: Any, iface: Any, clockwise: bool | None) -> bool:
+        cw = bool(iface.clockwise_angle)
+        if cw is not clockwise:
+            step = math.radians(1.0) * (-1.0 if cw else 1.0)
+            msg.angle_min = 0.0
+            msg.angle_max = step * (_BEAMS - 1)
+            msg.angle_increment = step
+        t = iface.timestamp()
+        header = msg.header
+        stamp = header.stamp
+        stamp.sec = int(t.sec)
+        stamp.nanosec = int(t.usec) * 1000
+        header.frame_id = _frame(self._configured, iface, "laser")
+        msg.ranges = self._ranges(iface)
+        return cw
+
+    def _ranges(self, iface: Any) -> array.array[float]:
+        off = self._offset
+        if off == -2:
+            off = self._offset = _distances_offset(type(iface))
+            if off >= 0:
+                import numpy  # a dependency of the ROS 2 message packages
+
+                self._np = numpy
+        np = self._np
+        if off < 0 or np is None:  # an unexpected layout: element by element
+            inf = math.inf
+            return array.array("f", [d if d > 0.0 else inf for d in iface.distances])
+        x = np.frombuffer(iface.to_bytes(), dtype="<f4", count=_BEAMS, offset=off)
+        if not x.min() > 0.0:  # (a NaN makes the minimum NaN, which compares False)
+            x = np.where(x > 0.0, x, np.float32(math.inf))
+        out = array.array("f")
+        out.frombytes(x.astype("=f4", copy=False).tobytes())
+        return out
 
 
 def _pose(msgs: RosMsgs, target: Any, iface: Any) -> None:

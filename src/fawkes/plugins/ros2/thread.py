@@ -400,7 +400,7 @@ class Ros2Thread(
         msgs = self._msgs
         assert msgs is not None
         if m.kind == "laser_scan":
-            return lambda i: convert.laser_to_ros(msgs, i, m.frame, m.range_min, m.range_max)
+            return convert.LaserScanFiller(msgs, m.frame, m.range_min, m.range_max)
         if m.kind == "odometry":
             motor = self._reader("MotorInterface::Motor")
             lock = threading.Lock()
@@ -431,11 +431,10 @@ class Ros2Thread(
                     return
                 last[0] = now
             iface.read()
-            msg = make(iface)
-            with life:
+            with life:  # also guards a converter's reused message (LaserScanFiller)
                 if self._closing and not force:
                     return
-                pub.publish(msg)
+                pub.publish(make(iface))
             st.tick()
 
         return publish
