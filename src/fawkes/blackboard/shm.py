@@ -92,16 +92,19 @@ _FENCE = threading.Lock()  # acquiring a lock is a full memory fence
 
 
 class _Guard:
-    """The lock of a worker-side record: a thread lock plus the segment's seqlock.
+    """The lock of a worker-side record that reads the segment: a thread lock plus a refresh.
 
-    While the writer of the uid is in this process, the record's ``data`` is the segment
-    itself: ``acquire`` makes the generation counter odd and ``release`` even again (readers
-    in other processes retry meanwhile). Otherwise ``data`` is a private mirror that
-    ``acquire`` fills with a consistent copy of the segment, so ``read()`` never sees a block
-    torn by the writing process.
+    The record's ``data`` is always a private mirror of the segment. While the writer of the
+    uid is elsewhere, ``acquire`` fills the mirror with a consistent copy of the segment
+    (under the segment's seqlock), so ``read()`` never sees a block torn by the writing
+    process. While the writer is in this process the record's lock is the plain thread lock
+    inside (:meth:`_ShmRecord.set_writing`): ``write()`` stores into the mirror like into a
+    local block, and :meth:`_ShmRecord.notify_write` copies the mirror into the segment
+    under the seqlock afterwards. Then ``acquire`` here (a caller holding the guard itself)
+    only takes the lock.
     """
 
-    __slots__ = ("_block", "_data", "_gen", "_lock", "_mirror", "_seq", "writing")
+    __slots__ = ("_block", "_data", "_lock", "_mirror", "_seq", "writing")
 
     def __init__(self, block: ShmBlock, mirror: bytearray) -> None:
         self._lock = threading.Lock()
@@ -109,25 +112,16 @@ class _Guard:
         self._mirror = mirror
         self._seq = block._seq
         self._data = block.data
-        self._gen = 0
         self.writing = False
 
     def acquire(self, blocking: bool = True, timeout: float = -1) -> bool:
-        """Take the lock and open the seqlock section (or refresh the mirror)."""
+        """Take the lock and (writer elsewhere) refresh the mirror from the segment."""
         if not self._lock.acquire(blocking, timeout):
             return False
+        if self.writing:
+            return True
         try:
             seq = self._seq
-            if self.writing:
-                if seq is None:
-                    self._gen = self._block.begin_write()  # raises: the block is closed
-                    return True
-                v = seq.value  # ShmBlock.begin_write, inline (the write path's cost)
-                if v & 1:
-                    v += 1
-                seq.value = v + 1
-                self._gen = v + 2
-                return True
             if seq is not None:  # the common case inline: no write in progress
                 v = seq.value
                 if not v & 1:
@@ -141,11 +135,7 @@ class _Guard:
         return True
 
     def release(self) -> None:
-        """Close the seqlock section and release the lock."""
-        if self.writing:
-            seq = self._seq
-            if seq is not None:
-                seq.value = self._gen  # ShmBlock.end_write, inline
+        """Release the lock."""
         self._lock.release()
 
     def locked(self) -> bool:
@@ -210,21 +200,51 @@ class _ShmRecord(SharedInterface):
         self.notify_writes = True
 
     def set_writing(self, writing: bool) -> None:
-        """Switch ``data`` between the segment (writer here) and the mirror (writer elsewhere)."""
-        guard = self.store.guard
+        """Switch the record's lock: the plain lock (writer here) or the refreshing guard.
+
+        ``data`` stays the mirror either way; a writer here starts from the segment's block.
+        """
+        store = self.store
+        guard = store.guard
         with guard._lock:
+            if writing and not guard.writing and not store.block.closed:
+                store.block.read_into(store.mirror)
             guard.writing = writing
-            self.data = cast("bytearray", self.store.block.data) if writing else self.store.mirror
+            self.data = store.mirror
+            self.lock = cast("threading.Lock", guard._lock if writing else guard)
 
     # ------------------------------------------------------------------ mediator protocol
 
     def notify_write(self, iface: Interface, changed: bool) -> None:
-        """Tell the main process (non-blocking, once per pending event), then listeners here.
+        """Publish the block to the segment, tell the main process, then listeners here.
 
-        ``write()`` released the guard (a fence) before this runs, as the flag protocol of
-        :mod:`fawkes.blackboard._shm_block` requires.
+        ``write()`` stored into the mirror under the plain lock; the copy into the segment
+        takes that lock again and brackets the copy with the seqlock (counter odd, copy,
+        even: :meth:`ShmBlock.write` inline). Releasing the lock is the fence between those
+        stores and the load of the pending flag, as the flag protocol of
+        :mod:`fawkes.blackboard._shm_block` requires; the main process is told once per
+        pending event (non-blocking). Keeping the seqlock out of ``write()``'s own lock
+        section lets ``write()`` take a plain C lock instead of two Python calls (SPEC §23
+        P12).
         """
-        if self.store.block.announce(TO_MAIN):
+        store = self.store
+        guard = store.guard
+        lock = guard._lock
+        lock.acquire()
+        try:
+            seq = guard._seq
+            if seq is not None and guard.writing:  # (a writer closing meanwhile: nothing)
+                v = seq.value
+                if v & 1:  # a writer died mid-write: continue from the next even value
+                    v += 1
+                seq.value = v + 1
+                guard._data[:] = store.mirror
+                seq.value = v + 2
+        finally:
+            lock.release()
+        pending = store.block._pending  # ShmBlock.announce(TO_MAIN), inline
+        if pending is not None and not pending[TO_MAIN]:
+            pending[TO_MAIN] = 1
             self.bb._channel.post_data(self.slot, changed, defer=True)
         if self._data_calls:  # the slot, not the data_listeners property: the write path
             self.fire_data(changed)
