@@ -98,6 +98,28 @@ PLUGINS = {
             def threads(self):
                 return [Producer()]
         """,
+    "iso_exit": """
+        from fawkes.core import Thread
+        from fawkes.plugin import Plugin
+        from fawkes.aspect import BlockedTimingAspect, WakeupHook
+
+        class Quitter(Thread, BlockedTimingAspect):
+            # loops 5 times, then raises SystemExit: the thread is marked failed
+
+            wakeup_hook = WakeupHook.SKILL
+
+            def init(self):
+                self.n = 0
+
+            def loop(self):
+                self.n += 1
+                if self.n == 5:
+                    raise SystemExit("enough loops")
+
+        class ExitPlugin(Plugin):
+            def threads(self):
+                return [Quitter()]
+        """,
     "iso_badinit": """
         from fawkes.core import Thread
         from fawkes.plugin import Plugin

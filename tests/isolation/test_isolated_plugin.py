@@ -174,3 +174,20 @@ def test_application_stop_ends_every_worker(iso_app: Any) -> None:
     pid = app.plugin_manager.isolation_info("iso_counter")["pid"]
     app.stop()
     assert not os.path.exists(f"/proc/{pid}")
+
+
+@pytest.mark.parametrize("isolated", [False, True], ids=["in-process", "isolated"])
+def test_system_exit_in_loop_marks_the_thread_failed(iso_app: Any, isolated: bool) -> None:
+    app = iso_app(("iso_exit",) if isolated else (), {"/fawkes/logging/targets": ["cache"]})
+    app.plugin_manager.load("iso_exit")
+    assert wait_until(lambda: _thread_stats(app, "Quitter").failed is not None, 10)
+    st = _thread_stats(app, "Quitter")
+    assert st.failed is not None and "SystemExit" in st.failed and "enough loops" in st.failed
+    assert st.loops >= 4
+    if isolated:  # the loops went through the thread's doorbell: the worker holds it
+        info = app.plugin_manager.isolation_info("iso_exit")
+        assert info is not None
+        fds = f"/proc/{info['pid']}/fd"
+        links = [os.readlink(f"{fds}/{fd}") for fd in os.listdir(fds)]
+        assert any("eventfd" in link for link in links), links
+    app.plugin_manager.unload("iso_exit")

@@ -93,12 +93,20 @@ class Channel:
             raise ChannelClosed(f"channel closed while sending ({e})") from e
 
     def send_fd(self, msg: tuple[Any, ...], fd: int) -> None:
-        """Send one message with a file descriptor beside it (the receiver: :meth:`recv_fd`)."""
+        """Send one message with a file descriptor beside it (the receiver: :meth:`take_fd`)."""
+        self.send_fds(msg, [fd])
+
+    def send_fds(self, msg: tuple[Any, ...], fds: list[int]) -> None:
+        """Send one message with file descriptors beside it (the receiver: :meth:`take_fd`).
+
+        Raises:
+            ChannelClosed: If the other end is gone.
+        """
         data = pickle.dumps(msg, protocol=pickle.HIGHEST_PROTOCOL)
         frame = _HEADER.pack(len(data)) + data
         try:
             with self._send_lock:
-                socket.send_fds(self.sock, [frame], [fd])
+                socket.send_fds(self.sock, [frame], fds)
         except OSError as e:
             raise ChannelClosed(f"channel closed while sending ({e})") from e
 

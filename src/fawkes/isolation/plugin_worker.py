@@ -146,6 +146,9 @@ class IsolatedPlugin:
         self.manager.log(level, component, text)
 
     def _died(self, description: str) -> None:
+        for proxy in self.proxies:  # a proxy waiting for its loop's answer stops waiting
+            if isinstance(proxy, HookProxyThread):
+                proxy.release()
         self._release_host()
         self.manager.worker_died(self, description)
 

@@ -23,7 +23,9 @@ from typing import TYPE_CHECKING
 
 from fawkes.aspect.blocked_timing import BlockedTimingAspect, WakeupHook
 from fawkes.core.thread import Thread, ThreadStatistics
+from fawkes.isolation import doorbell
 from fawkes.isolation.channel import Channel, ChannelClosed
+from fawkes.isolation.doorbell import Doorbell
 
 if TYPE_CHECKING:
     from fawkes.isolation.plugin_worker import IsolatedPlugin
@@ -61,12 +63,16 @@ class ProxyThread(Thread):
             ChannelClosed: If the worker is gone or did not answer within ``timeout``.
         """
         self._channel.send(msg)
+        self._sent_control()
         while True:
             answer = self._channel.recv(timeout)
             if answer is None:
                 raise ChannelClosed(f"the worker did not answer {msg[0]!r} within {timeout} s")
             if answer[0] != "d":  # a loop's done that arrived after its proxy stopped waiting
                 return answer
+
+    def _sent_control(self) -> None:
+        """A request frame was sent (a hooked proxy rings its doorbell for it)."""
 
     def _gone(self) -> str:
         return self.isolated_plugin.describe_death()
@@ -149,11 +155,18 @@ class ProxyThread(Thread):
 class HookProxyThread(ProxyThread, BlockedTimingAspect):
     """The main-process stand-in of a worker thread with ``BlockedTimingAspect``.
 
+    Each loop's wake-up and answer go through a :class:`~fawkes.isolation.doorbell.Doorbell`
+    (two ``eventfd`` counters and a shared slot, sent to the worker when the proxy is made)
+    where the platform has one, else through the channel as pickled frames.
+
     Args:
         owner: The isolated plugin.
         name: The worker thread's name.
         channel: The channel to the worker thread's driver.
         hook: The worker thread's hook.
+
+    Raises:
+        ChannelClosed: If the worker is gone (the doorbell could not be sent).
     """
 
     def __init__(
@@ -162,16 +175,53 @@ class HookProxyThread(ProxyThread, BlockedTimingAspect):
         super().__init__(owner, name, channel)
         self.wakeup_hook = hook
         self._sent = False  # the waker sent this loop's wake-up to the worker already
-        channel.set_wait_timeout(_POLL)  # loop() waits with one system call
+        self._bell: Doorbell | None = None
+        if doorbell.supported():
+            try:
+                bell = Doorbell()
+            except OSError:
+                bell = None
+            if bell is not None:
+                try:
+                    channel.send_fds(("bell",), bell.fds())
+                except ChannelClosed:
+                    bell.close()
+                    raise
+                bell.sent()
+                self._bell = bell
+        if self._bell is None:
+            channel.set_wait_timeout(_POLL)  # loop() waits with one system call
+
+    def _sent_control(self) -> None:
+        bell = self._bell
+        if bell is not None:
+            try:
+                bell.ring_control()
+            except OSError:
+                pass  # closed: the request's receive reports the worker gone
 
     def _wake_signal(self, signal: Callable[[], object]) -> Callable[[], object]:
-        """Send the wake-up to the worker in the waker's thread, then release this proxy.
+        """Wake the worker in the waker's thread, then release this proxy.
 
         The worker thread starts its loop while the proxy is still being scheduled, so a hook
         round trip costs one thread hand-off in the main process, not two.
         """
         ch = self._channel
         owner = self.isolated_plugin
+        bell = self._bell
+        if bell is not None:
+            ring = bell.ring
+            followed = owner.followed_time
+
+            def ring_bell() -> None:
+                try:
+                    ring(followed())
+                    self._sent = True
+                except OSError:
+                    pass  # closed (the worker is gone): loop() notices
+                signal()
+
+            return ring_bell
 
         def wake() -> None:
             try:
@@ -189,6 +239,10 @@ class HookProxyThread(ProxyThread, BlockedTimingAspect):
         The wake-up was sent by the waker (:meth:`_wake_signal`); a loop that was not woken
         that way (a wake-up queued before start) sends it here.
         """
+        bell = self._bell
+        if bell is not None:
+            self._loop_bell(bell)
+            return
         ch = self._channel
         try:
             if self._sent:
@@ -206,3 +260,49 @@ class HookProxyThread(ProxyThread, BlockedTimingAspect):
         if answer[0] == "d":
             self._worker_exceptions = int(answer[1])
             self._worker_failure = answer[2]
+
+    def _loop_bell(self, bell: Doorbell) -> None:
+        """:meth:`loop` over the doorbell: ring (unless the waker did), wait for the answer."""
+        try:
+            if self._sent:
+                self._sent = False
+            else:
+                bell.ring(self.isolated_plugin.followed_time())
+            if not bell.wait() & doorbell.MASK:
+                return  # released: stopping, or the worker is gone
+        except OSError:
+            return  # closed: the worker is gone
+        exceptions, failure_sent = bell.answer()
+        self._worker_exceptions = exceptions
+        if failure_sent:
+            try:
+                answer = self._channel.recv(_POLL)  # sent before the answer: there already
+            except ChannelClosed:
+                return
+            if answer is not None and answer[0] == "f":
+                self._worker_failure = answer[1]
+
+    def cancel(self) -> None:
+        """Ask the proxy to stop; a loop waiting for the worker's answer returns at once."""
+        super().cancel()
+        self.release()
+
+    def release(self) -> None:
+        """Stop waiting for the worker (it died, or the proxy stops); no-op without a bell."""
+        bell = self._bell
+        if bell is not None:
+            bell.release()
+
+    def close_channel(self) -> None:
+        """Close the channel to the worker thread and release a waiting loop."""
+        self.release()
+        super().close_channel()
+
+    def finalize(self) -> None:
+        """Finalise the worker thread; then close the doorbell (once the proxy's thread ended)."""
+        try:
+            super().finalize()
+        finally:
+            bell = self._bell
+            if bell is not None and not self.is_running():
+                bell.close()

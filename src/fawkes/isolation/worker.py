@@ -18,7 +18,10 @@ conversation on that control channel:
    ``("loaded", specs)`` (name, hook, mode of each thread) or ``("error", text)``.
 2. ``("attach", index)`` with a socket beside it, once per thread: that thread's own channel,
    served by a driver thread (:class:`_Driver`): ``init``, ``start``, ``w`` (one loop, run
-   in the driver: the driver is the thread's execution thread), ``prep``, ``fin``.
+   in the driver: the driver is the thread's execution thread), ``prep``, ``fin``. A hooked
+   thread's proxy first sends ``("bell",)`` with the three descriptors of a doorbell
+   (:mod:`fawkes.isolation.doorbell`): from then on the driver waits on it, runs a loop per
+   loop wake and reads one channel frame per control ring.
 3. ``("cfg", path, type, value)`` / ``("cfg_erase", path)``: configuration changes.
 4. ``("exit",)``: finalise what is still initialised and exit 0.
 
@@ -56,6 +59,7 @@ from fawkes.core.thread import Thread
 from fawkes.errors import CannotFinalizeThreadError, CannotInitializeThreadError, FawkesError
 from fawkes.interface import registry
 from fawkes.isolation.channel import Channel, ChannelClosed
+from fawkes.isolation.doorbell import WorkerBell
 from fawkes.isolation.process import IMPORT_ITEMS
 from fawkes.isolation.providers import (
     FollowedTime,
@@ -89,6 +93,7 @@ class _Driver:
         self.thread = thread
         self.channel = channel
         self.initialised = False
+        self.bell: WorkerBell | None = None
         self.py = threading.Thread(target=self._serve, name=f"{thread.name}", daemon=True)
         self.py.fawkes_thread_name = thread.name  # type: ignore[attr-defined]
 
@@ -106,19 +111,70 @@ class _Driver:
                         time_source.update(msg[1])
                     t.run_inline()
                     ch.send(("d", *t._failure_counts()))
-                elif kind == "init":
-                    ch.send(self._init())
-                elif kind == "start":
-                    t.start()
-                elif kind == "prep":
-                    ch.send(self._prepare())
-                elif kind == "fin":
-                    ch.send(self._finalize(msg[1]))
+                elif kind == "bell":
+                    self.bell = WorkerBell([ch.take_fd() for _ in range(3)])
+                    self._serve_bell(self.bell)
+                    return
+                elif self._control(msg):
                     return
         except ChannelClosed:
             return
         finally:
-            ch.close()
+            ch.close()  # the doorbell stays: interrupt() may still ring it (closed by _shutdown)
+
+    def _control(self, msg: tuple[Any, ...]) -> bool:
+        """Answer one control frame; True if it was the last (``fin``)."""
+        kind = msg[0]
+        ch = self.channel
+        if kind == "init":
+            ch.send(self._init())
+        elif kind == "start":
+            self.thread.start()
+        elif kind == "prep":
+            ch.send(self._prepare())
+        elif kind == "fin":
+            ch.send(self._finalize(msg[1]))
+            return True
+        return False
+
+    def _serve_bell(self, bell: WorkerBell) -> None:
+        """Serve the thread over its doorbell: loops rung there, control frames on the channel.
+
+        See :mod:`fawkes.isolation.doorbell`. A failure text (the thread stopped on
+        ``SystemExit``) goes on the channel before the answer that flags it.
+
+        Raises:
+            ChannelClosed: When the channel closed (the driver ends).
+        """
+        t = self.thread
+        ch = self.channel
+        time_source = self.runtime.followed
+        reported: str | None = None
+        while True:
+            loops, controls = bell.wait()
+            if loops:
+                if time_source is not None:
+                    now = bell.followed_time()
+                    if now is not None:
+                        time_source.update(now)
+                t.run_inline()
+                exceptions, failure = t._failure_counts()
+                sent = failure is not None and failure != reported
+                if sent:
+                    reported = failure
+                    ch.send(("f", failure))
+                bell.answer(exceptions, sent)
+            for _ in range(controls):
+                msg = ch.recv()
+                assert msg is not None
+                if self._control(msg):
+                    return
+
+    def interrupt(self) -> None:
+        """Wake the driver waiting on its doorbell (after its channel was closed)."""
+        bell = self.bell
+        if bell is not None:
+            bell.interrupt()
 
     def _init(self) -> tuple[Any, ...]:
         am = self.runtime.aspects
@@ -309,7 +365,7 @@ class _Runtime:
             if kind == "attach":
                 fd = ch.take_fd()
                 t = self.threads[int(msg[1])]
-                driver = _Driver(self, t, Channel(socket.socket(fileno=fd)))
+                driver = _Driver(self, t, Channel(socket.socket(fileno=fd), fds=True))
                 self.drivers.append(driver)
                 driver.py.start()
             elif kind == "cfg":
@@ -328,7 +384,10 @@ class _Runtime:
         for d in reversed(self.drivers):
             if d.initialised:
                 d.channel.close()
+                d.interrupt()
                 d.py.join(join_timeout)
+                if d.bell is not None and not d.py.is_alive():
+                    d.bell.close()
                 if d.initialised and not d.py.is_alive():  # never while its loop() runs
                     d._finalize(join_timeout)
         if self.blackboard is not None:
