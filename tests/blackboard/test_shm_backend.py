@@ -432,3 +432,24 @@ def test_two_workers_sharing_an_interface_do_not_deadlock(
     finally:
         a.shutdown()
         b.shutdown()
+
+
+def test_a_worker_write_is_in_the_segment_under_the_seqlock_when_write_returns(
+    worker: SharedMemoryBlackBoard, test_cls: type[Interface]
+) -> None:
+    w: Any = worker.open_for_writing(test_cls, "Seq", owner="worker-writer")
+    local: Any = worker.open_for_reading(test_cls, "Seq", owner="worker-reader")
+    block = w._m.store.block  # the segment the main process and other workers read
+    for i in range(1, 6):
+        before = block.generation()
+        w.test_int = i
+        w.write()
+        # one seqlock section per write, closed (even) again before write() returned
+        assert block.generation() == before + 2 and block.generation() % 2 == 0
+        assert block.snapshot() == w.to_bytes()
+        local.read()  # a reader in the worker sees the write at once (the private mirror)
+        assert local.test_int == i
+    w.close()
+    # with its writer gone the record reads the segment again (the refreshing guard)
+    local.read()
+    assert local.test_int == 5
