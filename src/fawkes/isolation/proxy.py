@@ -176,6 +176,7 @@ class HookProxyThread(ProxyThread, BlockedTimingAspect):
         self.wakeup_hook = hook
         self._sent = False  # the waker sent this loop's wake-up to the worker already
         self._bell: Doorbell | None = None
+        self._released = False  # no answer will come any more (stopping, or the worker died)
         if doorbell.supported():
             try:
                 bell = Doorbell()
@@ -263,6 +264,8 @@ class HookProxyThread(ProxyThread, BlockedTimingAspect):
 
     def _loop_bell(self, bell: Doorbell) -> None:
         """:meth:`loop` over the doorbell: ring (unless the waker did), wait for the answer."""
+        if self._released:
+            return  # the worker is gone (its plugin is being unloaded) or the proxy stops
         try:
             if self._sent:
                 self._sent = False
@@ -288,9 +291,11 @@ class HookProxyThread(ProxyThread, BlockedTimingAspect):
         self.release()
 
     def release(self) -> None:
-        """Stop waiting for the worker (it died, or the proxy stops); no-op without a bell."""
+        """Stop waiting for the worker, now and in every later loop (it died, or the proxy
+        stops); no-op without a bell."""
         bell = self._bell
         if bell is not None:
+            self._released = True
             bell.release()
 
     def close_channel(self) -> None:
