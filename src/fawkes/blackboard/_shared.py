@@ -12,6 +12,7 @@ import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
+import fawkes.interface.interface as _ifmod
 from fawkes.blackboard.notifier import ListenerEntries
 from fawkes.interface.binding import InstanceBinding
 from fawkes.interface.layout import TIMESTAMP
@@ -26,6 +27,7 @@ if TYPE_CHECKING:
 __all__ = ["SharedInterface"]
 
 _time_ns = time.time_ns
+_next_second = _ifmod._next_second
 _pack_ts = TIMESTAMP.pack_into
 
 
@@ -109,10 +111,14 @@ class SharedInterface(ListenerEntries):
             b = InstanceBinding.of(iface)  # raises: not open
         msgid = b.msgid = b.msgid + 1
         source = self.clock.source
-        if source is None:
-            us = _time_ns() // 1000
-            sec = us // 1_000_000
-            usec = us % 1_000_000
+        if source is None:  # the second cached by Interface.write(): one small division
+            ns = _time_ns()
+            base, sec = _ifmod._second
+            ns -= base
+            if 0 <= ns < 1_000_000_000:
+                usec = ns // 1000
+            else:
+                sec, usec = _next_second(ns + base)
         else:
             t = source.get_time()
             sec = t.sec
@@ -131,10 +137,16 @@ class SharedInterface(ListenerEntries):
         w = wb.iface
         q = w._msgq if w is not None else None
         if q is not None:
-            with q._lock:
+            # acquire()/release() rather than `with`: half the cost of the context manager
+            # protocol on a lock in CPython 3.11 (two C method calls, no bound __exit__).
+            lock = q._lock
+            lock.acquire()
+            try:
                 if not q._closed:
                     q._q.append(msg)
                     return msgid
+            finally:
+                lock.release()
         raise self.messages.no_writer(self.uid, msg, closed=True)
 
     def close_instance(self, iface: Interface) -> None:

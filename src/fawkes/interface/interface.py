@@ -643,9 +643,15 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         q = self._msgq
         if q is None:
             q = self._queue("msgq_pop()")
-        with q._lock:  # MessageQueue.pop(), inlined: the writer's side of P3 (SPEC §23)
+        # MessageQueue.pop(), inlined: the writer's side of P3 (SPEC §23); acquire()/release()
+        # cost half of `with` on a lock.
+        lock = q._lock
+        lock.acquire()
+        try:
             d = q._q
             return d.popleft() if d else None
+        finally:
+            lock.release()
 
     def msgq_remove(self, msg_or_id: Message | int) -> bool:
         """Remove a message (object or id); True if it was queued (writer only)."""

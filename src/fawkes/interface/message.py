@@ -245,10 +245,11 @@ def install_init(cls: type[Message]) -> None:
         return
     env: dict[str, Any] = {
         "_UNSET": _UNSET,
-        "_bytearray": bytearray,
+        # A zero block copied by one C method call: about half the cost of bytearray(size),
+        # whose argument parsing dominates for a small block. Never changed itself.
+        "_new_block": bytearray(cls._size).copy,
         "_cls": cls,
         "_sender": _sender_thread_name,
-        "_getattr": getattr,
         "_tl": _thread_local,
         "_unknown": _unknown_field,
         "_type": type,
@@ -260,14 +261,18 @@ def install_init(cls: type[Message]) -> None:
         "        return _Message_init(_self, **{k: v for k, v in (",
         *(f"            ({n!r}, {n})," for n in names),
         "        ) if v is not _UNSET}, **_extra)",
-        f"    _self._data = _data = _bytearray({cls._size})",
+        "    _self._data = _data = _new_block()",
         "    _self._id = 0",
         "    _self._enqueued = False",
         "    _self._sender_id = None",
         "    _self._source_id = None",
         "    _self._hops = 0",
-        "    _n = _getattr(_tl, 'name', None)",  # _sender_thread_name(), inlined
-        "    _self._sender_thread = (_n or 'Unknown') if _n is not None else _sender()",
+        # _sender_thread_name(), inlined: the attribute is cached per thread, so it is
+        # nearly always there (a plain attribute load beats a getattr() call)
+        "    try:",
+        "        _self._sender_thread = _tl.name or 'Unknown'",
+        "    except AttributeError:",
+        "        _self._sender_thread = _sender()",
         "    _self._set_called = False",
         "    if _extra:",
         "        raise _unknown(_cls, _extra)",
