@@ -25,6 +25,13 @@ class FieldAccess:
     _codecs: ClassVar[dict[str, FieldCodec]] = {}
     _data: bytearray
     _set_called: bool
+    #: An interface reader's last-read block (the private copy itself until a local edit,
+    #: see ``Interface._unshare``); None for everything else (a slot in ``Interface``).
+    _last: bytearray | None = None
+
+    def _unshare(self) -> bytearray:
+        """The private copy, made the object's own first (see ``Interface._unshare``)."""
+        return self._data
 
     def _codec(self, name: str) -> FieldCodec:
         codec = type(self)._codecs.get(name)
@@ -48,7 +55,7 @@ class FieldAccess:
             TypeError: For a value of the wrong kind.
             ValueError: For a value out of range (the field is left unchanged).
         """
-        self._codec(name).encode_into(self._data, value)
+        self._codec(name).encode_into(self._unshare(), value)
         self._set_called = True  # type: ignore[misc]  # the slot is in Interface and Message
 
     def get_element(self, name: str, index: int) -> Any:
@@ -65,7 +72,7 @@ class FieldAccess:
         Raises:
             IndexError: If ``index`` is out of range.
         """
-        self._codec(name).set_element(self._data, index, value)
+        self._codec(name).set_element(self._unshare(), index, value)
         self._set_called = True  # type: ignore[misc]  # the slot is in Interface and Message
 
     def to_dict(self) -> dict[str, object]:

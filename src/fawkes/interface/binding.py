@@ -127,11 +127,15 @@ class InstanceBinding:
         iface._mem_serial = mediator.mem_serial
         writer = iface._writer
         iface._msgq = MessageQueue() if writer else None
+        # A reader starts with its own private copy and a separate last-read block; its
+        # first read() makes the block it finds the private copy (see Interface.read).
+        data = iface._unshare()
         if not keep_data:
             with mediator.lock:
-                iface._data[:] = mediator.data
-        iface._last = None if writer else bytearray(iface._data)
-        iface._prev = None if writer else bytearray(len(iface._data))
+                data[:] = mediator.data
+        iface._last = None if writer else bytearray(data)
+        iface._prev = None if writer else bytearray(len(data))
+        iface._lcv = None
         iface._copy = _CLOCK if writer else _CURRENT
         iface._life = _OPEN
         iface._live = mediator

@@ -18,6 +18,7 @@ import ctypes
 import math
 import operator
 import struct
+import weakref
 from collections.abc import Sequence
 from enum import IntEnum
 from operator import attrgetter
@@ -25,7 +26,7 @@ from typing import Any
 
 from fawkes.interface.field_types import ENUM_TYPE, FieldType
 
-__all__ = ["FieldCodec", "field_view_type", "make_codec", "scalar_fast_path"]
+__all__ = ["FieldCodec", "field_view_type", "guarded_view", "make_codec", "scalar_fast_path"]
 
 _F32_MAX = 3.4028234663852886e38
 #: Finite values below this magnitude round to a finite float32 (at most FLT_MAX), as in C.
@@ -119,7 +120,10 @@ class FieldCodec(property):
         return self.decode(obj._data)
 
     def __set__(self, obj: Any, value: Any) -> None:
-        self.encode_into(obj._data, value)
+        data = obj._data
+        if data is obj._last:  # a reader's last-read block: edit its own copy
+            data = obj._unshare()
+        self.encode_into(data, value)
         obj._set_called = True
 
     # ------------------------------------------------------------------ whole-field access
@@ -321,10 +325,13 @@ class _ScalarNumberCodec(FieldCodec):
         return self._get(obj._data)[0]
 
     def __set__(self, obj: Any, value: Any) -> None:
+        data = obj._data
+        if data is obj._last:  # a reader's last-read block: edit its own copy
+            data = obj._unshare()
         if type(value) is self._pytype and self._lo <= value <= self._hi:
-            self._pack(obj._data, self.offset, value)
+            self._pack(data, self.offset, value)
         else:
-            self.encode_into(obj._data, value)
+            self.encode_into(data, value)
         obj._set_called = True
 
     def encode_into(self, data: bytearray | memoryview, value: Any) -> None:
@@ -431,6 +438,39 @@ def field_view_type(name: str, size: int, codecs: Sequence[FieldCodec]) -> type[
     ):
         raise AssertionError(f"the field view of {name} does not match its layout")
     return view
+
+
+def guarded_view(view: type[ctypes.Structure], buf: bytearray, owner: Any) -> ctypes.Structure:
+    """A field view of ``view`` over ``buf`` whose stores go to ``owner``'s own copy.
+
+    A reader without local edits has its last-read block as its private copy; a scalar
+    setter stores through the instance's view (``obj._cv.f<offset> = v``), so that view of
+    the shared-with-read() block must not take the store itself: it asks ``owner`` for its
+    own copy (``owner._unshare()``, which also replaces ``owner._cv``) and stores there.
+    Reads are the plain ctypes fields (no Python frame). ``owner`` is held weakly.
+    """
+    gcls: type[ctypes.Structure] | None = view.__dict__.get("_guarded")
+    if gcls is None:
+        gcls = type(f"{view.__name__}Guarded", (view,), {"__setattr__": _guarded_setattr})
+        view._guarded = gcls  # type: ignore[attr-defined]  # cached on the view class
+    cv = _view_from_buffer(gcls, buf)
+    cv.__dict__["_owner"] = weakref.ref(owner)
+    return cv
+
+
+def _guarded_setattr(self: ctypes.Structure, name: str, value: Any) -> None:
+    """``__setattr__`` of guarded views: store into the owner's own copy (see above)."""
+    owner = self.__dict__["_owner"]()
+    if owner is None:  # the instance is gone: nothing reads this block any more
+        _plain_setattr(self, name, value)
+        return
+    owner._unshare()
+    setattr(owner._cv, name, value)
+
+
+# ctypes' from_buffer called through the metaclass: a field may be named "from_buffer".
+_view_from_buffer = type(ctypes.Structure).from_buffer
+_plain_setattr = ctypes.Structure.__setattr__
 
 
 def scalar_fast_path(codec: FieldCodec) -> tuple[type, float, float, Any, int] | None:

@@ -29,7 +29,7 @@ from fawkes.errors import (
     UnknownTypeError,
 )
 from fawkes.interface._field_access import FieldAccess
-from fawkes.interface.codec import FieldCodec
+from fawkes.interface.codec import FieldCodec, guarded_view
 from fawkes.interface.declarative import DefinitionMeta
 from fawkes.interface.field_info import FieldInfo
 from fawkes.interface.layout import HEADER_SIZE, TIMESTAMP
@@ -116,8 +116,11 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         "_copy",
         "_cv",
         "_data",
+        "_ecv",
+        "_edit",
         "_id",
         "_last",
+        "_lcv",
         "_life",
         "_live",
         "_m",
@@ -144,8 +147,15 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         if not cls._hash:
             raise TypeError(f"{cls.__name__} is not a complete interface type")
         self._data = data = bytearray(cls._size)
-        # The field view over the private copy: `_data` is never replaced (nor resized).
-        self._cv = _view_of(cls._view, data)
+        # The field view over the private copy. A writer's (and an unbound instance's)
+        # `_data` and `_cv` are never replaced; a reader's move between its buffers (see
+        # read()), so code reaches the private copy through these two slots every time.
+        self._cv = cv = _view_of(cls._view, data)
+        # A reader's own buffer for local edits and its plain view (see _unshare()), and the
+        # guarded view of its last-read block (made at its first read()).
+        self._edit = data
+        self._ecv = cv
+        self._lcv: ctypes.Structure | None = None
         self._id = ""
         self._uid = ""
         self._serial = uuid.uuid4()
@@ -322,18 +332,45 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
             InterfaceInvalidError: If the instance is closed or its connection died.
         """
         m = self._live
+        state = self._copy
+        # CLOCK is a writer's state only (CopyState): an open instance in it is a writer.
+        # Whether values changed matters only to the listeners (the writer's own changed()
+        # compares anew): without any, no compare (SPEC §23 P1).
+        if m is not None and state is _CLOCK and not m.notify_writes:
+            # The common case of a local writer without listeners: stamp the private copy
+            # (no other thread reads it), then the copy is all the lock guards.
+            if self._set_called and self._auto_ts:
+                source = m.clock.source
+                if source is None:  # sec_usec() inlined, with the cached second
+                    ns = _time_ns()
+                    base, sec = _second
+                    ns -= base
+                    cv = self._cv
+                    if 0 <= ns < 1_000_000_000:
+                        cv.ts_sec = sec
+                        cv.ts_usec = ns // 1000
+                    else:
+                        cv.ts_sec, cv.ts_usec = _next_second(ns + base)
+                else:
+                    t = source.get_time()
+                    _pack_ts(self._data, 0, t.sec, t.usec)
+            lock = m.lock
+            lock.acquire()
+            try:
+                m.data[:] = self._data
+            finally:
+                lock.release()
+            self._set_called = False
+            return
         if m is None or not self._writer:
             self._check_writer("write()")  # a reader is told so first, valid or not
             m = self._mediator()
         data = self._data
+        notify = m.notify_writes
         lock = m.lock
         lock.acquire()
         try:
             sh = m.data
-            # Whether values changed matters only to the listeners (the writer's own
-            # changed() compares anew): without any, no compare (SPEC §23 P1).
-            notify = m.notify_writes
-            state = self._copy
             if state is _GIVEN:
                 changed = notify and data[_H:] != sh[_H:]
             else:
@@ -384,24 +421,53 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
                 self._copy = _CLOCK
             self._set_called = False
             return
+        # A reader without local edits has its last-read block as its private copy (`_data
+        # is _last`, behind a guarded view: the first edit makes a copy, see _unshare()).
+        # So nothing new costs one compare, a new block the compare and two copies: the
+        # last-read block into `_prev` (for the lazy compares of changed()/refreshed()),
+        # the shared block into `_last`.
         lock = m.lock
         lock.acquire()
         try:
             sh = m.data
             if last == sh:
                 self._copy = _CURRENT
-                if self._data != last:  # local edits: back to what was read
-                    self._data[:] = last
+                if self._data is not last:  # local edits: back to what was read
+                    self._reshare()
                 return
-            # The previous block becomes `_prev`; changed()/refreshed() compare lazily.
-            fresh: bytearray = self._prev  # type: ignore[assignment]  # a reader has one
-            fresh[:] = sh
+            self._prev[:] = last  # type: ignore[index]  # a reader has one
+            last[:] = sh
         finally:
             lock.release()
-        self._prev = last
-        self._last = fresh
-        self._data[:] = fresh  # local edits, if any, are gone (a reader's flag is not read)
         self._copy = _NEW
+        if self._data is not last:  # local edits are gone
+            self._reshare()
+
+    def _reshare(self) -> None:
+        """Make a reader's last-read block its private copy again (local edits are gone)."""
+        last = self._last
+        assert last is not None
+        cv = self._lcv
+        if cv is None:  # made once, at the first read
+            cv = self._lcv = guarded_view(type(self)._view, last, self)
+        self._data = last
+        self._cv = cv
+
+    def _unshare(self) -> bytearray:
+        """The private copy, made the reader's own first if it is its last-read block.
+
+        Every change of a private copy goes through here (the codecs, ``set``,
+        ``from_bytes``, ``read_from_buffer``; a scalar setter through the guarded view),
+        so the last-read block that read() and changed() compare with stays as read. A
+        writer's or an unbound instance's private copy is always its own.
+        """
+        data = self._data
+        if data is self._last:
+            edit = self._edit
+            edit[:] = data
+            self._data = data = edit
+            self._cv = self._ecv
+        return data
 
     def changed(self) -> bool:
         """Writer: a setter stored a different value since the last ``write()``.
@@ -482,7 +548,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
             raise ValueError(
                 f"{type(self).type_name()}.from_bytes: expected {self._size} bytes, got {len(b)}"
             )
-        self._data[:] = b
+        self._unshare()[:] = b
         self._set_called = True
         if self._writer:
             self._copy = _GIVEN
@@ -563,7 +629,8 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         On a writer, the buffer's fields are published by the next ``write()``; its old
         timestamp is not (the timestamp rules of ``write()`` apply).
         """
-        self._data[:] = self._buffer(i)
+        buf = self._buffer(i)
+        self._unshare()[:] = buf
         if self._writer:
             if self._copy is not _GIVEN:  # a given timestamp stays given
                 self._copy = _BUFFER
