@@ -45,6 +45,7 @@ from collections.abc import Callable, Iterable, Sized
 from contextlib import AbstractContextManager
 from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar, overload
 
+import fawkes.interface.interface as _ifmod
 from fawkes._context import current_owner_name
 from fawkes.blackboard.blackboard import BlackBoard, check_names
 from fawkes.blackboard.interface_info import BlackBoardStatistics
@@ -75,6 +76,7 @@ I = TypeVar("I", bound=Interface)  # noqa: E741
 R = TypeVar("R")
 
 _time_ns = _time.time_ns
+_next_second = _ifmod._next_second
 
 #: A listener or observer callback due: (what, function, whose, arguments).
 Event = tuple[str, Callable[..., object], object, tuple[Any, ...]]
@@ -248,9 +250,14 @@ class MessageManager:
             b = InstanceBinding.of(iface)  # raises: not open
         msgid = b.msgid = b.msgid + 1  # next_msgid(), inlined: the hot path of msgq_enqueue
         source = self.clock.source
-        if source is None:
-            us = _time_ns() // 1000  # sec_usec(), inlined
-            mark_enqueued(msg, msgid, iface._serial, us // 1_000_000, us % 1_000_000)
+        if source is None:  # sec_usec(), inlined, with the second cached by write()
+            ns = _time_ns()
+            base, sec = _ifmod._second
+            ns -= base
+            if 0 <= ns < 1_000_000_000:
+                mark_enqueued(msg, msgid, iface._serial, sec, ns // 1000)
+            else:
+                mark_enqueued(msg, msgid, iface._serial, *_next_second(ns + base))
         else:
             t = source.get_time()
             mark_enqueued(msg, msgid, iface._serial, t.sec, t.usec)

@@ -5,7 +5,9 @@ An interface type (``TestInterface``, ``Position3DInterface``) is a subclass of
 declarative Python form (:mod:`fawkes.interface.declarative`). An *instance* is one opening of an
 interface on a blackboard: a writer or a reader with its own **private copy** of the data
 block. Setters change only the private copy; :meth:`Interface.write` publishes it to the shared
-block, :meth:`Interface.read` copies the shared block in; both are one lock and one slice copy.
+block, :meth:`Interface.read` copies the shared block in. A write holds the lock for one slice
+copy, a read for one compare with the block it found last (and, when the block is new, two
+slice copies of the data block).
 """
 
 from __future__ import annotations
