@@ -129,7 +129,9 @@ class InstanceBinding:
         iface._msgq = MessageQueue() if writer else None
         # A reader starts with its own private copy and a separate last-read block; its
         # first read() makes the block it finds the private copy (see Interface.read).
-        data = iface._unshare()
+        data = iface._data
+        if data is iface._last:  # a reader re-opened: its private copy is its own again
+            data = iface._unshare()
         if not keep_data:
             with mediator.lock:
                 data[:] = mediator.data

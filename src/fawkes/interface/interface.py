@@ -13,9 +13,11 @@ slice copies of the data block).
 from __future__ import annotations
 
 import ctypes
+import os
+import struct
 import time as _time
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from enum import IntEnum
 from types import TracebackType
 from typing import TYPE_CHECKING, ClassVar
@@ -75,6 +77,80 @@ def _next_second(ns: int) -> tuple[int, int]:
 
 # ctypes' from_buffer called through the metaclass: a field may be named "from_buffer".
 _view_of = type(ctypes.Structure).from_buffer
+
+# Instance serials: random version-4 UUIDs, as uuid.uuid4() makes them, but drawn from a
+# pool that one os.urandom() call fills with 64 (uuid4() makes one system call each and runs
+# UUID's Python __init__: about 2.8 µs of the 11 µs of an open_for_reading() + close(),
+# P10open, against about 1 µs). A forked child empties its copy of the pool, so it never
+# repeats its parent's serials.
+_SERIAL_POOL: list[int] = []
+_SERIAL_BATCH = 64
+_V4_CLEAR = ~((0xC000 << 48) | (0xF000 << 64))  # the variant and version bits
+_V4_SET = (0x8000 << 48) | (4 << 76)  # RFC 4122 variant, version 4
+_urandom = os.urandom
+_unpack_u64 = struct.Struct(f">{2 * (_SERIAL_BATCH + 1)}Q").unpack
+os.register_at_fork(after_in_child=_SERIAL_POOL.clear)
+
+
+def _serial_int() -> int:
+    """128 random bits with the version-4 UUID bits set (one pool entry)."""
+    try:
+        return _SERIAL_POOL.pop()  # atomic: threads never get the same entry
+    except IndexError:
+        return _refill_serials()
+
+
+def _refill_serials() -> int:
+    """Fill the serial pool with one ``os.urandom()`` call; return one more entry."""
+    raw = _urandom(16 * (_SERIAL_BATCH + 1))
+    pairs: tuple[int, ...] = _unpack_u64(raw)  # big-endian halves, as uuid4() reads them
+    _SERIAL_POOL.extend(
+        (pairs[i] << 64 | pairs[i + 1]) & _V4_CLEAR | _V4_SET for i in range(2, len(pairs), 2)
+    )
+    return (pairs[0] << 64 | pairs[1]) & _V4_CLEAR | _V4_SET
+
+
+def _uuid_from_int_fast(n: int) -> uuid.UUID:
+    """``uuid.UUID(int=n)`` without its Python ``__init__`` (``n`` is in range already)."""
+    u = _new_object(uuid.UUID)
+    _set_slot(u, "int", n)
+    _set_slot(u, "is_safe", uuid.SafeUUID.unknown)
+    return u
+
+
+def _uuid_from_int_checked(n: int) -> uuid.UUID:
+    """``uuid.UUID(int=n)``: the public constructor."""
+    return uuid.UUID(int=n)
+
+
+_new_object = object.__new__
+_set_slot = object.__setattr__
+
+
+def _pick_uuid_maker() -> Callable[[int], uuid.UUID]:
+    """The fast maker if it gives what the public constructor gives here, else that one."""
+    n = _serial_int()
+    try:
+        fast = _uuid_from_int_fast(n)
+        same = uuid.UUID(int=n)
+        if fast == same and hash(fast) == hash(same) and str(fast) == str(same):
+            if fast.is_safe is same.is_safe and fast.version == 4:
+                return _uuid_from_int_fast
+    except (AttributeError, TypeError):  # a Python whose UUID keeps other slots
+        pass
+    return _uuid_from_int_checked
+
+
+_uuid_from_int = _pick_uuid_maker()
+
+
+def _new_serial() -> uuid.UUID:
+    """A new random (version 4) instance serial, like ``uuid.uuid4()``."""
+    try:
+        n = _SERIAL_POOL.pop()
+    except IndexError:
+        n = _refill_serials()
+    return _uuid_from_int(n)
 
 
 class Interface(FieldAccess, metaclass=DefinitionMeta):
@@ -160,7 +236,7 @@ class Interface(FieldAccess, metaclass=DefinitionMeta):
         self._lcv: ctypes.Structure | None = None
         self._id = ""
         self._uid = ""
-        self._serial = uuid.uuid4()
+        self._serial = _new_serial()
         self._mem_serial = 0
         self._owner = ""
         self._writer = False
