@@ -237,10 +237,14 @@ class InstanceBinding:
         q = iface._msgq
         if q is None:
             return False
-        with q._lock:  # MessageQueue.put(), inlined: the hot path of msgq_enqueue
+        lock = q._lock  # MessageQueue.put(), inlined: the hot path of msgq_enqueue
+        lock.acquire()
+        try:
             if q._closed:
                 return False  # closed meanwhile (rule 3)
             q._q.append(msg)
+        finally:
+            lock.release()
         return True
 
     def __repr__(self) -> str:

@@ -29,18 +29,29 @@ class MessageQueue:
         self._lock = threading.Lock()
         self._closed = False
 
+    # The per-message paths take the lock with acquire()/release(): about half the cost of
+    # `with` on a lock in CPython 3.11 (SPEC §23 P3).
+
     def append(self, msg: Message) -> None:
         """Add ``msg`` at the end (also to a closed queue: see :meth:`put`)."""
-        with self._lock:
+        lock = self._lock
+        lock.acquire()
+        try:
             self._q.append(msg)
+        finally:
+            lock.release()
 
     def put(self, msg: Message) -> bool:
         """Add ``msg`` at the end unless the queue is closed; True if added."""
-        with self._lock:
+        lock = self._lock
+        lock.acquire()
+        try:
             if self._closed:
                 return False
             self._q.append(msg)
             return True
+        finally:
+            lock.release()
 
     def close(self) -> int:
         """Drop every message and refuse new ones (:meth:`put`); return how many there were."""
@@ -56,9 +67,13 @@ class MessageQueue:
 
     def pop(self) -> Message | None:
         """Remove and return the first message, or None if the queue is empty."""
-        with self._lock:
+        lock = self._lock
+        lock.acquire()
+        try:
             q = self._q
             return q.popleft() if q else None
+        finally:
+            lock.release()
 
     def first(self) -> Message | None:
         """The first message without removing it, or None."""
