@@ -276,6 +276,64 @@ class WakeChannel:
             os.close(fd)
 
 
+class _ThreadCore:
+    """What a :class:`Thread` shares with its wakers, and its loop statistics.
+
+    Kept in one object of this one class with slots, not on the thread itself: the hot paths
+    (a wake-up, a loop's bookkeeping) run the same code for threads of every user class, and
+    an attribute of the thread would be looked up in each instance's dictionary (the aspects
+    fill it) by code that sees many classes, which the interpreter cannot specialise. A slot
+    of one fixed class is one indexed load. Everything but the statistics' single writer
+    (the running thread, or the inline caller) is guarded by ``state``.
+
+    Attributes:
+        state: The state lock.
+        st: The :class:`ThreadState`.
+        pending: The queue of counted wake-ups: one list of done callbacks each.
+        asleep: True from entering SLEEPING until the thread's one sleep for it returned
+            (touched only by the running thread).
+        idle_waiters: How many callers wait on the idle condition.
+        wake: What a waker calls to release the thread from SLEEPING (``_wake_signal``).
+        inline_ready: ``run_inline()`` ran ``once()`` and no stop was requested since: the
+            inline executor's one check per thread.
+        loops, exceptions, last_time, total_time, max_time, overruns: The statistics.
+        budget: The loop budget (:meth:`Thread.set_loop_budget`; ``inf``: none).
+    """
+
+    __slots__ = (
+        "asleep",
+        "budget",
+        "exceptions",
+        "idle_waiters",
+        "inline_ready",
+        "last_time",
+        "loops",
+        "max_time",
+        "overruns",
+        "pending",
+        "st",
+        "state",
+        "total_time",
+        "wake",
+    )
+
+    def __init__(self) -> None:
+        self.state = threading.Lock()
+        self.st = _NEW
+        self.pending: deque[list[DoneCallback]] = deque()
+        self.asleep = False
+        self.idle_waiters = 0
+        self.wake: Callable[[], object] = _no_channel
+        self.inline_ready = False
+        self.loops = 0
+        self.exceptions = 0
+        self.last_time = 0.0
+        self.total_time = 0.0
+        self.max_time = 0.0
+        self.budget = math.inf
+        self.overruns = 0
+
+
 class Thread:
     """A named fawkes thread; subclass it (together with aspects) and override the life cycle.
 
@@ -315,40 +373,26 @@ class Thread:
         self.__opmode: OpMode | None = opmode
         self.__resolved: OpMode | None = None
         self.__coalesce = False
-        # State shared with the running thread; everything below is guarded by __state.
-        self.__state = threading.Lock()
-        self.__idle = threading.Condition(self.__state)
-        self.__idle_waiters = 0
+        # State shared with the running thread (guarded by the state lock ``__c.state``) and
+        # the statistics: one _ThreadCore, see there.
+        c = self.__c = _ThreadCore()
+        self.__idle = threading.Condition(c.state)
         # The wake-up channel of a started WAIT_FOR_WAKEUP thread (made by start()): the
         # thread blocks in __sleep() once per SLEEPING it entered, and whoever takes it out
-        # of SLEEPING calls __signal() exactly once. __asleep (touched only by the running
-        # thread) is True from entering SLEEPING until that one __sleep() returned.
+        # of SLEEPING calls __signal() exactly once (``__c.wake``: __signal for a loop, see
+        # _wake_signal). ``__c.asleep`` (touched only by the running thread) is True from
+        # entering SLEEPING until that one __sleep() returned.
         self.__signal: Callable[[], object] = _no_channel
-        self.__wake: Callable[[], object] = _no_channel  # __signal for a loop (_wake_signal)
         self.__sleep: Callable[[], object] = _no_channel
         self.__close_channel: Callable[[], None] = _no_close
-        self.__asleep = False
-        self.__st = _NEW
-        self.__pending: deque[list[DoneCallback]] = deque()
         self.__py_thread: threading.Thread | None = None  # set by start(): started() is True
         self.__inline_once_done = False  # run_inline() ran once() (not a life-cycle state)
-        # run_inline() ran once() and no stop was requested since (set and cleared under
-        # __state): the inline executor's one check per thread (_run_inline_hooks)
-        self.__inline_ready = False
         self.__failure: str | None = None
         self.__failure_log = _FailureLog()
-        # Statistics.
-        self.__loops = 0
-        self.__exceptions = 0
-        self.__last_time = 0.0
-        self.__total_time = 0.0
-        self.__max_time = 0.0
-        self.__budget = math.inf
-        self.__overruns = 0
 
     def __repr__(self) -> str:
         mode = self.__resolved or self.__opmode
-        state = self.__st.value
+        state = self.__c.st.value
         return f"<{type(self).__name__} {self.name!r} {mode.name if mode else 'auto'} {state}>"
 
     # ------------------------------------------------------------------ life cycle hooks
@@ -457,7 +501,7 @@ class Thread:
 
     def set_coalesce_wakeups(self, coalesce: bool = True) -> None:
         """With True, wake-ups pending while the thread is busy collapse into one loop."""
-        with self.__state:
+        with self.__c.state:
             self.__coalesce = bool(coalesce)
 
     @property
@@ -489,12 +533,12 @@ class Thread:
         Raises:
             ThreadError: If the thread was started before, or ``Thread.__init__`` never ran.
         """
-        if "_Thread__state" not in self.__dict__:
+        if "_Thread__c" not in self.__dict__:
             raise ThreadError(
                 f"{type(self).__name__}.__init__ did not call Thread.__init__",
                 thread=getattr(self, "name", None),
             )
-        with self.__state:
+        with self.__c.state:
             if self.__py_thread is not None:
                 raise ThreadError(f"thread {self.name!r} was started already", thread=self.name)
             py = threading.Thread(target=self.__run, name=self.name, daemon=True)
@@ -505,11 +549,11 @@ class Thread:
             if not continuous:
                 channel = WakeChannel()
                 self.__signal, self.__sleep = channel.signal, channel.sleep
-                self.__wake = self._wake_signal(channel.signal)
+                self.__c.wake = self._wake_signal(channel.signal)
                 self.__close_channel = channel.close
-            if self.__st is _NEW:  # (a thread cancelled before start() ends at once)
-                self.__st = _BUSY if continuous or self.__pending else _SLEEPING
-                self.__asleep = self.__st is _SLEEPING
+            if self.__c.st is _NEW:  # (a thread cancelled before start() ends at once)
+                self.__c.st = _BUSY if continuous or self.__c.pending else _SLEEPING
+                self.__c.asleep = self.__c.st is _SLEEPING
         hand_down(py, self)  # logs for the application that added this thread
         try:
             py.start()
@@ -540,19 +584,19 @@ class Thread:
             mode = self.resolved_opmode()
         if mode is OpMode.CONTINUOUS:
             return False
-        with self.__state:
-            st = self.__st
+        with self.__c.state:
+            st = self.__c.st
             if st is _STOPPING or st is _STOPPED:
                 return False
-            pending = self.__pending
+            pending = self.__c.pending
             if self.__coalesce and pending:
                 if done is not None:
                     pending[-1].append(done)
             else:
                 pending.append([done] if done is not None else [])
             if st is _SLEEPING:
-                self.__st = _BUSY
-                self.__wake()  # we took it out of SLEEPING: the one signal it is owed
+                self.__c.st = _BUSY
+                self.__c.wake()  # we took it out of SLEEPING: the one signal it is owed
             return True
 
     def wakeup_if_idle(self, done: DoneCallback | None = None) -> bool:
@@ -564,14 +608,15 @@ class Thread:
         while the loop runs; it joins once started), a CONTINUOUS one (always ``BUSY``) or a
         stopping one.
         """
-        state = self.__state
+        c = self.__c
+        state = c.state
         state.acquire()  # explicit acquire/release: half the cost of ``with`` on this path
-        if self.__st is not _SLEEPING:
+        if c.st is not _SLEEPING:
             state.release()
             return False
-        self.__st = _BUSY
-        self.__pending.append([done] if done is not None else [])
-        wake = self.__wake  # (an attribute load specialises; a method-call form on it cannot)
+        c.st = _BUSY
+        c.pending.append([done] if done is not None else [])
+        wake = c.wake  # (an attribute load specialises; a method-call form on it cannot)
         state.release()
         # Out of SLEEPING only through us, so we owe the thread exactly this one signal; last,
         # so that the woken thread does not find the state lock held by us.
@@ -581,11 +626,11 @@ class Thread:
     @property
     def thread_state(self) -> ThreadState:
         """Where the thread is in its life cycle (a snapshot; see :class:`ThreadState`)."""
-        return self.__st
+        return self.__c.st
 
     def busy(self) -> bool:
         """True while a loop runs or is pending (a running CONTINUOUS thread is always busy)."""
-        with self.__state:
+        with self.__c.state:
             return not self.__idle_now()
 
     def wait_loop_done(self, timeout: float | None = None) -> bool:
@@ -606,16 +651,16 @@ class Thread:
                 f"thread {self.name!r} cannot wait for its own loop to finish", thread=self.name
             )
         with self.__idle:
-            self.__idle_waiters += 1
+            self.__c.idle_waiters += 1
             try:
                 return self.__idle.wait_for(self.__idle_now, timeout)
             finally:
-                self.__idle_waiters -= 1
+                self.__c.idle_waiters -= 1
 
     def __idle_now(self) -> bool:
         """Not busy (the caller holds __state): the predicate of :meth:`wait_loop_done`."""
-        st = self.__st
-        return not (st is _BUSY or st is _STOPPING or (st is _NEW and self.__pending))
+        st = self.__c.st
+        return not (st is _BUSY or st is _STOPPING or (st is _NEW and self.__c.pending))
 
     def cancel(self) -> None:
         """Ask the thread to stop and wake it; does not wait (see :meth:`join`).
@@ -625,26 +670,26 @@ class Thread:
         ``finalize()`` is not called: the thread manager calls it after :meth:`join`.
         """
         dropped: list[list[DoneCallback]] = []
-        with self.__state:
+        with self.__c.state:
             if self.__py_thread is None:
-                dropped = list(self.__pending)
-                self.__pending.clear()
+                dropped = list(self.__c.pending)
+                self.__c.pending.clear()
             self.__request_stop()
         self.__call_done(dropped)
 
     def __request_stop(self) -> None:
         """Move to STOPPING/STOPPED (caller holds __state); release a sleeping thread."""
-        self.__inline_ready = False
-        st = self.__st
+        self.__c.inline_ready = False
+        st = self.__c.st
         if st is _BUSY:
-            self.__st = _STOPPING
-            if self.__idle_waiters:
+            self.__c.st = _STOPPING
+            if self.__c.idle_waiters:
                 self.__idle.notify_all()  # a CONTINUOUS thread without loop() waits there
         elif st is _SLEEPING:
-            self.__st = _STOPPED
+            self.__c.st = _STOPPED
             self.__signal()  # we took it out of SLEEPING: the one signal it is owed
         elif st is _NEW:
-            self.__st = _STOPPED
+            self.__c.st = _STOPPED
 
     def stop(self) -> None:
         """Same as :meth:`cancel`: ask the thread to stop; :meth:`join` waits for it."""
@@ -665,7 +710,7 @@ class Thread:
 
     def stop_requested(self) -> bool:
         """True once :meth:`cancel`/:meth:`stop` was called; a long ``loop()`` may poll it."""
-        st = self.__st
+        st = self.__c.st
         return st is _STOPPING or st is _STOPPED
 
     def is_running(self) -> bool:
@@ -683,7 +728,7 @@ class Thread:
         The first call runs ``once()`` before ``loop()``. Exceptions are logged and counted
         as in the thread's own loop. A stopped thread does nothing.
         """
-        st = self.__st
+        st = self.__c.st
         if st is _STOPPING or st is _STOPPED:
             return
         # What acting_as() does, without a generator context manager: this runs for every
@@ -697,9 +742,9 @@ class Thread:
                 self.__run_once()
                 if self.__failure is not None:
                     return
-                with self.__state:
-                    st = self.__st
-                    self.__inline_ready = st is not _STOPPING and st is not _STOPPED
+                with self.__c.state:
+                    st = self.__c.st
+                    self.__c.inline_ready = st is not _STOPPING and st is not _STOPPED
             # __run_loop() written out: this runs for every thread in every inline iteration
             failed = False
             start = _perf_counter()
@@ -712,22 +757,23 @@ class Thread:
                 if self.__interrupts_caller(e):
                     raise
                 elapsed = _perf_counter() - start
-                with self.__state:
+                with self.__c.state:
                     self.__record(elapsed, True)
                 self.__fail("loop()", e)
                 return
             elapsed = _perf_counter() - start
-            state = self.__state
+            c = self.__c
+            state = c.state
             state.acquire()
-            self.__loops += 1
+            c.loops += 1
             if failed:
-                self.__exceptions += 1
-            self.__last_time = elapsed
-            self.__total_time += elapsed
-            if elapsed > self.__max_time:
-                self.__max_time = elapsed
-            if elapsed > self.__budget:
-                self.__overruns += 1
+                c.exceptions += 1
+            c.last_time = elapsed
+            c.total_time += elapsed
+            if elapsed > c.max_time:
+                c.max_time = elapsed
+            if elapsed > c.budget:
+                c.overruns += 1
             state.release()
         finally:
             # None means "not looked up yet" to fawkes._context, like a missing attribute;
@@ -762,10 +808,11 @@ class Thread:
                     continue
                 first = perf()
                 for t in threads:
-                    if not t.__inline_ready:
-                        loops = t.__loops
+                    c = t.__c  # (slots of one class from here on: see _ThreadCore)
+                    if not c.inline_ready:
+                        loops = c.loops
                         t.run_inline()
-                        if t.__loops > loops and t.__last_time > t.__budget:
+                        if c.loops > loops and c.last_time > c.budget:
                             late = [*late, (i, t)] if late else [(i, t)]
                         continue
                     local.name = t.name
@@ -775,30 +822,30 @@ class Thread:
                     except Exception as e:  # noqa: BLE001 - thread loop boundary: logged (rate-limited) and counted
                         t.__failure_log.failed(t.name, "loop()", e)
                         elapsed = perf() - start
-                        t.__state.acquire()
-                        t.__exceptions += 1
+                        c.state.acquire()
+                        c.exceptions += 1
                     except (SystemExit, KeyboardInterrupt) as e:
                         if t.__interrupts_caller(e):
                             raise
                         elapsed = perf() - start
-                        with t.__state:
+                        with c.state:
                             t.__record(elapsed, True)
                         t.__fail("loop()", e)
-                        if elapsed > t.__budget:
+                        if elapsed > c.budget:
                             late = [*late, (i, t)] if late else [(i, t)]
                         continue
                     else:
                         elapsed = perf() - start
-                        t.__state.acquire()
-                    t.__loops += 1
-                    t.__last_time = elapsed
-                    t.__total_time += elapsed
-                    if elapsed > t.__max_time:
-                        t.__max_time = elapsed
-                    if elapsed > t.__budget:
-                        t.__overruns += 1
+                        c.state.acquire()
+                    c.loops += 1
+                    c.last_time = elapsed
+                    c.total_time += elapsed
+                    if elapsed > c.max_time:
+                        c.max_time = elapsed
+                    if elapsed > c.budget:
+                        c.overruns += 1
                         late = [*late, (i, t)] if late else [(i, t)]
-                    t.__state.release()
+                    c.state.release()
                 times[i] = perf() - first
         finally:
             local.name = previous  # (None: "not looked up yet", see run_inline)
@@ -806,17 +853,17 @@ class Thread:
 
     def statistics(self) -> ThreadStatistics:
         """A snapshot of the loop statistics."""
-        with self.__state:
-            loops = self.__loops
+        with self.__c.state:
+            loops = self.__c.loops
             return ThreadStatistics(
                 name=self.name,
                 loops=loops,
-                exceptions=self.__exceptions,
-                last_loop_time=self.__last_time,
-                mean_loop_time=self.__total_time / loops if loops else 0.0,
-                max_loop_time=self.__max_time,
+                exceptions=self.__c.exceptions,
+                last_loop_time=self.__c.last_time,
+                mean_loop_time=self.__c.total_time / loops if loops else 0.0,
+                max_loop_time=self.__c.max_time,
                 failed=self.__failure,
-                overruns=self.__overruns,
+                overruns=self.__c.overruns,
             )
 
     def _failure_counts(self) -> tuple[int, str | None]:
@@ -824,7 +871,7 @@ class Thread:
 
         For the driver of an isolated plugin's thread, which answers every loop with them.
         """
-        return self.__exceptions, self.__failure
+        return self.__c.exceptions, self.__failure
 
     def set_loop_budget(self, seconds: float | None) -> None:
         """Count a ``loop()`` longer than ``seconds`` as an overrun (None: no budget).
@@ -832,7 +879,7 @@ class Thread:
         The main loop's executor sets its ``max_thread_time`` here, so a thread's overruns are
         measured exactly like its ``max_loop_time``.
         """
-        self.__budget = math.inf if seconds is None or seconds <= 0 else float(seconds)
+        self.__c.budget = math.inf if seconds is None or seconds <= 0 else float(seconds)
 
     # ------------------------------------------------------------------ the running thread
 
@@ -844,16 +891,16 @@ class Thread:
                 self.__run_wait_for_wakeup()
         finally:
             self.__failure_log.flush(self.name)
-            with self.__state:
+            with self.__c.state:
                 # Left early (an exception) after entering SLEEPING: if someone took us out,
                 # their signal is owed and must arrive before the channel closes.
-                owed = self.__asleep and self.__st is not _SLEEPING
-                self.__asleep = False
-                self.__st = _STOPPED
-                self.__inline_ready = False
-                dropped = list(self.__pending)
-                self.__pending.clear()
-                if self.__idle_waiters:
+                owed = self.__c.asleep and self.__c.st is not _SLEEPING
+                self.__c.asleep = False
+                self.__c.st = _STOPPED
+                self.__c.inline_ready = False
+                dropped = list(self.__c.pending)
+                self.__c.pending.clear()
+                if self.__c.idle_waiters:
                     self.__idle.notify_all()
             if owed:
                 self.__sleep()
@@ -861,7 +908,7 @@ class Thread:
             self.__call_done(dropped)
 
     def __run_continuous(self) -> None:
-        if self.__st is not _BUSY:
+        if self.__c.st is not _BUSY:
             return  # cancelled before it ran
         self.__run_once()
         if type(self).loop is Thread.loop:
@@ -869,19 +916,19 @@ class Thread:
             # spinning an empty loop (which would hold a core and starve every other thread).
             self.__sleep_until_stopped()
             return
-        while self.__st is _BUSY:
+        while self.__c.st is _BUSY:
             self.__run_loop()
 
     def __sleep_until_stopped(self) -> None:
         """Wait on the idle condition until a stop request notifies it (CONTINUOUS only)."""
         idle = self.__idle
         with idle:
-            self.__idle_waiters += 1
+            self.__c.idle_waiters += 1
             try:
-                while self.__st is _BUSY:
+                while self.__c.st is _BUSY:
                     idle.wait()
             finally:
-                self.__idle_waiters -= 1
+                self.__c.idle_waiters -= 1
 
     def __run_wait_for_wakeup(self) -> None:
         """The WAIT_FOR_WAKEUP thread: one loop per pending wake-up, asleep in between.
@@ -894,15 +941,16 @@ class Thread:
         thread sleeps exactly once per SLEEPING it entered (also if it was taken out of it
         before it got there), so every signal is consumed by the sleep it was meant for.
         """
-        state = self.__state
+        c = self.__c  # (every access below is a slot of one class: see _ThreadCore)
+        state = c.state
         sleep = self.__sleep
-        pending = self.__pending
+        pending = c.pending
         perf = _perf_counter
-        if self.__asleep:  # start() made us SLEEPING
+        if c.asleep:  # start() made us SLEEPING
             sleep()
-            self.__asleep = False
+            c.asleep = False
         state.acquire()
-        if self.__st is not _BUSY or not pending:
+        if c.st is not _BUSY or not pending:
             state.release()
             return  # STOPPING/STOPPED: pending wake-ups are answered as the thread ends
         callbacks = pending.popleft()
@@ -919,28 +967,28 @@ class Thread:
                 self.__failure_log.failed(self.name, "loop()", e)
                 elapsed = perf() - start
                 state.acquire()
-                self.__exceptions += 1
+                c.exceptions += 1
             except (SystemExit, KeyboardInterrupt) as e:
                 elapsed = perf() - start
                 self.__fail("loop()", e)  # STOPPING now: the thread ends after this loop
                 state.acquire()
-                self.__exceptions += 1
+                c.exceptions += 1
             else:
                 elapsed = perf() - start
                 state.acquire()
             # __record() written out: this runs for every thread in every iteration
-            self.__loops += 1
-            self.__last_time = elapsed
-            self.__total_time += elapsed
-            if elapsed > self.__max_time:
-                self.__max_time = elapsed
-            if elapsed > self.__budget:
-                self.__overruns += 1
-            asleep = self.__st is _BUSY and not pending
+            c.loops += 1
+            c.last_time = elapsed
+            c.total_time += elapsed
+            if elapsed > c.max_time:
+                c.max_time = elapsed
+            if elapsed > c.budget:
+                c.overruns += 1
+            asleep = c.st is _BUSY and not pending
             if asleep:
-                self.__st = _SLEEPING  # a waker signals once it takes us out of it
-                self.__asleep = True
-            if self.__idle_waiters:
+                c.st = _SLEEPING  # a waker signals once it takes us out of it
+                c.asleep = True
+            if c.idle_waiters:
                 self.__idle.notify_all()
             state.release()
             for cb in callbacks:
@@ -950,9 +998,9 @@ class Thread:
                     _log.exception("exception in a wake-up done callback of thread %r", self.name)
             if asleep:
                 sleep()
-                self.__asleep = False
+                c.asleep = False
             state.acquire()
-            if self.__st is not _BUSY or not pending:
+            if c.st is not _BUSY or not pending:
                 state.release()
                 return  # STOPPING/STOPPED: pending wake-ups are answered as the thread ends
             callbacks = pending.popleft()
@@ -960,28 +1008,28 @@ class Thread:
 
     def __record(self, elapsed: float, failed: bool) -> None:
         """Count one finished ``loop()`` of ``elapsed`` seconds (caller holds __state)."""
-        self.__loops += 1
+        self.__c.loops += 1
         if failed:
-            self.__exceptions += 1
-        self.__last_time = elapsed
-        self.__total_time += elapsed
-        if elapsed > self.__max_time:
-            self.__max_time = elapsed
-        if elapsed > self.__budget:
-            self.__overruns += 1
+            self.__c.exceptions += 1
+        self.__c.last_time = elapsed
+        self.__c.total_time += elapsed
+        if elapsed > self.__c.max_time:
+            self.__c.max_time = elapsed
+        if elapsed > self.__c.budget:
+            self.__c.overruns += 1
 
     def __run_once(self) -> None:
         try:
             self.once()
         except Exception as e:  # noqa: BLE001 - thread loop boundary: logged (rate-limited) and counted
-            with self.__state:
-                self.__exceptions += 1
+            with self.__c.state:
+                self.__c.exceptions += 1
             self.__failure_log.failed(self.name, "once()", e)
         except (SystemExit, KeyboardInterrupt) as e:
             if self.__interrupts_caller(e):
                 raise
-            with self.__state:
-                self.__exceptions += 1
+            with self.__c.state:
+                self.__c.exceptions += 1
             self.__fail("once()", e)
 
     def __interrupts_caller(self, exc: BaseException) -> bool:
@@ -997,7 +1045,7 @@ class Thread:
     def __fail(self, where: str, exc: BaseException) -> None:
         """The thread failed (``SystemExit``/``KeyboardInterrupt``): log it and stop it."""
         reason = f"{type(exc).__name__} raised in {where}" + (f": {exc}" if str(exc) else "")
-        with self.__state:
+        with self.__c.state:
             if self.__failure is None:
                 self.__failure = reason
             self.__request_stop()
@@ -1026,7 +1074,7 @@ class Thread:
         elapsed = _perf_counter() - start
         if fatal is not None:
             self.__fail("loop()", fatal)
-        state = self.__state
+        state = self.__c.state
         state.acquire()
         self.__record(elapsed, failed)
         state.release()

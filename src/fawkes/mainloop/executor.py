@@ -506,17 +506,21 @@ class ThreadedExecutor(BlockedTimingExecutor):
 class _Chain:
     """One chained iteration of the threaded executor.
 
-    ``index`` is the hook running now (``_ADVANCING`` while someone starts the next hook,
-    ``_N_HOOKS`` when the iteration is over). Whoever brings the current hook's count to zero
-    (its last thread, in that thread's done callback) or takes the hook over after its time
-    budget (the loop's thread) becomes the only *advancer*: it records the hook's time and
-    wakes the following hooks' threads. Done callbacks carry their hook's index, so a late
-    thread finishing after its hook was taken over changes nothing.
+    ``index`` is the hook running now (``_ADVANCING`` before the first hook starts,
+    ``_N_HOOKS`` when the iteration is over). Each started hook gets a list of *tokens*,
+    ``[True, False, ...]``, one per thread: every thread of the hook takes one with
+    ``list.pop()`` when its loop finished (a thread that was not woken gives its token back
+    at once, through the advancer), and the loop's thread, taking over a hook that used up
+    its time budget, takes the ``True`` at the front with ``pop(0)``. ``list.pop`` is one
+    atomic step under the interpreter lock, so exactly one party gets the ``True``: the last
+    thread to finish, or the take-over. That one becomes the only *advancer*: it records the
+    hook's time and wakes the following hooks' threads. A late thread finishing after its hook
+    was taken over gets a ``False`` (or finds the list empty) and changes nothing. This costs
+    a finishing thread one C call instead of a lock round trip and a counter.
     """
 
     __slots__ = (
         "budget",
-        "count",
         "end",
         "ex",
         "finished_here",
@@ -529,6 +533,7 @@ class _Chain:
         "owner",
         "signal",
         "times",
+        "tokens",
     )
 
     def __init__(
@@ -542,12 +547,12 @@ class _Chain:
         self.ex = ex
         self.budget = budget
         self.hooks = hooks
-        self.lock = threading.Lock()
+        self.lock = threading.Lock()  # guards the end of the iteration (finish, notify)
         self.index = _ADVANCING
-        self.count = 0
         self.hook_start = 0.0
         self.times = [0.0] * _N_HOOKS
         self.oks = [True] * _N_HOOKS
+        self.tokens: list[list[bool]] = [_NO_TOKENS] * _N_HOOKS
         self.signal = signal  # wakes the loop's thread; called once, by finish()
         self.owner = threading.get_ident()  # the loop's thread
         self.finished_here = False  # finished by the loop's thread itself: no signal
@@ -555,31 +560,25 @@ class _Chain:
         self.end = 0.0  # perf_counter() when the iteration ended
 
     def finished(self, index: int, _thread: Thread) -> None:
-        """A thread of hook ``index`` finished its loop: the last one advances the chain."""
-        lock = self.lock
-        lock.acquire()  # explicit acquire/release: half the cost of ``with``
-        if self.index != index:
-            lock.release()
-            return  # the hook was taken over (its time was up): nothing to chain
-        count = self.count - 1
-        self.count = count
-        if count:
-            lock.release()
-            return
-        self.index = _ADVANCING
-        lock.release()
-        self.advance(index)
+        """A thread of hook ``index`` finished its loop: the one taking the ``True`` advances."""
+        try:
+            last = self.tokens[index].pop()
+        except IndexError:
+            return  # the hook was taken over and every token is gone
+        if last:
+            self.advance(index)
 
     def advance(self, finished: int) -> None:
         """Record hook ``finished`` (-1: none yet) and start the next non-empty hooks.
 
         Only the advancer calls this. It returns as soon as a hook has a thread running (the
-        last done callback continues), or after the last hook (releasing the waiter). The
-        count of a hook starts at its number of threads, so a woken thread finishing early
-        cannot end the hook before every thread was tried; once the last one is woken this
-        touches the chain no more (the woken threads may be finishing it already). A thread
-        still busy from an earlier iteration is not woken and counts as finished
-        (:meth:`_skipped`). Written as one loop: it runs once per hook and iteration.
+        last thread to finish continues), or after the last hook (releasing the waiter). The
+        tokens of a hook are in place before its first thread is woken, so a woken thread
+        finishing early cannot end the hook before every thread was tried; once the last one
+        is woken this touches the chain no more (the woken threads may be finishing it
+        already). A thread still busy from an earlier iteration is not woken and gives its
+        token back at once (:meth:`_skipped`). Written as one loop: it runs once per hook and
+        iteration.
         """
         try:
             now = _perf()
@@ -587,25 +586,26 @@ class _Chain:
                 self.times[finished] = now - self.hook_start
             index = finished + 1
             hooks = self.hooks
-            lock = self.lock
+            tokens = self.tokens
             while index < _N_HOOKS:
                 threads = hooks[index]
                 if threads:
-                    lock.acquire()
-                    self.index = index
-                    self.count = len(threads)
+                    # (in this order: take_over() reads index, then hook_start and tokens)
+                    mine = [False] * len(threads)
+                    mine[0] = True
+                    tokens[index] = mine
                     self.hook_start = now
-                    lock.release()
+                    self.index = index
                     cb = partial(self.finished, index)
                     for t in threads:
                         if not t.wakeup_if_idle(cb):
-                            last = self._skipped(index, t)
+                            last = self._skipped(index, t, mine)
                             if last is None:
                                 return  # taken over meanwhile (its time was up)
                             if last:
                                 break  # the skipped threads ended the hook: we go on
                     else:
-                        return  # a thread was woken: its done callback continues
+                        return  # a thread was woken: the last one to finish continues
                     now = _perf()
                     self.times[index] = now - self.hook_start
                 index += 1
@@ -632,7 +632,7 @@ class _Chain:
             elif self.notify:
                 self.signal()
 
-    def _skipped(self, index: int, t: Thread) -> bool | None:
+    def _skipped(self, index: int, t: Thread, tokens: list[bool]) -> bool | None:
         """Thread ``t`` of hook ``index`` was not woken (busy, stopping): it counts as done.
 
         Returns:
@@ -641,18 +641,10 @@ class _Chain:
         """
         if t.busy():  # still busy from an earlier iteration: not woken
             self.ex._late(t, _HOOKS[index], self.budget)
-        lock = self.lock
-        lock.acquire()
-        if self.index != index:
-            lock.release()
+        try:
+            return tokens.pop()
+        except IndexError:
             return None
-        self.count -= 1
-        if self.count:
-            lock.release()
-            return False
-        self.index = _ADVANCING
-        lock.release()
-        return True
 
     def take_over(self, timeout: float) -> bool:
         """On the loop's thread after waiting ``timeout``: end an overdue hook and go on.
@@ -660,14 +652,16 @@ class _Chain:
         Returns:
             False if no hook is overdue (the caller waits again).
         """
-        with self.lock:
-            index = self.index
-            if index < 0 or index >= _N_HOOKS:
-                return False
-            elapsed = _perf() - self.hook_start
-            if elapsed < timeout:
-                return False
-            self.index = _ADVANCING
+        index = self.index
+        if index < 0 or index >= _N_HOOKS:
+            return False
+        elapsed = _perf() - self.hook_start
+        if elapsed < timeout:
+            return False
+        try:
+            self.tokens[index].pop(0)  # the True: the hook is ours (nobody else can advance)
+        except IndexError:
+            return False  # its last thread just took it: the chain goes on without us
         self.times[index] = elapsed
         self.oks[index] = False
         hook = _HOOKS[index]
@@ -683,6 +677,12 @@ class _Chain:
         if index < 0 or index >= _N_HOOKS:
             return timeout
         return max(0.0, self.hook_start + timeout - _perf())
+
+
+#: The tokens of a hook not started (yet): nothing to take.
+_NO_TOKENS: list[bool] = []
+#: ``False`` tokens to copy from (a hook of n threads gets ``True`` and n - 1 of them).
+_FALSES = (False,) * 256
 
 
 class InlineExecutor(BlockedTimingExecutor):
