@@ -623,6 +623,31 @@ class Thread:
         wake()
         return True
 
+    @staticmethod
+    def _wakeup_idle_threads(threads: tuple[Thread, ...], done: DoneCallback) -> list[Thread]:
+        """:meth:`wakeup_if_idle` with ``done`` for each of ``threads``, in order.
+
+        The threaded executor's call for the threads of one hook: the steps of
+        :meth:`wakeup_if_idle` written out in one loop (it runs for every thread in every
+        iteration). Returns the threads that were not woken (not ``SLEEPING``), in order;
+        usually none.
+        """
+        skipped: list[Thread] = []
+        for t in threads:
+            c = t.__c
+            state = c.state
+            state.acquire()
+            if c.st is not _SLEEPING:
+                state.release()
+                skipped.append(t)
+                continue
+            c.st = _BUSY
+            c.pending.append([done])
+            wake = c.wake
+            state.release()
+            wake()  # (out of SLEEPING only through us: the one signal it is owed)
+        return skipped
+
     @property
     def thread_state(self) -> ThreadState:
         """Where the thread is in its life cycle (a snapshot; see :class:`ThreadState`)."""

@@ -59,6 +59,7 @@ GRACE_LOOPS = 2
 STUCK_FACTOR = 10.0
 
 _HOOKS = tuple(WakeupHook)
+_wakeup_idle = Thread._wakeup_idle_threads
 _N_HOOKS = len(_HOOKS)
 #: ``_Chain.index`` while the next hook is being started.
 _ADVANCING = -1
@@ -576,9 +577,9 @@ class _Chain:
         tokens of a hook are in place before its first thread is woken, so a woken thread
         finishing early cannot end the hook before every thread was tried; once the last one
         is woken this touches the chain no more (the woken threads may be finishing it
-        already). A thread still busy from an earlier iteration is not woken and gives its
-        token back at once (:meth:`_skipped`). Written as one loop: it runs once per hook and
-        iteration.
+        already). A thread still busy from an earlier iteration is not woken: once the others
+        were woken, the advancer takes its token for it (:meth:`_skipped`). Written as one
+        loop: it runs once per hook and iteration.
         """
         try:
             now = _perf()
@@ -596,14 +597,13 @@ class _Chain:
                     tokens[index] = mine
                     self.hook_start = now
                     self.index = index
-                    cb = partial(self.finished, index)
-                    for t in threads:
-                        if not t.wakeup_if_idle(cb):
-                            last = self._skipped(index, t, mine)
-                            if last is None:
-                                return  # taken over meanwhile (its time was up)
-                            if last:
-                                break  # the skipped threads ended the hook: we go on
+                    skipped = _wakeup_idle(threads, partial(self.finished, index))
+                    for t in skipped:
+                        last = self._skipped(index, t, mine)
+                        if last is None:
+                            return  # taken over meanwhile (its time was up)
+                        if last:
+                            break  # the skipped threads ended the hook: we go on
                     else:
                         return  # a thread was woken: the last one to finish continues
                     now = _perf()
