@@ -289,7 +289,10 @@ class _ThreadCore:
     Attributes:
         state: The state lock.
         st: The :class:`ThreadState`.
-        pending: The queue of counted wake-ups: one list of done callbacks each.
+        pending: The queue of counted wake-ups while the thread is not SLEEPING: one list
+            of done callbacks each.
+        woken: The done callbacks of the wake-up that took the thread out of SLEEPING (set
+            by the waker before its signal, taken by the thread after its sleep).
         asleep: True from entering SLEEPING until the thread's one sleep for it returned
             (touched only by the running thread).
         idle_waiters: How many callers wait on the idle condition.
@@ -315,6 +318,7 @@ class _ThreadCore:
         "state",
         "total_time",
         "wake",
+        "woken",
     )
 
     def __init__(self) -> None:
@@ -324,6 +328,7 @@ class _ThreadCore:
         self.asleep = False
         self.idle_waiters = 0
         self.wake: Callable[[], object] = _no_channel
+        self.woken: list[DoneCallback] = []
         self.inline_ready = False
         self.loops = 0
         self.exceptions = 0
@@ -588,15 +593,17 @@ class Thread:
             st = self.__c.st
             if st is _STOPPING or st is _STOPPED:
                 return False
-            pending = self.__c.pending
-            if self.__coalesce and pending:
+            c = self.__c
+            pending = c.pending
+            if st is _SLEEPING:  # (nothing is pending)
+                c.woken = [done] if done is not None else []
+                c.st = _BUSY
+                c.wake()  # we took it out of SLEEPING: the one signal it is owed
+            elif self.__coalesce and pending:
                 if done is not None:
                     pending[-1].append(done)
             else:
                 pending.append([done] if done is not None else [])
-            if st is _SLEEPING:
-                self.__c.st = _BUSY
-                self.__c.wake()  # we took it out of SLEEPING: the one signal it is owed
             return True
 
     def wakeup_if_idle(self, done: DoneCallback | None = None) -> bool:
@@ -615,7 +622,7 @@ class Thread:
             state.release()
             return False
         c.st = _BUSY
-        c.pending.append([done] if done is not None else [])
+        c.woken = [done] if done is not None else []
         wake = c.wake  # (an attribute load specialises; a method-call form on it cannot)
         state.release()
         # Out of SLEEPING only through us, so we owe the thread exactly this one signal; last,
@@ -642,7 +649,7 @@ class Thread:
                 skipped.append(t)
                 continue
             c.st = _BUSY
-            c.pending.append([done])
+            c.woken = [done]
             wake = c.wake
             state.release()
             wake()  # (out of SLEEPING only through us: the one signal it is owed)
@@ -961,10 +968,13 @@ class Thread:
         The hot path of the threaded main loop (it runs for every thread in every iteration,
         and on a cold cache each Python line of it costs): one state-lock round trip after
         each loop that records it and, when nothing is pending, enters SLEEPING; then the
-        done callbacks (which may wake the next hook), the sleep, and one more round trip
-        that takes the next wake-up. The first wake-up runs ``once()`` before its loop. The
-        thread sleeps exactly once per SLEEPING it entered (also if it was taken out of it
-        before it got there), so every signal is consumed by the sleep it was meant for.
+        done callbacks (which may wake the next hook), the sleep, and the callbacks of the
+        wake-up that ended it, which its waker left in ``woken`` (no lock: the thread is
+        BUSY now, which only a stop changes; a loop that starts as a stop comes is the same
+        as one that started just before it). With wake-ups queued while it was busy, one
+        more round trip takes the next of them. The first wake-up runs ``once()`` before its
+        loop. The thread sleeps exactly once per SLEEPING it entered (also if it was taken out
+        of it before it got there), so every signal is consumed by the sleep it was meant for.
         """
         c = self.__c  # (every access below is a slot of one class: see _ThreadCore)
         state = c.state
@@ -974,12 +984,17 @@ class Thread:
         if c.asleep:  # start() made us SLEEPING
             sleep()
             c.asleep = False
-        state.acquire()
-        if c.st is not _BUSY or not pending:
+            if c.st is not _BUSY:
+                self.__unwoken()
+                return
+            callbacks = c.woken
+        else:
+            state.acquire()
+            if c.st is not _BUSY or not pending:
+                state.release()
+                return  # STOPPING/STOPPED: pending wake-ups are answered as the thread ends
+            callbacks = pending.popleft()
             state.release()
-            return  # STOPPING/STOPPED: pending wake-ups are answered as the thread ends
-        callbacks = pending.popleft()
-        state.release()
         self.__run_once()
         if self.__failure is not None:
             self.__call_done([callbacks])
@@ -1024,12 +1039,29 @@ class Thread:
             if asleep:
                 sleep()
                 c.asleep = False
+                if c.st is _BUSY:  # (read without the lock: only a stop changes it now)
+                    callbacks = c.woken  # set by our waker before its signal
+                    continue
+                self.__unwoken()
+                return
             state.acquire()
             if c.st is not _BUSY or not pending:
                 state.release()
                 return  # STOPPING/STOPPED: pending wake-ups are answered as the thread ends
             callbacks = pending.popleft()
             state.release()
+
+    def __unwoken(self) -> None:
+        """Back from the sleep but stopped: answer the wake-up that took us out, if any.
+
+        STOPPING: a wake-up took the thread out of SLEEPING, then a stop came before its loop
+        ran; its callbacks go to the front of the pending ones, which are answered as the
+        thread ends. STOPPED: the stop itself released the sleep; there is no wake-up.
+        """
+        c = self.__c
+        with c.state:
+            if c.st is _STOPPING:
+                c.pending.appendleft(c.woken)
 
     def __record(self, elapsed: float, failed: bool) -> None:
         """Count one finished ``loop()`` of ``elapsed`` seconds (caller holds __state)."""
