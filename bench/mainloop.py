@@ -189,16 +189,23 @@ class _WakeFloor:
 
     10 hooks x 2 threads, each asleep on its own eventfd (a pipe elsewhere); a loop thread
     wakes the first hook's two threads every 10 ms on a drift-free schedule and sleeps in
-    ``select()`` until the next period; the last thread of a hook to finish (a counter under
-    a lock) wakes the next hook's threads. The same wake-ups, system calls and GIL hand-offs
-    per iteration as the threaded executor, without fawkes' bookkeeping (no statistics, no
-    state machine, no budgets), so ``P6cpu / floor`` is what fawkes adds to the cost of the
-    kernel wake-ups themselves.
+    ``select()`` until the next period; the last thread of a hook to finish wakes the next
+    hook's threads. "Last" is decided the cheapest way bare Python has, the one the executor
+    uses too: each thread takes a token with one atomic ``list.pop()`` from
+    ``[True, False]``, and the one that gets ``True`` goes on. The same wake-ups, system calls
+    and GIL hand-offs per iteration as the threaded executor, without fawkes' bookkeeping (no
+    statistics, no state machine, no budgets), so ``P6cpu / floor`` is what fawkes adds to
+    the cost of the kernel wake-ups themselves.
+
+    Measured alternatives that are not cheaper on this VM, so not the floor: a
+    ``threading.Lock`` hand-off instead of the eventfds (the woken thread wakes holding no
+    GIL and waits for it: about 2x the iteration time), a counter under a lock instead of
+    the tokens (one more lock round trip per thread), and waking the second thread of a hook
+    from the first instead of both from the last one of the hook before (no steady gain).
     """
 
     def __init__(self) -> None:
-        self._lock = threading.Lock()
-        self._count = 0
+        self._tokens: list[bool] = []
         self._stop = False
         self.iterations = 0
         self._fds: list[tuple[int, int]] = []
@@ -234,13 +241,12 @@ class _WakeFloor:
     def _wake(self, hook: int) -> None:
         if hook == len(self._sig):
             return
-        self._count = PER_HOOK
+        self._tokens = [True] + [False] * (PER_HOOK - 1)
         for sig in self._sig[hook]:
             sig()
 
     def _worker(self, hook: int, i: int) -> None:
         sleep = self._slp[hook][i]
-        lock = self._lock
         perf = time.perf_counter
         while True:
             sleep()
@@ -248,10 +254,7 @@ class _WakeFloor:
                 return
             start = perf()  # what a loop's statistics need at least: two clock reads
             _elapsed = perf() - start
-            with lock:
-                self._count -= 1
-                last = self._count == 0
-            if last:
+            if self._tokens.pop():
                 self._wake(hook + 1)
 
     def _run(self) -> None:
