@@ -233,6 +233,12 @@ class _WakeFloor:
             for i in range(PER_HOOK)
         ]
         self._timer_r, self._timer_w = os.pipe()
+        # The end of an iteration that outlasts its period: the loop thread waits for it
+        # (as the executor does) instead of starting the next one over it.
+        self._end_r, self._end_w = os.pipe()
+        self._end_lock = threading.Lock()
+        self._done = False
+        self._notify = False
         for t in self._threads:
             t.start()
         self._loop = threading.Thread(target=self._run, daemon=True, name="bench-floor-loop")
@@ -240,6 +246,10 @@ class _WakeFloor:
 
     def _wake(self, hook: int) -> None:
         if hook == len(self._sig):
+            with self._end_lock:
+                self._done = True
+                if self._notify:
+                    os.write(self._end_w, b"\0")
             return
         self._tokens = [True] + [False] * (PER_HOOK - 1)
         for sig in self._sig[hook]:
@@ -262,12 +272,21 @@ class _WakeFloor:
         nxt = time.perf_counter()
         rlist = [self._timer_r]
         while not self._stop:
+            self._done = self._notify = False
             self._wake(0)
             self.iterations += 1
             nxt += period
             delay = nxt - time.perf_counter()
             if delay > 0:
                 select.select(rlist, [], [], delay)
+            with self._end_lock:
+                done = self._done
+                self._notify = not done
+            if not done:  # the iteration outlasted its period: wait for its end
+                os.read(self._end_r, 1)
+            now = time.perf_counter()
+            if now > nxt + 0.1 * period:  # late: re-synchronise, as the main loop does
+                nxt = now
 
     def close(self) -> None:
         """Stop and join every thread, close the descriptors."""
@@ -283,8 +302,8 @@ class _WakeFloor:
             os.close(r)
             if w != r:
                 os.close(w)
-        os.close(self._timer_r)
-        os.close(self._timer_w)
+        for fd in (self._timer_r, self._timer_w, self._end_r, self._end_w):
+            os.close(fd)
 
 
 def _wake_floor_cpu(seconds: float) -> tuple[float, int]:
