@@ -196,6 +196,12 @@ def test_wakeup_idle_threads_wakes_the_sleeping_and_returns_the_others_in_order(
         assert t.wait_loop_done(5.0)
     assert sorted(calls.calls) == [("a", "x"), ("c", "x")]
     assert (a.loops_run, b.loops_run, c.loops_run) == (1, 1, 1)
+    calls.calls.clear()
+    assert Thread._wakeup_idle_threads((a, b, c), calls.cb("y")) is None  # all were asleep
+    for t in (a, b, c):
+        assert t.wait_loop_done(5.0)
+    assert sorted(calls.calls) == [("a", "y"), ("b", "y"), ("c", "y")]
+    assert (a.loops_run, b.loops_run, c.loops_run) == (2, 2, 2)
     for t in (a, b, c):
         t.cancel()
         assert t.join(5.0)

@@ -36,7 +36,7 @@ import sys
 import threading
 import time
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from functools import partial
 
@@ -292,7 +292,8 @@ class _ThreadCore:
         pending: The queue of counted wake-ups while the thread is not SLEEPING: one list
             of done callbacks each.
         woken: The done callbacks of the wake-up that took the thread out of SLEEPING (set
-            by the waker before its signal, taken by the thread after its sleep).
+            by the waker before its signal, taken by the thread after its sleep; a tuple,
+            never changed, so one can be shared by the threads a hook wakes).
         asleep: True from entering SLEEPING until the thread's one sleep for it returned
             (touched only by the running thread).
         idle_waiters: How many callers wait on the idle condition.
@@ -328,7 +329,7 @@ class _ThreadCore:
         self.asleep = False
         self.idle_waiters = 0
         self.wake: Callable[[], object] = _no_channel
-        self.woken: list[DoneCallback] = []
+        self.woken: tuple[DoneCallback, ...] = ()
         self.inline_ready = False
         self.loops = 0
         self.exceptions = 0
@@ -596,7 +597,7 @@ class Thread:
             c = self.__c
             pending = c.pending
             if st is _SLEEPING:  # (nothing is pending)
-                c.woken = [done] if done is not None else []
+                c.woken = (done,) if done is not None else ()
                 c.st = _BUSY
                 c.wake()  # we took it out of SLEEPING: the one signal it is owed
             elif self.__coalesce and pending:
@@ -622,7 +623,7 @@ class Thread:
             state.release()
             return False
         c.st = _BUSY
-        c.woken = [done] if done is not None else []
+        c.woken = (done,) if done is not None else ()
         wake = c.wake  # (an attribute load specialises; a method-call form on it cannot)
         state.release()
         # Out of SLEEPING only through us, so we owe the thread exactly this one signal; last,
@@ -631,25 +632,28 @@ class Thread:
         return True
 
     @staticmethod
-    def _wakeup_idle_threads(threads: tuple[Thread, ...], done: DoneCallback) -> list[Thread]:
+    def _wakeup_idle_threads(
+        threads: tuple[Thread, ...], done: DoneCallback
+    ) -> list[Thread] | None:
         """:meth:`wakeup_if_idle` with ``done`` for each of ``threads``, in order.
 
         The threaded executor's call for the threads of one hook: the steps of
         :meth:`wakeup_if_idle` written out in one loop (it runs for every thread in every
-        iteration). Returns the threads that were not woken (not ``SLEEPING``), in order;
-        usually none.
+        iteration). Returns the threads that were not woken (not ``SLEEPING``), in order, or
+        None if every one was woken (the usual case).
         """
-        skipped: list[Thread] = []
+        skipped: list[Thread] | None = None
+        woken = (done,)  # (shared: never changed, see _ThreadCore.woken)
         for t in threads:
             c = t.__c
             state = c.state
             state.acquire()
             if c.st is not _SLEEPING:
                 state.release()
-                skipped.append(t)
+                skipped = [t] if skipped is None else [*skipped, t]
                 continue
             c.st = _BUSY
-            c.woken = [done]
+            c.woken = woken
             wake = c.wake
             state.release()
             wake()  # (out of SLEEPING only through us: the one signal it is owed)
@@ -977,6 +981,7 @@ class Thread:
         of it before it got there), so every signal is consumed by the sleep it was meant for.
         """
         c = self.__c  # (every access below is a slot of one class: see _ThreadCore)
+        callbacks: Sequence[DoneCallback]
         state = c.state
         sleep = self.__sleep
         pending = c.pending
@@ -1061,7 +1066,7 @@ class Thread:
         c = self.__c
         with c.state:
             if c.st is _STOPPING:
-                c.pending.appendleft(c.woken)
+                c.pending.appendleft(list(c.woken))
 
     def __record(self, elapsed: float, failed: bool) -> None:
         """Count one finished ``loop()`` of ``elapsed`` seconds (caller holds __state)."""
@@ -1136,7 +1141,7 @@ class Thread:
         self.__record(elapsed, failed)
         state.release()
 
-    def __call_done(self, dropped: list[list[DoneCallback]]) -> None:
+    def __call_done(self, dropped: Iterable[Sequence[DoneCallback]]) -> None:
         for callbacks in dropped:
             for cb in callbacks:
                 try:

@@ -389,6 +389,17 @@ class ThreadedExecutor(BlockedTimingExecutor):
         :meth:`run_iteration` does.
         """
         chain = self._start(timeout, False)
+        # The usual period, in as few steps as the loop's thread can take (its code is cold
+        # every period, so each step costs): one padding sleep to ``until`` (the first hook's
+        # budget does not end before it), then the iteration is over.
+        wait = until - _perf()
+        if timeout is None or wait <= timeout:
+            if wait <= 0.0:
+                pass
+            elif self.pad(wait, stop):
+                until = 0.0  # interrupted: wait for the end, no more padding
+            elif chain.index == _N_HOOKS:  # (set under the chain's lock, after ``end``)
+                return chain.times, chain.oks, chain.end
         lock = chain.lock
         pad = self.pad
         while True:
@@ -586,18 +597,16 @@ class _Chain:
             if finished >= 0 and self.times[finished] == 0.0:
                 self.times[finished] = now - self.hook_start
             index = finished + 1
-            hooks = self.hooks
-            tokens = self.tokens
             while index < _N_HOOKS:
-                threads = hooks[index]
+                threads = self.hooks[index]
                 if threads:
                     # (in this order: take_over() reads index, then hook_start and tokens)
-                    mine = [False] * len(threads)
-                    mine[0] = True
-                    tokens[index] = mine
+                    self.tokens[index] = mine = [True] + [False] * (len(threads) - 1)
                     self.hook_start = now
                     self.index = index
                     skipped = _wakeup_idle(threads, partial(self.finished, index))
+                    if skipped is None:
+                        return  # every thread was woken: the last one to finish continues
                     for t in skipped:
                         last = self._skipped(index, t, mine)
                         if last is None:

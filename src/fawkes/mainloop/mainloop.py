@@ -258,12 +258,11 @@ class MainLoop:
         """:meth:`iterate`; with ``until`` (a ``perf_counter()`` time) the executor also sleeps
         until then before the gap tasks run (one wake-up of the loop's thread per period)."""
         with self._iter_lock:
-            start = end = _perf()
+            start = _perf()
             mt = self._mainloop_thread
-            times: list[float] = []
             if mt is not None and mt.started():  # not before it started (init() may run)
                 self._run_mainloop_thread(mt)
-                end = _perf()
+                self._record_iteration(_perf() - start, None)
             else:
                 if until is None:
                     times, oks = self._executor.run_iteration(self.max_thread_time)
@@ -279,9 +278,9 @@ class MainLoop:
                 if False in oks:
                     over = zip(self._hook_overruns, oks, strict=True)
                     self._hook_overruns = [n + (not ok) for n, ok in over]
-            work = end - start
-            self._record_iteration(work, times if mt is None or not mt.started() else None)
-        self._run_tasks()
+                self._record_iteration(end - start, times)
+        if not self._tasks.empty():
+            self._run_tasks()
 
     def _run_mainloop_thread(self, thread: Thread) -> None:
         if self._executor_name == "inline":
@@ -400,9 +399,13 @@ class MainLoop:
         self._first_iteration.wait(FIRST_ITERATION_TIMEOUT)
 
     def _run(self) -> None:
+        # Written with few steps: the loop's thread runs this once per period, with a cold
+        # cache each time (a step costs several times what it costs warm).
         stop = self._stop
         next_start = _perf()  # when the coming iteration is due
         last_start: float | None = None
+        padded = False  # the executor pads (from the second iteration on: start() waits
+        # for the first iteration's statistics)
         while not stop.is_set():
             now = _perf()
             period = self.desired_period
@@ -413,20 +416,18 @@ class MainLoop:
                 self._resyncs += 1
                 next_start = now
             if last_start is not None:
-                p = now - last_start
-                self._period_last = p
+                self._period_last = p = now - last_start
                 self._period_total += p
                 self._periods += 1
-                if self.desired_period > 0:
-                    dev = abs(p - self.desired_period)
+                if period > 0:
+                    dev = abs(p - period)
                     self._jitter.append(dev)
                     self._jitter_total += dev
             last_start = now
-            # The executor sleeps through the padding itself (one wake-up per period), except
-            # in the first iteration: start() waits for its statistics.
-            pad = period > 0 and self._pad_in_executor and self._first_iteration.is_set()
+            if not padded:
+                padded = period > 0 and self._pad_in_executor and self._first_iteration.is_set()
             try:
-                if pad:
+                if padded:
                     self._iterate(next_start + period)
                 else:
                     self.iterate()
@@ -437,9 +438,9 @@ class MainLoop:
             next_start += period
             # The rest of the period (all of it after the first iteration, or after a task
             # ended the executor's padding early): a task for the gap ends it early as well.
-            while not stop.is_set():
+            while True:
                 delay = next_start - _perf()
-                if delay <= 0:
+                if delay <= 0 or stop.is_set():
                     break
                 if not self._pad_in_executor:
                     stop.wait(delay)
