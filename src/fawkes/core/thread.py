@@ -283,8 +283,9 @@ class _ThreadCore:
     (a wake-up, a loop's bookkeeping) run the same code for threads of every user class, and
     an attribute of the thread would be looked up in each instance's dictionary (the aspects
     fill it) by code that sees many classes, which the interpreter cannot specialise. A slot
-    of one fixed class is one indexed load. Everything but the statistics' single writer
-    (the running thread, or the inline caller) is guarded by ``state``.
+    of one fixed class is one indexed load. Everything but ``asleep`` is written under
+    ``state``; ``st`` is read without it where an old value cannot mislead (the woken thread
+    after its sleep: only a stop changes it then).
 
     Attributes:
         state: The state lock.

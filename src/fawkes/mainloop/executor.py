@@ -521,8 +521,8 @@ class _Chain:
     ``index`` is the hook running now (``_ADVANCING`` before the first hook starts,
     ``_N_HOOKS`` when the iteration is over). Each started hook gets a list of *tokens*,
     ``[True, False, ...]``, one per thread: every thread of the hook takes one with
-    ``list.pop()`` when its loop finished (a thread that was not woken gives its token back
-    at once, through the advancer), and the loop's thread, taking over a hook that used up
+    ``list.pop()`` when its loop finished (the advancer takes the token of a thread it could
+    not wake), and the loop's thread, taking over a hook that used up
     its time budget, takes the ``True`` at the front with ``pop(0)``. ``list.pop`` is one
     atomic step under the interpreter lock, so exactly one party gets the ``True``: the last
     thread to finish, or the take-over. That one becomes the only *advancer*: it records the
