@@ -189,16 +189,23 @@ class _WakeFloor:
 
     10 hooks x 2 threads, each asleep on its own eventfd (a pipe elsewhere); a loop thread
     wakes the first hook's two threads every 10 ms on a drift-free schedule and sleeps in
-    ``select()`` until the next period; the last thread of a hook to finish (a counter under
-    a lock) wakes the next hook's threads. The same wake-ups, system calls and GIL hand-offs
-    per iteration as the threaded executor, without fawkes' bookkeeping (no statistics, no
-    state machine, no budgets), so ``P6cpu / floor`` is what fawkes adds to the cost of the
-    kernel wake-ups themselves.
+    ``select()`` until the next period; the last thread of a hook to finish wakes the next
+    hook's threads. "Last" is decided the cheapest way bare Python has, the one the executor
+    uses too: each thread takes a token with one atomic ``list.pop()`` from
+    ``[True, False]``, and the one that gets ``True`` goes on. The same wake-ups, system calls
+    and GIL hand-offs per iteration as the threaded executor, without fawkes' bookkeeping (no
+    statistics, no state machine, no budgets), so ``P6cpu / floor`` is what fawkes adds to
+    the cost of the kernel wake-ups themselves.
+
+    Measured alternatives that are not cheaper on this VM, so not the floor: a
+    ``threading.Lock`` hand-off instead of the eventfds (the woken thread wakes holding no
+    GIL and waits for it: about 2x the iteration time), a counter under a lock instead of
+    the tokens (one more lock round trip per thread), and waking the second thread of a hook
+    from the first instead of both from the last one of the hook before (no steady gain).
     """
 
     def __init__(self) -> None:
-        self._lock = threading.Lock()
-        self._count = 0
+        self._tokens: list[bool] = []
         self._stop = False
         self.iterations = 0
         self._fds: list[tuple[int, int]] = []
@@ -226,6 +233,12 @@ class _WakeFloor:
             for i in range(PER_HOOK)
         ]
         self._timer_r, self._timer_w = os.pipe()
+        # The end of an iteration that outlasts its period: the loop thread waits for it
+        # (as the executor does) instead of starting the next one over it.
+        self._end_r, self._end_w = os.pipe()
+        self._end_lock = threading.Lock()
+        self._done = False
+        self._notify = False
         for t in self._threads:
             t.start()
         self._loop = threading.Thread(target=self._run, daemon=True, name="bench-floor-loop")
@@ -233,14 +246,17 @@ class _WakeFloor:
 
     def _wake(self, hook: int) -> None:
         if hook == len(self._sig):
+            with self._end_lock:
+                self._done = True
+                if self._notify:
+                    os.write(self._end_w, b"\0")
             return
-        self._count = PER_HOOK
+        self._tokens = [True] + [False] * (PER_HOOK - 1)
         for sig in self._sig[hook]:
             sig()
 
     def _worker(self, hook: int, i: int) -> None:
         sleep = self._slp[hook][i]
-        lock = self._lock
         perf = time.perf_counter
         while True:
             sleep()
@@ -248,10 +264,7 @@ class _WakeFloor:
                 return
             start = perf()  # what a loop's statistics need at least: two clock reads
             _elapsed = perf() - start
-            with lock:
-                self._count -= 1
-                last = self._count == 0
-            if last:
+            if self._tokens.pop():
                 self._wake(hook + 1)
 
     def _run(self) -> None:
@@ -259,12 +272,21 @@ class _WakeFloor:
         nxt = time.perf_counter()
         rlist = [self._timer_r]
         while not self._stop:
+            self._done = self._notify = False
             self._wake(0)
             self.iterations += 1
             nxt += period
             delay = nxt - time.perf_counter()
             if delay > 0:
                 select.select(rlist, [], [], delay)
+            with self._end_lock:
+                done = self._done
+                self._notify = not done
+            if not done:  # the iteration outlasted its period: wait for its end
+                os.read(self._end_r, 1)
+            now = time.perf_counter()
+            if now > nxt + 0.1 * period:  # late: re-synchronise, as the main loop does
+                nxt = now
 
     def close(self) -> None:
         """Stop and join every thread, close the descriptors."""
@@ -280,8 +302,8 @@ class _WakeFloor:
             os.close(r)
             if w != r:
                 os.close(w)
-        os.close(self._timer_r)
-        os.close(self._timer_w)
+        for fd in (self._timer_r, self._timer_w, self._end_r, self._end_w):
+            os.close(fd)
 
 
 def _wake_floor_cpu(seconds: float) -> tuple[float, int]:
