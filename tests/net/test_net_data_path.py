@@ -346,3 +346,105 @@ def test_a_learnt_message_layout_is_still_checked(served: tuple[Application, int
         undeclare(tap)
         close_session(other)
         w.close()
+
+
+# ====================================================================== the sample fast path
+
+
+def test_forged_data_frames_are_dropped_once_the_hub_is_known(
+    served: tuple[Application, int],
+) -> None:
+    """After the hub's frames taught the mirror its header and the hub's id, a frame with
+    that very header (the writer's serial, the same flag) from another session, with no
+    source or with its own, is dropped and counted: no block change, no listener call."""
+    app, _port = served
+    hub = app.network
+    assert hub is not None
+    w: Any = app.blackboard.open_for_writing(TI, "Forge", owner="writer")
+    key = Keys("datapath").iface("data", "TestInterface", "Forge")
+    # the local endpoint: a trusted session, without the network session's access control
+    local = hub.endpoints[0]
+    forger = open_session(zenoh_config(mode="client", connect=[local]))
+    pub = forger.declare_publisher(key)
+    try:
+        with RemoteBlackBoard(local, "datapath", timeout=3.0, local_link=False) as bb:
+            r: Any = bb.open_for_reading(TI, "Forge", owner="reader")
+            rec = _Counting()
+            rec.bbil_add_data_interface(r)
+            bb.register_listener(rec)
+            w.test_int = 1
+
+            def seen(value: int) -> bool:
+                r.read()
+                return bool(r.test_int == value)
+
+            assert wait_until(lambda: (w.write(), seen(1))[1])
+            assert wait_until(lambda: bb._hub.id is not None)
+            time.sleep(0.05)
+            events = len(rec.events)
+            w.test_int = 99
+            forged = encode_data("TestInterface", "Forge", TI.hash(), w.serial(), _block(w))
+            w.test_int = 1
+            for source in (None, zenoh.SourceInfo(pub.id, 0)):
+                pub.put(forged, source_info=source)
+            assert wait_until(lambda: bb.forged == 2)
+            time.sleep(0.05)
+            assert len(rec.events) == events and seen(1)
+            w.test_int = 3
+            w.write()
+            assert wait_until(lambda: seen(3))
+            assert bb.errors == 0
+            bb.unregister_listener(rec)
+    finally:
+        undeclare(pub)
+        close_session(forger)
+        w.close()
+
+
+def test_a_mirror_takes_the_received_block_and_a_writer_gets_its_own(
+    served: tuple[Application, int],
+) -> None:
+    """Without a writer here the mirror keeps the received frame's bytes as its block (no
+    copy); once this client opens the writer, the block is a writable copy again: its writes
+    reach the hub and its readers, and a reader opened before sees them."""
+    app, port = served
+    hw: Any = app.blackboard.open_for_writing(TI, "Zero", owner="hub-writer")
+    hr: Any = app.blackboard.open_for_reading(TI, "Zero", owner="hub-reader")
+    with RemoteBlackBoard(endpoint(port), "datapath", timeout=3.0, local_link=False) as bb:
+        r: Any = bb.open_for_reading(TI, "Zero", owner="reader")
+        mirror = bb._mirrors["TestInterface::Zero"]
+        hw.test_int = 4
+
+        def seen(value: int) -> bool:
+            r.read()
+            return bool(r.test_int == value)
+
+        assert wait_until(lambda: (hw.write(), seen(4))[1])
+        # the first frames take the full check (a copy); the next ones the fast path
+        assert wait_until(lambda: (hw.write(), isinstance(mirror.data, memoryview))[1])
+        assert isinstance(mirror.data, memoryview) and mirror.data.readonly and seen(4)
+        hw.close()
+        rw: Any = bb.open_for_writing(TI, "Zero", owner="remote-writer")
+        assert type(mirror.data) is bytearray
+        for value in (5, 6):
+            rw.test_int = value
+            rw.write()
+            assert seen(value)  # the mirror at once
+            assert wait_until(lambda v=value: (hr.read(), hr.test_int)[1] == v)  # the hub
+        rw.close()
+    hr.close()
+
+
+def test_a_mirror_block_taken_without_copy_is_replaced_by_a_copy() -> None:
+    """``store`` (a link frame, an open reply) over a block that is a received frame's
+    bytes puts a copy in its place; over a ``bytearray`` it copies in place."""
+    m, rec = _mirror()
+    size = TI.data_size()
+    frame = _frame(b"\x02" * size, uuid.UUID(int=11))
+    m.data = memoryview(frame)[len(frame) - size :]  # type: ignore[assignment]
+    m.apply(True, uuid.UUID(int=12).bytes, memoryview(b"\x03" * size))
+    assert type(m.data) is bytearray and bytes(m.data) == b"\x03" * size
+    block = m.data
+    m.on_payload(_frame(b"\x04" * size, uuid.UUID(int=12)))
+    assert m.data is block and bytes(block) == b"\x04" * size
+    assert rec.events == ["refreshed", "changed"] * 2

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import zenoh
 
 from fawkes.blackboard.core import MessageManager
-from fawkes.blackboard.notifier import ListenerEntries, call_safely
+from fawkes.blackboard.notifier import ListenerEntries, _failed, call_safely
 from fawkes.clock.clock import Clock
 from fawkes.errors import (
     NetworkError,
@@ -42,7 +42,7 @@ if TYPE_CHECKING:
     from fawkes.interface.interface import Interface
     from fawkes.interface.message import Message
 
-__all__ = ["RemoteShared"]
+__all__ = ["HubIdentity", "RemoteShared"]
 
 _log = logging.getLogger("fawkes.net")
 _TS = TIMESTAMP
@@ -52,16 +52,43 @@ _MSG_ID = MESSAGE_ID
 _PARTS_MAX = 64
 
 
+def _log_error(sample: zenoh.Sample, e: Exception) -> None:
+    """Log a rejected frame (the remote blackboard counts it too, see ``on_error``)."""
+    _log.error("network: rejected frame on %s: %s", sample.key_expr, str(e))
+
+
+class HubIdentity:
+    """The serving hub's Zenoh session id as Zenoh hands it over (a ``ZenohId``), or None.
+
+    One per :class:`~fawkes.net.RemoteBlackBoard`, shared with its mirrors: a data frame whose
+    ``SourceInfo`` names this id goes the mirror's fast path (:meth:`RemoteShared.on_sample`).
+    The remote blackboard sets it from the first frame that passed its full check (the
+    string compare with the hub id of its replies) and clears it when the hub goes or changes.
+    """
+
+    __slots__ = ("id",)
+
+    def __init__(self) -> None:
+        self.id: object = None
+
+
+def _not_checked(sample: zenoh.Sample) -> None:
+    """The full check of a mirror that has no subscription yet (drops the sample)."""
+
+
 class RemoteShared(ListenerEntries):
     """Mirror of one served uid: block, lock, known writer/readers, listeners, publishers."""
 
     __slots__ = (
+        "checked",
         "clock",
         "closer",
         "cls",
         "data",
+        "end",
         "fast",
         "hash",
+        "hub",
         "id",
         "lock",
         "matcher",
@@ -70,6 +97,8 @@ class RemoteShared(ListenerEntries):
         "msg_parts",
         "msg_pub",
         "msg_source",
+        "off",
+        "on_error",
         "readers",
         "seq",
         "session",
@@ -108,6 +137,13 @@ class RemoteShared(ListenerEntries):
         self.writer: Interface | None = None
         self.writer_serial = b""  # serial bytes of this client's writer (its echoes)
         self.matcher = DataMatcher(self.type_name, ident, self.hash, cls.data_size())
+        self.off = self.matcher.off  # where the block starts in a data frame
+        self.end = self.matcher.end  # a data frame's size
+        # Set by the remote blackboard when it subscribes (see on_sample): the hub's id, the
+        # full check of a sample from anybody else, and the handler of a rejected frame.
+        self.hub = HubIdentity()
+        self.checked: Callable[[zenoh.Sample], None] = _not_checked
+        self.on_error: Callable[[zenoh.Sample, Exception], None] = _log_error
         # (header, changed, writer serial) of the last frame recognised (see on_payload);
         # at first a "header" longer than any frame of this uid, so that none matches it.
         self.fast: tuple[bytes, bool, bytes] = (bytes(self.matcher.end + 1), False, b"")
@@ -246,6 +282,49 @@ class RemoteShared(ListenerEntries):
 
     # ------------------------------------------------------------------ incoming
 
+    def on_sample(self, sample: zenoh.Sample) -> None:
+        """The Zenoh data subscription's callback: the hot path of every remote update.
+
+        SPEC §23 P7, P9: one Python frame from the sample to the listeners. A sample whose
+        ``SourceInfo`` names the hub's session (:attr:`hub`, compared with ``==``, cheaper in
+        Zenoh's binding than ``!=``) with the header of the last frame recognised (see
+        :meth:`on_payload`) is copied into the mirror and its data listeners run here, as
+        :meth:`~fawkes.blackboard.notifier.ListenerEntries.fire_data` runs them; any other
+        sample takes :attr:`checked` (the remote blackboard's full owner check, which learns
+        the hub's id or drops and counts the frame), any other payload :meth:`on_payload`.
+        """
+        info = sample.source_info
+        if info is None or not info.source_id.zid == self.hub.id:
+            self.checked(sample)
+            return
+        buf = sample.payload.to_bytes()
+        head, changed, serial = self.fast
+        if len(buf) != self.end or not buf.startswith(head):
+            try:
+                self.on_payload(buf)
+            except Exception as e:  # noqa: BLE001 - network callback boundary: counted, logged
+                self.on_error(sample, e)
+            return
+        lock = self.lock
+        lock.acquire()
+        try:
+            if self.writer is None:  # the received bytes become the block: no copy
+                self.data = memoryview(buf)[self.off :]  # type: ignore[assignment]  # see store
+            elif serial != self.writer_serial:  # not this client's own write coming back
+                self.data[:] = buf[self.off :]
+        finally:
+            lock.release()
+        for refreshed, on_changed, own, listener in self._data_calls:
+            try:
+                refreshed(own)
+            except Exception:  # noqa: BLE001 - listener dispatch: a listener's bug is logged, the others still run
+                _failed("bb_interface_data_refreshed", listener)
+            if changed and on_changed is not None:
+                try:
+                    on_changed(own)
+                except Exception:  # noqa: BLE001 - listener dispatch: as above
+                    _failed("bb_interface_data_changed", listener)
+
     def on_payload(self, buf: bytes) -> None:
         """A data payload for this uid: the fast check, else a full decode (and its error).
 
@@ -268,7 +347,7 @@ class RemoteShared(ListenerEntries):
             lock = self.lock
             lock.acquire()
             try:
-                self.data[:] = buf[matcher.off :]
+                self.store(buf[matcher.off :])
             finally:
                 lock.release()
         self.fire_data(changed)
@@ -289,8 +368,27 @@ class RemoteShared(ListenerEntries):
         """Update the mirror (unless it is this client's own write coming back), notify."""
         if serial != self.writer_serial:
             with self.lock:
-                self.data[:] = block
+                self.store(block)
         self.fire_data(changed)
+
+    def store(self, block: bytes | bytearray | memoryview) -> None:
+        """Copy ``block`` into the mirror (caller holds :attr:`lock`).
+
+        Without a writer here, :attr:`data` may be a read-only ``memoryview`` of the last
+        received frame (:meth:`on_sample` takes it without a copy; the mediator protocol
+        allows a ``memoryview``, and readers only copy out of it); then a new ``bytearray``
+        takes its place. A writer here always has a ``bytearray`` (:meth:`writable`).
+        """
+        data = self.data
+        if type(data) is bytearray:
+            data[:] = block
+        else:
+            self.data = bytearray(block)
+
+    def writable(self) -> None:
+        """Make :attr:`data` a ``bytearray`` (caller holds :attr:`lock`; a writer opens)."""
+        if type(self.data) is not bytearray:
+            self.data = bytearray(self.data)
 
     def on_event(self, doc: dict[str, Any]) -> None:
         """A reader/writer event of the served interface: new state, listeners."""

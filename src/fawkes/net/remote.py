@@ -65,7 +65,7 @@ from fawkes.interface.interface import Interface
 from fawkes.interface.layout import TIMESTAMP
 from fawkes.net._errors import remote_error
 from fawkes.net._local_link import LinkRoutes, LocalLinkClient, host_identity, route_key
-from fawkes.net._mirror import RemoteShared
+from fawkes.net._mirror import HubIdentity, RemoteShared
 from fawkes.net._worker import Worker
 from fawkes.net.frames import decode_data, decode_json, decode_message, encode_json
 from fawkes.net.keys import Keys
@@ -142,7 +142,7 @@ class RemoteBlackBoard(BlackBoardCore):
         self._hub_zid: str | None = None
         # The hub's Zenoh id as Zenoh hands it over (a ZenohId, compared by value), learnt from
         # the first frame that passed the full check: the hot path compares ids, not strings.
-        self._hub_id: object = None
+        self._hub = HubIdentity()
         self._use_link = bool(local_link)
         self._link: LocalLinkClient | None = None
         self._link_frames = 0  # frames of links that ended
@@ -318,7 +318,7 @@ class RemoteBlackBoard(BlackBoardCore):
                     self.forged,
                 )
                 return
-            self._hub_id = zid
+            self._hub.id = zid
             guarded(sample)
 
         return cb
@@ -329,7 +329,7 @@ class RemoteBlackBoard(BlackBoardCore):
         if sample.kind == zenoh.SampleKind.DELETE:
             self._present = False
             self._hub_zid = None
-            self._hub_id = None
+            self._hub.id = None
             if self._alive.is_set():
                 _log.warning("network: instance %s went away; instances invalid", self.instance)
             self._alive.clear()
@@ -496,7 +496,7 @@ class RemoteBlackBoard(BlackBoardCore):
         zid = reply.get("zid")
         if isinstance(zid, str) and zid != self._hub_zid:
             self._hub_zid = zid
-            self._hub_id = None
+            self._hub.id = None
         return reply
 
     def _open_request(
@@ -530,7 +530,7 @@ class RemoteBlackBoard(BlackBoardCore):
         block: bytes = reply["block"]
         with m.lock:
             if force or _TS.unpack_from(block, 0) >= _TS.unpack_from(m.data, 0):
-                m.data[:] = block
+                m.store(block)
 
     # ================================================================== opening
 
@@ -610,7 +610,9 @@ class RemoteBlackBoard(BlackBoardCore):
                     iface, m, ident, writer, owner_name, uuid.UUID(hex=reply["serial"])
                 )
                 if writer:
-                    m.writer = iface
+                    with m.lock:  # the data subscription checks the writer under the lock
+                        m.writer = iface
+                        m.writable()
                     m.writer_serial = iface.serial().bytes
                     m.write_pub = self._session.declare_publisher(
                         self.keys.iface("write", m.type_name, ident),
@@ -727,34 +729,30 @@ class RemoteBlackBoard(BlackBoardCore):
     # ================================================================== incoming samples
 
     def _data_cb(self, m: RemoteShared) -> Callable[[zenoh.Sample], None]:
-        """The data subscription's callback: the hot path of every remote update.
+        """The data subscription's callback: the mirror's :meth:`~RemoteShared.on_sample`.
 
-        A frame whose source is the hub's Zenoh id as learnt (:attr:`_hub_id`) goes straight
-        to the mirror; any other (the first one, a forged one, one while no hub is known)
-        takes :meth:`_hub_guard`'s full check, which learns the id or drops the frame.
+        The hot path of every remote update: Zenoh calls the mirror's bound method directly.
+        A frame whose source is the hub's Zenoh id as learnt (:attr:`_hub`) goes straight to
+        the mirror; any other (the first one, a forged one, one while no hub is known) takes
+        :meth:`_hub_guard`'s full check, which learns the id or drops the frame.
         """
         on_payload = m.on_payload
 
         def take(sample: zenoh.Sample) -> None:
             on_payload(sample.payload.to_bytes())
 
-        checked = self._hub_guard(take)
+        m.hub = self._hub
+        m.checked = self._hub_guard(take)
+        m.on_error = self._rejected
+        return m.on_sample
 
-        def cb(sample: zenoh.Sample) -> None:
-            info = sample.source_info
-            if info is None or info.source_id.zid != self._hub_id:
-                checked(sample)
-                return
-            try:
-                on_payload(sample.payload.to_bytes())
-            except NetworkError as e:
-                self.errors += 1
-                _log.error("network: rejected frame on %s: %s", sample.key_expr, str(e))
-            except Exception:  # noqa: BLE001 - network callback boundary: logged and counted
-                self.errors += 1
-                _log.exception("network: handling a sample on %s failed", sample.key_expr)
-
-        return cb
+    def _rejected(self, sample: zenoh.Sample, e: Exception) -> None:
+        """Count and log a frame the mirror's fast path rejected (as :meth:`_guard` does)."""
+        self.errors += 1
+        if isinstance(e, NetworkError):
+            _log.error("network: rejected frame on %s: %s", sample.key_expr, str(e))
+        else:
+            _log.error("network: handling a sample on %s failed", sample.key_expr, exc_info=e)
 
     def _event_cb(self, m: RemoteShared) -> Callable[[zenoh.Sample], None]:
         def cb(sample: zenoh.Sample) -> None:
