@@ -60,6 +60,7 @@ from fawkes.errors import (
 from fawkes.interface.binding import forward_message, mark_relayed, mediator_of, shared_block
 from fawkes.interface.interface import Interface
 from fawkes.interface.layout import HEADER_SIZE
+from fawkes.interface.mediator import InterfaceMediator
 from fawkes.net._local_link import LinkConnection, LocalLinkServer, route_key
 from fawkes.net.frames import (
     MESSAGE_ID,
@@ -183,6 +184,7 @@ class _Export(BlackBoardInterfaceListener):
         self.hash = cls.hash()
         self.proxies: list[_Proxy] = []
         self.anchor: Interface | None = None
+        self.shared: InterfaceMediator | None = None  # the anchor's record (see attach)
         # The values (the block after its timestamp) of the last published block: a write is
         # "changed" unless the new frame ends with them.
         self.last = b""
@@ -257,6 +259,7 @@ class _Export(BlackBoardInterfaceListener):
             self.bbil_remove_reader_interface(old)
             self.bbil_remove_writer_interface(old)
         flags = BBIL_FLAG_DATA | BBIL_FLAG_READER | BBIL_FLAG_WRITER
+        self.shared = mediator_of(iface)
         if old is None:
             self.last = _shared_block(iface)[0][HEADER_SIZE:]
             bb.register_listener(self, flags)
@@ -268,6 +271,7 @@ class _Export(BlackBoardInterfaceListener):
         """Stop listening and publishing (the last proxy of the uid closed)."""
         bb.unregister_listener(self)
         self.anchor = None
+        self.shared = None
         pub, self.data_pub = self.data_pub, None
         matching, self.matching = self.matching, None
         undeclare(matching, pub)
@@ -291,14 +295,15 @@ class _Export(BlackBoardInterfaceListener):
     def bb_interface_data_refreshed(self, iface: Interface) -> None:
         # The hot path of every served write (SPEC §23 P7, P9), in the writer's thread: the
         # frame is the cached header and the block, concatenated under the lock (the only
-        # copy); its values are compared with the last ones published; one put.
-        pub = self.data_pub
-        m = mediator_of(iface)
-        if pub is None or m is None:
+        # copy); its values are compared with the last ones published; one put. The record
+        # is the anchor's (cached by attach: every instance of the uid shares it).
+        m = self.shared
+        if m is None:
             return
         heads = self.heads
-        if heads[0] is not getattr(m, "writer", None):
-            heads = self._heads(getattr(m, "writer", None))
+        writer = getattr(m, "writer", None)
+        if heads[0] is not writer:
+            heads = self._heads(writer)
         lock = m.lock
         lock.acquire()
         try:
@@ -312,6 +317,9 @@ class _Export(BlackBoardInterfaceListener):
         for link in self.links:  # same-machine clients first: they are the fast ones
             link.send(self.route, frame)
         if self.zput:
+            pub = self.data_pub
+            if pub is None:
+                return
             try:
                 pub.put(frame, source_info=self.source)
             except zenoh.ZError as e:
