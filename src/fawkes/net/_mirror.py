@@ -176,32 +176,41 @@ class RemoteShared(ListenerEntries):
             raise NetworkError(f"publishing {self.uid} failed: {zenoh_message(e)}") from None
 
     def transmit(self, iface: Interface, msg: Message) -> int:
-        """Send ``msg`` from the reader ``iface`` to the (served) writer; returns its id."""
+        """Send ``msg`` from the reader ``iface`` to the (served) writer; returns its id.
+
+        The hot path of a remote ``msgq_enqueue`` (SPEC §23 P8): ``MessageManager.check`` and
+        ``stamp`` inlined as the local blackboard's record does it; the frame is joined from
+        the parts cached per message type and reader, the message id and the block.
+        """
         mm = self.messages
-        mm.check(self.cls, self.uid, msg)
         mcls = type(msg)
+        if mcls._interface_cls is not self.cls or msg._enqueued:
+            mm.check(self.cls, self.uid, msg)  # raises: wrong type or queued already
         if not self.state.get("has_writer"):
             raise mm.no_writer(self.uid, msg)
         pub = self.msg_pub
         if pub is None:
             raise NetworkError(f"{self.uid}: not connected")
-        msgid = mm.stamp(iface, msg)
-        serial = iface.serial()
-        source = msg.source_id()
-        hops = msg.hops()
-        thread = msg.sender_thread_name()
-        block = msg.to_bytes()
+        b = iface._binding
+        if b is None:
+            b = InstanceBinding.of(iface)  # raises: not open
+        msgid = b.msgid = b.msgid + 1
+        serial = iface._serial
+        source = self.clock.source
+        if source is None:
+            us = _time_ns() // 1000
+            mark_enqueued(msg, msgid, serial, us // 1_000_000, us % 1_000_000)
+        else:
+            t = source.get_time()
+            mark_enqueued(msg, msgid, serial, t.sec, t.usec)
+        hops = msg._hops
+        thread = msg._sender_thread
         # The frame's parts but id and block, per message type and reader (SPEC §23 P8);
-        # the reader's serial is checked by identity (the key holds only its id()).
+        # the reader's serial is checked by identity (the key holds only its id()). The
+        # source is the sender: this reader (mark_enqueued).
         key = (mcls, id(serial))
         parts = self.msg_parts.get(key)
-        if (
-            parts is None
-            or parts[0] is not serial
-            or parts[1] is not source
-            or parts[2] != hops
-            or parts[3] != thread
-        ):
+        if parts is None or parts[0] is not serial or parts[2] != hops or parts[3] != thread:
             head, tail = message_parts(
                 self.type_name,
                 self.id,
@@ -209,16 +218,16 @@ class RemoteShared(ListenerEntries):
                 mcls.__name__,
                 serial,
                 serial,
-                source,
+                serial,
                 hops,
                 thread,
-                len(block),
+                len(msg._data),
             )
-            parts = (serial, source, hops, thread, head, tail)
+            parts = (serial, serial, hops, thread, head, tail)
             if len(self.msg_parts) >= _PARTS_MAX:
                 self.msg_parts.clear()
             self.msg_parts[key] = parts
-        frame = b"".join((parts[4], _MSG_ID.pack(msgid & 0xFFFFFFFF), parts[5], block))
+        frame = b"".join((parts[4], _MSG_ID.pack(msgid & 0xFFFFFFFF), parts[5], msg._data))
         try:
             pub.put(frame, source_info=self.msg_source)
         except zenoh.ZError as e:

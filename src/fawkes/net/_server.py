@@ -160,7 +160,9 @@ class _MsgRoute(NamedTuple):
     A later frame with the same bytes before the message id (the key of the route) and the
     same thread length, block size and names (``tail``) at the same total size differs only
     in its message id and block: it is the same message type through the same proxy reader,
-    from the same sender, with the same hops and sender thread.
+    from the same sender, with the same hops and sender thread. ``proto`` is a message of
+    that type with those hops and that thread (and no id, sender or block yet): each such
+    frame's message is a ``clone()`` of it with the frame's block.
     """
 
     proxy: _Proxy
@@ -170,6 +172,7 @@ class _MsgRoute(NamedTuple):
     total: int
     hops: int
     thread: str
+    proto: Message
 
 
 class _Export(BlackBoardInterfaceListener):
@@ -443,7 +446,7 @@ class BlackBoardServer:
             s.declare_queryable(k.bb("open"), self._guard_query(self._on_open)),
             s.declare_queryable(k.bb("close"), self._guard_query(self._on_close)),
             s.declare_subscriber(k.iface_all("write"), self._guard(self._on_write)),
-            s.declare_subscriber(k.iface_all("msg"), self._guard(self._on_msg)),
+            s.declare_subscriber(k.iface_all("msg"), self._on_msg),  # guards itself
             s.liveliness().declare_subscriber(k.client_all(), self._guard(self._on_client)),
             s.liveliness().declare_subscriber(k.writer_all(), self._guard(self._on_writer_token)),
         ]
@@ -833,26 +836,50 @@ class BlackBoardServer:
     def _on_msg(self, sample: zenoh.Sample) -> None:
         """A remote reader's message frame: enqueue it through its proxy reader.
 
-        The hot path of remote messages (SPEC §23 P8): a frame whose layout passed the full
-        check before (a :class:`_MsgRoute`: the same bytes but for the message id and the
-        block) skips decoding; the owner check and the enqueueing are the same either way.
+        The hot path of remote messages (SPEC §23 P8), Zenoh's callback itself (with the
+        error handling of :meth:`_guard`): a frame whose layout passed the full check before
+        (a :class:`_MsgRoute`: the same bytes but for the message id and the block) skips
+        decoding, and its message is a clone of the route's prototype; the owner check (the
+        sample's source is the session that opened the proxy reader) and the enqueueing are
+        the same either way.
         """
-        buf = sample.payload.to_bytes()
-        route = self._routes.get(buf[:_MSG_ID_AT])
-        if route is None or self.read_only:
-            self._on_msg_frame(sample, buf)
-            return
-        proxy, mcls, tail, size, total, hops, thread = route
-        if len(buf) != total or not buf.startswith(tail, _MSG_NAMES_AT):
-            self._on_msg_frame(sample, buf)
-            return
-        if not self._from_owner(sample, proxy):
-            self._drop_forged("message frame", sample, proxy.zid)
-            return
-        msg = mcls()
-        msg.from_bytes(buf[total - size :])
-        mark_relayed(msg, hops, thread)
-        self._deliver(proxy, msg, _MSG_ID.unpack_from(buf, _MSG_ID_AT)[0])
+        try:
+            buf = sample.payload.to_bytes()
+            route = self._routes.get(buf[:_MSG_ID_AT])
+            if route is None or self.read_only:
+                self._on_msg_frame(sample, buf)
+                return
+            proxy, _, tail, size, total, _, _, proto = route
+            if len(buf) != total or not buf.startswith(tail, _MSG_NAMES_AT):
+                self._on_msg_frame(sample, buf)
+                return
+            info = sample.source_info
+            # `==`: Zenoh's id compares equal cheaper than unequal (the string check learns it)
+            if (info is None or not info.source_id.zid == proxy.zid_id) and not (
+                self._from_owner(sample, proxy)
+            ):
+                self._drop_forged("message frame", sample, proxy.zid)
+                return
+            msg = proto.clone()
+            msg.from_bytes(memoryview(buf)[total - size :])
+            msgid = _MSG_ID.unpack_from(buf, _MSG_ID_AT)[0]
+            iface = proxy.iface
+            with proxy.lock:  # _deliver, inlined
+                if not iface.is_valid():
+                    return
+                try:
+                    forward_message(iface, msg, msgid)
+                except FawkesError as e:
+                    _log.warning(
+                        "network: remote message %s not delivered: %s",
+                        type(msg).__name__,
+                        str(e),
+                    )
+        except NetworkError as e:
+            self._bad(f"frame on {sample.key_expr}", e)
+        except Exception:  # noqa: BLE001 - network callback boundary: logged and counted
+            self.errors += 1
+            _log.exception("network: handling a sample on %s failed", sample.key_expr)
 
     def _on_msg_frame(self, sample: zenoh.Sample, buf: bytes) -> None:
         """``_on_msg`` with the full decode and checks; learns the frame's route."""
@@ -879,14 +906,18 @@ class BlackBoardServer:
         routes = self._routes
         if len(routes) >= _ROUTES_MAX:
             routes = self._routes = {}
+        mcls = type(msg)
+        proto = mcls()
+        mark_relayed(proto, msg.hops(), msg.sender_thread_name())
         routes[buf[:_MSG_ID_AT]] = _MsgRoute(
             proxy,
-            type(msg),
+            mcls,
             buf[_MSG_NAMES_AT : len(buf) - size],
             size,
             len(buf),
             msg.hops(),
             msg.sender_thread_name(),
+            proto,
         )
         self._deliver(proxy, msg, frame.msgid)
 
