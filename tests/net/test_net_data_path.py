@@ -24,8 +24,10 @@ import zenoh
 from fawkes.app import Application
 from fawkes.blackboard import BlackBoardInterfaceListener
 from fawkes.clock.clock import Clock
-from fawkes.errors import NetworkError
+from fawkes.clock.time import Time
+from fawkes.errors import InvalidMessageError, MessageAlreadyQueuedError, NetworkError
 from fawkes.interface import Interface
+from fawkes.interfaces import MotorInterface
 from fawkes.interfaces import TestInterface as TI
 from fawkes.net import RemoteBlackBoard
 from fawkes.net._mirror import RemoteShared
@@ -448,3 +450,46 @@ def test_a_mirror_block_taken_without_copy_is_replaced_by_a_copy() -> None:
     m.on_payload(_frame(b"\x04" * size, uuid.UUID(int=12)))
     assert m.data is block and bytes(block) == b"\x04" * size
     assert rec.events == ["refreshed", "changed"] * 2
+
+
+class _FixedTime:
+    """A time source that always tells the same time."""
+
+    def __init__(self, sec: int, usec: int) -> None:
+        self.time = Time(sec, usec)
+
+    def get_time(self) -> Time:
+        return self.time
+
+
+def test_remote_messages_are_stamped_numbered_and_delivered_as_separate_objects(
+    served: tuple[Application, int],
+) -> None:
+    """A remote reader numbers and stamps each message with its own clock (a time source
+    when it has one) and refuses one queued already; the hub delivers the messages of a
+    learnt layout as objects of their own: changing one leaves the next untouched."""
+    app, port = served
+    w: Any = app.blackboard.open_for_writing(TI, "Stamped", owner="writer")
+    clock = Clock()
+    clock.set_time_source(_FixedTime(1234, 5678))
+    with RemoteBlackBoard(
+        endpoint(port), "datapath", timeout=3.0, local_link=False, clock=clock
+    ) as bb:
+        r: Any = bb.open_for_reading(TI, "Stamped", owner="reader")
+        sent = [TI.SetTestIntMessage(test_int=i) for i in range(1, 5)]
+        assert [r.msgq_enqueue(m) for m in sent] == [1, 2, 3, 4]
+        assert all(m.time_enqueued() == Time(1234, 5678) for m in sent)
+        assert all(m.enqueued() and m.sender_id() == r.serial() for m in sent)
+        with pytest.raises(MessageAlreadyQueuedError):
+            r.msgq_enqueue(sent[0])
+        with pytest.raises(InvalidMessageError):
+            r.msgq_enqueue(MotorInterface.AcquireControlMessage())
+        assert wait_until(lambda: w.msgq_size() == 4)
+        got = w.msgq_list()
+        assert len({id(m) for m in got}) == 4
+        got[0].test_int = 100
+        assert [m.test_int for m in got] == [100, 2, 3, 4]
+        assert [m.id() for m in got] == [1, 2, 3, 4]
+        assert all(m.hops() == 1 and m.sender_thread_name() == "Unknown" for m in got)
+        w.msgq_flush()
+    w.close()

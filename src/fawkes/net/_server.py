@@ -57,7 +57,13 @@ from fawkes.errors import (
     NetworkError,
     WriterActiveError,
 )
-from fawkes.interface.binding import forward_message, mark_relayed, mediator_of, shared_block
+from fawkes.interface.binding import (
+    InstanceBinding,
+    forward_message,
+    mark_relayed,
+    mediator_of,
+    shared_block,
+)
 from fawkes.interface.interface import Interface
 from fawkes.interface.layout import HEADER_SIZE
 from fawkes.interface.mediator import InterfaceMediator
@@ -140,10 +146,13 @@ def _matching(status: object) -> bool:
 class _Proxy:
     """A hub-side instance opened for a remote instance."""
 
-    __slots__ = ("client", "export", "forward", "iface", "lock", "zid", "zid_id")
+    __slots__ = ("binding", "client", "export", "forward", "iface", "lock", "zid", "zid_id")
 
     def __init__(self, iface: Interface, client: str, zid: str, export: _Export) -> None:
         self.iface = iface
+        # Its binding (an open local instance keeps one until closed): messages of remote
+        # readers go through it with their sender's id (forward_message, see _on_msg).
+        self.binding = InstanceBinding.of(iface)
         self.client = client
         self.zid = zid  # the Zenoh session that opened it: only its frames are taken
         # The same id as Zenoh hands it over (a ZenohId, compared by value), learnt from the
@@ -864,11 +873,12 @@ class BlackBoardServer:
             msg.from_bytes(memoryview(buf)[total - size :])
             msgid = _MSG_ID.unpack_from(buf, _MSG_ID_AT)[0]
             iface = proxy.iface
-            with proxy.lock:  # _deliver, inlined
+            with proxy.lock:  # _deliver and forward_message, inlined
                 if not iface.is_valid():
                     return
+                proxy.binding.msgid = msgid - 1  # the writer sees the id the sender saw
                 try:
-                    forward_message(iface, msg, msgid)
+                    iface.msgq_enqueue(msg)
                 except FawkesError as e:
                     _log.warning(
                         "network: remote message %s not delivered: %s",
