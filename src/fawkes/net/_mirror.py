@@ -377,7 +377,11 @@ class RemoteShared(ListenerEntries):
         """Update the mirror (unless it is this client's own write coming back), notify."""
         if serial != self.writer_serial:
             with self.lock:
-                self.store(block)
+                data = self.data  # store(), inlined: the local link's hot path (P7local)
+                if type(data) is bytearray:
+                    data[:] = block
+                else:
+                    self.data = bytearray(block)
         self.fire_data(changed)
 
     def store(self, block: bytes | bytearray | memoryview) -> None:
