@@ -377,10 +377,9 @@ class RemoteShared(ListenerEntries):
         """Update the mirror (unless it is this client's own write coming back), notify."""
         if serial != self.writer_serial:
             with self.lock:
-                data = self.data  # store(), inlined: the local link's hot path (P7local)
-                if type(data) is bytearray:
-                    data[:] = block
-                else:
+                try:  # store(), inlined: the local link's hot path (P7local)
+                    self.data[:] = block
+                except TypeError:  # a received frame's read-only bytes: a copy takes its place
                     self.data = bytearray(block)
         self.fire_data(changed)
 
@@ -392,10 +391,9 @@ class RemoteShared(ListenerEntries):
         allows a ``memoryview``, and readers only copy out of it); then a new ``bytearray``
         takes its place. A writer here always has a ``bytearray`` (:meth:`writable`).
         """
-        data = self.data
-        if type(data) is bytearray:
-            data[:] = block
-        else:
+        try:
+            self.data[:] = block
+        except TypeError:  # a read-only memoryview (see above)
             self.data = bytearray(block)
 
     def writable(self) -> None:
