@@ -178,8 +178,8 @@ class RemoteShared(ListenerEntries):
     def transmit(self, iface: Interface, msg: Message) -> int:
         """Send ``msg`` from the reader ``iface`` to the (served) writer; returns its id.
 
-        The hot path of a remote ``msgq_enqueue`` (SPEC §23 P8): ``MessageManager.check`` and
-        ``stamp`` inlined as the local blackboard's record does it; the frame is joined from
+        The hot path of a remote ``msgq_enqueue`` (SPEC §23 P8): ``MessageManager.check``
+        inlined as the local blackboard's record does it; the frame is joined from
         the parts cached per message type and reader, the message id and the block.
         """
         mm = self.messages
@@ -191,23 +191,13 @@ class RemoteShared(ListenerEntries):
         pub = self.msg_pub
         if pub is None:
             raise NetworkError(f"{self.uid}: not connected")
-        b = iface._binding
-        if b is None:
-            b = InstanceBinding.of(iface)  # raises: not open
-        msgid = b.msgid = b.msgid + 1
+        msgid = mm.stamp(iface, msg)  # one implementation of numbering and stamping
         serial = iface._serial
-        source = self.clock.source
-        if source is None:
-            us = _time_ns() // 1000
-            mark_enqueued(msg, msgid, serial, us // 1_000_000, us % 1_000_000)
-        else:
-            t = source.get_time()
-            mark_enqueued(msg, msgid, serial, t.sec, t.usec)
         hops = msg._hops
         thread = msg._sender_thread
         # The frame's parts but id and block, per message type and reader (SPEC §23 P8);
         # the reader's serial is checked by identity (the key holds only its id()). The
-        # source is the sender: this reader (mark_enqueued).
+        # source is the sender: this reader (stamp).
         key = (mcls, id(serial))
         parts = self.msg_parts.get(key)
         if parts is None or parts[0] is not serial or parts[2] != hops or parts[3] != thread:
