@@ -57,9 +57,16 @@ from fawkes.errors import (
     NetworkError,
     WriterActiveError,
 )
-from fawkes.interface.binding import forward_message, mark_relayed, mediator_of, shared_block
+from fawkes.interface.binding import (
+    InstanceBinding,
+    forward_message,
+    mark_relayed,
+    mediator_of,
+    shared_block,
+)
 from fawkes.interface.interface import Interface
 from fawkes.interface.layout import HEADER_SIZE
+from fawkes.interface.mediator import InterfaceMediator
 from fawkes.net._local_link import LinkConnection, LocalLinkServer, route_key
 from fawkes.net.frames import (
     MESSAGE_ID,
@@ -139,10 +146,13 @@ def _matching(status: object) -> bool:
 class _Proxy:
     """A hub-side instance opened for a remote instance."""
 
-    __slots__ = ("client", "export", "forward", "iface", "lock", "zid", "zid_id")
+    __slots__ = ("binding", "client", "export", "forward", "iface", "lock", "zid", "zid_id")
 
     def __init__(self, iface: Interface, client: str, zid: str, export: _Export) -> None:
         self.iface = iface
+        # Its binding (an open local instance keeps one until closed): messages of remote
+        # readers go through it with their sender's id (forward_message, see _on_msg).
+        self.binding = InstanceBinding.of(iface)
         self.client = client
         self.zid = zid  # the Zenoh session that opened it: only its frames are taken
         # The same id as Zenoh hands it over (a ZenohId, compared by value), learnt from the
@@ -159,7 +169,9 @@ class _MsgRoute(NamedTuple):
     A later frame with the same bytes before the message id (the key of the route) and the
     same thread length, block size and names (``tail``) at the same total size differs only
     in its message id and block: it is the same message type through the same proxy reader,
-    from the same sender, with the same hops and sender thread.
+    from the same sender, with the same hops and sender thread. ``proto`` is a message of
+    that type with those hops and that thread (and no id, sender or block yet): each such
+    frame's message is a ``clone()`` of it with the frame's block.
     """
 
     proxy: _Proxy
@@ -169,6 +181,7 @@ class _MsgRoute(NamedTuple):
     total: int
     hops: int
     thread: str
+    proto: Message
 
 
 class _Export(BlackBoardInterfaceListener):
@@ -183,6 +196,7 @@ class _Export(BlackBoardInterfaceListener):
         self.hash = cls.hash()
         self.proxies: list[_Proxy] = []
         self.anchor: Interface | None = None
+        self.shared: InterfaceMediator | None = None  # the anchor's record (see attach)
         # The values (the block after its timestamp) of the last published block: a write is
         # "changed" unless the new frame ends with them.
         self.last = b""
@@ -257,6 +271,7 @@ class _Export(BlackBoardInterfaceListener):
             self.bbil_remove_reader_interface(old)
             self.bbil_remove_writer_interface(old)
         flags = BBIL_FLAG_DATA | BBIL_FLAG_READER | BBIL_FLAG_WRITER
+        self.shared = mediator_of(iface)
         if old is None:
             self.last = _shared_block(iface)[0][HEADER_SIZE:]
             bb.register_listener(self, flags)
@@ -268,6 +283,7 @@ class _Export(BlackBoardInterfaceListener):
         """Stop listening and publishing (the last proxy of the uid closed)."""
         bb.unregister_listener(self)
         self.anchor = None
+        self.shared = None
         pub, self.data_pub = self.data_pub, None
         matching, self.matching = self.matching, None
         undeclare(matching, pub)
@@ -291,14 +307,15 @@ class _Export(BlackBoardInterfaceListener):
     def bb_interface_data_refreshed(self, iface: Interface) -> None:
         # The hot path of every served write (SPEC §23 P7, P9), in the writer's thread: the
         # frame is the cached header and the block, concatenated under the lock (the only
-        # copy); its values are compared with the last ones published; one put.
-        pub = self.data_pub
-        m = mediator_of(iface)
-        if pub is None or m is None:
+        # copy); its values are compared with the last ones published; one put. The record
+        # is the anchor's (cached by attach: every instance of the uid shares it).
+        m = self.shared
+        if m is None:
             return
         heads = self.heads
-        if heads[0] is not getattr(m, "writer", None):
-            heads = self._heads(getattr(m, "writer", None))
+        writer = getattr(m, "writer", None)
+        if heads[0] is not writer:
+            heads = self._heads(writer)
         lock = m.lock
         lock.acquire()
         try:
@@ -312,6 +329,9 @@ class _Export(BlackBoardInterfaceListener):
         for link in self.links:  # same-machine clients first: they are the fast ones
             link.send(self.route, frame)
         if self.zput:
+            pub = self.data_pub
+            if pub is None:
+                return
             try:
                 pub.put(frame, source_info=self.source)
             except zenoh.ZError as e:
@@ -435,7 +455,7 @@ class BlackBoardServer:
             s.declare_queryable(k.bb("open"), self._guard_query(self._on_open)),
             s.declare_queryable(k.bb("close"), self._guard_query(self._on_close)),
             s.declare_subscriber(k.iface_all("write"), self._guard(self._on_write)),
-            s.declare_subscriber(k.iface_all("msg"), self._guard(self._on_msg)),
+            s.declare_subscriber(k.iface_all("msg"), self._on_msg),  # guards itself
             s.liveliness().declare_subscriber(k.client_all(), self._guard(self._on_client)),
             s.liveliness().declare_subscriber(k.writer_all(), self._guard(self._on_writer_token)),
         ]
@@ -825,26 +845,51 @@ class BlackBoardServer:
     def _on_msg(self, sample: zenoh.Sample) -> None:
         """A remote reader's message frame: enqueue it through its proxy reader.
 
-        The hot path of remote messages (SPEC §23 P8): a frame whose layout passed the full
-        check before (a :class:`_MsgRoute`: the same bytes but for the message id and the
-        block) skips decoding; the owner check and the enqueueing are the same either way.
+        The hot path of remote messages (SPEC §23 P8), Zenoh's callback itself (with the
+        error handling of :meth:`_guard`): a frame whose layout passed the full check before
+        (a :class:`_MsgRoute`: the same bytes but for the message id and the block) skips
+        decoding, and its message is a clone of the route's prototype; the owner check (the
+        sample's source is the session that opened the proxy reader) and the enqueueing are
+        the same either way.
         """
-        buf = sample.payload.to_bytes()
-        route = self._routes.get(buf[:_MSG_ID_AT])
-        if route is None or self.read_only:
-            self._on_msg_frame(sample, buf)
-            return
-        proxy, mcls, tail, size, total, hops, thread = route
-        if len(buf) != total or not buf.startswith(tail, _MSG_NAMES_AT):
-            self._on_msg_frame(sample, buf)
-            return
-        if not self._from_owner(sample, proxy):
-            self._drop_forged("message frame", sample, proxy.zid)
-            return
-        msg = mcls()
-        msg.from_bytes(buf[total - size :])
-        mark_relayed(msg, hops, thread)
-        self._deliver(proxy, msg, _MSG_ID.unpack_from(buf, _MSG_ID_AT)[0])
+        try:
+            buf = sample.payload.to_bytes()
+            route = self._routes.get(buf[:_MSG_ID_AT])
+            if route is None or self.read_only:
+                self._on_msg_frame(sample, buf)
+                return
+            proxy, _, tail, size, total, _, _, proto = route
+            if len(buf) != total or not buf.startswith(tail, _MSG_NAMES_AT):
+                self._on_msg_frame(sample, buf)
+                return
+            info = sample.source_info
+            # `==`: Zenoh's id compares equal cheaper than unequal (the string check learns it)
+            if (info is None or not info.source_id.zid == proxy.zid_id) and not (
+                self._from_owner(sample, proxy)
+            ):
+                self._drop_forged("message frame", sample, proxy.zid)
+                return
+            msg = proto.clone()
+            msg.from_bytes(memoryview(buf)[total - size :])
+            msgid = _MSG_ID.unpack_from(buf, _MSG_ID_AT)[0]
+            iface = proxy.iface
+            with proxy.lock:  # _deliver and forward_message, inlined
+                if not iface.is_valid():
+                    return
+                proxy.binding.msgid = msgid - 1  # the writer sees the id the sender saw
+                try:
+                    iface.msgq_enqueue(msg)
+                except FawkesError as e:
+                    _log.warning(
+                        "network: remote message %s not delivered: %s",
+                        type(msg).__name__,
+                        str(e),
+                    )
+        except NetworkError as e:
+            self._bad(f"frame on {sample.key_expr}", e)
+        except Exception:  # noqa: BLE001 - network callback boundary: logged and counted
+            self.errors += 1
+            _log.exception("network: handling a sample on %s failed", sample.key_expr)
 
     def _on_msg_frame(self, sample: zenoh.Sample, buf: bytes) -> None:
         """``_on_msg`` with the full decode and checks; learns the frame's route."""
@@ -871,14 +916,18 @@ class BlackBoardServer:
         routes = self._routes
         if len(routes) >= _ROUTES_MAX:
             routes = self._routes = {}
+        mcls = type(msg)
+        proto = mcls()
+        mark_relayed(proto, msg.hops(), msg.sender_thread_name())
         routes[buf[:_MSG_ID_AT]] = _MsgRoute(
             proxy,
-            type(msg),
+            mcls,
             buf[_MSG_NAMES_AT : len(buf) - size],
             size,
             len(buf),
             msg.hops(),
             msg.sender_thread_name(),
+            proto,
         )
         self._deliver(proxy, msg, frame.msgid)
 
