@@ -15,7 +15,6 @@ import os
 import re
 import socket
 import stat
-import struct
 import subprocess
 import sys
 import tempfile
@@ -60,7 +59,6 @@ from ._support import (
 )
 
 _ids = itertools.count(1)
-_LEN = struct.Struct("<I")
 _ZERO: uuid.UUID = ZERO_SERIAL
 
 
@@ -617,23 +615,21 @@ class _Owner:
         self.detached.append(conn)
 
 
-def _hello(path: Path, doc: dict[str, object]) -> tuple[socket.socket, dict[str, Any]]:
-    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+def _link_socket(path: Path) -> socket.socket:
+    """A client socket connected to the link socket ``path`` (records stay whole)."""
+    s = socket.socket(socket.AF_UNIX, socket.SOCK_SEQPACKET)
     s.settimeout(3.0)
     s.connect(str(path))
-    body = json.dumps(doc).encode()
-    s.sendall(_LEN.pack(len(body)) + body)
-    head = b""
-    while len(head) < 4:
-        chunk = s.recv(4 - len(head))
-        if not chunk:
-            return s, {"closed": True}
-        head += chunk
-    size = _LEN.unpack(head)[0]
-    body = b""
-    while len(body) < size:
-        body += s.recv(size - len(body))
-    return s, json.loads(body)
+    return s
+
+
+def _hello(path: Path, doc: dict[str, object]) -> tuple[socket.socket, dict[str, Any]]:
+    s = _link_socket(path)
+    s.send(json.dumps(doc).encode())
+    record = s.recv(65536)  # one record: the acknowledgement or the refusal
+    if not record:
+        return s, {"closed": True}
+    return s, json.loads(record)
 
 
 @pytest.fixture
@@ -662,17 +658,24 @@ def test_stale_link_sockets_of_a_killed_hub_are_removed() -> None:
     d.mkdir(mode=0o700)
     stale, other = d / f"unit.dead0001{LINK_SUFFIX}", d / f"other.dead0002{LINK_SUFFIX}"
     for p in (stale, other):  # bound, then closed without unlinking: what kill -9 leaves
-        s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        s = socket.socket(socket.AF_UNIX, socket.SOCK_SEQPACKET)
         s.bind(str(p))
         s.close()
+    # A live hub of an older version (a stream socket) is served: left alone.
+    live = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    live.bind(str(d / f"unit.live0003{LINK_SUFFIX}"))
+    live.listen(1)
     srv = LocalLinkServer("unit", d)
     srv.start()
     try:
         assert not stale.exists()
         assert other.exists()  # another instance's: not this hub's to judge by name
+        assert (d / f"unit.live0003{LINK_SUFFIX}").exists()
         assert srv.path.exists()
     finally:
         srv.stop()
+        live.close()
+        (d / f"unit.live0003{LINK_SUFFIX}").unlink()
         other.unlink()
         d.rmdir()
 
@@ -773,20 +776,21 @@ def test_another_user_can_neither_reach_nor_use_a_link(server: tuple[Application
         d.rmdir()
 
 
-def test_garbage_hello_is_refused(link_server: LocalLinkServer) -> None:
-    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    s.settimeout(3.0)
-    s.connect(str(link_server.path))
-    s.sendall(_LEN.pack(1 << 30) + b"x")  # announces a huge record
-    assert s.recv(4096)  # the refusal
+@pytest.mark.parametrize("hello", [b"x" * 5000, b"\xff{not json", b"[1, 2]"])
+def test_garbage_hello_is_refused(link_server: LocalLinkServer, hello: bytes) -> None:
+    s = _link_socket(link_server.path)
+    s.send(hello)  # oversized, not JSON, not an object
+    refusal = json.loads(s.recv(4096))
+    assert refusal["ok"] is False and "malformed hello" in refusal["message"]
+    assert s.recv(4096) == b""  # then the end
     s.close()
     assert wait_until(lambda: link_server.stats()["local_refused"] == 1)
+    assert link_server.stats()["local_clients"] == 0
 
 
 def test_a_connection_that_says_no_hello_is_closed(link_server: LocalLinkServer) -> None:
-    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    s = _link_socket(link_server.path)
     s.settimeout(10.0)
-    s.connect(str(link_server.path))
     try:
         refusal = s.recv(4096)  # after the hello deadline (2 s): the refusal, then the end
         assert b"no hello" in refusal

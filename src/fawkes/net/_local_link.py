@@ -3,7 +3,7 @@
 Between two processes on one machine a data frame through Zenoh costs two Zenoh sessions and
 a TCP or Unix-socket transport (about 150-200 us one-way here); a plain Unix socket between
 two Python processes costs a fifth of that. So a hub offers each remote blackboard on its
-machine a **local link**: one owner-only Unix stream socket per hub
+machine a **local link**: one owner-only Unix socket per hub
 (``<runtime dir>/<instance>.<random>.link``, mode 0600 in the 0700 runtime dir of the
 control sockets) that carries the very data frames the Zenoh data subscription would
 deliver. Everything else (open/close, listing, events, messages, liveliness) stays on Zenoh.
@@ -25,9 +25,13 @@ How a connection gets its link:
    (no offer, an old hub, another machine, a refused or missing socket) leaves the
    connection on Zenoh, silently (debug log).
 
-Record format on the socket (both ways): a little-endian ``uint32`` length, then the record.
+Records: the socket is a ``SOCK_SEQPACKET`` one, so the kernel keeps each record whole and
+apart (one ``send``, one ``recv``; no length prefix, no reassembly, never half a record).
 The hello and the acknowledgement are compact JSON; every later record is a data frame of
-:mod:`fawkes._wire`, checked by the receiver exactly like one from Zenoh.
+:mod:`fawkes._wire`, checked by the receiver exactly like one from Zenoh. A frame goes from
+the writer's ``send`` to the reader's ``recv_into`` without a Python object on the way: the
+hub sends the frame it built for Zenoh, the reader receives into one preallocated buffer and
+hands a known header's block to the mirror as a view of it (SPEC §23 P7local).
 
 What one local client may cost the hub (see ``docs/network.md``): at most ``max_clients``
 links (more are refused: those clients stay on Zenoh); sending never blocks a writer (one
@@ -42,10 +46,12 @@ remote blackboard then goes on over Zenoh.
 from __future__ import annotations
 
 import contextlib
+import errno
 import functools
 import hashlib
 import json
 import logging
+import mmap
 import os
 import secrets
 import selectors
@@ -95,16 +101,17 @@ DEFAULT_MAX_CLIENTS: Final = 32
 MAX_BACKLOG: Final = 8 << 20
 #: Largest hello or acknowledgement record.
 _MAX_HELLO: Final = 4096
+#: The link's socket type: records stay whole and apart.
+_KIND: Final = socket.SOCK_SEQPACKET
 #: How long a new connection may take to say hello (hub) or to be acknowledged (client).
 _HELLO_TIMEOUT: Final = 2.0
 #: How long an offered token stays valid, and how many may be outstanding.
 _OFFER_TTL: Final = 30.0
 _MAX_OFFERS: Final = 64
-_LEN = struct.Struct("<I")
 _PEERCRED = struct.Struct("3i")  # struct ucred: pid, uid, gid
 #: Size of a data frame's fixed header (the names follow it).
 _HEAD: Final = len(data_header("T", "I", bytes(16), bytes(16), 0)) - 2
-_PROTOCOL: Final = "fawkes-local-link/1"
+_PROTOCOL: Final = "fawkes-local-link/2"
 #: Where a data frame's header has the writer's serial (flags at 4, name lengths at 5-6).
 _SERIAL: Final = slice(_HEAD - 20, _HEAD - 4)
 #: Checked headers kept per route (one per writer serial and changed flag, some to spare).
@@ -142,8 +149,18 @@ def frame_route(frame: bytes) -> bytes | None:
 
 
 def _record(doc: Mapping[str, object]) -> bytes:
-    body = json.dumps(doc, separators=(",", ":")).encode()
-    return _LEN.pack(len(body)) + body
+    """A hello, acknowledgement or refusal record: compact JSON."""
+    return json.dumps(doc, separators=(",", ":")).encode()
+
+
+def _json_record(data: bytes) -> object:
+    """The JSON document of a hello or acknowledgement record (None if it is none)."""
+    if len(data) > _MAX_HELLO:
+        return None
+    try:
+        return json.loads(data)
+    except ValueError:
+        return None
 
 
 def _peer_uid(sock: socket.socket) -> int | None:
@@ -257,9 +274,9 @@ class LinkOwner(Protocol):
 class LinkConnection:
     """One local client's link on the hub: the socket, its backlog and its counters.
 
-    :meth:`send` runs in the writing thread and never blocks: one non-blocking ``send``;
-    what the socket does not take waits in the backlog (newest frame per interface) that
-    the link server's thread flushes.
+    :meth:`send` runs in the writing thread and never blocks: one non-blocking ``send`` of
+    the frame as it is; what the socket does not take waits in the backlog (newest frame per
+    interface) that the link server's thread flushes.
     """
 
     __slots__ = (
@@ -269,7 +286,6 @@ class LinkConnection:
         "closed",
         "coalesced",
         "frames",
-        "head",
         "lock",
         "owner",
         "server",
@@ -286,7 +302,6 @@ class LinkConnection:
         self.client = client
         self.zid = zid
         self.lock = threading.Lock()
-        self.head: memoryview | None = None  # the unsent rest of a record already started
         self.backlog: dict[bytes, bytes] = {}  # route -> its newest frame, oldest route first
         self.backlog_bytes = 0
         self.closed = False
@@ -296,24 +311,46 @@ class LinkConnection:
     def send(self, route: bytes, frame: bytes) -> None:
         """Send one data frame of the interface ``route`` (writer's thread; never blocks)."""
         with self.lock:
-            if self.closed:
+            if self.backlog or self.closed:
+                if not self.closed:
+                    self._queue(route, frame)
                 return
-            if self.head is not None or self.backlog:
-                self._queue(route, frame)
-                return
-            record = _LEN.pack(len(frame)) + frame
             try:
-                n = self.sock.send(record)
+                self.sock.send(frame)
             except BlockingIOError:
-                n = 0
-            except OSError:
-                self.closed = True
-                self.server._lost(self, "the client went away")
+                self._queue(route, frame)
+                self.server._want_write(self)
+                return
+            except OSError as e:
+                if e.errno == errno.EMSGSIZE and self._grow(len(frame)):
+                    self._queue(route, frame)  # the link thread sends it into the larger buffer
+                    self.server._want_write(self)
+                else:
+                    self._end(e, frame)
                 return
             self.frames += 1
-            if n < len(record):
-                self.head = memoryview(record)[n:]
-                self.server._want_write(self)
+
+    def _grow(self, size: int) -> bool:
+        """Enlarge the send buffer for a record of ``size`` bytes (the kernel takes a record
+        only whole); True if it grew enough. Most frames fit the default buffer; one that
+        does not fit even the most the kernel allows ends the link (Zenoh takes over)."""
+        sock = self.sock
+        try:
+            old = sock.getsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF)
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, size + 4096)
+            new = sock.getsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF)
+        except OSError:
+            return False
+        return bool(new > old and new >= size + 4096)
+
+    def _end(self, e: OSError, frame: bytes) -> None:
+        """A send failed for another reason than a full socket (lock held): the link ends."""
+        self.closed = True
+        if e.errno == errno.EMSGSIZE:
+            why = f"a frame of {len(frame)} bytes does not fit its socket buffer"
+        else:
+            why = "the client went away"
+        self.server._lost(self, why)
 
     def _queue(self, route: bytes, frame: bytes) -> None:
         old = self.backlog.pop(route, None)
@@ -336,40 +373,34 @@ class LinkConnection:
             )
 
     def flush(self) -> bool:
-        """Send what waits, as far as the socket takes it; True when nothing waits."""
+        """Send what waits, oldest interface first, as far as the socket takes it; True when
+        nothing waits."""
         with self.lock:
-            if self.closed:
-                return True
-            try:
-                while True:
-                    if self.head is None:
-                        if not self.backlog:
-                            return True
-                        route = next(iter(self.backlog))
-                        frame = self.backlog.pop(route)
-                        self.backlog_bytes -= len(frame)
-                        self.head = memoryview(_LEN.pack(len(frame)) + frame)
-                        self.frames += 1
-                    n = self.sock.send(self.head)
-                    self.head = self.head[n:] if n < len(self.head) else None
-                    if self.head is not None:
-                        return False
-            except BlockingIOError:
-                return False
-            except OSError:
-                self.closed = True
-                self.server._lost(self, "the client went away")
-                return True
+            backlog = self.backlog
+            while backlog and not self.closed:
+                route = next(iter(backlog))
+                frame = backlog[route]
+                try:
+                    self.sock.send(frame)
+                except BlockingIOError:
+                    return False
+                except OSError as e:
+                    if not (e.errno == errno.EMSGSIZE and self._grow(len(frame))):
+                        self._end(e, frame)
+                    continue
+                del backlog[route]
+                self.backlog_bytes -= len(frame)
+                self.frames += 1
+            return True
 
 
 class _Hello:
     """A connection that has not said hello yet."""
 
-    __slots__ = ("buf", "deadline", "sock")
+    __slots__ = ("deadline", "sock")
 
     def __init__(self, sock: socket.socket) -> None:
         self.sock = sock
-        self.buf = bytearray()
         self.deadline = time.monotonic() + _HELLO_TIMEOUT
 
 
@@ -427,7 +458,7 @@ class LocalLinkServer:
         if len(path) > 107:
             raise NetworkError(f"local link socket path {str(self.path)!r} is too long")
         self._remove_stale()
-        listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        listener = socket.socket(socket.AF_UNIX, _KIND)
         try:
             old = os.umask(0o177)
             try:
@@ -457,7 +488,7 @@ class LocalLinkServer:
     def _remove_stale(self) -> None:
         """Remove link sockets of this instance name that nobody serves (a killed hub's)."""
         for p in self.path.parent.glob(f"{self.instance}.*{LINK_SUFFIX}"):
-            probe = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+            probe = socket.socket(socket.AF_UNIX, _KIND)
             try:
                 probe.settimeout(0.2)
                 probe.connect(os.fsencode(p))
@@ -639,31 +670,22 @@ class LocalLinkServer:
         self, sel: selectors.BaseSelector, hellos: dict[socket.socket, _Hello], h: _Hello
     ) -> None:
         try:
-            chunk = h.sock.recv(_MAX_HELLO)
+            record = h.sock.recv(_MAX_HELLO + 1)  # the hello is one record
         except BlockingIOError:
             return
         except OSError:
-            chunk = b""
-        if not chunk:
+            record = b""
+        if not record:
             hellos.pop(h.sock, None)
             with contextlib.suppress(KeyError, ValueError):
                 sel.unregister(h.sock)
             h.sock.close()
             return
-        h.buf += chunk
-        if len(h.buf) < _LEN.size:
-            return
-        size = _LEN.unpack_from(h.buf, 0)[0]
-        if size > _MAX_HELLO or len(h.buf) > _LEN.size + size:
+        doc = _json_record(record)
+        if not isinstance(doc, dict):
             self._refuse(sel, hellos, h, "malformed hello")
             return
-        if len(h.buf) < _LEN.size + size:
-            return
-        try:
-            doc = json.loads(bytes(h.buf[_LEN.size :]))
-        except ValueError:
-            doc = None
-        token = doc.get("token") if isinstance(doc, dict) else None
+        token = doc.get("token")
         now = time.monotonic()
         with self._lock:
             offer = self._offers.pop(token, None) if isinstance(token, str) else None
@@ -683,19 +705,22 @@ class LocalLinkServer:
             return
         owner, client, zid, _ = offer
         hellos.pop(h.sock, None)
+        try:  # the acknowledgement goes first: no frame is sent before the owner attaches
+            h.sock.send(_record({"ok": True, "protocol": _PROTOCOL}))
+        except OSError:  # a fresh socket takes one small record; else the client is gone
+            with contextlib.suppress(KeyError, ValueError):
+                sel.unregister(h.sock)
+            h.sock.close()
+            return
         conn = LinkConnection(self, h.sock, owner, client, zid)
-        conn.head = memoryview(_record({"ok": True, "protocol": _PROTOCOL}))  # goes first
         with self._lock:
             self._conns.add(conn)
-        sel.modify(h.sock, selectors.EVENT_READ | selectors.EVENT_WRITE, conn)
+        sel.modify(h.sock, selectors.EVENT_READ, conn)
         try:
             owner.link_attached(conn)
         except Exception:  # noqa: BLE001 - a failing owner refuses the link, the thread goes on
             _log.exception("network: attaching a local link failed")
             self._drop(sel, conn, "attaching failed", False)
-            return
-        if conn.flush():
-            self._interest(sel, conn, selectors.EVENT_READ)
 
     def _read_conn(self, conn: LinkConnection) -> None:
         try:
@@ -723,7 +748,6 @@ class LocalLinkServer:
         with conn.lock:
             conn.closed = True
             conn.backlog.clear()
-            conn.head = None
         level = logging.WARNING if lagging else logging.DEBUG
         _log.log(level, "network: closed the local link of client %s: %s", conn.client, why)
         with contextlib.suppress(KeyError, ValueError):
@@ -783,29 +807,18 @@ class LocalLinkClient:
         self._on_frame = on_frame
         self._on_lost = on_lost
         self._closing = False
-        sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        sock = socket.socket(socket.AF_UNIX, _KIND)
         try:
             sock.settimeout(timeout)
             sock.connect(path)
             uid = _peer_uid(sock)
             if uid is not None and uid != os.getuid():
                 raise NetworkError(f"the local link {path} is served by user {uid}")
-            sock.sendall(_record({"token": token}))
-            buf = bytearray()
-            deadline = time.monotonic() + timeout
-            while len(buf) < _LEN.size or len(buf) < _LEN.size + _LEN.unpack_from(buf, 0)[0]:
-                if len(buf) >= _LEN.size and _LEN.unpack_from(buf, 0)[0] > _MAX_HELLO:
-                    raise NetworkError(f"the local link {path} answered with a malformed record")
-                sock.settimeout(max(0.001, deadline - time.monotonic()))
-                chunk = sock.recv(65536)
-                if not chunk:
-                    raise NetworkError(f"the local link {path} closed during the hello")
-                buf += chunk
-            size = _LEN.unpack_from(buf, 0)[0]
-            try:
-                ack = json.loads(bytes(buf[_LEN.size : _LEN.size + size]))
-            except ValueError:
-                ack = None
+            sock.send(_record({"token": token}))
+            record = sock.recv(_MAX_HELLO + 1)  # the acknowledgement is one record
+            if not record:
+                raise NetworkError(f"the local link {path} closed during the hello")
+            ack = _json_record(record)
             if not isinstance(ack, dict) or ack.get("ok") is not True:
                 why = ack.get("message") if isinstance(ack, dict) else "a malformed answer"
                 raise NetworkError(f"the local link {path} refused this client: {why}")
@@ -819,7 +832,6 @@ class LocalLinkClient:
             sock.close()
             raise
         self._sock = sock
-        self._rest = bytes(buf[_LEN.size + size :])  # frames that came with the ack
         self._service = Service(name, self._run, wake=self._shutdown)
         self._service.start()
 
@@ -838,71 +850,55 @@ class LocalLinkClient:
             self._sock.shutdown(socket.SHUT_RDWR)
 
     def _run(self) -> None:
+        # The hot path of every remote update over the link (SPEC §23 P7local): one
+        # recv_into per record into one buffer (anonymous memory: only the pages a frame
+        # touched are resident), a known header's block handed to its receiver as a view.
         sock = self._sock
-        buf = bytearray(max(65536, len(self._rest)))
-        end = len(self._rest)
-        buf[:end] = self._rest
-        view = memoryview(buf)
-        start = 0
-        unpack = _LEN.unpack_from
+        mem = mmap.mmap(-1, MAX_FRAME_SIZE + 1)  # one byte more: an oversized record shows
+        view = memoryview(mem)
+        recv = sock.recv_into
         on_frame = self._on_frame
         routes = self._routes
         route = routes.get
         known = routes.known.get  # the dict is cleared in place, never replaced
-        head = _LEN.size
         try:
             while True:
-                if end == len(buf):  # full: move the partial record to the front, or grow
-                    need = unpack(buf, start)[0] + head if end - start >= head else 0
-                    new = bytearray(max(len(buf), need * 2))
-                    new[: end - start] = view[start:end]
-                    view.release()
-                    buf, end, start = new, end - start, 0
-                    view = memoryview(buf)
                 try:
-                    n = sock.recv_into(view[end:])
+                    n = recv(view)
                 except OSError:
                     n = 0
-                if n == 0:
+                if n == 0:  # the hub ended the link (it never sends an empty record)
                     break
-                end += n
-                while end - start >= head:
-                    size = unpack(buf, start)[0]
-                    if size > MAX_FRAME_SIZE:
-                        raise NetworkError(f"a record of {size} bytes")
-                    at = start + head
-                    stop = at + size
-                    if stop > end:
-                        break
-                    start = stop
-                    self.frames += 1
-                    if size >= _HEAD:  # the hot path: a header accepted before
-                        names = at + _HEAD + buf[at + 5] + buf[at + 6]
-                        hit = known(bytes(view[at:names]))
-                        if hit is not None and hit[0] == size:
-                            try:
-                                hit[1](hit[2], hit[3], view[names:stop])
-                            except Exception as e:  # noqa: BLE001 - handed to the owner
-                                on_frame(bytes(view[at:stop]), e)
-                            continue
-                    frame = bytes(view[at:stop])
-                    key = frame_route(frame)
-                    r = route(key) if key is not None else None
-                    if r is None or key is None:
-                        on_frame(frame, None)
+                self.frames += 1
+                if n >= _HEAD:  # the hot path: a header accepted before
+                    names = _HEAD + mem[5] + mem[6]
+                    hit = known(mem[:names])
+                    if hit is not None and hit[0] == n:
+                        try:
+                            hit[1](hit[2], hit[3], view[names:n])
+                        except Exception as e:  # noqa: BLE001 - handed to the owner
+                            on_frame(mem[:n], e)
                         continue
-                    try:
-                        r.on_payload(frame)
-                    except Exception as e:  # noqa: BLE001 - handed to the owner: logged, counted
-                        on_frame(frame, e)
-                    else:
-                        routes.learn(key, frame, r)
-                if start == end:
-                    start = end = 0
+                if n > MAX_FRAME_SIZE:
+                    raise NetworkError(f"a record of more than {MAX_FRAME_SIZE} bytes")
+                frame = mem[:n]
+                key = frame_route(frame)
+                r = route(key) if key is not None else None
+                if r is None or key is None:
+                    on_frame(frame, None)
+                    continue
+                try:
+                    r.on_payload(frame)
+                except Exception as e:  # noqa: BLE001 - handed to the owner: logged, counted
+                    on_frame(frame, e)
+                else:
+                    routes.learn(key, frame, r)
         except NetworkError as e:
             _log.error("network: the local link %s sent %s; closed", self.path, str(e))
         finally:
-            view.release()
+            with contextlib.suppress(BufferError):  # a receiver that kept a view: GC closes it
+                view.release()
+                mem.close()
             sock.close()
         if not self._closing:
             _log.debug("network: the local link %s ended; data goes over Zenoh", self.path)
