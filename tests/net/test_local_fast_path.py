@@ -860,3 +860,65 @@ def test_garbage_over_the_link_is_rejected_by_the_reader(
             assert wait_until(lambda: (r.read(), r.test_int)[1] == 2)
     finally:
         w.close()
+
+
+def _wmem_max() -> int:
+    try:
+        return int(Path("/proc/sys/net/core/wmem_max").read_text())
+    except (OSError, ValueError):
+        return 0
+
+
+def test_a_record_larger_than_the_send_buffer_arrives_whole(link_server: LocalLinkServer) -> None:
+    """Records stay whole: a frame beyond the socket's default send buffer grows it once
+    (or, where the kernel allows no such buffer, ends the link with the reason)."""
+    owner = _Owner()
+    offer = link_server.offer(owner, "f" * 32, "abf", host_identity())
+    assert offer is not None
+    s, reply = _hello(link_server.path, {"token": offer["token"]})
+    assert reply["ok"] is True
+    assert wait_until(lambda: len(owner.attached) == 1)
+    conn = owner.attached[0]
+    default = conn.sock.getsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF)
+    small = encode_data("TestInterface", "S", TI.hash(), _ZERO, bytes(TI.data_size()))
+    big = b"FK" + os.urandom(default + 1000)  # what the reader makes of it does not matter here
+    conn.send(b"big", big)
+    conn.send(route_key("TestInterface", "S"), small)  # after it, in order
+    try:
+        if _wmem_max() * 2 >= len(big) + 4096:
+            assert s.recv(len(big) + 1) == big
+            assert s.recv(65536) == small
+            assert link_server.stats()["local_clients"] == 1
+        else:  # pragma: no cover - a kernel with a small wmem_max
+            assert wait_until(lambda: owner.detached == [conn])
+    finally:
+        s.close()
+
+
+def test_an_oversized_record_ends_the_link_and_zenoh_takes_over(
+    server: tuple[Application, int], caplog: pytest.LogCaptureFixture
+) -> None:
+    from fawkes._wire import MAX_FRAME_SIZE
+
+    if _wmem_max() * 2 < MAX_FRAME_SIZE + 4096:
+        pytest.skip("the kernel's wmem_max is too small to send such a record at all")
+    app, port = server
+    assert app.network is not None
+    ident = fresh()
+    w = app.blackboard.open_for_writing(TI, ident, owner="w")
+    try:
+        with RemoteBlackBoard(endpoint(port), "linktest", timeout=3.0) as bb:
+            r = bb.open_for_reading(TI, ident)
+            link = app.network._link
+            assert link is not None and bb.data_path == "local"
+            conn = next(c for c in link._conns if c.client == bb.client_id)
+            with caplog.at_level(logging.ERROR, logger="fawkes.net"):
+                conn.send(route_key("TestInterface", ident), bytes(MAX_FRAME_SIZE + 1))
+                assert wait_until(lambda: bb.data_path == "zenoh", 5.0)
+            assert any(
+                f"more than {MAX_FRAME_SIZE} bytes" in rec.getMessage() for rec in caplog.records
+            )
+            w.test_int = 7  # the data still arrives: over Zenoh now
+            assert wait_until(lambda: (w.write(), r.read(), r.test_int)[2] == 7, 5.0)
+    finally:
+        w.close()
