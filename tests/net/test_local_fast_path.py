@@ -312,13 +312,16 @@ class _Receiver:
     """A PayloadReceiver that records what it got."""
 
     def __init__(self) -> None:
-        self.applied: list[tuple[bool, bytes, bytes]] = []
+        self.lock = threading.Lock()
+        self.data = bytearray(TI.data_size())
+        self.writer_serial = b""
+        self.fired: list[bool] = []
 
     def on_payload(self, buf: bytes) -> None:
         raise AssertionError("not called by LinkRoutes")
 
-    def apply(self, changed: bool, serial: bytes, block: memoryview) -> None:
-        self.applied.append((changed, serial, bytes(block)))
+    def fire_data(self, changed: bool) -> None:
+        self.fired.append(changed)
 
 
 def test_link_routes_forget_headers_when_the_receivers_change() -> None:
@@ -333,16 +336,15 @@ def test_link_routes_forget_headers_when_the_receivers_change() -> None:
     routes.add(route, a)
     assert routes.get(route) is a and len(routes) == 1
     routes.learn(route, frame, a)
-    size, apply, changed, known_serial = routes.known[head]
-    assert size == len(frame) and changed is True and known_serial == serial.bytes
-    apply(changed, known_serial, memoryview(frame)[len(head) :])
-    assert a.applied == [(True, serial.bytes, bytes(TI.data_size()))]
+    size, receiver, changed, known_serial = routes.known[head]
+    assert size == len(frame) and receiver is a
+    assert changed is True and known_serial == serial.bytes
     routes.add(route, b)  # replaced: the header is forgotten, a late learn for a refused
     assert routes.known == {}
     routes.learn(route, frame, a)
     assert routes.known == {}
     routes.learn(route, frame, b)
-    assert routes.known[head][1] == b.apply
+    assert routes.known[head][1] is b
     routes.remove(route)
     assert routes.known == {} and routes.get(route) is None
     # bounded: writers that come and go do not grow it without end

@@ -190,17 +190,27 @@ def _check_socket_path(path: str) -> None:
 
 
 class PayloadReceiver(Protocol):
-    """What a :class:`LocalLinkClient` hands a routed data frame to (a remote mirror)."""
+    """What a :class:`LocalLinkClient` hands a routed data frame to (a remote mirror).
+
+    A frame whose header :meth:`on_payload` accepted before is applied by the link's thread
+    itself (SPEC §23 P7local: no call between the socket and the listeners): its block is
+    copied into ``data`` under ``lock`` unless the frame's writer serial is
+    ``writer_serial`` (this client's own write coming back), then ``fire_data`` runs.
+    """
+
+    lock: threading.Lock
+    data: bytearray
+    writer_serial: bytes
 
     def on_payload(self, buf: bytes) -> None:
         """Check and apply one data frame (raises NetworkError for a bad one)."""
 
-    def apply(self, changed: bool, serial: bytes, block: memoryview) -> None:
-        """Take the block of a frame whose header :meth:`on_payload` accepted before."""
+    def fire_data(self, changed: bool) -> None:
+        """Call the data listeners (refreshed, and changed if ``changed``)."""
 
 
-#: One checked header: (frame size, the receiver's ``apply``, changed flag, writer serial).
-_Known = tuple[int, Callable[[bool, bytes, memoryview], None], bool, bytes]
+#: One checked header: (frame size, its receiver, changed flag, writer serial).
+_Known = tuple[int, PayloadReceiver, bool, bytes]
 
 
 class LinkRoutes:
@@ -208,9 +218,9 @@ class LinkRoutes:
     they accepted.
 
     The owner adds and removes receivers while the link's thread reads. A frame whose
-    header (everything before the block) a receiver accepted once is handed to its
-    :meth:`~PayloadReceiver.apply` straight away, with one dictionary lookup instead of a
-    route, a full check and a copy of the frame. Any change of the receivers forgets every
+    header (everything before the block) a receiver accepted once is applied to that
+    receiver straight away, with one dictionary lookup instead of a route, a full check and
+    a copy of the frame. Any change of the receivers forgets every
     header, so a frame never reaches a receiver that was removed or replaced.
     """
 
@@ -252,7 +262,7 @@ class LinkRoutes:
                 self.known.clear()  # bounded: writers that come and go leave old serials
             self.known[frame[:names]] = (
                 len(frame),
-                receiver.apply,
+                receiver,
                 bool(frame[4] & FLAG_CHANGED),
                 frame[_SERIAL],
             )
@@ -776,7 +786,7 @@ class LocalLinkClient:
         name: The reader thread's name.
         routes: The receivers by :func:`route_key` (read live: the owner adds and removes
             entries); a frame with a route there goes to its ``on_payload``, and once its
-            header was accepted, frames with that header go to its ``apply``.
+            header was accepted, frames with that header are applied to it directly.
         on_frame: Called, in the reader thread, with every other frame (no route) and with
             a frame whose ``on_payload`` raised (and the exception).
         on_lost: Called once if the link ends while not being closed (the hub went away,
@@ -874,8 +884,12 @@ class LocalLinkClient:
                     names = _HEAD + mem[5] + mem[6]
                     hit = known(mem[:names])
                     if hit is not None and hit[0] == n:
+                        m = hit[1]
                         try:
-                            hit[1](hit[2], hit[3], view[names:n])
+                            if hit[3] != m.writer_serial:  # not this client's own write
+                                with m.lock:
+                                    m.data[:] = view[names:n]
+                            m.fire_data(hit[2])
                         except Exception as e:  # noqa: BLE001 - handed to the owner
                             on_frame(mem[:n], e)
                         continue
