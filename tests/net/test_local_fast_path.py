@@ -887,7 +887,7 @@ def test_a_record_larger_than_the_send_buffer_arrives_whole(link_server: LocalLi
     conn.send(b"big", big)
     conn.send(route_key("TestInterface", "S"), small)  # after it, in order
     try:
-        if _wmem_max() * 2 >= len(big) + 4096:
+        if _wmem_max() * 2 >= len(big) + 64:
             assert s.recv(len(big) + 1) == big
             assert s.recv(65536) == small
             assert link_server.stats()["local_clients"] == 1

@@ -351,7 +351,7 @@ class LinkConnection:
             new = sock.getsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF)
         except OSError:
             return False
-        return bool(new > old and new >= size + 4096)
+        return bool(new > old and new >= size + 64)  # the kernel wants 32 bytes to spare
 
     def _end(self, e: OSError, frame: bytes) -> None:
         """A send failed for another reason than a full socket (lock held): the link ends."""
