@@ -43,11 +43,11 @@ def test_gc_paused_during_a_large_build_and_on_again(
     seen: list[bool] = []
     real = LocalBlackBoard._infos
 
-    def spy(recs: Any) -> Any:
+    def spy(self: LocalBlackBoard, positions: Any) -> Any:
         seen.append(gc.isenabled())
-        return real(recs)
+        return real(self, positions)
 
-    monkeypatch.setattr(LocalBlackBoard, "_infos", staticmethod(spy))
+    monkeypatch.setattr(LocalBlackBoard, "_infos", spy)
     assert gc.isenabled()
     assert len(bb.list_all()) == len(big[1])
     assert len(bb.list("CountInterface", "i*")) == len(big[1])
@@ -69,10 +69,10 @@ def test_gc_off_stays_off_and_a_failed_build_restores(
     finally:
         gc.enable()
 
-    def broken(recs: Any) -> Any:
+    def broken(self: LocalBlackBoard, positions: Any) -> Any:
         raise RuntimeError("build failed")
 
-    monkeypatch.setattr(LocalBlackBoard, "_infos", staticmethod(broken))
+    monkeypatch.setattr(LocalBlackBoard, "_infos", broken)
     with pytest.raises(RuntimeError, match="build failed"):
         bb.list_all()
     assert gc.isenabled()

@@ -13,10 +13,13 @@ import builtins
 import gc
 import re
 import threading
+from bisect import bisect_left
+from collections import deque
 from fnmatch import translate
 from functools import partial
-from operator import attrgetter
-from typing import TYPE_CHECKING
+from itertools import compress, repeat
+from operator import attrgetter, is_, ne, setitem
+from typing import TYPE_CHECKING, Any, cast
 
 from fawkes.blackboard._shared import SharedInterface
 from fawkes.blackboard.blackboard import check_names
@@ -46,9 +49,11 @@ __all__ = ["LocalBlackBoard"]
 
 _TS = TIMESTAMP
 _unpack_ts = _TS.unpack_from
-_tuple_new = tuple.__new__
+#: tuple.__new__(cls, fields): a tuple subclass instance in one C call (a Time, an InterfaceInfo).
+_tuple_new: Callable[..., Any] = tuple.__new__
 _GLOB_CHARS = re.compile(r"[*?\[]")
 _by_uid = attrgetter("uid")
+_data_of = attrgetter("data")
 _OPEN = Lifecycle.OPEN
 
 
@@ -77,10 +82,11 @@ _GC_BATCH = 2000
 
 
 def _without_gc_passes(
-    build: Callable[[builtins.list[SharedInterface]], builtins.list[InterfaceInfo]],
-    recs: builtins.list[SharedInterface],
+    build: Callable[[builtins.list[int] | None], builtins.list[InterfaceInfo]],
+    positions: builtins.list[int] | None,
+    count: int,
 ) -> builtins.list[InterfaceInfo]:
-    """``build(recs)`` with the cyclic GC paused while it runs (for a large listing).
+    """``build(positions)`` with the cyclic GC paused while it runs (for a large listing).
 
     A listing allocates two tracked objects per changed interface (a Time and an
     InterfaceInfo) that all survive. With the GC running, that triggers one young
@@ -92,31 +98,18 @@ def _without_gc_passes(
     have been. The GC is left alone when it is off already (the caller's choice); a thread
     that turns it off while a listing runs finds it on again afterwards.
     """
-    if len(recs) < _GC_BATCH or not gc.isenabled():
-        return build(recs)
+    if count < _GC_BATCH or not gc.isenabled():
+        return build(positions)
     gc.disable()
     try:
-        return build(recs)
+        return build(positions)
     finally:
         gc.enable()
 
 
-def _fields_of(rec: SharedInterface) -> builtins.list[object]:
-    """The InterfaceInfo fields of ``rec`` in field order, the timestamp slot still empty."""
-    w = rec.writer
-    return [
-        rec.type_name,
-        rec.id,
-        rec.uid,
-        rec.hash,
-        rec.hash.hex().upper(),
-        rec.mem_serial,
-        w is not None,
-        len(rec.readers),
-        w.owner() if w is not None else "",
-        tuple(r.owner() for r in rec.readers),
-        None,
-    ]
+def _consume(it: Iterable[object]) -> None:
+    """Run the iterator ``it`` to its end in C, keeping nothing (a C-level ``for`` loop)."""
+    deque(it, 0)
 
 
 class LocalBlackBoard(BlackBoardCore):
@@ -141,6 +134,17 @@ class LocalBlackBoard(BlackBoardCore):
         self._order: list[SharedInterface] = []
         self._added: list[SharedInterface] = []
         self._removed = 0
+        # The listing's columns, aligned with _order (see _infos): each record's data block,
+        # the timestamp (sec, usec) its cached InterfaceInfo was built for (None: none is),
+        # that InterfaceInfo, and its InterfaceInfo fields as a list (timestamp slot last).
+        # Records whose writer or readers changed since the last listing wait in _stale.
+        self._bufs: list[bytearray | memoryview] = []
+        self._stamps: list[tuple[int, int] | None] = []
+        self._cached: list[InterfaceInfo | None] = []
+        self._fields: list[list[object] | None] = []
+        self._stale: set[SharedInterface] = set()
+        self._col_order: list[SharedInterface] = self._order
+        self._hex: dict[bytes, str] = {}
 
     # ================================================================== opening
 
@@ -207,7 +211,7 @@ class LocalBlackBoard(BlackBoardCore):
                 rec.readers.append(iface)
                 kind = "bb_interface_reader_added"
                 entries = rec.reader_listeners
-            rec.info = rec.info_static = None
+            self._stale.add(rec)  # its listing entry names the instances
             for listener, own in entries:
                 events.append((kind, getattr(listener, kind), listener, (own, serial)))
             return iface
@@ -268,13 +272,15 @@ class LocalBlackBoard(BlackBoardCore):
             binding.close()
             kind = "bb_interface_reader_removed"
             entries = rec.reader_listeners
-        rec.info = rec.info_static = None
         for listener, own in entries:
             events.append((kind, getattr(listener, kind), listener, (own, serial)))
-        if rec.writer is None and not rec.readers:
+        if rec.writer is not None or rec.readers:
+            self._stale.add(rec)  # its listing entry names the instances
+        else:
             del self._ifaces[rec.uid]
             self._im.destroy(rec.uid, rec.block)
             self._removed += 1
+            self._stale.discard(rec)
             for obs in self._observers:
                 if obs._bbio_matches(False, rec.type_name, rec.id):
                     events.append(
@@ -294,46 +300,139 @@ class LocalBlackBoard(BlackBoardCore):
             self.close(iface)
 
     # ================================================================== listing
+    #
+    # A listing keeps four columns aligned with the uid order (_order as of the last
+    # listing): each record's data block, the timestamp its cached InterfaceInfo was built
+    # for, that InterfaceInfo, and its fields. The per-entry work runs as map/compress over
+    # these lists, with C callables only (struct's unpack_from, tuple.__new__, operator's
+    # ne/setitem), so no Python frame or bytecode runs per interface (SPEC §23 P10).
 
-    @staticmethod
-    def _infos(recs: Iterable[SharedInterface]) -> list[InterfaceInfo]:
-        """The InterfaceInfo of each record, rebuilt only where something changed.
+    def _fields_of(self, rec: SharedInterface) -> builtins.list[object]:
+        """The InterfaceInfo fields of ``rec`` in field order, the timestamp slot still empty.
 
-        Each record caches its last InterfaceInfo with the timestamp it was built for, and
-        the instance-dependent fields as a list of all eleven fields whose last slot takes
-        the new timestamp (reset on open/close). An unchanged record costs one unpack of
-        the timestamp and a compare; a written one a Time and an InterfaceInfo, one
-        ``tuple.__new__`` each (the Time from the unpacked pair, the InterfaceInfo from that
-        list — no intermediate tuple).
+        The hex digits of a hash are one string per hash, shared by every interface of that
+        definition (a listing then references one object where it had one per interface).
         """
-        out: list[InterfaceInfo] = []
-        append = out.append
-        unpack = _unpack_ts
-        tuple_new = _tuple_new
-        for rec in recs:
-            ts = unpack(rec.data)  # (sec, usec), also what the new Time is made of
-            if rec.info_ts == ts:
-                info = rec.info
-                if info is not None:
-                    append(info)
-                    continue
-            fields = rec.info_static
-            if fields is None:
-                fields = _fields_of(rec)
-                rec.info_static = fields
-            fields[_TS_SLOT] = tuple_new(Time, ts)  # a Time is a (sec, usec) tuple
-            rec.info = info = tuple_new(InterfaceInfo, fields)
-            rec.info_ts = ts
-            append(info)
-        return out
+        w = rec.writer
+        h = rec.hash
+        hp = self._hex.get(h)
+        if hp is None:
+            hp = self._hex[h] = h.hex().upper()
+        return [
+            rec.type_name,
+            rec.id,
+            rec.uid,
+            h,
+            hp,
+            rec.mem_serial,
+            w is not None,
+            len(rec.readers),
+            w.owner() if w is not None else "",
+            tuple(r.owner() for r in rec.readers),
+            None,
+        ]
+
+    def _columns(self) -> None:
+        """Bring the listing's columns up to date with the records (lock held).
+
+        After interfaces were created or destroyed, the columns are permuted into the new
+        uid order in C (through a dict of the old positions), so what is cached for the
+        other records stays. New records and records in ``_stale`` (an instance opened or
+        closed) get their fields rebuilt and no cached entry.
+        """
+        old = self._col_order
+        order = self._sorted()
+        stale = self._stale
+        if order is old and not stale:
+            return
+        fields = self._fields
+        if order is not old:
+            where = builtins.list(
+                map(dict(zip(old, range(len(old)), strict=True)).get, order, repeat(-1))
+            )
+            stamps = self._stamps
+            cached = self._cached
+            for column in (stamps, cached, fields):
+                column.append(None)  # position -1: what a new record starts with
+            self._bufs = builtins.list(map(_data_of, order))
+            self._stamps = builtins.list(map(stamps.__getitem__, where))
+            self._cached = builtins.list(map(cached.__getitem__, where))
+            self._fields = fields = builtins.list(map(fields.__getitem__, where))
+            self._col_order = order
+        for rec in stale:  # only live records: a destroyed one leaves the set
+            i = bisect_left(order, rec.uid, key=_by_uid)
+            if i < len(order) and order[i] is rec:
+                fields[i] = None
+        stale.clear()
+        stamps = self._stamps
+        for i in compress(range(len(fields)), map(is_, fields, repeat(None))):
+            fields[i] = self._fields_of(order[i])
+            stamps[i] = None
+
+    def _infos(self, positions: builtins.list[int] | None) -> builtins.list[InterfaceInfo]:
+        """The InterfaceInfo at ``positions`` of the columns (None: all), rebuilt if written.
+
+        Columns up to date, lock held. Reads every timestamp in one ``map`` of
+        ``unpack_from``; if none differs from the cached one (one list compare), the result is
+        a copy of the cached entries. Otherwise only the entries whose timestamp changed are
+        rebuilt: a ``Time`` from the unpacked pair and an InterfaceInfo from the record's
+        field list with that Time in its last slot, one ``tuple.__new__`` each, and stored
+        back at their positions. A returned entry never changes afterwards (a snapshot).
+        """
+        bufs = self._bufs
+        old = self._stamps
+        new: builtins.list[tuple[int, int] | None]
+        if positions is None:
+            new = builtins.list(map(_unpack_ts, bufs))
+            if new == old:  # nothing written since the last listing
+                return cast("builtins.list[InterfaceInfo]", self._cached[:])
+            written = builtins.list(map(ne, new, old))
+            self._stamps = new
+            if all(written):  # the whole column is rebuilt, no positions to gather
+                fields = cast("builtins.list[builtins.list[object]]", self._fields)
+                times = map(_tuple_new, repeat(Time), new)
+                _consume(map(setitem, fields, repeat(_TS_SLOT), times))
+                self._cached = builtins.list(map(_tuple_new, repeat(InterfaceInfo), fields))
+                return cast("builtins.list[InterfaceInfo]", self._cached[:])
+            at = builtins.list(compress(range(len(new)), written))
+        else:
+            new = builtins.list(map(_unpack_ts, map(bufs.__getitem__, positions)))
+            written = builtins.list(map(ne, new, map(old.__getitem__, positions)))
+            at = builtins.list(compress(positions, written))
+        stamps = builtins.list(compress(new, written))
+        if positions is not None:
+            _consume(map(old.__setitem__, at, stamps))
+        fields = cast(
+            "builtins.list[builtins.list[object]]", builtins.list(map(self._fields.__getitem__, at))
+        )
+        _consume(map(setitem, fields, repeat(_TS_SLOT), map(_tuple_new, repeat(Time), stamps)))
+        cached = self._cached
+        _consume(map(cached.__setitem__, at, map(_tuple_new, repeat(InterfaceInfo), fields)))
+        if positions is None:
+            return cast("builtins.list[InterfaceInfo]", cached[:])
+        return cast(
+            "builtins.list[InterfaceInfo]", builtins.list(map(cached.__getitem__, positions))
+        )
+
+    def _info_of(self, rec: SharedInterface) -> InterfaceInfo:
+        """The InterfaceInfo of ``rec`` built now (the one-record lookup: no columns)."""
+        fields = self._fields_of(rec)
+        fields[_TS_SLOT] = _tuple_new(Time, _unpack_ts(rec.data))
+        info: InterfaceInfo = _tuple_new(InterfaceInfo, fields)
+        return info
 
     def list_all(self) -> list[InterfaceInfo]:
         """Every interface as an :class:`InterfaceInfo`, sorted by uid."""
         with self._lock:
-            return _without_gc_passes(self._infos, self._sorted())
+            self._columns()
+            return _without_gc_passes(self._infos, None, len(self._bufs))
 
     def _sorted(self) -> list[SharedInterface]:
-        """Every record sorted by uid (lock held), brought up to date since the last call."""
+        """Every record sorted by uid (lock held), brought up to date since the last call.
+
+        A new list whenever records were created or destroyed since the last call (the
+        listing's columns compare it by identity).
+        """
         order = self._order
         if self._removed:
             live = self._ifaces
@@ -355,18 +454,35 @@ class LocalBlackBoard(BlackBoardCore):
         if _is_literal(type_pattern) and _is_literal(id_pattern):
             rec = self._ifaces.get(f"{type_pattern}::{id_pattern}")
             return [] if rec is None else [rec]
+        order = self._sorted()
+        positions = self._positions(order, type_pattern, id_pattern)
+        return order if positions is None else [order[i] for i in positions]
+
+    @staticmethod
+    def _positions(
+        order: builtins.list[SharedInterface], type_pattern: str, id_pattern: str
+    ) -> builtins.list[int] | None:
+        """Positions in ``order`` of the records matching the glob patterns; None: all."""
         type_ok = _matcher(type_pattern)
         id_ok = _matcher(id_pattern)
+        if type_ok is None and id_ok is None:
+            return None
         return [
-            r
-            for r in self._sorted()
+            i
+            for i, r in enumerate(order)
             if (type_ok is None or type_ok(r.type_name)) and (id_ok is None or id_ok(r.id))
         ]
 
     def list(self, type_pattern: str = "*", id_pattern: str = "*") -> list[InterfaceInfo]:
         """Interfaces whose type and id match the glob patterns, sorted by uid."""
         with self._lock:
-            return _without_gc_passes(self._infos, self._matching(type_pattern, id_pattern))
+            if _is_literal(type_pattern) and _is_literal(id_pattern):
+                rec = self._ifaces.get(f"{type_pattern}::{id_pattern}")
+                return [] if rec is None else [self._info_of(rec)]
+            self._columns()
+            positions = self._positions(self._order, type_pattern, id_pattern)
+            count = len(self._bufs) if positions is None else len(positions)
+            return _without_gc_passes(self._infos, positions, count)
 
     def statistics(self) -> BlackBoardStatistics:
         """Counts of interfaces, instances, listeners and observers."""
