@@ -18,7 +18,6 @@ from fawkes.interface.layout import TIMESTAMP
 
 if TYPE_CHECKING:
     from fawkes.blackboard.core import Block, MessageManager
-    from fawkes.blackboard.interface_info import InterfaceInfo
     from fawkes.clock.clock import Clock
     from fawkes.interface.interface import Interface
     from fawkes.interface.message import Message
@@ -40,9 +39,6 @@ class SharedInterface(ListenerEntries):
         "data",
         "hash",
         "id",
-        "info",
-        "info_static",
-        "info_ts",
         "lock",
         "mem_serial",
         "messages",
@@ -78,12 +74,6 @@ class SharedInterface(ListenerEntries):
         self.writer: Interface | None = None
         self.writer_binding: InstanceBinding | None = None  # the writer's, for transmit()
         self.readers: list[Interface] = []
-        # list_all() bookkeeping: the InterfaceInfo of the last listing and the raw timestamp
-        # bytes it was built for, and the instance-dependent InterfaceInfo fields (all reset
-        # when an instance opens or closes).
-        self.info: InterfaceInfo | None = None
-        self.info_ts: tuple[int, int] | None = None
-        self.info_static: list[object] | None = None
 
     # ------------------------------------------------------------------ mediator protocol
 
