@@ -461,7 +461,7 @@ class LocalBlackBoard(BlackBoardCore):
             return [] if rec is None else [rec]
         order = self._sorted()
         positions = self._positions(order, type_pattern, id_pattern)
-        return order if positions is None else [order[i] for i in positions]
+        return order[:] if positions is None else [order[i] for i in positions]
 
     @staticmethod
     def _positions(
