@@ -74,8 +74,9 @@ def test_tf_echo_composes_the_chain(menv: Env, robot: Instance) -> None:
     assert len(results) == 2
     for res in results:
         x, y, z = res["translation"]
-        # base_link at (s, 0) in odom, odom rotated 90° at (1, 2) in map: (1, 2 + s)
-        assert math.isclose(x, 1.0, abs_tol=1e-6) and 2.0 < y <= 7.0 and z == 0.0
+        # base_link at (s, 0) in odom, odom rotated 90° at (1, 2) in map: (1, 2 + s); s stops
+        # at 5, where the rotation's rounding may give 7.000000000000001
+        assert math.isclose(x, 1.0, abs_tol=1e-6) and 2.0 < y <= 7.0 + 1e-9 and z == 0.0
         assert math.isclose(res["yaw"], math.pi / 2)
     assert results[1]["time"] > results[0]["time"]
     r = menv.fawkes("tf", "echo", "map", "base_link", "--count", "1")
