@@ -39,11 +39,40 @@ BROKEN = """
     raise ImportError("the driver library is missing")
     """
 
+# A plugin with a warm-up: it records (pid, the config value it was given) in the module,
+# and init() logs what it finds there, so the test sees in which process, on which
+# configuration, and whether before init() the warm-up ran.
+WARM = """
+    import os
+    from fawkes.core import Thread
+    from fawkes.plugin import Plugin
+    from fawkes.aspect import BlockedTimingAspect, LoggingAspect, WakeupHook
+
+    WARMED = []
+
+    class Warm(Thread, BlockedTimingAspect, LoggingAspect):
+        wakeup_hook = WakeupHook.THINK
+
+        def init(self):
+            self.logger.log_info(self.name, "init pid=%d warmed=%r" % (os.getpid(), WARMED))
+
+    class WarmPlugin(Plugin):
+        def threads(self):
+            return [Warm()]
+
+        @staticmethod
+        def _warm_up(config):
+            if config.get_string("/test/warm", "") == "fail":
+                raise RuntimeError("the warm-up failed")
+            WARMED.append((os.getpid(), config.get_string("/test/warm", "")))
+    """
+
 
 @pytest.fixture
 def import_log(plugin_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     (plugin_dir / "iso_marker.py").write_text(textwrap.dedent(MARKER))
     (plugin_dir / "iso_broken.py").write_text(textwrap.dedent(BROKEN))
+    (plugin_dir / "iso_warm.py").write_text(textwrap.dedent(WARM))
     log = tmp_path / "imports.txt"
     log.write_text("")
     monkeypatch.setenv("ISO_IMPORT_LOG", str(log))  # the workers inherit it
@@ -123,3 +152,46 @@ def test_fawkes_run_prepares_the_isolated_members_in_load_order() -> None:
     cfg.set_value("/fawkes/mainapp/plugins", 5)  # unreadable: the load reports it
     assert _isolated_to_load(cfg, ["robot"], []) == []
     assert MAX_SPARES >= 2  # the demo's two isolated plugins both start early
+
+
+def _records(app: Any) -> list[Any]:
+    got: list[Any] = []
+    app.logger.add_listener(got.append)
+    return got
+
+
+def _init_lines(records: list[Any]) -> list[str]:
+    return [r.message for r in records if "warmed=" in r.message]
+
+
+def test_a_prepared_worker_warms_the_plugin_up_on_the_configuration_before_init(
+    iso_app: Any, import_log: Path
+) -> None:
+    app = iso_app(("iso_warm",), {"/test/warm": "grid-a"})
+    logs = _records(app)
+    app.isolation.prepare(["iso_warm"])
+    app.plugin_manager.load("iso_warm")
+    info = app.plugin_manager.isolation_info("iso_warm")
+    assert info is not None
+    pid = info["pid"]
+    # init() (at the load, in the worker) found the warm-up done there, on the configuration
+    assert wait_until(lambda: _init_lines(logs), 10)
+    assert _init_lines(logs) == [f"init pid={pid} warmed=[({pid}, 'grid-a')]"]
+    app.plugin_manager.unload("iso_warm")
+
+
+@pytest.mark.parametrize("how", ["unprepared", "failing"])
+def test_without_or_with_a_failing_warm_up_the_load_is_the_same(
+    iso_app: Any, import_log: Path, how: str
+) -> None:
+    app = iso_app(("iso_warm",), {"/test/warm": "fail" if how == "failing" else "grid-a"})
+    logs = _records(app)
+    if how == "failing":
+        app.isolation.prepare(["iso_warm"])
+    app.plugin_manager.load("iso_warm")  # nothing warmed up, and no error: init() ran as always
+    info = app.plugin_manager.isolation_info("iso_warm")
+    assert info is not None
+    assert wait_until(lambda: _init_lines(logs), 10)
+    assert _init_lines(logs) == [f"init pid={info['pid']} warmed=[]"]
+    assert app.plugin_manager.last_failure("iso_warm") is None
+    app.plugin_manager.unload("iso_warm")

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from fawkes import Application
 from fawkes.clock import TimeSource
@@ -112,6 +113,35 @@ def test_map_files_and_the_config_key(tmp_path: Path) -> None:
         load_map(tmp_path / "missing.yaml")
     assert resolve_map_path("office").name == "office.yaml"
     assert resolve_map_path("./x.yaml") == Path("./x.yaml")
+
+
+def test_the_isolated_plugins_warm_ups_make_the_grids_init_takes(tmp_path: Path) -> None:
+    from fawkes.plugins.localization import LocalizationPlugin
+    from fawkes.plugins.localization.thread import matching_grid
+    from fawkes.plugins.navigator import NavigatorPlugin
+    from fawkes.plugins.navigator.thread import planning_resolution
+
+    path = tmp_path / "square.yaml"
+    path.write_text(SQUARE + "start: [2, 2]\n", encoding="utf-8")
+    cfg = Configuration()
+    cfg.set_string(MAP_CONFIG_KEY, str(path))
+    cfg.set_float("/demo/localization/resolution", 0.2)
+    cfg.set_float("/demo/navigator/resolution", 0.25)
+    world = map_from_config(cfg)
+    assert world._grids == {}  # a map just read: no grid yet
+    LocalizationPlugin._warm_up(cfg)
+    NavigatorPlugin._warm_up(cfg)
+    made = dict(world._grids)
+    assert sorted(k[0] for k in made) == [0.2, 0.25]
+    # what the threads' init() then take is the grid made ahead, and it equals a fresh one
+    grid = matching_grid(cfg)
+    assert grid is made[(0.2, 0.5, False)]
+    planner = GlobalPlanner(world, resolution=planning_resolution(cfg))
+    assert planner.grid is made[(0.25, 0.5, False)]
+    fresh = parse_map(yaml.safe_load(path.read_text()), str(path)).distance_grid(0.2)
+    assert np.array_equal(fresh.data, grid.data)
+    cfg.set_bool("/demo/localization/scan_matching", False)
+    assert matching_grid(cfg) is None  # no matcher, no grid
 
 
 # ---------------------------------------------------------------------- geometry

@@ -168,8 +168,11 @@ class IsolationManager:
         their members), before it loads the first: each isolated one gets a worker (one of
         ``workers``, launched by the caller before it built the application, or a spare, or
         a new one; at most :data:`MAX_SPARES` in all) that imports the plugin's module while
-        the main process loads the plugins before it. The load then finds it imported
-        (:meth:`threads`); what the load does and reports is unchanged. Workers of
+        the main process loads the plugins before it, and then runs the plugin's warm-up on
+        a snapshot of the configuration (:mod:`fawkes.isolation.worker`: what its threads'
+        ``init()`` computes from the configuration alone, into caches ``init()`` reads). The
+        load then finds it imported (:meth:`threads`) and its ``init()`` cheaper; what the
+        load does and reports is unchanged. Workers of
         ``workers`` left over stay spares; :meth:`shutdown_all` ends those nobody took.
         """
         with self._lock:
@@ -185,6 +188,7 @@ class IsolationManager:
         for w in taken:
             w.kill()
         pm = self.app.plugin_manager
+        entries: list[tuple[str, str, object]] | None = None  # one snapshot for all of them
         for name in dict.fromkeys(names):
             if self._shut or not self.is_isolated(name) or pm.is_loaded(name):
                 continue
@@ -202,7 +206,9 @@ class IsolationManager:
                     _log.debug("no worker to prepare %s: %s", name, e)
                     return
             try:
-                worker.prepare(self.import_items(name))
+                if entries is None:
+                    entries = self._config_entries()
+                worker.prepare(self.import_items(name), entries)
             except (ChannelClosed, ConfigError, OSError) as e:
                 _log.debug("preparing %s failed: %s", name, e)
                 worker.kill()
@@ -321,12 +327,15 @@ class IsolationManager:
         assert tuple(items) == IMPORT_ITEMS
         return items
 
+    def _config_entries(self) -> list[tuple[str, str, object]]:
+        """The configuration snapshot a worker gets: (path, type name, value) of each value."""
+        return [(e.path, e.type, e.value) for e in self.config.search("")]
+
     def worker_setup(self, name: str) -> dict[str, object]:
         """The ``hello`` a new worker gets: paths, configuration snapshot, log level, clock."""
-        entries = [(e.path, e.type, e.value) for e in self.config.search("")]
         return {
             **self.import_items(name),
-            "config": entries,
+            "config": self._config_entries(),
             "log_level": int(getattr(self.app.logger, "_level", LogLevel.INFO)),
             "follow_time": self.followed_time(),
         }

@@ -274,22 +274,27 @@ class WorkerProcess:
             theirs.close()
         self._control = Channel(ours)
 
-    def prepare(self, setup: dict[str, object]) -> None:
+    def prepare(
+        self, setup: dict[str, object], config: list[tuple[str, str, object]] | None = None
+    ) -> None:
         """Have the launched worker import plugin ``setup["plugin"]`` before its ``hello``.
 
         ``setup`` holds what the import needs (``plugin``, ``sys_path``, ``plugin_paths``,
         ``interface_paths``, ``registered``: the same items as in the ``hello``). The worker
         imports the plugin's module while the main process does other things (loads the
-        plugins before it), so the load itself finds the module imported. A failed import is
-        not reported here: the load imports again and reports it. Only a ``hello`` with the
-        same items may follow (:attr:`prepared` is what was sent).
+        plugins before it), so the load itself finds the module imported. With ``config``
+        (the entries of a ``hello``'s configuration snapshot), the worker then also runs the
+        plugin's warm-up (see :mod:`fawkes.isolation.worker`): what its threads' ``init()``
+        will compute from the configuration alone, into the caches ``init()`` reads. A failed
+        import or warm-up is not reported here: the load imports again and reports it. Only a
+        ``hello`` with the same items may follow (:attr:`prepared` is what was sent).
 
         Raises:
             ChannelClosed: If the worker is gone.
         """
         assert self._control is not None, "prepare() needs a launched worker"
         self.prepared = dict(setup)
-        self._control.send(("prepare", self.prepared))
+        self._control.send(("prepare", self.prepared, config))
 
     def fork(self) -> bool:
         """Start the process as a fork of this one, if this process has one thread only.

@@ -4,12 +4,21 @@ The main process starts this module as a subprocess of the same interpreter (nev
 the threaded main process) with one end of a socket pair as file descriptor ``FD``. The
 conversation on that control channel:
 
-0. optionally ``("prepare", items)`` first: the plugin name and the items of the ``hello``
-   its import depends on (``sys.path``, plugin and interface paths, the plugins registered
-   by class). The worker imports the plugin's module right away, while the main process is
-   still busy with other plugins; an import error is left for the load to report. The
-   ``hello`` that follows has the same items (the main process sends a ``hello`` of other
-   items to a fresh worker instead).
+0. optionally ``("prepare", items, config)`` first: the plugin name and the items of the
+   ``hello`` its import depends on (``sys.path``, plugin and interface paths, the plugins
+   registered by class), and a snapshot of the configuration (the entries of a ``hello``'s
+   ``config``, or None). The worker imports the plugin's module right away, while the main
+   process is still busy with other plugins, and then runs the plugin class's warm-up
+   (:data:`WARM_UP_HOOK`) on a copy of that configuration; an import error is left for the
+   load to report, a failed warm-up is ignored. The ``hello`` that follows has the same
+   items (the main process sends a ``hello`` of other items to a fresh worker instead).
+
+   The warm-up is internal to the bundled plugins, not an API: a static method
+   ``_warm_up(config)`` of the plugin class that computes what its threads' ``init()`` will
+   compute from the configuration alone (the demo's map grids) into caches that ``init()``
+   reads, and does nothing else (no blackboard, no threads, nothing written). ``init()``
+   still runs at the load, in load order, and gets the same result with or without it;
+   only its cost moves off the main process's wait.
 1. ``("hello", setup)`` from the main process: ``sys.path``, plugin and interface paths, the
    plugins registered by class, a configuration snapshot, the log level, the clock mode, the
    blackboard connection, and the plugin name. The worker loads the plugin by name with the
@@ -68,7 +77,7 @@ from fawkes.logging.logger import Logger
 from fawkes.plugin.loader import PluginLoader, check_plugin_name
 from fawkes.plugin.plugin import Plugin
 
-__all__ = ["ThreadSpec", "main"]
+__all__ = ["WARM_UP_HOOK", "ThreadSpec", "main"]
 
 _log = logging.getLogger("fawkes.isolation.worker")
 
@@ -197,18 +206,32 @@ def _loader(setup: dict[str, Any]) -> PluginLoader:
     return loader
 
 
-def _prepare(items: dict[str, Any]) -> None:
-    """Import the plugin ``items`` names ahead of its ``hello`` (see the module docstring).
+#: The plugin class's static method a prepared worker runs after the import (module docstring).
+WARM_UP_HOOK = "_warm_up"
+
+
+def _prepare(items: dict[str, Any], config: list[Any] | None = None) -> None:
+    """Import the plugin ``items`` names ahead of its ``hello`` and, given a configuration
+    snapshot, run its warm-up (see the module docstring).
 
     Whatever goes wrong is left for the load: it imports again (a failed module is not kept
-    in ``sys.modules``) and reports the error as without ``prepare``.
+    in ``sys.modules``) and reports the error as without ``prepare``; a failed warm-up only
+    leaves ``init()`` to compute what it did not.
     """
     _add_paths(items)
     try:
         name = check_plugin_name(items["plugin"])
-        _loader(items).find(name)
+        cls = _loader(items).find(name)
     except Exception as e:  # noqa: BLE001 - reported by the load, which imports again
         _log.debug("preparing %s: %s", items.get("plugin"), _describe(e))
+        return
+    warm_up = getattr(cls, WARM_UP_HOOK, None)
+    if config is None or not callable(warm_up):
+        return
+    try:
+        warm_up(config_copy(config))
+    except Exception as e:  # noqa: BLE001 - init() computes it again and reports its own errors
+        _log.debug("warming up %s: %s", name, _describe(e))
 
 
 class _Runtime:
@@ -350,7 +373,7 @@ def main(argv: list[str] | None = None) -> int:
         hello = control.recv()
         while hello is not None and hello[0] == "prepare":
             prepared = hello[1]
-            _prepare(prepared)
+            _prepare(prepared, hello[2] if len(hello) > 2 else None)
             hello = control.recv()
     except ChannelClosed:
         return 0

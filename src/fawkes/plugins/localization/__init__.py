@@ -7,10 +7,15 @@ matched against the map. See :mod:`fawkes.plugins.localization.thread` and ``doc
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from fawkes.core import Thread
 from fawkes.plugin import Plugin
 from fawkes.plugins.localization.matcher import MatchResult, ScanMatcher
-from fawkes.plugins.localization.thread import LocalizationThread
+from fawkes.plugins.localization.thread import LocalizationThread, matching_grid
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = ["LocalizationPlugin", "LocalizationThread", "MatchResult", "ScanMatcher"]
 
@@ -22,3 +27,9 @@ class LocalizationPlugin(Plugin):
 
     def threads(self) -> list[Thread]:
         return [LocalizationThread()]
+
+    @staticmethod
+    def _warm_up(config: ConfigReader) -> None:
+        """Compute the scan matcher's distance grid ahead (an isolated worker's warm-up,
+        :mod:`fawkes.isolation.worker`); ``init()`` finds it in the map's cache."""
+        matching_grid(config)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import uuid
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -36,7 +36,8 @@ from fawkes.aspect import (
 from fawkes.blackboard import BBIL_FLAG_WRITER, BlackBoardInterfaceListener
 from fawkes.core import Thread
 from fawkes.plugins._demo.geometry import normalize_angle, quaternion_to_yaw, yaw_to_quaternion
-from fawkes.plugins._demo.map import map_from_config
+from fawkes.plugins._demo.grid import Grid
+from fawkes.plugins._demo.map import MapData, map_from_config
 from fawkes.plugins._demo.settings import (
     LASER_ID,
     LOCALIZATION_ID,
@@ -52,11 +53,28 @@ from fawkes.plugins._demo.settings import (
 from fawkes.plugins.localization.matcher import MatchResult, ScanMatcher
 from fawkes.tf import Transform
 
-__all__ = ["LocalizationThread"]
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
+
+__all__ = ["LocalizationThread", "matching_grid"]
 
 _INT32_MAX = 2**31 - 1
 # covariance slots of (x, y, yaw) in the 6x6 row-major matrix over x, y, z, rx, ry, rz
 _COV_INDEX = (0, 1, 5)
+
+
+def matching_grid(cfg: ConfigReader | None, world: MapData | None = None) -> Grid | None:
+    """The map's distance grid the scan matcher works on (None: scan matching is off).
+
+    ``init()`` takes it from here; the plugin's warm-up (an isolated worker computes it
+    while the main process loads the plugins before) calls it too: the map caches the grid,
+    so ``init()`` finds it made.
+    """
+    if not cfg_bool(cfg, "/demo/localization/scan_matching", True):
+        return None
+    if world is None:
+        world = map_from_config(cfg)
+    return world.distance_grid(cfg_float(cfg, "/demo/localization/resolution", 0.05))
 
 
 class LocalizationThread(
@@ -101,10 +119,10 @@ class LocalizationThread(
         self.rng = default_rng(cfg_int(cfg, "/demo/localization/seed", 2))
         self.scan_matching = cfg_bool(cfg, "/demo/localization/scan_matching", True)
         self.match_every = max(1, cfg_int(cfg, "/demo/localization/match_every", 1))
-        if self.scan_matching:
-            resolution = cfg_float(cfg, "/demo/localization/resolution", 0.05)
+        grid = matching_grid(cfg, world)
+        if grid is not None:
             self.matcher = ScanMatcher(
-                world.distance_grid(resolution),
+                grid,
                 beams=cfg_int(cfg, "/demo/localization/beams", 90),
                 max_range=cfg_float(cfg, "/demo/sim/laser/max_range", 8.0),
             )

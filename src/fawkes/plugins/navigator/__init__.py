@@ -9,12 +9,17 @@ thread of the plugin (:class:`PlanningThread`), not at the hook. See ``docs/demo
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from fawkes.core import Thread
 from fawkes.plugin import Plugin
 from fawkes.plugins.navigator.follower import DriveLimits, PathFollower, drive_command, safe_command
 from fawkes.plugins.navigator.planner import GlobalPlanner, PlanResult
 from fawkes.plugins.navigator.planning import PlanningThread
-from fawkes.plugins.navigator.thread import NavigatorThread
+from fawkes.plugins.navigator.thread import NavigatorThread, warm_up
+
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
 
 __all__ = [
     "DriveLimits",
@@ -38,3 +43,9 @@ class NavigatorPlugin(Plugin):
         """The ACT thread and the continuous thread that runs its A* searches."""
         planning = PlanningThread()
         return [planning, NavigatorThread(planning)]
+
+    @staticmethod
+    def _warm_up(config: ConfigReader) -> None:
+        """Compute the planner's distance grid ahead (an isolated worker's warm-up,
+        :mod:`fawkes.isolation.worker`); ``init()`` finds it in the map's cache."""
+        warm_up(config)

@@ -22,7 +22,7 @@ ends). A goal runs DRIVING (follow the planned path, see
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -71,7 +71,23 @@ from fawkes.plugins.navigator.follower import (
 from fawkes.plugins.navigator.planner import GlobalPlanner, PlanResult
 from fawkes.plugins.navigator.planning import PlanningThread
 
-__all__ = ["NavigatorThread"]
+if TYPE_CHECKING:
+    from fawkes.config.reader import ConfigReader
+
+__all__ = ["NavigatorThread", "planning_resolution", "warm_up"]
+
+
+def planning_resolution(cfg: ConfigReader | None) -> float:
+    """The cell size of the planner's grid (``/demo/navigator/resolution``, metres)."""
+    return cfg_float(cfg, "/demo/navigator/resolution", 0.1)
+
+
+def warm_up(cfg: ConfigReader | None) -> None:
+    """Compute the map's distance grid that ``init()``'s planner is built on, ahead: the
+    warm-up of an isolated worker (:mod:`fawkes.isolation.worker`); the map caches it, so
+    ``init()`` finds it made."""
+    map_from_config(cfg).distance_grid(planning_resolution(cfg))
+
 
 IDLE, PLANNING, DRIVING, TURNING = "idle", "planning", "driving", "turning"
 
@@ -124,7 +140,7 @@ class NavigatorThread(
         self.planner = GlobalPlanner(
             self.world,
             robot_radius=self.robot_radius,
-            resolution=cfg_float(cfg, "/demo/navigator/resolution", 0.1),
+            resolution=planning_resolution(cfg),
             inflation=cfg_float(cfg, "/demo/navigator/inflation", 0.7),
         )
         if self.planning is not None:
