@@ -11,7 +11,7 @@ from __future__ import annotations
 import functools
 import logging
 import socket
-import time
+import threading
 from typing import TYPE_CHECKING
 
 import uvicorn
@@ -32,9 +32,21 @@ _log = logging.getLogger("fawkes.webview")
 #: How long ``start()`` waits for the server to run, and ``stop()`` for it to end (seconds).
 START_TIMEOUT = 10.0
 STOP_TIMEOUT = 10.0
-#: How often ``start()`` looks whether the server runs (seconds): uvicorn starts in a few
-#: milliseconds and offers no event to wait on.
-_START_POLL = 0.01
+
+
+class _Server(uvicorn.Server):
+    """uvicorn's server with an event set once its start-up is over (run or failed), so
+    ``start()`` wakes when the server accepts connections instead of polling ``started``."""
+
+    def __init__(self, config: uvicorn.Config) -> None:
+        super().__init__(config)
+        self.startup_done = threading.Event()
+
+    async def startup(self, sockets: list[socket.socket] | None = None) -> None:
+        try:
+            await super().startup(sockets=sockets)
+        finally:
+            self.startup_done.set()
 
 
 def _bind(host: str, port: int) -> socket.socket:
@@ -74,7 +86,7 @@ class WebviewServer:
         self.requested_port = port
         self.app: Starlette = create_app(services)
         self._sock: socket.socket | None = None
-        self._server: uvicorn.Server | None = None
+        self._server: _Server | None = None
         self._thread: Service | None = None
         self._port = 0
 
@@ -118,7 +130,7 @@ class WebviewServer:
             timeout_graceful_shutdown=2,
             server_header=False,
         )
-        server = uvicorn.Server(config)
+        server = _Server(config)
         self._server = server
         thread = Service(
             "webview-server",
@@ -127,19 +139,19 @@ class WebviewServer:
         )
         self._thread = thread
         thread.start()
-        deadline = time.monotonic() + START_TIMEOUT
-        while not server.started:
-            if not thread.is_alive() or time.monotonic() > deadline:
-                self.stop()
-                raise RuntimeError(f"web view server on {self.url} did not start")
-            time.sleep(_START_POLL)
+        server.startup_done.wait(START_TIMEOUT)  # set by the start-up, or by a failed thread
+        if not server.started:
+            self.stop()
+            raise RuntimeError(f"web view server on {self.url} did not start")
 
     @staticmethod
-    def _serve(server: uvicorn.Server, sock: socket.socket) -> None:
+    def _serve(server: _Server, sock: socket.socket) -> None:
         try:
             server.run(sockets=[sock])
         except BaseException:  # noqa: BLE001 - server thread boundary: logged
             _log.exception("web view server failed")
+        finally:
+            server.startup_done.set()  # a server that ended before (or in) its start-up
 
     def stop(self) -> bool:
         """Stop serving, join the server thread and the request threads. Idempotent.
