@@ -12,7 +12,6 @@ application.
 from __future__ import annotations
 
 import gc
-import importlib
 import logging
 import os
 import select
@@ -317,12 +316,6 @@ class WorkerProcess:
         if not hasattr(os, "fork") or not _single_threaded():
             return False
         from fawkes.isolation import worker
-
-        # The standard interface classes (fawkes.interfaces, ~30 declarative classes) as
-        # well: the registry builds them at a worker's first open of a standard type, which
-        # is in its init(), where the main process waits for it; this process imports them
-        # anyway, so the child inherits them instead.
-        importlib.import_module("fawkes.interfaces")
 
         ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
         fd = theirs.fileno()

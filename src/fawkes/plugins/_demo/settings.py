@@ -33,6 +33,7 @@ __all__ = [
     "open_reader",
     "open_writer",
     "parse_pose",
+    "standard_types",
 ]
 
 MOTOR_ID = "Motor"
@@ -130,3 +131,13 @@ def open_writer(blackboard: Any, type_name: str, ident: str) -> Any:
 def open_reader(blackboard: Any, type_name: str, ident: str) -> Any:
     """Open ``type_name::ident`` for reading, by type name (see :func:`open_writer`)."""
     return blackboard.open_for_reading(type_name, ident)
+
+
+def standard_types(*type_names: str) -> None:
+    """Build the standard interface classes ``type_names`` now (:mod:`fawkes.interfaces`
+    builds each at its first use): an isolated plugin's warm-up builds those its ``init()``
+    opens, ahead of the load, where the main process would wait for them."""
+    import fawkes.interfaces as std
+
+    for name in type_names:
+        getattr(std, name)

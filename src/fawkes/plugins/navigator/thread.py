@@ -49,6 +49,7 @@ from fawkes.plugins._demo.settings import (
     cfg_str,
     open_reader,
     open_writer,
+    standard_types,
 )
 from fawkes.plugins.navigator.commands import (
     MOTION_MESSAGES,
@@ -83,9 +84,16 @@ def planning_resolution(cfg: ConfigReader | None) -> float:
 
 
 def warm_up(cfg: ConfigReader | None) -> None:
-    """Compute the map's distance grid that ``init()``'s planner is built on, ahead: the
-    warm-up of an isolated worker (:mod:`fawkes.isolation.worker`); the map caches it, so
-    ``init()`` finds it made."""
+    """Compute the map's distance grid that ``init()``'s planner is built on and build the
+    interface classes ``init()`` opens, ahead: the warm-up of an isolated worker
+    (:mod:`fawkes.isolation.worker`); the map caches the grid, so ``init()`` finds it made."""
+    standard_types(
+        "NavigatorInterface",
+        "NavPathInterface",
+        "Position3DInterface",
+        "Laser360Interface",
+        "MotorInterface",
+    )
     map_from_config(cfg).distance_grid(planning_resolution(cfg))
 
 
