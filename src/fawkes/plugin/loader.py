@@ -22,13 +22,12 @@ import importlib.util
 import inspect
 import logging
 import sys
-import threading
-import time
 import traceback
 from importlib import metadata
 from pathlib import Path
 from types import ModuleType
 
+from fawkes._entry_points import entry_points
 from fawkes._names import MAX_PLUGIN_NAME_LENGTH, PLUGIN_NAME_RULE, is_plugin_name
 from fawkes.errors import PluginLoadError, PluginNotFoundError
 from fawkes.plugin.plugin import Plugin
@@ -46,33 +45,11 @@ _log = logging.getLogger("fawkes.plugin")
 
 ENTRY_POINT_GROUP = "fawkes.plugins"
 
-#: How long one scan of the installed distributions' entry points is reused (seconds). A scan
-#: reads every distribution's metadata (~15 ms with the ros2 extra's 140 distributions), and a
-#: plugin listing asks once per plugin; a plugin installed while the instance runs is seen
-#: within this time.
-ENTRY_POINT_CACHE_S = 2.0
-
-_ep_lock = threading.Lock()
-_ep_cache: tuple[float, tuple[str, ...], tuple[metadata.EntryPoint, ...]] | None = None
-
 
 def _plugin_entry_points() -> tuple[metadata.EntryPoint, ...]:
-    """The entry points of :data:`ENTRY_POINT_GROUP`, from a scan at most
-    :data:`ENTRY_POINT_CACHE_S` old of the same ``sys.path`` (a changed path scans again)."""
-    global _ep_cache
-    now = time.monotonic()
-    path = tuple(sys.path)
-    with _ep_lock:
-        if (
-            _ep_cache is not None
-            and now - _ep_cache[0] < ENTRY_POINT_CACHE_S
-            and _ep_cache[1] == path
-        ):
-            return _ep_cache[2]
-    eps = tuple(metadata.entry_points(group=ENTRY_POINT_GROUP))
-    with _ep_lock:
-        _ep_cache = (now, path, eps)
-    return eps
+    """The entry points of :data:`ENTRY_POINT_GROUP`, from the process's shared scan (at
+    most :data:`fawkes._entry_points.CACHE_S` old, of the same ``sys.path``)."""
+    return entry_points(ENTRY_POINT_GROUP)
 
 
 BUNDLED_PACKAGE = "fawkes.plugins"

@@ -22,10 +22,10 @@ import importlib.util
 import inspect
 import sys
 from dataclasses import dataclass
-from importlib.metadata import entry_points
 from pathlib import Path
 from types import ModuleType
 
+from fawkes._entry_points import entry_points
 from fawkes.errors import SkillDefinitionError
 from fawkes.skiller.hsm import Skill
 
@@ -150,7 +150,7 @@ class SkillRegistry:
             The load errors (origin → message); empty if everything loaded.
         """
         self._load_builtins()
-        for ep in entry_points(group=ENTRY_POINT_GROUP):
+        for ep in entry_points(ENTRY_POINT_GROUP):  # the process's shared scan (2 s)
             origin = f"{ep.name} = {ep.value}"
             try:
                 obj = ep.load()
