@@ -5,6 +5,9 @@
   (the ``instance ... running`` log line), median of several launches. Baseline, measured in
   the same run: spawning ``python -c "import fawkes.app"`` to its exit — the interpreter and
   import floor any ``fawkes run`` pays before it can do anything.
+  Extras ``main_cpu_s`` and ``workers_cpu_s``: the CPU seconds (user + system, medians)
+  the main process and its worker processes had used at the ready line, which a loaded
+  machine stretches less than the wall time.
 - **P11mem** — resident memory (VmRSS, MB) of that process two seconds after it is running.
   No baseline (null): it is an absolute budget.
 
@@ -73,7 +76,46 @@ def _rss_mb(pid: int) -> float:
     raise RuntimeError("P11mem: no VmRSS in /proc status")
 
 
-def _launch_once(pycache: Path) -> tuple[float, float]:
+_TICK = os.sysconf("SC_CLK_TCK")
+
+
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of process ``pid`` so far (0.0 if it is gone)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return 0.0
+    fields = stat[stat.rindex(")") + 2 :].split()
+    return (int(fields[11]) + int(fields[12])) / _TICK
+
+
+def _children(pid: int) -> list[int]:
+    """The child processes of ``pid`` (the instance's workers)."""
+    out = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            stat = Path(f"/proc/{entry}/stat").read_text()
+        except OSError:
+            continue
+        if int(stat[stat.rindex(")") + 2 :].split()[1]) == pid:
+            out.append(int(entry))
+    return out
+
+
+class _Launch:
+    """One measured launch: seconds to the ready line, RSS 2 s later, and the CPU seconds
+    the main process and its workers had used at the ready line."""
+
+    def __init__(self, seconds: float, rss: float, main_cpu: float, workers_cpu: float) -> None:
+        self.seconds = seconds
+        self.rss = rss
+        self.main_cpu = main_cpu
+        self.workers_cpu = workers_cpu
+
+
+def _launch_once(pycache: Path) -> _Launch:
     with tempfile.TemporaryDirectory(prefix="fawkes-bench-") as d:
         tmp = Path(d)
         env = _prepare(tmp, pycache)
@@ -97,9 +139,11 @@ def _launch_once(pycache: Path) -> tuple[float, float]:
                     break
             if ready_at is None:
                 raise RuntimeError("P11: the demo did not report running within the time limit")
+            main_cpu = _cpu_s(proc.pid)
+            workers_cpu = sum(_cpu_s(child) for child in _children(proc.pid))
             time.sleep(2.0)
             rss = _rss_mb(proc.pid)
-            return ready_at - start, rss
+            return _Launch(ready_at - start, rss, main_cpu, workers_cpu)
         finally:
             proc.terminate()
             try:
@@ -119,7 +163,7 @@ def _import_floor(pycache: Path) -> float:
 class _Launches:
     """The measured launches, the unmeasured first one (``cold``) and their bytecode cache."""
 
-    def __init__(self, pycache: Path, cold: float, runs: list[tuple[float, float]]) -> None:
+    def __init__(self, pycache: Path, cold: float, runs: list[_Launch]) -> None:
         self.pycache = pycache
         self.cold = cold
         self.runs = runs
@@ -129,7 +173,7 @@ def _launches(ctx: Context) -> _Launches:
     def factory() -> Iterator[_Launches]:
         with tempfile.TemporaryDirectory(prefix="fawkes-bench-pycache-") as d:
             pycache = Path(d)
-            cold, _ = _launch_once(pycache)  # fills the cache
+            cold = _launch_once(pycache).seconds  # fills the cache
             yield _Launches(pycache, cold, [_launch_once(pycache) for _ in range(ctx.scale(3, 1))])
 
     return ctx.fixture("demo_launches", factory)
@@ -138,17 +182,23 @@ def _launches(ctx: Context) -> _Launches:
 def _p11(ctx: Context) -> Measurement:
     launches = _launches(ctx)
     floor = statistics.median(_import_floor(launches.pycache) for _ in range(ctx.scale(3, 1)))
-    times = [t for t, _ in launches.runs]
+    times = [r.seconds for r in launches.runs]
     return Measurement(
         value=statistics.median(times),
         baseline=floor,
         baseline_name='spawn of python -c "import fawkes.app"',
-        extra={"best": min(times), "launches": len(times), "cold": launches.cold},
+        extra={
+            "best": min(times),
+            "launches": len(times),
+            "cold": launches.cold,
+            "main_cpu_s": statistics.median(r.main_cpu for r in launches.runs),
+            "workers_cpu_s": statistics.median(r.workers_cpu for r in launches.runs),
+        },
     )
 
 
 def _p11mem(ctx: Context) -> Measurement:
-    mem = [m for _, m in _launches(ctx).runs]
+    mem = [r.rss for r in _launches(ctx).runs]
     return Measurement(value=statistics.median(mem), extra={"max": max(mem)})
 
 
