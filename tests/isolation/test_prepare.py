@@ -46,15 +46,21 @@ WARM = """
     import os
     from fawkes.core import Thread
     from fawkes.plugin import Plugin
-    from fawkes.aspect import BlockedTimingAspect, LoggingAspect, WakeupHook
+    from fawkes.aspect import BlockedTimingAspect, ConfigurableAspect, LoggingAspect, WakeupHook
+
+    with open(os.environ["ISO_IMPORT_LOG"], "a") as f:
+        f.write(f"{os.getpid()}\\n")
 
     WARMED = []
 
-    class Warm(Thread, BlockedTimingAspect, LoggingAspect):
+    class Warm(Thread, BlockedTimingAspect, LoggingAspect, ConfigurableAspect):
         wakeup_hook = WakeupHook.THINK
 
         def init(self):
-            self.logger.log_info(self.name, "init pid=%d warmed=%r" % (os.getpid(), WARMED))
+            now = self.config.get_string("/test/warm", "")
+            self.logger.log_info(
+                self.name, "init pid=%d config=%s warmed=%r" % (os.getpid(), now, WARMED)
+            )
 
     class WarmPlugin(Plugin):
         def threads(self):
@@ -65,6 +71,8 @@ WARM = """
             if config.get_string("/test/warm", "") == "fail":
                 raise RuntimeError("the warm-up failed")
             WARMED.append((os.getpid(), config.get_string("/test/warm", "")))
+            with open(os.environ["ISO_IMPORT_LOG"], "a") as f:
+                f.write(f"{os.getpid()}\\n")
     """
 
 
@@ -176,7 +184,7 @@ def test_a_prepared_worker_warms_the_plugin_up_on_the_configuration_before_init(
     pid = info["pid"]
     # init() (at the load, in the worker) found the warm-up done there, on the configuration
     assert wait_until(lambda: _init_lines(logs), 10)
-    assert _init_lines(logs) == [f"init pid={pid} warmed=[({pid}, 'grid-a')]"]
+    assert _init_lines(logs) == [f"init pid={pid} config=grid-a warmed=[({pid}, 'grid-a')]"]
     app.plugin_manager.unload("iso_warm")
 
 
@@ -192,6 +200,41 @@ def test_without_or_with_a_failing_warm_up_the_load_is_the_same(
     info = app.plugin_manager.isolation_info("iso_warm")
     assert info is not None
     assert wait_until(lambda: _init_lines(logs), 10)
-    assert _init_lines(logs) == [f"init pid={info['pid']} warmed=[]"]
+    want = "fail" if how == "failing" else "grid-a"
+    assert _init_lines(logs) == [f"init pid={info['pid']} config={want} warmed=[]"]
     assert app.plugin_manager.last_failure("iso_warm") is None
     app.plugin_manager.unload("iso_warm")
+
+
+def test_a_change_after_the_warm_up_reaches_init(iso_app: Any, import_log: Path) -> None:
+    app = iso_app(("iso_warm",), {"/test/warm": "grid-a"})
+    logs = _records(app)
+    app.isolation.prepare(["iso_warm"])
+    # imported and warmed up on grid-a (two lines from the worker) before the change
+    assert wait_until(lambda: len(_importers(import_log)) == 2, 30)
+    app.config.set_string("/test/warm", "grid-b")
+    app.plugin_manager.load("iso_warm")
+    info = app.plugin_manager.isolation_info("iso_warm")
+    assert info is not None
+    pid = info["pid"]
+    # the worker's copy made while preparing is not taken: init() reads the value of now
+    assert wait_until(lambda: _init_lines(logs), 10)
+    assert _init_lines(logs) == [f"init pid={pid} config=grid-b warmed=[({pid}, 'grid-a')]"]
+    app.plugin_manager.unload("iso_warm")
+
+
+def test_the_prepared_copy_is_taken_only_while_it_holds_the_snapshot() -> None:
+    from fawkes.isolation.providers import config_copy
+    from fawkes.isolation.worker import _holds
+
+    cfg = Configuration()
+    cfg.set_value("/a/list", ["x", "y"])
+    cfg.set_value("/a/n", 3)
+    cfg.set_value("/b", "text")
+    entries = [(e.path, e.type, e.value) for e in cfg.search("")]
+    copy = config_copy(entries)
+    assert _holds(copy, entries)
+    assert _holds(copy, list(reversed(entries)))  # the order of the snapshot does not matter
+    copy.set_value("/a/n", 4)  # a warm-up that wrote to its copy
+    assert not _holds(copy, entries)
+    assert not _holds(config_copy(entries[:-1]), entries)

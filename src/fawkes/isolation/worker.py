@@ -8,10 +8,12 @@ conversation on that control channel:
    ``hello`` its import depends on (``sys.path``, plugin and interface paths, the plugins
    registered by class), and a snapshot of the configuration (the entries of a ``hello``'s
    ``config``, or None). The worker imports the plugin's module right away, while the main
-   process is still busy with other plugins, and then runs the plugin class's warm-up
-   (:data:`WARM_UP_HOOK`) on a copy of that configuration; an import error is left for the
-   load to report, a failed warm-up is ignored. The ``hello`` that follows has the same
-   items (the main process sends a ``hello`` of other items to a fresh worker instead).
+   process is still busy with other plugins, builds its copy of that configuration, and
+   runs the plugin class's warm-up (:data:`WARM_UP_HOOK`) on it; an import error is left for
+   the load to report, a failed warm-up is ignored. The ``hello`` takes that copy if it
+   still holds exactly the ``hello``'s snapshot (else it copies the new snapshot). The
+   ``hello`` that follows has the same items (the main process sends a ``hello`` of other
+   items to a fresh worker instead).
 
    The warm-up is internal to the bundled plugins, not an API: a static method
    ``_warm_up(config)`` of the plugin class that computes what its threads' ``init()`` will
@@ -60,6 +62,7 @@ from fawkes.aspect.logging import LoggingAspectIniFin
 from fawkes.aspect.tf import TransformAspectIniFin
 from fawkes.blackboard.shm import SharedMemoryBlackBoard
 from fawkes.clock.clock import Clock
+from fawkes.config.configuration import Configuration
 from fawkes.core.opmode import OpMode
 from fawkes.core.thread import Thread
 from fawkes.errors import CannotFinalizeThreadError, CannotInitializeThreadError, FawkesError
@@ -210,28 +213,44 @@ def _loader(setup: dict[str, Any]) -> PluginLoader:
 WARM_UP_HOOK = "_warm_up"
 
 
-def _prepare(items: dict[str, Any], config: list[Any] | None = None) -> None:
+def _prepare(items: dict[str, Any], config: list[Any] | None = None) -> Configuration | None:
     """Import the plugin ``items`` names ahead of its ``hello`` and, given a configuration
-    snapshot, run its warm-up (see the module docstring).
+    snapshot, build the worker's copy of it and run the plugin's warm-up on that copy (see
+    the module docstring). Returns the copy (None without a snapshot): the ``hello`` takes it
+    if its snapshot is the same and the copy still holds exactly that.
 
     Whatever goes wrong is left for the load: it imports again (a failed module is not kept
     in ``sys.modules``) and reports the error as without ``prepare``; a failed warm-up only
     leaves ``init()`` to compute what it did not.
     """
     _add_paths(items)
+    copy: Configuration | None = None
+    if config is not None:
+        try:
+            copy = config_copy(config)
+        except (FawkesError, ValueError, TypeError) as e:  # the hello's copy reports it
+            _log.debug("preparing the configuration copy: %s", _describe(e))
     try:
         name = check_plugin_name(items["plugin"])
         cls = _loader(items).find(name)
     except Exception as e:  # noqa: BLE001 - reported by the load, which imports again
         _log.debug("preparing %s: %s", items.get("plugin"), _describe(e))
-        return
+        return copy
     warm_up = getattr(cls, WARM_UP_HOOK, None)
-    if config is None or not callable(warm_up):
-        return
+    if copy is None or not callable(warm_up):
+        return copy
     try:
-        warm_up(config_copy(config))
+        warm_up(copy)
     except Exception as e:  # noqa: BLE001 - init() computes it again and reports its own errors
         _log.debug("warming up %s: %s", name, _describe(e))
+    return copy
+
+
+def _holds(config: Configuration, entries: list[Any]) -> bool:
+    """True if ``config`` holds exactly ``entries`` (path, type name, value), in any order."""
+    mine = [(e.path, e.type, e.value) for e in config.search("")]
+    theirs = [tuple(e) for e in entries]
+    return sorted(mine, key=lambda e: e[0]) == sorted(theirs, key=lambda e: e[0])
 
 
 class _Runtime:
@@ -241,16 +260,26 @@ class _Runtime:
         control: The control channel.
         setup: The ``hello``.
         prepared: The ``prepare`` items handled before (their paths are in place then).
+        config: The configuration copy made while preparing, taken if it holds exactly the
+            ``hello``'s snapshot (else a copy of that snapshot is made).
     """
 
     def __init__(
-        self, control: Channel, setup: dict[str, Any], prepared: dict[str, Any] | None = None
+        self,
+        control: Channel,
+        setup: dict[str, Any],
+        prepared: dict[str, Any] | None = None,
+        config: Configuration | None = None,
     ) -> None:
         self.control = control
         self.setup = setup
         if prepared is None or any(prepared.get(k) != setup.get(k) for k in IMPORT_ITEMS):
             _add_paths(setup)
-        self.config = config_copy(setup.get("config", []))
+        entries = setup.get("config", [])
+        if config is not None and _holds(config, entries):
+            self.config = config
+        else:
+            self.config = config_copy(entries)
         self.clock = Clock()
         self.followed: FollowedTime | None = None
         if setup.get("follow_time") is not None:
@@ -369,17 +398,18 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's to handle
     control = Channel(socket.socket(fileno=int(args[0])), fds=True)
     prepared: dict[str, Any] | None = None
+    config: Configuration | None = None
     try:
         hello = control.recv()
         while hello is not None and hello[0] == "prepare":
             prepared = hello[1]
-            _prepare(prepared, hello[2] if len(hello) > 2 else None)
+            config = _prepare(prepared, hello[2] if len(hello) > 2 else None)
             hello = control.recv()
     except ChannelClosed:
         return 0
     if hello is None or hello[0] != "hello":
         return 2
-    runtime = _Runtime(control, hello[1], prepared)
+    runtime = _Runtime(control, hello[1], prepared, config)
     control.send(runtime.load())
     runtime.serve()
     control.close()
