@@ -22,7 +22,6 @@ __all__ = ["CACHE_S", "entry_points"]
 CACHE_S = 2.0
 
 
-
 class _Scan(Protocol):
     """What ``importlib.metadata.entry_points()`` returns (its type differs by Python)."""
 

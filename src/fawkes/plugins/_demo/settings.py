@@ -33,7 +33,7 @@ __all__ = [
     "open_reader",
     "open_writer",
     "parse_pose",
-    "standard_types",
+    "resolve_types",
 ]
 
 MOTOR_ID = "Motor"
@@ -133,11 +133,12 @@ def open_reader(blackboard: Any, type_name: str, ident: str) -> Any:
     return blackboard.open_for_reading(type_name, ident)
 
 
-def standard_types(*type_names: str) -> None:
-    """Build the standard interface classes ``type_names`` now (:mod:`fawkes.interfaces`
-    builds each at its first use): an isolated plugin's warm-up builds those its ``init()``
-    opens, ahead of the load, where the main process would wait for them."""
-    import fawkes.interfaces as std
+def resolve_types(*type_names: str) -> None:
+    """Resolve the interface types ``type_names`` now, as an open would (the registry: a type
+    of ``/fawkes/interfaces/paths`` before the standard library, whose classes are built at
+    their first use): an isolated plugin's warm-up resolves those its ``init()`` opens,
+    ahead of the load, where the main process would wait for them."""
+    from fawkes.interface import registry
 
     for name in type_names:
-        getattr(std, name)
+        registry.get(name)

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 from fawkes.core import Thread
 from fawkes.plugin import Plugin
-from fawkes.plugins._demo.settings import standard_types
+from fawkes.plugins._demo.settings import resolve_types
 from fawkes.plugins.localization.matcher import MatchResult, ScanMatcher
 from fawkes.plugins.localization.thread import LocalizationThread, matching_grid
 
@@ -31,10 +31,10 @@ class LocalizationPlugin(Plugin):
 
     @staticmethod
     def _warm_up(config: ConfigReader) -> None:
-        """Compute the scan matcher's distance grid and build the interface classes ahead
+        """Compute the scan matcher's distance grid and resolve the interface types ahead
         (an isolated worker's warm-up, :mod:`fawkes.isolation.worker`); ``init()`` finds the
-        grid in the map's cache and the classes built."""
-        standard_types(
+        grid in the map's cache and the types built."""
+        resolve_types(
             "MotorInterface", "Laser360Interface", "Position3DInterface", "LocalizationInterface"
         )
         matching_grid(config)

@@ -49,7 +49,7 @@ from fawkes.plugins._demo.settings import (
     cfg_str,
     open_reader,
     open_writer,
-    standard_types,
+    resolve_types,
 )
 from fawkes.plugins.navigator.commands import (
     MOTION_MESSAGES,
@@ -84,10 +84,10 @@ def planning_resolution(cfg: ConfigReader | None) -> float:
 
 
 def warm_up(cfg: ConfigReader | None) -> None:
-    """Compute the map's distance grid that ``init()``'s planner is built on and build the
-    interface classes ``init()`` opens, ahead: the warm-up of an isolated worker
+    """Compute the map's distance grid that ``init()``'s planner is built on and resolve the
+    interface types ``init()`` opens, ahead: the warm-up of an isolated worker
     (:mod:`fawkes.isolation.worker`); the map caches the grid, so ``init()`` finds it made."""
-    standard_types(
+    resolve_types(
         "NavigatorInterface",
         "NavPathInterface",
         "Position3DInterface",
