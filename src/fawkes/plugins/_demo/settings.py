@@ -33,6 +33,7 @@ __all__ = [
     "open_reader",
     "open_writer",
     "parse_pose",
+    "resolve_types",
 ]
 
 MOTOR_ID = "Motor"
@@ -130,3 +131,14 @@ def open_writer(blackboard: Any, type_name: str, ident: str) -> Any:
 def open_reader(blackboard: Any, type_name: str, ident: str) -> Any:
     """Open ``type_name::ident`` for reading, by type name (see :func:`open_writer`)."""
     return blackboard.open_for_reading(type_name, ident)
+
+
+def resolve_types(*type_names: str) -> None:
+    """Resolve the interface types ``type_names`` now, as an open would (the registry: a type
+    of ``/fawkes/interfaces/paths`` before the standard library, whose classes are built at
+    their first use): an isolated plugin's warm-up resolves those its ``init()`` opens,
+    ahead of the load, where the main process would wait for them."""
+    from fawkes.interface import registry
+
+    for name in type_names:
+        registry.get(name)
