@@ -15,6 +15,7 @@ import os
 import re
 import socket
 import stat
+import struct
 import subprocess
 import sys
 import tempfile
@@ -59,6 +60,7 @@ from ._support import (
 )
 
 _ids = itertools.count(1)
+_LEN = struct.Struct("<I")
 _ZERO: uuid.UUID = ZERO_SERIAL
 
 
@@ -312,16 +314,13 @@ class _Receiver:
     """A PayloadReceiver that records what it got."""
 
     def __init__(self) -> None:
-        self.lock = threading.Lock()
-        self.data = bytearray(TI.data_size())
-        self.writer_serial = b""
-        self.fired: list[bool] = []
+        self.applied: list[tuple[bool, bytes, bytes]] = []
 
     def on_payload(self, buf: bytes) -> None:
         raise AssertionError("not called by LinkRoutes")
 
-    def fire_data(self, changed: bool) -> None:
-        self.fired.append(changed)
+    def apply(self, changed: bool, serial: bytes, block: memoryview) -> None:
+        self.applied.append((changed, serial, bytes(block)))
 
 
 def test_link_routes_forget_headers_when_the_receivers_change() -> None:
@@ -336,15 +335,16 @@ def test_link_routes_forget_headers_when_the_receivers_change() -> None:
     routes.add(route, a)
     assert routes.get(route) is a and len(routes) == 1
     routes.learn(route, frame, a)
-    size, receiver, changed, known_serial = routes.known[head]
-    assert size == len(frame) and receiver is a
-    assert changed is True and known_serial == serial.bytes
+    size, apply, changed, known_serial = routes.known[head]
+    assert size == len(frame) and changed is True and known_serial == serial.bytes
+    apply(changed, known_serial, memoryview(frame)[len(head) :])
+    assert a.applied == [(True, serial.bytes, bytes(TI.data_size()))]
     routes.add(route, b)  # replaced: the header is forgotten, a late learn for a refused
     assert routes.known == {}
     routes.learn(route, frame, a)
     assert routes.known == {}
     routes.learn(route, frame, b)
-    assert routes.known[head][1] is b
+    assert routes.known[head][1] == b.apply
     routes.remove(route)
     assert routes.known == {} and routes.get(route) is None
     # bounded: writers that come and go do not grow it without end
@@ -617,21 +617,23 @@ class _Owner:
         self.detached.append(conn)
 
 
-def _link_socket(path: Path) -> socket.socket:
-    """A client socket connected to the link socket ``path`` (records stay whole)."""
-    s = socket.socket(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+def _hello(path: Path, doc: dict[str, object]) -> tuple[socket.socket, dict[str, Any]]:
+    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     s.settimeout(3.0)
     s.connect(str(path))
-    return s
-
-
-def _hello(path: Path, doc: dict[str, object]) -> tuple[socket.socket, dict[str, Any]]:
-    s = _link_socket(path)
-    s.send(json.dumps(doc).encode())
-    record = s.recv(65536)  # one record: the acknowledgement or the refusal
-    if not record:
-        return s, {"closed": True}
-    return s, json.loads(record)
+    body = json.dumps(doc).encode()
+    s.sendall(_LEN.pack(len(body)) + body)
+    head = b""
+    while len(head) < 4:
+        chunk = s.recv(4 - len(head))
+        if not chunk:
+            return s, {"closed": True}
+        head += chunk
+    size = _LEN.unpack(head)[0]
+    body = b""
+    while len(body) < size:
+        body += s.recv(size - len(body))
+    return s, json.loads(body)
 
 
 @pytest.fixture
@@ -660,24 +662,17 @@ def test_stale_link_sockets_of_a_killed_hub_are_removed() -> None:
     d.mkdir(mode=0o700)
     stale, other = d / f"unit.dead0001{LINK_SUFFIX}", d / f"other.dead0002{LINK_SUFFIX}"
     for p in (stale, other):  # bound, then closed without unlinking: what kill -9 leaves
-        s = socket.socket(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+        s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
         s.bind(str(p))
         s.close()
-    # A live hub of an older version (a stream socket) is served: left alone.
-    live = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    live.bind(str(d / f"unit.live0003{LINK_SUFFIX}"))
-    live.listen(1)
     srv = LocalLinkServer("unit", d)
     srv.start()
     try:
         assert not stale.exists()
         assert other.exists()  # another instance's: not this hub's to judge by name
-        assert (d / f"unit.live0003{LINK_SUFFIX}").exists()
         assert srv.path.exists()
     finally:
         srv.stop()
-        live.close()
-        (d / f"unit.live0003{LINK_SUFFIX}").unlink()
         other.unlink()
         d.rmdir()
 
@@ -778,21 +773,20 @@ def test_another_user_can_neither_reach_nor_use_a_link(server: tuple[Application
         d.rmdir()
 
 
-@pytest.mark.parametrize("hello", [b"x" * 5000, b"\xff{not json", b"[1, 2]"])
-def test_garbage_hello_is_refused(link_server: LocalLinkServer, hello: bytes) -> None:
-    s = _link_socket(link_server.path)
-    s.send(hello)  # oversized, not JSON, not an object
-    refusal = json.loads(s.recv(4096))
-    assert refusal["ok"] is False and "malformed hello" in refusal["message"]
-    assert s.recv(4096) == b""  # then the end
+def test_garbage_hello_is_refused(link_server: LocalLinkServer) -> None:
+    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    s.settimeout(3.0)
+    s.connect(str(link_server.path))
+    s.sendall(_LEN.pack(1 << 30) + b"x")  # announces a huge record
+    assert s.recv(4096)  # the refusal
     s.close()
     assert wait_until(lambda: link_server.stats()["local_refused"] == 1)
-    assert link_server.stats()["local_clients"] == 0
 
 
 def test_a_connection_that_says_no_hello_is_closed(link_server: LocalLinkServer) -> None:
-    s = _link_socket(link_server.path)
+    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     s.settimeout(10.0)
+    s.connect(str(link_server.path))
     try:
         refusal = s.recv(4096)  # after the hello deadline (2 s): the refusal, then the end
         assert b"no hello" in refusal
@@ -860,67 +854,5 @@ def test_garbage_over_the_link_is_rejected_by_the_reader(
             w.test_int = 2
             w.write()
             assert wait_until(lambda: (r.read(), r.test_int)[1] == 2)
-    finally:
-        w.close()
-
-
-def _wmem_max() -> int:
-    try:
-        return int(Path("/proc/sys/net/core/wmem_max").read_text())
-    except (OSError, ValueError):
-        return 0
-
-
-def test_a_record_larger_than_the_send_buffer_arrives_whole(link_server: LocalLinkServer) -> None:
-    """Records stay whole: a frame beyond the socket's default send buffer grows it once
-    (or, where the kernel allows no such buffer, ends the link with the reason)."""
-    owner = _Owner()
-    offer = link_server.offer(owner, "f" * 32, "abf", host_identity())
-    assert offer is not None
-    s, reply = _hello(link_server.path, {"token": offer["token"]})
-    assert reply["ok"] is True
-    assert wait_until(lambda: len(owner.attached) == 1)
-    conn = owner.attached[0]
-    default = conn.sock.getsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF)
-    small = encode_data("TestInterface", "S", TI.hash(), _ZERO, bytes(TI.data_size()))
-    big = b"FK" + os.urandom(default + 1000)  # what the reader makes of it does not matter here
-    conn.send(b"big", big)
-    conn.send(route_key("TestInterface", "S"), small)  # after it, in order
-    try:
-        if _wmem_max() * 2 >= len(big) + 64:
-            assert s.recv(len(big) + 1) == big
-            assert s.recv(65536) == small
-            assert link_server.stats()["local_clients"] == 1
-        else:  # pragma: no cover - a kernel with a small wmem_max
-            assert wait_until(lambda: owner.detached == [conn])
-    finally:
-        s.close()
-
-
-def test_an_oversized_record_ends_the_link_and_zenoh_takes_over(
-    server: tuple[Application, int], caplog: pytest.LogCaptureFixture
-) -> None:
-    from fawkes._wire import MAX_FRAME_SIZE
-
-    if _wmem_max() * 2 < MAX_FRAME_SIZE + 4096:
-        pytest.skip("the kernel's wmem_max is too small to send such a record at all")
-    app, port = server
-    assert app.network is not None
-    ident = fresh()
-    w = app.blackboard.open_for_writing(TI, ident, owner="w")
-    try:
-        with RemoteBlackBoard(endpoint(port), "linktest", timeout=3.0) as bb:
-            r = bb.open_for_reading(TI, ident)
-            link = app.network._link
-            assert link is not None and bb.data_path == "local"
-            conn = next(c for c in link._conns if c.client == bb.client_id)
-            with caplog.at_level(logging.ERROR, logger="fawkes.net"):
-                conn.send(route_key("TestInterface", ident), bytes(MAX_FRAME_SIZE + 1))
-                assert wait_until(lambda: bb.data_path == "zenoh", 5.0)
-            assert any(
-                f"more than {MAX_FRAME_SIZE} bytes" in rec.getMessage() for rec in caplog.records
-            )
-            w.test_int = 7  # the data still arrives: over Zenoh now
-            assert wait_until(lambda: (w.write(), r.read(), r.test_int)[2] == 7, 5.0)
     finally:
         w.close()

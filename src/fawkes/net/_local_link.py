@@ -3,7 +3,7 @@
 Between two processes on one machine a data frame through Zenoh costs two Zenoh sessions and
 a TCP or Unix-socket transport (about 150-200 us one-way here); a plain Unix socket between
 two Python processes costs a fifth of that. So a hub offers each remote blackboard on its
-machine a **local link**: one owner-only Unix socket per hub
+machine a **local link**: one owner-only Unix stream socket per hub
 (``<runtime dir>/<instance>.<random>.link``, mode 0600 in the 0700 runtime dir of the
 control sockets) that carries the very data frames the Zenoh data subscription would
 deliver. Everything else (open/close, listing, events, messages, liveliness) stays on Zenoh.
@@ -25,13 +25,9 @@ How a connection gets its link:
    (no offer, an old hub, another machine, a refused or missing socket) leaves the
    connection on Zenoh, silently (debug log).
 
-Records: the socket is a ``SOCK_SEQPACKET`` one, so the kernel keeps each record whole and
-apart (one ``send``, one ``recv``; no length prefix, no reassembly, never half a record).
+Record format on the socket (both ways): a little-endian ``uint32`` length, then the record.
 The hello and the acknowledgement are compact JSON; every later record is a data frame of
-:mod:`fawkes._wire`, checked by the receiver exactly like one from Zenoh. A frame goes from
-the writer's ``send`` to the reader's ``recv_into`` without a Python object on the way: the
-hub sends the frame it built for Zenoh, the reader receives into one preallocated buffer and
-hands a known header's block to the mirror as a view of it (SPEC §23 P7local).
+:mod:`fawkes._wire`, checked by the receiver exactly like one from Zenoh.
 
 What one local client may cost the hub (see ``docs/network.md``): at most ``max_clients``
 links (more are refused: those clients stay on Zenoh); sending never blocks a writer (one
@@ -46,12 +42,10 @@ remote blackboard then goes on over Zenoh.
 from __future__ import annotations
 
 import contextlib
-import errno
 import functools
 import hashlib
 import json
 import logging
-import mmap
 import os
 import secrets
 import selectors
@@ -101,17 +95,16 @@ DEFAULT_MAX_CLIENTS: Final = 32
 MAX_BACKLOG: Final = 8 << 20
 #: Largest hello or acknowledgement record.
 _MAX_HELLO: Final = 4096
-#: The link's socket type: records stay whole and apart.
-_KIND: Final = socket.SOCK_SEQPACKET
 #: How long a new connection may take to say hello (hub) or to be acknowledged (client).
 _HELLO_TIMEOUT: Final = 2.0
 #: How long an offered token stays valid, and how many may be outstanding.
 _OFFER_TTL: Final = 30.0
 _MAX_OFFERS: Final = 64
+_LEN = struct.Struct("<I")
 _PEERCRED = struct.Struct("3i")  # struct ucred: pid, uid, gid
 #: Size of a data frame's fixed header (the names follow it).
 _HEAD: Final = len(data_header("T", "I", bytes(16), bytes(16), 0)) - 2
-_PROTOCOL: Final = "fawkes-local-link/2"
+_PROTOCOL: Final = "fawkes-local-link/1"
 #: Where a data frame's header has the writer's serial (flags at 4, name lengths at 5-6).
 _SERIAL: Final = slice(_HEAD - 20, _HEAD - 4)
 #: Checked headers kept per route (one per writer serial and changed flag, some to spare).
@@ -149,18 +142,8 @@ def frame_route(frame: bytes) -> bytes | None:
 
 
 def _record(doc: Mapping[str, object]) -> bytes:
-    """A hello, acknowledgement or refusal record: compact JSON."""
-    return json.dumps(doc, separators=(",", ":")).encode()
-
-
-def _json_record(data: bytes) -> object:
-    """The JSON document of a hello or acknowledgement record (None if it is none)."""
-    if len(data) > _MAX_HELLO:
-        return None
-    try:
-        return json.loads(data)
-    except ValueError:
-        return None
+    body = json.dumps(doc, separators=(",", ":")).encode()
+    return _LEN.pack(len(body)) + body
 
 
 def _peer_uid(sock: socket.socket) -> int | None:
@@ -190,27 +173,17 @@ def _check_socket_path(path: str) -> None:
 
 
 class PayloadReceiver(Protocol):
-    """What a :class:`LocalLinkClient` hands a routed data frame to (a remote mirror).
-
-    A frame whose header :meth:`on_payload` accepted before is applied by the link's thread
-    itself (SPEC §23 P7local: no call between the socket and the listeners): its block is
-    copied into ``data`` under ``lock`` unless the frame's writer serial is
-    ``writer_serial`` (this client's own write coming back), then ``fire_data`` runs.
-    """
-
-    lock: threading.Lock
-    data: bytearray
-    writer_serial: bytes
+    """What a :class:`LocalLinkClient` hands a routed data frame to (a remote mirror)."""
 
     def on_payload(self, buf: bytes) -> None:
         """Check and apply one data frame (raises NetworkError for a bad one)."""
 
-    def fire_data(self, changed: bool) -> None:
-        """Call the data listeners (refreshed, and changed if ``changed``)."""
+    def apply(self, changed: bool, serial: bytes, block: memoryview) -> None:
+        """Take the block of a frame whose header :meth:`on_payload` accepted before."""
 
 
-#: One checked header: (frame size, its receiver, changed flag, writer serial).
-_Known = tuple[int, PayloadReceiver, bool, bytes]
+#: One checked header: (frame size, the receiver's ``apply``, changed flag, writer serial).
+_Known = tuple[int, Callable[[bool, bytes, memoryview], None], bool, bytes]
 
 
 class LinkRoutes:
@@ -218,9 +191,9 @@ class LinkRoutes:
     they accepted.
 
     The owner adds and removes receivers while the link's thread reads. A frame whose
-    header (everything before the block) a receiver accepted once is applied to that
-    receiver straight away, with one dictionary lookup instead of a route, a full check and
-    a copy of the frame. Any change of the receivers forgets every
+    header (everything before the block) a receiver accepted once is handed to its
+    :meth:`~PayloadReceiver.apply` straight away, with one dictionary lookup instead of a
+    route, a full check and a copy of the frame. Any change of the receivers forgets every
     header, so a frame never reaches a receiver that was removed or replaced.
     """
 
@@ -262,7 +235,7 @@ class LinkRoutes:
                 self.known.clear()  # bounded: writers that come and go leave old serials
             self.known[frame[:names]] = (
                 len(frame),
-                receiver,
+                receiver.apply,
                 bool(frame[4] & FLAG_CHANGED),
                 frame[_SERIAL],
             )
@@ -284,9 +257,9 @@ class LinkOwner(Protocol):
 class LinkConnection:
     """One local client's link on the hub: the socket, its backlog and its counters.
 
-    :meth:`send` runs in the writing thread and never blocks: one non-blocking ``send`` of
-    the frame as it is; what the socket does not take waits in the backlog (newest frame per
-    interface) that the link server's thread flushes.
+    :meth:`send` runs in the writing thread and never blocks: one non-blocking ``send``;
+    what the socket does not take waits in the backlog (newest frame per interface) that
+    the link server's thread flushes.
     """
 
     __slots__ = (
@@ -296,6 +269,7 @@ class LinkConnection:
         "closed",
         "coalesced",
         "frames",
+        "head",
         "lock",
         "owner",
         "server",
@@ -312,6 +286,7 @@ class LinkConnection:
         self.client = client
         self.zid = zid
         self.lock = threading.Lock()
+        self.head: memoryview | None = None  # the unsent rest of a record already started
         self.backlog: dict[bytes, bytes] = {}  # route -> its newest frame, oldest route first
         self.backlog_bytes = 0
         self.closed = False
@@ -321,46 +296,24 @@ class LinkConnection:
     def send(self, route: bytes, frame: bytes) -> None:
         """Send one data frame of the interface ``route`` (writer's thread; never blocks)."""
         with self.lock:
-            if self.backlog or self.closed:
-                if not self.closed:
-                    self._queue(route, frame)
+            if self.closed:
                 return
-            try:
-                self.sock.send(frame)
-            except BlockingIOError:
+            if self.head is not None or self.backlog:
                 self._queue(route, frame)
-                self.server._want_write(self)
                 return
-            except OSError as e:
-                if e.errno == errno.EMSGSIZE and self._grow(len(frame)):
-                    self._queue(route, frame)  # the link thread sends it into the larger buffer
-                    self.server._want_write(self)
-                else:
-                    self._end(e, frame)
+            record = _LEN.pack(len(frame)) + frame
+            try:
+                n = self.sock.send(record)
+            except BlockingIOError:
+                n = 0
+            except OSError:
+                self.closed = True
+                self.server._lost(self, "the client went away")
                 return
             self.frames += 1
-
-    def _grow(self, size: int) -> bool:
-        """Enlarge the send buffer for a record of ``size`` bytes (the kernel takes a record
-        only whole); True if it grew enough. Most frames fit the default buffer; one that
-        does not fit even the most the kernel allows ends the link (Zenoh takes over)."""
-        sock = self.sock
-        try:
-            old = sock.getsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF)
-            sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, size + 4096)
-            new = sock.getsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF)
-        except OSError:
-            return False
-        return bool(new > old and new >= size + 64)  # the kernel wants 32 bytes to spare
-
-    def _end(self, e: OSError, frame: bytes) -> None:
-        """A send failed for another reason than a full socket (lock held): the link ends."""
-        self.closed = True
-        if e.errno == errno.EMSGSIZE:
-            why = f"a frame of {len(frame)} bytes does not fit its socket buffer"
-        else:
-            why = "the client went away"
-        self.server._lost(self, why)
+            if n < len(record):
+                self.head = memoryview(record)[n:]
+                self.server._want_write(self)
 
     def _queue(self, route: bytes, frame: bytes) -> None:
         old = self.backlog.pop(route, None)
@@ -383,34 +336,40 @@ class LinkConnection:
             )
 
     def flush(self) -> bool:
-        """Send what waits, oldest interface first, as far as the socket takes it; True when
-        nothing waits."""
+        """Send what waits, as far as the socket takes it; True when nothing waits."""
         with self.lock:
-            backlog = self.backlog
-            while backlog and not self.closed:
-                route = next(iter(backlog))
-                frame = backlog[route]
-                try:
-                    self.sock.send(frame)
-                except BlockingIOError:
-                    return False
-                except OSError as e:
-                    if not (e.errno == errno.EMSGSIZE and self._grow(len(frame))):
-                        self._end(e, frame)
-                    continue
-                del backlog[route]
-                self.backlog_bytes -= len(frame)
-                self.frames += 1
-            return True
+            if self.closed:
+                return True
+            try:
+                while True:
+                    if self.head is None:
+                        if not self.backlog:
+                            return True
+                        route = next(iter(self.backlog))
+                        frame = self.backlog.pop(route)
+                        self.backlog_bytes -= len(frame)
+                        self.head = memoryview(_LEN.pack(len(frame)) + frame)
+                        self.frames += 1
+                    n = self.sock.send(self.head)
+                    self.head = self.head[n:] if n < len(self.head) else None
+                    if self.head is not None:
+                        return False
+            except BlockingIOError:
+                return False
+            except OSError:
+                self.closed = True
+                self.server._lost(self, "the client went away")
+                return True
 
 
 class _Hello:
     """A connection that has not said hello yet."""
 
-    __slots__ = ("deadline", "sock")
+    __slots__ = ("buf", "deadline", "sock")
 
     def __init__(self, sock: socket.socket) -> None:
         self.sock = sock
+        self.buf = bytearray()
         self.deadline = time.monotonic() + _HELLO_TIMEOUT
 
 
@@ -468,7 +427,7 @@ class LocalLinkServer:
         if len(path) > 107:
             raise NetworkError(f"local link socket path {str(self.path)!r} is too long")
         self._remove_stale()
-        listener = socket.socket(socket.AF_UNIX, _KIND)
+        listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
         try:
             old = os.umask(0o177)
             try:
@@ -498,7 +457,7 @@ class LocalLinkServer:
     def _remove_stale(self) -> None:
         """Remove link sockets of this instance name that nobody serves (a killed hub's)."""
         for p in self.path.parent.glob(f"{self.instance}.*{LINK_SUFFIX}"):
-            probe = socket.socket(socket.AF_UNIX, _KIND)
+            probe = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
             try:
                 probe.settimeout(0.2)
                 probe.connect(os.fsencode(p))
@@ -680,22 +639,31 @@ class LocalLinkServer:
         self, sel: selectors.BaseSelector, hellos: dict[socket.socket, _Hello], h: _Hello
     ) -> None:
         try:
-            record = h.sock.recv(_MAX_HELLO + 1)  # the hello is one record
+            chunk = h.sock.recv(_MAX_HELLO)
         except BlockingIOError:
             return
         except OSError:
-            record = b""
-        if not record:
+            chunk = b""
+        if not chunk:
             hellos.pop(h.sock, None)
             with contextlib.suppress(KeyError, ValueError):
                 sel.unregister(h.sock)
             h.sock.close()
             return
-        doc = _json_record(record)
-        if not isinstance(doc, dict):
+        h.buf += chunk
+        if len(h.buf) < _LEN.size:
+            return
+        size = _LEN.unpack_from(h.buf, 0)[0]
+        if size > _MAX_HELLO or len(h.buf) > _LEN.size + size:
             self._refuse(sel, hellos, h, "malformed hello")
             return
-        token = doc.get("token")
+        if len(h.buf) < _LEN.size + size:
+            return
+        try:
+            doc = json.loads(bytes(h.buf[_LEN.size :]))
+        except ValueError:
+            doc = None
+        token = doc.get("token") if isinstance(doc, dict) else None
         now = time.monotonic()
         with self._lock:
             offer = self._offers.pop(token, None) if isinstance(token, str) else None
@@ -715,22 +683,19 @@ class LocalLinkServer:
             return
         owner, client, zid, _ = offer
         hellos.pop(h.sock, None)
-        try:  # the acknowledgement goes first: no frame is sent before the owner attaches
-            h.sock.send(_record({"ok": True, "protocol": _PROTOCOL}))
-        except OSError:  # a fresh socket takes one small record; else the client is gone
-            with contextlib.suppress(KeyError, ValueError):
-                sel.unregister(h.sock)
-            h.sock.close()
-            return
         conn = LinkConnection(self, h.sock, owner, client, zid)
+        conn.head = memoryview(_record({"ok": True, "protocol": _PROTOCOL}))  # goes first
         with self._lock:
             self._conns.add(conn)
-        sel.modify(h.sock, selectors.EVENT_READ, conn)
+        sel.modify(h.sock, selectors.EVENT_READ | selectors.EVENT_WRITE, conn)
         try:
             owner.link_attached(conn)
         except Exception:  # noqa: BLE001 - a failing owner refuses the link, the thread goes on
             _log.exception("network: attaching a local link failed")
             self._drop(sel, conn, "attaching failed", False)
+            return
+        if conn.flush():
+            self._interest(sel, conn, selectors.EVENT_READ)
 
     def _read_conn(self, conn: LinkConnection) -> None:
         try:
@@ -758,6 +723,7 @@ class LocalLinkServer:
         with conn.lock:
             conn.closed = True
             conn.backlog.clear()
+            conn.head = None
         level = logging.WARNING if lagging else logging.DEBUG
         _log.log(level, "network: closed the local link of client %s: %s", conn.client, why)
         with contextlib.suppress(KeyError, ValueError):
@@ -786,7 +752,7 @@ class LocalLinkClient:
         name: The reader thread's name.
         routes: The receivers by :func:`route_key` (read live: the owner adds and removes
             entries); a frame with a route there goes to its ``on_payload``, and once its
-            header was accepted, frames with that header are applied to it directly.
+            header was accepted, frames with that header go to its ``apply``.
         on_frame: Called, in the reader thread, with every other frame (no route) and with
             a frame whose ``on_payload`` raised (and the exception).
         on_lost: Called once if the link ends while not being closed (the hub went away,
@@ -817,18 +783,29 @@ class LocalLinkClient:
         self._on_frame = on_frame
         self._on_lost = on_lost
         self._closing = False
-        sock = socket.socket(socket.AF_UNIX, _KIND)
+        sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
         try:
             sock.settimeout(timeout)
             sock.connect(path)
             uid = _peer_uid(sock)
             if uid is not None and uid != os.getuid():
                 raise NetworkError(f"the local link {path} is served by user {uid}")
-            sock.send(_record({"token": token}))
-            record = sock.recv(_MAX_HELLO + 1)  # the acknowledgement is one record
-            if not record:
-                raise NetworkError(f"the local link {path} closed during the hello")
-            ack = _json_record(record)
+            sock.sendall(_record({"token": token}))
+            buf = bytearray()
+            deadline = time.monotonic() + timeout
+            while len(buf) < _LEN.size or len(buf) < _LEN.size + _LEN.unpack_from(buf, 0)[0]:
+                if len(buf) >= _LEN.size and _LEN.unpack_from(buf, 0)[0] > _MAX_HELLO:
+                    raise NetworkError(f"the local link {path} answered with a malformed record")
+                sock.settimeout(max(0.001, deadline - time.monotonic()))
+                chunk = sock.recv(65536)
+                if not chunk:
+                    raise NetworkError(f"the local link {path} closed during the hello")
+                buf += chunk
+            size = _LEN.unpack_from(buf, 0)[0]
+            try:
+                ack = json.loads(bytes(buf[_LEN.size : _LEN.size + size]))
+            except ValueError:
+                ack = None
             if not isinstance(ack, dict) or ack.get("ok") is not True:
                 why = ack.get("message") if isinstance(ack, dict) else "a malformed answer"
                 raise NetworkError(f"the local link {path} refused this client: {why}")
@@ -842,6 +819,7 @@ class LocalLinkClient:
             sock.close()
             raise
         self._sock = sock
+        self._rest = bytes(buf[_LEN.size + size :])  # frames that came with the ack
         self._service = Service(name, self._run, wake=self._shutdown)
         self._service.start()
 
@@ -860,59 +838,71 @@ class LocalLinkClient:
             self._sock.shutdown(socket.SHUT_RDWR)
 
     def _run(self) -> None:
-        # The hot path of every remote update over the link (SPEC §23 P7local): one
-        # recv_into per record into one buffer (anonymous memory: only the pages a frame
-        # touched are resident), a known header's block handed to its receiver as a view.
         sock = self._sock
-        mem = mmap.mmap(-1, MAX_FRAME_SIZE + 1)  # one byte more: an oversized record shows
-        view = memoryview(mem)
-        recv = sock.recv_into
+        buf = bytearray(max(65536, len(self._rest)))
+        end = len(self._rest)
+        buf[:end] = self._rest
+        view = memoryview(buf)
+        start = 0
+        unpack = _LEN.unpack_from
         on_frame = self._on_frame
         routes = self._routes
         route = routes.get
         known = routes.known.get  # the dict is cleared in place, never replaced
+        head = _LEN.size
         try:
             while True:
+                if end == len(buf):  # full: move the partial record to the front, or grow
+                    need = unpack(buf, start)[0] + head if end - start >= head else 0
+                    new = bytearray(max(len(buf), need * 2))
+                    new[: end - start] = view[start:end]
+                    view.release()
+                    buf, end, start = new, end - start, 0
+                    view = memoryview(buf)
                 try:
-                    n = recv(view)
+                    n = sock.recv_into(view[end:])
                 except OSError:
                     n = 0
-                if n == 0:  # the hub ended the link (it never sends an empty record)
+                if n == 0:
                     break
-                self.frames += 1
-                if n >= _HEAD:  # the hot path: a header accepted before
-                    names = _HEAD + mem[5] + mem[6]
-                    hit = known(mem[:names])
-                    if hit is not None and hit[0] == n:
-                        m = hit[1]
-                        try:
-                            if hit[3] != m.writer_serial:  # not this client's own write
-                                with m.lock:
-                                    m.data[:] = view[names:n]
-                            m.fire_data(hit[2])
-                        except Exception as e:  # noqa: BLE001 - handed to the owner
-                            on_frame(mem[:n], e)
+                end += n
+                while end - start >= head:
+                    size = unpack(buf, start)[0]
+                    if size > MAX_FRAME_SIZE:
+                        raise NetworkError(f"a record of {size} bytes")
+                    at = start + head
+                    stop = at + size
+                    if stop > end:
+                        break
+                    start = stop
+                    self.frames += 1
+                    if size >= _HEAD:  # the hot path: a header accepted before
+                        names = at + _HEAD + buf[at + 5] + buf[at + 6]
+                        hit = known(bytes(view[at:names]))
+                        if hit is not None and hit[0] == size:
+                            try:
+                                hit[1](hit[2], hit[3], view[names:stop])
+                            except Exception as e:  # noqa: BLE001 - handed to the owner
+                                on_frame(bytes(view[at:stop]), e)
+                            continue
+                    frame = bytes(view[at:stop])
+                    key = frame_route(frame)
+                    r = route(key) if key is not None else None
+                    if r is None or key is None:
+                        on_frame(frame, None)
                         continue
-                if n > MAX_FRAME_SIZE:
-                    raise NetworkError(f"a record of more than {MAX_FRAME_SIZE} bytes")
-                frame = mem[:n]
-                key = frame_route(frame)
-                r = route(key) if key is not None else None
-                if r is None or key is None:
-                    on_frame(frame, None)
-                    continue
-                try:
-                    r.on_payload(frame)
-                except Exception as e:  # noqa: BLE001 - handed to the owner: logged, counted
-                    on_frame(frame, e)
-                else:
-                    routes.learn(key, frame, r)
+                    try:
+                        r.on_payload(frame)
+                    except Exception as e:  # noqa: BLE001 - handed to the owner: logged, counted
+                        on_frame(frame, e)
+                    else:
+                        routes.learn(key, frame, r)
+                if start == end:
+                    start = end = 0
         except NetworkError as e:
             _log.error("network: the local link %s sent %s; closed", self.path, str(e))
         finally:
-            with contextlib.suppress(BufferError):  # a receiver that kept a view: GC closes it
-                view.release()
-                mem.close()
+            view.release()
             sock.close()
         if not self._closing:
             _log.debug("network: the local link %s ended; data goes over Zenoh", self.path)
